@@ -1,0 +1,49 @@
+# shimmy: landing-gear shimmy analysis from FE part meshes to stability maps.
+# One library per stage folder, one thin executable per stage in stages/.
+cmake_minimum_required(VERSION 3.25)
+project(shimmy VERSION 0.1.0 LANGUAGES CXX C
+        DESCRIPTION "Landing-gear shimmy analysis: FE meshes, Craig-Bampton, flexible multibody, Hopf continuation")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SHIMMY_BUILD_TESTS "Build the test suite" ON)
+option(SHIMMY_BUILD_BENCHMARKS "Build the benchmark programs" ON)
+option(SHIMMY_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (developer preset)" OFF)
+option(SHIMMY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(ShimmyCompilerFlags)
+include(ShimmyDependencies)
+
+# Version and git revision, recorded in every output file's `created_by`.
+find_package(Git QUIET)
+set(SHIMMY_GIT_REVISION "unknown")
+if(GIT_FOUND AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/.git")
+  execute_process(COMMAND "${GIT_EXECUTABLE}" describe --always --dirty --abbrev=12
+                  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+                  OUTPUT_VARIABLE SHIMMY_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                  ERROR_QUIET)
+  if(NOT SHIMMY_GIT_REVISION)
+    set(SHIMMY_GIT_REVISION "unknown")
+  endif()
+endif()
+configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_version.h" @ONLY)
+
+# Stage libraries. Dependencies point one way: stages -> analyse -> assemble -> reduce -> mesh -> io.
+add_subdirectory(io)
+add_subdirectory(mesh)
+add_subdirectory(stages)
+
+if(SHIMMY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SHIMMY_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

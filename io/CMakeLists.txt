@@ -1,0 +1,16 @@
+# shimmy::io: HDF5 layer, provenance, atomic outputs, strict TOML reading, CLI and progress.
+add_library(shimmy_io
+  atomic_output.cpp
+  cli.cpp
+  hdf5.cpp
+  progress.cpp
+  provenance.cpp
+  sha256.cpp
+  toml_reader.cpp)
+add_library(shimmy::io ALIAS shimmy_io)
+target_include_directories(shimmy_io PUBLIC
+  "${PROJECT_SOURCE_DIR}"
+  "${PROJECT_BINARY_DIR}/generated")
+target_link_libraries(shimmy_io
+  PUBLIC Eigen3::Eigen hdf5::hdf5 tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt spdlog::spdlog
+  PRIVATE OpenSSL::Crypto shimmy::flags)

@@ -1,0 +1,40 @@
+#include "io/atomic_output.h"
+
+#include "io/error.h"
+
+#include <unistd.h>
+
+#include <system_error>
+
+namespace shimmy::io {
+
+AtomicOutput::AtomicOutput(std::filesystem::path final_path) : m_final(std::move(final_path)) {
+  if (m_final.empty()) throw input_error("empty output path");
+  const auto dir = m_final.has_parent_path() ? m_final.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw input_error("{}: the output directory '{}' does not exist", m_final.string(), dir.string());
+  }
+  if (std::filesystem::is_directory(m_final, ec)) {
+    throw input_error("{}: is a directory, expected an output file path", m_final.string());
+  }
+  m_temp = dir / ("." + m_final.filename().string() + ".tmp-" + std::to_string(::getpid()));
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!m_committed) {
+    std::error_code ec;
+    std::filesystem::remove(m_temp, ec);  // best effort: never throw from a destructor
+  }
+}
+
+void AtomicOutput::commit() {
+  std::error_code ec;
+  std::filesystem::rename(m_temp, m_final, ec);
+  if (ec) {
+    throw input_error("{}: cannot move the finished output into place: {}", m_final.string(), ec.message());
+  }
+  m_committed = true;
+}
+
+}  // namespace shimmy::io

@@ -1,0 +1,29 @@
+#pragma once
+#include <filesystem>
+
+namespace shimmy::io {
+
+/// An output file that appears only when complete: the writer fills `temp_path()`, then
+/// `commit()` renames it onto `final_path()` (atomic on POSIX within one file system).
+/// If the object is destroyed without commit (an exception, a failed stage), the
+/// temporary file is removed, so a failed or interrupted stage leaves no half file.
+class AtomicOutput {
+ public:
+  explicit AtomicOutput(std::filesystem::path final_path);
+  AtomicOutput(const AtomicOutput&) = delete;
+  AtomicOutput& operator=(const AtomicOutput&) = delete;
+  ~AtomicOutput();
+
+  [[nodiscard]] const std::filesystem::path& temp_path() const { return m_temp; }
+  [[nodiscard]] const std::filesystem::path& final_path() const { return m_final; }
+
+  /// Renames the temporary file into place. Throws InputError if that fails.
+  void commit();
+
+ private:
+  std::filesystem::path m_final;
+  std::filesystem::path m_temp;
+  bool m_committed = false;
+};
+
+}  // namespace shimmy::io

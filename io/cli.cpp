@@ -1,0 +1,63 @@
+#include "io/cli.h"
+
+#include "io/error.h"
+#include "io/progress.h"
+#include "shimmy_version.h"
+
+#include <fmt/format.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <exception>
+
+namespace shimmy::io {
+
+void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program,
+                        const std::string& examples) {
+  app.set_version_flag("--version", fmt::format("{} {} (git {})", program, k_version, k_git_revision));
+  app.add_flag("-q,--quiet", options.quiet, "Print errors only; no progress display");
+  app.add_flag("-v,--verbose", options.verbose, "More detail (repeat for debug output)");
+  app.footer("Examples:\n" + examples);
+}
+
+int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return k_exit_usage;
+  }
+
+  auto logger = spdlog::stderr_color_mt(app.get_name());
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%v");
+  spdlog::set_level(options.quiet ? spdlog::level::err
+                                  : (options.verbose >= 2 ? spdlog::level::debug
+                                                          : (options.verbose == 1 ? spdlog::level::info
+                                                                                  : spdlog::level::info)));
+  Progress::set_enabled(!options.quiet);
+
+  const std::string name = app.get_name();
+  try {
+    body();
+    return k_exit_success;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+  } catch (const NumericalError& e) {
+    std::fprintf(stderr, "%s: numerical failure: %s\n", name.c_str(), e.what());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "%s: error: out of memory\n", name.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: internal error: %s\n", name.c_str(), e.what());
+  }
+  return k_exit_failure;
+}
+
+}  // namespace shimmy::io

@@ -1,0 +1,460 @@
+#include "io/hdf5.h"
+
+#include "io/error.h"
+
+#include <fmt/format.h>
+
+#include <numeric>
+
+namespace shimmy::io::h5 {
+namespace {
+
+/// Silences HDF5's own error-stack printing once: we report errors ourselves.
+void silence_hdf5_errors() {
+  static const bool once = [] {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)once;
+}
+
+Handle checked(hid_t id, Handle::Closer closer, const std::string& what) {
+  if (id < 0) throw InputError(what);
+  return Handle(id, closer);
+}
+
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw InputError(what);
+}
+
+Handle simple_space(const std::vector<std::uint64_t>& dims) {
+  std::vector<hsize_t> hdims(dims.begin(), dims.end());
+  if (hdims.empty()) return checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
+  return checked(H5Screate_simple(static_cast<int>(hdims.size()), hdims.data(), nullptr), H5Sclose,
+                 "H5Screate_simple failed");
+}
+
+Handle vlen_string_type() {
+  Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
+  check(H5Tset_size(type.id(), H5T_VARIABLE), "H5Tset_size failed");
+  check(H5Tset_cset(type.id(), H5T_CSET_UTF8), "H5Tset_cset failed");
+  return type;
+}
+
+std::uint64_t product(const std::vector<std::uint64_t>& dims) {
+  return std::accumulate(dims.begin(), dims.end(), std::uint64_t{1}, std::multiplies<>());
+}
+
+/// Reads strings (fixed or variable length) from an attribute or dataset.
+template <typename ReadFn>
+std::vector<std::string> read_string_array(hid_t file_type, hid_t space, ReadFn&& read, const std::string& where) {
+  const hssize_t n_points = H5Sget_simple_extent_npoints(space);
+  if (n_points < 0) throw input_error("{}: cannot read its dataspace", where);
+  const auto n = static_cast<std::size_t>(n_points);
+  std::vector<std::string> out;
+  out.reserve(n);
+  if (H5Tget_class(file_type) != H5T_STRING) throw input_error("{}: expected a string, found another type", where);
+  if (H5Tis_variable_str(file_type) > 0) {
+    Handle mem = vlen_string_type();
+    std::vector<char*> raw(n, nullptr);
+    check(read(mem.id(), raw.data()), where + ": cannot read strings");
+    for (char* s : raw) out.emplace_back(s != nullptr ? s : "");
+    Handle mem_space = checked(H5Scopy(space), H5Sclose, "H5Scopy failed");
+    H5Dvlen_reclaim(mem.id(), mem_space.id(), H5P_DEFAULT, raw.data());
+  } else {
+    const std::size_t size = H5Tget_size(file_type);
+    Handle mem = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
+    check(H5Tset_size(mem.id(), size), "H5Tset_size failed");
+    std::vector<char> raw(n * size);
+    check(read(mem.id(), raw.data()), where + ": cannot read strings");
+    for (std::size_t i = 0; i < n; ++i) {
+      const char* s = raw.data() + i * size;
+      std::size_t len = 0;
+      while (len < size && s[len] != '\0') ++len;
+      out.emplace_back(s, len);
+    }
+  }
+  return out;
+}
+
+template <typename T>
+hid_t native_type() {
+  if constexpr (std::is_same_v<T, double>) {
+    return H5T_NATIVE_DOUBLE;
+  } else if constexpr (std::is_same_v<T, std::int64_t>) {
+    return H5T_NATIVE_INT64;
+  } else {
+    static_assert(std::is_same_v<T, std::int32_t>);
+    return H5T_NATIVE_INT32;
+  }
+}
+
+template <typename T>
+void write_array(Group& group, const std::string& name, std::span<const T> data, const std::vector<std::uint64_t>& dims,
+                 std::string_view shape_doc, std::string_view description) {
+  if (product(dims) != data.size()) {
+    throw std::logic_error(fmt::format("{}: {} values do not fill the shape", group.where(name), data.size()));
+  }
+  Handle space = simple_space(dims);
+  Handle dset = checked(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, H5P_DEFAULT,
+                                   H5P_DEFAULT),
+                        H5Dclose, group.where(name) + ": cannot create dataset");
+  if (!data.empty()) {
+    check(H5Dwrite(dset.id(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+          group.where(name) + ": cannot write dataset");
+  }
+  Group as_object(std::move(dset), group.file_name(), group.where(name));
+  // Attributes on a dataset use the same code path as on a group.
+  as_object.set_attribute("shape", shape_doc);
+  as_object.set_attribute("order", std::string_view("C"));
+  if (!description.empty()) as_object.set_attribute("description", description);
+}
+
+template <typename T>
+std::vector<T> read_array(hid_t dset, const std::string& where, std::vector<std::uint64_t>* dims_out) {
+  Handle space = checked(H5Dget_space(dset), H5Sclose, where + ": cannot read its dataspace");
+  const int rank = H5Sget_simple_extent_ndims(space.id());
+  if (rank < 0) throw input_error("{}: cannot read its rank", where);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0) H5Sget_simple_extent_dims(space.id(), dims.data(), nullptr);
+  Handle type = checked(H5Dget_type(dset), H5Tclose, where + ": cannot read its type");
+  const H5T_class_t cls = H5Tget_class(type.id());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) throw input_error("{}: expected a numeric dataset", where);
+  if (std::is_integral_v<T> && cls == H5T_FLOAT) throw input_error("{}: expected integers, found floating point", where);
+  std::uint64_t n = 1;
+  for (hsize_t d : dims) n *= d;
+  std::vector<T> out(n);
+  if (n > 0) {
+    check(H5Dread(dset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
+          where + ": cannot read dataset (truncated file?)");
+  }
+  if (dims_out != nullptr) dims_out->assign(dims.begin(), dims.end());
+  return out;
+}
+
+Handle open_attribute(hid_t object, const std::string& name, const std::string& where) {
+  if (H5Aexists(object, name.c_str()) <= 0) throw input_error("{}: attribute '{}' is missing", where, name);
+  return checked(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose,
+                 fmt::format("{}: cannot open attribute '{}'", where, name));
+}
+
+void replace_attribute(hid_t object, const std::string& name) {
+  if (H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());
+}
+
+}  // namespace
+
+std::string Group::where(std::string_view child) const {
+  std::string path = m_path;
+  if (!child.empty()) {
+    if (path.empty() || path.back() != '/') path += '/';
+    path += child;
+  }
+  if (path.find(':') != std::string::npos) return path;  // already qualified (dataset views)
+  return m_file + ":" + path;
+}
+
+Group Group::create_group(const std::string& name) {
+  Handle g = checked(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+                     where(name) + ": cannot create group");
+  return Group(std::move(g), m_file, where(name).substr(m_file.size() + 1));
+}
+
+Group Group::open_group(const std::string& name) const {
+  if (!contains(name)) throw input_error("{}: group is missing", where(name));
+  Handle g = checked(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), H5Gclose, where(name) + ": is not a group");
+  return Group(std::move(g), m_file, where(name).substr(m_file.size() + 1));
+}
+
+bool Group::contains(const std::string& name) const {
+  // H5Lexists only checks the last component; shimmy names are single components.
+  return H5Lexists(id(), name.c_str(), H5P_DEFAULT) > 0;
+}
+
+std::vector<std::string> Group::children() const {
+  H5G_info_t info;
+  check(H5Gget_info(id(), &info), where() + ": cannot list group");
+  std::vector<std::string> names;
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t len = H5Lget_name_by_idx(id(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) throw input_error("{}: cannot read link name", where());
+    std::string name(static_cast<std::size_t>(len), '\0');
+    H5Lget_name_by_idx(id(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT);
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+void Group::set_attribute(const std::string& name, std::string_view value) {
+  replace_attribute(id(), name);
+  Handle type = vlen_string_type();
+  Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                        where() + ": cannot create attribute " + name);
+  const std::string copy(value);
+  const char* ptr = copy.c_str();
+  check(H5Awrite(attr.id(), type.id(), &ptr), where() + ": cannot write attribute " + name);
+}
+
+void Group::set_attribute(const std::string& name, double value) {
+  replace_attribute(id(), name);
+  Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+                        H5Aclose, where() + ": cannot create attribute " + name);
+  check(H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, &value), where() + ": cannot write attribute " + name);
+}
+
+void Group::set_attribute(const std::string& name, std::int64_t value) {
+  replace_attribute(id(), name);
+  Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+                        H5Aclose, where() + ": cannot create attribute " + name);
+  check(H5Awrite(attr.id(), H5T_NATIVE_INT64, &value), where() + ": cannot write attribute " + name);
+}
+
+void Group::set_attribute(const std::string& name, const std::vector<std::string>& values) {
+  replace_attribute(id(), name);
+  Handle type = vlen_string_type();
+  Handle space = simple_space({values.size()});
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                        where() + ": cannot create attribute " + name);
+  std::vector<const char*> ptrs;
+  ptrs.reserve(values.size());
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  if (!ptrs.empty()) check(H5Awrite(attr.id(), type.id(), ptrs.data()), where() + ": cannot write attribute " + name);
+}
+
+void Group::set_attribute(const std::string& name, std::span<const double> values) {
+  replace_attribute(id(), name);
+  Handle space = simple_space({values.size()});
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+                        H5Aclose, where() + ": cannot create attribute " + name);
+  if (!values.empty()) {
+    check(H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, values.data()), where() + ": cannot write attribute " + name);
+  }
+}
+
+bool Group::has_attribute(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
+
+std::string Group::string_attribute(const std::string& name) const {
+  auto values = strings_attribute(name);
+  if (values.size() != 1) throw input_error("{}: attribute '{}' is not a single string", where(), name);
+  return values.front();
+}
+
+std::vector<std::string> Group::strings_attribute(const std::string& name) const {
+  Handle attr = open_attribute(id(), name, where());
+  Handle type = checked(H5Aget_type(attr.id()), H5Tclose, "H5Aget_type failed");
+  Handle space = checked(H5Aget_space(attr.id()), H5Sclose, "H5Aget_space failed");
+  return read_string_array(
+      type.id(), space.id(), [&](hid_t mem, void* buf) { return H5Aread(attr.id(), mem, buf); },
+      where() + " attribute '" + name + "'");
+}
+
+double Group::double_attribute(const std::string& name) const {
+  auto values = doubles_attribute(name);
+  if (values.size() != 1) throw input_error("{}: attribute '{}' is not a single number", where(), name);
+  return values.front();
+}
+
+std::vector<double> Group::doubles_attribute(const std::string& name) const {
+  Handle attr = open_attribute(id(), name, where());
+  Handle type = checked(H5Aget_type(attr.id()), H5Tclose, "H5Aget_type failed");
+  const H5T_class_t cls = H5Tget_class(type.id());
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) throw input_error("{}: attribute '{}' is not numeric", where(), name);
+  Handle space = checked(H5Aget_space(attr.id()), H5Sclose, "H5Aget_space failed");
+  const hssize_t n = H5Sget_simple_extent_npoints(space.id());
+  std::vector<double> out(static_cast<std::size_t>(std::max<hssize_t>(n, 0)));
+  if (!out.empty()) check(H5Aread(attr.id(), H5T_NATIVE_DOUBLE, out.data()), where() + ": cannot read attribute " + name);
+  return out;
+}
+
+std::int64_t Group::int_attribute(const std::string& name) const {
+  Handle attr = open_attribute(id(), name, where());
+  Handle type = checked(H5Aget_type(attr.id()), H5Tclose, "H5Aget_type failed");
+  if (H5Tget_class(type.id()) != H5T_INTEGER) throw input_error("{}: attribute '{}' is not an integer", where(), name);
+  Handle space = checked(H5Aget_space(attr.id()), H5Sclose, "H5Aget_space failed");
+  if (H5Sget_simple_extent_npoints(space.id()) != 1) {
+    throw input_error("{}: attribute '{}' is not a single integer", where(), name);
+  }
+  std::int64_t value = 0;
+  check(H5Aread(attr.id(), H5T_NATIVE_INT64, &value), where() + ": cannot read attribute " + name);
+  return value;
+}
+
+void Group::write(const std::string& name, std::span<const double> data, const std::vector<std::uint64_t>& dims,
+                  std::string_view shape_doc, std::string_view description) {
+  write_array<double>(*this, name, data, dims, shape_doc, description);
+}
+void Group::write(const std::string& name, std::span<const std::int64_t> data, const std::vector<std::uint64_t>& dims,
+                  std::string_view shape_doc, std::string_view description) {
+  write_array<std::int64_t>(*this, name, data, dims, shape_doc, description);
+}
+void Group::write(const std::string& name, std::span<const std::int32_t> data, const std::vector<std::uint64_t>& dims,
+                  std::string_view shape_doc, std::string_view description) {
+  write_array<std::int32_t>(*this, name, data, dims, shape_doc, description);
+}
+
+void Group::write_strings(const std::string& name, const std::vector<std::string>& values,
+                          std::string_view description) {
+  Handle type = vlen_string_type();
+  Handle space = simple_space({values.size()});
+  Handle dset = checked(H5Dcreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                        H5Dclose, where(name) + ": cannot create dataset");
+  std::vector<const char*> ptrs;
+  for (const auto& v : values) ptrs.push_back(v.c_str());
+  if (!ptrs.empty()) {
+    check(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), where(name) + ": cannot write");
+  }
+  if (!description.empty()) {
+    Group as_object(std::move(dset), m_file, where(name));
+    as_object.set_attribute("description", description);
+  }
+}
+
+Handle Group::open_dataset(const std::string& name) const {
+  if (!contains(name)) throw input_error("{}: dataset is missing", where(name));
+  return checked(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), H5Dclose, where(name) + ": is not a dataset");
+}
+
+std::vector<double> Group::read_doubles(const std::string& name, std::vector<std::uint64_t>* dims) const {
+  Handle dset = open_dataset(name);
+  return read_array<double>(dset.id(), where(name), dims);
+}
+
+std::vector<std::int64_t> Group::read_ints(const std::string& name, std::vector<std::uint64_t>* dims) const {
+  Handle dset = open_dataset(name);
+  return read_array<std::int64_t>(dset.id(), where(name), dims);
+}
+
+std::vector<std::string> Group::read_strings(const std::string& name) const {
+  Handle dset = open_dataset(name);
+  Handle type = checked(H5Dget_type(dset.id()), H5Tclose, "H5Dget_type failed");
+  Handle space = checked(H5Dget_space(dset.id()), H5Sclose, "H5Dget_space failed");
+  return read_string_array(
+      type.id(), space.id(),
+      [&](hid_t mem, void* buf) { return H5Dread(dset.id(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf); }, where(name));
+}
+
+void Group::write_matrix(const std::string& name, const Eigen::Ref<const Matrix>& a, std::string_view shape_doc,
+                         std::string_view description) {
+  // C order: transpose the column-major storage.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> row_major = a;
+  write(name, std::span<const double>(row_major.data(), static_cast<std::size_t>(row_major.size())),
+        {static_cast<std::uint64_t>(a.rows()), static_cast<std::uint64_t>(a.cols())}, shape_doc, description);
+}
+
+Matrix Group::read_matrix(const std::string& name, Index expected_rows, Index expected_cols) const {
+  std::vector<std::uint64_t> dims;
+  const auto data = read_doubles(name, &dims);
+  if (dims.size() != 2) throw input_error("{}: expected a 2-D dataset, found rank {}", where(name), dims.size());
+  const auto rows = static_cast<Index>(dims[0]);
+  const auto cols = static_cast<Index>(dims[1]);
+  if ((expected_rows >= 0 && rows != expected_rows) || (expected_cols >= 0 && cols != expected_cols)) {
+    throw input_error("{}: expected shape ({}, {}), found ({}, {})", where(name),
+                      expected_rows >= 0 ? std::to_string(expected_rows) : "any",
+                      expected_cols >= 0 ? std::to_string(expected_cols) : "any", rows, cols);
+  }
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(data.data(), rows,
+                                                                                                  cols);
+}
+
+void Group::write_vector(const std::string& name, const Eigen::Ref<const Vector>& v, std::string_view shape_doc,
+                         std::string_view description) {
+  write(name, std::span<const double>(v.data(), static_cast<std::size_t>(v.size())),
+        {static_cast<std::uint64_t>(v.size())}, shape_doc, description);
+}
+
+Vector Group::read_vector(const std::string& name, Index expected_size) const {
+  std::vector<std::uint64_t> dims;
+  const auto data = read_doubles(name, &dims);
+  if (dims.size() != 1) throw input_error("{}: expected a 1-D dataset, found rank {}", where(name), dims.size());
+  if (expected_size >= 0 && static_cast<Index>(dims[0]) != expected_size) {
+    throw input_error("{}: expected {} values, found {}", where(name), expected_size, dims[0]);
+  }
+  return Eigen::Map<const Vector>(data.data(), static_cast<Index>(data.size()));
+}
+
+void Group::write_csc(const std::string& name, const SparseMatrix& a, std::string_view description) {
+  SparseMatrix compressed = a;
+  compressed.makeCompressed();
+  Group g = create_group(name);
+  g.set_attribute("format", std::string_view("csc"));
+  if (!description.empty()) g.set_attribute("description", description);
+  const auto nnz = static_cast<std::size_t>(compressed.nonZeros());
+  const auto n_cols = static_cast<std::size_t>(compressed.cols());
+  g.write("data", std::span<const double>(compressed.valuePtr(), nnz), {nnz}, "(nnz,)");
+  g.write("indices", std::span<const std::int64_t>(compressed.innerIndexPtr(), nnz), {nnz}, "(nnz,)",
+          "row index of each stored value");
+  g.write("indptr", std::span<const std::int64_t>(compressed.outerIndexPtr(), n_cols + 1), {n_cols + 1},
+          "(n_cols + 1,)", "column j holds data[indptr[j]:indptr[j+1]]");
+  const std::int64_t shape[2] = {compressed.rows(), compressed.cols()};
+  g.write("shape", std::span<const std::int64_t>(shape, 2), {2}, "(2,)", "(n_rows, n_cols)");
+}
+
+SparseMatrix Group::read_csc(const std::string& name) const {
+  Group g = open_group(name);
+  if (g.has_attribute("format") && g.string_attribute("format") != "csc") {
+    throw input_error("{}: expected a CSC sparse matrix, found format '{}'", g.where(), g.string_attribute("format"));
+  }
+  const auto shape = g.read_ints("shape");
+  if (shape.size() != 2 || shape[0] < 0 || shape[1] < 0) throw input_error("{}: bad 'shape'", g.where());
+  auto data = g.read_doubles("data");
+  auto indices = g.read_ints("indices");
+  auto indptr = g.read_ints("indptr");
+  const auto n_cols = shape[1];
+  if (static_cast<Index>(indptr.size()) != n_cols + 1 || indices.size() != data.size() || indptr.front() != 0 ||
+      indptr.back() != static_cast<std::int64_t>(data.size())) {
+    throw input_error("{}: inconsistent CSC arrays (indptr {}, indices {}, data {}, shape {}x{})", g.where(),
+                      indptr.size(), indices.size(), data.size(), shape[0], shape[1]);
+  }
+  for (Index j = 0; j < n_cols; ++j) {
+    if (indptr[j + 1] < indptr[j]) throw input_error("{}: indptr is not non-decreasing", g.where());
+  }
+  for (auto r : indices) {
+    if (r < 0 || r >= shape[0]) throw input_error("{}: row index {} outside 0..{}", g.where(), r, shape[0] - 1);
+  }
+  SparseMatrix a(shape[0], shape[1]);
+  a.resizeNonZeros(static_cast<Index>(data.size()));
+  std::copy(data.begin(), data.end(), a.valuePtr());
+  std::copy(indices.begin(), indices.end(), a.innerIndexPtr());
+  std::copy(indptr.begin(), indptr.end(), a.outerIndexPtr());
+  return a;
+}
+
+File File::create(const std::filesystem::path& path) {
+  silence_hdf5_errors();
+  Handle f = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+                     fmt::format("{}: cannot create HDF5 file", path.string()));
+  return File(std::move(f), path);
+}
+
+File File::open(const std::filesystem::path& path) {
+  silence_hdf5_errors();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw input_error("{}: no such file", path.string());
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    throw input_error("{}: not an HDF5 file (foreign or truncated; expected a shimmy HDF5 output)", path.string());
+  }
+  Handle f = checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
+                     fmt::format("{}: cannot open HDF5 file (truncated or damaged?)", path.string()));
+  return File(std::move(f), path);
+}
+
+Group File::root() const {
+  Handle g = checked(H5Gopen2(m_handle.id(), "/", H5P_DEFAULT), H5Gclose,
+                     fmt::format("{}: cannot open root group (truncated or damaged?)", m_path.string()));
+  return Group(std::move(g), m_path.string(), "/");
+}
+
+void File::close() {
+  if (!m_handle.valid()) return;
+  check(H5Fflush(m_handle.id(), H5F_SCOPE_GLOBAL), m_path.string() + ": cannot flush HDF5 file");
+  Handle released = std::move(m_handle);
+  const hid_t id = released.id();
+  // Release ownership first so the handle's destructor does not close twice.
+  released = Handle(id, nullptr);
+  check(H5Fclose(id), m_path.string() + ": cannot close HDF5 file");
+}
+
+}  // namespace shimmy::io::h5

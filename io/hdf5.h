@@ -1,0 +1,140 @@
+#pragma once
+/// \file One small RAII layer over the HDF5 C API (after DOLFINx io/HDF5Interface, plus the
+/// RAII handles it lacks). Free of global state: every call checks its return and throws
+/// InputError naming the file and object on failure. Dense arrays are written in C
+/// (row-major) order, the order h5py and numpy read, and carry `shape` and `order`
+/// attributes; sparse matrices are CSC groups (`data`, `indices`, `indptr`, `shape`).
+
+#include "io/eigen_types.h"
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace shimmy::io::h5 {
+
+/// Owns one HDF5 identifier and closes it with the matching H5?close.
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer closer) : m_id(id), m_closer(closer) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& other) noexcept { swap(other); }
+  Handle& operator=(Handle&& other) noexcept {
+    Handle tmp(std::move(other));
+    swap(tmp);
+    return *this;
+  }
+  ~Handle() { reset(); }
+  void reset() {
+    if (m_id >= 0 && m_closer != nullptr) m_closer(m_id);
+    m_id = -1;
+  }
+  [[nodiscard]] hid_t id() const { return m_id; }
+  [[nodiscard]] bool valid() const { return m_id >= 0; }
+
+ private:
+  void swap(Handle& other) noexcept {
+    std::swap(m_id, other.m_id);
+    std::swap(m_closer, other.m_closer);
+  }
+  hid_t m_id = -1;
+  Closer m_closer = nullptr;
+};
+
+/// A group (or the root group) of an open file; `where()` names it in messages.
+class Group {
+ public:
+  Group(Handle handle, std::string file, std::string path)
+      : m_handle(std::move(handle)), m_file(std::move(file)), m_path(std::move(path)) {}
+
+  [[nodiscard]] hid_t id() const { return m_handle.id(); }
+  /// "file.h5:/group" for error messages.
+  [[nodiscard]] std::string where(std::string_view child = {}) const;
+  [[nodiscard]] const std::string& file_name() const { return m_file; }
+
+  [[nodiscard]] Group create_group(const std::string& name);
+  [[nodiscard]] Group open_group(const std::string& name) const;
+  /// True when a link (group or dataset) of that name exists in this group.
+  [[nodiscard]] bool contains(const std::string& name) const;
+  /// Names of the links in this group, in creation (or name) order.
+  [[nodiscard]] std::vector<std::string> children() const;
+
+  // Attributes on this group.
+  void set_attribute(const std::string& name, std::string_view value);
+  void set_attribute(const std::string& name, double value);
+  void set_attribute(const std::string& name, std::int64_t value);
+  void set_attribute(const std::string& name, const std::vector<std::string>& values);
+  void set_attribute(const std::string& name, std::span<const double> values);
+  [[nodiscard]] bool has_attribute(const std::string& name) const;
+  [[nodiscard]] std::string string_attribute(const std::string& name) const;
+  [[nodiscard]] std::vector<std::string> strings_attribute(const std::string& name) const;
+  [[nodiscard]] double double_attribute(const std::string& name) const;
+  [[nodiscard]] std::vector<double> doubles_attribute(const std::string& name) const;
+  [[nodiscard]] std::int64_t int_attribute(const std::string& name) const;
+
+  /// Writes a C-order array of `dims` (product = data.size()); `shape_doc` names the axes,
+  /// e.g. "(n_nodes, 3)", and is stored as the `shape` attribute with `order` = "C".
+  void write(const std::string& name, std::span<const double> data, const std::vector<std::uint64_t>& dims,
+             std::string_view shape_doc, std::string_view description = {});
+  void write(const std::string& name, std::span<const std::int64_t> data, const std::vector<std::uint64_t>& dims,
+             std::string_view shape_doc, std::string_view description = {});
+  void write(const std::string& name, std::span<const std::int32_t> data, const std::vector<std::uint64_t>& dims,
+             std::string_view shape_doc, std::string_view description = {});
+  void write_strings(const std::string& name, const std::vector<std::string>& values, std::string_view description = {});
+
+  /// Reads a whole dataset converted to double / int64; `dims` receives its shape.
+  [[nodiscard]] std::vector<double> read_doubles(const std::string& name, std::vector<std::uint64_t>* dims = nullptr) const;
+  [[nodiscard]] std::vector<std::int64_t> read_ints(const std::string& name, std::vector<std::uint64_t>* dims = nullptr) const;
+  [[nodiscard]] std::vector<std::string> read_strings(const std::string& name) const;
+
+  /// Dense matrix as a C-order (rows, cols) dataset.
+  void write_matrix(const std::string& name, const Eigen::Ref<const Matrix>& a, std::string_view shape_doc,
+                    std::string_view description = {});
+  /// Reads a (rows, cols) dataset; a negative expected size accepts any, otherwise a
+  /// mismatch throws InputError naming the dataset and both shapes.
+  [[nodiscard]] Matrix read_matrix(const std::string& name, Index expected_rows = -1, Index expected_cols = -1) const;
+  void write_vector(const std::string& name, const Eigen::Ref<const Vector>& v, std::string_view shape_doc,
+                    std::string_view description = {});
+  [[nodiscard]] Vector read_vector(const std::string& name, Index expected_size = -1) const;
+
+  /// Sparse matrix as a CSC group: data (nnz), indices (nnz, row of each entry),
+  /// indptr (n_cols + 1), shape (2), attribute format = "csc" (scipy.sparse.csc_matrix).
+  void write_csc(const std::string& name, const SparseMatrix& a, std::string_view description = {});
+  [[nodiscard]] SparseMatrix read_csc(const std::string& name) const;
+
+ private:
+  [[nodiscard]] Handle open_dataset(const std::string& name) const;
+  Handle m_handle;
+  std::string m_file;
+  std::string m_path;
+};
+
+/// An HDF5 file opened for writing (truncating) or reading.
+class File {
+ public:
+  /// Creates (truncates) a file for writing.
+  [[nodiscard]] static File create(const std::filesystem::path& path);
+  /// Opens an existing file read-only. A missing, truncated or non-HDF5 file is an
+  /// InputError naming it.
+  [[nodiscard]] static File open(const std::filesystem::path& path);
+
+  [[nodiscard]] Group root() const;
+  [[nodiscard]] const std::filesystem::path& path() const { return m_path; }
+  /// Flushes and closes; errors on close (disk full) are reported, not swallowed.
+  void close();
+
+ private:
+  File(Handle handle, std::filesystem::path path) : m_handle(std::move(handle)), m_path(std::move(path)) {}
+  Handle m_handle;
+  std::filesystem::path m_path;
+};
+
+}  // namespace shimmy::io::h5

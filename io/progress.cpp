@@ -1,0 +1,70 @@
+#include "io/progress.h"
+
+#include <fmt/format.h>
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+
+namespace shimmy::io {
+namespace {
+std::atomic<bool> g_progress_enabled{true};
+constexpr std::chrono::milliseconds k_delay{1500};
+constexpr std::chrono::milliseconds k_tty_interval{100};
+constexpr std::chrono::seconds k_log_interval{5};
+}  // namespace
+
+void Progress::set_enabled(bool enabled) { g_progress_enabled = enabled; }
+
+Progress::Progress(std::string label, std::uint64_t total, bool enabled)
+    : m_label(std::move(label)),
+      m_total(total),
+      m_enabled(enabled && g_progress_enabled.load()),
+      m_tty(::isatty(STDERR_FILENO) != 0),
+      m_start(Clock::now()),
+      m_last_draw(m_start) {}
+
+Progress::~Progress() { finish(); }
+
+void Progress::update(std::uint64_t done) {
+  m_done = done;
+  if (!m_enabled) return;
+  const auto now = Clock::now();
+  if (now - m_start < k_delay) return;
+  const auto interval = m_tty ? std::chrono::duration_cast<Clock::duration>(k_tty_interval)
+                              : std::chrono::duration_cast<Clock::duration>(k_log_interval);
+  if (m_shown && now - m_last_draw < interval) return;
+  m_last_draw = now;
+  draw(done, false);
+}
+
+void Progress::draw(std::uint64_t done, bool final_line) {
+  const double elapsed = std::chrono::duration<double>(Clock::now() - m_start).count();
+  std::string line;
+  if (m_total > 0) {
+    const double fraction = static_cast<double>(done) / static_cast<double>(m_total);
+    constexpr int k_width = 30;
+    const int filled = static_cast<int>(fraction * k_width + 0.5);
+    line = fmt::format("{:<28} [{}{}] {:5.1f}% {}/{} {:.1f}s", m_label, std::string(static_cast<std::size_t>(filled), '#'),
+                       std::string(static_cast<std::size_t>(k_width - filled), '.'), 100.0 * fraction, done, m_total,
+                       elapsed);
+  } else {
+    line = fmt::format("{:<28} {} done {:.1f}s", m_label, done, elapsed);
+  }
+  if (m_tty) {
+    std::fputs(("\r" + line + (final_line ? "\n" : "")).c_str(), stderr);
+  } else {
+    std::fputs((line + "\n").c_str(), stderr);
+  }
+  std::fflush(stderr);
+  m_shown = true;
+}
+
+void Progress::finish() {
+  if (m_finished) return;
+  m_finished = true;
+  if (m_enabled && m_shown) draw(m_total > 0 ? m_total : m_done, true);
+}
+
+}  // namespace shimmy::io

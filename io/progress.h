@@ -1,0 +1,42 @@
+#pragma once
+/// \file Progress display for long steps. Nothing is shown for steps that end within
+/// `delay` (1.5 s by default), so quick runs stay quiet; on a terminal the line redraws in
+/// place, elsewhere (CI logs) a line is printed at most every few seconds.
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+namespace shimmy::io {
+
+class Progress {
+ public:
+  /// `total` is the number of work units (0 when unknown).
+  Progress(std::string label, std::uint64_t total, bool enabled = true);
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+  ~Progress();
+
+  /// Reports `done` units finished. Cheap enough to call per work unit.
+  void update(std::uint64_t done);
+  /// Ends the display (prints the final elapsed time if anything was shown).
+  void finish();
+
+  /// Globally enables or disables progress (the stages' --quiet).
+  static void set_enabled(bool enabled);
+
+ private:
+  void draw(std::uint64_t done, bool final_line);
+  using Clock = std::chrono::steady_clock;
+  std::string m_label;
+  std::uint64_t m_total;
+  bool m_enabled;
+  bool m_tty;
+  bool m_shown = false;
+  bool m_finished = false;
+  std::uint64_t m_done = 0;
+  Clock::time_point m_start;
+  Clock::time_point m_last_draw;
+};
+
+}  // namespace shimmy::io

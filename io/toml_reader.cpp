@@ -1,0 +1,247 @@
+#include "io/toml_reader.h"
+
+#include "io/error.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace shimmy::io {
+namespace {
+
+std::string line_of(const toml::node& node) {
+  const auto& src = node.source();
+  return src.begin.line > 0 ? std::to_string(src.begin.line) : "?";
+}
+
+std::string type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+}  // namespace
+
+toml::table parse_toml_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such file", path.string());
+  try {
+    return toml::parse_file(path.string());
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    throw input_error("{}:{}:{}: TOML syntax error: {}", path.string(), src.begin.line, src.begin.column,
+                      e.description());
+  }
+}
+
+TomlTable::TomlTable(const toml::table& table, std::string file, std::string context)
+    : m_table(&table), m_file(std::move(file)), m_context(std::move(context)) {}
+
+std::string TomlTable::qualified(const std::string& key) const {
+  return m_context.empty() ? key : m_context + "." + key;
+}
+
+std::string TomlTable::where(const std::string& key) const {
+  const toml::node* node = m_table->get(key);
+  const std::string line = node != nullptr ? line_of(*node) : line_of(*m_table);
+  return fmt::format("{}:{}: key '{}'", m_file, line, qualified(key));
+}
+
+std::string TomlTable::where() const {
+  return fmt::format("{}:{}: [{}]", m_file, line_of(*m_table), m_context.empty() ? "top level" : m_context);
+}
+
+bool TomlTable::has(const std::string& key) const { return m_table->contains(key); }
+
+const toml::node* TomlTable::get(const std::string& key) {
+  m_asked.insert(key);
+  return m_table->get(key);
+}
+
+const toml::node& TomlTable::require(const std::string& key, const char* expected) {
+  const toml::node* node = get(key);
+  if (node == nullptr) {
+    throw input_error("{}: missing key '{}' (expected {})", where(), qualified(key), expected);
+  }
+  return *node;
+}
+
+double TomlTable::to_number(const toml::node& node, const std::string& key, double lo, double hi) const {
+  double value = 0.0;
+  if (const auto* f = node.as_floating_point()) {
+    value = f->get();
+  } else if (const auto* i = node.as_integer()) {
+    value = static_cast<double>(i->get());
+  } else {
+    throw input_error("{}: expected a number, found {}", where(key), type_name(node));
+  }
+  if (!std::isfinite(value)) throw input_error("{}: expected a finite number, found {}", where(key), value);
+  if (value < lo || value > hi) {
+    const auto fmt_bound = [](double b) {
+      return std::abs(b) >= std::numeric_limits<double>::max() ? std::string(b < 0 ? "-inf" : "inf")
+                                                                : fmt::format("{:g}", b);
+    };
+    throw input_error("{}: value {:g} is out of range, expected {} .. {}", where(key), value, fmt_bound(lo),
+                      fmt_bound(hi));
+  }
+  return value;
+}
+
+double TomlTable::number(const std::string& key, double lo, double hi) {
+  return to_number(require(key, "a number"), key, lo, hi);
+}
+
+double TomlTable::number_or(const std::string& key, double fallback, double lo, double hi) {
+  const toml::node* node = get(key);
+  return node == nullptr ? fallback : to_number(*node, key, lo, hi);
+}
+
+std::int64_t TomlTable::integer(const std::string& key, std::int64_t lo, std::int64_t hi) {
+  const toml::node& node = require(key, "an integer");
+  const auto* i = node.as_integer();
+  if (i == nullptr) throw input_error("{}: expected an integer, found {}", where(key), type_name(node));
+  if (i->get() < lo || i->get() > hi) {
+    throw input_error("{}: value {} is out of range, expected {} .. {}", where(key), i->get(), lo, hi);
+  }
+  return i->get();
+}
+
+std::int64_t TomlTable::integer_or(const std::string& key, std::int64_t fallback, std::int64_t lo, std::int64_t hi) {
+  if (!has(key)) {
+    m_asked.insert(key);
+    return fallback;
+  }
+  return integer(key, lo, hi);
+}
+
+std::string TomlTable::string(const std::string& key) {
+  const toml::node& node = require(key, "a string");
+  const auto* s = node.as_string();
+  if (s == nullptr) throw input_error("{}: expected a string, found {}", where(key), type_name(node));
+  return s->get();
+}
+
+std::string TomlTable::string_or(const std::string& key, const std::string& fallback) {
+  if (!has(key)) {
+    m_asked.insert(key);
+    return fallback;
+  }
+  return string(key);
+}
+
+std::string TomlTable::choice(const std::string& key, const std::vector<std::string>& choices,
+                              const std::optional<std::string>& fallback) {
+  const std::string value = fallback ? string_or(key, *fallback) : string(key);
+  for (const auto& c : choices) {
+    if (value == c) return value;
+  }
+  throw input_error("{}: '{}' is not one of: {}", where(key), value, fmt::join(choices, ", "));
+}
+
+bool TomlTable::boolean_or(const std::string& key, bool fallback) {
+  const toml::node* node = get(key);
+  if (node == nullptr) return fallback;
+  const auto* b = node->as_boolean();
+  if (b == nullptr) throw input_error("{}: expected true or false, found {}", where(key), type_name(*node));
+  return b->get();
+}
+
+std::vector<double> TomlTable::numbers(const std::string& key) {
+  const toml::node& node = require(key, "an array of numbers");
+  const auto* arr = node.as_array();
+  if (arr == nullptr) throw input_error("{}: expected an array of numbers, found {}", where(key), type_name(node));
+  std::vector<double> out;
+  for (const auto& item : *arr) {
+    out.push_back(to_number(item, key, -std::numeric_limits<double>::max(), std::numeric_limits<double>::max()));
+  }
+  return out;
+}
+
+std::vector<std::string> TomlTable::strings(const std::string& key) {
+  const toml::node& node = require(key, "an array of strings");
+  const auto* arr = node.as_array();
+  if (arr == nullptr) throw input_error("{}: expected an array of strings, found {}", where(key), type_name(node));
+  std::vector<std::string> out;
+  for (const auto& item : *arr) {
+    const auto* s = item.as_string();
+    if (s == nullptr) throw input_error("{}: expected strings, found {}", where(key), type_name(item));
+    out.push_back(s->get());
+  }
+  return out;
+}
+
+Vector3 TomlTable::vector3(const std::string& key) {
+  const auto values = numbers(key);
+  if (values.size() != 3) throw input_error("{}: expected 3 numbers [x, y, z], found {}", where(key), values.size());
+  return {values[0], values[1], values[2]};
+}
+
+TomlTable TomlTable::table(const std::string& key) {
+  const toml::node& node = require(key, "a table");
+  const auto* t = node.as_table();
+  if (t == nullptr) throw input_error("{}: expected a table, found {}", where(key), type_name(node));
+  return TomlTable(*t, m_file, qualified(key));
+}
+
+std::optional<TomlTable> TomlTable::optional_table(const std::string& key) {
+  if (!has(key)) {
+    m_asked.insert(key);
+    return std::nullopt;
+  }
+  return table(key);
+}
+
+std::vector<TomlTable> TomlTable::tables(const std::string& key) {
+  const toml::node* node = get(key);
+  std::vector<TomlTable> out;
+  if (node == nullptr) return out;
+  const auto* arr = node->as_array();
+  if (arr == nullptr || !arr->is_array_of_tables()) {
+    throw input_error("{}: expected an array of tables [[{}]], found {}", where(key), qualified(key), type_name(*node));
+  }
+  std::size_t i = 0;
+  for (const auto& item : *arr) {
+    out.emplace_back(*item.as_table(), m_file, fmt::format("{}[{}]", qualified(key), i++));
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, TomlTable>> TomlTable::named_tables(const std::string& key) {
+  std::vector<std::pair<std::string, TomlTable>> out;
+  if (!has(key)) {
+    m_asked.insert(key);
+    return out;
+  }
+  TomlTable parent = table(key);
+  for (const auto& [name, node] : *parent.m_table) {
+    const auto* t = node.as_table();
+    if (t == nullptr) {
+      throw input_error("{}:{}: key '{}.{}' should be a table [{}.{}], found {}", m_file, line_of(node),
+                        qualified(key), name.str(), qualified(key), name.str(), type_name(node));
+    }
+    out.emplace_back(std::string(name.str()), TomlTable(*t, m_file, parent.qualified(std::string(name.str()))));
+  }
+  // Ordered by position in the file so numbering is stable and matches what the user wrote.
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    return a.second.m_table->source().begin < b.second.m_table->source().begin;
+  });
+  return out;
+}
+
+void TomlTable::finish() const {
+  for (const auto& [key, node] : *m_table) {
+    const std::string name(key.str());
+    if (m_asked.count(name) == 0) {
+      throw input_error("{}:{}: unknown key '{}'; expected one of: {}", m_file, line_of(node), qualified(name),
+                        m_asked.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(m_asked, ", ")));
+    }
+  }
+}
+
+}  // namespace shimmy::io

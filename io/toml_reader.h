@@ -1,0 +1,81 @@
+#pragma once
+/// \file Strict reading of TOML input files (toml++). Every value is fetched through a
+/// `TomlTable`, which records the keys it was asked for; `finish()` then rejects any key
+/// nobody asked for, with file, line and the keys that were expected. Numbers are checked
+/// to be finite and in range, so NaN or out-of-range parameters never reach the numerics.
+
+#include "io/eigen_types.h"
+
+#include <toml++/toml.h>
+
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace shimmy::io {
+
+/// Parses a TOML file; a syntax error becomes an InputError with file:line:column.
+[[nodiscard]] toml::table parse_toml_file(const std::filesystem::path& path);
+
+/// A view of one TOML table with the file it came from and its dotted name.
+class TomlTable {
+ public:
+  TomlTable(const toml::table& table, std::string file, std::string context);
+
+  [[nodiscard]] bool has(const std::string& key) const;
+
+  /// Required finite number in [lo, hi] (integers accepted).
+  [[nodiscard]] double number(const std::string& key, double lo = -std::numeric_limits<double>::max(),
+                              double hi = std::numeric_limits<double>::max());
+  /// Optional finite number in [lo, hi], `fallback` when absent.
+  [[nodiscard]] double number_or(const std::string& key, double fallback,
+                                 double lo = -std::numeric_limits<double>::max(),
+                                 double hi = std::numeric_limits<double>::max());
+  [[nodiscard]] std::int64_t integer(const std::string& key, std::int64_t lo, std::int64_t hi);
+  [[nodiscard]] std::int64_t integer_or(const std::string& key, std::int64_t fallback, std::int64_t lo,
+                                        std::int64_t hi);
+  [[nodiscard]] std::string string(const std::string& key);
+  [[nodiscard]] std::string string_or(const std::string& key, const std::string& fallback);
+  /// A string that must be one of `choices`.
+  [[nodiscard]] std::string choice(const std::string& key, const std::vector<std::string>& choices,
+                                   const std::optional<std::string>& fallback = std::nullopt);
+  [[nodiscard]] bool boolean_or(const std::string& key, bool fallback);
+  /// Array of exactly three finite numbers.
+  [[nodiscard]] Vector3 vector3(const std::string& key);
+  [[nodiscard]] std::vector<double> numbers(const std::string& key);
+  [[nodiscard]] std::vector<std::string> strings(const std::string& key);
+
+  [[nodiscard]] TomlTable table(const std::string& key);
+  [[nodiscard]] std::optional<TomlTable> optional_table(const std::string& key);
+  /// `[[key]]` array of tables (empty when absent).
+  [[nodiscard]] std::vector<TomlTable> tables(const std::string& key);
+  /// Sub-tables of a table, in file order, as (name, table) pairs: `[interfaces.hub]`.
+  [[nodiscard]] std::vector<std::pair<std::string, TomlTable>> named_tables(const std::string& key);
+
+  /// Throws InputError for the first key present in the file that no getter asked for.
+  void finish() const;
+
+  /// "file:line: key 'context.key'" for messages about a key's value.
+  [[nodiscard]] std::string where(const std::string& key) const;
+  /// "file:line: [context]" for messages about the whole table.
+  [[nodiscard]] std::string where() const;
+  [[nodiscard]] const std::string& file() const { return m_file; }
+  [[nodiscard]] const std::string& context() const { return m_context; }
+
+ private:
+  [[nodiscard]] const toml::node* get(const std::string& key);
+  [[nodiscard]] const toml::node& require(const std::string& key, const char* expected);
+  [[nodiscard]] double to_number(const toml::node& node, const std::string& key, double lo, double hi) const;
+  [[nodiscard]] std::string qualified(const std::string& key) const;
+
+  const toml::table* m_table;
+  std::string m_file;
+  std::string m_context;
+  std::set<std::string> m_asked;
+};
+
+}  // namespace shimmy::io

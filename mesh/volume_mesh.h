@@ -1,0 +1,44 @@
+#pragma once
+/// \file A solid FE mesh: nodes, element blocks and named node sets, independent of
+/// where it came from (Gmsh, Abaqus/CalculiX input, or shimmy's own tetrahedralisation).
+
+#include "io/eigen_types.h"
+#include "mesh/element_type.h"
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace shimmy::mesh {
+
+/// Elements of one type. Node indices are 0-based positions in VolumeMesh::nodes.
+struct ElementBlock {
+  ElementType type = ElementType::tet10;
+  /// n_element_nodes(type) x n_elements; column e lists element e's nodes in Abaqus order.
+  Eigen::Matrix<Index, Eigen::Dynamic, Eigen::Dynamic> connectivity;
+  /// Element labels from the source file (n_elements), for messages.
+  std::vector<Index> ids;
+  [[nodiscard]] Index size() const { return connectivity.cols(); }
+};
+
+struct VolumeMesh {
+  Points nodes;                 ///< 3 x n_nodes coordinates [m]
+  std::vector<Index> node_ids;  ///< labels from the source file (n_nodes), for messages
+  std::vector<ElementBlock> blocks;
+  std::map<std::string, std::vector<Index>> node_sets;  ///< named sets, 0-based node indices
+  std::string source;           ///< file the mesh came from, for messages
+
+  [[nodiscard]] Index n_nodes() const { return nodes.cols(); }
+  [[nodiscard]] Index n_elements() const;
+  [[nodiscard]] Index n_dofs() const { return 3 * n_nodes(); }
+};
+
+/// Removes nodes no element references (orphans would make K singular) and renumbers
+/// connectivity and node sets; returns the number removed.
+Index remove_unreferenced_nodes(VolumeMesh& mesh);
+
+/// Boundary faces' nodes: the nodes on faces that belong to exactly one element.
+/// Returns a flag per node (n_nodes).
+[[nodiscard]] std::vector<bool> boundary_nodes(const VolumeMesh& mesh);
+
+}  // namespace shimmy::mesh

@@ -1,0 +1,1 @@
+# Thin executables, one per stage.
