@@ -2,6 +2,7 @@
 /// \file The one alias header for vector and matrix types used across shimmy.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <Eigen/SparseCore>
 
 #include <cstdint>

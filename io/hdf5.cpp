@@ -450,11 +450,7 @@ Group File::root() const {
 void File::close() {
   if (!m_handle.valid()) return;
   check(H5Fflush(m_handle.id(), H5F_SCOPE_GLOBAL), m_path.string() + ": cannot flush HDF5 file");
-  Handle released = std::move(m_handle);
-  const hid_t id = released.id();
-  // Release ownership first so the handle's destructor does not close twice.
-  released = Handle(id, nullptr);
-  check(H5Fclose(id), m_path.string() + ": cannot close HDF5 file");
+  check(H5Fclose(m_handle.release()), m_path.string() + ": cannot close HDF5 file");
 }
 
 }  // namespace shimmy::io::h5

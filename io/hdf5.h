@@ -37,6 +37,12 @@ class Handle {
     if (m_id >= 0 && m_closer != nullptr) m_closer(m_id);
     m_id = -1;
   }
+  /// Gives up ownership without closing; returns the identifier.
+  [[nodiscard]] hid_t release() {
+    const hid_t id = m_id;
+    m_id = -1;
+    return id;
+  }
   [[nodiscard]] hid_t id() const { return m_id; }
   [[nodiscard]] bool valid() const { return m_id >= 0; }
 

@@ -59,6 +59,11 @@ std::string TomlTable::where() const {
 
 bool TomlTable::has(const std::string& key) const { return m_table->contains(key); }
 
+bool TomlTable::is_string(const std::string& key) const {
+  const toml::node* node = m_table->get(key);
+  return node != nullptr && node->is_string();
+}
+
 const toml::node* TomlTable::get(const std::string& key) {
   m_asked.insert(key);
   return m_table->get(key);

@@ -27,6 +27,8 @@ class TomlTable {
   TomlTable(const toml::table& table, std::string file, std::string context);
 
   [[nodiscard]] bool has(const std::string& key) const;
+  /// True when the key is present and holds a string.
+  [[nodiscard]] bool is_string(const std::string& key) const;
 
   /// Required finite number in [lo, hi] (integers accepted).
   [[nodiscard]] double number(const std::string& key, double lo = -std::numeric_limits<double>::max(),

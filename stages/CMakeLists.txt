@@ -1,1 +1,4 @@
-# Thin executables, one per stage.
+# Thin executables, one per stage: parse options, echo them, call the library, map errors.
+add_executable(shimmy-mesh shimmy_mesh.cpp)
+target_link_libraries(shimmy-mesh PRIVATE shimmy::mesh shimmy::flags)
+install(TARGETS shimmy-mesh RUNTIME DESTINATION bin)

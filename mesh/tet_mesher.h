@@ -1,0 +1,29 @@
+#pragma once
+/// \file Tetrahedral meshing of a closed surface with the Gmsh library (never a home-made
+/// mesher): the surface is classified into patches at sharp edges, reparametrized and
+/// remeshed at the target size, then the enclosed volume is filled with tetrahedra.
+
+#include "mesh/surface.h"
+#include "mesh/volume_mesh.h"
+
+namespace shimmy::mesh {
+
+struct TetMeshOptions {
+  double size = 0.0;             ///< target element size [m] (> 0)
+  double min_size = 0.0;         ///< lower size bound [m] (0: none)
+  int order = 2;                 ///< 1: tet4, 2: tet10
+  bool remesh_surface = true;    ///< false: keep the input triangles as the boundary mesh
+  double feature_angle = 40.0;   ///< [deg] dihedral angle kept as a sharp edge when remeshing
+  bool curved = false;           ///< place mid-edge nodes on the geometry (true) or straight (false)
+  bool verbose = false;          ///< Gmsh log on the terminal
+  int threads = 1;
+};
+
+/// Meshes the closed surface. Throws InputError naming the surface when Gmsh fails
+/// (self-intersecting or too coarse a surface), with Gmsh's message.
+[[nodiscard]] VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& options);
+
+/// Reads a Gmsh `.msh` volume mesh (format 2 or 4) through the Gmsh library.
+[[nodiscard]] VolumeMesh read_msh(const std::filesystem::path& path, bool verbose = false);
+
+}  // namespace shimmy::mesh

@@ -1,0 +1,58 @@
+// shimmy-mesh: part file (TOML) -> <part>.fe.h5
+//
+// Reads a part's geometry (a closed surface in any format assimp reads, meshed into
+// quadratic tetrahedra by Gmsh; or a Gmsh .msh / Abaqus-CalculiX .inp volume mesh),
+// assembles the sparse stiffness and mass matrices, ties the interfaces' master nodes to
+// their node patches (RBE2/RBE3), and writes everything the reduce stage needs.
+//
+// Sample runs:
+//   shimmy-mesh data/nose_gear/parts/torque_link.toml -o out/torque_link.fe.h5
+//   shimmy-mesh part.toml -o part.fe.h5 -v        (Gmsh's own log too)
+//
+// Steps: 1. parse and echo options; 2. read and check the part file; 3. mesh and assemble;
+// 4. print the summary; 5. write fe.h5 atomically.
+
+#include "io/cli.h"
+#include "io/provenance.h"
+#include "mesh/fe_model.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+
+int main(int argc, char** argv) {
+  using namespace shimmy;
+  CLI::App app{"shimmy-mesh: mesh a part and assemble its FE stiffness and mass matrices", "shimmy-mesh"};
+  io::CommonOptions common;
+  std::string part_file;
+  std::string output;
+  io::add_common_options(app, common, "shimmy-mesh",
+                         "  shimmy-mesh data/nose_gear/parts/torque_link.toml -o out/torque_link.fe.h5\n"
+                         "  shimmy-mesh part.toml -o part.fe.h5 -v\n");
+  app.add_option("part", part_file, "Part file (TOML): geometry, material, mesh, interfaces")->required();
+  app.add_option("-o,--output", output, "Output fe.h5 file (default: <part name>.fe.h5)");
+
+  return io::run_stage(app, common, argc, argv, [&] {
+    // 1-2. Options and part file.
+    const mesh::PartSpec spec = mesh::read_part_spec(part_file);
+    const std::filesystem::path out = output.empty() ? std::filesystem::path(spec.name + ".fe.h5") : std::filesystem::path(output);
+    spdlog::info("shimmy-mesh: part '{}' from {} -> {}", spec.name, spec.geometry.string(), out.string());
+
+    // 3. Mesh and assemble.
+    const mesh::FeModel model = mesh::build_fe_model(spec, common.verbose >= 2);
+
+    // 4. Summary.
+    spdlog::info("{}", mesh::summary(model));
+
+    // 5. Output.
+    io::Provenance provenance;
+    provenance.schema = mesh::k_fe_schema;
+    provenance.schema_version = mesh::k_fe_schema_version;
+    provenance.program = "shimmy-mesh";
+    provenance.inputs = {io::hashed_input(part_file), io::hashed_input(spec.geometry)};
+    provenance.options = spec.effective_options;
+    mesh::write_fe_file(out, model, provenance);
+    spdlog::info("wrote {}", out.string());
+  });
+}
