@@ -12,7 +12,8 @@ struct AssemblyOptions {
   /// Degree of the tetrahedral rule for the Tet10 mass matrix: 5 (14 points) is exact for
   /// straight-sided elements; 2 (4 points) is what CalculiX uses.
   int tet10_mass_degree = 5;
-  /// Gauss points per direction for the C3D20R (hex20r) mass matrix (3 full, 2 reduced).
+  /// Gauss points per direction for the C3D20R (hex20r) mass matrix: 3 (full, positive
+  /// definite, the default) or 2 (reduced, as CalculiX does; singular element mass).
   int hex20r_mass_points = 3;
   /// Show a progress display for large meshes.
   bool progress = true;

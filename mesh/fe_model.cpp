@@ -45,10 +45,15 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
       mesh = tetrahedralize(surface, options);
       break;
     }
-    case GeometryKind::gmsh_volume: mesh = read_msh(spec.geometry, verbose); break;
-    case GeometryKind::abaqus_volume: mesh = read_inp(spec.geometry).mesh; break;
+    case GeometryKind::gmsh_volume:
+      mesh = read_msh(spec.geometry, verbose);
+      mesh.nodes *= spec.length_scale;
+      break;
+    case GeometryKind::abaqus_volume:
+      mesh = read_inp(spec.geometry).mesh;
+      mesh.nodes *= spec.length_scale;
+      break;
   }
-  if (spec.length_scale != 1.0) mesh.nodes *= spec.length_scale;
   remove_unreferenced_nodes(mesh);
   return mesh;
 }

@@ -40,11 +40,12 @@ Eigen::MatrixXd scaled_rigid_matrix(const VolumeMesh& mesh, const Interface& itf
 void check_carries_motion(const VolumeMesh& mesh, const Interface& itf) {
   double length = 1.0;
   const Eigen::MatrixXd g = scaled_rigid_matrix(mesh, itf, length);
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(g, Eigen::ComputeFullV);
-  const auto& s = svd.singularValues();
-  if (s[5] > 1e-8 * s[0]) return;
-  // The right singular vector of the smallest singular value is the undetermined motion.
-  const Eigen::Matrix<double, 6, 1> motion = svd.matrixV().col(5);
+  // Eigen-decomposition of G^T G (6 x 6): also valid for fewer than two nodes.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(g.transpose() * g);
+  const auto& lambda = eig.eigenvalues();  // ascending
+  if (lambda[0] > 1e-16 * lambda[5]) return;
+  // The eigenvector of the smallest eigenvalue is the motion the patch does not determine.
+  const Eigen::Matrix<double, 6, 1> motion = eig.eigenvectors().col(0);
   std::string what;
   if (motion.tail<3>().norm() > 0.5) {
     const Vector3 axis = motion.tail<3>().normalized();

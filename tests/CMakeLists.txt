@@ -1,1 +1,43 @@
+# Tests mirror the source tree. Every numerical unit has an analytic or external reference.
+find_package(GTest 1.12 QUIET)
+shimmy_require_found(GTest_FOUND "GoogleTest" libgtest-dev)
+include(GoogleTest)
 
+# Reference material from Debian packages (CalculiX and its test examples) and h5py.
+find_program(SHIMMY_CCX NAMES ccx ccx_2.20 PATHS /usr/bin)
+shimmy_require_found(SHIMMY_CCX "CalculiX ccx (reference solver for tests)" calculix-ccx)
+set(SHIMMY_CCX_EXAMPLES "/usr/share/doc/calculix-ccx-test/examples/test")
+if(NOT EXISTS "${SHIMMY_CCX_EXAMPLES}/beamf.inp.gz")
+  message(FATAL_ERROR "shimmy: CalculiX reference examples not found. Install the Debian package 'calculix-ccx-test'.")
+endif()
+find_program(SHIMMY_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
+add_library(shimmy_test_support STATIC support/box_mesh.cpp support/calculix.cpp)
+target_include_directories(shimmy_test_support PUBLIC "${PROJECT_SOURCE_DIR}")
+target_link_libraries(shimmy_test_support PUBLIC shimmy::mesh shimmy::gmsh Spectra::Spectra GTest::gtest GTest::gtest_main
+                      PRIVATE shimmy::flags)
+target_compile_definitions(shimmy_test_support PUBLIC
+  SHIMMY_CCX="${SHIMMY_CCX}"
+  SHIMMY_CCX_EXAMPLES="${SHIMMY_CCX_EXAMPLES}"
+  SHIMMY_SYSTEM_PYTHON="${SHIMMY_SYSTEM_PYTHON}"
+  SHIMMY_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  SHIMMY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SHIMMY_MESH_EXE="$<TARGET_FILE:shimmy-mesh>")
+
+function(shimmy_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE shimmy_test_support shimmy::flags)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+shimmy_add_test(test_io io/test_hdf5.cpp io/test_toml_reader.cpp)
+shimmy_add_test(test_mesh
+  mesh/test_quadrature.cpp
+  mesh/test_elements.cpp
+  mesh/test_mass_properties.cpp
+  mesh/test_beam_frequencies.cpp
+  mesh/test_calculix.cpp
+  mesh/test_interfaces.cpp
+  mesh/test_readers.cpp)
+shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp)
+add_dependencies(test_stages shimmy-mesh)

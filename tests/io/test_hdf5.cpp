@@ -1,0 +1,134 @@
+// HDF5 layer: round trips, provenance, refusal of foreign, newer and truncated files,
+// atomic outputs, and CSC groups that h5py + scipy read back.
+#include "io/atomic_output.h"
+#include "io/error.h"
+#include "io/hdf5.h"
+#include "io/provenance.h"
+#include "io/sha256.h"
+#include "tests/support/calculix.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace shimmy::io {
+namespace {
+
+SparseMatrix sample_sparse() {
+  std::vector<Triplet> t = {{0, 0, 4.0}, {2, 0, -1.0}, {1, 1, 3.5}, {0, 2, -1.0}, {2, 2, 5.0}, {3, 1, 2.0}};
+  SparseMatrix a(4, 3);
+  a.setFromTriplets(t.begin(), t.end());
+  return a;
+}
+
+void write_sample(const std::filesystem::path& path, std::int64_t version = 1, const std::string& schema = "shimmy.test") {
+  h5::File f = h5::File::create(path);
+  {
+    h5::Group root = f.root();
+    write_provenance(root, {schema, version, "test_io", {}, "a = 1\n"});
+    root.write_csc("A", sample_sparse(), "sample");
+    Matrix m(2, 3);
+    m << 1, 2, 3, 4, 5, 6;
+    root.write_matrix("m", m, "(2, 3)");
+    root.write_strings("names", {"alpha", "beta"});
+  }
+  f.close();
+}
+
+TEST(Hdf5, RoundTripOfDenseSparseStringsAndProvenance) {
+  const auto dir = test::fresh_directory("h5-roundtrip");
+  write_sample(dir / "a.h5");
+  const h5::File f = h5::File::open(dir / "a.h5");
+  const h5::Group root = f.root();
+  EXPECT_EQ(check_schema(root, "shimmy.test", 1), 1);
+  EXPECT_TRUE(root.string_attribute("created_by").starts_with("test_io "));
+  const SparseMatrix a = root.read_csc("A");
+  EXPECT_EQ((Matrix(a) - Matrix(sample_sparse())).norm(), 0.0);
+  const Matrix m = root.read_matrix("m", 2, 3);
+  EXPECT_EQ(m(1, 0), 4.0);
+  EXPECT_EQ(m(0, 2), 3.0);
+  EXPECT_THROW((void)root.read_matrix("m", 3, 2), InputError);
+  EXPECT_EQ(root.read_strings("names"), (std::vector<std::string>{"alpha", "beta"}));
+}
+
+TEST(Hdf5, ForeignNewerWrongSchemaAndTruncatedFilesAreRefusedByName) {
+  const auto dir = test::fresh_directory("h5-refuse");
+  write_sample(dir / "newer.h5", 7);
+  write_sample(dir / "other.h5", 1, "shimmy.modes");
+  {
+    h5::File f = h5::File::create(dir / "foreign.h5");
+    f.close();
+  }
+  { std::ofstream(dir / "text.h5") << "not hdf5"; }
+  write_sample(dir / "full.h5");
+  const auto size = std::filesystem::file_size(dir / "full.h5");
+  std::filesystem::copy_file(dir / "full.h5", dir / "truncated.h5");
+  std::filesystem::resize_file(dir / "truncated.h5", size / 2);
+
+  auto message = [&](const std::string& name) -> std::string {
+    try {
+      const h5::File f = h5::File::open(dir / name);
+      const h5::Group root = f.root();
+      check_schema(root, "shimmy.test", 1);
+      (void)root.read_csc("A");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(message("newer.h5").find("version 7 is newer"), std::string::npos) << message("newer.h5");
+  EXPECT_NE(message("other.h5").find("has schema 'shimmy.modes', expected 'shimmy.test'"), std::string::npos);
+  EXPECT_NE(message("foreign.h5").find("not a shimmy file"), std::string::npos);
+  EXPECT_NE(message("text.h5").find("not an HDF5 file"), std::string::npos);
+  const std::string truncated = message("truncated.h5");
+  EXPECT_FALSE(truncated.empty()) << "a truncated file was read without error";
+  EXPECT_NE(truncated.find("truncated.h5"), std::string::npos) << truncated;
+}
+
+TEST(AtomicOutput, NothingIsLeftWhenTheWriterFails) {
+  const auto dir = test::fresh_directory("atomic");
+  try {
+    AtomicOutput out(dir / "result.h5");
+    { std::ofstream(out.temp_path()) << "half"; }
+    throw std::runtime_error("stage failed");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  {
+    AtomicOutput out(dir / "result.h5");
+    { std::ofstream(out.temp_path()) << "whole"; }
+    out.commit();
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "result.h5"));
+  EXPECT_THROW(AtomicOutput(dir / "missing-dir" / "x.h5"), InputError);
+}
+
+TEST(Sha256, KnownDigests) {
+  EXPECT_EQ(sha256_bytes(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_bytes("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST(Hdf5, CscGroupsReadBackWithH5pyAndScipy) {
+  const std::string python = SHIMMY_SYSTEM_PYTHON;
+  if (python.empty() || test::run(python + " -c 'import h5py, scipy.sparse' 2>/dev/null") != 0) {
+    GTEST_SKIP() << "Debian python3-h5py / python3-scipy not installed";
+  }
+  const auto dir = test::fresh_directory("h5py");
+  write_sample(dir / "a.h5");
+  const std::string script = fmt::format(
+      "import h5py, numpy as np, scipy.sparse as sp\n"
+      "f = h5py.File('{}', 'r')\n"
+      "g = f['A']\n"
+      "a = sp.csc_matrix((g['data'][:], g['indices'][:], g['indptr'][:]), shape=tuple(g['shape'][:]))\n"
+      "ref = np.array([[4, 0, -1], [0, 3.5, 0], [-1, 0, 5], [0, 2, 0]])\n"
+      "assert np.array_equal(a.toarray(), ref), a.toarray()\n"
+      "assert f['m'][1, 0] == 4 and f['m'].attrs['order'] == 'C'\n"
+      "assert f.attrs['schema'] == 'shimmy.test'\n",
+      (dir / "a.h5").string());
+  { std::ofstream(dir / "check.py") << script; }
+  EXPECT_EQ(test::run(python + " " + (dir / "check.py").string()), 0);
+}
+
+}  // namespace
+}  // namespace shimmy::io

@@ -1,0 +1,228 @@
+// Geometry input: surfaces in several assimp formats, surface checks, Gmsh .msh v2/v4 and
+// Abaqus .inp volume meshes, all meshed or read into the same solid.
+#include "io/error.h"
+#include "mesh/assembly.h"
+#include "mesh/gmsh_session.h"
+#include "mesh/inp_reader.h"
+#include "mesh/surface.h"
+#include "mesh/tet_mesher.h"
+#include "tests/support/calculix.h"
+
+#include <fmt/format.h>
+#include <gmsh.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace shimmy::mesh {
+namespace {
+
+constexpr double k_a = 0.4, k_b = 0.2, k_c = 0.1;
+
+/// Closed box surface, outward normals: 8 vertices, 12 triangles.
+TriangleSurface box_surface() {
+  TriangleSurface s;
+  s.vertices.resize(3, 8);
+  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * k_a, ((i >> 1) & 1) * k_b, ((i >> 2) & 1) * k_c);
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  s.triangles.resize(3, 12);
+  for (int q = 0; q < 6; ++q) {
+    s.triangles.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
+    s.triangles.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
+  }
+  s.source = "box";
+  return s;
+}
+
+void write_ascii_stl(const TriangleSurface& s, const std::filesystem::path& p, int skip = -1) {
+  std::ofstream o(p);
+  o << "solid box\n";
+  for (Index t = 0; t < s.n_triangles(); ++t) {
+    if (t == skip) continue;
+    o << " facet normal 0 0 0\n  outer loop\n";
+    for (int c = 0; c < 3; ++c) {
+      const Vector3 v = s.vertices.col(s.triangles(c, t));
+      o << fmt::format("   vertex {} {} {}\n", v[0], v[1], v[2]);
+    }
+    o << "  endloop\n endfacet\n";
+  }
+  o << "endsolid box\n";
+}
+
+void write_binary_stl(const TriangleSurface& s, const std::filesystem::path& p) {
+  std::ofstream o(p, std::ios::binary);
+  char header[80] = "shimmy test box";
+  o.write(header, 80);
+  const auto n = static_cast<std::uint32_t>(s.n_triangles());
+  o.write(reinterpret_cast<const char*>(&n), 4);
+  for (Index t = 0; t < s.n_triangles(); ++t) {
+    float data[12] = {0, 0, 0};
+    for (int c = 0; c < 3; ++c) {
+      for (int k = 0; k < 3; ++k) data[3 + 3 * c + k] = static_cast<float>(s.vertices(k, s.triangles(c, t)));
+    }
+    o.write(reinterpret_cast<const char*>(data), sizeof data);
+    const std::uint16_t attr = 0;
+    o.write(reinterpret_cast<const char*>(&attr), 2);
+  }
+}
+
+void write_obj(const TriangleSurface& s, const std::filesystem::path& p) {
+  std::ofstream o(p);
+  for (Index v = 0; v < s.vertices.cols(); ++v) o << fmt::format("v {} {} {}\n", s.vertices(0, v), s.vertices(1, v), s.vertices(2, v));
+  for (Index t = 0; t < s.n_triangles(); ++t) o << fmt::format("f {} {} {}\n", s.triangles(0, t) + 1, s.triangles(1, t) + 1, s.triangles(2, t) + 1);
+}
+
+void write_ply(const TriangleSurface& s, const std::filesystem::path& p) {
+  std::ofstream o(p);
+  o << "ply\nformat ascii 1.0\nelement vertex " << s.vertices.cols() << "\nproperty float x\nproperty float y\n"
+    << "property float z\nelement face " << s.n_triangles() << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (Index v = 0; v < s.vertices.cols(); ++v) o << fmt::format("{} {} {}\n", s.vertices(0, v), s.vertices(1, v), s.vertices(2, v));
+  for (Index t = 0; t < s.n_triangles(); ++t) o << fmt::format("3 {} {} {}\n", s.triangles(0, t), s.triangles(1, t), s.triangles(2, t));
+}
+
+TEST(SurfaceImport, EveryFormatGivesTheSameClosedSolid) {
+  const auto dir = test::fresh_directory("surfaces");
+  const TriangleSurface box = box_surface();
+  write_ascii_stl(box, dir / "ascii.stl");
+  write_binary_stl(box, dir / "binary.stl");
+  write_obj(box, dir / "box.obj");
+  write_ply(box, dir / "box.ply");
+  for (const char* name : {"ascii.stl", "binary.stl", "box.obj", "box.ply"}) {
+    TriangleSurface s = read_surface(dir / name, 1.0);
+    EXPECT_EQ(s.vertices.cols(), 8) << name << ": vertices must be welded";
+    EXPECT_EQ(s.n_triangles(), 12) << name;
+    const SurfaceReport r = require_closed_surface(s);
+    EXPECT_NEAR(r.signed_volume, k_a * k_b * k_c, 1e-7) << name;
+  }
+  // Millimetre files are scaled.
+  TriangleSurface mm = read_surface(dir / "ascii.stl", 1e-3);
+  EXPECT_NEAR(check_surface(mm).signed_volume, k_a * k_b * k_c * 1e-9, 1e-16);
+}
+
+TEST(SurfaceImport, OpenSurfaceIsRejectedWithTheFirstOpenEdge) {
+  const auto dir = test::fresh_directory("open-surface");
+  write_ascii_stl(box_surface(), dir / "open.stl", 5);
+  TriangleSurface s = read_surface(dir / "open.stl", 1.0);
+  try {
+    require_closed_surface(s);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("open.stl"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("3 open edges"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("one triangle only"), std::string::npos) << msg;
+  }
+}
+
+TEST(SurfaceImport, MisorientedAndInwardSurfaces) {
+  TriangleSurface s = box_surface();
+  s.triangles.col(0).tail<2>().reverseInPlace();  // one flipped triangle
+  EXPECT_GT(check_surface(s).n_misoriented_edges, 0);
+  EXPECT_THROW(require_closed_surface(s), InputError);
+  TriangleSurface inward = box_surface();
+  inward.triangles.row(1).swap(inward.triangles.row(2));
+  EXPECT_LT(check_surface(inward).signed_volume, 0.0);
+  const SurfaceReport r = require_closed_surface(inward);  // consistently inward: flipped
+  EXPECT_GT(r.signed_volume, 0.0);
+  EXPECT_GT(check_surface(inward).signed_volume, 0.0);
+}
+
+TEST(SurfaceImport, UnreadableFileNamesAssimpsReason) {
+  const auto dir = test::fresh_directory("garbage");
+  { std::ofstream(dir / "junk.stl") << "this is not a mesh\x01\x02"; }
+  EXPECT_THROW((void)read_surface(dir / "junk.stl", 1.0), InputError);
+  EXPECT_THROW((void)read_surface(dir / "missing.stl", 1.0), InputError);
+}
+
+TEST(TetMesher, BoxIsFilledWithPositiveQuadraticTetrahedra) {
+  TetMeshOptions o;
+  o.size = 0.05;
+  for (int order : {1, 2}) {
+    o.order = order;
+    const VolumeMesh m = tetrahedralize(box_surface(), o);
+    ASSERT_EQ(m.blocks.size(), 1u);
+    EXPECT_EQ(m.blocks[0].type, order == 2 ? ElementType::tet10 : ElementType::tet4);
+    EXPECT_NEAR(mesh_volume(m), k_a * k_b * k_c, 1e-12);
+    EXPECT_GT(m.n_elements(), 100);
+    const ElementQuality q = element_quality(m);
+    EXPECT_GT(q.mean_ratio.minCoeff(), 0.05);
+    EXPECT_NEAR(q.jacobian_ratio.minCoeff(), 1.0, 1e-9);  // straight-sided
+  }
+}
+
+TEST(MshReader, Version2And4GiveTheSameMeshAndPhysicalGroups) {
+  const auto dir = test::fresh_directory("msh");
+  {
+    GmshSession session;
+    gmsh::model::add("box");
+    gmsh::model::occ::addBox(0, 0, 0, k_a, k_b, k_c);
+    gmsh::model::occ::synchronize();
+    gmsh::vectorpair faces;
+    gmsh::model::getEntities(faces, 2);
+    // The x = 0 face as a named physical group.
+    for (const auto& [dim, tag] : faces) {
+      double x0, y0, z0, x1, y1, z1;
+      gmsh::model::getBoundingBox(dim, tag, x0, y0, z0, x1, y1, z1);
+      if (std::abs(x1) < 1e-5) gmsh::model::setPhysicalName(2, gmsh::model::addPhysicalGroup(2, {tag}), "root");
+    }
+    gmsh::model::setPhysicalName(3, gmsh::model::addPhysicalGroup(3, {1}), "solid");
+    gmsh::option::setNumber("Mesh.MeshSizeMax", 0.06);
+    gmsh::option::setNumber("Mesh.ElementOrder", 2);
+    gmsh::option::setNumber("Mesh.SecondOrderLinear", 1);
+    gmsh::model::mesh::generate(3);
+    gmsh::option::setNumber("Mesh.MshFileVersion", 2.2);
+    gmsh::write((dir / "v2.msh").string());
+    gmsh::option::setNumber("Mesh.MshFileVersion", 4.1);
+    gmsh::write((dir / "v4.msh").string());
+  }
+  const VolumeMesh v2 = read_msh(dir / "v2.msh");
+  const VolumeMesh v4 = read_msh(dir / "v4.msh");
+  for (const auto* m : {&v2, &v4}) {
+    ASSERT_EQ(m->blocks.size(), 1u);
+    EXPECT_EQ(m->blocks[0].type, ElementType::tet10);
+    EXPECT_NEAR(mesh_volume(*m), k_a * k_b * k_c, 1e-12);
+    ASSERT_EQ(m->node_sets.count("root"), 1u);
+    for (Index node : m->node_sets.at("root")) EXPECT_NEAR(m->nodes(0, node), 0.0, 1e-12);
+  }
+  EXPECT_EQ(v2.n_nodes(), v4.n_nodes());
+  EXPECT_EQ(v2.n_elements(), v4.n_elements());
+  EXPECT_EQ(v2.node_sets.at("root").size(), v4.node_sets.at("root").size());
+  const FeMatrices a = assemble(v2, Material{}, {.progress = false});
+  const FeMatrices b = assemble(v4, Material{}, {.progress = false});
+  EXPECT_NEAR(a.stiffness.norm(), b.stiffness.norm(), 1e-9 * a.stiffness.norm());
+}
+
+TEST(InpReader, ElementTypesSetsAndGenerate) {
+  const auto dir = test::fresh_directory("inp");
+  {
+    std::ofstream o(dir / "two.inp");
+    o << "** two tetrahedra and a hexahedron sharing nodes\n*HEADING\ntest\n*NODE, NSET=ALL\n"
+         "1, 0, 0, 0\n2, 1, 0, 0\n3, 0, 1, 0\n4, 0, 0, 1\n5, 1, 1, 1\n"
+         "*ELEMENT, TYPE=C3D4, ELSET=TETS\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n"
+         "*NSET, NSET=BASE, GENERATE\n1, 3, 1\n*NSET, NSET=TOP\n4,\n5\n*NSET, NSET=BOTH\nBASE, TOP\n";
+  }
+  const InpDeck deck = read_inp(dir / "two.inp");
+  EXPECT_EQ(deck.mesh.n_nodes(), 5);
+  EXPECT_EQ(deck.mesh.n_elements(), 2);
+  EXPECT_EQ(deck.mesh.node_sets.at("BASE").size(), 3u);
+  EXPECT_EQ(deck.mesh.node_sets.at("TOP").size(), 2u);
+  EXPECT_EQ(deck.mesh.node_sets.at("BOTH").size(), 5u);
+  {
+    std::ofstream o(dir / "bad.inp");
+    o << "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n";
+  }
+  try {
+    (void)read_inp(dir / "bad.inp");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.inp:4: node 2 is not defined"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream o(dir / "shell.inp");
+    o << "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=S4\n1, 1, 1, 1, 1\n";
+  }
+  EXPECT_THROW((void)read_inp(dir / "shell.inp"), InputError);
+}
+
+}  // namespace
+}  // namespace shimmy::mesh

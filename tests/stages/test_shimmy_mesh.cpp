@@ -1,0 +1,183 @@
+// shimmy-mesh end to end: a good part file gives a readable fe.h5; every bad input gives a
+// message naming the file/line/key, exit code 1 (2 for command-line misuse), and no output.
+#include "io/sha256.h"
+#include "mesh/fe_model.h"
+#include "tests/support/calculix.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace shimmy {
+namespace {
+
+struct StageRun {
+  int code;
+  std::string err;
+};
+
+StageRun run_mesh(const std::filesystem::path& dir, const std::string& args) {
+  const int code = test::run(fmt::format("cd '{}' && '{}' {} > out.txt 2> err.txt", dir.string(), SHIMMY_MESH_EXE, args));
+  std::ifstream in(dir / "err.txt");
+  std::stringstream s;
+  s << in.rdbuf();
+  return {code, s.str()};
+}
+
+void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+const char* k_box_stl =
+    "solid box\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 0\n   vertex 100 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 20 0\n   vertex 100 0 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 0 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 20 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 0\n   vertex 100 0 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 20\n   vertex 0 0 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 0 20 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 100 20 20\n   vertex 100 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 0 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 20\n   vertex 0 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 0\n   vertex 100 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 20\n   vertex 100 0 20\n  endloop\n endfacet\n"
+    "endsolid box\n";
+
+std::string good_part(const std::string& geometry = "box.stl") {
+  return fmt::format(R"(name = "bar"
+[geometry]
+file = "{}"
+unit = "mm"
+
+[material]
+name = "steel"
+E = 2.0e11
+nu = 0.226
+rho = 7860.0
+
+[mesh]
+size = 8.0
+
+[interfaces.root]
+master = [0.0, 10.0, 10.0]
+dofs = "all"
+coupling = "rbe2"
+[interfaces.root.select]
+kind = "box"
+min = [-0.1, -1.0, -1.0]
+max = [0.1, 21.0, 21.0]
+
+[interfaces.tip]
+master = [100.0, 10.0, 10.0]
+dofs = ["ux", "uy", "uz"]
+coupling = "rbe3"
+[interfaces.tip.select]
+kind = "sphere"
+center = [100.0, 10.0, 10.0]
+radius = 15.0
+)",
+                     geometry);
+}
+
+class MeshStage : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::fresh_directory(std::string("stage-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    write(dir / "box.stl", k_box_stl);
+  }
+  /// Runs on a part file with one substitution; expects failure with all `needles` in stderr.
+  void expect_failure(const std::string& part, const std::vector<std::string>& needles, int code = 1) {
+    write(dir / "part.toml", part);
+    const StageRun r = run_mesh(dir, "part.toml -o result.fe.h5");
+    EXPECT_EQ(r.code, code) << r.err;
+    for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "result.fe.h5")) << "partial output left behind";
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << "temporary file left: " << entry.path();
+    }
+  }
+  static std::string replace(std::string s, const std::string& from, const std::string& to) {
+    const auto pos = s.find(from);
+    EXPECT_NE(pos, std::string::npos) << from;
+    return s.replace(pos, from.size(), to);
+  }
+  std::filesystem::path dir;
+};
+
+TEST_F(MeshStage, GoodPartWritesAReadableFeFile) {
+  write(dir / "part.toml", good_part());
+  const StageRun r = run_mesh(dir, "part.toml -o bar.fe.h5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("mass 0.3144"), std::string::npos) << r.err;  // 7860 * 0.1 * 0.02 * 0.02
+  const mesh::FeModel m = mesh::read_fe_file(dir / "bar.fe.h5");
+  EXPECT_EQ(m.part_name, "bar");
+  EXPECT_NEAR(m.mass.mass, 7860.0 * 0.1 * 0.02 * 0.02, 1e-10);
+  EXPECT_NEAR(m.mass.center_of_mass[0], 0.05, 1e-12);
+  EXPECT_EQ(m.interfaces.size(), 2u);
+  EXPECT_EQ(m.coupling.boundary.size(), 9u);
+  EXPECT_EQ(m.coupling.boundary_labels.front(), "root:ux");
+  EXPECT_EQ(m.matrices.stiffness.rows(), 3 * m.mesh.n_nodes());
+  // Provenance: the part file and the geometry with their hashes.
+  const auto file = io::h5::File::open(dir / "bar.fe.h5");
+  const auto inputs = io::read_inputs(file.root());
+  ASSERT_EQ(inputs.size(), 2u);
+  EXPECT_EQ(inputs[1].sha256, io::sha256_file(dir / "box.stl"));
+}
+
+TEST_F(MeshStage, CommandLineConventions) {
+  EXPECT_EQ(run_mesh(dir, "--help").code, 0);
+  EXPECT_EQ(run_mesh(dir, "--version").code, 0);
+  EXPECT_EQ(run_mesh(dir, "--no-such-option part.toml").code, 2);
+  EXPECT_EQ(run_mesh(dir, "").code, 2);  // the part file is required
+}
+
+TEST_F(MeshStage, UnknownKeyNamesFileLineAndKey) {
+  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nsise = 3.0"), {"part.toml:14: unknown key 'mesh.sise'"});
+}
+
+TEST_F(MeshStage, NanAndOutOfRangeParameters) {
+  expect_failure(replace(good_part(), "nu = 0.226", "nu = nan"), {"part.toml:9: key 'material.nu': expected a finite number"});
+  expect_failure(replace(good_part(), "nu = 0.226", "nu = 0.5"), {"key 'material.nu'", "out of range"});
+  expect_failure(replace(good_part(), "E = 2.0e11", "E = -1.0"), {"part.toml:8: key 'material.E'", "out of range"});
+  expect_failure(replace(good_part(), "unit = \"mm\"", "unit = \"furlong\""), {"unknown length unit 'furlong'"});
+}
+
+TEST_F(MeshStage, MissingUnreadableAndOpenGeometry) {
+  expect_failure(good_part("nothere.stl"), {"part.toml:3: key 'geometry.file'", "does not exist"});
+  write(dir / "junk.stl", "garbage\x01\x02\x03 not a mesh");
+  expect_failure(good_part("junk.stl"), {"junk.stl", "cannot read surface mesh"});
+  std::string open(k_box_stl);
+  const auto first = open.find(" facet");
+  open.erase(first, open.find(" facet", first + 1) - first);  // drop one facet
+  write(dir / "open.stl", open);
+  expect_failure(good_part("open.stl"), {"open.stl", "not a closed", "open edges"});
+  // The checks above are specific: the good part in the same directory still meshes.
+  write(dir / "part.toml", good_part());
+  EXPECT_EQ(run_mesh(dir, "part.toml -o result.fe.h5").code, 0);
+}
+
+TEST_F(MeshStage, InvertedElementInAVolumeMesh) {
+  write(dir / "inverted.inp",
+        "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 0, 1, 0\n4, 0, 0, 1\n*ELEMENT, TYPE=C3D4, ELSET=E\n7, 1, 3, 2, 4\n");
+  std::string part = replace(good_part("inverted.inp"), "[mesh]\nsize = 8.0\n", "");
+  part = part.substr(0, part.find("[interfaces.root]"));
+  expect_failure(part, {"inverted.inp", "element 7", "inverted"});
+}
+
+TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
+  expect_failure(replace(good_part(), "radius = 15.0", "radius = 0.001"),
+                 {"part.toml:24: [interfaces.tip]", "interface 'tip'", "matches no"});
+  expect_failure(replace(replace(good_part(), "center = [100.0, 10.0, 10.0]", "center = [100.0, 0.0, 0.0]"), "radius = 15.0", "radius = 0.5"),
+                 {"interface 'tip'", "cannot carry"});
+}
+
+TEST_F(MeshStage, OutputIntoAMissingDirectory) {
+  write(dir / "part.toml", good_part());
+  const StageRun r = run_mesh(dir, "part.toml -o no/such/dir/bar.fe.h5");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace shimmy
