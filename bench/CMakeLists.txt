@@ -1,1 +1,3 @@
-
+# Benchmarks: programs that print figures. Never run as tests.
+add_executable(bench_mesh bench_mesh.cpp)
+target_link_libraries(bench_mesh PRIVATE shimmy::mesh shimmy::flags)

@@ -1,6 +1,7 @@
 # shimmy::io: HDF5 layer, provenance, atomic outputs, strict TOML reading, CLI and progress.
 add_library(shimmy_io
   atomic_output.cpp
+  memory.cpp
   cli.cpp
   hdf5.cpp
   progress.cpp

@@ -14,9 +14,10 @@ using Vector = Eigen::VectorXd;
 using Matrix = Eigen::MatrixXd;
 using Vector3 = Eigen::Vector3d;
 using Matrix3 = Eigen::Matrix3d;
-/// Column-major sparse matrix with 64-bit indices: the CSC form stored in HDF5.
-using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, std::int64_t>;
-using Triplet = Eigen::Triplet<double, std::int64_t>;
+/// Column-major sparse matrix (CSC, the form stored in HDF5). 32-bit indices halve the
+/// index memory; they allow 2^31 stored entries, far beyond what a part needs.
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+using Triplet = Eigen::Triplet<double, int>;
 /// 3 x n_nodes coordinates (column j is node j).
 using Points = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 using IndexVector = Eigen::Matrix<Index, Eigen::Dynamic, 1>;

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <limits>
 #include <numeric>
 
 namespace shimmy::io::h5 {
@@ -384,10 +385,12 @@ void Group::write_csc(const std::string& name, const SparseMatrix& a, std::strin
   const auto nnz = static_cast<std::size_t>(compressed.nonZeros());
   const auto n_cols = static_cast<std::size_t>(compressed.cols());
   g.write("data", std::span<const double>(compressed.valuePtr(), nnz), {nnz}, "(nnz,)");
-  g.write("indices", std::span<const std::int64_t>(compressed.innerIndexPtr(), nnz), {nnz}, "(nnz,)",
-          "row index of each stored value");
-  g.write("indptr", std::span<const std::int64_t>(compressed.outerIndexPtr(), n_cols + 1), {n_cols + 1},
-          "(n_cols + 1,)", "column j holds data[indptr[j]:indptr[j+1]]");
+  // Indices are stored as 64-bit integers whatever the in-memory index type.
+  const std::vector<std::int64_t> indices(compressed.innerIndexPtr(), compressed.innerIndexPtr() + nnz);
+  const std::vector<std::int64_t> indptr(compressed.outerIndexPtr(), compressed.outerIndexPtr() + n_cols + 1);
+  g.write("indices", std::span<const std::int64_t>(indices), {nnz}, "(nnz,)", "row index of each stored value");
+  g.write("indptr", std::span<const std::int64_t>(indptr), {n_cols + 1}, "(n_cols + 1,)",
+          "column j holds data[indptr[j]:indptr[j+1]]");
   const std::int64_t shape[2] = {compressed.rows(), compressed.cols()};
   g.write("shape", std::span<const std::int64_t>(shape, 2), {2}, "(2,)", "(n_rows, n_cols)");
 }
@@ -403,6 +406,11 @@ SparseMatrix Group::read_csc(const std::string& name) const {
   auto indices = g.read_ints("indices");
   auto indptr = g.read_ints("indptr");
   const auto n_cols = shape[1];
+  if (static_cast<std::uint64_t>(data.size()) > static_cast<std::uint64_t>(std::numeric_limits<SparseMatrix::StorageIndex>::max()) ||
+      shape[0] > std::numeric_limits<SparseMatrix::StorageIndex>::max() ||
+      shape[1] > std::numeric_limits<SparseMatrix::StorageIndex>::max()) {
+    throw input_error("{}: sparse matrix too large for 32-bit indices", g.where());
+  }
   if (static_cast<Index>(indptr.size()) != n_cols + 1 || indices.size() != data.size() || indptr.front() != 0 ||
       indptr.back() != static_cast<std::int64_t>(data.size())) {
     throw input_error("{}: inconsistent CSC arrays (indptr {}, indices {}, data {}, shape {}x{})", g.where(),

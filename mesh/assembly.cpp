@@ -1,5 +1,6 @@
 #include "mesh/assembly.h"
 
+#include "io/memory.h"
 #include "io/progress.h"
 #include "mesh/element_kernels.h"
 
@@ -10,6 +11,7 @@ namespace shimmy::mesh {
 namespace {
 
 using detail::ShapeTable;
+using StorageIndex = SparseMatrix::StorageIndex;
 
 /// Node adjacency in CSR form: the neighbours (including itself) of each node, sorted.
 struct NodeGraph {
@@ -79,18 +81,43 @@ void build_dof_pattern(const NodeGraph& graph, Index n_nodes, SparseMatrix& a) {
   const Index nnz = 9 * static_cast<Index>(graph.adj.size());
   a.resize(n_dof, n_dof);
   a.resizeNonZeros(nnz);
-  Index* outer = a.outerIndexPtr();
-  Index* inner = a.innerIndexPtr();
+  io::advise_huge_pages(a.valuePtr(), static_cast<std::size_t>(nnz) * sizeof(double));
+  io::advise_huge_pages(a.innerIndexPtr(), static_cast<std::size_t>(nnz) * sizeof(StorageIndex));
+  StorageIndex* outer = a.outerIndexPtr();
+  StorageIndex* inner = a.innerIndexPtr();
   outer[0] = 0;
   for (Index b = 0; b < n_nodes; ++b) {
     const Index deg = graph.degree(b);
     for (int j = 0; j < 3; ++j) {
       const Index start = 9 * graph.ptr[b] + j * 3 * deg;
-      outer[3 * b + j + 1] = start + 3 * deg;
+      outer[3 * b + j + 1] = static_cast<StorageIndex>(start + 3 * deg);
       for (Index k = 0; k < deg; ++k) {
         const Index node_a = graph.adj[graph.ptr[b] + k];
-        for (int i = 0; i < 3; ++i) inner[start + 3 * k + i] = 3 * node_a + i;
+        for (int i = 0; i < 3; ++i) inner[start + 3 * k + i] = static_cast<StorageIndex>(3 * node_a + i);
       }
+    }
+  }
+  std::fill(a.valuePtr(), a.valuePtr() + nnz, 0.0);
+}
+
+/// CSC pattern of the consistent mass: column 3b+j holds rows 3a+j only (the scalar mass
+/// couples like components), a third of K's entries.
+void build_mass_pattern(const NodeGraph& graph, Index n_nodes, SparseMatrix& a) {
+  const Index n_dof = 3 * n_nodes;
+  const Index nnz = 3 * static_cast<Index>(graph.adj.size());
+  a.resize(n_dof, n_dof);
+  a.resizeNonZeros(nnz);
+  io::advise_huge_pages(a.valuePtr(), static_cast<std::size_t>(nnz) * sizeof(double));
+  io::advise_huge_pages(a.innerIndexPtr(), static_cast<std::size_t>(nnz) * sizeof(StorageIndex));
+  StorageIndex* outer = a.outerIndexPtr();
+  StorageIndex* inner = a.innerIndexPtr();
+  outer[0] = 0;
+  for (Index b = 0; b < n_nodes; ++b) {
+    const Index deg = graph.degree(b);
+    for (int j = 0; j < 3; ++j) {
+      const Index start = 3 * graph.ptr[b] + j * deg;
+      outer[3 * b + j + 1] = static_cast<StorageIndex>(start + deg);
+      for (Index k = 0; k < deg; ++k) inner[start + k] = static_cast<StorageIndex>(3 * graph.adj[graph.ptr[b] + k] + j);
     }
   }
   std::fill(a.valuePtr(), a.valuePtr() + nnz, 0.0);
@@ -117,7 +144,8 @@ void assemble_block(const VolumeMesh& mesh, const ElementBlock& block, const Mat
 
   Eigen::Matrix<double, 3 * n, 3 * n> ke;
   Eigen::Matrix<double, n, n> me;
-  Eigen::Matrix<Index, n, n> position;  // value index of block (a, b), row 0 / col 0
+  Eigen::Matrix<Index, n, n> position;  // K value index of block (a, b), row 0 / col 0
+  Eigen::Matrix<Index, n, n> m_position;  // M value index of (3a, 3b)
   Eigen::Matrix<double, n, 3> grad;
   double* k_values = k_global.valuePtr();
   double* m_values = m_global.valuePtr();
@@ -166,17 +194,17 @@ void assemble_block(const VolumeMesh& mesh, const ElementBlock& block, const Mat
         const Index node_a = block.connectivity(a, e);
         const Index k = std::lower_bound(first, last, node_a) - first;
         position(a, b) = 9 * graph.ptr[node_b] + 3 * k;
+        m_position(a, b) = 3 * graph.ptr[node_b] + k;
       }
     }
     for (int b = 0; b < n; ++b) {
-      const Index column_stride = 3 * graph.degree(block.connectivity(b, e));
+      const Index degree = graph.degree(block.connectivity(b, e));
       for (int a = 0; a < n; ++a) {
         const Index base = position(a, b);
         for (int j = 0; j < 3; ++j) {
-          double* kcol = k_values + base + j * column_stride;
-          double* mcol = m_values + base + j * column_stride;
+          double* kcol = k_values + base + j * 3 * degree;
           for (int i = 0; i < 3; ++i) kcol[i] += ke(3 * a + i, 3 * b + j);
-          mcol[j] += me(a, b);
+          m_values[m_position(a, b) + j * degree] += me(a, b);
         }
       }
     }
@@ -204,7 +232,7 @@ FeMatrices assemble(const VolumeMesh& mesh, const Material& material, const Asse
   FeMatrices out;
   const NodeGraph graph = build_node_graph(mesh);
   build_dof_pattern(graph, mesh.n_nodes(), out.stiffness);
-  out.mass = out.stiffness;  // same pattern, zero values
+  build_mass_pattern(graph, mesh.n_nodes(), out.mass);
   out.lumped_mass = Vector::Zero(mesh.n_dofs());
   io::Progress progress("assembling K and M", static_cast<std::uint64_t>(mesh.n_elements()), options.progress);
   Index done = 0;

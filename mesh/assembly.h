@@ -21,7 +21,7 @@ struct AssemblyOptions {
 
 struct FeMatrices {
   SparseMatrix stiffness;  ///< K, n_dof x n_dof, symmetric, both triangles stored [N/m]
-  SparseMatrix mass;       ///< consistent M, same pattern as K [kg]
+  SparseMatrix mass;       ///< consistent M [kg]; stores only like-component couplings
   /// HRZ-lumped diagonal mass (n_dof): each element's consistent diagonal scaled so the
   /// element's mass is preserved per direction (Hinton, Rock, Zienkiewicz 1976).
   Vector lumped_mass;

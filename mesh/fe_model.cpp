@@ -66,8 +66,8 @@ FeModel build_fe_model(const PartSpec& spec, bool verbose) {
   model.mesh = load_part_mesh(spec, verbose);
   spdlog::info("mesh: {} nodes, {} elements ({:.2f} s)", model.mesh.n_nodes(), model.mesh.n_elements(), clock.lap());
   model.matrices = assemble(model.mesh, model.material, spec.assembly);
-  spdlog::info("assembly: K and M, {} DOFs, {} stored entries each ({:.2f} s)", model.mesh.n_dofs(),
-               model.matrices.stiffness.nonZeros(), clock.lap());
+  spdlog::info("assembly: {} DOFs, {} stored entries in K, {} in M ({:.2f} s)", model.mesh.n_dofs(),
+               model.matrices.stiffness.nonZeros(), model.matrices.mass.nonZeros(), clock.lap());
   model.interfaces = build_interfaces(model.mesh, spec.interfaces);
   model.coupling = build_coupling(model.mesh, model.interfaces);
   model.mass = mass_properties(model.mesh.nodes, model.matrices.mass);

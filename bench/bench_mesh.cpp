@@ -1,0 +1,166 @@
+// Benchmark of shimmy-mesh (prints figures; not a test).
+//
+// For Tet10 meshes of a 0.05 x 0.05 x 1 m steel block at about 30k, 100k and 300k DOFs:
+// wall time of Gmsh meshing, of reading the mesh as an Abaqus deck, of assembling K and M,
+// and of writing fe.h5, with peak memory; and, side by side on the same deck, Debian's
+// CalculiX (single thread): input only (*NO ANALYSIS) and input + assembly + storing the
+// matrices (*FREQUENCY, SOLVER=MATRIXSTORAGE).
+//
+//   bench_mesh                 all sizes, each in a fresh process
+//   bench_mesh --dofs 300000   one size
+
+#include "io/provenance.h"
+#include "mesh/assembly.h"
+#include "mesh/fe_model.h"
+#include "mesh/inp_reader.h"
+#include "mesh/surface.h"
+#include "mesh/tet_mesher.h"
+
+#include <fmt/format.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace {
+
+using namespace shimmy;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+mesh::TriangleSurface block_surface() {
+  mesh::TriangleSurface s;
+  const Vector3 size(1.0, 0.05, 0.05);
+  s.vertices.resize(3, 8);
+  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * size[0], ((i >> 1) & 1) * size[1], ((i >> 2) & 1) * size[2]);
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  s.triangles.resize(3, 12);
+  for (int q = 0; q < 6; ++q) {
+    s.triangles.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
+    s.triangles.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
+  }
+  s.source = "block";
+  return s;
+}
+
+void write_inp(const mesh::VolumeMesh& m, const std::filesystem::path& path, const std::string& step) {
+  std::ofstream o(path);
+  o << "*NODE, NSET=NALL\n";
+  for (Index i = 0; i < m.n_nodes(); ++i) o << fmt::format("{},{:.15g},{:.15g},{:.15g}\n", i + 1, m.nodes(0, i), m.nodes(1, i), m.nodes(2, i));
+  o << "*ELEMENT, TYPE=C3D10, ELSET=EALL\n";
+  const auto& c = m.blocks[0].connectivity;
+  for (Index e = 0; e < c.cols(); ++e) {
+    o << e + 1;
+    for (Index a = 0; a < 10; ++a) o << ',' << c(a, e) + 1;
+    o << '\n';
+  }
+  o << "*NSET, NSET=FIX\n";
+  for (Index i = 0; i < m.n_nodes(); ++i) {
+    if (m.nodes(0, i) < 1e-12) o << i + 1 << ",\n";
+  }
+  o << "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
+       "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n"
+    << step;
+}
+
+struct ChildRun {
+  double seconds = 0;
+  double peak_mb = 0;
+  int status = -1;
+};
+
+ChildRun run_ccx(const std::filesystem::path& dir, const std::string& job) {
+  const auto t0 = Clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(dir.c_str()) != 0) _exit(127);
+    setenv("OMP_NUM_THREADS", "1", 1);
+    setenv("CCX_NPROC_STIFFNESS", "1", 1);
+    if (freopen("ccx.log", "w", stdout) == nullptr) _exit(127);
+    execlp("ccx", "ccx", "-i", job.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  rusage u{};
+  wait4(pid, &status, 0, &u);
+  return {seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+}
+
+int one_size(Index target_dofs) {
+  const auto dir = std::filesystem::temp_directory_path() / fmt::format("shimmy-bench-mesh-{}", target_dofs);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const mesh::TriangleSurface surface = block_surface();
+
+  // 1. Gmsh: calibrate the size on a coarse mesh, then mesh at the target.
+  mesh::TetMeshOptions options;
+  options.size = 0.02;
+  const Index coarse_nodes = mesh::tetrahedralize(surface, options).n_nodes();
+  options.size = 0.02 * std::cbrt(static_cast<double>(3 * coarse_nodes) / static_cast<double>(target_dofs));
+  auto t0 = Clock::now();
+  mesh::VolumeMesh volume = mesh::tetrahedralize(surface, options);
+  const double t_gmsh = seconds_since(t0);
+
+  write_inp(volume, dir / "noanalysis.inp", "*NO ANALYSIS\n");
+  write_inp(volume, dir / "assemble.inp", "*STEP\n*FREQUENCY, SOLVER=MATRIXSTORAGE\n*END STEP\n");
+
+  // 2. shimmy: read the deck, assemble, write fe.h5.
+  const double rss_before = peak_rss_mb();
+  t0 = Clock::now();
+  const mesh::InpDeck deck = mesh::read_inp(dir / "assemble.inp");
+  const double t_read = seconds_since(t0);
+  t0 = Clock::now();
+  const mesh::FeMatrices fe = mesh::assemble(deck.mesh, mesh::Material{"steel", 2e11, 0.3, 7860.0}, {.progress = false});
+  const double t_assemble = seconds_since(t0);
+  mesh::FeModel model;
+  model.part_name = "block";
+  model.mesh = deck.mesh;
+  model.matrices = fe;
+  model.mass = mesh::mass_properties(model.mesh.nodes, fe.mass);
+  model.quality = mesh::element_quality(model.mesh);
+  model.coupling = mesh::build_coupling(model.mesh, {});
+  t0 = Clock::now();
+  mesh::write_fe_file(dir / "block.fe.h5", model, io::Provenance{"shimmy.fe", 1, "bench_mesh", {}, "", "SI"});
+  const double t_write = seconds_since(t0);
+  const double rss = peak_rss_mb();
+
+  // 3. CalculiX on the same deck.
+  const ChildRun ccx_input = run_ccx(dir, "noanalysis");
+  const ChildRun ccx_assemble = run_ccx(dir, "assemble");
+
+  const double ours = t_read + t_assemble;
+  fmt::print("{:>8} {:>9} {:>8.2f} | {:>7.2f} {:>8.2f} {:>7.2f} {:>8.0f} | {:>8.2f} {:>9.2f} {:>8.0f} | {:>6.2f}x {:>6.2f}x\n",
+             deck.mesh.n_dofs(), fe.stiffness.nonZeros(), t_gmsh, t_read, t_assemble, t_write, std::max(rss, rss_before),
+             ccx_input.seconds, ccx_assemble.seconds, ccx_assemble.peak_mb, ccx_assemble.seconds / ours,
+             ccx_assemble.seconds / t_assemble);
+  if (ccx_input.status != 0 || ccx_assemble.status != 0) fmt::print("   (ccx exit status {} / {})\n", ccx_input.status, ccx_assemble.status);
+  std::filesystem::remove_all(dir);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "--dofs") return one_size(std::atoll(argv[2]));
+  fmt::print("shimmy-mesh benchmark: Tet10 block 0.05 x 0.05 x 1 m, single thread; times in s, memory in MB\n");
+  fmt::print("{:>8} {:>9} {:>8} | {:>7} {:>8} {:>7} {:>8} | {:>8} {:>9} {:>8} | {:>7} {:>7}\n", "DOFs", "nnz(K)", "gmsh",
+             "read", "assemble", "write", "peak", "ccx in", "ccx in+KM", "ccx peak", "ccx/ours", "ccx/asm");
+  for (Index dofs : {30000, 100000, 300000}) {
+    const int status = std::system(fmt::format("'{}' --dofs {}", argv[0], dofs).c_str());
+    if (status != 0) return 1;
+  }
+  fmt::print("ours = read + assemble of the same .inp deck; ccx in+KM = input, assembly and storing K and M\n");
+  return 0;
+}
