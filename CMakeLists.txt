@@ -38,6 +38,7 @@ configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_
 # Stage libraries. Dependencies point one way: stages -> analyse -> assemble -> reduce -> mesh -> io.
 add_subdirectory(io)
 add_subdirectory(mesh)
+add_subdirectory(reduce)
 add_subdirectory(stages)
 add_subdirectory(data)
 

@@ -107,8 +107,10 @@ int one_size(Index target_dofs) {
   // 1. Gmsh: calibrate the size on a coarse mesh, then mesh at the target.
   mesh::TetMeshOptions options;
   options.size = 0.02;
-  const Index coarse_nodes = mesh::tetrahedralize(surface, options).n_nodes();
-  options.size = 0.02 * std::cbrt(static_cast<double>(3 * coarse_nodes) / static_cast<double>(target_dofs));
+  for (int pass = 0; pass < 2; ++pass) {
+    const Index dofs = 3 * mesh::tetrahedralize(surface, options).n_nodes();
+    options.size *= std::cbrt(static_cast<double>(dofs) / static_cast<double>(target_dofs));
+  }
   auto t0 = Clock::now();
   mesh::VolumeMesh volume = mesh::tetrahedralize(surface, options);
   const double t_gmsh = seconds_since(t0);
@@ -157,6 +159,7 @@ int main(int argc, char** argv) {
   fmt::print("shimmy-mesh benchmark: Tet10 block 0.05 x 0.05 x 1 m, single thread; times in s, memory in MB\n");
   fmt::print("{:>8} {:>9} {:>8} | {:>7} {:>8} {:>7} {:>8} | {:>8} {:>9} {:>8} | {:>7} {:>7}\n", "DOFs", "nnz(K)", "gmsh",
              "read", "assemble", "write", "peak", "ccx in", "ccx in+KM", "ccx peak", "ccx/ours", "ccx/asm");
+  std::fflush(stdout);
   for (Index dofs : {30000, 100000, 300000}) {
     const int status = std::system(fmt::format("'{}' --dofs {}", argv[0], dofs).c_str());
     if (status != 0) return 1;

@@ -1,0 +1,82 @@
+#include "reduce/frequency_table.h"
+
+#include "io/error.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace shimmy::reduce {
+
+void write_frequency_table(const std::filesystem::path& path, const FrequencyTable& table) {
+  const auto tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw input_error("{}: cannot write the frequency table", path.string());
+    out << "set,mode,frequency_hz\n";
+    for (const auto& r : table) out << fmt::format("{},{},{:.12g}\n", r.set, r.mode, r.frequency_hz);
+    if (!out) throw input_error("{}: write error", path.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+FrequencyTable read_frequency_table(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw input_error("{}: cannot open the reference frequency table", path.string());
+  std::string line;
+  std::size_t number = 0;
+  FrequencyTable table;
+  if (!std::getline(in, line) || line.rfind("set,mode,frequency_hz", 0) != 0) {
+    throw input_error("{}:1: expected the header 'set,mode,frequency_hz'", path.string());
+  }
+  ++number;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty()) continue;
+    std::istringstream fields(line);
+    std::string set, mode, value;
+    if (!std::getline(fields, set, ',') || !std::getline(fields, mode, ',') || !std::getline(fields, value)) {
+      throw input_error("{}:{}: expected 'set,mode,frequency_hz', found '{}'", path.string(), number, line);
+    }
+    FrequencyRow row;
+    row.set = set;
+    try {
+      row.mode = std::stoi(mode);
+      row.frequency_hz = std::stod(value);
+    } catch (const std::exception&) {
+      throw input_error("{}:{}: mode must be an integer and frequency_hz a number, found '{}'", path.string(), number, line);
+    }
+    if (!std::isfinite(row.frequency_hz) || row.frequency_hz < 0.0 || row.mode < 1) {
+      throw input_error("{}:{}: expected mode >= 1 and a finite frequency >= 0, found '{}'", path.string(), number, line);
+    }
+    table.push_back(row);
+  }
+  if (table.empty()) throw input_error("{}: the table has no rows", path.string());
+  return table;
+}
+
+std::vector<std::string> compare_frequency_tables(const FrequencyTable& actual, const FrequencyTable& reference,
+                                                  double rtol) {
+  std::vector<std::string> problems;
+  for (const auto& ref : reference) {
+    const FrequencyRow* found = nullptr;
+    for (const auto& a : actual) {
+      if (a.set == ref.set && a.mode == ref.mode) found = &a;
+    }
+    if (found == nullptr) {
+      problems.push_back(fmt::format("{} mode {}: missing (reference {:.6g} Hz)", ref.set, ref.mode, ref.frequency_hz));
+      continue;
+    }
+    const double diff = std::abs(found->frequency_hz - ref.frequency_hz);
+    if (diff > rtol * std::abs(ref.frequency_hz)) {
+      problems.push_back(fmt::format("{} mode {}: {:.6g} Hz, reference {:.6g} Hz (relative change {:.2e} > rtol {:.1e})",
+                                     ref.set, ref.mode, found->frequency_hz, ref.frequency_hz,
+                                     diff / std::max(std::abs(ref.frequency_hz), 1e-300), rtol));
+    }
+  }
+  return problems;
+}
+
+}  // namespace shimmy::reduce

@@ -1,0 +1,223 @@
+#include "reduce/modes_file.h"
+
+#include "io/atomic_output.h"
+#include "io/error.h"
+
+#include <fmt/format.h>
+
+#include <fstream>
+
+namespace shimmy::reduce {
+namespace {
+
+void write_xdmf(const std::filesystem::path& xdmf, const std::string& h5_name, const mesh::FeModel& model,
+                const ModeSet& modes) {
+  const auto tmp = xdmf.string() + ".tmp";
+  {
+    std::ofstream o(tmp);
+    if (!o) throw input_error("{}: cannot write the ParaView view", xdmf.string());
+    o << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n";
+    o << fmt::format("  <Grid Name=\"{}\" GridType=\"Uniform\">\n", model.part_name);
+    for (const auto& block : model.mesh.blocks) {
+      const char* topology = nullptr;
+      switch (block.type) {
+        case mesh::ElementType::tet4: topology = "Tetrahedron"; break;
+        case mesh::ElementType::tet10: topology = "Tetrahedron_10"; break;
+        case mesh::ElementType::hex8: topology = "Hexahedron"; break;
+        case mesh::ElementType::hex20:
+        case mesh::ElementType::hex20r: topology = "Hexahedron_20"; break;
+      }
+      const int per = mesh::n_element_nodes(block.type);
+      o << fmt::format(
+          "   <Topology TopologyType=\"{}\" NumberOfElements=\"{}\">\n    <DataItem Dimensions=\"{} {}\" NumberType=\"Int\" "
+          "Precision=\"8\" Format=\"HDF\">{}:/view/{}</DataItem>\n   </Topology>\n",
+          topology, block.size(), block.size(), per, h5_name, mesh::element_name(block.type));
+      break;  // XDMF uniform grids hold one topology; shimmy's parts have one block
+    }
+    o << fmt::format(
+        "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"{} 3\" NumberType=\"Float\" Precision=\"8\" "
+        "Format=\"HDF\">{}:/nodes</DataItem>\n   </Geometry>\n",
+        model.mesh.n_nodes(), h5_name);
+    for (Index k = 0; k < modes.n_modes(); ++k) {
+      o << fmt::format(
+          "   <Attribute Name=\"mode {:02d} ({:.2f} Hz)\" AttributeType=\"Vector\" Center=\"Node\">\n    <DataItem "
+          "Dimensions=\"{} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}:/view/mode_{:03d}</DataItem>\n   "
+          "</Attribute>\n",
+          k + 1, modes.frequencies_hz()[k], model.mesh.n_nodes(), h5_name, k + 1);
+    }
+    o << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  }
+  std::filesystem::rename(tmp, xdmf);
+}
+
+}  // namespace
+
+Vector node_masses(const mesh::FeModel& model) {
+  Vector m(model.mesh.n_nodes());
+  for (Index i = 0; i < m.size(); ++i) m[i] = model.matrices.lumped_mass[3 * i];
+  return m;
+}
+
+FrequencyTable frequency_table(const ModeSet& modes) {
+  FrequencyTable t;
+  for (Index k = 0; k < modes.fixed_interface_hz.size(); ++k) {
+    t.push_back({"fixed_interface", static_cast<int>(k + 1), modes.fixed_interface_hz[k]});
+  }
+  const Vector f = modes.frequencies_hz();
+  for (Index k = 0; k < f.size(); ++k) t.push_back({"reduced_free_free", static_cast<int>(k + 1), f[k]});
+  for (Index k = 0; k < modes.free_free_hz.size(); ++k) {
+    t.push_back({"full_free_free", static_cast<int>(k + 1), modes.free_free_hz[k]});
+  }
+  return t;
+}
+
+void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,
+                      const Invariants& inv, const io::Provenance& provenance, bool view) {
+  io::AtomicOutput output(path);
+  const Index n_m = modes.n_modes();
+  {
+    io::h5::File file = io::h5::File::create(output.temp_path());
+    {
+      io::h5::Group root = file.root();
+      write_provenance(root, provenance);
+      root.set_attribute("part", std::string_view(model.part_name));
+      root.set_attribute("n_modes", static_cast<std::int64_t>(n_m));
+      root.set_attribute("n_boundary", static_cast<std::int64_t>(modes.n_boundary));
+      root.set_attribute("n_fixed_interface_modes", static_cast<std::int64_t>(modes.n_fixed));
+      const auto n_nodes = static_cast<std::uint64_t>(model.mesh.n_nodes());
+      root.write("nodes", std::span<const double>(model.mesh.nodes.data(), 3 * n_nodes), {n_nodes, 3}, "(n_nodes, 3)",
+                 "undeformed node positions in the part frame [m]");
+      root.write_vector("node_mass", node_masses(model), "(n_nodes,)", "HRZ-lumped nodal masses [kg]");
+
+      io::h5::Group cb = root.create_group("craig_bampton");
+      cb.write_matrix("K", modes.k_cb, "(n_b + n_k, n_b + n_k)", "Psi_CB^T K Psi_CB");
+      cb.write_matrix("M", modes.m_cb, "(n_b + n_k, n_b + n_k)", "Psi_CB^T M Psi_CB");
+      cb.write_strings("boundary_labels", modes.boundary_labels, "interface:dof of the first n_b coordinates");
+      cb.write_vector("fixed_interface_hz", modes.fixed_interface_hz, "(n_k,)", "fixed-interface frequencies [Hz]");
+      cb.write_matrix("psi", modes.psi_cb, "(n_dof, n_b + n_k)", "constraint and fixed-interface modes at the FE DOFs");
+
+      io::h5::Group ms = root.create_group("modes");
+      ms.write_matrix("psi", modes.psi, "(n_dof, n_modes)", "elastic mode shapes at the FE DOFs (3 * node + component)");
+      ms.write_vector("omega2", modes.omega2, "(n_modes,)", "eigenvalues [rad^2/s^2]");
+      ms.write_vector("frequency_hz", modes.frequencies_hz(), "(n_modes,)", "free-free reduced frequencies [Hz]");
+      ms.write_matrix("xi", modes.xi, "(n_b + n_k, n_modes)", "orthogonalised vectors Xi_fl in CB coordinates");
+      ms.write_vector("modal_mass", Vector::Ones(n_m), "(n_modes,)", "mass-normalised: 1");
+      ms.write_vector("modal_stiffness", modes.omega2, "(n_modes,)", "diag(Psi^T K Psi) [N m / kg]");
+      ms.write_vector("modal_damping", Vector::Zero(n_m), "(n_modes,)", "damping ratios (none by default)");
+
+      io::h5::Group masters = root.create_group("masters");
+      std::vector<std::string> names;
+      Matrix positions(static_cast<Index>(model.interfaces.size()), 3);
+      for (std::size_t m = 0; m < model.interfaces.size(); ++m) {
+        names.push_back(model.interfaces[m].spec.name);
+        positions.row(static_cast<Index>(m)) = model.interfaces[m].spec.master.transpose();
+      }
+      masters.write_strings("names", names);
+      masters.write_matrix("positions", positions, "(n_interfaces, 3)", "master node positions [m]");
+      masters.write_matrix("psi", modes.psi_masters, "(6 n_interfaces, n_modes)",
+                           "master ux uy uz rx ry rz per interface, in interface order");
+
+      io::h5::Group rigid = root.create_group("rigid_removed");
+      rigid.write_vector("omega2", modes.rigid_omega2, "(n_rigid,)", "eigenvalues of the removed vectors");
+      rigid.write_vector("projection", modes.rigid_projection, "(n_rigid,)", "mass-weighted projection on rigid motions");
+      rigid.write_matrix("xi", modes.rigid_xi, "(n_b + n_k, n_rigid)", "removed vectors in CB coordinates");
+
+      io::h5::Group iv = root.create_group("invariants");
+      iv.set_attribute("mass", inv.mass);
+      iv.write_vector("first_moment", inv.first_moment, "(3,)", "sum m_i x_i [kg m]");
+      iv.write_matrix("inertia", inv.inertia, "(3, 3)", "about the part-frame origin [kg m^2]");
+      iv.write_matrix("S_psi", inv.s_psi, "(3, n_modes)", "sum m_i Psi_i");
+      iv.write_matrix("I_psi", inv.i_psi, "(3, n_modes)", "sum m_i [x_i]x Psi_i");
+      iv.write_matrix("M_ee", inv.m_ee, "(n_modes, n_modes)", "sum m_i Psi_i^T Psi_i");
+      std::vector<double> j1;
+      for (const auto& a : inv.j1) {
+        const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = a;
+        j1.insert(j1.end(), r.data(), r.data() + 9);
+      }
+      iv.write("J1", std::span<const double>(j1), {static_cast<std::uint64_t>(n_m), 3, 3}, "(n_modes, 3, 3)");
+      std::vector<double> j2;
+      for (const auto& a : inv.j2) {
+        const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = a;
+        j2.insert(j2.end(), r.data(), r.data() + 9);
+      }
+      iv.write("J2", std::span<const double>(j2), {static_cast<std::uint64_t>(n_m), static_cast<std::uint64_t>(n_m), 3, 3},
+               "(n_modes, n_modes, 3, 3)");
+      std::vector<double> g;
+      for (const auto& a : inv.g) {
+        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = a;
+        g.insert(g.end(), r.data(), r.data() + r.size());
+      }
+      iv.write("G", std::span<const double>(g), {static_cast<std::uint64_t>(n_m), 3, static_cast<std::uint64_t>(n_m)},
+               "(n_modes, 3, n_modes)", "G_k = sum m_i [psi_ik]x Psi_i");
+
+      io::h5::Group tables = root.create_group("tables");
+      const FrequencyTable table = frequency_table(modes);
+      std::vector<std::string> sets;
+      std::vector<std::int64_t> numbers;
+      Vector hz(static_cast<Index>(table.size()));
+      for (std::size_t r = 0; r < table.size(); ++r) {
+        sets.push_back(table[r].set);
+        numbers.push_back(table[r].mode);
+        hz[static_cast<Index>(r)] = table[r].frequency_hz;
+      }
+      tables.write_strings("set", sets);
+      tables.write("mode", std::span<const std::int64_t>(numbers), {numbers.size()}, "(n_rows,)");
+      tables.write_vector("frequency_hz", hz, "(n_rows,)", "[Hz]");
+
+      if (view) {
+        io::h5::Group v = root.create_group("view");
+        for (const auto& block : model.mesh.blocks) {
+          const auto n = static_cast<std::uint64_t>(block.size());
+          const auto per = static_cast<std::uint64_t>(mesh::n_element_nodes(block.type));
+          v.write(std::string(mesh::element_name(block.type)), std::span<const std::int64_t>(block.connectivity.data(), n * per),
+                  {n, per}, "(n_elements, n_element_nodes)", "VTK node order (equal to Abaqus for these types)");
+        }
+        for (Index k = 0; k < n_m; ++k) {
+          const Vector column = modes.psi.col(k);
+          v.write(fmt::format("mode_{:03d}", k + 1), std::span<const double>(column.data(), static_cast<std::size_t>(column.size())),
+                  {n_nodes, 3}, "(n_nodes, 3)");
+        }
+      }
+    }
+    file.close();
+  }
+  if (view) {
+    std::filesystem::path xdmf = path;
+    xdmf.replace_extension(".xdmf");
+    write_xdmf(xdmf, path.filename().string(), model, modes);
+  }
+  output.commit();
+}
+
+ModesFile read_modes_file(const std::filesystem::path& path) {
+  const io::h5::File file = io::h5::File::open(path);
+  const io::h5::Group root = file.root();
+  io::check_schema(root, k_modes_schema, k_modes_schema_version);
+  ModesFile out;
+  out.part_name = root.string_attribute("part");
+  out.nodes = root.read_matrix("nodes", -1, 3).transpose();
+  out.node_mass = root.read_vector("node_mass", out.nodes.cols());
+  const io::h5::Group ms = root.open_group("modes");
+  out.omega2 = ms.read_vector("omega2");
+  const Index n_m = out.omega2.size();
+  const io::h5::Group masters = root.open_group("masters");
+  out.interface_names = masters.read_strings("names");
+  out.master_positions = masters.read_matrix("positions", static_cast<Index>(out.interface_names.size()), 3).transpose();
+  out.psi_masters = masters.read_matrix("psi", 6 * static_cast<Index>(out.interface_names.size()), n_m);
+  const io::h5::Group iv = root.open_group("invariants");
+  out.invariants.mass = iv.double_attribute("mass");
+  out.invariants.first_moment = iv.read_vector("first_moment", 3);
+  out.invariants.inertia = iv.read_matrix("inertia", 3, 3);
+  out.invariants.s_psi = iv.read_matrix("S_psi", 3, n_m);
+  out.invariants.i_psi = iv.read_matrix("I_psi", 3, n_m);
+  out.invariants.m_ee = iv.read_matrix("M_ee", n_m, n_m);
+  const io::h5::Group tables = root.open_group("tables");
+  const auto sets = tables.read_strings("set");
+  const auto numbers = tables.read_ints("mode");
+  const Vector hz = tables.read_vector("frequency_hz", static_cast<Index>(sets.size()));
+  if (numbers.size() != sets.size()) throw input_error("{}: /tables columns differ in length", path.string());
+  for (std::size_t r = 0; r < sets.size(); ++r) out.table.push_back({sets[r], static_cast<int>(numbers[r]), hz[static_cast<Index>(r)]});
+  return out;
+}
+
+}  // namespace shimmy::reduce

@@ -1,0 +1,42 @@
+#pragma once
+/// \file The `modes.h5` file of a reduced part (schema in docs/schema.md) and its ParaView
+/// view (`.xdmf` beside it, referencing the mode shapes stored in `modes.h5`).
+
+#include "io/provenance.h"
+#include "mesh/fe_model.h"
+#include "reduce/craig_bampton.h"
+#include "reduce/frequency_table.h"
+#include "reduce/invariants.h"
+
+#include <filesystem>
+
+namespace shimmy::reduce {
+
+inline constexpr const char* k_modes_schema = "shimmy.modes";
+inline constexpr std::int64_t k_modes_schema_version = 1;
+
+/// Nodal masses for the invariants: the HRZ-lumped mass of each node.
+[[nodiscard]] Vector node_masses(const mesh::FeModel& model);
+
+/// The frequency tables of a mode set: fixed_interface, reduced_free_free, full_free_free.
+[[nodiscard]] FrequencyTable frequency_table(const ModeSet& modes);
+
+/// Writes modes.h5 atomically; with `view`, also `<stem>.xdmf` next to it.
+void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,
+                      const Invariants& invariants, const io::Provenance& provenance, bool view);
+
+/// What the multibody stage reads back.
+struct ModesFile {
+  std::string part_name;
+  Points nodes;
+  Vector node_mass;
+  std::vector<std::string> interface_names;
+  Points master_positions;       ///< 3 x n_interfaces
+  Matrix psi_masters;            ///< (6 n_interfaces) x n_m
+  Vector omega2;
+  Invariants invariants;
+  FrequencyTable table;
+};
+[[nodiscard]] ModesFile read_modes_file(const std::filesystem::path& path);
+
+}  // namespace shimmy::reduce

@@ -1,0 +1,97 @@
+// shimmy-reduce: <part>.fe.h5 -> <part>.modes.h5 (+ <part>.modes.xdmf for ParaView)
+//
+// Craig-Bampton reduction of a meshed part: static constraint modes from one CHOLMOD
+// factor of K_ii, fixed-interface normal modes by Spectra shift-invert on the same factor,
+// orthogonalisation, removal of the rigid-body vectors, FFRF inertia invariants, and the
+// eigenfrequency tables; optionally compared against a reference table.
+//
+// Sample runs:
+//   shimmy-reduce out/cylinder.fe.h5 -o out/cylinder.modes.h5                 (n_k = 0, as the study)
+//   shimmy-reduce out/piston.fe.h5 -o out/piston.modes.h5 --modes 10 --free-free 12
+//   shimmy-reduce out/link.fe.h5 -o out/link.modes.h5 --table link.csv
+//   shimmy-reduce out/link.fe.h5 -o out/link.modes.h5 --check ref/link.csv --rtol 1e-6
+//
+// Steps: 1. options; 2. read fe.h5; 3. reduce; 4. invariants; 5. tables and check; 6. write.
+
+#include "io/cli.h"
+#include "io/error.h"
+#include "reduce/craig_bampton.h"
+#include "reduce/modes_file.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+int main(int argc, char** argv) {
+  using namespace shimmy;
+  CLI::App app{"shimmy-reduce: Craig-Bampton mode set of a meshed part", "shimmy-reduce"};
+  io::CommonOptions common;
+  std::string input;
+  std::string output;
+  std::string table;
+  std::string check;
+  double rtol = 1e-6;
+  bool no_view = false;
+  reduce::ReduceOptions options;
+  io::add_common_options(app, common, "shimmy-reduce",
+                         "  shimmy-reduce out/cylinder.fe.h5 -o out/cylinder.modes.h5\n"
+                         "  shimmy-reduce out/piston.fe.h5 -o out/piston.modes.h5 --modes 10 --free-free 12\n"
+                         "  shimmy-reduce out/link.fe.h5 -o out/link.modes.h5 --check ref/link.csv --rtol 1e-6\n");
+  app.add_option("fe", input, "Meshed part (fe.h5 from shimmy-mesh)")->required();
+  app.add_option("-o,--output", output, "Output modes.h5 (default: <part>.modes.h5)");
+  auto* modes_opt = app.add_option("--modes", options.n_fixed_modes, "Fixed-interface normal modes n_k (default 0)")
+                        ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-frequency", options.max_frequency_hz, "Keep all fixed-interface modes below this [Hz]")
+      ->check(CLI::PositiveNumber)
+      ->excludes(modes_opt);
+  app.add_option("--shift", options.shift_hz, "Shift of the shift-invert solver [Hz] (default 0)")->check(CLI::NonNegativeNumber);
+  app.add_option("--free-free", options.n_free_free, "Also solve this many full FE free-free modes, for comparison")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--table", table, "Write the eigenfrequency tables to this CSV file");
+  app.add_option("--check", check, "Compare with this reference CSV table; exit 1 on drift")->check(CLI::ExistingFile);
+  app.add_option("--rtol", rtol, "Relative tolerance of --check (default 1e-6)")->check(CLI::PositiveNumber);
+  app.add_flag("--no-view", no_view, "Do not write the ParaView (XDMF) view of the mode shapes");
+
+  return io::run_stage(app, common, argc, argv, [&] {
+    // 1-2. Options and the meshed part.
+    const mesh::FeModel model = mesh::read_fe_file(input);
+    const std::filesystem::path out = output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
+    std::optional<reduce::FrequencyTable> reference;
+    if (!check.empty()) reference = reduce::read_frequency_table(check);
+    spdlog::info("shimmy-reduce: part '{}' ({} DOFs, {} boundary DOFs) -> {}", model.part_name, model.mesh.n_dofs(),
+                 model.coupling.boundary.size(), out.string());
+
+    // 3-4. Reduction and invariants.
+    options.progress = !common.quiet;
+    const reduce::ModeSet modes = reduce::craig_bampton(model, options);
+    const reduce::Invariants invariants =
+        reduce::inertia_invariants(model.mesh.nodes, reduce::node_masses(model), modes.psi);
+    spdlog::info("Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
+                 "(|w^2| <= {:.2e}); {} elastic modes",
+                 modes.n_boundary, modes.n_fixed, modes.rigid_omega2.size(),
+                 modes.rigid_omega2.size() ? modes.rigid_omega2.cwiseAbs().maxCoeff() : 0.0, modes.n_modes());
+
+    // 5. Tables.
+    const reduce::FrequencyTable frequencies = reduce::frequency_table(modes);
+    for (const auto& row : frequencies) spdlog::info("  {:<18} {:3d} {:12.4f} Hz", row.set, row.mode, row.frequency_hz);
+    if (!table.empty()) reduce::write_frequency_table(table, frequencies);
+    if (reference) {
+      const auto problems = reduce::compare_frequency_tables(frequencies, *reference, rtol);
+      if (!problems.empty()) {
+        throw input_error("{}: eigenfrequencies drifted from the reference table {}:\n  {}", input, check,
+                          fmt::join(problems, "\n  "));
+      }
+      spdlog::info("check: all {} reference frequencies within rtol {:.1e}", reference->size(), rtol);
+    }
+
+    // 6. Output.
+    io::Provenance provenance;
+    provenance.schema = reduce::k_modes_schema;
+    provenance.schema_version = reduce::k_modes_schema_version;
+    provenance.program = "shimmy-reduce";
+    provenance.inputs = {io::hashed_input(input)};
+    provenance.options = fmt::format("n_fixed_modes = {}\nmax_frequency_hz = {}\nshift_hz = {}\nn_free_free = {}\n",
+                                     options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free);
+    reduce::write_modes_file(out, model, modes, invariants, provenance, !no_view);
+    spdlog::info("wrote {}", out.string());
+  });
+}
