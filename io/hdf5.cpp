@@ -54,6 +54,7 @@ std::vector<std::string> read_string_array(hid_t file_type, hid_t space, ReadFn&
   const auto n = static_cast<std::size_t>(n_points);
   std::vector<std::string> out;
   out.reserve(n);
+  if (n == 0) return out;
   if (H5Tget_class(file_type) != H5T_STRING) throw input_error("{}: expected a string, found another type", where);
   if (H5Tis_variable_str(file_type) > 0) {
     Handle mem = vlen_string_type();

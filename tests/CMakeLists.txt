@@ -22,7 +22,8 @@ target_compile_definitions(shimmy_test_support PUBLIC
   SHIMMY_SYSTEM_PYTHON="${SHIMMY_SYSTEM_PYTHON}"
   SHIMMY_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SHIMMY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  SHIMMY_MESH_EXE="$<TARGET_FILE:shimmy-mesh>")
+  SHIMMY_MESH_EXE="$<TARGET_FILE:shimmy-mesh>"
+  SHIMMY_REDUCE_EXE="$<TARGET_FILE:shimmy-reduce>")
 
 function(shimmy_add_test name)
   add_executable(${name} ${ARGN})
@@ -39,5 +40,8 @@ shimmy_add_test(test_mesh
   mesh/test_calculix.cpp
   mesh/test_interfaces.cpp
   mesh/test_readers.cpp)
-shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp)
-add_dependencies(test_stages shimmy-mesh)
+shimmy_add_test(test_reduce reduce/test_craig_bampton.cpp)
+target_link_libraries(test_reduce PRIVATE shimmy::reduce)
+shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp stages/test_shimmy_reduce.cpp)
+target_link_libraries(test_stages PRIVATE shimmy::reduce)
+add_dependencies(test_stages shimmy-mesh shimmy-reduce)

@@ -2,7 +2,7 @@
 // message naming the file/line/key, exit code 1 (2 for command-line misuse), and no output.
 #include "io/sha256.h"
 #include "mesh/fe_model.h"
-#include "tests/support/calculix.h"
+#include "tests/support/stage_runner.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -13,72 +13,12 @@
 namespace shimmy {
 namespace {
 
-struct StageRun {
-  int code;
-  std::string err;
-};
+using test::StageRun;
+using test::good_part;
+using test::k_box_stl;
+using test::write;
 
-StageRun run_mesh(const std::filesystem::path& dir, const std::string& args) {
-  const int code = test::run(fmt::format("cd '{}' && '{}' {} > out.txt 2> err.txt", dir.string(), SHIMMY_MESH_EXE, args));
-  std::ifstream in(dir / "err.txt");
-  std::stringstream s;
-  s << in.rdbuf();
-  return {code, s.str()};
-}
-
-void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
-
-const char* k_box_stl =
-    "solid box\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 0\n   vertex 100 20 0\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 20 0\n   vertex 100 0 0\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 0 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 20 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 0\n   vertex 100 0 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 20\n   vertex 0 0 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 0 20 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 100 20 20\n   vertex 100 20 0\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 0 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 20\n   vertex 0 20 0\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 0\n   vertex 100 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 20\n   vertex 100 0 20\n  endloop\n endfacet\n"
-    "endsolid box\n";
-
-std::string good_part(const std::string& geometry = "box.stl") {
-  return fmt::format(R"(name = "bar"
-[geometry]
-file = "{}"
-unit = "mm"
-
-[material]
-name = "steel"
-E = 2.0e11
-nu = 0.226
-rho = 7860.0
-
-[mesh]
-size = 8.0
-
-[interfaces.root]
-master = [0.0, 10.0, 10.0]
-dofs = "all"
-coupling = "rbe2"
-[interfaces.root.select]
-kind = "box"
-min = [-0.1, -1.0, -1.0]
-max = [0.1, 21.0, 21.0]
-
-[interfaces.tip]
-master = [100.0, 10.0, 10.0]
-dofs = ["ux", "uy", "uz"]
-coupling = "rbe3"
-[interfaces.tip.select]
-kind = "sphere"
-center = [100.0, 10.0, 10.0]
-radius = 15.0
-)",
-                     geometry);
-}
+StageRun run_mesh(const std::filesystem::path& dir, const std::string& args) { return test::run_stage(SHIMMY_MESH_EXE, dir, args); }
 
 class MeshStage : public ::testing::Test {
  protected:

@@ -1,0 +1,271 @@
+// Craig-Bampton reduction: exact Schur complement, orthogonality, rigid-body removal,
+// convergence from above, momentum-free elastic modes, invariants against nodal sums, and
+// CalculiX references (clamped-face frequencies and the stiffness ccx stores).
+#include "io/error.h"
+#include "mesh/assembly.h"
+#include "mesh/mass_properties.h"
+#include "reduce/craig_bampton.h"
+#include "reduce/invariants.h"
+#include "reduce/modes_file.h"
+#include "tests/support/box_mesh.h"
+#include "tests/support/calculix.h"
+#include "tests/support/modal.h"
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace shimmy::reduce {
+namespace {
+
+using mesh::Coupling;
+using mesh::ElementType;
+
+constexpr double k_len = 0.6, k_h = 0.06;
+constexpr std::array<bool, 6> k_all = {true, true, true, true, true, true};
+
+mesh::InterfaceSpec face(const std::string& name, double x, Coupling coupling) {
+  mesh::InterfaceSpec s;
+  s.name = name;
+  s.where = "test";
+  s.master = Vector3(x, k_h / 2, k_h / 2);
+  s.dofs = k_all;
+  s.coupling = coupling;
+  s.selection.kind = mesh::SelectionKind::box;
+  s.selection.box_min = Vector3(x - 1e-9, -1, -1);
+  s.selection.box_max = Vector3(x + 1e-9, 1, 1);
+  return s;
+}
+
+mesh::FeModel beam_model(const std::vector<mesh::InterfaceSpec>& specs, const mesh::AssemblyOptions& options = {.progress = false},
+                         std::array<int, 3> cells = {8, 2, 2}) {
+  mesh::FeModel m;
+  m.part_name = "beam";
+  m.mesh = test::box_mesh(ElementType::tet10, Vector3(k_len, k_h, k_h), cells, 0.1, 9);
+  m.material = mesh::Material{"steel", 2e11, 0.3, 7860};
+  m.matrices = mesh::assemble(m.mesh, m.material, options);
+  m.interfaces = mesh::build_interfaces(m.mesh, specs);
+  m.coupling = mesh::build_coupling(m.mesh, m.interfaces);
+  m.mass = mesh::mass_properties(m.mesh.nodes, m.matrices.mass);
+  return m;
+}
+
+/// Dense K_hat = T^T K T and the Schur complement onto the boundary DOFs.
+Matrix dense_schur(const SparseMatrix& k, const mesh::CouplingTransform& c) {
+  const Matrix t = Matrix(c.T);
+  const Matrix k_hat = t.transpose() * Matrix(k) * t;
+  std::vector<bool> is_b(static_cast<std::size_t>(k_hat.rows()), false);
+  for (Index b : c.boundary) is_b[static_cast<std::size_t>(b)] = true;
+  std::vector<Index> bi;
+  std::vector<Index> ii;
+  for (Index d = 0; d < k_hat.rows(); ++d) (is_b[static_cast<std::size_t>(d)] ? bi : ii).push_back(d);
+  bi = c.boundary;  // boundary order
+  const Matrix kbb = k_hat(bi, bi);
+  const Matrix kbi = k_hat(bi, ii);
+  const Matrix kii = k_hat(ii, ii);
+  return kbb - kbi * kii.ldlt().solve(kbi.transpose());
+}
+
+TEST(CraigBampton, GuyanStiffnessIsTheExactSchurComplement) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
+  const ModeSet modes = craig_bampton(model, {.progress = false});
+  ASSERT_EQ(modes.n_boundary, 12);
+  const Matrix schur = dense_schur(model.matrices.stiffness, model.coupling);
+  EXPECT_LT((modes.k_cb - schur).norm(), 1e-9 * schur.norm());
+  // The study's convention with n_k = 0: boundary DOFs - 6 elastic modes for a free part.
+  EXPECT_EQ(modes.n_modes(), 12 - 6);
+  EXPECT_EQ(modes.rigid_omega2.size(), 6);
+}
+
+TEST(CraigBampton, ModeSetIsOrthonormalAndRigidVectorsCarryNoStrainEnergy) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe2)});
+  const ModeSet modes = craig_bampton(model, {.n_fixed_modes = 6, .progress = false});
+  ASSERT_EQ(modes.n_modes(), 12 + 6 - 6);
+  const Matrix mpp = modes.psi.transpose() * (model.matrices.mass * modes.psi);
+  const Matrix kpp = modes.psi.transpose() * (model.matrices.stiffness * modes.psi);
+  EXPECT_LT((mpp - Matrix::Identity(modes.n_modes(), modes.n_modes())).cwiseAbs().maxCoeff(), 1e-9);
+  const Matrix diag = modes.omega2.asDiagonal();
+  EXPECT_LT((kpp - diag).cwiseAbs().maxCoeff(), 1e-9 * modes.omega2.maxCoeff());
+  for (Index k = 0; k < modes.rigid_xi.cols(); ++k) {
+    const double energy = modes.rigid_xi.col(k).dot(modes.k_cb * modes.rigid_xi.col(k));
+    EXPECT_LT(std::abs(energy), 1e-9 * modes.omega2.minCoeff()) << "rigid vector " << k;
+    EXPECT_GT(modes.rigid_projection[k], 0.999);
+  }
+  // Elastic modes of a free body carry no momentum: R^T M Psi = 0 (mean-axis conditions).
+  const Matrix r = mesh::rigid_body_modes(model.mesh.nodes);
+  const Matrix momentum = r.transpose() * (model.matrices.mass * modes.psi);
+  EXPECT_LT(momentum.cwiseAbs().maxCoeff(), 1e-8 * std::sqrt(model.mass.mass));
+  // Fixed-interface modes ascend.
+  for (Index k = 1; k < modes.fixed_interface_hz.size(); ++k) EXPECT_LE(modes.fixed_interface_hz[k - 1], modes.fixed_interface_hz[k]);
+}
+
+TEST(CraigBampton, FreeFreeFrequenciesConvergeFromAboveWithFixedInterfaceModes) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2)});
+  std::vector<bool> keep(static_cast<std::size_t>(model.mesh.n_dofs()), true);
+  const test::Modes full = test::lowest_modes(model.matrices.stiffness, model.matrices.mass, keep, 10, -100.0);
+  std::vector<double> exact;
+  for (Index k = 6; k < 10; ++k) exact.push_back(full.frequency_hz(k));
+  std::vector<double> previous(4, 1e300);
+  for (int n_k : {4, 8, 16, 32}) {
+    const ModeSet modes = craig_bampton(model, {.n_fixed_modes = n_k, .progress = false});
+    const Vector f = modes.frequencies_hz();
+    ASSERT_GE(f.size(), 4);
+    for (std::size_t k = 0; k < 4; ++k) {
+      EXPECT_GE(f[static_cast<Index>(k)], exact[k] * (1 - 1e-9)) << "n_k " << n_k << " mode " << k;
+      EXPECT_LE(f[static_cast<Index>(k)], previous[k] * (1 + 1e-9)) << "n_k " << n_k << " mode " << k;
+      previous[k] = f[static_cast<Index>(k)];
+    }
+  }
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_LT(previous[k] / exact[k] - 1.0, 1e-3) << "mode " << k;
+  // The optional full free-free table equals the independent solve.
+  const ModeSet with_full = craig_bampton(model, {.n_free_free = 4, .progress = false});
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(with_full.free_free_hz[static_cast<Index>(k)] / exact[k], 1.0, 1e-8);
+}
+
+TEST(Invariants, EqualDirectNodalSums) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe2)});
+  const ModeSet modes = craig_bampton(model, {.progress = false});
+  const Vector m = node_masses(model);
+  const Invariants inv = inertia_invariants(model.mesh.nodes, m, modes.psi);
+  const Index n_m = modes.n_modes();
+  double mass = 0;
+  Vector3 s = Vector3::Zero();
+  Matrix3 j = Matrix3::Zero();
+  Matrix s_psi = Matrix::Zero(3, n_m);
+  Matrix i_psi = Matrix::Zero(3, n_m);
+  for (Index i = 0; i < model.mesh.n_nodes(); ++i) {
+    const Vector3 x = model.mesh.nodes.col(i);
+    mass += m[i];
+    s += m[i] * x;
+    j += m[i] * (x.squaredNorm() * Matrix3::Identity() - x * x.transpose());
+    for (Index k = 0; k < n_m; ++k) {
+      const Vector3 p = modes.psi.block<3, 1>(3 * i, k);
+      s_psi.col(k) += m[i] * p;
+      i_psi.col(k) += m[i] * x.cross(p);
+    }
+  }
+  EXPECT_NEAR(inv.mass, 7860.0 * k_len * k_h * k_h, 1e-9);
+  EXPECT_NEAR(inv.mass, mass, 1e-12);
+  EXPECT_LT((inv.first_moment - s).norm(), 1e-12);
+  EXPECT_LT((inv.first_moment / inv.mass - model.mass.center_of_mass).norm(), 1e-12);
+  EXPECT_LT((inv.inertia - j).norm(), 1e-12 * j.norm());
+  EXPECT_LT((inv.s_psi - s_psi).norm(), 1e-12 * (1 + s_psi.norm()));
+  EXPECT_LT((inv.i_psi - i_psi).norm(), 1e-12 * (1 + i_psi.norm()));
+  // J2_kl and J1_k against their definitions for one pair.
+  const Index k = 0, l = n_m - 1;
+  Matrix3 j1 = Matrix3::Zero();
+  Matrix3 j2 = Matrix3::Zero();
+  for (Index i = 0; i < model.mesh.n_nodes(); ++i) {
+    const Matrix3 sx = skew(model.mesh.nodes.col(i));
+    const Matrix3 sk = skew(modes.psi.block<3, 1>(3 * i, k));
+    const Matrix3 sl = skew(modes.psi.block<3, 1>(3 * i, l));
+    j1 += m[i] * (sx.transpose() * sk + sk.transpose() * sx);
+    j2 += m[i] * sk.transpose() * sl;
+  }
+  EXPECT_LT((inv.j1[static_cast<std::size_t>(k)] - j1).norm(), 1e-12 * (1 + j1.norm()));
+  EXPECT_LT((inv.j2[static_cast<std::size_t>(k * n_m + l)] - j2).norm(), 1e-12 * (1 + j2.norm()));
+}
+
+TEST(CraigBampton, SingularKiiNamesTheFreeMotion) {
+  mesh::InterfaceSpec tip = face("tip", k_len, Coupling::rbe2);
+  tip.dofs = {true, true, true, false, false, false};
+  try {
+    (void)craig_bampton(beam_model({tip}), {.progress = false});
+    FAIL() << "a part held by translations at one point was reduced";
+  } catch (const NumericalError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("K_ii is singular"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("rotation about the axis"), std::string::npos) << msg;
+  }
+  EXPECT_THROW((void)craig_bampton(beam_model({}), {.progress = false}), InputError);  // no boundary DOFs
+  EXPECT_THROW((void)craig_bampton(beam_model({face("root", 0.0, Coupling::rbe2)}), {.n_fixed_modes = 1000000, .progress = false}),
+               InputError);
+}
+
+/// Writes the box mesh as a CalculiX deck; `extra` follows the material definitions.
+void write_deck(const mesh::VolumeMesh& m, const std::filesystem::path& path, const std::string& extra) {
+  std::ofstream inp(path);
+  inp << "*NODE, NSET=NALL\n";
+  for (Index i = 0; i < m.n_nodes(); ++i) inp << fmt::format("{}, {:.17g}, {:.17g}, {:.17g}\n", i + 1, m.nodes(0, i), m.nodes(1, i), m.nodes(2, i));
+  inp << "*ELEMENT, TYPE=C3D10, ELSET=EALL\n";
+  const auto& c = m.blocks[0].connectivity;
+  for (Index e = 0; e < c.cols(); ++e) {
+    inp << e + 1;
+    for (Index a = 0; a < 10; ++a) inp << ", " << c(a, e) + 1;
+    inp << "\n";
+  }
+  inp << "*NSET, NSET=ROOT\n";
+  for (Index node : test::nodes_on_plane(m, 0, 0.0)) inp << node + 1 << ",\n";
+  inp << "*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" << extra;
+}
+
+TEST(CalculixReference, FixedInterfaceFrequenciesEqualClampedFaceFrequencies) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2)}, {.tet10_mass_degree = 2, .progress = false});
+  const ModeSet modes = craig_bampton(model, {.n_fixed_modes = 6, .progress = false});
+  const auto dir = test::fresh_directory("ccx-clamped");
+  write_deck(model.mesh, dir / "clamped.inp", "*BOUNDARY\nROOT, 1, 3\n*STEP\n*FREQUENCY\n6\n*END STEP\n");
+  ASSERT_EQ(test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i clamped > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0);
+  const auto reference = test::read_ccx_frequencies(dir / "clamped.dat");
+  ASSERT_EQ(reference.size(), 6u);
+  for (std::size_t k = 0; k < 6; ++k) {
+    EXPECT_NEAR(modes.fixed_interface_hz[static_cast<Index>(k)] / reference[k], 1.0, 1e-5) << "mode " << k + 1;
+  }
+}
+
+TEST(CalculixReference, GuyanStiffnessFromCcxMatrixStorageEqualsOurs) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
+  const ModeSet modes = craig_bampton(model, {.progress = false});
+  const auto dir = test::fresh_directory("ccx-matrixstorage");
+  write_deck(model.mesh, dir / "free.inp", "*STEP\n*FREQUENCY, SOLVER=MATRIXSTORAGE\n*END STEP\n");
+  ASSERT_EQ(test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i free > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0);
+  // .dof maps equation numbers to node.direction; .sti holds the upper triangle "row col value".
+  std::vector<Index> dof_of_equation;
+  {
+    std::ifstream in(dir / "free.dof");
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto dot = line.find('.');
+      dof_of_equation.push_back(3 * (std::stoll(line.substr(0, dot)) - 1) + (std::stoll(line.substr(dot + 1)) - 1));
+    }
+  }
+  ASSERT_EQ(static_cast<Index>(dof_of_equation.size()), model.mesh.n_dofs());
+  std::vector<Triplet> t;
+  {
+    std::ifstream in(dir / "free.sti");
+    Index r = 0, c = 0;
+    double v = 0;
+    while (in >> r >> c >> v) {
+      const auto a = static_cast<int>(dof_of_equation[static_cast<std::size_t>(r - 1)]);
+      const auto b = static_cast<int>(dof_of_equation[static_cast<std::size_t>(c - 1)]);
+      t.emplace_back(a, b, v);
+      if (a != b) t.emplace_back(b, a, v);
+    }
+  }
+  SparseMatrix k_ccx(model.mesh.n_dofs(), model.mesh.n_dofs());
+  k_ccx.setFromTriplets(t.begin(), t.end());
+  const Matrix schur_ccx = dense_schur(k_ccx, model.coupling);
+  EXPECT_LT((modes.k_cb - schur_ccx).norm(), 1e-8 * schur_ccx.norm());
+}
+
+TEST(FrequencyTable, CheckFailsWhenAReferenceIsPerturbedOrMissing) {
+  const FrequencyTable actual = {{"reduced_free_free", 1, 100.0}, {"reduced_free_free", 2, 250.0}};
+  EXPECT_TRUE(compare_frequency_tables(actual, actual, 1e-9).empty());
+  FrequencyTable perturbed = actual;
+  perturbed[1].frequency_hz *= 1.0 + 1e-4;
+  const auto drift = compare_frequency_tables(actual, perturbed, 1e-5);
+  ASSERT_EQ(drift.size(), 1u);
+  EXPECT_NE(drift[0].find("reduced_free_free mode 2"), std::string::npos) << drift[0];
+  EXPECT_TRUE(compare_frequency_tables(actual, perturbed, 1e-3).empty());
+  FrequencyTable more = actual;
+  more.push_back({"reduced_free_free", 3, 400.0});
+  const auto missing = compare_frequency_tables(actual, more, 1e-3);
+  ASSERT_EQ(missing.size(), 1u);
+  EXPECT_NE(missing[0].find("missing"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace shimmy::reduce

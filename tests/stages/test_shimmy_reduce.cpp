@@ -1,0 +1,82 @@
+// shimmy-reduce end to end: modes.h5 and its view from a meshed part, --table / --check,
+// and bad inputs (foreign, truncated, no boundary DOFs, too many modes, bad reference).
+#include "reduce/modes_file.h"
+#include "tests/support/stage_runner.h"
+
+#include <gtest/gtest.h>
+
+namespace shimmy {
+namespace {
+
+using test::StageRun;
+
+class ReduceStage : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::fresh_directory(std::string("reduce-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    test::write(dir / "box.stl", test::k_box_stl);
+    test::write(dir / "part.toml", test::good_part());
+    ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "part.toml -o bar.fe.h5 -q").code, 0);
+  }
+  StageRun reduce(const std::string& args) { return test::run_stage(SHIMMY_REDUCE_EXE, dir, args); }
+  void expect_failure(const std::string& args, const std::vector<std::string>& needles) {
+    std::filesystem::remove(dir / "out.modes.h5");
+    const StageRun r = reduce(args + " -o out.modes.h5");
+    EXPECT_EQ(r.code, 1) << r.err;
+    for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.modes.h5"));
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+    }
+  }
+  std::filesystem::path dir;
+};
+
+TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
+  const StageRun r = reduce("bar.fe.h5 -o bar.modes.h5 --modes 3 --table bar.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "bar.modes.xdmf"));
+  const reduce::ModesFile m = reduce::read_modes_file(dir / "bar.modes.h5");
+  EXPECT_EQ(m.omega2.size(), 9 + 3 - 6);
+  EXPECT_NEAR(m.invariants.mass, 7860.0 * 0.1 * 0.02 * 0.02, 1e-9);
+  EXPECT_EQ(m.interface_names, (std::vector<std::string>{"root", "tip"}));
+  const auto table = reduce::read_frequency_table(dir / "bar.csv");
+  EXPECT_EQ(table.size(), 3u + 6u);
+  EXPECT_EQ(reduce("bar.fe.h5 -o again.modes.h5 --modes 3 --check bar.csv --rtol 1e-9").code, 0);
+
+  // Perturb one reference frequency: --check must fail and name the mode.
+  auto perturbed = table;
+  perturbed[4].frequency_hz *= 1.001;
+  reduce::write_frequency_table(dir / "perturbed.csv", perturbed);
+  expect_failure("bar.fe.h5 --modes 3 --check perturbed.csv --rtol 1e-6", {"drifted", "reduced_free_free mode 2"});
+  // A reference with modes the run does not produce.
+  auto more = table;
+  more.push_back({"fixed_interface", 9, 1.0e5});
+  reduce::write_frequency_table(dir / "more.csv", more);
+  expect_failure("bar.fe.h5 --modes 3 --check more.csv", {"fixed_interface mode 9: missing"});
+  test::write(dir / "broken.csv", "set,mode,frequency_hz\nreduced_free_free,one,12\n");
+  expect_failure("bar.fe.h5 --check broken.csv", {"broken.csv:2", "mode must be an integer"});
+}
+
+TEST_F(ReduceStage, ForeignTruncatedAndWrongSchemaInputs) {
+  test::write(dir / "text.h5", "plain text");
+  expect_failure("text.h5", {"text.h5", "not an HDF5 file"});
+  std::filesystem::copy_file(dir / "bar.fe.h5", dir / "cut.fe.h5");
+  std::filesystem::resize_file(dir / "cut.fe.h5", std::filesystem::file_size(dir / "bar.fe.h5") / 3);
+  expect_failure("cut.fe.h5", {"cut.fe.h5"});
+  ASSERT_EQ(reduce("bar.fe.h5 -o bar.modes.h5 -q").code, 0);
+  expect_failure("bar.modes.h5", {"has schema 'shimmy.modes', expected 'shimmy.fe'"});
+}
+
+TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
+  std::string part = test::good_part();
+  part = part.substr(0, part.find("[interfaces.root]"));
+  test::write(dir / "free.toml", part);
+  ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "free.toml -o free.fe.h5 -q").code, 0);
+  expect_failure("free.fe.h5", {"no boundary DOFs"});
+  expect_failure("bar.fe.h5 --modes 100000000", {"fixed-interface modes asked for", "internal DOFs"});
+  EXPECT_EQ(reduce("bar.fe.h5 --modes -3").code, 2);
+}
+
+}  // namespace
+}  // namespace shimmy

@@ -1,0 +1,82 @@
+#pragma once
+// Test support: running stage executables in a scratch directory, and a small part fixture.
+
+#include "tests/support/calculix.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace shimmy::test {
+
+struct StageRun {
+  int code;
+  std::string err;
+};
+
+inline StageRun run_stage(const char* exe, const std::filesystem::path& dir, const std::string& args) {
+  const int code = test::run(fmt::format("cd '{}' && '{}' {} > out.txt 2> err.txt", dir.string(), exe, args));
+  std::ifstream in(dir / "err.txt");
+  std::stringstream s;
+  s << in.rdbuf();
+  return {code, s.str()};
+}
+
+inline void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+inline const char* k_box_stl =
+    "solid box\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 0\n   vertex 100 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 20 0\n   vertex 100 0 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 0 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 20 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 0\n   vertex 100 0 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 20\n   vertex 0 0 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 0 20 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 100 20 20\n   vertex 100 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 0 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 20\n   vertex 0 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 0\n   vertex 100 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 20\n   vertex 100 0 20\n  endloop\n endfacet\n"
+    "endsolid box\n";
+
+inline std::string good_part(const std::string& geometry = "box.stl") {
+  return fmt::format(R"(name = "bar"
+[geometry]
+file = "{}"
+unit = "mm"
+
+[material]
+name = "steel"
+E = 2.0e11
+nu = 0.226
+rho = 7860.0
+
+[mesh]
+size = 8.0
+
+[interfaces.root]
+master = [0.0, 10.0, 10.0]
+dofs = "all"
+coupling = "rbe2"
+[interfaces.root.select]
+kind = "box"
+min = [-0.1, -1.0, -1.0]
+max = [0.1, 21.0, 21.0]
+
+[interfaces.tip]
+master = [100.0, 10.0, 10.0]
+dofs = ["ux", "uy", "uz"]
+coupling = "rbe3"
+[interfaces.tip.select]
+kind = "sphere"
+center = [100.0, 10.0, 10.0]
+radius = 15.0
+)",
+                     geometry);
+}
+
+}  // namespace shimmy::test
