@@ -81,7 +81,9 @@ std::vector<std::string> read_string_array(hid_t file_type, hid_t space, ReadFn&
 
 template <typename T>
 hid_t native_type() {
-  if constexpr (std::is_same_v<T, double>) {
+  if constexpr (std::is_same_v<T, std::uint8_t>) {
+    return H5T_NATIVE_UINT8;
+  } else if constexpr (std::is_same_v<T, double>) {
     return H5T_NATIVE_DOUBLE;
   } else if constexpr (std::is_same_v<T, std::int64_t>) {
     return H5T_NATIVE_INT64;
@@ -236,6 +238,28 @@ void Group::set_attribute(const std::string& name, std::span<const double> value
   }
 }
 
+void Group::set_attribute(const std::string& name, std::span<const std::int64_t> values) {
+  replace_attribute(id(), name);
+  Handle space = simple_space({values.size()});
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+                        H5Aclose, where() + ": cannot create attribute " + name);
+  if (!values.empty()) {
+    check(H5Awrite(attr.id(), H5T_NATIVE_INT64, values.data()), where() + ": cannot write attribute " + name);
+  }
+}
+
+void Group::set_fixed_string_attribute(const std::string& name, std::string_view value) {
+  replace_attribute(id(), name);
+  Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
+  check(H5Tset_size(type.id(), std::max<std::size_t>(value.size(), 1)), "H5Tset_size failed");
+  Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
+  Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+                        where() + ": cannot create attribute " + name);
+  std::string copy(value);
+  if (copy.empty()) copy.push_back('\0');
+  check(H5Awrite(attr.id(), type.id(), copy.data()), where() + ": cannot write attribute " + name);
+}
+
 bool Group::has_attribute(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
 
 std::string Group::string_attribute(const std::string& name) const {
@@ -295,6 +319,11 @@ void Group::write(const std::string& name, std::span<const std::int64_t> data, c
 void Group::write(const std::string& name, std::span<const std::int32_t> data, const std::vector<std::uint64_t>& dims,
                   std::string_view shape_doc, std::string_view description) {
   write_array<std::int32_t>(*this, name, data, dims, shape_doc, description);
+}
+
+void Group::write(const std::string& name, std::span<const std::uint8_t> data, const std::vector<std::uint64_t>& dims,
+                  std::string_view shape_doc, std::string_view description) {
+  write_array<std::uint8_t>(*this, name, data, dims, shape_doc, description);
 }
 
 void Group::write_strings(const std::string& name, const std::vector<std::string>& values,

@@ -79,6 +79,9 @@ class Group {
   void set_attribute(const std::string& name, std::int64_t value);
   void set_attribute(const std::string& name, const std::vector<std::string>& values);
   void set_attribute(const std::string& name, std::span<const double> values);
+  void set_attribute(const std::string& name, std::span<const std::int64_t> values);
+  /// A fixed-length (not variable-length) ASCII string, for readers that need one (VTK).
+  void set_fixed_string_attribute(const std::string& name, std::string_view value);
   [[nodiscard]] bool has_attribute(const std::string& name) const;
   [[nodiscard]] std::string string_attribute(const std::string& name) const;
   [[nodiscard]] std::vector<std::string> strings_attribute(const std::string& name) const;
@@ -93,6 +96,8 @@ class Group {
   void write(const std::string& name, std::span<const std::int64_t> data, const std::vector<std::uint64_t>& dims,
              std::string_view shape_doc, std::string_view description = {});
   void write(const std::string& name, std::span<const std::int32_t> data, const std::vector<std::uint64_t>& dims,
+             std::string_view shape_doc, std::string_view description = {});
+  void write(const std::string& name, std::span<const std::uint8_t> data, const std::vector<std::uint64_t>& dims,
              std::string_view shape_doc, std::string_view description = {});
   void write_strings(const std::string& name, const std::vector<std::string>& values, std::string_view description = {});
 

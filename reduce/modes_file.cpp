@@ -10,44 +10,60 @@
 namespace shimmy::reduce {
 namespace {
 
-void write_xdmf(const std::filesystem::path& xdmf, const std::string& h5_name, const mesh::FeModel& model,
-                const ModeSet& modes) {
-  const auto tmp = xdmf.string() + ".tmp";
+/// ParaView view of the mode shapes: a VTKHDF 1.0 unstructured grid (ParaView >= 5.10,
+/// VTK >= 9.1 read it natively), one point-data vector per mode.
+void write_vtkhdf(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes) {
+  io::AtomicOutput output(path);
   {
-    std::ofstream o(tmp);
-    if (!o) throw input_error("{}: cannot write the ParaView view", xdmf.string());
-    o << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n";
-    o << fmt::format("  <Grid Name=\"{}\" GridType=\"Uniform\">\n", model.part_name);
-    for (const auto& block : model.mesh.blocks) {
-      const char* topology = nullptr;
-      switch (block.type) {
-        case mesh::ElementType::tet4: topology = "Tetrahedron"; break;
-        case mesh::ElementType::tet10: topology = "Tetrahedron_10"; break;
-        case mesh::ElementType::hex8: topology = "Hexahedron"; break;
-        case mesh::ElementType::hex20:
-        case mesh::ElementType::hex20r: topology = "Hexahedron_20"; break;
+    io::h5::File file = io::h5::File::create(output.temp_path());
+    {
+      io::h5::Group root = file.root();
+      io::h5::Group vtk = root.create_group("VTKHDF");
+      const std::int64_t version[2] = {1, 0};
+      vtk.set_attribute("Version", std::span<const std::int64_t>(version, 2));
+      vtk.set_fixed_string_attribute("Type", "UnstructuredGrid");
+      const auto n_points = static_cast<std::uint64_t>(model.mesh.n_nodes());
+      std::vector<std::uint8_t> types;
+      std::vector<std::int64_t> offsets{0};
+      std::vector<std::int64_t> connectivity;
+      for (const auto& block : model.mesh.blocks) {
+        std::uint8_t vtk_type = 0;
+        switch (block.type) {
+          case mesh::ElementType::tet4: vtk_type = 10; break;    // VTK_TETRA
+          case mesh::ElementType::tet10: vtk_type = 24; break;   // VTK_QUADRATIC_TETRA
+          case mesh::ElementType::hex8: vtk_type = 12; break;    // VTK_HEXAHEDRON
+          case mesh::ElementType::hex20:
+          case mesh::ElementType::hex20r: vtk_type = 25; break;  // VTK_QUADRATIC_HEXAHEDRON
+        }
+        // VTK's node order equals Abaqus's for these four types.
+        for (Index e = 0; e < block.size(); ++e) {
+          types.push_back(vtk_type);
+          for (Index a = 0; a < block.connectivity.rows(); ++a) connectivity.push_back(block.connectivity(a, e));
+          offsets.push_back(static_cast<std::int64_t>(connectivity.size()));
+        }
       }
-      const int per = mesh::n_element_nodes(block.type);
-      o << fmt::format(
-          "   <Topology TopologyType=\"{}\" NumberOfElements=\"{}\">\n    <DataItem Dimensions=\"{} {}\" NumberType=\"Int\" "
-          "Precision=\"8\" Format=\"HDF\">{}:/view/{}</DataItem>\n   </Topology>\n",
-          topology, block.size(), block.size(), per, h5_name, mesh::element_name(block.type));
-      break;  // XDMF uniform grids hold one topology; shimmy's parts have one block
+      const std::int64_t n_conn[1] = {static_cast<std::int64_t>(connectivity.size())};
+      const std::int64_t n_pts[1] = {static_cast<std::int64_t>(n_points)};
+      const std::int64_t n_cells[1] = {static_cast<std::int64_t>(types.size())};
+      vtk.write("NumberOfConnectivityIds", std::span<const std::int64_t>(n_conn, 1), {1}, "(n_pieces,)");
+      vtk.write("NumberOfPoints", std::span<const std::int64_t>(n_pts, 1), {1}, "(n_pieces,)");
+      vtk.write("NumberOfCells", std::span<const std::int64_t>(n_cells, 1), {1}, "(n_pieces,)");
+      vtk.write("Points", std::span<const double>(model.mesh.nodes.data(), 3 * n_points), {n_points, 3}, "(n_points, 3)");
+      vtk.write("Types", std::span<const std::uint8_t>(types), {types.size()}, "(n_cells,)");
+      vtk.write("Offsets", std::span<const std::int64_t>(offsets), {offsets.size()}, "(n_cells + 1,)");
+      vtk.write("Connectivity", std::span<const std::int64_t>(connectivity), {connectivity.size()}, "(n_connectivity,)");
+      io::h5::Group point_data = vtk.create_group("PointData");
+      const Vector hz = modes.frequencies_hz();
+      for (Index k = 0; k < modes.n_modes(); ++k) {
+        const Vector column = modes.psi.col(k);
+        point_data.write(fmt::format("mode_{:02d}_{:.1f}Hz", k + 1, hz[k]),
+                         std::span<const double>(column.data(), static_cast<std::size_t>(column.size())), {n_points, 3},
+                         "(n_points, 3)");
+      }
     }
-    o << fmt::format(
-        "   <Geometry GeometryType=\"XYZ\">\n    <DataItem Dimensions=\"{} 3\" NumberType=\"Float\" Precision=\"8\" "
-        "Format=\"HDF\">{}:/nodes</DataItem>\n   </Geometry>\n",
-        model.mesh.n_nodes(), h5_name);
-    for (Index k = 0; k < modes.n_modes(); ++k) {
-      o << fmt::format(
-          "   <Attribute Name=\"mode {:02d} ({:.2f} Hz)\" AttributeType=\"Vector\" Center=\"Node\">\n    <DataItem "
-          "Dimensions=\"{} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{}:/view/mode_{:03d}</DataItem>\n   "
-          "</Attribute>\n",
-          k + 1, modes.frequencies_hz()[k], model.mesh.n_nodes(), h5_name, k + 1);
-    }
-    o << "  </Grid>\n </Domain>\n</Xdmf>\n";
+    file.close();
   }
-  std::filesystem::rename(tmp, xdmf);
+  output.commit();
 }
 
 }  // namespace
@@ -164,29 +180,15 @@ void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& mo
       tables.write("mode", std::span<const std::int64_t>(numbers), {numbers.size()}, "(n_rows,)");
       tables.write_vector("frequency_hz", hz, "(n_rows,)", "[Hz]");
 
-      if (view) {
-        io::h5::Group v = root.create_group("view");
-        for (const auto& block : model.mesh.blocks) {
-          const auto n = static_cast<std::uint64_t>(block.size());
-          const auto per = static_cast<std::uint64_t>(mesh::n_element_nodes(block.type));
-          v.write(std::string(mesh::element_name(block.type)), std::span<const std::int64_t>(block.connectivity.data(), n * per),
-                  {n, per}, "(n_elements, n_element_nodes)", "VTK node order (equal to Abaqus for these types)");
-        }
-        for (Index k = 0; k < n_m; ++k) {
-          const Vector column = modes.psi.col(k);
-          v.write(fmt::format("mode_{:03d}", k + 1), std::span<const double>(column.data(), static_cast<std::size_t>(column.size())),
-                  {n_nodes, 3}, "(n_nodes, 3)");
-        }
-      }
     }
     file.close();
   }
-  if (view) {
-    std::filesystem::path xdmf = path;
-    xdmf.replace_extension(".xdmf");
-    write_xdmf(xdmf, path.filename().string(), model, modes);
-  }
   output.commit();
+  if (view) {
+    std::filesystem::path vtkhdf = path;
+    vtkhdf.replace_extension(".vtkhdf");
+    write_vtkhdf(vtkhdf, model, modes);
+  }
 }
 
 ModesFile read_modes_file(const std::filesystem::path& path) {

@@ -1,6 +1,6 @@
 #pragma once
 /// \file The `modes.h5` file of a reduced part (schema in docs/schema.md) and its ParaView
-/// view (`.xdmf` beside it, referencing the mode shapes stored in `modes.h5`).
+/// view (`<part>.modes.vtkhdf` beside it: the mesh with one vector field per mode).
 
 #include "io/provenance.h"
 #include "mesh/fe_model.h"
@@ -21,7 +21,7 @@ inline constexpr std::int64_t k_modes_schema_version = 1;
 /// The frequency tables of a mode set: fixed_interface, reduced_free_free, full_free_free.
 [[nodiscard]] FrequencyTable frequency_table(const ModeSet& modes);
 
-/// Writes modes.h5 atomically; with `view`, also `<stem>.xdmf` next to it.
+/// Writes modes.h5 atomically; with `view`, also the VTKHDF view `<stem>.vtkhdf` next to it.
 void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,
                       const Invariants& invariants, const io::Provenance& provenance, bool view);
 

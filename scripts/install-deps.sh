@@ -13,7 +13,7 @@ packages=(
   # I/O, configuration, CLI, logging
   libhdf5-dev libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libssl-dev
   # tests: framework, reference solver, reference tables, h5py/scipy reader check
-  libgtest-dev libgmock-dev calculix-ccx calculix-ccx-test python3 python3-h5py python3-scipy python3-numpy
+  libgtest-dev libgmock-dev calculix-ccx calculix-ccx-test python3 python3-h5py python3-scipy python3-numpy python3-vtk9
   # benchmarks
   libbenchmark-dev
 )

@@ -1,4 +1,4 @@
-// shimmy-reduce: <part>.fe.h5 -> <part>.modes.h5 (+ <part>.modes.xdmf for ParaView)
+// shimmy-reduce: <part>.fe.h5 -> <part>.modes.h5 (+ <part>.modes.vtkhdf for ParaView)
 //
 // Craig-Bampton reduction of a meshed part: static constraint modes from one CHOLMOD
 // factor of K_ii, fixed-interface normal modes by Spectra shift-invert on the same factor,
@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
   app.add_option("--table", table, "Write the eigenfrequency tables to this CSV file");
   app.add_option("--check", check, "Compare with this reference CSV table; exit 1 on drift")->check(CLI::ExistingFile);
   app.add_option("--rtol", rtol, "Relative tolerance of --check (default 1e-6)")->check(CLI::PositiveNumber);
-  app.add_flag("--no-view", no_view, "Do not write the ParaView (XDMF) view of the mode shapes");
+  app.add_flag("--no-view", no_view, "Do not write the ParaView (VTKHDF) view of the mode shapes");
 
   return io::run_stage(app, common, argc, argv, [&] {
     // 1-2. Options and the meshed part.

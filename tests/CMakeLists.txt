@@ -45,3 +45,10 @@ target_link_libraries(test_reduce PRIVATE shimmy::reduce)
 shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp stages/test_shimmy_reduce.cpp)
 target_link_libraries(test_stages PRIVATE shimmy::reduce)
 add_dependencies(test_stages shimmy-mesh shimmy-reduce)
+
+# The example gear end to end through the make DAG: mesh and reduce every part and check
+# the eigenfrequency tables against the committed references (data/nose_gear/reference).
+add_test(NAME ExampleGear.FrequencyTablesMatchReference
+         COMMAND make -C "${PROJECT_SOURCE_DIR}/data/nose_gear" -j2 check
+                 "OUT=${CMAKE_CURRENT_BINARY_DIR}/example_gear" "SHIMMY_BIN=$<TARGET_FILE_DIR:shimmy-mesh>")
+set_tests_properties(ExampleGear.FrequencyTablesMatchReference PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

@@ -35,7 +35,7 @@ class ReduceStage : public ::testing::Test {
 TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
   const StageRun r = reduce("bar.fe.h5 -o bar.modes.h5 --modes 3 --table bar.csv");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_TRUE(std::filesystem::exists(dir / "bar.modes.xdmf"));
+  ASSERT_TRUE(std::filesystem::exists(dir / "bar.modes.vtkhdf"));
   const reduce::ModesFile m = reduce::read_modes_file(dir / "bar.modes.h5");
   EXPECT_EQ(m.omega2.size(), 9 + 3 - 6);
   EXPECT_NEAR(m.invariants.mass, 7860.0 * 0.1 * 0.02 * 0.02, 1e-9);
@@ -56,6 +56,38 @@ TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
   expect_failure("bar.fe.h5 --modes 3 --check more.csv", {"fixed_interface mode 9: missing"});
   test::write(dir / "broken.csv", "set,mode,frequency_hz\nreduced_free_free,one,12\n");
   expect_failure("bar.fe.h5 --check broken.csv", {"broken.csv:2", "mode must be an integer"});
+}
+
+// The ParaView view opens in VTK's own VTKHDF reader (Debian python3-vtk9) with the mesh
+// and one vector field per mode equal to the mode shapes in modes.h5.
+TEST_F(ReduceStage, ViewOpensInVtksReaderWithTheModeShapes) {
+  const std::string python = SHIMMY_SYSTEM_PYTHON;
+  if (test::run(python + " -c 'from vtkmodules.vtkIOHDF import vtkHDFReader; import h5py' 2>/dev/null") != 0) {
+    GTEST_SKIP() << "Debian python3-vtk9 / python3-h5py not installed";
+  }
+  ASSERT_EQ(reduce("bar.fe.h5 -o bar.modes.h5 --modes 2").code, 0);
+  test::write(dir / "view.py", R"(
+import sys, h5py, numpy as np
+from vtkmodules.vtkIOHDF import vtkHDFReader
+from vtkmodules.util.numpy_support import vtk_to_numpy
+r = vtkHDFReader()
+r.SetFileName("bar.modes.vtkhdf")
+r.Update()
+grid = r.GetOutput()
+f = h5py.File("bar.modes.h5", "r")
+psi = f["modes/psi"][:]
+nodes = f["nodes"][:]
+assert grid.GetNumberOfPoints() == nodes.shape[0], grid.GetNumberOfPoints()
+assert grid.GetNumberOfCells() > 0 and grid.GetCellType(0) == 24, grid.GetCellType(0)
+pd = grid.GetPointData()
+assert pd.GetNumberOfArrays() == psi.shape[1], pd.GetNumberOfArrays()
+assert np.allclose(vtk_to_numpy(grid.GetPoints().GetData()), nodes)
+for k in range(psi.shape[1]):
+    a = vtk_to_numpy(pd.GetArray(k))
+    assert np.allclose(a.reshape(-1), psi[:, k]), k
+print("ok")
+)");
+  EXPECT_EQ(test::run(fmt::format("cd '{}' && {} view.py", dir.string(), python)), 0);
 }
 
 TEST_F(ReduceStage, ForeignTruncatedAndWrongSchemaInputs) {
