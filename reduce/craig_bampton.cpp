@@ -11,7 +11,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <functional>
+#include <map>
 #include <numbers>
 
 namespace shimmy::reduce {
@@ -102,14 +104,20 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
                       model.mesh.source, model.part_name);
   }
   const Index n_i = n_hat - n_b;
+  auto t_last = std::chrono::steady_clock::now();
+  auto lap = [&](const char* what) {
+    const auto now = std::chrono::steady_clock::now();
+    spdlog::debug("  reduce: {:<34} {:7.3f} s", what, std::chrono::duration<double>(now - t_last).count());
+    t_last = now;
+  };
   ModeSet out;
   out.n_boundary = n_b;
   out.boundary_labels = coupling.boundary_labels;
 
-  // 1. K_hat = T^T K T, M_hat = T^T M T and the boundary / internal split.
-  const Sparse tt = coupling.T.transpose();
-  const Sparse k_hat = tt * model.matrices.stiffness * coupling.T;
-  const Sparse m_hat = tt * model.matrices.mass * coupling.T;
+  // 1. The internal / boundary blocks of K_hat = T^T K T (and M_ii) without forming K_hat:
+  //    FE DOFs that are independent map to one internal DOF each (in increasing order), so
+  //    their block of K is copied column by column; only the few entries that touch a
+  //    coupled DOF are expanded through the rows of T.
   std::vector<Index> local(static_cast<std::size_t>(n_hat), -1);
   std::vector<bool> boundary(static_cast<std::size_t>(n_hat), false);
   for (Index k = 0; k < n_b; ++k) {
@@ -124,34 +132,108 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
       internal.push_back(d);
     }
   }
-  auto split = [&](const Sparse& a, Sparse& ii, Sparse& ib) {
+  const Index n_fe = model.mesh.n_dofs();
+  std::vector<Index> simple(static_cast<std::size_t>(n_fe), -1);  // internal index of an uncoupled FE DOF
+  for (std::size_t k = 0; k < coupling.free_fe_dofs.size(); ++k) {
+    simple[static_cast<std::size_t>(coupling.free_fe_dofs[k])] = local[k];
+  }
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> t_rows = coupling.T;
+  std::vector<bool> is_long(static_cast<std::size_t>(n_fe), false);
+  for (Index d = 0; d < n_fe; ++d) is_long[static_cast<std::size_t>(d)] = t_rows.outerIndexPtr()[d + 1] - t_rows.outerIndexPtr()[d] > 8;
+  auto split = [&](const Sparse& a, bool want_ib, Sparse& ii, Sparse& ib) {
+    // Direct part: uncoupled rows and columns, lower triangle, already sorted.
+    std::vector<int> outer(static_cast<std::size_t>(n_i + 1), 0);
+    std::vector<int> inner;
+    std::vector<double> values;
+    inner.reserve(static_cast<std::size_t>(a.nonZeros() / 2));
+    values.reserve(static_cast<std::size_t>(a.nonZeros() / 2));
     std::vector<Triplet> t_ii;
     std::vector<Triplet> t_ib;
-    t_ii.reserve(static_cast<std::size_t>(a.nonZeros()));
-    for (Index j = 0; j < a.outerSize(); ++j) {
-      const bool jb = boundary[static_cast<std::size_t>(j)];
-      const auto lj = static_cast<int>(local[static_cast<std::size_t>(j)]);
-      for (Sparse::InnerIterator it(a, j); it; ++it) {
-        if (boundary[static_cast<std::size_t>(it.row())]) continue;
-        const auto li = static_cast<int>(local[static_cast<std::size_t>(it.row())]);
-        if (jb) {
-          t_ib.emplace_back(li, lj, it.value());
-        } else if (li >= lj) {
-          t_ii.emplace_back(li, lj, it.value());  // lower triangle is all CHOLMOD reads
+    auto emit = [&](Index hat_row, Index hat_col, double v) {
+      const bool rb = boundary[static_cast<std::size_t>(hat_row)];
+      const bool cb = boundary[static_cast<std::size_t>(hat_col)];
+      const auto li = static_cast<int>(local[static_cast<std::size_t>(hat_row)]);
+      const auto lj = static_cast<int>(local[static_cast<std::size_t>(hat_col)]);
+      if (!rb && !cb && li >= lj) t_ii.emplace_back(li, lj, v);
+      if (!rb && cb && want_ib) t_ib.emplace_back(li, lj, v);
+    };
+    // Entries between two "long" rows of T (RBE3 dependent DOFs, which spread over the whole
+    // patch) are summed first and expanded once: the expansion is dense in the patch.
+    std::map<std::pair<Index, Index>, double> long_long;
+    Index column = 0;
+    for (Index c = 0; c < n_fe; ++c) {
+      const Index sc = simple[static_cast<std::size_t>(c)];
+      for (Sparse::InnerIterator it(a, c); it; ++it) {
+        const Index r = it.row();
+        const Index sr = simple[static_cast<std::size_t>(r)];
+        if (sc >= 0 && sr >= 0) {
+          if (sr >= sc) {
+            inner.push_back(static_cast<int>(sr));
+            values.push_back(it.value());
+          }
+          continue;
+        }
+        if (is_long[static_cast<std::size_t>(r)] && is_long[static_cast<std::size_t>(c)]) {
+          long_long[{r, c}] += it.value();
+          continue;
+        }
+        // An entry touching a coupled DOF: expand through the rows of T.
+        for (decltype(t_rows)::InnerIterator tc(t_rows, c); tc; ++tc) {
+          for (decltype(t_rows)::InnerIterator tr(t_rows, r); tr; ++tr) emit(tr.col(), tc.col(), tr.value() * it.value() * tc.value());
+        }
+      }
+      // Uncoupled FE DOFs are the first internal DOFs, in FE order: column sc == column.
+      if (sc >= 0) outer[static_cast<std::size_t>(++column)] = static_cast<int>(inner.size());
+    }
+    for (Index j = column; j < n_i; ++j) outer[static_cast<std::size_t>(j + 1)] = static_cast<int>(inner.size());
+    {
+      // Sum t_r^T K_rc t_c over the long pairs as one dense block on the union of their columns.
+      std::map<Index, Index> slot;
+      for (const auto& [rc, v] : long_long) {
+        for (Index d : {rc.first, rc.second}) {
+          for (decltype(t_rows)::InnerIterator t(t_rows, d); t; ++t) slot.emplace(t.col(), 0);
+        }
+      }
+      Index n_slot = 0;
+      std::vector<Index> hat_of;
+      for (auto& [hat, k] : slot) {
+        k = n_slot++;
+        hat_of.push_back(hat);
+      }
+      Matrix block = Matrix::Zero(n_slot, n_slot);
+      for (const auto& [rc, v] : long_long) {
+        for (decltype(t_rows)::InnerIterator tc(t_rows, rc.second); tc; ++tc) {
+          for (decltype(t_rows)::InnerIterator tr(t_rows, rc.first); tr; ++tr) {
+            block(slot[tr.col()], slot[tc.col()]) += tr.value() * v * tc.value();
+          }
+        }
+      }
+      for (Index jj = 0; jj < n_slot; ++jj) {
+        for (Index kk = 0; kk < n_slot; ++kk) {
+          if (block(kk, jj) != 0.0) emit(hat_of[static_cast<std::size_t>(kk)], hat_of[static_cast<std::size_t>(jj)], block(kk, jj));
         }
       }
     }
-    ii.resize(n_i, n_i);
-    ii.setFromTriplets(t_ii.begin(), t_ii.end());
-    ib.resize(n_i, n_b);
-    ib.setFromTriplets(t_ib.begin(), t_ib.end());
+    Sparse direct(n_i, n_i);
+    direct.resizeNonZeros(static_cast<Index>(inner.size()));
+    std::copy(outer.begin(), outer.end(), direct.outerIndexPtr());
+    std::copy(inner.begin(), inner.end(), direct.innerIndexPtr());
+    std::copy(values.begin(), values.end(), direct.valuePtr());
+    Sparse coupled(n_i, n_i);
+    coupled.setFromTriplets(t_ii.begin(), t_ii.end());
+    ii = direct + coupled;
+    if (want_ib) {
+      ib.resize(n_i, n_b);
+      ib.setFromTriplets(t_ib.begin(), t_ib.end());
+    }
   };
   Sparse k_ii;
   Sparse k_ib;
   Sparse m_ii;
-  Sparse m_ib;
-  split(k_hat, k_ii, k_ib);
-  split(m_hat, m_ii, m_ib);
+  Sparse m_unused;
+  split(model.matrices.stiffness, true, k_ii, k_ib);
+  split(model.matrices.mass, false, m_ii, m_unused);
+  lap("K_ii, K_ib, M_ii from K, M and T");
 
   // 2. Does the boundary hold the part? A rigid motion with zero boundary DOFs makes K_ii singular.
   const Matrix r_hat = rigid_motions_hat(model);
@@ -181,7 +263,9 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
                           "(an element or node not held by the rest)",
                           model.mesh.source, n_i, n_i, model.part_name);
   }
+  lap("CHOLMOD factor of K_ii");
   const Matrix t_ib = -factor.solve(Matrix(k_ib));
+  lap("constraint modes");
   progress.update(1);
 
   // 4. Fixed-interface normal modes, reusing the factor when the shift is zero.
@@ -226,6 +310,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
       n *= 2;
     }
   }
+  lap("fixed-interface modes");
   out.n_fixed = fixed_omega2.size();
   out.fixed_interface_hz = fixed_omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   progress.update(2);
@@ -238,13 +323,16 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     psi_hat.row(internal[static_cast<std::size_t>(k)]).head(n_b) = t_ib.row(k);
     if (out.n_fixed > 0) psi_hat.row(internal[static_cast<std::size_t>(k)]).tail(out.n_fixed) = fixed_phi.row(k);
   }
-  const Matrix k_psi = k_hat * psi_hat;
-  const Matrix m_psi = m_hat * psi_hat;
+  // K_hat Psi_CB = T^T K (T Psi_CB): products with the sparse T, never K_hat itself.
+  const Matrix psi_fe = coupling.T * psi_hat;
+  const Matrix k_psi = coupling.T.transpose() * (model.matrices.stiffness * psi_fe);
+  const Matrix m_psi = coupling.T.transpose() * (model.matrices.mass * psi_fe);
   out.k_cb = psi_hat.transpose() * k_psi;
   out.m_cb = psi_hat.transpose() * m_psi;
   out.k_cb = 0.5 * (out.k_cb + out.k_cb.transpose()).eval();
   out.m_cb = 0.5 * (out.m_cb + out.m_cb.transpose()).eval();
 
+  lap("Psi_CB, K_CB, M_CB");
   // 6. Orthogonalisation and removal of the rigid-body vectors.
   Eigen::GeneralizedSelfAdjointEigenSolver<Matrix> gevp(out.k_cb, out.m_cb);
   if (gevp.info() != Eigen::Success) throw numerical_error("{}: M_CB is not positive definite", model.mesh.source);
@@ -283,10 +371,11 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     out.rigid_projection[static_cast<Index>(k)] = projection[rigid[k]];
   }
 
+  lap("orthogonalisation");
   // 7. The mode set at every FE DOF and at the masters.
   const Matrix psi_hat_modes = psi_hat * out.xi;
   out.psi = coupling.T * psi_hat_modes;
-  out.psi_cb = coupling.T * psi_hat;
+  out.psi_cb = psi_fe;
   out.psi_masters = Matrix::Zero(6 * static_cast<Index>(model.interfaces.size()), out.n_modes());
   for (std::size_t m = 0; m < model.interfaces.size(); ++m) {
     const auto& itf = model.interfaces[m];
@@ -311,6 +400,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   }
   progress.update(3);
 
+  lap("mode set at the FE DOFs and masters");
   // 8. Optional full FE free-free solution, for comparison tables.
   if (options.n_free_free > 0) {
     const double free_sigma = -std::pow(2.0 * std::numbers::pi, 2);
@@ -318,7 +408,6 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     Cholesky free_factor;
     free_factor.compute(k_lower);
     if (free_factor.info() != Eigen::Success) throw numerical_error("{}: K + s M could not be factored", model.mesh.source);
-    const Index n_fe = model.mesh.n_dofs();
     FactorOp op(n_fe, [&](const double* x, double* y) {
       Eigen::Map<Vector>(y, n_fe) = free_factor.solve(Eigen::Map<const Vector>(x, n_fe));
     });
@@ -326,6 +415,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     auto [values, vectors] = lowest_pairs(op, m_lower, options.n_free_free + 6, free_sigma, "full free-free modes");
     out.free_free_hz = values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   }
+  lap("full free-free");
   progress.finish();
   return out;
 }
