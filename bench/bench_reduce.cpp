@@ -185,9 +185,15 @@ void one_size(Index target_dofs) {
     SparseMatrix k_ii(n, n);
     k_ii.setFromTriplets(t.begin(), t.end());
     const auto t0 = Clock::now();
-    Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt(k_ii);
+    Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;
+    llt.cholmod().nmethods = 2;  // as shimmy-reduce: METIS and AMD, the better kept
+    llt.cholmod().method[0].ordering = CHOLMOD_METIS;
+    llt.cholmod().method[1].ordering = CHOLMOD_AMD;
+    llt.compute(k_ii);
     if (llt.info() != Eigen::Success) throw std::runtime_error("factor failed");
-    std::fprintf(stderr, "  factor alone (inside the child): %.2f s\n", std::chrono::duration<double>(Clock::now() - t0).count());
+    const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::ofstream(dir / "factor.txt") << seconds;
+    std::fprintf(stderr, "  factor alone: %.2f s\n", seconds);
   });
 
   // The whole shimmy reduction.
@@ -199,10 +205,12 @@ void one_size(Index target_dofs) {
                  static_cast<long>(modes.n_modes()), inv.mass);
   });
   const Measured ccx = run_ccx(dir, "clamped");
+  double factor_seconds = 0.0;
+  std::ifstream(dir / "factor.txt") >> factor_seconds;
 
   fmt::print("{:>8} {:>4} | {:>8.2f} {:>8.0f} | {:>8.2f} {:>8.0f} | {:>8.2f} {:>8.0f} | {:>7.1f}x {:>6.2f}x\n", model.mesh.n_dofs(),
-             model.coupling.boundary.size(), ours.seconds, ours.peak_mb, factor.seconds, factor.peak_mb, ccx.seconds, ccx.peak_mb,
-             ccx.seconds / ours.seconds, ours.seconds / factor.seconds);
+             model.coupling.boundary.size(), ours.seconds, ours.peak_mb, factor_seconds, factor.peak_mb, ccx.seconds, ccx.peak_mb,
+             ccx.seconds / ours.seconds, ours.seconds / factor_seconds);
   std::fflush(stdout);
   if (ours.status != 0 || factor.status != 0 || ccx.status != 0) {
     fmt::print("   (exit status: shimmy {}, factor {}, ccx {})\n", ours.status, factor.status, ccx.status);
@@ -222,7 +230,8 @@ int main(int argc, char** argv) {
     while (std::getline(list, item, ',')) sizes.push_back(std::atoll(item.c_str()));
   }
   fmt::print("shimmy-reduce benchmark: Tet10 block, 3 interfaces (18 boundary DOFs), 10 fixed-interface modes\n");
-  fmt::print("times in s (wall), memory in MB (peak resident, beyond the mesh already in memory for shimmy)\n");
+  fmt::print("times in s (wall), memory in MB (peak resident, beyond the mesh already in memory for shimmy);\n"
+             "factor = one CHOLMOD factorisation of K_ii alone (its peak includes forming K_ii)\n");
   fmt::print("{:>8} {:>4} | {:>8} {:>8} | {:>8} {:>8} | {:>8} {:>8} | {:>8} {:>7}\n", "DOFs", "n_b", "shimmy", "peak",
              "factor", "peak", "ccx", "peak", "ccx/ours", "ours/LLT");
   std::fflush(stdout);

@@ -75,6 +75,15 @@ Matrix rigid_motions_hat(const mesh::FeModel& model) {
   return r;
 }
 
+/// Fill-reducing ordering: METIS nested dissection and AMD are both tried and the one with
+/// less fill is kept (for 3-D solids nested dissection usually wins by a wide margin).
+void configure_ordering(cholmod_common& common) {
+  common.nmethods = 2;
+  common.method[0].ordering = CHOLMOD_METIS;
+  common.method[1].ordering = CHOLMOD_AMD;
+  common.postorder = 1;
+}
+
 std::string describe_motion(const Eigen::Matrix<double, 6, 1>& motion) {
   const Vector3 t = motion.head<3>();
   const Vector3 w = motion.tail<3>();
@@ -257,6 +266,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   // 3. One sparse Cholesky of K_ii (CHOLMOD, fill-reducing ordering); constraint modes.
   io::Progress progress("reducing: factor K_ii", 0, options.progress);
   Cholesky factor;
+  configure_ordering(factor.cholmod());
   factor.compute(k_ii);
   if (factor.info() != Eigen::Success) {
     throw numerical_error("{}: K_ii ({} x {}) of part '{}' is not positive definite: a mechanism inside the part "
@@ -406,6 +416,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     const double free_sigma = -std::pow(2.0 * std::numbers::pi, 2);
     Sparse k_lower = Sparse(model.matrices.stiffness - free_sigma * model.matrices.mass).triangularView<Eigen::Lower>();
     Cholesky free_factor;
+    configure_ordering(free_factor.cholmod());
     free_factor.compute(k_lower);
     if (free_factor.info() != Eigen::Success) throw numerical_error("{}: K + s M could not be factored", model.mesh.source);
     FactorOp op(n_fe, [&](const double* x, double* y) {

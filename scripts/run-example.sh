@@ -2,7 +2,7 @@
 # Installs the dependencies, builds shimmy (release) and runs the pipeline on the shipped
 # example nose gear (data/nose_gear). Outputs go to data/nose_gear/out (or $OUT).
 #
-# Stages present so far: shimmy-mesh. The later stages (reduce, assemble, analyse) are
+# Stages present so far: shimmy-mesh and shimmy-reduce (with the eigenfrequency tables). The later stages (reduce, assemble, analyse) are
 # appended here as they land, ending with the stability map.
 set -euo pipefail
 cd "$(dirname "$0")/.."
