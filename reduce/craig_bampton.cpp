@@ -382,6 +382,8 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   }
 
   lap("orthogonalisation");
+  out.damping_ratio = Vector::Constant(out.n_modes(), options.modal_damping);
+
   // 7. The mode set at every FE DOF and at the masters.
   const Matrix psi_hat_modes = psi_hat * out.xi;
   out.psi = coupling.T * psi_hat_modes;

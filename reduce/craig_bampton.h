@@ -23,6 +23,7 @@ struct ReduceOptions {
   double max_frequency_hz = 0.0;  ///< > 0: keep all fixed-interface modes below this instead
   double shift_hz = 0.0;          ///< shift of the shift-invert solver (0 reuses the K_ii factor)
   int n_free_free = 0;            ///< > 0: also solve this many full FE free-free modes (comparison)
+  double modal_damping = 0.0;     ///< damping ratio given to every elastic mode
   bool progress = true;
 };
 
@@ -43,6 +44,7 @@ struct ModeSet {
   Matrix psi_masters;               ///< (6 n_interfaces) x n_m: master translations and rotations
   Matrix psi_cb;                    ///< n_fe_dof x (n_b + n_k): Craig-Bampton shapes (constraint + fixed modes)
   Vector free_free_hz;              ///< optional full FE free-free elastic frequencies [Hz]
+  Vector damping_ratio;             ///< n_m modal damping ratios
   [[nodiscard]] Index n_modes() const { return omega2.size(); }
   [[nodiscard]] Vector frequencies_hz() const;
 };

@@ -119,7 +119,8 @@ void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& mo
       ms.write_matrix("xi", modes.xi, "(n_b + n_k, n_modes)", "orthogonalised vectors Xi_fl in CB coordinates");
       ms.write_vector("modal_mass", Vector::Ones(n_m), "(n_modes,)", "mass-normalised: 1");
       ms.write_vector("modal_stiffness", modes.omega2, "(n_modes,)", "diag(Psi^T K Psi) [N m / kg]");
-      ms.write_vector("modal_damping", Vector::Zero(n_m), "(n_modes,)", "damping ratios (none by default)");
+      ms.write_vector("modal_damping", modes.damping_ratio.size() == n_m ? modes.damping_ratio : Vector::Zero(n_m), "(n_modes,)",
+                      "modal damping ratios (--damping)");
 
       io::h5::Group masters = root.create_group("masters");
       std::vector<std::string> names;

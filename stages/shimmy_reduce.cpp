@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--table", table, "Write the eigenfrequency tables to this CSV file");
   app.add_option("--check", check, "Compare with this reference CSV table; exit 1 on drift")->check(CLI::ExistingFile);
   app.add_option("--rtol", rtol, "Relative tolerance of --check (default 1e-6)")->check(CLI::PositiveNumber);
+  app.add_option("--damping", options.modal_damping, "Modal damping ratio of every elastic mode (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--no-view", no_view, "Do not write the ParaView (VTKHDF) view of the mode shapes");
 
   return io::run_stage(app, common, argc, argv, [&] {
@@ -89,8 +91,10 @@ int main(int argc, char** argv) {
     provenance.schema_version = reduce::k_modes_schema_version;
     provenance.program = "shimmy-reduce";
     provenance.inputs = {io::hashed_input(input)};
-    provenance.options = fmt::format("n_fixed_modes = {}\nmax_frequency_hz = {}\nshift_hz = {}\nn_free_free = {}\n",
-                                     options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free);
+    provenance.options = fmt::format("n_fixed_modes = {}\nmax_frequency_hz = {}\nshift_hz = {}\nn_free_free = {}\n"
+                                     "modal_damping = {}\n",
+                                     options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free,
+                                     options.modal_damping);
     reduce::write_modes_file(out, model, modes, invariants, provenance, !no_view);
     spdlog::info("wrote {}", out.string());
   });

@@ -192,6 +192,49 @@ TEST(Interfaces, SingleNodeCannotCarryRotations) {
   }
 }
 
+TEST(Interfaces, NamedNodeSetSelectsExactlyItsNodes) {
+  VolumeMesh m = beam();
+  m.node_sets["ROOT"] = test::nodes_on_plane(m, 0, 0.0);
+  InterfaceSpec s = face_interface("root", 0.0, Coupling::rbe2, k_all);
+  s.selection = Selection{};
+  s.selection.kind = SelectionKind::node_set;
+  s.selection.node_set = "ROOT";
+  const auto itfs = build_interfaces(m, {s});
+  EXPECT_EQ(itfs[0].nodes, m.node_sets["ROOT"]);
+  s.selection.node_set = "TIP";
+  try {
+    (void)build_interfaces(m, {s});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("node set 'TIP' is not in"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("ROOT"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Interfaces, CylinderSelectionTakesTheBoreSurface) {
+  // A square bar has no bore; select its four long edges by a cylinder through them.
+  const VolumeMesh m = beam();
+  InterfaceSpec s = face_interface("edges", 0.0, Coupling::rbe3, k_all);
+  s.selection = Selection{};
+  s.selection.kind = SelectionKind::cylinder;
+  s.selection.center = Vector3(0, k_h / 2, k_h / 2);
+  s.selection.axis = Vector3::UnitX();
+  s.selection.radius = k_h / std::sqrt(2.0);
+  s.selection.tolerance = 1e-9;
+  s.selection.axial_min = 0.1;
+  s.selection.axial_max = 0.5;
+  s.master = Vector3(0.3, k_h / 2, k_h / 2);
+  const auto itfs = build_interfaces(m, {s});
+  for (Index node : itfs[0].nodes) {
+    const Vector3 x = m.nodes.col(node);
+    EXPECT_NEAR((Vector3(0, x[1], x[2]) - Vector3(0, k_h / 2, k_h / 2)).norm(), k_h / std::sqrt(2.0), 1e-9);
+    EXPECT_GE(x[0], 0.1 - 1e-12);
+    EXPECT_LE(x[0], 0.5 + 1e-12);
+  }
+  // Tet10 nodes every 0.0375 m along each edge: x = 0.1125 ... 0.4875, 11 per edge.
+  EXPECT_EQ(itfs[0].nodes.size(), 4u * 11u);
+}
+
 TEST(Interfaces, OverlappingPatchesAreRejected) {
   const VolumeMesh m = beam();
   try {
