@@ -12,7 +12,9 @@
 #include "io/provenance.h"
 #include "mesh/assembly.h"
 #include "mesh/fe_model.h"
+#include "bench/bench_support.h"
 #include "mesh/inp_reader.h"
+#include "mesh/inp_writer.h"
 #include "mesh/surface.h"
 #include "mesh/tet_mesher.h"
 
@@ -30,9 +32,10 @@
 namespace {
 
 using namespace shimmy;
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using bench::ChildRun;
+using bench::Clock;
+using bench::run_ccx;
+using bench::seconds_since;
 
 double peak_rss_mb() {
   rusage u{};
@@ -40,62 +43,17 @@ double peak_rss_mb() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
-mesh::TriangleSurface block_surface() {
-  mesh::TriangleSurface s;
-  const Vector3 size(1.0, 0.05, 0.05);
-  s.vertices.resize(3, 8);
-  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * size[0], ((i >> 1) & 1) * size[1], ((i >> 2) & 1) * size[2]);
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  s.triangles.resize(3, 12);
-  for (int q = 0; q < 6; ++q) {
-    s.triangles.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
-    s.triangles.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
-  }
-  s.source = "block";
-  return s;
-}
+mesh::TriangleSurface block_surface() { return mesh::box_surface(Vector3(1.0, 0.05, 0.05)); }
 
-void write_inp(const mesh::VolumeMesh& m, const std::filesystem::path& path, const std::string& step) {
-  std::ofstream o(path);
-  o << "*NODE, NSET=NALL\n";
-  for (Index i = 0; i < m.n_nodes(); ++i) o << fmt::format("{},{:.15g},{:.15g},{:.15g}\n", i + 1, m.nodes(0, i), m.nodes(1, i), m.nodes(2, i));
-  o << "*ELEMENT, TYPE=C3D10, ELSET=EALL\n";
-  const auto& c = m.blocks[0].connectivity;
-  for (Index e = 0; e < c.cols(); ++e) {
-    o << e + 1;
-    for (Index a = 0; a < 10; ++a) o << ',' << c(a, e) + 1;
-    o << '\n';
-  }
-  o << "*NSET, NSET=FIX\n";
+void write_deck(mesh::VolumeMesh m, const std::filesystem::path& path, const std::string& step) {
+  std::vector<Index> root;
   for (Index i = 0; i < m.n_nodes(); ++i) {
-    if (m.nodes(0, i) < 1e-12) o << i + 1 << ",\n";
+    if (m.nodes(0, i) < 1e-12) root.push_back(i);
   }
-  o << "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
-       "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n"
-    << step;
-}
-
-struct ChildRun {
-  double seconds = 0;
-  double peak_mb = 0;
-  int status = -1;
-};
-
-ChildRun run_ccx(const std::filesystem::path& dir, const std::string& job) {
-  const auto t0 = Clock::now();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (chdir(dir.c_str()) != 0) _exit(127);
-    setenv("OMP_NUM_THREADS", "1", 1);
-    setenv("CCX_NPROC_STIFFNESS", "1", 1);
-    if (freopen("ccx.log", "w", stdout) == nullptr) _exit(127);
-    execlp("ccx", "ccx", "-i", job.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int status = 0;
-  rusage u{};
-  wait4(pid, &status, 0, &u);
-  return {seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+  m.node_sets = {{"FIX", root}};
+  mesh::write_inp(m, path,
+                  "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
+                  "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" + step);
 }
 
 int one_size(Index target_dofs) {
@@ -115,8 +73,8 @@ int one_size(Index target_dofs) {
   mesh::VolumeMesh volume = mesh::tetrahedralize(surface, options);
   const double t_gmsh = seconds_since(t0);
 
-  write_inp(volume, dir / "noanalysis.inp", "*NO ANALYSIS\n");
-  write_inp(volume, dir / "assemble.inp", "*STEP\n*FREQUENCY, SOLVER=MATRIXSTORAGE\n*END STEP\n");
+  write_deck(volume, dir / "noanalysis.inp", "*NO ANALYSIS\n");
+  write_deck(volume, dir / "assemble.inp", "*STEP\n*FREQUENCY, SOLVER=MATRIXSTORAGE\n*END STEP\n");
 
   // 2. shimmy: read the deck, assemble, write fe.h5.
   const double rss_before = peak_rss_mb();

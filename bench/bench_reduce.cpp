@@ -9,7 +9,9 @@
 //
 //   bench_reduce [--sizes 30000,100000,300000]
 
+#include "bench/bench_support.h"
 #include "mesh/assembly.h"
+#include "mesh/inp_writer.h"
 #include "mesh/fe_model.h"
 #include "mesh/surface.h"
 #include "mesh/tet_mesher.h"
@@ -71,38 +73,7 @@ Measured in_child(const std::function<void()>& work) {
           WIFEXITED(status) ? WEXITSTATUS(status) : -1};
 }
 
-Measured run_ccx(const std::filesystem::path& dir, const std::string& job) {
-  const auto t0 = Clock::now();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (chdir(dir.c_str()) != 0) _exit(127);
-    setenv("OMP_NUM_THREADS", "1", 1);
-    setenv("CCX_NPROC_STIFFNESS", "1", 1);
-    setenv("CCX_NPROC_EQUATION_SOLVER", "1", 1);
-    if (freopen("ccx.log", "w", stdout) == nullptr) _exit(127);
-    execlp("ccx", "ccx", "-i", job.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int status = 0;
-  rusage u{};
-  wait4(pid, &status, 0, &u);
-  return {std::chrono::duration<double>(Clock::now() - t0).count(), static_cast<double>(u.ru_maxrss) / 1024.0,
-          WIFEXITED(status) ? WEXITSTATUS(status) : -1};
-}
-
-mesh::TriangleSurface block_surface() {
-  mesh::TriangleSurface s;
-  s.vertices.resize(3, 8);
-  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * 1.0, ((i >> 1) & 1) * 0.05, ((i >> 2) & 1) * 0.05);
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  s.triangles.resize(3, 12);
-  for (int q = 0; q < 6; ++q) {
-    s.triangles.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
-    s.triangles.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
-  }
-  s.source = "block";
-  return s;
-}
+mesh::TriangleSurface block_surface() { return mesh::box_surface(Vector3(1.0, 0.05, 0.05)); }
 
 mesh::InterfaceSpec box_interface(const std::string& name, const Vector3& master, const Vector3& lo, const Vector3& hi,
                                   mesh::Coupling coupling) {
@@ -143,24 +114,13 @@ void one_size(Index target_dofs) {
 
   // (a) CalculiX: the 10 lowest frequencies with the interface nodes clamped.
   {
-    std::ofstream o(dir / "clamped.inp");
-    o << "*NODE, NSET=NALL\n";
-    for (Index i = 0; i < model.mesh.n_nodes(); ++i) {
-      o << fmt::format("{},{:.15g},{:.15g},{:.15g}\n", i + 1, model.mesh.nodes(0, i), model.mesh.nodes(1, i), model.mesh.nodes(2, i));
-    }
-    o << "*ELEMENT, TYPE=C3D10, ELSET=EALL\n";
-    const auto& c = model.mesh.blocks[0].connectivity;
-    for (Index el = 0; el < c.cols(); ++el) {
-      o << el + 1;
-      for (Index a = 0; a < 10; ++a) o << ',' << c(a, el) + 1;
-      o << '\n';
-    }
-    o << "*NSET, NSET=FIX\n";
-    for (const auto& itf : model.interfaces) {
-      for (Index node : itf.nodes) o << node + 1 << ",\n";
-    }
-    o << "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
-         "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n10\n*END STEP\n";
+    mesh::VolumeMesh deck = model.mesh;
+    std::vector<Index> fixed;
+    for (const auto& itf : model.interfaces) fixed.insert(fixed.end(), itf.nodes.begin(), itf.nodes.end());
+    deck.node_sets = {{"FIX", fixed}};
+    mesh::write_inp(deck, dir / "clamped.inp",
+                    "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
+                    "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n10\n*END STEP\n");
   }
 
   // (b) one CHOLMOD factorisation of K_ii (the interface DOFs removed).
@@ -204,7 +164,7 @@ void one_size(Index target_dofs) {
     std::fprintf(stderr, "  shimmy: first fixed-interface %.4f Hz, %ld elastic modes, mass %.4f kg\n", modes.fixed_interface_hz[0],
                  static_cast<long>(modes.n_modes()), inv.mass);
   });
-  const Measured ccx = run_ccx(dir, "clamped");
+  const bench::ChildRun ccx = bench::run_ccx(dir, "clamped");
   double factor_seconds = 0.0;
   std::ifstream(dir / "factor.txt") >> factor_seconds;
 

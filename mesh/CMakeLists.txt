@@ -5,6 +5,7 @@ add_library(shimmy_mesh
   fe_model.cpp
   gmsh_session.cpp
   inp_reader.cpp
+  inp_writer.cpp
   interface.cpp
   mass_properties.cpp
   part_spec.cpp

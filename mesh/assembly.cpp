@@ -75,10 +75,13 @@ NodeGraph build_node_graph(const VolumeMesh& mesh) {
   return graph;
 }
 
-/// CSC index arrays of the DOF pattern: column 3b+j holds rows 3a+i for every neighbour a.
-void build_dof_pattern(const NodeGraph& graph, Index n_nodes, SparseMatrix& a) {
+/// CSC pattern from the node graph. With `couple_components`, column 3b+j holds rows 3a+i
+/// for every neighbour a and component i (stiffness); without, rows 3a+j only (the scalar
+/// consistent mass couples like components: a third of the entries).
+void build_pattern(const NodeGraph& graph, Index n_nodes, bool couple_components, SparseMatrix& a) {
+  const Index per_node = couple_components ? 3 : 1;
   const Index n_dof = 3 * n_nodes;
-  const Index nnz = 9 * static_cast<Index>(graph.adj.size());
+  const Index nnz = 3 * per_node * static_cast<Index>(graph.adj.size());
   a.resize(n_dof, n_dof);
   a.resizeNonZeros(nnz);
   io::advise_huge_pages(a.valuePtr(), static_cast<std::size_t>(nnz) * sizeof(double));
@@ -89,35 +92,14 @@ void build_dof_pattern(const NodeGraph& graph, Index n_nodes, SparseMatrix& a) {
   for (Index b = 0; b < n_nodes; ++b) {
     const Index deg = graph.degree(b);
     for (int j = 0; j < 3; ++j) {
-      const Index start = 9 * graph.ptr[b] + j * 3 * deg;
-      outer[3 * b + j + 1] = static_cast<StorageIndex>(start + 3 * deg);
+      const Index start = 3 * per_node * graph.ptr[b] + j * per_node * deg;
+      outer[3 * b + j + 1] = static_cast<StorageIndex>(start + per_node * deg);
       for (Index k = 0; k < deg; ++k) {
         const Index node_a = graph.adj[graph.ptr[b] + k];
-        for (int i = 0; i < 3; ++i) inner[start + 3 * k + i] = static_cast<StorageIndex>(3 * node_a + i);
+        for (Index i = 0; i < per_node; ++i) {
+          inner[start + per_node * k + i] = static_cast<StorageIndex>(3 * node_a + (couple_components ? i : j));
+        }
       }
-    }
-  }
-  std::fill(a.valuePtr(), a.valuePtr() + nnz, 0.0);
-}
-
-/// CSC pattern of the consistent mass: column 3b+j holds rows 3a+j only (the scalar mass
-/// couples like components), a third of K's entries.
-void build_mass_pattern(const NodeGraph& graph, Index n_nodes, SparseMatrix& a) {
-  const Index n_dof = 3 * n_nodes;
-  const Index nnz = 3 * static_cast<Index>(graph.adj.size());
-  a.resize(n_dof, n_dof);
-  a.resizeNonZeros(nnz);
-  io::advise_huge_pages(a.valuePtr(), static_cast<std::size_t>(nnz) * sizeof(double));
-  io::advise_huge_pages(a.innerIndexPtr(), static_cast<std::size_t>(nnz) * sizeof(StorageIndex));
-  StorageIndex* outer = a.outerIndexPtr();
-  StorageIndex* inner = a.innerIndexPtr();
-  outer[0] = 0;
-  for (Index b = 0; b < n_nodes; ++b) {
-    const Index deg = graph.degree(b);
-    for (int j = 0; j < 3; ++j) {
-      const Index start = 3 * graph.ptr[b] + j * deg;
-      outer[3 * b + j + 1] = static_cast<StorageIndex>(start + deg);
-      for (Index k = 0; k < deg; ++k) inner[start + k] = static_cast<StorageIndex>(3 * graph.adj[graph.ptr[b] + k] + j);
     }
   }
   std::fill(a.valuePtr(), a.valuePtr() + nnz, 0.0);
@@ -231,8 +213,8 @@ Index VolumeMesh::n_elements() const {
 FeMatrices assemble(const VolumeMesh& mesh, const Material& material, const AssemblyOptions& options) {
   FeMatrices out;
   const NodeGraph graph = build_node_graph(mesh);
-  build_dof_pattern(graph, mesh.n_nodes(), out.stiffness);
-  build_mass_pattern(graph, mesh.n_nodes(), out.mass);
+  build_pattern(graph, mesh.n_nodes(), true, out.stiffness);
+  build_pattern(graph, mesh.n_nodes(), false, out.mass);
   out.lumped_mass = Vector::Zero(mesh.n_dofs());
   io::Progress progress("assembling K and M", static_cast<std::uint64_t>(mesh.n_elements()), options.progress);
   Index done = 0;

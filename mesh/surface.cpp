@@ -154,6 +154,20 @@ SurfaceReport check_surface(const TriangleSurface& surface) {
   return report;
 }
 
+TriangleSurface box_surface(const Vector3& size) {
+  TriangleSurface s;
+  s.vertices.resize(3, 8);
+  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * size[0], ((i >> 1) & 1) * size[1], ((i >> 2) & 1) * size[2]);
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  s.triangles.resize(3, 12);
+  for (int q = 0; q < 6; ++q) {
+    s.triangles.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
+    s.triangles.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
+  }
+  s.source = "box";
+  return s;
+}
+
 SurfaceReport require_closed_surface(TriangleSurface& surface) {
   SurfaceReport report = check_surface(surface);
   if (!report.closed()) {

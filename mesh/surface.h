@@ -41,6 +41,9 @@ struct SurfaceReport {
 
 [[nodiscard]] SurfaceReport check_surface(const TriangleSurface& surface);
 
+/// The closed, outward-oriented surface of the box [0, size]: 8 vertices, 12 triangles.
+[[nodiscard]] TriangleSurface box_surface(const Vector3& size);
+
 /// Throws InputError (file, counts, the first offending edge and its coordinates) unless
 /// the surface is closed, manifold and consistently oriented; flips every triangle when
 /// the normals point inward. Returns the report.

@@ -2,6 +2,7 @@
 // run of Debian's calculix-ccx on a Tet10 mesh made here.
 #include "mesh/assembly.h"
 #include "mesh/inp_reader.h"
+#include "mesh/inp_writer.h"
 #include "tests/support/box_mesh.h"
 #include "tests/support/calculix.h"
 #include "tests/support/modal.h"
@@ -66,22 +67,11 @@ TEST(CalculixReference, Tet10BlockAgreesWithCcxRunHere) {
   const VolumeMesh m = test::box_mesh(ElementType::tet10, Vector3(0.2, 0.04, 0.03), {10, 2, 2}, 0.15, 5);
   const auto dir = test::fresh_directory("ccx-tet10");
   {
-    std::ofstream inp(dir / "block.inp");
-    inp << "*NODE, NSET=NALL\n";
-    for (Index i = 0; i < m.n_nodes(); ++i) {
-      inp << fmt::format("{}, {:.17g}, {:.17g}, {:.17g}\n", i + 1, m.nodes(0, i), m.nodes(1, i), m.nodes(2, i));
-    }
-    inp << "*ELEMENT, TYPE=C3D10, ELSET=EALL\n";
-    const auto& c = m.blocks[0].connectivity;
-    for (Index e = 0; e < c.cols(); ++e) {
-      inp << e + 1;
-      for (Index a = 0; a < 10; ++a) inp << ", " << c(a, e) + 1;
-      inp << "\n";
-    }
-    inp << "*NSET, NSET=FIX\n";
-    for (Index node : test::nodes_on_plane(m, 0, 0.0)) inp << node + 1 << ",\n";
-    inp << "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
-           "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n8\n*END STEP\n";
+    VolumeMesh deck = m;
+    deck.node_sets = {{"FIX", test::nodes_on_plane(m, 0, 0.0)}};
+    write_inp(deck, dir / "block.inp",
+              "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
+              "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n8\n*END STEP\n");
   }
   ASSERT_EQ(test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i block > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0)
       << "ccx failed, see " << (dir / "ccx.log");

@@ -19,20 +19,7 @@ namespace {
 
 constexpr double k_a = 0.4, k_b = 0.2, k_c = 0.1;
 
-/// Closed box surface, outward normals: 8 vertices, 12 triangles.
-TriangleSurface box_surface() {
-  TriangleSurface s;
-  s.vertices.resize(3, 8);
-  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * k_a, ((i >> 1) & 1) * k_b, ((i >> 2) & 1) * k_c);
-  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  s.triangles.resize(3, 12);
-  for (int q = 0; q < 6; ++q) {
-    s.triangles.col(2 * q) << quads[q][0], quads[q][1], quads[q][2];
-    s.triangles.col(2 * q + 1) << quads[q][0], quads[q][2], quads[q][3];
-  }
-  s.source = "box";
-  return s;
-}
+TriangleSurface box_surface() { return mesh::box_surface(Vector3(k_a, k_b, k_c)); }
 
 void write_ascii_stl(const TriangleSurface& s, const std::filesystem::path& p, int skip = -1) {
   std::ofstream o(p);

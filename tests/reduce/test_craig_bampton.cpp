@@ -3,6 +3,7 @@
 // CalculiX references (clamped-face frequencies and the stiffness ccx stores).
 #include "io/error.h"
 #include "mesh/assembly.h"
+#include "mesh/inp_writer.h"
 #include "mesh/mass_properties.h"
 #include "reduce/craig_bampton.h"
 #include "reduce/invariants.h"
@@ -186,21 +187,13 @@ TEST(CraigBampton, SingularKiiNamesTheFreeMotion) {
                InputError);
 }
 
-/// Writes the box mesh as a CalculiX deck; `extra` follows the material definitions.
+/// Writes the box mesh as a CalculiX deck with the node set ROOT (x = 0); `extra` follows
+/// the material definitions.
 void write_deck(const mesh::VolumeMesh& m, const std::filesystem::path& path, const std::string& extra) {
-  std::ofstream inp(path);
-  inp << "*NODE, NSET=NALL\n";
-  for (Index i = 0; i < m.n_nodes(); ++i) inp << fmt::format("{}, {:.17g}, {:.17g}, {:.17g}\n", i + 1, m.nodes(0, i), m.nodes(1, i), m.nodes(2, i));
-  inp << "*ELEMENT, TYPE=C3D10, ELSET=EALL\n";
-  const auto& c = m.blocks[0].connectivity;
-  for (Index e = 0; e < c.cols(); ++e) {
-    inp << e + 1;
-    for (Index a = 0; a < 10; ++a) inp << ", " << c(a, e) + 1;
-    inp << "\n";
-  }
-  inp << "*NSET, NSET=ROOT\n";
-  for (Index node : test::nodes_on_plane(m, 0, 0.0)) inp << node + 1 << ",\n";
-  inp << "*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" << extra;
+  mesh::VolumeMesh deck = m;
+  deck.node_sets = {{"ROOT", test::nodes_on_plane(m, 0, 0.0)}};
+  mesh::write_inp(deck, path,
+                  "*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" + extra);
 }
 
 TEST(CalculixReference, FixedInterfaceFrequenciesEqualClampedFaceFrequencies) {
