@@ -157,7 +157,6 @@ void one_size(Index target_dofs) {
   });
 
   // The whole shimmy reduction.
-  Vector3 lowest = Vector3::Zero();
   const Measured ours = in_child([&] {
     const reduce::ModeSet modes = reduce::craig_bampton(model, {.n_fixed_modes = 10, .progress = false});
     const reduce::Invariants inv = reduce::inertia_invariants(model.mesh.nodes, reduce::node_masses(model), modes.psi);
@@ -176,7 +175,6 @@ void one_size(Index target_dofs) {
     fmt::print("   (exit status: shimmy {}, factor {}, ccx {})\n", ours.status, factor.status, ccx.status);
   }
   std::filesystem::remove_all(dir);
-  (void)lowest;
 }
 
 }  // namespace

@@ -145,6 +145,18 @@ std::vector<Interface> build_interfaces(const VolumeMesh& mesh, const std::vecto
   return out;
 }
 
+Matrix rbe3_fit(const VolumeMesh& mesh, const Interface& itf) {
+  const auto n_s = static_cast<Index>(itf.nodes.size());
+  Matrix g(3 * n_s, 6);
+  Vector w(3 * n_s);
+  for (Index s = 0; s < n_s; ++s) {
+    g.middleRows<3>(3 * s) = rigid_map(mesh.nodes.col(itf.nodes[static_cast<std::size_t>(s)]) - itf.spec.master);
+    w.segment<3>(3 * s).setConstant(itf.weights[s]);
+  }
+  const Matrix gtw = g.transpose() * w.asDiagonal();
+  return (gtw * g).ldlt().solve(gtw);
+}
+
 CouplingTransform build_coupling(const VolumeMesh& mesh, const std::vector<Interface>& interfaces) {
   const Index n_fe = mesh.n_dofs();
   // 1. Mark dependent FE DOFs and, for RBE3, choose which slave DOFs become dependent.
@@ -163,16 +175,7 @@ CouplingTransform build_coupling(const VolumeMesh& mesh, const std::vector<Inter
       }
       continue;
     }
-    // Weighted least-squares rigid fit: [u_m; theta_m] = (G^T W G)^-1 G^T W u_s.
-    const auto n_s = static_cast<Index>(itf.nodes.size());
-    Eigen::MatrixXd g(3 * n_s, 6);
-    Eigen::VectorXd w(3 * n_s);
-    for (Index s = 0; s < n_s; ++s) {
-      g.middleRows<3>(3 * s) = rigid_map(mesh.nodes.col(itf.nodes[static_cast<std::size_t>(s)]) - itf.spec.master);
-      w.segment<3>(3 * s).setConstant(itf.weights[s]);
-    }
-    const Eigen::MatrixXd gtw = g.transpose() * w.asDiagonal();
-    const Eigen::MatrixXd fit = (gtw * g).ldlt().solve(gtw);  // 6 x 3 n_s
+    const Matrix fit = rbe3_fit(mesh, itf);  // 6 x 3 n_s
     auto& elim = rbe3[k];
     for (int c = 0; c < 6; ++c) {
       if (itf.spec.dofs[static_cast<std::size_t>(c)]) {

@@ -73,6 +73,10 @@ struct CouplingTransform {
 
 [[nodiscard]] CouplingTransform build_coupling(const VolumeMesh& mesh, const std::vector<Interface>& interfaces);
 
+/// RBE3 weighted least-squares rigid fit of an interface's patch: the 6 x (3 n_selected)
+/// matrix F with [u_m; theta_m] = F u_s, F = (G^T W G)^-1 G^T W.
+[[nodiscard]] Matrix rbe3_fit(const VolumeMesh& mesh, const Interface& itf);
+
 /// 3 x 6 rigid-body map of a point at offset r from the master: [I, -[r]x].
 [[nodiscard]] Eigen::Matrix<double, 3, 6> rigid_map(const Vector3& r);
 

@@ -398,17 +398,9 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     }
     // RBE3: the weighted least-squares rigid fit of the patch gives all six master motions.
     const auto n_s = static_cast<Index>(itf.nodes.size());
-    Matrix gm(3 * n_s, 6);
-    Vector w(3 * n_s);
     Matrix us(3 * n_s, out.n_modes());
-    for (Index s = 0; s < n_s; ++s) {
-      const Index node = itf.nodes[static_cast<std::size_t>(s)];
-      gm.middleRows<3>(3 * s) = mesh::rigid_map(model.mesh.nodes.col(node) - itf.spec.master);
-      w.segment<3>(3 * s).setConstant(itf.weights[s]);
-      us.middleRows(3 * s, 3) = out.psi.middleRows(3 * node, 3);
-    }
-    const Matrix gtw = gm.transpose() * w.asDiagonal();
-    out.psi_masters.middleRows(6 * static_cast<Index>(m), 6) = (gtw * gm).ldlt().solve(gtw * us);
+    for (Index s = 0; s < n_s; ++s) us.middleRows(3 * s, 3) = out.psi.middleRows(3 * itf.nodes[static_cast<std::size_t>(s)], 3);
+    out.psi_masters.middleRows(6 * static_cast<Index>(m), 6) = mesh::rbe3_fit(model.mesh, itf) * us;
   }
   progress.update(3);
 
