@@ -52,3 +52,6 @@ add_test(NAME ExampleGear.FrequencyTablesMatchReference
          COMMAND make -C "${PROJECT_SOURCE_DIR}/data/nose_gear" -j2 check
                  "OUT=${CMAKE_CURRENT_BINARY_DIR}/example_gear" "SHIMMY_BIN=$<TARGET_FILE_DIR:shimmy-mesh>")
 set_tests_properties(ExampleGear.FrequencyTablesMatchReference PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_bifurcation.cpp)
+target_link_libraries(test_analyse PRIVATE shimmy::analyse)

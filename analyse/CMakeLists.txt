@@ -1,0 +1,13 @@
+# shimmy::analyse: the continuation and bifurcation engine. Generic: it sees systems through
+# analyse/system.h and must not include anything from assemble/.
+add_library(shimmy_analyse
+  augmented.cpp
+  bifurcation.cpp
+  branch_file.cpp
+  continuation.cpp
+  linear_algebra.cpp
+  system.cpp)
+add_library(shimmy::analyse ALIAS shimmy_analyse)
+target_link_libraries(shimmy_analyse
+  PUBLIC shimmy::io
+  PRIVATE shimmy::suitesparse Spectra::Spectra shimmy::flags)

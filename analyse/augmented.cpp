@@ -1,0 +1,250 @@
+#include "analyse/augmented.h"
+
+#include "io/error.h"
+
+namespace shimmy::analyse {
+namespace {
+
+using CSparse = Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>;
+using Triplets = std::vector<Eigen::Triplet<double, int>>;
+
+/// [[a, col], [row^T, 0]] for any scalar; `row` is used as given (conjugate before).
+template <typename Scalar>
+Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int> bordered(const Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>& a,
+                                                           const Eigen::Matrix<Scalar, -1, 1>& col,
+                                                           const Eigen::Matrix<Scalar, -1, 1>& row) {
+  const int n = static_cast<int>(a.rows());
+  std::vector<Eigen::Triplet<Scalar, int>> t;
+  t.reserve(a.nonZeros() + 2 * n);
+  for (int j = 0; j < n; ++j)
+    for (typename Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>::InnerIterator it(a, j); it; ++it)
+      t.emplace_back(it.row(), j, it.value());
+  for (int i = 0; i < n; ++i) {
+    if (col[i] != Scalar(0)) t.emplace_back(i, n, col[i]);
+    if (row[i] != Scalar(0)) t.emplace_back(n, i, row[i]);
+  }
+  Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int> m(n + 1, n + 1);
+  m.setFromTriplets(t.begin(), t.end());
+  m.makeCompressed();
+  return m;
+}
+
+/// Appends F_u and the free columns of F_p to the triplets of an augmented Jacobian.
+void add_equilibrium_rows(const SparseMatrix& fu, const Matrix& fp, const std::vector<int>& free, Triplets& t) {
+  const int n = static_cast<int>(fu.rows());
+  for (int j = 0; j < n; ++j)
+    for (SparseMatrix::InnerIterator it(fu, j); it; ++it) t.emplace_back(it.row(), j, it.value());
+  for (std::size_t k = 0; k < free.size(); ++k)
+    for (int i = 0; i < n; ++i)
+      if (fp(i, free[k]) != 0.0) t.emplace_back(i, n + static_cast<int>(k), fp(i, free[k]));
+}
+
+SparseMatrix from_triplets(int rows, int cols, const Triplets& t) {
+  SparseMatrix m(rows, cols);
+  m.setFromTriplets(t.begin(), t.end());
+  m.makeCompressed();
+  return m;
+}
+
+}  // namespace
+
+Vector with_free(const Vector& p, const std::vector<int>& free, const double* values) {
+  Vector q = p;
+  for (std::size_t k = 0; k < free.size(); ++k) q[free[k]] = values[k];
+  return q;
+}
+
+// --- equilibria --------------------------------------------------------------------------
+
+EquilibriumProblem::EquilibriumProblem(const System& system, Vector p, std::vector<int> free, bool sparse)
+    : system_(system), p_(std::move(p)), free_(std::move(free)), n_(system.dimension()), sparse_(sparse) {}
+
+void EquilibriumProblem::residual(const Vector& x, Vector& r) {
+  system_.residual(x.head(n_), parameters(x), r);
+}
+
+void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
+  SparseMatrix fu;
+  Matrix fp;
+  system_.jacobian(x.head(n_), parameters(x), fu, &fp);
+  Triplets t;
+  t.reserve(fu.nonZeros() + n_ * free_.size());
+  add_equilibrium_rows(fu, fp, free_, t);
+  jac = from_triplets(n_, unknowns(), t);
+}
+
+// --- Hopf ----------------------------------------------------------------------------------
+
+struct HopfProblem::Evaluation {
+  Vector u, p, f;
+  double omega = 0.0;
+  SparseMatrix fu, b;
+  Matrix fp;
+  CVector v, w;  // right and left null vectors (n entries)
+  Complex g;
+};
+
+HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse)
+    : system_(system),
+      p_(std::move(p)),
+      free_(std::move(free)),
+      b_(std::move(b)),
+      c_(std::move(c)),
+      n_(system.dimension()),
+      sparse_(sparse) {}
+
+void HopfProblem::evaluate(const Vector& x, bool adjoint, Evaluation& e) {
+  e.u = x.head(n_);
+  e.p = parameters(x);
+  e.omega = omega(x);
+  system_.residual(e.u, e.p, e.f);
+  system_.jacobian(e.u, e.p, e.fu, adjoint ? &e.fp : nullptr);
+  e.b = system_.mass(e.u, e.p);
+  const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
+  LuSolver<Complex> lu;
+  if (!lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
+    throw numerical_error("Hopf system: the bordered matrix is singular (borders lost the null space)");
+  CVector rhs = CVector::Zero(n_ + 1);
+  rhs[n_] = 1.0;
+  const CVector vg = lu.solve(rhs);
+  e.v = vg.head(n_);
+  e.g = vg[n_];
+  if (adjoint) {
+    const CSparse ah = a.adjoint();
+    if (!lu.factor(bordered<Complex>(ah, c_, b_.conjugate()), sparse_))
+      throw numerical_error("Hopf system: the adjoint bordered matrix is singular");
+    e.w = lu.solve(rhs).head(n_);
+  }
+}
+
+void HopfProblem::residual(const Vector& x, Vector& r) {
+  Evaluation e;
+  evaluate(x, false, e);
+  r.resize(n_ + 2);
+  r.head(n_) = e.f;
+  r[n_] = e.g.real();
+  r[n_ + 1] = e.g.imag();
+}
+
+void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
+  Evaluation e;
+  evaluate(x, true, e);
+  const int nf = static_cast<int>(free_.size());
+  System::SecondDerivatives h;
+  system_.second_derivatives(e.u, e.p, e.v.real(), e.v.imag(), h);
+  // dM/dz v = H_r + i H_i with H = d(F_u v)/dz - i w d(B v)/dz; g_z = -w^H H.
+  // With wbar = wr - i wi: H^T wbar = (Hr^T wr + Hi^T wi) + i (Hi^T wr - Hr^T wi).
+  const Vector wr = e.w.real(), wi = e.w.imag();
+  auto rows_of = [&](const auto& hr_f, const auto& hi_f, const auto* hr_b, const auto* hi_b) {
+    // Hr = Hf_r + w Hb_i, Hi = Hf_i - w Hb_r
+    Vector gr = -(hr_f.transpose() * wr + hi_f.transpose() * wi);
+    Vector gi = -(hi_f.transpose() * wr - hr_f.transpose() * wi);
+    if (hr_b) {
+      gr -= e.omega * (hi_b->transpose() * wr - hr_b->transpose() * wi);
+      gi -= -e.omega * (hr_b->transpose() * wr + hi_b->transpose() * wi);
+    }
+    return std::pair<Vector, Vector>(gr, gi);
+  };
+  auto [gur, gui] = rows_of(h.hf_u[0], h.hf_u[1], h.mass_varies ? &h.hb_u[0] : nullptr,
+                            h.mass_varies ? &h.hb_u[1] : nullptr);
+  auto [gpr, gpi] = rows_of(h.hf_p[0], h.hf_p[1], h.mass_varies ? &h.hb_p[0] : nullptr,
+                            h.mass_varies ? &h.hb_p[1] : nullptr);
+  // g_w = -w^H (-i B) v = i w^H B v
+  const CVector bv = e.b.cast<Complex>() * e.v;
+  const Complex gw = Complex(0.0, 1.0) * e.w.dot(bv);  // dot conjugates the first argument
+  Triplets t;
+  t.reserve(e.fu.nonZeros() + (n_ + 3) * (nf + 2));
+  add_equilibrium_rows(e.fu, e.fp, free_, t);
+  for (int j = 0; j < n_; ++j) {
+    t.emplace_back(n_, j, gur[j]);
+    t.emplace_back(n_ + 1, j, gui[j]);
+  }
+  for (int k = 0; k < nf; ++k) {
+    t.emplace_back(n_, n_ + k, gpr[free_[k]]);
+    t.emplace_back(n_ + 1, n_ + k, gpi[free_[k]]);
+  }
+  t.emplace_back(n_, n_ + nf, gw.real());
+  t.emplace_back(n_ + 1, n_ + nf, gw.imag());
+  jac = from_triplets(n_ + 2, unknowns(), t);
+}
+
+std::pair<CVector, CVector> HopfProblem::null_vectors(const Vector& x) {
+  Evaluation e;
+  evaluate(x, true, e);
+  return {e.v, e.w};
+}
+
+void HopfProblem::accept(const Vector& x) {
+  auto [v, w] = null_vectors(x);
+  if (v.norm() > 0 && w.norm() > 0) {
+    c_ = v / v.norm();
+    b_ = w / w.norm();
+  }
+}
+
+// --- fold ----------------------------------------------------------------------------------
+
+FoldProblem::FoldProblem(const System& system, Vector p, std::vector<int> free, Vector b, Vector c, bool sparse)
+    : system_(system),
+      p_(std::move(p)),
+      free_(std::move(free)),
+      b_(std::move(b)),
+      c_(std::move(c)),
+      n_(system.dimension()),
+      sparse_(sparse) {}
+
+std::pair<Vector, Vector> FoldProblem::null_vectors(const Vector& x) {
+  SparseMatrix fu;
+  system_.jacobian(x.head(n_), parameters(x), fu, nullptr);
+  LuSolver<double> lu;
+  Vector rhs = Vector::Zero(n_ + 1);
+  rhs[n_] = 1.0;
+  if (!lu.factor(bordered<double>(fu, b_, c_), sparse_))
+    throw numerical_error("fold system: the bordered matrix is singular");
+  const Vector vg = lu.solve(rhs);
+  const SparseMatrix ft = fu.transpose();
+  if (!lu.factor(bordered<double>(ft, c_, b_), sparse_))
+    throw numerical_error("fold system: the adjoint bordered matrix is singular");
+  const Vector wh = lu.solve(rhs);
+  return {vg, wh};  // n+1 entries: the last is g (and h = g)
+}
+
+void FoldProblem::residual(const Vector& x, Vector& r) {
+  Vector f;
+  system_.residual(x.head(n_), parameters(x), f);
+  const auto [vg, wh] = null_vectors(x);
+  r.resize(n_ + 1);
+  r.head(n_) = f;
+  r[n_] = vg[n_];
+}
+
+void FoldProblem::jacobian(const Vector& x, SparseMatrix& jac) {
+  const Vector u = x.head(n_);
+  const Vector p = parameters(x);
+  SparseMatrix fu;
+  Matrix fp;
+  system_.jacobian(u, p, fu, &fp);
+  const auto [vg, wh] = null_vectors(x);
+  const Vector v = vg.head(n_), w = wh.head(n_);
+  System::SecondDerivatives h;
+  system_.second_derivatives(u, p, v, Vector::Zero(n_), h);
+  const Vector gu = -(h.hf_u[0].transpose() * w);
+  const Vector gp = -(h.hf_p[0].transpose() * w);
+  Triplets t;
+  t.reserve(fu.nonZeros() + (n_ + 2) * (free_.size() + 1));
+  add_equilibrium_rows(fu, fp, free_, t);
+  for (int j = 0; j < n_; ++j) t.emplace_back(n_, j, gu[j]);
+  for (std::size_t k = 0; k < free_.size(); ++k) t.emplace_back(n_, n_ + int(k), gp[free_[k]]);
+  jac = from_triplets(n_ + 1, unknowns(), t);
+}
+
+void FoldProblem::accept(const Vector& x) {
+  const auto [vg, wh] = null_vectors(x);
+  const Vector v = vg.head(n_), w = wh.head(n_);
+  if (v.norm() > 0 && w.norm() > 0) {
+    c_ = v / v.norm();
+    b_ = w / w.norm();
+  }
+}
+
+}  // namespace shimmy::analyse

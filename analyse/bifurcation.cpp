@@ -1,0 +1,767 @@
+#include "analyse/bifurcation.h"
+
+#include "analyse/augmented.h"
+#include "io/error.h"
+
+#include <Eigen/SVD>
+
+#include <chrono>
+#include <cmath>
+
+namespace shimmy::analyse {
+
+const char* label(PointType type) {
+  switch (type) {
+    case PointType::hopf: return "HB";
+    case PointType::fold: return "LP";
+    case PointType::branch_point: return "BP";
+    case PointType::bogdanov_takens: return "BT";
+    case PointType::bautin: return "GH";
+    case PointType::zero_hopf: return "ZH";
+    case PointType::cusp_or_unclassified: return "??";
+  }
+  return "??";
+}
+
+const char* describe(PointType type) {
+  switch (type) {
+    case PointType::hopf: return "Hopf";
+    case PointType::fold: return "fold";
+    case PointType::branch_point: return "branch point";
+    case PointType::bogdanov_takens: return "Bogdanov-Takens";
+    case PointType::bautin: return "Bautin (generalized Hopf)";
+    case PointType::zero_hopf: return "zero-Hopf";
+    case PointType::cusp_or_unclassified: return "unclassified";
+  }
+  return "unclassified";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using CSparse = Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>;
+
+CVector complex_bilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y) {
+  const Vector xr = x.real(), xi = x.imag(), yr = y.real(), yi = y.imag();
+  const Vector rr = s.bilinear(u, p, xr, yr), ii = s.bilinear(u, p, xi, yi);
+  const Vector ri = s.bilinear(u, p, xr, yi), ir = s.bilinear(u, p, xi, yr);
+  CVector r(u.size());
+  r.real() = rr - ii;
+  r.imag() = ri + ir;
+  return r;
+}
+
+CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y,
+                          const CVector& z) {
+  // Expand each argument into real and imaginary parts: 8 real trilinear evaluations.
+  const Vector xs[2] = {x.real(), x.imag()}, ys[2] = {y.real(), y.imag()}, zs[2] = {z.real(), z.imag()};
+  CVector r = CVector::Zero(u.size());
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < 2; ++c) {
+        Complex factor = 1.0;
+        for (int k = 0; k < a + b + c; ++k) factor *= Complex(0.0, 1.0);
+        r += factor * s.trilinear(u, p, xs[a], ys[b], zs[c]).cast<Complex>();
+      }
+  return r;
+}
+
+/// Sign of det of the Jacobian [F_u F_p] bordered with the tangent: changes at branch points.
+int augmented_det_sign(Problem& problem, const Vector& x, const Vector& tangent) {
+  SparseMatrix jac;
+  problem.jacobian(x, jac);
+  std::vector<Eigen::Triplet<double, int>> t;
+  for (int j = 0; j < jac.cols(); ++j) {
+    for (SparseMatrix::InnerIterator it(jac, j); it; ++it) t.emplace_back(it.row(), j, it.value());
+    t.emplace_back(jac.rows(), j, tangent[j]);
+  }
+  SparseMatrix a(jac.rows() + 1, jac.cols());
+  a.setFromTriplets(t.begin(), t.end());
+  LuSolver<double> lu;
+  lu.factor(a, problem.sparse());
+  return lu.sign_log_determinant().first;
+}
+
+int jacobian_det_sign(const System& system, const Vector& u, const Vector& p, bool sparse) {
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  LuSolver<double> lu;
+  lu.factor(fu, sparse);
+  return lu.sign_log_determinant().first;
+}
+
+/// Point-wise data an equilibrium branch tracks to detect events between steps.
+struct Sample {
+  CurvePoint point;
+  Spectrum spectrum;
+  int det_sign = 0;  // augmented Jacobian
+};
+
+/// Illinois (modified regula falsi) on a scalar test along the curve, s in [0, h] from `a`.
+template <typename Test>
+std::optional<CurvePoint> locate_zero(Continuation& cont, const CurvePoint& a, double fa, double fb, double h,
+                                      Test test, double tolerance) {
+  double s0 = 0.0, s1 = h;
+  double f0 = fa, f1 = fb;
+  std::optional<CurvePoint> best;
+  int side = 0;
+  for (int it = 0; it < 60; ++it) {
+    const double s = (f1 * s0 - f0 * s1) / (f1 - f0);
+    auto p = cont.point_at(a, s);
+    if (!p) return best;
+    const double f = test(*p);
+    best = p;
+    if (std::abs(s1 - s0) < tolerance || f == 0.0) return best;
+    if ((f > 0) == (f1 > 0)) {
+      s1 = s;
+      f1 = f;
+      if (side == -1) f0 *= 0.5;
+      side = -1;
+    } else {
+      s0 = s;
+      f0 = f;
+      if (side == +1) f1 *= 0.5;
+      side = +1;
+    }
+    if (std::abs(s1 - s0) < tolerance) return best;
+  }
+  return best;
+}
+
+/// The complex eigenvalue (Im > 0) nearest the imaginary axis.
+std::optional<int> critical_complex(const Spectrum& s) {
+  std::optional<int> best;
+  for (int k = 0; k < s.values.size(); ++k) {
+    const Complex l = s.values[k];
+    if (l.imag() <= 1e-10 * std::max(1.0, std::abs(l))) continue;
+    if (!best || std::abs(l.real()) < std::abs(s.values[*best].real())) best = k;
+  }
+  return best;
+}
+class EquilibriumDriver {
+ public:
+  EquilibriumDriver(const System& system, const Vector& p, int parameter, const BranchOptions& options)
+      : system_(system),
+        options_(options),
+        parameter_(parameter),
+        n_(system.dimension()),
+        sparse_(use_sparse(system, options.eigen)),
+        problem_(system, p, {parameter}, sparse_),
+        cont_(problem_, options.continuation, n_),
+        p_(p) {}
+
+  Branch run(const Vector& u0) {
+    const auto t0 = Clock::now();
+    branch_.kind = "equilibrium";
+    branch_.parameter_names = system_.parameter_names();
+    branch_.free_parameters = {parameter_};
+    for (const auto& m : options_.monitors) branch_.monitor_names.push_back(m.name);
+    Vector x(n_ + 1);
+    x.head(n_) = u0;
+    x[n_] = p_[parameter_];
+    Sample current = sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr));
+    record(current);
+    for (;;) {
+      if (static_cast<int>(branch_.u.size()) >= options_.continuation.max_points) {
+        branch_.stop_reason = "maximum number of points";
+        break;
+      }
+      auto next = cont_.step(current.point);
+      if (!next) {
+        branch_.stop_reason = "step size below the minimum";
+        break;
+      }
+      Sample s = sample(std::move(*next));
+      bool leaving = cont_.out_of_bounds(s.point.x);
+      if (leaving) {
+        // Land exactly on the bound.
+        const double bound = s.point.x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
+                                                                                  : options_.continuation.parameter_min;
+        const double pa = current.point.x[n_], pb = s.point.x[n_];
+        const double frac = (bound - pa) / (pb - pa);
+        auto clipped = locate_zero(
+            cont_, current.point, pa - bound, pb - bound, s.point.step * frac * 1.05 + 1e-300,
+            [&](const CurvePoint& q) { return q.x[n_] - bound; }, 1e-13);
+        if (clipped) s = sample(std::move(*clipped));
+      }
+      detect(current, s, 0);
+      record(s);
+      if (options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
+      current = std::move(s);
+      if (leaving) {
+        branch_.stop_reason = "parameter bound";
+        break;
+      }
+      if (options_.stop && options_.stop(current.point.x.head(n_), parameters(current.point.x))) {
+        branch_.stop_reason = "user event";
+        break;
+      }
+    }
+    branch_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    return std::move(branch_);
+  }
+
+ private:
+  Vector parameters(const Vector& x) const { return with_free(p_, {parameter_}, x.data() + n_); }
+
+  Spectrum spectrum_at(const Vector& x, bool vectors) {
+    SparseMatrix fu;
+    const Vector u = x.head(n_), p = parameters(x);
+    system_.jacobian(u, p, fu, nullptr);
+    EigenOptions eo = options_.eigen;
+    eo.vectors = vectors;
+    if (sparse_ && eo.method == EigenMethod::automatic) eo.method = EigenMethod::sparse;
+    if (!sparse_) eo.method = EigenMethod::dense;
+    ++branch_.eigen_solves;
+    return pencil_spectrum(fu, system_.mass(u, p), system_.identity_mass(), system_.finite_eigenvalue_count(), eo);
+  }
+
+  Sample sample(CurvePoint point) {
+    Sample s;
+    s.spectrum = spectrum_at(point.x, false);
+    s.det_sign = options_.detect_branch_points ? augmented_det_sign(problem_, point.x, point.tangent) : 0;
+    s.point = std::move(point);
+    return s;
+  }
+
+  void record(const Sample& s) {
+    const Vector u = s.point.x.head(n_), p = parameters(s.point.x);
+    branch_.u.push_back(u);
+    branch_.p.push_back(p);
+    if (options_.store_eigenvalues) branch_.eigenvalues.push_back(s.spectrum.values);
+    branch_.unstable.push_back(s.spectrum.unstable);
+    branch_.step.push_back(s.point.step);
+    branch_.newton_iterations.push_back(s.point.newton_iterations);
+    std::vector<double> m;
+    for (const auto& mon : options_.monitors) m.push_back(mon.function(u, p));
+    branch_.monitors.push_back(std::move(m));
+  }
+
+  /// Classifies what happened between a and b; bisects until each piece holds one event.
+  void detect(const Sample& a, const Sample& b, int depth) {
+    const int delta = b.spectrum.unstable - a.spectrum.unstable;
+    const int delta_complex = b.spectrum.unstable_complex - a.spectrum.unstable_complex;
+    const bool fold = options_.detect_fold && a.point.tangent[n_] * b.point.tangent[n_] < 0;
+    const bool bp = options_.detect_branch_points && a.det_sign != b.det_sign && a.det_sign != 0 && b.det_sign != 0;
+    if (delta == 0 && !fold && !bp) return;
+    const bool single_real = std::abs(delta) == 1 && (fold != bp) && delta_complex == 0;
+    const bool single_hopf = std::abs(delta) == 2 && std::abs(delta_complex) == 2 && !fold && !bp;
+    const bool real_without_count = (fold != bp) && delta == 0;  // e.g. an incomplete sparse spectrum
+    if (single_real || real_without_count) {
+      if (fold) record_fold(a, b);
+      if (bp) record_branch_point(a, b);
+      return;
+    }
+    if (single_hopf && (!options_.detect_hopf || same_pair_crossed(a, b) || depth >= options_.bisection_depth)) {
+      if (options_.detect_hopf) record_hopf(a, b);
+      return;
+    }
+    if (depth < options_.bisection_depth) {
+      const double h = (b.point.x - a.point.x).norm();
+      auto mid = cont_.point_at(a.point, 0.5 * h);
+      if (mid) {
+        Sample m = sample(std::move(*mid));
+        detect(a, m, depth + 1);
+        detect(m, b, depth + 1);
+        return;
+      }
+    }
+    SpecialPoint sp;
+    sp.type = PointType::cusp_or_unclassified;
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    sp.u = b.point.x.head(n_);
+    sp.p = parameters(b.point.x);
+    sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate",
+                          delta, delta_complex);
+    branch_.special.push_back(std::move(sp));
+  }
+
+  /// The pair nearest the axis is the same at both ends and lies on opposite sides: then
+  /// Newton from either end converges to this crossing and not to a neighbouring one.
+  static bool same_pair_crossed(const Sample& a, const Sample& b) {
+    const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
+    if (!ka || !kb) return false;
+    const Complex la = a.spectrum.values[*ka], lb = b.spectrum.values[*kb];
+    if (la.real() * lb.real() > 0) return false;
+    // The crossing pair must move less than its distance to the other pairs.
+    double gap = INFINITY;
+    for (const Complex& l : a.spectrum.values)
+      if (l != la && l.imag() > 0) gap = std::min(gap, std::abs(l - la));
+    return std::abs(la - lb) < 0.5 * gap;
+  }
+
+  void record_hopf(const Sample& a, const Sample& b) {
+    // Start from the end whose critical pair is nearer the axis.
+    const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
+    const bool use_b = kb && (!ka || std::abs(b.spectrum.values[*kb].real()) < std::abs(a.spectrum.values[*ka].real()));
+    const Sample& s = use_b ? b : a;
+    const Spectrum with_vectors = spectrum_at(s.point.x, true);
+    const auto k = critical_complex(with_vectors);
+    SpecialPoint sp;
+    if (k) {
+      try {
+        sp = locate_hopf(system_, s.point.x.head(n_), parameters(s.point.x), parameter_, with_vectors.values[*k],
+                         with_vectors.vectors.col(*k), options_.locate, options_.eigen);
+      } catch (const NumericalError& e) {
+        sp.note = e.what();
+      }
+    }
+    if (!sp.located) {
+      sp.type = PointType::hopf;
+      sp.u = s.point.x.head(n_);
+      sp.p = parameters(s.point.x);
+      if (k) sp.omega = with_vectors.values[*k].imag();
+      if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";
+    } else {
+      const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
+      const double tol = 1e-6 * (1.0 + hi - lo);
+      if (sp.p[parameter_] < lo - tol || sp.p[parameter_] > hi + tol)
+        sp.note = "located outside the step that detected it (another Hopf point may be nearby)";
+      if (options_.lyapunov) {
+        try {
+          HopfProblem hp(system_, sp.p, {parameter_}, sp.mode, sp.mode, sparse_);
+          Vector x(n_ + 2);
+          x << sp.u, sp.p[parameter_], sp.omega;
+          auto [v, w] = hp.null_vectors(x);
+          // Borders from the located mode make the null vectors exact.
+          sp.l1 = first_lyapunov(system_, sp.u, sp.p, sp.omega, v, w, sparse_);
+        } catch (const NumericalError& e) {
+          sp.note += std::string(sp.note.empty() ? "" : "; ") + "no Lyapunov coefficient: " + e.what();
+        }
+      }
+    }
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    branch_.special.push_back(std::move(sp));
+  }
+
+  void record_fold(const Sample& a, const Sample& b) {
+    const Sample& s = std::abs(a.point.tangent[n_]) < std::abs(b.point.tangent[n_]) ? a : b;
+    SpecialPoint sp;
+    try {
+      sp = locate_fold(system_, s.point.x.head(n_), parameters(s.point.x), parameter_, s.point.tangent.head(n_),
+                       options_.locate, options_.eigen);
+    } catch (const NumericalError& e) {
+      sp.note = e.what();
+    }
+    if (!sp.located) {
+      sp.type = PointType::fold;
+      sp.u = s.point.x.head(n_);
+      sp.p = parameters(s.point.x);
+      if (sp.note.empty()) sp.note = "detected; Newton on the fold system did not converge";
+    }
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    branch_.special.push_back(std::move(sp));
+  }
+
+  void record_branch_point(const Sample& a, const Sample& b) {
+    const double h = (b.point.x - a.point.x).norm();
+    auto test = [&](const CurvePoint& q) { return double(augmented_det_sign(problem_, q.x, q.tangent)); };
+    // The sign alone brackets; bisect on it to the locate tolerance in arclength.
+    double s0 = 0.0, s1 = h;
+    std::optional<CurvePoint> at;
+    for (int it = 0; it < 60 && s1 - s0 > options_.locate.tolerance * (1.0 + a.point.x.norm()); ++it) {
+      const double s = 0.5 * (s0 + s1);
+      auto q = cont_.point_at(a.point, s);
+      if (!q) break;
+      if (test(*q) == a.det_sign)
+        s0 = s;
+      else
+        s1 = s;
+      at = std::move(q);
+    }
+    SpecialPoint sp;
+    sp.type = PointType::branch_point;
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    const CurvePoint& q = at ? *at : b.point;
+    sp.u = q.x.head(n_);
+    sp.p = parameters(q.x);
+    sp.mode = q.tangent.cast<Complex>();  // the branch's own tangent, for branch switching
+    sp.located = at.has_value();
+    branch_.special.push_back(std::move(sp));
+  }
+
+  const System& system_;
+  const BranchOptions& options_;
+  int parameter_;
+  int n_;
+  bool sparse_;
+  EquilibriumProblem problem_;
+  Continuation cont_;
+  Vector p_;
+  Branch branch_;
+};
+
+}  // namespace
+
+NewtonResult solve_equilibrium(const System& system, Vector& u, const Vector& p, const NewtonOptions& options,
+                               bool sparse) {
+  EquilibriumProblem problem(system, p, {}, sparse);
+  return newton(problem, u, options);
+}
+
+Branch continue_equilibria(const System& system, const Vector& u0, const Vector& p, int parameter,
+                           const BranchOptions& options) {
+  if (parameter < 0 || parameter >= system.parameter_count())
+    throw input_error("continuation: parameter index {} out of range (the system has {} parameters)", parameter,
+                      system.parameter_count());
+  if (u0.size() != system.dimension())
+    throw input_error("continuation: the starting state has {} entries, the system {}", u0.size(),
+                      system.dimension());
+  EquilibriumDriver driver(system, p, parameter, options);
+  return driver.run(u0);
+}
+
+BranchStart switch_branch(const System& system, const SpecialPoint& bp, int parameter, const Vector& tangent_here,
+                          double distance) {
+  const int n = system.dimension();
+  EquilibriumProblem problem(system, bp.p, {parameter}, false);
+  Vector x(n + 1);
+  x << bp.u, bp.p[parameter];
+  SparseMatrix jac;
+  problem.jacobian(x, jac);
+  // The kernel of the n x (n+1) Jacobian is two-dimensional at a branch point: take the
+  // right singular vectors of the two smallest singular values, and the direction in their
+  // span orthogonal to the branch we came along.
+  Eigen::JacobiSVD<Matrix> svd(Matrix(jac), Eigen::ComputeFullV);
+  const Matrix& v = svd.matrixV();
+  Vector k1 = v.col(n), k2 = v.col(n - 1);
+  Vector t = tangent_here.normalized();
+  Vector other = k1 - k1.dot(t) * t;
+  if (other.norm() < 0.5) other = k2 - k2.dot(t) * t;
+  other.normalize();
+  const Vector y = x + distance * other;
+  return {y.head(n), with_free(bp.p, {parameter}, y.data() + n), other};
+}
+
+SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p, int parameter, Complex lambda,
+                         const CVector& q, const NewtonOptions& options, const EigenOptions& eigen) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, eigen);
+  // Left vector by one inverse-iteration step with the approximate eigenvalue.
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  const SparseMatrix b = system.mass(u, p);
+  const CSparse a = fu.cast<Complex>() - lambda * b.cast<Complex>();
+  const CSparse ah = a.adjoint();
+  LuSolver<Complex> lu;
+  CVector w;
+  if (lu.factor(ah, sparse)) w = lu.solve(CVector(b.cast<Complex>().adjoint() * q));
+  if (w.size() == 0 || !w.allFinite() || w.norm() == 0) w = q;
+  HopfProblem hp(system, p, {parameter}, w.normalized(), q.normalized(), sparse);
+  Vector x(n + 2);
+  x << u, p[parameter], std::abs(lambda.imag());
+  const NewtonResult r = newton(hp, x, options);
+  SpecialPoint sp;
+  sp.type = PointType::hopf;
+  sp.newton_iterations = r.iterations;
+  sp.newton_updates = r.update_norms;
+  if (!r.converged) {
+    sp.note = fmt::format("Newton on the Hopf system did not converge (residual {:.3g})", r.residual_norm);
+    return sp;
+  }
+  sp.located = true;
+  sp.u = x.head(n);
+  sp.p = hp.parameters(x);
+  sp.omega = hp.omega(x);
+  if (sp.omega < 0) sp.omega = -sp.omega;
+  auto [v, wl] = hp.null_vectors(x);
+  sp.mode = v.normalized();
+  if (hp.omega(x) < 0) sp.mode = sp.mode.conjugate().eval();
+  return sp;
+}
+
+SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p, int parameter, const Vector& v,
+                         const NewtonOptions& options, const EigenOptions& eigen) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, eigen);
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  Vector c = v.norm() > 0 ? Vector(v.normalized()) : Vector(Vector::Ones(n).normalized());
+  LuSolver<double> lu;
+  Vector b;
+  const SparseMatrix ft = fu.transpose();
+  if (lu.factor(ft, sparse)) b = lu.solve(c);
+  if (b.size() == 0 || !b.allFinite() || b.norm() == 0) b = c;
+  FoldProblem fp(system, p, {parameter}, b.normalized(), c, sparse);
+  Vector x(n + 1);
+  x << u, p[parameter];
+  const NewtonResult r = newton(fp, x, options);
+  SpecialPoint sp;
+  sp.type = PointType::fold;
+  sp.newton_iterations = r.iterations;
+  sp.newton_updates = r.update_norms;
+  if (!r.converged) {
+    sp.note = fmt::format("Newton on the fold system did not converge (residual {:.3g})", r.residual_norm);
+    return sp;
+  }
+  sp.located = true;
+  sp.u = x.head(n);
+  sp.p = fp.parameters(x);
+  sp.mode = fp.null_vectors(x).first.head(n).normalized().cast<Complex>();
+  return sp;
+}
+
+double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
+                      const CVector& w, bool sparse) {
+  const int n = system.dimension();
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  const SparseMatrix b = system.mass(u, p);
+  const CSparse bc = b.cast<Complex>();
+  const CVector q = v / v.norm();
+  const Complex alpha = w.dot(bc * q);  // w^H B q
+  if (std::abs(alpha) == 0.0) throw numerical_error("Lyapunov coefficient: the left and right modes are B-orthogonal");
+  const CVector pl = w / std::conj(alpha);  // pl^H B q = 1
+  const CVector qb = q.conjugate();
+  const CVector b_qqb = complex_bilinear(system, u, p, q, qb);  // real up to round-off
+  const CVector b_qq = complex_bilinear(system, u, p, q, q);
+  LuSolver<double> lu;
+  if (!lu.factor(fu, sparse)) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
+  const Vector h11 = -lu.solve(Vector(b_qqb.real()));
+  LuSolver<Complex> lc;
+  const CSparse a2 = Complex(0.0, 2.0 * omega) * bc - fu.cast<Complex>();
+  if (!lc.factor(a2, sparse)) throw numerical_error("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)");
+  const CVector h20 = lc.solve(b_qq);
+  const CVector c_qqqb = complex_trilinear(system, u, p, q, q, qb);
+  const Complex value = pl.dot(c_qqqb) + 2.0 * pl.dot(complex_bilinear(system, u, p, q, h11.cast<Complex>())) +
+                        pl.dot(complex_bilinear(system, u, p, qb, h20));
+  (void)n;
+  return value.real() / (2.0 * omega);
+}
+
+// --- two-parameter curves --------------------------------------------------------------------
+
+namespace {
+
+/// Bogdanov-Takens near a Hopf-curve point whose frequency is going to zero: follow the
+/// fold curve through (u, p) a short way in both directions and locate w^T B v = 0.
+std::optional<SpecialPoint> bogdanov_takens_near(const System& system, HopfProblem& hopf, const CurvePoint& near,
+                                                 int first, int second, double h, const CurveOptions& options) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  const Vector p = hopf.parameters(near.x);
+  const auto [v, w] = hopf.null_vectors(near.x);
+  const Vector c = v.real().norm() > v.imag().norm() ? Vector(v.real().normalized()) : Vector(v.imag().normalized());
+  const Vector b = w.real().norm() > w.imag().norm() ? Vector(w.real().normalized()) : Vector(w.imag().normalized());
+  FoldProblem fold(system, p, {first, second}, b, c, sparse);
+  Vector x(n + 2);
+  x << near.x.head(n), p[first], p[second];
+  auto psi = [&](const CurvePoint& q) {
+    auto [vg, wh] = fold.null_vectors(q.x);
+    const Vector vv = vg.head(n).normalized(), ww = wh.head(n).normalized();
+    return ww.dot(system.mass(q.x.head(n), fold.parameters(q.x)) * vv);
+  };
+  ContinuationOptions co = options.continuation;
+  co.initial_step = co.max_step = std::max(h, 1e-6);
+  co.parameter_min = -INFINITY;
+  co.parameter_max = INFINITY;
+  for (int direction : {+1, -1}) {
+    co.direction = direction;
+    Continuation cont(fold, co, n);
+    CurvePoint a;
+    try {
+      a = cont.start(x);
+    } catch (const NumericalError&) {
+      return std::nullopt;
+    }
+    double fa = psi(a);
+    for (int k = 0; k < 8; ++k) {
+      auto bnext = cont.step(a);
+      if (!bnext) break;
+      const double fb = psi(*bnext);
+      if (fa * fb <= 0) {
+        auto at = locate_zero(cont, a, fa, fb, bnext->step, psi, options.locate.tolerance);
+        if (!at) return std::nullopt;
+        SpecialPoint sp;
+        sp.type = PointType::bogdanov_takens;
+        sp.u = at->x.head(n);
+        sp.p = fold.parameters(at->x);
+        sp.omega = 0.0;
+        sp.located = true;
+        sp.note = "located on the fold curve through the end of the Hopf curve (w^T B v = 0)";
+        return sp;
+      }
+      a = std::move(*bnext);
+      fa = fb;
+    }
+  }
+  return std::nullopt;
+}
+
+template <typename ProblemT>
+Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, int second, const CurveOptions& options,
+                 const char* kind) {
+  constexpr bool hopf = std::is_same_v<ProblemT, HopfProblem>;
+  const auto t0 = Clock::now();
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  Branch br;
+  br.kind = kind;
+  br.parameter_names = system.parameter_names();
+  br.free_parameters = {first, second};
+  Continuation cont(problem, options.continuation, n);
+  struct Tests {
+    double omega = 0.0, l1 = NAN;
+    int det_sign = 0;
+    double bt = 0.0;  // fold curves: w^T B v
+  };
+  auto tests_at = [&](const CurvePoint& c) {
+    Tests t;
+    const Vector u = c.x.head(n), p = problem.parameters(c.x);
+    if constexpr (std::is_same_v<ProblemT, HopfProblem>) {
+      t.omega = problem.omega(c.x);
+      auto [v, w] = problem.null_vectors(c.x);
+      try {
+        t.l1 = first_lyapunov(system, u, p, std::abs(t.omega), t.omega >= 0 ? v : CVector(v.conjugate()),
+                              t.omega >= 0 ? w : CVector(w.conjugate()), sparse);
+      } catch (const NumericalError&) {
+        t.l1 = NAN;
+      }
+      t.det_sign = jacobian_det_sign(system, u, p, sparse);
+    } else {
+      auto [vg, wh] = problem.null_vectors(c.x);
+      const Vector v = vg.head(n).normalized(), w = wh.head(n).normalized();
+      t.bt = w.dot(system.mass(u, p) * v);
+    }
+    return t;
+  };
+  auto record = [&](const CurvePoint& c, const Tests& t) {
+    br.u.push_back(c.x.head(n));
+    br.p.push_back(problem.parameters(c.x));
+    if (hopf) {
+      br.omega.push_back(std::abs(t.omega));
+      br.l1.push_back(t.l1);
+    }
+    br.step.push_back(c.step);
+    br.newton_iterations.push_back(c.newton_iterations);
+    br.unstable.push_back(-1);
+  };
+  auto special = [&](PointType type, const CurvePoint& c, const std::string& note) {
+    SpecialPoint sp;
+    sp.type = type;
+    sp.index = static_cast<int>(br.u.size()) - 1;
+    sp.u = c.x.head(n);
+    sp.p = problem.parameters(c.x);
+    sp.located = true;
+    sp.note = note;
+    if constexpr (hopf) {
+      sp.omega = std::abs(problem.omega(c.x));
+      sp.l1 = tests_at(c).l1;
+    }
+    br.special.push_back(std::move(sp));
+  };
+  CurvePoint current = cont.start(std::move(x));
+  Tests tc = tests_at(current);
+  record(current, tc);
+  bool stop = false;
+  while (!stop) {
+    if (static_cast<int>(br.u.size()) >= options.continuation.max_points) {
+      br.stop_reason = "maximum number of points";
+      break;
+    }
+    auto next = cont.step(current);
+    if (!next) {
+      br.stop_reason = "step size below the minimum";
+      break;
+    }
+    Tests tn = tests_at(*next);
+    const double h = next->step;
+    const double tol = options.locate.tolerance;
+    if (options.detect) {
+      if constexpr (hopf) {
+        // Approaching Bogdanov-Takens the frequency goes to zero. There the Hopf system has
+        // a branch point (it meets the w = 0 solutions of the fold curve), so the curve
+        // may cross to w < 0 or land on w = 0: either way, locate BT on the fold curve
+        // through the last Hopf point, where w^T B v changes sign smoothly.
+        if (tc.omega * tn.omega < 0 || std::abs(tn.omega) < 1e-6 * std::abs(tc.omega)) {
+          stop = true;
+          br.stop_reason = "Bogdanov-Takens point";
+          if (auto bt = bogdanov_takens_near(system, problem, current, first, second, h, options)) {
+            bt->index = static_cast<int>(br.u.size()) - 1;
+            br.special.push_back(std::move(*bt));
+          } else {
+            br.stop_reason = "Hopf frequency vanished; Bogdanov-Takens point not located";
+          }
+          break;
+        }
+        if (!stop && std::isfinite(tc.l1) && std::isfinite(tn.l1) && tc.l1 * tn.l1 < 0) {
+          auto at = locate_zero(cont, current, tc.l1, tn.l1, h, [&](const CurvePoint& c) { return tests_at(c).l1; },
+                                tol);
+          if (at) special(PointType::bautin, *at, "the first Lyapunov coefficient vanishes");
+        }
+        if (!stop && tc.det_sign != tn.det_sign && tc.det_sign != 0 && tn.det_sign != 0) {
+          // A real eigenvalue crosses zero while the pair stays on the axis; bisect on the sign.
+          double s0 = 0.0, s1 = h;
+          std::optional<CurvePoint> at;
+          while (s1 - s0 > tol * (1.0 + current.x.norm())) {
+            const double s = 0.5 * (s0 + s1);
+            auto q = cont.point_at(current, s);
+            if (!q) break;
+            if (jacobian_det_sign(system, q->x.head(n), problem.parameters(q->x), sparse) == tc.det_sign)
+              s0 = s;
+            else
+              s1 = s;
+            at = std::move(q);
+          }
+          if (at) special(PointType::zero_hopf, *at, "a real eigenvalue crosses zero on the Hopf curve");
+        }
+      } else {
+        if (tc.bt * tn.bt < 0) {
+          auto at = locate_zero(cont, current, tc.bt, tn.bt, h, [&](const CurvePoint& c) { return tests_at(c).bt; },
+                                tol);
+          if (at) special(PointType::bogdanov_takens, *at, "w^T B v vanishes on the fold curve");
+        }
+      }
+    }
+    if (stop) break;
+    const Vector pn = problem.parameters(next->x);
+    record(*next, tn);
+    if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
+    if (pn[first] < options.continuation.parameter_min || pn[first] > options.continuation.parameter_max ||
+        pn[second] < options.second_min || pn[second] > options.second_max) {
+      br.stop_reason = "parameter bound";
+      break;
+    }
+    current = std::move(*next);
+    tc = tn;
+  }
+  br.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return br;
+}
+
+}  // namespace
+
+Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
+                           const CurveOptions& options) {
+  if (hopf.type != PointType::hopf || !hopf.located)
+    throw input_error("Hopf curve: the starting point is not a located Hopf point");
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  HopfProblem start(system, hopf.p, {first}, hopf.mode, hopf.mode, sparse);
+  Vector x1(n + 2);
+  x1 << hopf.u, hopf.p[first], hopf.omega;
+  auto [v, w] = start.null_vectors(x1);
+  HopfProblem hp(system, hopf.p, {first, second}, w.normalized(), v.normalized(), sparse);
+  Vector x(n + 3);
+  x << hopf.u, hopf.p[first], hopf.p[second], hopf.omega;
+  // Continue with the second parameter as the driving direction.
+  CurveOptions o = options;
+  Branch br = run_curve(system, hp, x, first, second, o, "hopf_curve");
+  return br;
+}
+
+Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
+                           const CurveOptions& options) {
+  if (fold.type != PointType::fold || !fold.located)
+    throw input_error("fold curve: the starting point is not a located fold");
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  const Vector v = fold.mode.real().normalized();
+  FoldProblem fp(system, fold.p, {first, second}, v, v, sparse);
+  Vector x(n + 2);
+  x << fold.u, fold.p[first], fold.p[second];
+  fp.accept(x);
+  return run_curve(system, fp, x, first, second, options, "fold_curve");
+}
+
+}  // namespace shimmy::analyse

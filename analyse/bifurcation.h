@@ -1,0 +1,140 @@
+#pragma once
+/// \file Equilibrium branches with stability, detection and location of Hopf, fold and
+/// branch points, first Lyapunov coefficients, and two-parameter continuation of Hopf and
+/// fold curves with their codimension-two points.
+///
+/// Detection counts the unstable finite eigenvalues of (F_u, B) at both ends of every step
+/// and bisects the step until each sub-interval holds one event, so no crossing is skipped
+/// however large the step. Each point is then refined by Newton on a minimally augmented
+/// system: for a Hopf point the complex bordered matrix
+///     M = [ F_u - i w B   b ]        M [v; g] = [0; 1],   g(u, p, w) = 0 (2 real equations),
+///         [ c^H           0 ]
+/// and for a fold the real bordered matrix [F_u b; c^T 0]. Their Newton matrices are exact:
+/// g_z = -w^H (dM/dz) v with w from the adjoint bordered system, and the second derivatives
+/// come from the same templated residual (System::second_derivatives).
+
+#include "analyse/continuation.h"
+
+#include <functional>
+#include <limits>
+#include <string>
+
+namespace shimmy::analyse {
+
+enum class PointType { hopf, fold, branch_point, bogdanov_takens, bautin, zero_hopf, cusp_or_unclassified };
+[[nodiscard]] const char* label(PointType type);     // "HB", "LP", "BP", "BT", "GH", "ZH", "??"
+[[nodiscard]] const char* describe(PointType type);  // "Hopf", "fold", ...
+
+/// A located special point.
+struct SpecialPoint {
+  PointType type = PointType::hopf;
+  int index = 0;           // index of the branch point just before it
+  Vector u;
+  Vector p;                // full parameter vector
+  double omega = std::numeric_limits<double>::quiet_NaN();  // Hopf: angular frequency
+  double l1 = std::numeric_limits<double>::quiet_NaN();     // Hopf: first Lyapunov coefficient
+  int newton_iterations = 0;
+  std::vector<double> newton_updates;  // |dx| per Newton iteration of the refinement
+  bool located = false;    // refined on the augmented system (false: detected only)
+  CVector mode;            // critical eigenvector (Hopf: q with F_u q = i w B q)
+  std::string note;
+};
+
+/// A scalar recorded along a branch.
+struct Monitor {
+  std::string name;
+  std::function<double(const Vector& u, const Vector& p)> function;
+};
+
+/// A continued branch: equilibria in one parameter, or a Hopf / fold curve in two.
+struct Branch {
+  std::string kind;                     // "equilibrium", "hopf_curve", "fold_curve"
+  std::vector<std::string> parameter_names;
+  std::vector<int> free_parameters;     // indices into the parameter vector
+  std::vector<Vector> u;
+  std::vector<Vector> p;                // full parameter vector per point
+  std::vector<double> omega;            // Hopf curves
+  std::vector<double> l1;               // Hopf curves
+  std::vector<CVector> eigenvalues;     // finite eigenvalues per point (possibly partial)
+  std::vector<int> unstable;
+  std::vector<double> step;
+  std::vector<int> newton_iterations;
+  std::vector<std::string> monitor_names;
+  std::vector<std::vector<double>> monitors;  // [point][monitor]
+  std::vector<SpecialPoint> special;
+  std::string stop_reason;
+  double seconds = 0.0;
+  int eigen_solves = 0;
+};
+
+struct BranchOptions {
+  ContinuationOptions continuation;
+  EigenOptions eigen;
+  bool detect_hopf = true;
+  bool detect_fold = true;
+  bool detect_branch_points = true;
+  bool lyapunov = true;
+  bool store_eigenvalues = true;
+  int bisection_depth = 14;
+  NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
+  std::vector<Monitor> monitors;
+  /// User event: stop when it returns true for an accepted point.
+  std::function<bool(const Vector& u, const Vector& p)> stop;
+  /// Called after every accepted point with (point index, continued parameter value).
+  std::function<void(int, double)> progress;
+  /// Initial direction in (u, parameter) space (n + 1 entries), e.g. from switch_branch;
+  /// empty: along the parameter, in `continuation.direction`.
+  Vector start_direction;
+};
+
+/// Steady state for fixed parameters by damped Newton (dense or sparse LU).
+NewtonResult solve_equilibrium(const System& system, Vector& u, const Vector& p, const NewtonOptions& options,
+                               bool sparse);
+
+/// Continues equilibria in parameter `parameter` from (u0, p), detecting and locating
+/// Hopf, fold and branch points, with the spectrum at every point.
+[[nodiscard]] Branch continue_equilibria(const System& system, const Vector& u0, const Vector& p, int parameter,
+                                         const BranchOptions& options);
+
+/// Where the other branch through a branch point starts: (u, p) displaced by `distance`
+/// along the second kernel direction, and that direction (pass it as
+/// BranchOptions::start_direction; its sign picks which half of the branch is followed).
+struct BranchStart {
+  Vector u, p, direction;
+};
+[[nodiscard]] BranchStart switch_branch(const System& system, const SpecialPoint& bp, int parameter,
+                                        const Vector& tangent_here, double distance);
+
+/// Refines a Hopf point in one free parameter from a guess (u, p) with eigenvalue
+/// lambda ~ i w and eigenvector q.
+[[nodiscard]] SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p, int parameter,
+                                       Complex lambda, const CVector& q, const NewtonOptions& options,
+                                       const EigenOptions& eigen);
+/// Refines a fold in one free parameter from a guess with approximate null vector v.
+[[nodiscard]] SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p, int parameter,
+                                       const Vector& v, const NewtonOptions& options, const EigenOptions& eigen);
+
+/// First Lyapunov coefficient at a Hopf point, F_u q = i w B q, with |q| = 1 and
+/// p^H B q = 1 (negative: supercritical, positive: subcritical). B is taken at the point;
+/// its dependence on u does not enter the normal form here.
+[[nodiscard]] double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega,
+                                    const CVector& q, const CVector& w, bool sparse);
+
+struct CurveOptions {
+  ContinuationOptions continuation;  // bounds apply to the first free parameter
+  double second_min = -INFINITY;     // bounds of the second free parameter
+  double second_max = INFINITY;
+  EigenOptions eigen;
+  bool detect = true;                // BT, GH, ZH on Hopf curves; BT on fold curves
+  NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
+  std::function<void(int, double, double)> progress;
+};
+
+/// Continues a Hopf point in two parameters (the point's own and `second`).
+[[nodiscard]] Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
+                                         const CurveOptions& options);
+/// Continues a fold point in two parameters.
+[[nodiscard]] Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
+                                         const CurveOptions& options);
+
+}  // namespace shimmy::analyse

@@ -1,0 +1,280 @@
+#include "analyse/linear_algebra.h"
+
+// GCC 12 reports a false -Wuse-after-free inside Eigen's aligned allocator when
+// EigenSolver and PartialPivLU temporaries are inlined here.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
+#pragma GCC diagnostic ignored "-Wuse-after-free"
+#endif
+
+#include "io/error.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/UmfPackSupport>
+#include <Spectra/GenEigsRealShiftSolver.h>
+
+#include <cmath>
+#include <numeric>
+
+namespace shimmy::analyse {
+namespace {
+
+/// UMFPACK through Eigen, with access to the numeric object for a determinant that does
+/// not overflow (mantissa and base-10 exponent).
+template <typename Scalar>
+class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>> {
+ public:
+  [[nodiscard]] std::pair<int, double> sign_log_determinant() const {
+    double info[UMFPACK_INFO];
+    double mx[2] = {0.0, 0.0};
+    double ex = 0.0;
+    if constexpr (std::is_same_v<Scalar, double>)
+      umfpack_di_get_determinant(mx, &ex, this->m_numeric, info);
+    else
+      umfpack_zi_get_determinant(mx, mx + 1, &ex, this->m_numeric, info);
+    const double mag = std::hypot(mx[0], mx[1]);
+    if (mag == 0.0) return {0, -INFINITY};
+    const int sign = std::is_same_v<Scalar, double> ? (mx[0] > 0 ? 1 : -1) : 1;
+    return {sign, std::log(mag) + ex * std::log(10.0)};
+  }
+};
+
+}  // namespace
+
+template <typename Scalar>
+struct LuSolver<Scalar>::Impl {
+  bool sparse = false;
+  Eigen::PartialPivLU<Mat> dense;
+  Umfpack<Scalar> umf;
+  Sparse matrix;  // UMFPACK's solve reads the matrix arrays again: keep them alive
+};
+
+template <typename Scalar>
+LuSolver<Scalar>::LuSolver() : impl_(std::make_unique<Impl>()) {}
+template <typename Scalar>
+LuSolver<Scalar>::~LuSolver() = default;
+template <typename Scalar>
+LuSolver<Scalar>::LuSolver(LuSolver&&) noexcept = default;
+template <typename Scalar>
+LuSolver<Scalar>& LuSolver<Scalar>::operator=(LuSolver&&) noexcept = default;
+
+template <typename Scalar>
+bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
+  assert(a.rows() == a.cols());
+  rows_ = static_cast<int>(a.rows());
+  impl_->sparse = sparse;
+  if (sparse) {
+    impl_->matrix = a;
+    impl_->matrix.makeCompressed();
+    impl_->umf.compute(impl_->matrix);
+    return impl_->umf.info() == Eigen::Success && sign_log_determinant().first != 0;
+  }
+  impl_->dense.compute(Mat(a));
+  return pivot_ratio() > 1e-15;
+}
+
+template <typename Scalar>
+typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve(const Vec& b) const {
+  if (impl_->sparse) return impl_->umf.solve(b);
+  return impl_->dense.solve(b);
+}
+
+template <typename Scalar>
+typename LuSolver<Scalar>::Mat LuSolver<Scalar>::solve(const Mat& b) const {
+  if (impl_->sparse) return impl_->umf.solve(b);
+  return impl_->dense.solve(b);
+}
+
+template <typename Scalar>
+std::pair<int, double> LuSolver<Scalar>::sign_log_determinant() const {
+  if (impl_->sparse) return impl_->umf.sign_log_determinant();
+  const Mat& lu = impl_->dense.matrixLU();
+  int sign = 1;
+  double log_det = 0.0;
+  // The permutation's sign times the product of U's diagonal.
+  sign = impl_->dense.permutationP().determinant();
+  for (int i = 0; i < lu.rows(); ++i) {
+    const Scalar d = lu(i, i);
+    const double m = std::abs(d);
+    if (m == 0.0) return {0, -INFINITY};
+    if constexpr (std::is_same_v<Scalar, double>)
+      if (d < 0) sign = -sign;
+    log_det += std::log(m);
+  }
+  return {sign, log_det};
+}
+
+template <typename Scalar>
+double LuSolver<Scalar>::pivot_ratio() const {
+  if (impl_->sparse) {
+    const auto [sign, log_det] = sign_log_determinant();
+    return sign == 0 ? 0.0 : 1.0;
+  }
+  const Mat& lu = impl_->dense.matrixLU();
+  if (lu.rows() == 0) return 1.0;
+  const auto d = lu.diagonal().cwiseAbs();
+  const double mx = d.maxCoeff();
+  return mx == 0.0 ? 0.0 : d.minCoeff() / mx;
+}
+
+template class LuSolver<double>;
+template class LuSolver<Complex>;
+
+namespace {
+
+/// y = (J - sigma B)^{-1} B x for Spectra's real shift-invert driver.
+class PencilShiftInvert {
+ public:
+  using Scalar = double;
+  PencilShiftInvert(const SparseMatrix& j, const SparseMatrix& b) : j_(j), b_(b) {}
+  [[nodiscard]] Eigen::Index rows() const { return j_.rows(); }
+  [[nodiscard]] Eigen::Index cols() const { return j_.cols(); }
+  void set_shift(double sigma) {
+    SparseMatrix a = j_ - sigma * b_;
+    a.makeCompressed();
+    if (!lu_.factor(a, true))
+      throw numerical_error("stability: J - {} B is singular; choose another eigenvalue shift", sigma);
+  }
+  void perform_op(const double* x, double* y) const {
+    const Eigen::Map<const Vector> xin(x, j_.rows());
+    Eigen::Map<Vector>(y, j_.rows()) = lu_.solve(Vector(b_ * xin));
+  }
+
+ private:
+  const SparseMatrix& j_;
+  const SparseMatrix& b_;
+  LuSolver<double> lu_;
+};
+
+void finish(Spectrum& s) {
+  std::vector<int> order(s.values.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    if (s.values[a].real() != s.values[b].real()) return s.values[a].real() > s.values[b].real();
+    return s.values[a].imag() > s.values[b].imag();
+  });
+  CVector v(order.size());
+  CMatrix vec(s.vectors.rows(), s.vectors.cols() > 0 ? Eigen::Index(order.size()) : 0);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    v[k] = s.values[order[k]];
+    if (vec.cols() > 0) vec.col(k) = s.vectors.col(order[k]);
+  }
+  s.values = v;
+  s.vectors = vec;
+  s.unstable = s.unstable_complex = 0;
+  for (const Complex& l : s.values) {
+    if (l.real() > 0.0) {
+      ++s.unstable;
+      // A complex eigenvalue of a real pencil: relative imaginary part above round-off.
+      if (std::abs(l.imag()) > 1e-10 * std::max(1.0, std::abs(l))) ++s.unstable_complex;
+    }
+  }
+}
+
+Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
+                        const EigenOptions& options) {
+  Spectrum s;
+  const Matrix jd(j);
+  if (identity_mass) {
+    Eigen::EigenSolver<Matrix> es(jd, options.vectors);
+    if (es.info() != Eigen::Success) throw numerical_error("stability: the dense eigenvalue solver failed");
+    s.values = es.eigenvalues();
+    if (options.vectors) s.vectors = es.eigenvectors();
+    finish(s);
+    return s;
+  }
+  // Shift-invert: C = (J - sigma B)^{-1} B has nu = 1/(lambda - sigma); infinite
+  // eigenvalues of the pencil map to nu = 0 and are discarded.
+  const Matrix bd(b);
+  double sigma = options.shift;
+  Eigen::PartialPivLU<Matrix> lu;
+  const double scale = std::max(1.0, jd.cwiseAbs().maxCoeff() / std::max(1e-300, bd.cwiseAbs().maxCoeff()));
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    lu.compute(jd - sigma * bd);
+    const auto d = lu.matrixLU().diagonal().cwiseAbs();
+    if (d.minCoeff() > 1e-13 * d.maxCoeff()) break;
+    sigma = options.shift + 0.1234567 * scale * (attempt + 1) * (attempt % 2 == 0 ? -1.0 : 1.0);
+  }
+  const Matrix c = lu.solve(bd);
+  Eigen::EigenSolver<Matrix> es(c, options.vectors);
+  if (es.info() != Eigen::Success) throw numerical_error("stability: the dense eigenvalue solver failed");
+  const CVector nu = es.eigenvalues();
+  std::vector<int> keep(nu.size());
+  std::iota(keep.begin(), keep.end(), 0);
+  std::sort(keep.begin(), keep.end(), [&](int a, int b2) { return std::abs(nu[a]) > std::abs(nu[b2]); });
+  const double numax = nu.size() ? std::abs(nu[keep[0]]) : 0.0;
+  int count = 0;
+  if (finite_count >= 0) {
+    count = std::min<int>(finite_count, nu.size());
+  } else {
+    while (count < nu.size() && std::abs(nu[keep[count]]) > options.infinite_tolerance * numax) ++count;
+  }
+  s.values.resize(count);
+  if (options.vectors) s.vectors.resize(j.rows(), count);
+  for (int k = 0; k < count; ++k) {
+    s.values[k] = sigma + 1.0 / nu[keep[k]];
+    if (options.vectors) s.vectors.col(k) = es.eigenvectors().col(keep[k]);
+  }
+  finish(s);
+  return s;
+}
+
+Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, const EigenOptions& options) {
+  const int n = static_cast<int>(j.rows());
+  PencilShiftInvert op(j, b);
+  int nev = std::min(options.sparse_count, n - 2);
+  for (;;) {
+    const int ncv = std::min(n, std::max(2 * nev + 1, nev + 20));
+    Spectra::GenEigsRealShiftSolver<PencilShiftInvert> solver(op, nev, ncv, options.shift);
+    // Deterministic start vector so that runs repeat.
+    Vector start(n);
+    for (int i = 0; i < n; ++i) start[i] = 1.0 + 0.5 * std::sin(0.7 * i + 0.3);
+    solver.init(start.data());
+    solver.compute(Spectra::SortRule::LargestMagn, 2000, 1e-12);
+    if (solver.info() != Spectra::CompInfo::Successful)
+      throw numerical_error("stability: shift-invert Arnoldi did not converge for {} eigenvalues near {}", nev,
+                            options.shift);
+    Spectrum s;
+    s.values = solver.eigenvalues();
+    if (options.vectors) s.vectors = solver.eigenvectors();
+    s.complete = false;
+    // Keep whole conjugate pairs: the disk's edge may cut a pair, and half a pair would
+    // change the unstable count by one.
+    {
+      std::vector<int> keep;
+      for (int k = 0; k < s.values.size(); ++k) {
+        const Complex l = s.values[k];
+        const bool real = std::abs(l.imag()) <= 1e-10 * std::max(1.0, std::abs(l));
+        bool paired = real;
+        for (int m = 0; m < s.values.size() && !paired; ++m)
+          paired = m != k && std::abs(s.values[m] - std::conj(l)) <= 1e-8 * std::max(1.0, std::abs(l));
+        if (paired) keep.push_back(k);
+      }
+      CVector v(keep.size());
+      CMatrix vec(options.vectors ? n : 0, options.vectors ? Eigen::Index(keep.size()) : 0);
+      for (std::size_t k = 0; k < keep.size(); ++k) {
+        v[k] = s.values[keep[k]];
+        if (options.vectors) vec.col(k) = s.vectors.col(keep[k]);
+      }
+      s.values = v;
+      s.vectors = vec;
+    }
+    for (const Complex& l : s.values) s.radius = std::max(s.radius, std::abs(l - options.shift));
+    finish(s);
+    // Grow the set until it contains stable eigenvalues: then every unstable one lies
+    // inside the disk, unless it is farther from the shift than all computed ones.
+    if (s.unstable < static_cast<int>(s.values.size()) - 2 || nev >= n - 2) return s;
+    nev = std::min(n - 2, 2 * nev);
+  }
+}
+
+}  // namespace
+
+Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
+                         const EigenOptions& options) {
+  const bool sparse = options.method == EigenMethod::sparse ||
+                      (options.method == EigenMethod::automatic && j.rows() > options.dense_limit);
+  if (sparse && j.rows() > options.sparse_count + 2) return sparse_spectrum(j, b, options);
+  return dense_spectrum(j, b, identity_mass, finite_count, options);
+}
+
+}  // namespace shimmy::analyse

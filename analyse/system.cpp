@@ -1,0 +1,53 @@
+#include "analyse/system.h"
+
+#include "io/error.h"
+
+#include <fmt/ranges.h>
+
+namespace shimmy::analyse {
+
+int System::parameter_index(const std::string& name) const {
+  const auto& names = parameter_names();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end())
+    throw input_error("unknown parameter '{}': the system has {}", name, fmt::join(names, ", "));
+  return static_cast<int>(it - names.begin());
+}
+
+Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries) {
+  Coloring c;
+  std::vector<Eigen::Triplet<double, int>> t;
+  t.reserve(entries.size() + std::size_t(n));
+  for (const auto& [i, j] : entries) {
+    if (i < 0 || i >= n || j < 0 || j >= n)
+      throw std::invalid_argument(fmt::format("sparsity entry ({}, {}) outside a {} x {} system", i, j, n, n));
+    t.emplace_back(i, j, 1.0);
+  }
+  // The diagonal is always stored: shifted matrices J - s B and bordered systems need it.
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, 1.0);
+  c.pattern.resize(n, n);
+  c.pattern.setFromTriplets(t.begin(), t.end(), [](double, double) { return 1.0; });
+  c.pattern.makeCompressed();
+  // Greedy distance-2 colouring in natural order: a column takes the smallest colour not
+  // used by any column sharing a row with it.
+  const SparseMatrix rows = c.pattern.transpose();  // rows(i, :) lists the columns of row i
+  c.color_of_column.assign(n, -1);
+  std::vector<int> mark;
+  for (int j = 0; j < n; ++j) {
+    for (SparseMatrix::InnerIterator it(c.pattern, j); it; ++it)
+      for (SparseMatrix::InnerIterator jt(rows, it.row()); jt; ++jt) {
+        const int k = c.color_of_column[jt.row()];
+        if (k >= 0) {
+          if (k >= static_cast<int>(mark.size())) mark.resize(k + 1, -1);
+          mark[k] = j;
+        }
+      }
+    int color = 0;
+    while (color < static_cast<int>(mark.size()) && mark[color] == j) ++color;
+    c.color_of_column[j] = color;
+    c.colors = std::max(c.colors, color + 1);
+  }
+  return c;
+}
+
+}  // namespace shimmy::analyse

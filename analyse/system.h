@@ -1,0 +1,336 @@
+#pragma once
+/// \file The system interface of the continuation engine: B(u, p) u' = F(u, p).
+///
+/// The engine knows nothing of landing gears. It sees a `System`: a state dimension, named
+/// parameters, the right-hand side F, its exact Jacobians F_u and F_p, the mass pencil B
+/// (possibly singular: differential-algebraic systems), and the derivatives that
+/// minimally augmented systems and normal forms need. `AutoDiffSystem<Model>` builds all of
+/// these from one templated residual by forward-mode automatic differentiation (dual.h),
+/// using a column colouring of a declared sparsity pattern so that sparse Jacobians cost a
+/// few residual evaluations. See docs/continuation.md for a complete example.
+
+#include "analyse/dual.h"
+#include "io/eigen_types.h"
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+
+#include <algorithm>
+#include <complex>
+#include <concepts>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace shimmy::analyse {
+
+using Complex = std::complex<double>;
+using CVector = Eigen::VectorXcd;
+using CMatrix = Eigen::MatrixXcd;
+using SparseMatrix = shimmy::SparseMatrix;
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+
+/// Abstract descriptor system B(u, p) u' = F(u, p).
+class System {
+ public:
+  virtual ~System() = default;
+
+  [[nodiscard]] virtual int dimension() const = 0;
+  [[nodiscard]] virtual const std::vector<std::string>& parameter_names() const = 0;
+  [[nodiscard]] int parameter_count() const { return static_cast<int>(parameter_names().size()); }
+  /// Index of a named parameter; throws InputError naming the known ones.
+  [[nodiscard]] int parameter_index(const std::string& name) const;
+  /// Whether F_u is best treated as sparse (a pattern was declared and it is sparse).
+  [[nodiscard]] virtual bool is_sparse() const = 0;
+  /// True when B is the identity (an explicit ODE).
+  [[nodiscard]] virtual bool identity_mass() const = 0;
+  /// Number of finite eigenvalues of the pencil (F_u, B) if the system knows it (e.g. a
+  /// constrained multibody model), otherwise -1. Used to discard the spurious large
+  /// eigenvalues that perturbed infinite Jordan blocks of index-3 systems produce.
+  [[nodiscard]] virtual int finite_eigenvalue_count() const { return -1; }
+
+  virtual void residual(const Vector& u, const Vector& p, Vector& f) const = 0;
+  /// F_u (n x n, sparse storage even for dense systems) and, if fp is given, F_p (n x np).
+  virtual void jacobian(const Vector& u, const Vector& p, SparseMatrix& fu, Matrix* fp) const = 0;
+  /// The mass matrix B(u, p).
+  [[nodiscard]] virtual SparseMatrix mass(const Vector& u, const Vector& p) const = 0;
+  /// Derivatives of the directional derivatives F_u(u,p) x_k (k = 1, 2) with respect to u
+  /// (sparse, pattern of F_u) and p (dense), and likewise of B(u,p) x_k when B is not
+  /// constant (hb_* left empty otherwise). These give the exact Newton matrix of minimally
+  /// augmented systems.
+  struct SecondDerivatives {
+    SparseMatrix hf_u[2];
+    Matrix hf_p[2];
+    SparseMatrix hb_u[2];
+    Matrix hb_p[2];
+    bool mass_varies = false;
+  };
+  virtual void second_derivatives(const Vector& u, const Vector& p, const Vector& x1,
+                                  const Vector& x2, SecondDerivatives& out) const = 0;
+  /// Symmetric bilinear form B(x, y) = d^2/ds dt F(u + s x + t y, p) and trilinear form
+  /// C(x, y, z) of F, for normal forms.
+  [[nodiscard]] virtual Vector bilinear(const Vector& u, const Vector& p, const Vector& x,
+                                        const Vector& y) const = 0;
+  [[nodiscard]] virtual Vector trilinear(const Vector& u, const Vector& p, const Vector& x,
+                                         const Vector& y, const Vector& z) const = 0;
+};
+
+/// A model the AD adapter accepts: a dimension, parameter names and a templated residual.
+/// Optionally `mass_times(u, p, z, out)` (out = B(u,p) z; identity when absent),
+/// `sparsity()` (the (row, col) entries that F_u, B and d(B z)/du may have) and
+/// `finite_eigenvalue_count()`.
+template <typename M>
+concept ResidualModel = requires(const M& m, std::span<const double> x, std::span<double> f) {
+  { m.dimension() } -> std::convertible_to<int>;
+  { m.parameter_names() } -> std::convertible_to<std::vector<std::string>>;
+  m.template rhs<double>(x, x, f);
+};
+
+template <typename M>
+concept HasMass = requires(const M& m, std::span<const double> x, std::span<double> f) {
+  m.template mass_times<double>(x, x, x, f);
+};
+template <typename M>
+concept HasSparsity = requires(const M& m) {
+  { m.sparsity() } -> std::convertible_to<std::vector<std::pair<int, int>>>;
+};
+template <typename M>
+concept HasFiniteCount = requires(const M& m) {
+  { m.finite_eigenvalue_count() } -> std::convertible_to<int>;
+};
+
+/// Column colouring of a sparsity pattern: columns in one colour share no row, so one AD
+/// lane recovers all of them at once (Curtis-Powell-Reid).
+struct Coloring {
+  int colors = 0;
+  std::vector<int> color_of_column;
+  SparseMatrix pattern;  // structure of F_u with unit values
+};
+[[nodiscard]] Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries);
+
+/// Builds a `System` from a `ResidualModel` by forward-mode automatic differentiation.
+template <ResidualModel Model, int Chunk = 8>
+class AutoDiffSystem final : public System {
+ public:
+  explicit AutoDiffSystem(Model model) : model_(std::move(model)) {
+    n_ = model_.dimension();
+    names_ = model_.parameter_names();
+    std::vector<std::pair<int, int>> entries;
+    if constexpr (HasSparsity<Model>) {
+      entries = model_.sparsity();
+      sparse_ = static_cast<double>(entries.size()) < 0.25 * double(n_) * double(n_);
+    }
+    if (entries.empty()) {
+      sparse_ = false;
+      entries.reserve(std::size_t(n_) * std::size_t(n_));
+      for (int j = 0; j < n_; ++j)
+        for (int i = 0; i < n_; ++i) entries.emplace_back(i, j);
+    }
+    coloring_ = color_columns(n_, entries);
+  }
+
+  [[nodiscard]] const Model& model() const { return model_; }
+  [[nodiscard]] int dimension() const override { return n_; }
+  [[nodiscard]] const std::vector<std::string>& parameter_names() const override { return names_; }
+  [[nodiscard]] bool is_sparse() const override { return sparse_; }
+  [[nodiscard]] bool identity_mass() const override { return !HasMass<Model>; }
+  [[nodiscard]] int finite_eigenvalue_count() const override {
+    if constexpr (HasFiniteCount<Model>) return model_.finite_eigenvalue_count();
+    return -1;
+  }
+  [[nodiscard]] int colors() const { return coloring_.colors; }
+
+  void residual(const Vector& u, const Vector& p, Vector& f) const override {
+    f.resize(n_);
+    model_.template rhs<double>(span(u), span(p), std::span<double>(f.data(), n_));
+  }
+
+  void jacobian(const Vector& u, const Vector& p, SparseMatrix& fu, Matrix* fp) const override {
+    using D = Dual<double, Chunk>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    fu = coloring_.pattern;
+    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+      seed_colors<double>(u, c0, ud);
+      for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
+      model_.template rhs<D>(ud, pd, fd);
+      scatter_colors(c0, fd, fu, [](const double& x) { return x; });
+    }
+    if (fp) {
+      fp->setZero(n_, p.size());
+      for (int k0 = 0; k0 < p.size(); k0 += Chunk) {
+        for (int i = 0; i < n_; ++i) ud[i] = D(u[i]);
+        for (int k = 0; k < p.size(); ++k) {
+          pd[k] = D(p[k]);
+          if (k >= k0 && k < k0 + Chunk) pd[k].d[k - k0] = 1.0;
+        }
+        model_.template rhs<D>(ud, pd, fd);
+        for (int k = k0; k < std::min<int>(k0 + Chunk, p.size()); ++k)
+          for (int i = 0; i < n_; ++i) (*fp)(i, k) = fd[i].d[k - k0];
+      }
+    }
+  }
+
+  [[nodiscard]] SparseMatrix mass(const Vector& u, const Vector& p) const override {
+    SparseMatrix b(n_, n_);
+    if constexpr (!HasMass<Model>) {
+      b.setIdentity();
+    } else {
+      using D = Dual<double, Chunk>;
+      std::vector<D> zd(n_), od(n_);
+      b = coloring_.pattern;
+      const Vector zero = Vector::Zero(n_);
+      for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+        seed_colors<double>(zero, c0, zd);
+        model_.template mass_times<D>(lift<D>(u), lift<D>(p), zd, od);
+        scatter_colors(c0, od, b, [](const double& x) { return x; });
+      }
+      b.prune(0.0);
+    }
+    return b;
+  }
+
+  void second_derivatives(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
+                          SecondDerivatives& out) const override {
+    using I = Dual<double, 2>;
+    using D = Dual<I, Chunk>;
+    const int np = static_cast<int>(p.size());
+    std::vector<I> ui(n_);
+    for (int i = 0; i < n_; ++i) {
+      ui[i].v = u[i];
+      ui[i].d = {x1[i], x2[i]};
+    }
+    std::vector<D> ud(n_), pd(np), fd(n_), zd(n_), bd(n_);
+    for (int k = 0; k < 2; ++k) {
+      out.hf_u[k] = coloring_.pattern;
+      out.hf_p[k].setZero(n_, np);
+    }
+    out.mass_varies = HasMass<Model>;
+    if constexpr (HasMass<Model>) {
+      for (int k = 0; k < 2; ++k) {
+        out.hb_u[k] = coloring_.pattern;
+        out.hb_p[k].setZero(n_, np);
+      }
+    }
+    // B(u) x_k is linear in x: seed the inner lanes of z with x_k and u with plain values.
+    auto mass_pass = [&](std::vector<D>& uu, std::vector<D>& pp) {
+      if constexpr (HasMass<Model>) {
+        for (int i = 0; i < n_; ++i) {
+          zd[i] = D(I(0.0));
+          zd[i].v.d = {x1[i], x2[i]};
+        }
+        model_.template mass_times<D>(uu, pp, zd, bd);
+      }
+    };
+    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+      for (int i = 0; i < n_; ++i) {
+        ud[i] = D(ui[i]);
+        const int lane = coloring_.color_of_column[i] - c0;
+        if (lane >= 0 && lane < Chunk) ud[i].d[lane] = I(1.0);
+      }
+      for (int k = 0; k < np; ++k) pd[k] = D(I(p[k]));
+      model_.template rhs<D>(ud, pd, fd);
+      for (int k = 0; k < 2; ++k)
+        scatter_colors(c0, fd, out.hf_u[k], [k](const I& x) { return x.d[k]; });
+      if constexpr (HasMass<Model>) {
+        // u carries no inner seed for the mass pass: only z does.
+        for (int i = 0; i < n_; ++i) ud[i].v = I(u[i]);
+        mass_pass(ud, pd);
+        for (int k = 0; k < 2; ++k)
+          scatter_colors(c0, bd, out.hb_u[k], [k](const I& x) { return x.d[k]; });
+      }
+    }
+    for (int k0 = 0; k0 < np; k0 += Chunk) {
+      for (int i = 0; i < n_; ++i) ud[i] = D(ui[i]);
+      for (int k = 0; k < np; ++k) {
+        pd[k] = D(I(p[k]));
+        if (k >= k0 && k < k0 + Chunk) pd[k].d[k - k0] = I(1.0);
+      }
+      model_.template rhs<D>(ud, pd, fd);
+      for (int k = k0; k < std::min(k0 + Chunk, np); ++k)
+        for (int i = 0; i < n_; ++i)
+          for (int m = 0; m < 2; ++m) out.hf_p[m](i, k) = fd[i].d[k - k0].d[m];
+      if constexpr (HasMass<Model>) {
+        for (int i = 0; i < n_; ++i) ud[i] = D(I(u[i]));
+        mass_pass(ud, pd);
+        for (int k = k0; k < std::min(k0 + Chunk, np); ++k)
+          for (int i = 0; i < n_; ++i)
+            for (int m = 0; m < 2; ++m) out.hb_p[m](i, k) = bd[i].d[k - k0].d[m];
+      }
+    }
+  }
+
+  [[nodiscard]] Vector bilinear(const Vector& u, const Vector& p, const Vector& x,
+                                const Vector& y) const override {
+    using D = Dual<Dual<double, 1>, 1>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    for (int i = 0; i < n_; ++i) {
+      ud[i] = D(Dual<double, 1>(u[i]));
+      ud[i].v.d[0] = x[i];
+      ud[i].d[0] = Dual<double, 1>(y[i]);
+    }
+    for (int k = 0; k < p.size(); ++k) pd[k] = D(Dual<double, 1>(p[k]));
+    model_.template rhs<D>(ud, pd, fd);
+    Vector r(n_);
+    for (int i = 0; i < n_; ++i) r[i] = fd[i].d[0].d[0];
+    return r;
+  }
+
+  [[nodiscard]] Vector trilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y,
+                                 const Vector& z) const override {
+    using D1 = Dual<double, 1>;
+    using D2 = Dual<D1, 1>;
+    using D3 = Dual<D2, 1>;
+    std::vector<D3> ud(n_), pd(p.size()), fd(n_);
+    for (int i = 0; i < n_; ++i) {
+      D1 a(u[i]);
+      a.d[0] = x[i];
+      D2 b(a);
+      b.d[0] = D1(y[i]);
+      D3 c(b);
+      c.d[0] = D2(D1(z[i]));
+      ud[i] = c;
+    }
+    for (int k = 0; k < p.size(); ++k) pd[k] = D3(D2(D1(p[k])));
+    model_.template rhs<D3>(ud, pd, fd);
+    Vector r(n_);
+    for (int i = 0; i < n_; ++i) r[i] = fd[i].d[0].d[0].d[0];
+    return r;
+  }
+
+ private:
+  static std::span<const double> span(const Vector& v) { return {v.data(), std::size_t(v.size())}; }
+  template <typename D>
+  static std::vector<D> lift(const Vector& v) {
+    std::vector<D> r(v.size());
+    for (int i = 0; i < v.size(); ++i) r[i] = D(v[i]);
+    return r;
+  }
+  template <typename Inner, typename D>
+  void seed_colors(const Vector& x, int c0, std::vector<D>& xd) const {
+    for (int i = 0; i < n_; ++i) {
+      xd[i] = D(x[i]);
+      const int lane = coloring_.color_of_column[i] - c0;
+      if (lane >= 0 && lane < Chunk) xd[i].d[lane] = Inner(1.0);
+    }
+  }
+  /// Writes lane (colour - c0) of row i into entry (i, j) of the pattern for every column j
+  /// of that colour.
+  template <typename D, typename Pick>
+  void scatter_colors(int c0, const std::vector<D>& fd, SparseMatrix& m, Pick pick) const {
+    for (int j = 0; j < n_; ++j) {
+      const int lane = coloring_.color_of_column[j] - c0;
+      if (lane < 0 || lane >= Chunk) continue;
+      for (SparseMatrix::InnerIterator it(m, j); it; ++it) it.valueRef() = pick(fd[it.row()].d[lane]);
+    }
+  }
+
+  Model model_;
+  int n_ = 0;
+  std::vector<std::string> names_;
+  bool sparse_ = false;
+  Coloring coloring_;
+};
+
+}  // namespace shimmy::analyse

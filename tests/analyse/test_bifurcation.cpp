@@ -1,0 +1,380 @@
+// The continuation engine against closed-form references: AUTO's `ab` model, Lorenz, a
+// Brusselator chain (dense and sparse), and an index-3 constrained pendulum against its
+// minimal-coordinate form. Lyapunov coefficient signs are checked against time
+// integration at the Hopf point (the amplitude decays for l1 < 0 and grows for l1 > 0).
+#include "analyse/bifurcation.h"
+#include "analyse/augmented.h"
+#include "analyse/demos.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy::analyse {
+namespace {
+
+Vector vec(std::initializer_list<double> v) {
+  Vector r(v.size());
+  int i = 0;
+  for (double x : v) r[i++] = x;
+  return r;
+}
+
+std::vector<const SpecialPoint*> of_type(const Branch& b, PointType t) {
+  std::vector<const SpecialPoint*> r;
+  for (const auto& s : b.special)
+    if (s.type == t) r.push_back(&s);
+  return r;
+}
+
+/// Amplitude growth at a Hopf point: RK4 of the ODE u' = F(u, p) from u* + a q over many
+/// periods; returns (final amplitude)/(initial amplitude) measured over whole periods.
+double amplitude_ratio(const System& s, const SpecialPoint& h, double a0, int periods) {
+  const int n = s.dimension();
+  const double period = 2 * M_PI / h.omega;
+  const int per = 400;
+  const double dt = period / per;
+  Vector u = h.u + a0 * h.mode.real().normalized();
+  auto f = [&](const Vector& x) {
+    Vector r;
+    s.residual(x, h.p, r);
+    return r;
+  };
+  auto amplitude_over_period = [&]() {
+    double m = 0;
+    for (int k = 0; k < per; ++k) {
+      const Vector k1 = f(u), k2 = f(u + 0.5 * dt * k1), k3 = f(u + 0.5 * dt * k2), k4 = f(u + dt * k3);
+      u += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+      m = std::max(m, (u - h.u).norm());
+    }
+    return m;
+  };
+  const double first = amplitude_over_period();
+  double last = first;
+  for (int k = 1; k < periods; ++k) last = amplitude_over_period();
+  (void)n;
+  return last / first;
+}
+
+// --- the ab model ----------------------------------------------------------------------------
+// Equilibria: x2 = B x1 / (1 + beta), D = x1 e^{-x2} / (1 - x1). With a = x1/(1-x1) the
+// Jacobian is [[-1-a, x1], [-B a, -1-beta+B x1]], so (beta = 3)
+//   Hopf (trace 0, det > 0):  B x1^2 - (4 + B) x1 + 5 = 0,
+//   fold (det 0):             B x1^2 - B x1 + 4 = 0 (real for B >= 16, cusp at B = 16),
+//   Bogdanov-Takens (both):   x1 = 1/4, B = 64/3.
+
+double ab_d(double x1, double b) { return x1 * std::exp(-b * x1 / 4.0) / (1.0 - x1); }
+
+TEST(AbModel, HopfPointsAndFoldsInDMatchClosedForm) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  for (double b : {14.0, 15.0, 16.0, 17.0, 18.0}) {
+    SCOPED_TRACE(b);
+    BranchOptions o;
+    o.continuation.initial_step = 0.01;
+    o.continuation.max_step = 0.05;
+    o.continuation.max_points = 2000;
+    o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.97; };
+    const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, b, 3.0}), 0, o);
+    EXPECT_EQ(br.stop_reason, "user event");
+    // Hopf references.
+    const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
+    std::vector<double> hopf_d;
+    for (double x1 : {((4 + b) - disc) / (2 * b), ((4 + b) + disc) / (2 * b)})
+      if (b * x1 * x1 - b * x1 + 4 > 0) hopf_d.push_back(ab_d(x1, b));
+    const auto hb = of_type(br, PointType::hopf);
+    ASSERT_EQ(hb.size(), hopf_d.size());
+    for (std::size_t k = 0; k < hb.size(); ++k) {
+      EXPECT_TRUE(hb[k]->located) << hb[k]->note;
+      EXPECT_NEAR(hb[k]->p[0], hopf_d[k], 1e-10 * hopf_d[k]);
+      // omega^2 = det J at trace zero.
+      const double x1 = hb[k]->u[0], a = x1 / (1 - x1);
+      const double det = (1 + a) * (4 - b * x1) + b * a * x1;
+      EXPECT_NEAR(hb[k]->omega, std::sqrt(det), 1e-9);
+      EXPECT_TRUE(std::isfinite(hb[k]->l1));
+    }
+    const auto lp = of_type(br, PointType::fold);
+    if (b > 16.0) {
+      const double d2 = std::sqrt(b * b - 16 * b);
+      std::vector<double> got;
+      for (auto* f : lp) got.push_back(f->p[0]);
+      ASSERT_EQ(got.size(), 2u);
+      // Along the branch x1 grows: the fold with the smaller x1 comes first.
+      EXPECT_NEAR(lp[0]->u[0], (b - d2) / (2 * b), 1e-9);
+      EXPECT_NEAR(lp[1]->u[0], (b + d2) / (2 * b), 1e-9);
+      EXPECT_NEAR(got[0], ab_d((b - d2) / (2 * b), b), 1e-10);
+      EXPECT_NEAR(got[1], ab_d((b + d2) / (2 * b), b), 1e-10);
+    } else {
+      EXPECT_TRUE(lp.empty());
+    }
+    // Stability changes exactly at the special points: the branch starts stable.
+    EXPECT_EQ(br.unstable.front(), 0);
+    EXPECT_TRUE(of_type(br, PointType::cusp_or_unclassified).empty());
+  }
+}
+
+TEST(AbModel, LyapunovSignAgreesWithTimeIntegration) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  BranchOptions o;
+  o.continuation.max_step = 0.05;
+  o.continuation.max_points = 2000;
+  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.97; };
+  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), 2u);
+  for (const SpecialPoint* h : hb) {
+    SCOPED_TRACE(h->p[0]);
+    ASSERT_TRUE(std::isfinite(h->l1));
+    ASSERT_GT(std::abs(h->l1), 1e-3);
+    const double ratio = amplitude_ratio(system, *h, 2e-3, 300);
+    if (h->l1 < 0)
+      EXPECT_LT(ratio, 0.98);
+    else
+      EXPECT_GT(ratio, 1.02);
+  }
+}
+
+TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  BranchOptions o;
+  o.continuation.max_step = 0.05;
+  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.6; };
+  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), 1u);
+  CurveOptions co;
+  co.continuation.max_step = 0.2;
+  co.continuation.max_points = 1000;
+  co.second_max = 40.0;
+  // D decreases towards the Bogdanov-Takens point as B grows.
+  co.continuation.direction = -1;
+  const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
+  ASSERT_GT(curve.u.size(), 10u);
+  for (std::size_t i = 0; i < curve.u.size(); ++i) {
+    const double x1 = curve.u[i][0], b = curve.p[i][1];
+    EXPECT_NEAR(b * x1 * x1 - (4 + b) * x1 + 5, 0.0, 1e-8) << "point " << i;
+    EXPECT_NEAR(curve.p[i][0], ab_d(x1, b), 1e-9);
+  }
+  const auto bt = of_type(curve, PointType::bogdanov_takens);
+  ASSERT_EQ(bt.size(), 1u) << curve.stop_reason;
+  EXPECT_NEAR(bt[0]->p[1], 64.0 / 3.0, 1e-7);
+  EXPECT_NEAR(bt[0]->p[0], std::exp(-4.0 / 3.0) / 3.0, 1e-9);
+  EXPECT_NEAR(bt[0]->u[0], 0.25, 1e-7);
+  EXPECT_EQ(curve.stop_reason, "Bogdanov-Takens point");
+}
+
+TEST(AbModel, FoldCurveSatisfiesTheFoldConditionAndMeetsBogdanovTakens) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  BranchOptions o;
+  o.continuation.max_step = 0.05;
+  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.5; };
+  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 18.0, 3.0}), 0, o);
+  const auto lp = of_type(br, PointType::fold);
+  ASSERT_EQ(lp.size(), 1u);
+  EXPECT_NEAR(lp[0]->u[0], 1.0 / 3.0, 1e-9);
+  CurveOptions co;
+  co.continuation.max_step = 0.2;
+  co.continuation.max_points = 400;
+  co.second_max = 25.0;
+  co.second_min = 16.5;
+  co.continuation.direction = -1;
+  const Branch curve = continue_fold_curve(system, *lp[0], 0, 1, co);
+  ASSERT_GT(curve.u.size(), 5u);
+  for (std::size_t i = 0; i < curve.u.size(); ++i) {
+    const double x1 = curve.u[i][0], b = curve.p[i][1];
+    EXPECT_NEAR(b * x1 * x1 - b * x1 + 4, 0.0, 1e-8) << "point " << i;
+  }
+  const auto bt = of_type(curve, PointType::bogdanov_takens);
+  ASSERT_EQ(bt.size(), 1u) << curve.stop_reason << " last B " << curve.p.back()[1];
+  EXPECT_NEAR(bt[0]->p[1], 64.0 / 3.0, 1e-7);
+  EXPECT_NEAR(bt[0]->u[0], 0.25, 1e-7);
+}
+
+// --- Lorenz ------------------------------------------------------------------------------------
+
+TEST(Lorenz, PitchforkAtOneThenSubcriticalHopfOnTheBranchedSolution) {
+  AutoDiffSystem<demos::Lorenz> system(demos::Lorenz{});
+  const double sigma = 10.0, b = 8.0 / 3.0;
+  BranchOptions o;
+  o.continuation.max_step = 0.5;
+  o.continuation.parameter_min = 0.0;
+  o.continuation.parameter_max = 3.0;
+  const Branch trivial = continue_equilibria(system, vec({0, 0, 0}), vec({0.5, sigma, b}), 0, o);
+  const auto bp = of_type(trivial, PointType::branch_point);
+  ASSERT_EQ(bp.size(), 1u);
+  EXPECT_NEAR(bp[0]->p[0], 1.0, 1e-9);
+  EXPECT_TRUE(of_type(trivial, PointType::hopf).empty());
+  EXPECT_EQ(trivial.stop_reason, "parameter bound");
+  EXPECT_NEAR(trivial.p.back()[0], 3.0, 1e-12);
+
+  // Switch to the bifurcating branch (x = y = +-sqrt(b (rho - 1)), z = rho - 1).
+  const BranchStart start = switch_branch(system, *bp[0], 0, bp[0]->mode.real(), 0.05);
+  BranchOptions o2 = o;
+  o2.continuation.parameter_max = 30.0;
+  o2.continuation.max_step = 1.0;
+  // The pitchfork's new branch bends to rho > 1 on both sides: either sign of the
+  // direction reaches the Hopf point.
+  o2.start_direction = start.direction;
+  const Branch c = continue_equilibria(system, start.u, start.p, 0, o2);
+  EXPECT_GT(std::abs(c.u[1][0]), 0.04);
+  EXPECT_EQ(c.stop_reason, "parameter bound");
+  for (std::size_t i = 0; i < c.u.size(); ++i) {
+    const double rho = c.p[i][0];
+    EXPECT_NEAR(c.u[i][2], rho - 1.0, 1e-8);
+    EXPECT_NEAR(c.u[i][0] * c.u[i][0], b * (rho - 1.0), 1e-7);
+  }
+  const auto hb = of_type(c, PointType::hopf);
+  ASSERT_EQ(hb.size(), 1u);
+  const double rho_h = sigma * (sigma + b + 3.0) / (sigma - b - 1.0);
+  EXPECT_NEAR(hb[0]->p[0], rho_h, 1e-10 * rho_h);
+  EXPECT_NEAR(hb[0]->omega, std::sqrt(b * (sigma + rho_h)), 1e-9);
+  // Subcritical: the classical result, and the amplitude grows at the Hopf point.
+  EXPECT_GT(hb[0]->l1, 0.0);
+  EXPECT_GT(amplitude_ratio(system, *hb[0], 0.5, 300), 1.02) << "l1 = " << hb[0]->l1;
+}
+
+// --- Brusselator chain ---------------------------------------------------------------------------
+
+std::vector<double> brusselator_hopf_references(int cells, double lo, double hi) {
+  auto p = demos::Brusselator::default_parameters(cells);
+  std::vector<double> r;
+  for (int k = 1; k <= cells; ++k) {
+    const double l = 4.0 * std::pow(std::sin(k * M_PI / (2.0 * (cells + 1))), 2);
+    const double a = p[1], du = p[2], dv = p[3];
+    if (a * a + a * a * (du - dv) * l <= dv * dv * l * l) continue;  // no complex pair at trace 0
+    const double bk = demos::Brusselator::hopf_value(k, cells, p);
+    if (bk > lo && bk < hi) r.push_back(bk);
+  }
+  return r;
+}
+
+void check_brusselator(int cells, EigenMethod method, double max_step) {
+  AutoDiffSystem<demos::Brusselator> system(demos::Brusselator{.cells = cells});
+  auto pv = demos::Brusselator::default_parameters(cells, 4.5);
+  const Vector p = Eigen::Map<const Vector>(pv.data(), pv.size());
+  Vector u(2 * cells);
+  for (int i = 0; i < cells; ++i) u.segment(2 * i, 2) << p[1], p[0] / p[1];
+  BranchOptions o;
+  o.eigen.method = method;
+  o.continuation.parameter_max = 12.0;
+  o.continuation.max_step = max_step;
+  o.continuation.initial_step = max_step;
+  o.lyapunov = false;
+  const Branch br = continue_equilibria(system, u, p, 0, o);
+  EXPECT_EQ(br.stop_reason, "parameter bound");
+  const auto ref = brusselator_hopf_references(cells, 4.5, 12.0);
+  ASSERT_GE(ref.size(), 8u);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), ref.size());
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    EXPECT_TRUE(hb[k]->located) << hb[k]->note;
+    EXPECT_NEAR(hb[k]->p[0], ref[k], 1e-10 * ref[k]) << "Hopf point " << k + 1;
+  }
+  EXPECT_EQ(br.unstable.back(), 2 * static_cast<int>(ref.size()));
+}
+
+TEST(Brusselator, EveryHopfPointDenseSmallSteps) { check_brusselator(20, EigenMethod::dense, 0.5); }
+TEST(Brusselator, EveryHopfPointDenseOneHugeStep) {
+  // The whole range in one or two steps: bisection on the unstable count separates them.
+  check_brusselator(20, EigenMethod::dense, 200.0);
+}
+TEST(Brusselator, EveryHopfPointSparseArnoldiAtLargeN) { check_brusselator(400, EigenMethod::sparse, 20.0); }
+
+// --- constrained pendulum ------------------------------------------------------------------------
+
+TEST(ConstrainedPendulum, SameEigenvaluesAndHopfPointAsMinimalCoordinates) {
+  const double m = 2.0, len = 0.8, g = 9.81, c0 = 0.3, kappa = 0.5;
+  for (bool declared : {true, false}) {
+    SCOPED_TRACE(declared ? "finite count declared" : "finite count from the threshold");
+    AutoDiffSystem<demos::PendulumMinimal> minimal(demos::PendulumMinimal{});
+    AutoDiffSystem<demos::PendulumCartesian> cartesian(demos::PendulumCartesian{.declare_finite_count = declared});
+    // Eigenvalues at several mu: the two finite eigenvalues of the 5 x 5 pencil.
+    for (double mu : {0.0, 0.2, 0.5}) {
+      const Vector p = vec({mu, m, len, g, c0, kappa});
+      SparseMatrix jm, jc;
+      minimal.jacobian(vec({0, 0}), p, jm, nullptr);
+      const Vector sc = vec({0, -len, 0, 0, m * g / (2 * len)});
+      Vector f;
+      cartesian.residual(sc, p, f);
+      ASSERT_LT(f.norm(), 1e-12);
+      cartesian.jacobian(sc, p, jc, nullptr);
+      const Spectrum a = pencil_spectrum(jm, minimal.mass(vec({0, 0}), p), true, -1, {});
+      const Spectrum b = pencil_spectrum(jc, cartesian.mass(sc, p), false, cartesian.finite_eigenvalue_count(), {});
+      ASSERT_EQ(b.values.size(), 2);
+      for (int k = 0; k < 2; ++k) EXPECT_LT(std::abs(a.values[k] - b.values[k]), 1e-9) << a.values[k];
+    }
+    BranchOptions o;
+    o.continuation.parameter_max = 1.0;
+    o.continuation.max_step = 0.1;
+    const Vector p0 = vec({0.0, m, len, g, c0, kappa});
+    const Branch bm = continue_equilibria(minimal, vec({0, 0}), p0, 0, o);
+    const Branch bc = continue_equilibria(cartesian, vec({0, -len, 0, 0, m * g / (2 * len)}), p0, 0, o);
+    const auto hm = of_type(bm, PointType::hopf), hc = of_type(bc, PointType::hopf);
+    ASSERT_EQ(hm.size(), 1u);
+    ASSERT_EQ(hc.size(), 1u);
+    EXPECT_NEAR(hm[0]->p[0], c0, 1e-10);
+    EXPECT_NEAR(hc[0]->p[0], c0, 1e-10);
+    EXPECT_NEAR(hm[0]->omega, std::sqrt(g / len), 1e-10);
+    EXPECT_NEAR(hc[0]->omega, std::sqrt(g / len), 1e-10);
+    // Cubic velocity damping makes it supercritical in both forms.
+    EXPECT_LT(hm[0]->l1, 0.0);
+    EXPECT_LT(hc[0]->l1, 0.0);
+    EXPECT_LT(amplitude_ratio(minimal, *hm[0], 0.05, 100), 0.95);
+  }
+}
+
+TEST(ConstrainedPendulum, NegativeCubicDampingIsSubcritical) {
+  AutoDiffSystem<demos::PendulumCartesian> cartesian(demos::PendulumCartesian{});
+  BranchOptions o;
+  o.continuation.parameter_max = 1.0;
+  const double len = 0.8, m = 2.0;
+  const Branch bc = continue_equilibria(cartesian, vec({0, -len, 0, 0, m * 9.81 / (2 * len)}),
+                                        vec({0.0, m, len, 9.81, 0.3, -0.5}), 0, o);
+  const auto hc = of_type(bc, PointType::hopf);
+  ASSERT_EQ(hc.size(), 1u);
+  EXPECT_GT(hc[0]->l1, 0.0);
+}
+
+// --- convergence of the minimally augmented systems ------------------------------------------------
+
+void expect_quadratic(const std::vector<double>& e) {
+  ASSERT_GE(e.size(), 3u);
+  int checked = 0;
+  for (std::size_t k = 0; k + 1 < e.size(); ++k) {
+    if (e[k] > 1e-2 || e[k + 1] < 1e-12) continue;
+    EXPECT_LT(e[k + 1], 20.0 * e[k] * e[k]) << "iteration " << k;
+    ++checked;
+  }
+  EXPECT_GE(checked, 1);
+}
+
+TEST(AugmentedSystems, NewtonConvergesQuadratically) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  const double b = 18.0;
+  // Hopf: start 3% off in D and 5% off in omega from the closed-form point.
+  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
+  const double x1 = ((4 + b) - disc) / (2 * b), d = ab_d(x1, b);
+  Vector p = vec({d * 1.03, b, 3.0});
+  Vector u = vec({x1 * 1.02, b * x1 / 4.0});
+  SparseMatrix j;
+  system.jacobian(u, p, j, nullptr);
+  EigenOptions eo;
+  eo.vectors = true;
+  const Spectrum s = pencil_spectrum(j, system.mass(u, p), true, -1, eo);
+  int k = s.values[0].imag() > 0 ? 0 : 1;
+  const SpecialPoint h = locate_hopf(system, u, p, 0, s.values[k] * 1.05, s.vectors.col(k), {.max_iterations = 20,
+                                     .tolerance = 1e-14, .residual_tolerance = 1e-14}, eo);
+  ASSERT_TRUE(h.located) << h.note;
+  EXPECT_NEAR(h.p[0], d, 1e-12);
+  expect_quadratic(h.newton_updates);
+  // Fold: from 2% off.
+  const double xf = (b - std::sqrt(b * b - 16 * b)) / (2 * b);
+  const SpecialPoint f = locate_fold(system, vec({xf * 1.02, b * xf * 1.02 / 4}), vec({ab_d(xf, b) * 1.02, b, 3.0}),
+                                     0, vec({1.0, 1.0}), {.max_iterations = 20, .tolerance = 1e-14,
+                                     .residual_tolerance = 1e-14}, eo);
+  ASSERT_TRUE(f.located) << f.note;
+  EXPECT_NEAR(f.u[0], xf, 1e-12);
+  expect_quadratic(f.newton_updates);
+}
+
+}  // namespace
+}  // namespace shimmy::analyse

@@ -1,0 +1,188 @@
+// Automatic differentiation against finite differences: F_u, F_p, the mass pencil, the
+// second derivatives that minimally augmented systems use, and the multilinear forms of
+// normal forms. Colouring of a sparse pattern must reproduce the dense Jacobian exactly.
+#include "analyse/demos.h"
+#include "analyse/system.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace shimmy::analyse {
+namespace {
+
+Vector random_vector(int n, unsigned seed, double scale = 1.0) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> d(-scale, scale);
+  Vector v(n);
+  for (int i = 0; i < n; ++i) v[i] = d(gen);
+  return v;
+}
+
+/// Central differences of F with respect to u and p.
+void fd_jacobian(const System& s, const Vector& u, const Vector& p, Matrix& fu, Matrix& fp) {
+  const int n = s.dimension();
+  fu.resize(n, n);
+  fp.resize(n, p.size());
+  Vector fa, fb;
+  for (int j = 0; j < n; ++j) {
+    const double h = 1e-6 * (1.0 + std::abs(u[j]));
+    Vector a = u, b = u;
+    a[j] += h;
+    b[j] -= h;
+    s.residual(a, p, fa);
+    s.residual(b, p, fb);
+    fu.col(j) = (fa - fb) / (2 * h);
+  }
+  for (int k = 0; k < p.size(); ++k) {
+    const double h = 1e-6 * (1.0 + std::abs(p[k]));
+    Vector a = p, b = p;
+    a[k] += h;
+    b[k] -= h;
+    s.residual(u, a, fa);
+    s.residual(u, b, fb);
+    fp.col(k) = (fa - fb) / (2 * h);
+  }
+}
+
+double rel(const Matrix& a, const Matrix& b) { return (a - b).norm() / std::max(1.0, b.norm()); }
+
+template <typename Model>
+void check_model(const Model& model, const Vector& u, const Vector& p) {
+  AutoDiffSystem<Model> s(model);
+  const int n = s.dimension();
+  SparseMatrix fu;
+  Matrix fp, fu_fd, fp_fd;
+  s.jacobian(u, p, fu, &fp);
+  fd_jacobian(s, u, p, fu_fd, fp_fd);
+  EXPECT_LT(rel(Matrix(fu), fu_fd), 1e-8);
+  EXPECT_LT(rel(fp, fp_fd), 1e-8);
+
+  // d(F_u x)/du and d(F_u x)/dp against differences of the exact Jacobian.
+  const Vector x1 = random_vector(n, 11), x2 = random_vector(n, 12);
+  System::SecondDerivatives h;
+  s.second_derivatives(u, p, x1, x2, h);
+  for (int k = 0; k < 2; ++k) {
+    const Vector& x = k == 0 ? x1 : x2;
+    Matrix hu(n, n), hp(n, p.size());
+    for (int j = 0; j < n; ++j) {
+      const double e = 1e-6;
+      Vector a = u, b = u;
+      a[j] += e;
+      b[j] -= e;
+      SparseMatrix ja, jb;
+      s.jacobian(a, p, ja, nullptr);
+      s.jacobian(b, p, jb, nullptr);
+      hu.col(j) = (ja * x - jb * x) / (2 * e);
+    }
+    for (int m = 0; m < p.size(); ++m) {
+      const double e = 1e-6;
+      Vector a = p, b = p;
+      a[m] += e;
+      b[m] -= e;
+      SparseMatrix ja, jb;
+      s.jacobian(u, a, ja, nullptr);
+      s.jacobian(u, b, jb, nullptr);
+      hp.col(m) = (ja * x - jb * x) / (2 * e);
+    }
+    EXPECT_LT(rel(Matrix(h.hf_u[k]), hu), 1e-7) << "lane " << k;
+    EXPECT_LT(rel(h.hf_p[k], hp), 1e-7) << "lane " << k;
+  }
+
+  // Bilinear form: B(x, y) = d/dt F_u(u + t y) x; symmetric.
+  const Vector y = random_vector(n, 13), z = random_vector(n, 14);
+  const double e = 1e-6;
+  SparseMatrix ja, jb;
+  s.jacobian(u + e * y, p, ja, nullptr);
+  s.jacobian(u - e * y, p, jb, nullptr);
+  const Vector bxy_fd = (ja * x1 - jb * x1) / (2 * e);
+  const Vector bxy = s.bilinear(u, p, x1, y);
+  EXPECT_LT((bxy - bxy_fd).norm() / std::max(1.0, bxy_fd.norm()), 1e-7);
+  EXPECT_LT((bxy - s.bilinear(u, p, y, x1)).norm(), 1e-12 * std::max(1.0, bxy.norm()));
+  // Trilinear form: C(x, y, z) = d/dt B(u + t z)(x, y).
+  const Vector cfd = (s.bilinear(u + e * z, p, x1, y) - s.bilinear(u - e * z, p, x1, y)) / (2 * e);
+  const Vector c = s.trilinear(u, p, x1, y, z);
+  EXPECT_LT((c - cfd).norm() / std::max(1.0, cfd.norm()), 1e-6);
+  EXPECT_LT((c - s.trilinear(u, p, z, x1, y)).norm(), 1e-11 * std::max(1.0, c.norm()));
+}
+
+TEST(AutoDiff, JacobiansAndMultilinearFormsMatchFiniteDifferences) {
+  check_model(demos::AB{}, Vector{{0.3, 1.2}}, Vector{{0.12, 14.0, 3.0}});
+  check_model(demos::Lorenz{}, Vector{{1.5, -0.7, 20.0}}, Vector{{24.0, 10.0, 8.0 / 3.0}});
+  check_model(demos::PendulumMinimal{}, Vector{{0.4, -0.3}}, Vector{{0.2, 2.0, 0.8, 9.81, 0.1, 0.5}});
+  check_model(demos::PendulumCartesian{}, Vector{{0.3, -0.7, 0.2, 0.1, 12.0}}, Vector{{0.2, 2.0, 0.8, 9.81, 0.1, 0.5}});
+  demos::Brusselator br{.cells = 7};
+  const auto p = demos::Brusselator::default_parameters(7, 5.3);
+  Vector u = random_vector(14, 5, 0.5).array() + 2.0;
+  check_model(br, u, Eigen::Map<const Vector>(p.data(), p.size()));
+}
+
+/// The Brusselator without its sparsity declaration: the dense AD path.
+struct BrusselatorNoPattern {
+  demos::Brusselator inner;
+  int dimension() const { return inner.dimension(); }
+  std::vector<std::string> parameter_names() const { return inner.parameter_names(); }
+  template <typename T>
+  void rhs(std::span<const T> x, std::span<const T> p, std::span<T> f) const {
+    inner.rhs<T>(x, p, f);
+  }
+};
+
+TEST(AutoDiff, ColouredSparseJacobianEqualsDenseJacobian) {
+  const int cells = 60;
+  AutoDiffSystem<demos::Brusselator> sparse(demos::Brusselator{.cells = cells});
+  AutoDiffSystem<BrusselatorNoPattern> dense(BrusselatorNoPattern{demos::Brusselator{.cells = cells}});
+  EXPECT_TRUE(sparse.is_sparse());
+  EXPECT_FALSE(dense.is_sparse());
+  // A band of half-width 3 needs 7 colours, however long the chain.
+  EXPECT_EQ(sparse.colors(), 7);
+  EXPECT_EQ(dense.colors(), 2 * cells);
+  const auto pv = demos::Brusselator::default_parameters(cells, 6.0);
+  const Vector p = Eigen::Map<const Vector>(pv.data(), pv.size());
+  const Vector u = random_vector(2 * cells, 3, 0.4).array() + 1.5;
+  SparseMatrix js, jd;
+  Matrix ps, pd;
+  sparse.jacobian(u, p, js, &ps);
+  dense.jacobian(u, p, jd, &pd);
+  EXPECT_EQ((Matrix(js) - Matrix(jd)).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((ps - pd).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(AutoDiff, MassPencilOfTheCartesianPendulum) {
+  AutoDiffSystem<demos::PendulumCartesian> s(demos::PendulumCartesian{});
+  const Vector p{{0.0, 2.5, 1.0, 9.81, 0.1, 0.5}};
+  const Matrix b(s.mass(Vector::Zero(5), p));
+  Matrix expected = Matrix::Zero(5, 5);
+  expected.diagonal() << 1.0, 1.0, 2.5, 2.5, 0.0;
+  EXPECT_EQ((b - expected).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_FALSE(s.identity_mass());
+  EXPECT_TRUE(AutoDiffSystem<demos::Lorenz>(demos::Lorenz{}).identity_mass());
+}
+
+TEST(AutoDiff, ElementaryFunctionsAndNesting) {
+  // d/dx and d2/dx2 of x^2.5 exp(sin x) / (1 + tanh x) at x = 0.7 against closed forms.
+  using D1 = Dual<double, 1>;
+  using D2 = Dual<D1, 1>;
+  const double x0 = 0.7;
+  D2 x{D1(x0)};
+  x.v.d[0] = 1.0;
+  x.d[0] = D1(1.0);
+  auto f = [](auto t) {
+    using std::exp;
+    using std::pow;
+    using std::sin;
+    using std::tanh;
+    return pow(t, 2.5) * exp(sin(t)) / (1.0 + tanh(t));
+  };
+  const D2 r = f(x);
+  const double h = 1e-4;
+  const double fd1 = (f(x0 + h) - f(x0 - h)) / (2 * h);
+  const double fd2 = (f(x0 + h) - 2 * f(x0) + f(x0 - h)) / (h * h);
+  EXPECT_NEAR(r.v.v, f(x0), 1e-15);
+  EXPECT_NEAR(r.v.d[0], fd1, 1e-7);
+  EXPECT_NEAR(r.d[0].d[0], fd2, 1e-5);
+  EXPECT_NEAR(r.d[0].v, r.v.d[0], 1e-14);
+}
+
+}  // namespace
+}  // namespace shimmy::analyse
