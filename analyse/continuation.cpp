@@ -42,6 +42,10 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
   result.residual_norm = r.norm();
+  if (result.residual_norm <= options.residual_tolerance * 1e-3) {
+    result.converged = true;  // already a solution (e.g. a located point handed on)
+    return result;
+  }
   for (int it = 0; it < options.max_iterations; ++it) {
     problem.jacobian(x, jac);
     const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
@@ -133,7 +137,17 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
   axis[component_] = 1.0;
   if (direction) axis = direction->normalized();
   const Vector x0 = x;
-  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &x0);
+  NewtonResult r = newton(problem_, x, options_.newton, &axis, &x0);
+  if (!r.converged && !direction) {
+    // The curve may be tangent to the parameter's hyperplane here (a vertical curve):
+    // correct orthogonally to the estimated tangent instead.
+    x = x0;
+    try {
+      axis = curve_tangent(problem_, x0, nullptr, component_, options_.direction);
+      r = newton(problem_, x, options_.newton, &axis, &x0);
+    } catch (const NumericalError&) {
+    }
+  }
   if (!r.converged)
     throw numerical_error("continuation: Newton did not converge at the starting point (residual {:.3g})",
                           r.residual_norm);

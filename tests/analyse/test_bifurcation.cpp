@@ -189,6 +189,140 @@ TEST(AbModel, FoldCurveSatisfiesTheFoldConditionAndMeetsBogdanovTakens) {
   EXPECT_NEAR(bt[0]->u[0], 0.25, 1e-7);
 }
 
+/// l1 of the ab model from hand-derived derivatives: the nonlinear part is
+/// (1, B) D (1-x1) e^{x2}, whose second and third derivatives are written out here, so this
+/// reference shares no differentiation code with the engine.
+double ab_l1_reference(double b) {
+  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
+  const double x1 = ((4 + b) - disc) / (2 * b), x2 = b * x1 / 4.0, d = ab_d(x1, b);
+  const double e = d * std::exp(x2), a = x1 / (1 - x1);
+  Eigen::Matrix2d j;
+  j << -1 - a, x1, -b * a, -4 + b * x1;
+  const double omega = std::sqrt(j.determinant());
+  using C = std::complex<double>;
+  using V2 = Eigen::Vector2cd;
+  // q: (J - i w) q = 0; p: (J^T + i w) p = 0, p^H q = 1.
+  V2 q(j(0, 1), C(0, omega) - j(0, 0));
+  q.normalize();
+  V2 pl(j(1, 0), C(0, -omega) - j(0, 0));
+  pl = pl / std::conj(pl.dot(q));
+  const Eigen::Vector2d dir(1.0, b);
+  auto bil = [&](const V2& x, const V2& y) -> V2 {
+    return dir.cast<C>() * (-e * (x[0] * y[1] + x[1] * y[0]) + (1 - x1) * e * x[1] * y[1]);
+  };
+  auto tri = [&](const V2& x, const V2& y, const V2& z) -> V2 {
+    return dir.cast<C>() * (-e * (x[0] * y[1] * z[1] + x[1] * y[0] * z[1] + x[1] * y[1] * z[0]) +
+                            (1 - x1) * e * x[1] * y[1] * z[1]);
+  };
+  const V2 qb = q.conjugate();
+  const V2 h11 = -j.cast<C>().inverse() * bil(q, qb);
+  const V2 h20 = (C(0, 2 * omega) * Eigen::Matrix2cd::Identity() - j.cast<C>()).inverse() * bil(q, q);
+  const C g = pl.dot(tri(q, q, qb)) + 2.0 * pl.dot(bil(q, h11)) + pl.dot(bil(qb, h20));
+  return g.real() / (2 * omega);
+}
+
+TEST(AbModel, BautinPointOnTheHopfCurveMatchesHandDerivedLyapunovCoefficient) {
+  // Reference: the zero of the hand-derived l1 along the closed-form Hopf curve
+  // (lower root), by bisection between the curve's turning point and B = 14.
+  double lo = 6 + std::sqrt(20.0) + 1e-9, hi = 14.0;
+  ASSERT_LT(ab_l1_reference(lo) * ab_l1_reference(hi), 0.0);
+  for (int it = 0; it < 200 && hi - lo > 1e-13; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (ab_l1_reference(mid) * ab_l1_reference(lo) > 0 ? lo : hi) = mid;
+  }
+  const double b_gh = 0.5 * (lo + hi);
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  BranchOptions o;
+  o.continuation.max_step = 0.05;
+  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.6; };
+  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), 1u);
+  EXPECT_NEAR(hb[0]->l1, ab_l1_reference(14.0), 1e-8 * std::abs(hb[0]->l1));
+  CurveOptions co;
+  co.continuation.max_step = 0.2;
+  co.continuation.max_points = 1000;
+  co.second_min = 5.0;
+  co.continuation.direction = +1;  // D grows, B falls towards the turning point
+  const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
+  const auto gh = of_type(curve, PointType::bautin);
+  ASSERT_EQ(gh.size(), 1u) << curve.stop_reason;
+  EXPECT_NEAR(gh[0]->p[1], b_gh, 1e-8);
+  EXPECT_NEAR(gh[0]->p[0], ab_d(gh[0]->u[0], gh[0]->p[1]), 1e-10);
+  EXPECT_TRUE(of_type(curve, PointType::zero_hopf).empty());
+}
+
+/// A Hopf pair p1 +- i and a real eigenvalue p2, coupled quadratically: the Hopf curve is
+/// p1 = 0 and it has a zero-Hopf point at p2 = 0.
+struct ZeroHopfModel {
+  int dimension() const { return 3; }
+  std::vector<std::string> parameter_names() const { return {"p1", "p2"}; }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    const T r2 = u[0] * u[0] + u[1] * u[1];
+    f[0] = p[0] * u[0] - u[1] - u[0] * r2 + u[0] * u[2];
+    f[1] = u[0] + p[0] * u[1] - u[1] * r2;
+    f[2] = p[1] * u[2] + r2 - u[2] * u[2] * u[2];
+  }
+};
+
+TEST(HopfCurves, ZeroHopfPointWhereARealEigenvalueCrossesZero) {
+  AutoDiffSystem<ZeroHopfModel> system(ZeroHopfModel{});
+  BranchOptions o;
+  o.continuation.parameter_max = 0.5;
+  const Branch br = continue_equilibria(system, vec({0, 0, 0}), vec({-0.5, -1.0}), 0, o);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), 1u);
+  EXPECT_NEAR(hb[0]->p[0], 0.0, 1e-12);
+  EXPECT_NEAR(hb[0]->omega, 1.0, 1e-12);
+  CurveOptions co;
+  co.continuation.max_step = 0.3;
+  co.second_max = 1.0;
+  co.continuation.direction = +1;
+  // The curve is vertical in (p1, p2): drive it by the second parameter.
+  Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
+  if (curve.p.back()[1] < -0.9) {
+    co.continuation.direction = -1;
+    curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
+  }
+  for (const Vector& p : curve.p) EXPECT_NEAR(p[0], 0.0, 1e-10);
+  const auto zh = of_type(curve, PointType::zero_hopf);
+  ASSERT_EQ(zh.size(), 1u) << curve.stop_reason << ", last p2 = " << curve.p.back()[1];
+  EXPECT_NEAR(zh[0]->p[1], 0.0, 1e-9);
+}
+
+TEST(Lorenz, HopfCurveInRhoSigmaFollowsTheClosedForm) {
+  AutoDiffSystem<demos::Lorenz> system(demos::Lorenz{});
+  const double b = 8.0 / 3.0, sigma = 10.0;
+  const double rho = sigma * (sigma + b + 3.0) / (sigma - b - 1.0);
+  const double x = std::sqrt(b * (rho - 1));
+  Vector u = vec({x, x, rho - 1});
+  SparseMatrix j;
+  const Vector p = vec({rho, sigma, b});
+  system.jacobian(u, p, j, nullptr);
+  EigenOptions eo;
+  eo.vectors = true;
+  const Spectrum s = pencil_spectrum(j, system.mass(u, p), true, -1, eo);
+  int k = 0;
+  while (k < s.values.size() && s.values[k].imag() <= 0) ++k;
+  ASSERT_LT(k, s.values.size());
+  const SpecialPoint h = locate_hopf(system, u, vec({rho * 1.01, sigma, b}), 0, s.values[k], s.vectors.col(k), {}, eo);
+  ASSERT_TRUE(h.located);
+  CurveOptions co;
+  co.continuation.max_step = 1.0;
+  co.continuation.max_points = 200;
+  co.second_min = 5.0;
+  co.second_max = 20.0;
+  const Branch curve = continue_hopf_curve(system, h, 0, 1, co);
+  ASSERT_GT(curve.u.size(), 5u);
+  for (std::size_t i = 0; i < curve.u.size(); ++i) {
+    const double sg = curve.p[i][1];
+    EXPECT_NEAR(curve.p[i][0], sg * (sg + b + 3.0) / (sg - b - 1.0), 1e-8 * curve.p[i][0]);
+    EXPECT_NEAR(curve.omega[i], std::sqrt(b * (sg + curve.p[i][0])), 1e-8);
+  }
+  EXPECT_EQ(curve.stop_reason, "parameter bound");
+}
+
 // --- Lorenz ------------------------------------------------------------------------------------
 
 TEST(Lorenz, PitchforkAtOneThenSubcriticalHopfOnTheBranchedSolution) {

@@ -1,0 +1,29 @@
+#pragma once
+/// \file The systems shimmy-analyse can run on: built-in textbook demos (`demo:ab`,
+/// `demo:lorenz`, `demo:brusselator[:N]`, `demo:pendulum`, `demo:pendulum-dae`) and,
+/// once shimmy-assemble writes them, `model.h5` files.
+
+#include "analyse/system.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace shimmy::stages {
+
+struct LoadedSystem {
+  std::unique_ptr<analyse::System> system;
+  analyse::Vector u0;   // starting guess for the equilibrium
+  analyse::Vector p0;   // default parameter values
+  std::string description;
+};
+
+/// Loads `spec`; InputError naming the spec and the known demos when it is not one.
+[[nodiscard]] LoadedSystem load_system(const std::string& spec);
+
+/// Applies "NAME=VALUE" settings; InputError for an unknown name or a non-finite value.
+void apply_settings(const analyse::System& system, analyse::Vector& p, const std::vector<std::string>& settings);
+
+[[nodiscard]] std::vector<std::string> demo_names();
+
+}  // namespace shimmy::stages
