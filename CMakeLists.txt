@@ -50,3 +50,10 @@ endif()
 if(SHIMMY_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The complete example of docs/continuation.md, built and run so that it cannot go stale.
+add_executable(example_continuation docs/examples/continuation_example.cpp)
+target_link_libraries(example_continuation PRIVATE shimmy::analyse shimmy::flags)
+if(SHIMMY_BUILD_TESTS)
+  add_test(NAME Docs.ContinuationExample COMMAND example_continuation WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+endif()

@@ -48,7 +48,7 @@ enum class EigenMethod { automatic, dense, sparse };
 struct EigenOptions {
   EigenMethod method = EigenMethod::automatic;
   /// Automatic: dense up to this dimension, sparse above (for sparse systems).
-  int dense_limit = 500;
+  int dense_limit = 200;
   /// Sparse: how many eigenvalues nearest the shift to compute (grown automatically when
   /// all of them are unstable).
   int sparse_count = 24;

@@ -14,8 +14,10 @@ packages=(
   libhdf5-dev libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libssl-dev
   # tests: framework, reference solver, reference tables, h5py/scipy reader check
   libgtest-dev libgmock-dev calculix-ccx calculix-ccx-test python3 python3-h5py python3-scipy python3-numpy python3-vtk9
-  # benchmarks
-  libbenchmark-dev
+  # pictures (bifurcation diagrams, eigenvalue traces)
+  python3-matplotlib
+  # benchmarks: AUTO-07p (the field's reference continuation code) and its Fortran compiler
+  libbenchmark-dev auto-07p gfortran
 )
 
 missing=()

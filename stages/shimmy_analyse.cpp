@@ -184,6 +184,7 @@ int main(int argc, char** argv) {
                          "  shimmy-analyse hopf-curve --system demo:ab --parameter D --to 0.2 --second B "
                          "--second-range 10:30 -o out\n");
   app.require_subcommand(1);
+  app.fallthrough();  // -q, -v after the subcommand too
   Common c;
   ContinueOptions o;
 

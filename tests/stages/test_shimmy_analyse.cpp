@@ -1,0 +1,119 @@
+// shimmy-analyse end to end: the branch file and CSV it writes read back with the located
+// points of a closed-form problem, pictures are drawn, and bad command lines fail with a
+// message that names the option, exit code 1 and no output file.
+#include "analyse/branch_file.h"
+#include "tests/support/stage_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy {
+namespace {
+
+using test::StageRun;
+
+class AnalyseStage : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::fresh_directory(std::string("analyse-") +
+                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  StageRun analyse(const std::string& args) { return test::run_stage(SHIMMY_ANALYSE_EXE, dir, args); }
+  void expect_failure(const std::string& args, const std::vector<std::string>& needles, int code = 1) {
+    const StageRun r = analyse(args + " -o .");
+    EXPECT_EQ(r.code, code) << r.err;
+    for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      const std::string name = entry.path().filename().string();
+      EXPECT_TRUE(name == "out.txt" || name == "err.txt" || name == "foreign.h5" || name == "truncated.h5")
+          << "unexpected output " << name;
+    }
+  }
+  std::filesystem::path dir;
+};
+
+TEST_F(AnalyseStage, ContinuationWritesBranchFileCsvAndPictures) {
+  const StageRun r = analyse("continue --system demo:ab --set B=18 --parameter D --to 0.25 -o . --plot -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const analyse::Branch b = analyse::read_branch(dir / "continue.h5", "equilibria");
+  ASSERT_FALSE(b.u.empty());
+  EXPECT_NEAR(b.p.back()[0], 0.25, 1e-10);
+  int hopf = 0, fold = 0;
+  for (const auto& s : b.special) {
+    hopf += s.type == analyse::PointType::hopf;
+    fold += s.type == analyse::PointType::fold;
+    if (s.type == analyse::PointType::fold) {
+      // B x1^2 - B x1 + 4 = 0 at B = 18: x1 = 1/3 or 2/3.
+      EXPECT_NEAR(std::min(std::abs(s.u[0] - 1.0 / 3), std::abs(s.u[0] - 2.0 / 3)), 0.0, 1e-9);
+    }
+  }
+  EXPECT_EQ(hopf, 2);
+  EXPECT_EQ(fold, 2);
+  // Stability flags follow the eigenvalues: stable at D = 0.
+  EXPECT_EQ(b.unstable.front(), 0);
+  std::ifstream csv(dir / "continue_special_points.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "branch,label,type,D,B,beta,omega,frequency_hz,l1,criticality,located,note");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 4);
+  for (const char* png : {"continue_diagram.png", "continue_eigenvalues.png"}) {
+    ASSERT_TRUE(std::filesystem::exists(dir / png)) << png;
+    EXPECT_GT(std::filesystem::file_size(dir / png), 10000u) << png;
+  }
+}
+
+TEST_F(AnalyseStage, HopfCurveSubcommandFindsBogdanovTakens) {
+  const StageRun r =
+      analyse("hopf-curve --system demo:ab --set B=14 --parameter D --to 0.2 --second B --second-range 10:25 -o . -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const analyse::Branch b = analyse::read_branch(dir / "hopf-curve.h5", "hopf_2");
+  bool bt = false;
+  for (const auto& s : b.special)
+    if (s.type == analyse::PointType::bogdanov_takens) {
+      bt = true;
+      EXPECT_NEAR(s.p[1], 64.0 / 3.0, 1e-7);
+    }
+  EXPECT_TRUE(bt);
+}
+
+TEST_F(AnalyseStage, EquilibriumWritesTheModesTable) {
+  const StageRun r = analyse("equilibrium --system demo:pendulum-dae --set mu=0.1 -o . -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream csv(dir / "equilibrium_modes.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(header, "mode,real,imag,frequency_hz,damping_ratio");
+  // lambda^2 - ((mu - c0)/m) lambda + g/L = 0: |lambda| = sqrt(g/L), zeta = (c0 - mu)/(2 m sqrt(g/L)).
+  double re = 0, im = 0, f = 0, zeta = 0;
+  int mode = 0;
+  ASSERT_EQ(std::sscanf(row.c_str(), "%d,%lf,%lf,%lf,%lf", &mode, &re, &im, &f, &zeta), 5) << row;
+  const double w = std::sqrt(9.81 / 0.8);
+  EXPECT_NEAR(f, w / (2 * M_PI), 1e-9);
+  EXPECT_NEAR(zeta, (0.3 - 0.1) / (2 * 2.0 * w), 1e-9);
+}
+
+TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
+  expect_failure("continue --system demo:nope --parameter D --to 1", {"demo:nope", "demo:ab"});
+  expect_failure("continue --system demo:ab --parameter Q --to 1", {"unknown parameter 'Q'", "D, B, beta"});
+  expect_failure("continue --system demo:ab --set B=nan --parameter D --to 1", {"--set B=nan", "finite"});
+  expect_failure("continue --system demo:ab --set B --parameter D --to 1", {"--set B", "NAME=VALUE"});
+  expect_failure("continue --system demo:brusselator:x --parameter B --to 6", {"demo:brusselator:N"});
+  expect_failure("continue --system missing.h5 --parameter D --to 1", {"missing.h5", "no such file"});
+  test::write(dir / "foreign.h5", "not an HDF5 file at all");
+  expect_failure("continue --system foreign.h5 --parameter D --to 1", {"foreign.h5"});
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9", {"--second-range 9"});
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second D --second-range 1:2", {"--second D"});
+  expect_failure("continue --system demo:ab --parameter D --to 0", {"--to 0"});
+  // Command-line misuse is exit code 2.
+  expect_failure("continue --system demo:ab --parameter D", {"--to"}, 2);
+  const StageRun r = analyse("continue --system demo:ab --parameter D --to 1 -o no/such/dir");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("no/such/dir"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace shimmy
