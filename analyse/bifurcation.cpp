@@ -218,7 +218,7 @@ class EquilibriumDriver {
 
   Sample sample(CurvePoint point) {
     Sample s;
-    s.spectrum = spectrum_at(point.x, false);
+    s.spectrum = spectrum_at(point.x, options_.store_critical_modes);
     s.det_sign = options_.detect_branch_points ? augmented_det_sign(problem_, point.x, point.tangent) : 0;
     s.point = std::move(point);
     return s;
@@ -229,6 +229,11 @@ class EquilibriumDriver {
     branch_.u.push_back(u);
     branch_.p.push_back(p);
     if (options_.store_eigenvalues) branch_.eigenvalues.push_back(s.spectrum.values);
+    if (options_.store_critical_modes) {
+      CVector mode = CVector::Zero(n_);
+      if (s.spectrum.vectors.cols() > 0) mode = s.spectrum.vectors.col(0).normalized();
+      branch_.critical_modes.push_back(mode);
+    }
     branch_.unstable.push_back(s.spectrum.unstable);
     branch_.step.push_back(s.point.step);
     branch_.newton_iterations.push_back(s.point.newton_iterations);

@@ -56,6 +56,7 @@ struct Branch {
   std::vector<double> omega;            // Hopf curves
   std::vector<double> l1;               // Hopf curves
   std::vector<CVector> eigenvalues;     // finite eigenvalues per point (possibly partial)
+  std::vector<CVector> critical_modes;  // on request: eigenvector of the rightmost eigenvalue
   std::vector<int> unstable;
   std::vector<double> step;
   std::vector<int> newton_iterations;
@@ -75,6 +76,9 @@ struct BranchOptions {
   bool detect_branch_points = true;
   bool lyapunov = true;
   bool store_eigenvalues = true;
+  /// Also store, at every point, the eigenvector of the rightmost eigenvalue (the mode that
+  /// loses or is closest to losing stability), for mode-shape views along the branch.
+  bool store_critical_modes = false;
   int bisection_depth = 14;
   NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
   std::vector<Monitor> monitors;

@@ -63,6 +63,15 @@ void write_one(io::h5::Group& g, const Branch& b) {
     g.write_matrix("eigenvalues_real", re, "(n_points, n_eigenvalues)", "sorted by decreasing real part; NaN pads");
     g.write_matrix("eigenvalues_imag", im, "(n_points, n_eigenvalues)", "imaginary parts");
   }
+  if (!b.critical_modes.empty()) {
+    Matrix re(b.critical_modes.size(), n), im(b.critical_modes.size(), n);
+    for (std::size_t i = 0; i < b.critical_modes.size(); ++i) {
+      re.row(i) = b.critical_modes[i].real().transpose();
+      im.row(i) = b.critical_modes[i].imag().transpose();
+    }
+    g.write_matrix("critical_mode_real", re, "(n_points, n_states)", "eigenvector of the rightmost eigenvalue");
+    g.write_matrix("critical_mode_imag", im, "(n_points, n_states)", "imaginary part");
+  }
   if (!b.monitor_names.empty()) {
     Matrix m(b.monitors.size(), b.monitor_names.size());
     for (std::size_t i = 0; i < b.monitors.size(); ++i)

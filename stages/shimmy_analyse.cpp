@@ -47,6 +47,7 @@ struct ContinueOptions {
   double step = 0.0, max_step = 0.0, min_step = 1e-8;
   int max_points = 1000;
   bool no_lyapunov = false;
+  bool modes = false;
   std::string second;
   std::string second_range;
 };
@@ -70,6 +71,7 @@ void add_continue_options(CLI::App* app, ContinueOptions& o, bool curve) {
   app->add_option("--max-points", o.max_points, "Largest number of points per branch (default 1000)")
       ->check(CLI::Range(2, 1000000));
   app->add_flag("--no-lyapunov", o.no_lyapunov, "Skip first Lyapunov coefficients at Hopf points");
+  app->add_flag("--modes", o.modes, "Store the critical eigenvector (rightmost eigenvalue) at every point");
   if (curve) {
     app->add_option("--second", o.second, "Second parameter of the curves")->required();
     app->add_option("--second-range", o.second_range, "Range LO:HI of the second parameter")->required();
@@ -166,6 +168,7 @@ analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o,
   bo.continuation.direction = o.to > from ? +1 : -1;
   bo.eigen = eigen_options(c);
   bo.lyapunov = !o.no_lyapunov;
+  bo.store_critical_modes = o.modes;
   bo.monitors.push_back({"norm_u", [](const Vector& u, const Vector&) { return u.norm(); }});
   bo.progress = [&progress, from, range](int, double p) {
     progress.update(static_cast<std::uint64_t>(std::clamp(std::abs(p - from) / range, 0.0, 1.0) * 1000));

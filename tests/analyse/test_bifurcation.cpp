@@ -468,6 +468,37 @@ TEST(ConstrainedPendulum, NegativeCubicDampingIsSubcritical) {
   EXPECT_GT(hc[0]->l1, 0.0);
 }
 
+// --- neutral saddles and critical modes -------------------------------------------------------
+
+/// Eigenvalues 1 and p - 1 (a saddle whose eigenvalue sum p crosses zero at p = 0: a
+/// neutral saddle, which a Hopf test function on pair sums would flag) and a damped pair
+/// -0.5 +- 2i. Nothing loses stability: no special point may be reported.
+struct NeutralSaddle {
+  int dimension() const { return 4; }
+  std::vector<std::string> parameter_names() const { return {"p"}; }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    f[0] = u[0] + u[1] * u[1];
+    f[1] = (p[0] - 1.0) * u[1];
+    f[2] = -0.5 * u[2] - 2.0 * u[3] + u[0] * u[2];
+    f[3] = 2.0 * u[2] - 0.5 * u[3];
+  }
+};
+
+TEST(Detection, NeutralSaddleIsNotAHopfPointAndCriticalModesAreStored) {
+  AutoDiffSystem<NeutralSaddle> system(NeutralSaddle{});
+  BranchOptions o;
+  o.continuation.parameter_max = 0.9;
+  o.continuation.max_step = 0.05;
+  o.store_critical_modes = true;
+  const Branch br = continue_equilibria(system, Vector::Zero(4), vec({-0.9}), 0, o);
+  EXPECT_TRUE(br.special.empty());
+  for (int k : br.unstable) EXPECT_EQ(k, 1);
+  ASSERT_EQ(br.critical_modes.size(), br.u.size());
+  // The rightmost eigenvalue is 1, its eigenvector e_1.
+  for (const CVector& m : br.critical_modes) EXPECT_NEAR(std::abs(m[0]), 1.0, 1e-12);
+}
+
 // --- convergence of the minimally augmented systems ------------------------------------------------
 
 void expect_quadratic(const std::vector<double>& e) {
