@@ -39,6 +39,7 @@ configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_
 add_subdirectory(io)
 add_subdirectory(mesh)
 add_subdirectory(reduce)
+add_subdirectory(assemble)
 add_subdirectory(analyse)
 add_subdirectory(stages)
 add_subdirectory(data)

@@ -40,6 +40,15 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
   }
 }
 
+toml::table parse_toml_text(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    throw input_error("{}:{}:{}: TOML syntax error: {}", source, src.begin.line, src.begin.column, e.description());
+  }
+}
+
 TomlTable::TomlTable(const toml::table& table, std::string file, std::string context)
     : m_table(&table), m_file(std::move(file)), m_context(std::move(context)) {}
 
@@ -164,6 +173,26 @@ std::vector<double> TomlTable::numbers(const std::string& key) {
   std::vector<double> out;
   for (const auto& item : *arr) {
     out.push_back(to_number(item, key, -std::numeric_limits<double>::max(), std::numeric_limits<double>::max()));
+  }
+  return out;
+}
+
+std::vector<double> TomlTable::numbers_or_names(const std::string& key, std::vector<std::string>& names, double lo,
+                                                double hi) {
+  const toml::node& node = require(key, "an array of numbers or parameter names");
+  const auto* arr = node.as_array();
+  if (arr == nullptr)
+    throw input_error("{}: expected an array of numbers or parameter names, found {}", where(key), type_name(node));
+  std::vector<double> out;
+  names.clear();
+  for (const auto& item : *arr) {
+    if (const auto* s = item.as_string()) {
+      names.push_back(s->get());
+      out.push_back(0.0);
+    } else {
+      names.emplace_back();
+      out.push_back(to_number(item, key, lo, hi));
+    }
   }
   return out;
 }

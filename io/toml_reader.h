@@ -20,6 +20,8 @@ namespace shimmy::io {
 
 /// Parses a TOML file; a syntax error becomes an InputError with file:line:column.
 [[nodiscard]] toml::table parse_toml_file(const std::filesystem::path& path);
+/// Parses TOML text (e.g. a model embedded in an HDF5 file) named `source` in messages.
+[[nodiscard]] toml::table parse_toml_text(std::string_view text, const std::string& source);
 
 /// A view of one TOML table with the file it came from and its dotted name.
 class TomlTable {
@@ -50,6 +52,11 @@ class TomlTable {
   [[nodiscard]] Vector3 vector3(const std::string& key);
   [[nodiscard]] std::vector<double> numbers(const std::string& key);
   [[nodiscard]] std::vector<std::string> strings(const std::string& key);
+  /// Array whose entries are numbers or strings (e.g. parameter names): numbers are
+  /// checked finite and in [lo, hi]; strings are returned in `names` (empty where numeric).
+  [[nodiscard]] std::vector<double> numbers_or_names(const std::string& key, std::vector<std::string>& names,
+                                                     double lo = -std::numeric_limits<double>::max(),
+                                                     double hi = std::numeric_limits<double>::max());
 
   [[nodiscard]] TomlTable table(const std::string& key);
   [[nodiscard]] std::optional<TomlTable> optional_table(const std::string& key);

@@ -1,6 +1,8 @@
 #include "stages/analyse_systems.h"
 
 #include "analyse/demos.h"
+#include "assemble/model_h5.h"
+#include "assemble/multibody.h"
 #include "io/error.h"
 #include "io/hdf5.h"
 #include "io/provenance.h"
@@ -73,9 +75,16 @@ LoadedSystem load_system(const std::string& spec) {
     if (!std::filesystem::exists(spec))
       throw input_error("--system {}: no such file (expected a model.h5 from shimmy-assemble or one of {})", spec,
                         fmt::join(demo_names(), ", "));
-    io::h5::File file = io::h5::File::open(spec);
-    io::check_schema(file.root(), "shimmy.model", 1);
-    throw input_error("{}: reading model.h5 needs shimmy-assemble's model format (issue 5), not in this build", spec);
+    assemble::Model model = assemble::read_model_h5(spec);
+    const std::string name = model.name;
+    assemble::Multibody mb(std::move(model));
+    const auto u0 = mb.initial_state();
+    const auto p0 = mb.model().parameter_values();
+    s.u0 = Eigen::Map<const Vector>(u0.data(), u0.size());
+    s.p0 = Eigen::Map<const Vector>(p0.data(), p0.size());
+    s.description = fmt::format("multibody model '{}' from {} ({} bodies, {} finite eigenvalues)", name, spec,
+                                mb.layout().bodies, mb.finite_eigenvalue_count());
+    s.system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
   }
   return s;
 }

@@ -1,0 +1,91 @@
+#include "assemble/budget.h"
+
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+namespace shimmy::assemble {
+namespace {
+
+int rank_of(const Matrix& a) {
+  if (a.rows() == 0) return 0;
+  Eigen::FullPivHouseholderQR<Matrix> qr(a);
+  qr.setThreshold(1e-10);
+  return static_cast<int>(qr.rank());
+}
+
+}  // namespace
+
+Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<const double> p) {
+  const Model& m = mb.model();
+  const Layout& l = mb.layout();
+  Budget b;
+  b.bodies = l.bodies;
+  b.body_coordinates = 7 * l.bodies;
+  b.generalized = b.body_coordinates + b.modal_coordinates + b.extra_joint_coordinates;
+  b.euler_constraints = l.bodies;
+  b.joint_constraints = l.joint_equations;
+  b.constraints = b.euler_constraints + b.joint_constraints;
+  b.tire_states = 2 * l.tires;
+  Matrix phi_v;
+  mb.constraint_jacobian(u, p, phi_v);
+  // Scale columns: translations in m, rotations in rad; normalise rows.
+  for (int i = 0; i < phi_v.rows(); ++i) {
+    const double n = phi_v.row(i).norm();
+    if (n > 0) phi_v.row(i) /= n;
+  }
+  int row = 0, rank = 0;
+  for (const Joint& j : m.joints) {
+    const int k = j.equations();
+    const int r = rank_of(phi_v.topRows(row + k));
+    if (r - rank < k)
+      b.redundant.push_back(fmt::format("joint '{}' ({}, {}): {} of its {} equations depend on earlier joints",
+                                        j.name, name_of(j.type), j.source, k - (r - rank), k));
+    rank = r;
+    row += k;
+  }
+  b.rank = rank;
+  b.independent = b.generalized - b.euler_constraints - b.rank;
+  b.states = 2 * b.independent;
+  b.independent_states = b.states + b.tire_states;
+  // Free motion: the kernel of Phi_v, and which bodies move in it.
+  std::vector<int> constrained(l.bodies, 0);
+  for (const Joint& j : m.joints)
+    for (int mk : {j.marker_i, j.marker_j})
+      if (m.markers[mk].body >= 0) constrained[m.markers[mk].body] = 1;
+  Matrix kernel;
+  if (phi_v.rows() == 0) {
+    kernel = Matrix::Identity(6 * l.bodies, 6 * l.bodies);
+  } else {
+    Eigen::JacobiSVD<Matrix> svd(phi_v, Eigen::ComputeFullV);
+    kernel = svd.matrixV().rightCols(6 * l.bodies - rank);
+  }
+  for (int body = 0; body < l.bodies; ++body) {
+    if (!constrained[body]) {
+      b.free_motion.push_back(fmt::format("body '{}' has no joint: free-floating (6 DOFs)", m.bodies[body].name));
+      continue;
+    }
+    const double part = kernel.middleRows(6 * body, 6).norm();
+    if (part > 1e-8)
+      b.free_motion.push_back(fmt::format("body '{}' moves in the model's {} free DOF(s)", m.bodies[body].name,
+                                          b.independent));
+  }
+  return b;
+}
+
+std::string format_budget(const Budget& b) {
+  std::string s;
+  s += fmt::format("  bodies x 7                    {:5d}  ({} bodies)\n", b.body_coordinates, b.bodies);
+  s += fmt::format("  + modal coordinates           {:5d}\n", b.modal_coordinates);
+  s += fmt::format("  + extra joint coordinates     {:5d}\n", b.extra_joint_coordinates);
+  s += fmt::format("  = generalized coordinates     {:5d}\n", b.generalized);
+  s += fmt::format("  Euler constraints             {:5d}\n", b.euler_constraints);
+  s += fmt::format("  joint and driver constraints  {:5d}  (rank {})\n", b.joint_constraints, b.rank);
+  s += fmt::format("  independent coordinates       {:5d}\n", b.independent);
+  s += fmt::format("  states (2 x independent)      {:5d}\n", b.states);
+  s += fmt::format("  + tire states                 {:5d}\n", b.tire_states);
+  s += fmt::format("  = independent states          {:5d}\n", b.independent_states);
+  return s;
+}
+
+}  // namespace shimmy::assemble

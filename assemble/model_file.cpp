@@ -1,0 +1,287 @@
+#include "assemble/model_file.h"
+
+#include "io/error.h"
+#include "io/toml_reader.h"
+
+#include <fmt/ranges.h>
+
+#include <map>
+
+namespace shimmy::assemble {
+namespace {
+
+/// Units a parameter may declare, and the unit every model key expects.
+const std::vector<std::string> kUnits = {"1", "m", "m/s", "s", "kg", "kg m^2", "N", "N m", "N/m", "N s/m",
+                                         "N m/rad", "N m s/rad", "N/rad", "rad", "m/s^2"};
+
+class Reader {
+ public:
+  Reader(const toml::table& root, std::string file) : root_(root), file_(std::move(file)) {}
+
+  Model read() {
+    io::TomlTable top(root_, file_, "");
+    model_.file = file_;
+    model_.name = top.string_or("name", "model");
+    if (top.has("gravity")) model_.gravity = top.vector3("gravity");
+    if (auto pt = top.optional_table("parameters")) read_parameters(*pt);
+    for (auto& [name, t] : top.named_tables("bodies")) read_body(name, t);
+    for (auto& [name, t] : top.named_tables("markers")) read_marker(name, t);
+    for (auto& [name, t] : top.named_tables("joints")) read_joint(name, t);
+    for (auto& [name, t] : top.named_tables("forces")) read_force(name, t);
+    for (auto& [name, t] : top.named_tables("tires")) read_tire(name, t);
+    top.finish();
+    if (model_.bodies.empty()) throw input_error("{}: the model has no [bodies]", file_);
+    return std::move(model_);
+  }
+
+ private:
+  void read_parameters(io::TomlTable& t) {
+    // Already read by read_parameter_table(); mark the keys as known.
+    for (const Parameter& p : model_.parameters) (void)t.table(p.name);
+    t.finish();
+  }
+
+  Value value(io::TomlTable& t, const std::string& key, const std::string& unit, double lo, double hi) {
+    if (t.is_string(key)) return bound(t, key, t.string(key), unit, lo, hi);
+    return Value::of(t.number(key, lo, hi));
+  }
+  Value value_or(io::TomlTable& t, const std::string& key, double fallback, const std::string& unit, double lo,
+                 double hi) {
+    if (!t.has(key)) return Value::of(fallback);
+    return value(t, key, unit, lo, hi);
+  }
+  Value bound(io::TomlTable& t, const std::string& key, const std::string& name, const std::string& unit, double lo,
+              double hi) {
+    const auto it = index_.find(name);
+    if (it == index_.end())
+      throw input_error("{}: '{}' is neither a number nor a declared parameter (declared: {})", t.where(key), name,
+                        fmt::join(model_.parameter_names(), ", "));
+    const Parameter& p = model_.parameters[it->second];
+    if (p.unit != unit)
+      throw input_error("{}: expects a value in {}, but parameter '{}' has unit '{}'", t.where(key), unit, name, p.unit);
+    if (p.value < lo || p.value > hi)
+      throw input_error("{}: parameter '{}' = {} is outside [{}, {}]", t.where(key), name, p.value, lo, hi);
+    return Value{0.0, it->second, 1.0};
+  }
+  Value3 value3(io::TomlTable& t, const std::string& key, const std::string& unit, double lo, double hi) {
+    std::vector<std::string> names;
+    const auto v = t.numbers_or_names(key, names, lo, hi);
+    if (v.size() != 3) throw input_error("{}: expected 3 entries, found {}", t.where(key), v.size());
+    Value3 r;
+    for (int k = 0; k < 3; ++k) r[k] = names[k].empty() ? Value::of(v[k]) : bound(t, key, names[k], unit, lo, hi);
+    return r;
+  }
+  Value3 value3_or_zero(io::TomlTable& t, const std::string& key, const std::string& unit) {
+    if (!t.has(key)) return {Value::of(0), Value::of(0), Value::of(0)};
+    return value3(t, key, unit, -1e300, 1e300);
+  }
+  Matrix3 axes(io::TomlTable& t, const std::string& x_key, const std::string& z_key) {
+    Vector3 x = Vector3::UnitX(), z = Vector3::UnitZ();
+    if (t.has(z_key)) z = t.vector3(z_key);
+    if (t.has(x_key)) {
+      x = t.vector3(x_key);
+    } else if (std::abs(z.normalized().dot(Vector3::UnitX())) > 0.9) {
+      x = Vector3::UnitY();
+    }
+    if (z.norm() == 0) throw input_error("{}: the z axis is zero", t.where(z_key));
+    z.normalize();
+    x -= x.dot(z) * z;  // make x perpendicular to z
+    if (x.norm() < 1e-9) throw input_error("{}: the x axis is parallel to z", t.where(x_key));
+    x.normalize();
+    Matrix3 a;
+    a.col(0) = x;
+    a.col(2) = z;
+    a.col(1) = z.cross(x);
+    return a;
+  }
+  int marker_index(io::TomlTable& t, const std::string& key) {
+    const std::string name = t.string(key);
+    for (std::size_t k = 0; k < model_.markers.size(); ++k)
+      if (model_.markers[k].name == name) return static_cast<int>(k);
+    std::vector<std::string> names;
+    for (const auto& m : model_.markers) names.push_back(m.name);
+    throw input_error("{}: no marker '{}' (markers: {})", t.where(key), name, fmt::join(names, ", "));
+  }
+
+  void read_body(const std::string& name, io::TomlTable& t) {
+    if (name == "ground") throw input_error("{}: 'ground' is reserved for the fixed frame", t.where());
+    Body b;
+    b.name = name;
+    b.source = t.where();
+    b.mass = value(t, "mass", "kg", 1e-300, 1e300);
+    b.inertia = value3(t, "inertia", "kg m^2", 1e-300, 1e300);
+    if (t.has("position")) b.position = t.vector3("position");
+    b.orientation = axes(t, "x", "z");
+    t.finish();
+    model_.bodies.push_back(std::move(b));
+  }
+
+  void read_marker(const std::string& name, io::TomlTable& t) {
+    Marker m;
+    m.name = name;
+    m.source = t.where();
+    const std::string body = t.string("body");
+    if (body == "ground") {
+      m.body = -1;
+    } else {
+      m.body = -2;
+      for (std::size_t k = 0; k < model_.bodies.size(); ++k)
+        if (model_.bodies[k].name == body) m.body = static_cast<int>(k);
+      if (m.body == -2) {
+        std::vector<std::string> names{"ground"};
+        for (const auto& b : model_.bodies) names.push_back(b.name);
+        throw input_error("{}: no body '{}' (bodies: {})", t.where("body"), body, fmt::join(names, ", "));
+      }
+    }
+    m.position = value3_or_zero(t, "position", "m");
+    m.axes = axes(t, "x", "z");
+    t.finish();
+    model_.markers.push_back(std::move(m));
+  }
+
+  void read_joint(const std::string& name, io::TomlTable& t) {
+    Joint j;
+    j.name = name;
+    j.source = t.where();
+    const std::string type = t.choice(
+        "type", {"fixed", "revolute", "cylindrical", "translational", "spherical", "universal", "driver"});
+    const std::map<std::string, JointType> types = {
+        {"fixed", JointType::fixed},         {"revolute", JointType::revolute},
+        {"cylindrical", JointType::cylindrical}, {"translational", JointType::translational},
+        {"spherical", JointType::spherical}, {"universal", JointType::universal},
+        {"driver", JointType::driver}};
+    j.type = types.at(type);
+    j.marker_i = marker_index(t, "i");
+    j.marker_j = marker_index(t, "j");
+    if (j.type == JointType::driver) j.value = value(t, "distance", "m", -1e300, 1e300);
+    if (model_.markers[j.marker_i].body == model_.markers[j.marker_j].body)
+      throw input_error("{}: both markers are on the same body", t.where("j"));
+    t.finish();
+    model_.joints.push_back(std::move(j));
+  }
+
+  Curve curve(io::TomlTable& t, const std::string& key) {
+    io::TomlTable c = t.table(key);
+    Curve r;
+    r.x = c.numbers("x");
+    r.y = c.numbers("y");
+    c.finish();
+    if (r.x.size() != r.y.size() || r.x.size() < 2)
+      throw input_error("{}: x and y need the same number of points, at least 2", t.where(key));
+    try {
+      fit(r);
+    } catch (const std::invalid_argument& e) {
+      throw input_error("{}: {}", t.where(key), e.what());
+    }
+    return r;
+  }
+
+  void read_force(const std::string& name, io::TomlTable& t) {
+    ForceElement f;
+    f.name = name;
+    f.source = t.where();
+    const std::string type = t.choice("type", {"translational", "rotational", "applied"});
+    f.type = type == "translational" ? ForceType::translational
+             : type == "rotational"  ? ForceType::rotational
+                                     : ForceType::applied;
+    f.marker_i = marker_index(t, "i");
+    if (f.type == ForceType::applied) {
+      f.force = value3_or_zero(t, "force", "N");
+      f.torque = value3_or_zero(t, "torque", "N m");
+    } else {
+      f.marker_j = marker_index(t, "j");
+      const bool rot = f.type == ForceType::rotational;
+      f.stiffness = value_or(t, "stiffness", 0.0, rot ? "N m/rad" : "N/m", 0.0, 1e300);
+      f.damping = value_or(t, "damping", 0.0, rot ? "N m s/rad" : "N s/m", 0.0, 1e300);
+      f.preload = value_or(t, "preload", 0.0, rot ? "N m" : "N", -1e300, 1e300);
+      f.free_value = value_or(t, rot ? "free_angle" : "free_length", 0.0, rot ? "rad" : "m", -1e300, 1e300);
+      if (t.has("spring_curve")) f.spring = curve(t, "spring_curve");
+      if (t.has("damper_curve")) f.damper = curve(t, "damper_curve");
+      f.spring_scale = value_or(t, "spring_scale", 1.0, "1", 0.0, 1e300);
+      f.damper_scale = value_or(t, "damper_scale", 1.0, "1", 0.0, 1e300);
+    }
+    t.finish();
+    model_.forces.push_back(std::move(f));
+  }
+
+  void read_tire(const std::string& name, io::TomlTable& t) {
+    Tire ty;
+    ty.name = name;
+    ty.source = t.where();
+    ty.marker = marker_index(t, "marker");
+    if (model_.markers[ty.marker].body < 0) throw input_error("{}: a tire's marker must be on a body", t.where("marker"));
+    ty.cornering_stiffness = value(t, "cornering_stiffness", "N/rad", 1e-300, 1e300);
+    ty.friction = value(t, "friction", "1", 1e-300, 10.0);
+    ty.relaxation_length = value(t, "relaxation_length", "m", 1e-300, 1e300);
+    ty.pneumatic_trail = value_or(t, "pneumatic_trail", 0.0, "m", -1e300, 1e300);
+    ty.speed = value(t, "speed", "m/s", -1e300, 1e300);
+    if (t.has("load")) {
+      ty.prescribed_load = true;
+      ty.load = value(t, "load", "N", 1e-300, 1e300);
+    } else {
+      ty.prescribed_load = false;
+      ty.radial_stiffness = value(t, "radial_stiffness", "N/m", 1e-300, 1e300);
+      ty.radial_damping = value_or(t, "radial_damping", 0.0, "N s/m", 0.0, 1e300);
+    }
+    if (t.has("runway_direction")) {
+      ty.runway_direction = t.vector3("runway_direction");
+      if (std::abs(ty.runway_direction.z()) > 1e-12 || ty.runway_direction.norm() == 0)
+        throw input_error("{}: expected a horizontal direction", t.where("runway_direction"));
+      ty.runway_direction.normalize();
+    }
+    t.finish();
+    model_.tires.push_back(std::move(ty));
+  }
+
+  const toml::table& root_;
+  std::string file_;
+  Model model_;
+  std::map<std::string, int> index_;
+
+ public:
+  /// Parameters are read first so that values anywhere may name them.
+  void read_parameter_table() {
+    const toml::node* node = root_.get("parameters");
+    if (!node) return;
+    const auto* tab = node->as_table();
+    if (!tab) throw input_error("{}: [parameters] must be a table", file_);
+    // In file order (toml++ keeps keys sorted): parameters are indexed as written.
+    std::vector<std::pair<std::size_t, std::string>> order;
+    for (const auto& [key, item] : *tab) order.emplace_back(item.source().begin.line, std::string(key.str()));
+    std::sort(order.begin(), order.end());
+    for (const auto& [line, name] : order) {
+      const toml::node& item = *tab->get(name);
+      const auto* pt = item.as_table();
+      io::TomlTable root(root_, file_, "");
+      if (!pt) throw input_error("{}: parameter '{}' must be {{ value = ..., unit = \"...\" }}", root.where("parameters"), name);
+      io::TomlTable t(*pt, file_, "parameters." + name);
+      Parameter p;
+      p.name = name;
+      p.value = t.number("value");
+      p.unit = t.string_or("unit", "1");
+      if (std::find(kUnits.begin(), kUnits.end(), p.unit) == kUnits.end())
+        throw input_error("{}: unknown unit '{}' (known: {})", t.where("unit"), p.unit, fmt::join(kUnits, ", "));
+      t.finish();
+      index_[name] = static_cast<int>(model_.parameters.size());
+      model_.parameters.push_back(std::move(p));
+    }
+  }
+};
+
+}  // namespace
+
+Model read_model_text(std::string_view text, const std::string& source) {
+  const toml::table root = io::parse_toml_text(text, source);
+  Reader r(root, source);
+  r.read_parameter_table();
+  return r.read();
+}
+
+Model read_model_file(const std::filesystem::path& path) {
+  const toml::table root = io::parse_toml_file(path);
+  Reader r(root, path.string());
+  r.read_parameter_table();
+  return r.read();
+}
+
+}  // namespace shimmy::assemble

@@ -1,0 +1,90 @@
+#include "assemble/multibody.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+
+namespace shimmy::assemble {
+
+Multibody::Multibody(Model model) : model_(std::move(model)) {
+  layout_.bodies = static_cast<int>(model_.bodies.size());
+  layout_.tires = static_cast<int>(model_.tires.size());
+  for (const Joint& j : model_.joints) layout_.joint_equations += j.equations();
+}
+
+int Multibody::finite_eigenvalue_count() const {
+  return 2 * (6 * layout_.bodies - layout_.joint_equations) + 2 * layout_.tires;
+}
+
+std::vector<double> Multibody::initial_state() const {
+  std::vector<double> u(layout_.size(), 0.0);
+  for (int b = 0; b < layout_.bodies; ++b) {
+    const Body& body = model_.bodies[b];
+    const int q = layout_.q(b);
+    for (int k = 0; k < 3; ++k) u[q + k] = body.position[k];
+    Eigen::Quaterniond e(body.orientation);
+    e.normalize();
+    if (e.w() < 0) e.coeffs() = -e.coeffs();
+    u[q + 3] = e.w();
+    u[q + 4] = e.x();
+    u[q + 5] = e.y();
+    u[q + 6] = e.z();
+  }
+  // Multipliers that balance the applied forces at rest (least squares): with lambda = 0
+  // the Jacobian would miss every stiffness that acts through a reaction (a pendulum's).
+  if (layout_.joint_equations > 0) {
+    const auto p = model_.parameter_values();
+    std::vector<double> f(u.size());
+    rhs<double>(std::span<const double>(u), std::span<const double>(p), std::span<double>(f));
+    Vector loads(6 * layout_.bodies);
+    for (int b = 0; b < layout_.bodies; ++b)
+      for (int k = 0; k < 6; ++k) loads[6 * b + k] = f[layout_.v(b) + k];
+    Matrix phi_v;
+    constraint_jacobian(u, p, phi_v);
+    const Vector lambda = phi_v.transpose().colPivHouseholderQr().solve(loads);
+    for (int k = 0; k < layout_.joint_equations; ++k) u[layout_.lambda(k)] = lambda[k];
+  }
+  return u;
+}
+
+std::vector<std::string> Multibody::state_names() const {
+  std::vector<std::string> n(layout_.size());
+  const char* qn[7] = {"r_x", "r_y", "r_z", "e0", "e1", "e2", "e3"};
+  const char* vn[6] = {"v_x", "v_y", "v_z", "w_x", "w_y", "w_z"};
+  for (int b = 0; b < layout_.bodies; ++b) {
+    const std::string& name = model_.bodies[b].name;
+    for (int k = 0; k < 7; ++k) n[layout_.q(b) + k] = name + "." + qn[k];
+    for (int k = 0; k < 6; ++k) n[layout_.v(b) + k] = name + "." + vn[k];
+    n[layout_.euler(b)] = name + ".mu_euler";
+  }
+  int row = 0;
+  for (const Joint& j : model_.joints)
+    for (int k = 0; k < j.equations(); ++k) n[layout_.lambda(row++)] = j.name + ".lambda" + std::to_string(k + 1);
+  for (int t = 0; t < layout_.tires; ++t) {
+    n[layout_.tire(t)] = model_.tires[t].name + ".Y";
+    n[layout_.tire(t) + 1] = model_.tires[t].name + ".M";
+  }
+  return n;
+}
+
+void Multibody::constraint_jacobian(std::span<const double> u, std::span<const double> p, Matrix& phi_v) const {
+  // The reactions of unit multipliers are the columns of -Phi_v^T.
+  const int m = layout_.joint_equations, nb = layout_.bodies;
+  phi_v.setZero(m, 6 * nb);
+  std::vector<double> uu(u.begin(), u.end());
+  std::vector<double> phi(m);
+  for (int k = 0; k < m; ++k) {
+    for (int i = 0; i < m; ++i) uu[layout_.lambda(i)] = i == k ? 1.0 : 0.0;
+    std::vector<Frame<double>> fr(nb + 1);
+    std::vector<Load<double>> loads(nb + 1);
+    fr[0] = frame<double>(std::span<const double>(uu), -1);
+    for (int b = 0; b < nb; ++b) fr[b + 1] = frame<double>(std::span<const double>(uu), b);
+    constraints<double>(std::span<const double>(uu), p, fr, loads, std::span<double>(phi), true);
+    for (int b = 0; b < nb; ++b)
+      for (int c = 0; c < 3; ++c) {
+        phi_v(k, 6 * b + c) = -loads[b + 1].f[c];
+        phi_v(k, 6 * b + 3 + c) = -loads[b + 1].n[c];
+      }
+  }
+}
+
+}  // namespace shimmy::assemble

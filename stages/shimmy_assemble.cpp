@@ -1,0 +1,73 @@
+// shimmy-assemble: model.toml -> model.h5
+//
+// Reads and checks a multibody model (bodies, markers, joints, force elements, tires,
+// parameters), prints its DOF budget in the form of REFERENCE.md section 5, refuses
+// redundant constraints (naming the joint), reports bodies left with free motion, and
+// writes one self-contained model.h5 that shimmy-analyse reads.
+//
+// Sample runs:
+//   shimmy-assemble data/caster/model.toml -o out/model.h5
+//   shimmy-assemble model.toml -o model.h5 --allow-redundant   (report, but write anyway)
+//
+// Steps: 1. options; 2. read and check the model; 3. budget and rank; 4. write.
+
+#include "assemble/budget.h"
+#include "assemble/model_file.h"
+#include "assemble/model_h5.h"
+#include "io/cli.h"
+#include "io/error.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+#include <sstream>
+
+int main(int argc, char** argv) {
+  using namespace shimmy;
+  CLI::App app{"shimmy-assemble: check a multibody model and write model.h5", "shimmy-assemble"};
+  io::CommonOptions common;
+  std::string input, output;
+  bool allow_redundant = false;
+  io::add_common_options(app, common, "shimmy-assemble",
+                         "  shimmy-assemble data/caster/model.toml -o out/model.h5\n");
+  app.add_option("model", input, "Model file (model.toml)")->required();
+  app.add_option("-o,--output", output, "Output model.h5 (default: model.h5)");
+  app.add_flag("--allow-redundant", allow_redundant, "Write the model even with redundant constraints");
+  return io::run_stage(app, common, argc, argv, [&] {
+    // 2. Read and check.
+    const assemble::Model model = assemble::read_model_file(input);
+    std::ifstream in(input);
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::filesystem::path out = output.empty() ? std::filesystem::path("model.h5") : std::filesystem::path(output);
+    if (!out.parent_path().empty() && !std::filesystem::is_directory(out.parent_path()))
+      throw input_error("-o {}: directory {} does not exist", out.string(), out.parent_path().string());
+    const assemble::Multibody mb(model);
+    // 3. Budget and rank at the initial configuration.
+    const auto u0 = mb.initial_state();
+    const auto p0 = model.parameter_values();
+    const assemble::Budget budget = assemble::dof_budget(mb, u0, p0);
+    spdlog::info("shimmy-assemble: model '{}' from {}: {} bodies, {} markers, {} joints, {} force elements, {} tires",
+                 model.name, input, model.bodies.size(), model.markers.size(), model.joints.size(),
+                 model.forces.size(), model.tires.size());
+    spdlog::info("DOF budget:\n{}", assemble::format_budget(budget));
+    for (const auto& f : budget.free_motion) spdlog::info("  {}", f);
+    if (!budget.redundant.empty()) {
+      std::string msg;
+      for (const auto& r : budget.redundant) msg += "\n  " + r;
+      if (!allow_redundant)
+        throw input_error("{}: redundant constraints (the rank of Phi_q is {} for {} equations):{}", input,
+                          budget.rank, budget.joint_constraints, msg);
+      spdlog::warn("redundant constraints:{}", msg);
+    }
+    // 4. Write.
+    io::Provenance pv;
+    pv.program = "shimmy-assemble";
+    pv.inputs.push_back(io::hashed_input(input));
+    pv.options = fmt::format("allow_redundant = {}\n", allow_redundant);
+    assemble::write_model_h5(out, mb, text.str(), budget, pv);
+    spdlog::info("wrote {} ({} states, {} finite eigenvalues expected)", out.string(), mb.dimension(),
+                 mb.finite_eigenvalue_count());
+  });
+}

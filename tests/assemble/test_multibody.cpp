@@ -1,0 +1,346 @@
+// The multibody equations against closed forms: a compound pendulum's small-oscillation
+// frequency, a four-bar linkage's DOF count and a redundant joint named, the exact
+// Jacobian against finite differences, and a castering wheel on a yaw damper with a
+// relaxation-length tire whose Routh-Hurwitz stability boundary in V the continuation of
+// the assembled model must reproduce. Bad model files give file:line messages.
+#include "analyse/bifurcation.h"
+#include "assemble/budget.h"
+#include "assemble/model_file.h"
+#include "assemble/multibody.h"
+#include "io/error.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace shimmy::assemble {
+namespace {
+
+using analyse::AutoDiffSystem;
+using analyse::Vector;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const std::string kCaster = read_text(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
+
+Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
+
+analyse::Spectrum spectrum(const analyse::System& s, const Vector& u, const Vector& p) {
+  analyse::SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  analyse::EigenOptions eo;
+  eo.method = analyse::EigenMethod::dense;
+  return analyse::pencil_spectrum(j, s.mass(u, p), s.identity_mass(), s.finite_eigenvalue_count(), eo);
+}
+
+// --- compound pendulum ---------------------------------------------------------------------------
+
+std::string pendulum(double d, const std::string& joint = "revolute") {
+  return fmt::format(R"(
+name = "pendulum"
+gravity = [0, 0, -9.81]
+[bodies.bob]
+mass = 2.0
+inertia = [0.03, 0.05, 0.07]
+position = [0, 0, {0}]
+[markers.hinge_ground]
+body = "ground"
+z = [0, 1, 0]
+[markers.hinge_bob]
+body = "bob"
+position = [0, 0, {1}]
+z = [0, 1, 0]
+[joints.hinge]
+type = "{2}"
+i = "hinge_ground"
+j = "hinge_bob"
+)",
+                     -d, d, joint);
+}
+
+TEST(Multibody, CompoundPendulumSmallOscillationFrequency) {
+  const double d = 0.4, m = 2.0, iyy = 0.05, g = 9.81;
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(pendulum(d), "pendulum.toml")));
+  const Vector u0 = as_vector(s.model().initial_state());
+  const Vector p = Vector::Zero(0);
+  Vector u = u0;
+  const auto r = analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false);
+  ASSERT_TRUE(r.converged);
+  EXPECT_LT((u.head(7) - u0.head(7)).norm(), 1e-12);  // hanging straight down
+  const analyse::Spectrum sp = spectrum(s, u, p);
+  ASSERT_EQ(sp.values.size(), 2);
+  const double omega = std::sqrt(m * g * d / (iyy + m * d * d));
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(sp.values[k].real(), 0.0, 1e-9);
+    EXPECT_NEAR(std::abs(sp.values[k].imag()), omega, 1e-9);
+  }
+  // A spherical joint: the pendulum swings in x and y with the pivot-inertia frequencies
+  // and spins freely about the vertical (two zero eigenvalues).
+  AutoDiffSystem<Multibody> sph(Multibody(read_model_text(pendulum(d, "spherical"), "pendulum.toml")));
+  EXPECT_EQ(sph.finite_eigenvalue_count(), 6);
+  const analyse::Spectrum ss = spectrum(sph, as_vector(sph.model().initial_state()), p);
+  std::vector<double> w;
+  for (const auto& l : ss.values) w.push_back(std::abs(l));
+  std::sort(w.begin(), w.end());
+  EXPECT_NEAR(w[0], 0.0, 1e-6);
+  EXPECT_NEAR(w[1], 0.0, 1e-6);
+  EXPECT_NEAR(w[2], omega, 1e-9);  // about y: the larger pivot inertia
+  EXPECT_NEAR(w[4], std::sqrt(m * g * d / (0.03 + m * d * d)), 1e-9);
+}
+
+TEST(Multibody, ExactJacobianAndMassMatchFiniteDifferences) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
+  const int n = s.dimension();
+  Vector u = as_vector(s.model().initial_state());
+  // A general state: yawed, moving, with multipliers and tire forces.
+  for (int i = 0; i < n; ++i) u[i] += 0.05 * std::sin(1.7 * i + 0.3);
+  const Vector p = as_vector(s.model().model().parameter_values());
+  analyse::SparseMatrix j;
+  analyse::Matrix fp;
+  s.jacobian(u, p, j, &fp);
+  analyse::Matrix fd(n, n);
+  Vector a, b;
+  for (int k = 0; k < n; ++k) {
+    Vector up = u, um = u;
+    up[k] += 1e-6;
+    um[k] -= 1e-6;
+    s.residual(up, p, a);
+    s.residual(um, p, b);
+    fd.col(k) = (a - b) / 2e-6;
+  }
+  EXPECT_LT((analyse::Matrix(j) - fd).norm() / fd.norm(), 1e-8);
+  for (int k = 0; k < p.size(); ++k) {
+    Vector pp = p, pm = p;
+    pp[k] += 1e-6 * (1 + std::abs(p[k]));
+    pm[k] -= 1e-6 * (1 + std::abs(p[k]));
+    s.residual(u, pp, a);
+    s.residual(u, pm, b);
+    EXPECT_LT((fp.col(k) - (a - b) / (pp[k] - pm[k])).norm(), 1e-6 * (1 + fp.col(k).norm())) << "parameter " << k;
+  }
+}
+
+// --- four-bar linkage ------------------------------------------------------------------------------
+
+std::string four_bar(const std::string& coupler_rocker) {
+  // Ground pivots at (0,0,0) and (0.4,0,0); crank 0.1 up to (0,0,0.1); coupler to
+  // (0.4,0,0.3); rocker down to (0.4,0,0). Planar in x-z: hinge axes along y.
+  return fmt::format(R"(
+name = "four-bar"
+[bodies.crank]
+mass = 1.0
+inertia = [0.01, 0.01, 0.01]
+position = [0, 0, 0.05]
+[bodies.coupler]
+mass = 1.0
+inertia = [0.01, 0.01, 0.01]
+position = [0.2, 0, 0.2]
+[bodies.rocker]
+mass = 1.0
+inertia = [0.01, 0.01, 0.01]
+position = [0.4, 0, 0.15]
+[markers.g1]
+body = "ground"
+z = [0, 1, 0]
+[markers.g2]
+body = "ground"
+position = [0.4, 0, 0]
+z = [0, 1, 0]
+[markers.crank_a]
+body = "crank"
+position = [0, 0, -0.05]
+z = [0, 1, 0]
+[markers.crank_b]
+body = "crank"
+position = [0, 0, 0.05]
+z = [0, 1, 0]
+[markers.coupler_a]
+body = "coupler"
+position = [-0.2, 0, -0.1]
+z = [0, 1, 0]
+[markers.coupler_b]
+body = "coupler"
+position = [0.2, 0, 0.1]
+z = [0, 1, 0]
+[markers.rocker_a]
+body = "rocker"
+position = [0, 0, 0.15]
+z = [{1}]
+[markers.rocker_b]
+body = "rocker"
+position = [0, 0, -0.15]
+z = [0, 1, 0]
+[joints.ground_crank]
+type = "revolute"
+i = "g1"
+j = "crank_a"
+[joints.crank_coupler]
+type = "spherical"
+i = "crank_b"
+j = "coupler_a"
+[joints.coupler_rocker]
+type = "{0}"
+i = "coupler_b"
+j = "rocker_a"
+[joints.rocker_ground]
+type = "revolute"
+i = "g2"
+j = "rocker_b"
+)",
+                     coupler_rocker, coupler_rocker == "universal" ? "1, 0, 0" : "0, 1, 0");
+}
+
+TEST(Multibody, FourBarHasOneDegreeOfFreedomAndARedundantJointIsNamed) {
+  {
+    const Multibody mb(read_model_text(four_bar("universal"), "four_bar.toml"));
+    const auto u0 = mb.initial_state();
+    const Budget b = dof_budget(mb, u0, {});
+    EXPECT_EQ(b.body_coordinates, 21);
+    EXPECT_EQ(b.joint_constraints, 5 + 3 + 4 + 5);
+    EXPECT_EQ(b.rank, 17);
+    EXPECT_EQ(b.independent, 1);
+    EXPECT_EQ(b.independent_states, 2);
+    EXPECT_TRUE(b.redundant.empty());
+    EXPECT_EQ(b.free_motion.size(), 3u);  // all three links move in the one DOF
+  }
+  {
+    // A deliberately redundant joint: a second hinge where the rocker already has one.
+    const Multibody mb(read_model_text(four_bar("universal") + R"(
+[joints.extra_hinge]
+type = "revolute"
+i = "g2"
+j = "rocker_b"
+)", "four_bar.toml"));
+    const Budget b = dof_budget(mb, mb.initial_state(), {});
+    ASSERT_EQ(b.redundant.size(), 1u);
+    EXPECT_NE(b.redundant[0].find("extra_hinge"), std::string::npos) << b.redundant[0];
+    EXPECT_NE(b.redundant[0].find("5 of its 5"), std::string::npos) << b.redundant[0];
+    EXPECT_EQ(b.rank, 17);
+  }
+  {
+    // All-revolute in 3D: the planar loop closes with a dependent equation.
+    const Multibody mb(read_model_text(four_bar("revolute"), "four_bar.toml"));
+    const Budget b = dof_budget(mb, mb.initial_state(), {});
+    ASSERT_EQ(b.redundant.size(), 1u);
+    EXPECT_EQ(b.rank, 17);
+    EXPECT_EQ(b.independent, 1);
+  }
+}
+
+// --- castering wheel ---------------------------------------------------------------------------------
+// Yaw psi about the pivot, inertia I, yaw spring k and damper c; the tire at trail e behind
+// the pivot with cornering stiffness C and relaxation length sigma, runway speed V:
+//   psi' = w,  I w' = -k psi - c w + e Y,  sigma Y' = -C (e w + V psi) - V Y.
+// Characteristic polynomial s^3 + a2 s^2 + a1 s + a0 with
+//   a2 = c/I + V/sigma,  a1 = (k + (c V + C e^2)/sigma)/I,  a0 = (k + C e) V/(I sigma).
+// Routh-Hurwitz: stable iff a2 a1 > a0, whose boundary is the quadratic
+//   (c/sigma^2) V^2 + (c^2/(I sigma) + C e^2/sigma^2 - C e/sigma) V + (c/I)(k + C e^2/sigma) = 0.
+struct Caster {
+  double inertia = 1.0, c = 20.0, k = 0.0, e = 0.1, C = 2e4, sigma = 0.5;
+  [[nodiscard]] std::pair<double, double> hopf_speeds() const {
+    const double a = c / (sigma * sigma), b = c * c / (inertia * sigma) + C * e * e / (sigma * sigma) - C * e / sigma,
+                 cc = c / inertia * (k + C * e * e / sigma);
+    const double disc = std::sqrt(b * b - 4 * a * cc);
+    return {(-b - disc) / (2 * a), (-b + disc) / (2 * a)};
+  }
+  [[nodiscard]] double omega_squared(double v) const { return (k + (c * v + C * e * e) / sigma) / inertia; }
+};
+
+TEST(CasteringWheel, LinearModesMatchTheClosedFormModel) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
+  EXPECT_EQ(s.finite_eigenvalue_count(), 4);
+  const Caster ref;
+  for (double v : {2.0, 10.0, 30.0}) {
+    Vector p = as_vector(s.model().model().parameter_values());
+    p[s.parameter_index("V")] = v;
+    Vector u = as_vector(s.model().initial_state());
+    ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+    const analyse::Spectrum sp = spectrum(s, u, p);
+    Eigen::Matrix3d a;
+    a << 0, 1, 0, -ref.k / ref.inertia, -ref.c / ref.inertia, ref.e / ref.inertia, -ref.C * v / ref.sigma,
+        -ref.C * ref.e / ref.sigma, -v / ref.sigma;
+    Eigen::VectorXcd expected(4);
+    expected.head(3) = Eigen::EigenSolver<Eigen::Matrix3d>(a).eigenvalues();
+    expected[3] = -v / ref.sigma;  // the decoupled aligning-moment lag (r_p = 0)
+    ASSERT_EQ(sp.values.size(), 4);
+    for (int k = 0; k < 4; ++k) {
+      double best = INFINITY;
+      for (int m = 0; m < 4; ++m) best = std::min(best, std::abs(sp.values[k] - expected[m]));
+      EXPECT_LT(best, 1e-8 * (1 + std::abs(sp.values[k]))) << "V = " << v << ": " << sp.values[k];
+    }
+  }
+}
+
+TEST(CasteringWheel, ContinuationInSpeedFindsTheRouthHurwitzHopfPoints) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
+  const Caster ref;
+  const auto [v1, v2] = ref.hopf_speeds();
+  ASSERT_NEAR(v1, 15 - std::sqrt(125.0), 1e-12);
+  Vector p = as_vector(s.model().model().parameter_values());
+  ASSERT_EQ(s.parameter_index("V"), 0);  // file order
+  p[0] = 1.0;
+  Vector u = as_vector(s.model().initial_state());
+  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  analyse::BranchOptions o;
+  o.continuation.parameter_max = 40.0;
+  o.continuation.max_step = 5.0;
+  const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+  std::vector<const analyse::SpecialPoint*> hb;
+  for (const auto& sp : br.special)
+    if (sp.type == analyse::PointType::hopf) hb.push_back(&sp);
+  ASSERT_EQ(hb.size(), 2u);
+  EXPECT_NEAR(hb[0]->p[0], v1, 1e-9 * v1);
+  EXPECT_NEAR(hb[1]->p[0], v2, 1e-9 * v2);
+  EXPECT_NEAR(hb[0]->omega, std::sqrt(ref.omega_squared(v1)), 1e-8);
+  EXPECT_NEAR(hb[1]->omega, std::sqrt(ref.omega_squared(v2)), 1e-8);
+  EXPECT_TRUE(std::isfinite(hb[0]->l1));
+  // Stable, unstable between the Hopf speeds, stable again.
+  EXPECT_EQ(br.unstable.front(), 0);
+  EXPECT_EQ(br.unstable.back(), 0);
+}
+
+// --- bad model files ------------------------------------------------------------------------------------
+
+void expect_model_error(const std::string& text, const std::vector<std::string>& needles) {
+  try {
+    (void)read_model_text(text, "bad.toml");
+    ADD_FAILURE() << "no error for:\n" << text;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    for (const auto& n : needles) EXPECT_NE(msg.find(n), std::string::npos) << "missing '" << n << "' in: " << msg;
+  }
+}
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const auto pos = s.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return s.replace(pos, from.size(), to);
+}
+
+TEST(ModelFile, BadModelsGiveFileLineAndKey) {
+  expect_model_error(replace(kCaster, "mass = 10.0", "mass = 10.0\ncolour = \"red\""),
+                     {"bad.toml:", "colour", "bodies.fork"});
+  expect_model_error(replace(kCaster, "mass = 10.0", "mass = -10.0"), {"bad.toml:", "bodies.fork.mass"});
+  expect_model_error(replace(kCaster, "j = \"pivot_fork\"\n\n[forces", "j = \"nowhere\"\n\n[forces"),
+                     {"bad.toml:", "joints.steering.j", "no marker 'nowhere'", "pivot_fork"});
+  expect_model_error(replace(kCaster, "speed = \"V\"", "speed = \"W\""),
+                     {"tires.wheel.speed", "'W'", "declared: V, c_yaw, k_yaw, Fz"});
+  expect_model_error(replace(kCaster, "speed = \"V\"", "speed = \"Fz\""),
+                     {"tires.wheel.speed", "expects a value in m/s", "'Fz' has unit 'N'"});
+  expect_model_error(replace(kCaster, "unit = \"m/s\"", "unit = \"furlong\""), {"parameters.V.unit", "furlong"});
+  expect_model_error(replace(kCaster, "type = \"revolute\"", "type = \"hinge\""), {"joints.steering.type", "hinge"});
+  expect_model_error(replace(kCaster, "body = \"fork\"\nposition = [0.1", "body = \"frok\"\nposition = [0.1"),
+                     {"markers.contact.body", "no body 'frok'"});
+  expect_model_error(replace(kCaster, "friction = 0.8", "friction = nan"), {"tires.wheel.friction"});
+}
+
+}  // namespace
+}  // namespace shimmy::assemble
