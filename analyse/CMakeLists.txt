@@ -6,8 +6,9 @@ add_library(shimmy_analyse
   branch_file.cpp
   continuation.cpp
   linear_algebra.cpp
+  simulation.cpp
   system.cpp)
 add_library(shimmy::analyse ALIAS shimmy_analyse)
 target_link_libraries(shimmy_analyse
   PUBLIC shimmy::io
-  PRIVATE shimmy::suitesparse Spectra::Spectra shimmy::flags)
+  PRIVATE shimmy::suitesparse shimmy::sundials Spectra::Spectra shimmy::flags)

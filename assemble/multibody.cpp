@@ -5,7 +5,8 @@
 
 namespace shimmy::assemble {
 
-Multibody::Multibody(Model model) : model_(std::move(model)) {
+Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
+  layout_.stabilized = stabilized;
   layout_.bodies = static_cast<int>(model_.bodies.size());
   layout_.tires = static_cast<int>(model_.tires.size());
   for (const Joint& j : model_.joints) layout_.joint_equations += j.equations();
@@ -62,6 +63,11 @@ std::vector<std::string> Multibody::state_names() const {
   for (int t = 0; t < layout_.tires; ++t) {
     n[layout_.tire(t)] = model_.tires[t].name + ".Y";
     n[layout_.tire(t) + 1] = model_.tires[t].name + ".M";
+  }
+  if (layout_.stabilized) {
+    row = 0;
+    for (const Joint& j : model_.joints)
+      for (int k = 0; k < j.equations(); ++k) n[layout_.nu(row++)] = j.name + ".nu" + std::to_string(k + 1);
   }
   return n;
 }

@@ -105,18 +105,24 @@ T spline(const Curve& c, const T& x) {
 /// State offsets of a model.
 struct Layout {
   int bodies = 0, joint_equations = 0, tires = 0;
+  bool stabilized = false;  // GGL: velocity constraints with their own multipliers nu
   [[nodiscard]] int q(int b) const { return 7 * b; }
   [[nodiscard]] int v(int b) const { return 7 * bodies + 6 * b; }
   [[nodiscard]] int euler(int b) const { return 13 * bodies + b; }
   [[nodiscard]] int lambda(int k) const { return 14 * bodies + k; }
   [[nodiscard]] int tire(int t) const { return 14 * bodies + joint_equations + 2 * t; }
-  [[nodiscard]] int size() const { return 14 * bodies + joint_equations + 2 * tires; }
+  [[nodiscard]] int nu(int k) const { return 14 * bodies + joint_equations + 2 * tires + k; }
+  [[nodiscard]] int size() const { return 14 * bodies + joint_equations + 2 * tires + (stabilized ? joint_equations : 0); }
 };
 
 /// The model's equations as a `ResidualModel` (see analyse/system.h).
 class Multibody {
  public:
-  explicit Multibody(Model model);
+  /// `stabilized`: the Gear-Gupta-Leimkuhler index-2 form for time integration. The joint
+  /// velocity constraints Phi_v v = 0 are added with multipliers nu that enter the
+  /// kinematic equations as r' = v + f(nu), e' = 1/2 L^T w + mu e + 2 L^T n(nu), where
+  /// (f, n) are the reactions nu would produce. Its solutions are those of the index-3 form.
+  explicit Multibody(Model model, bool stabilized = false);
   [[nodiscard]] const Model& model() const { return model_; }
   [[nodiscard]] const Layout& layout() const { return layout_; }
   [[nodiscard]] int dimension() const { return layout_.size(); }
@@ -150,7 +156,13 @@ class Multibody {
   Frame<T> frame(std::span<const T> u, int body) const;
   template <typename T>
   void constraints(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& frames,
-                   std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions) const;
+                   std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions) const {
+    constraints_with(u, p, frames, loads, phi, with_reactions, u.subspan(layout_.lambda(0), layout_.joint_equations));
+  }
+  template <typename T>
+  void constraints_with(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& frames,
+                        std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions,
+                        std::span<const T> multipliers) const;
 
   Model model_;
   Layout layout_;
@@ -174,9 +186,11 @@ Multibody::Frame<T> Multibody::frame(std::span<const T> u, int body) const {
 }
 
 template <typename T>
-void Multibody::constraints(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& fr,
-                            std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions) const {
+void Multibody::constraints_with(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& fr,
+                                 std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions,
+                                 std::span<const T> multipliers) const {
   using namespace mb;
+  (void)u;  // the frames carry the state
   int row = 0;
   auto body_of = [&](int m) { return model_.markers[m].body; };
   auto frame_of = [&](int b) -> const Frame<T>& { return fr[b + 1]; };
@@ -192,7 +206,7 @@ void Multibody::constraints(std::span<const T> u, std::span<const T> p, std::vec
     const V3<T> pi = add(fi.r, mul(fi.a, si)), pj = add(fj.r, mul(fj.a, sj));
     auto axis_i = [&](int k) { return lift<T>(mi.axes.col(k)); };  // body coordinates
     auto axis_j = [&](int k) { return lift<T>(mj.axes.col(k)); };
-    auto lam = [&](int k) { return u[layout_.lambda(k)]; };
+    auto lam = [&](int k) { return multipliers[k]; };
     // Point coincidence P_j - P_i = 0 (3 equations).
     auto point = [&]() {
       const V3<T> c = sub(pj, pi);
@@ -386,14 +400,33 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
   // Joint reactions and constraint equations.
   constraints<T>(u, p, fr, loads, f.subspan(layout_.lambda(0), layout_.joint_equations), true);
 
+  // GGL stabilisation: reactions of nu correct the kinematics; Phi_v v = 0 row by row.
+  std::vector<Load<T>> nu_loads(nb + 1);
+  if (layout_.stabilized && layout_.joint_equations > 0) {
+    const int m = layout_.joint_equations;
+    std::vector<T> phi_scratch(m);
+    constraints_with<T>(u, p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m));
+    std::vector<T> unit(m, T(0.0));
+    for (int k = 0; k < m; ++k) {
+      std::vector<Load<T>> lk(nb + 1);
+      unit[k] = T(1.0);
+      constraints_with<T>(u, p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit));
+      unit[k] = T(0.0);
+      T rate = T(0.0);  // Phi_v[k, :] v = -(f . v + n . w) of a unit multiplier's reactions
+      for (int b = 0; b < nb; ++b) rate = rate - dot(lk[b + 1].f, fr[b + 1].v) - dot(lk[b + 1].n, fr[b + 1].w);
+      f[layout_.nu(k)] = rate;
+    }
+  }
+
   // Kinematics, dynamics, Euler-parameter normalisation.
   for (int b = 0; b < nb; ++b) {
     const int q = layout_.q(b), v = layout_.v(b), eu = layout_.euler(b);
     const Frame<T>& fb = fr[b + 1];
-    for (int k = 0; k < 3; ++k) f[q + k] = u[v + k];
+    const Load<T>& g = nu_loads[b + 1];  // zero unless stabilized
+    for (int k = 0; k < 3; ++k) f[q + k] = u[v + k] + g.f[k];
     const T e0 = u[q + 3], e1 = u[q + 4], e2 = u[q + 5], e3 = u[q + 6];
-    const T w0 = fb.w[0], w1 = fb.w[1], w2 = fb.w[2], mu_e = u[eu];
-    // e' = 1/2 L^T w, L = [-e1 e0 e3 -e2; -e2 -e3 e0 e1; -e3 e2 -e1 e0].
+    // e' = 1/2 L^T (w + 4 n_nu) + mu e, L = [-e1 e0 e3 -e2; -e2 -e3 e0 e1; -e3 e2 -e1 e0].
+    const T w0 = fb.w[0] + 4.0 * g.n[0], w1 = fb.w[1] + 4.0 * g.n[1], w2 = fb.w[2] + 4.0 * g.n[2], mu_e = u[eu];
     f[q + 3] = 0.5 * (-e1 * w0 - e2 * w1 - e3 * w2) + mu_e * e0;
     f[q + 4] = 0.5 * (e0 * w0 - e3 * w1 + e2 * w2) + mu_e * e1;
     f[q + 5] = 0.5 * (e3 * w0 + e0 * w1 - e1 * w2) + mu_e * e2;

@@ -68,3 +68,17 @@ target_link_libraries(shimmy_suitesparse INTERFACE ${_shimmy_ss_libs})
 add_library(shimmy::suitesparse ALIAS shimmy_suitesparse)
 
 find_package(Threads REQUIRED)
+
+# SUNDIALS IDA (time integration of the descriptor systems): plain libraries, so that its
+# CMake package's optional components (PETSc, hypre, ...) are not required.
+find_path(SUNDIALS_INCLUDE_DIR ida/ida.h)
+shimmy_require_found(SUNDIALS_INCLUDE_DIR "SUNDIALS IDA headers" libsundials-dev)
+foreach(_lib sundials_ida sundials_nvecserial sundials_sunmatrixdense sundials_sunlinsoldense sundials_generic)
+  find_library(SHIMMY_${_lib}_LIBRARY NAMES ${_lib})
+  shimmy_require_found(SHIMMY_${_lib}_LIBRARY "SUNDIALS ${_lib}" libsundials-dev)
+  list(APPEND _shimmy_sundials_libs ${SHIMMY_${_lib}_LIBRARY})
+endforeach()
+add_library(shimmy_sundials INTERFACE IMPORTED)
+target_include_directories(shimmy_sundials SYSTEM INTERFACE ${SUNDIALS_INCLUDE_DIR})
+target_link_libraries(shimmy_sundials INTERFACE ${_shimmy_sundials_libs})
+add_library(shimmy::sundials ALIAS shimmy_sundials)

@@ -1,0 +1,218 @@
+#include "analyse/simulation.h"
+
+#include "io/error.h"
+
+#include <ida/ida.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+namespace shimmy::analyse {
+namespace {
+
+struct Context {
+  const System& system;
+  const Vector& p;
+  int n;
+  bool mass_varies;
+};
+
+Eigen::Map<const Vector> view(N_Vector v, int n) { return {N_VGetArrayPointer(v), n}; }
+Eigen::Map<Vector> view_mut(N_Vector v, int n) { return {N_VGetArrayPointer(v), n}; }
+
+/// r = B(u) u' - F(u).
+int residual(realtype /*t*/, N_Vector y, N_Vector yp, N_Vector rr, void* data) {
+  auto& c = *static_cast<Context*>(data);
+  const Vector u = view(y, c.n), up = view(yp, c.n);
+  Vector f;
+  c.system.residual(u, c.p, f);
+  if (!f.allFinite()) return 1;  // recoverable: IDA retries with a smaller step
+  view_mut(rr, c.n) = c.system.mass(u, c.p) * up - f;
+  return 0;
+}
+
+/// J = d r/du + cj d r/du' = d(B u')/du - F_u + cj B.
+int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*/, SUNMatrix jac, void* data,
+             N_Vector, N_Vector, N_Vector) {
+  auto& c = *static_cast<Context*>(data);
+  const Vector u = view(y, c.n), up = view(yp, c.n);
+  SparseMatrix fu;
+  c.system.jacobian(u, c.p, fu, nullptr);
+  SparseMatrix j = cj * c.system.mass(u, c.p) - fu;
+  if (c.mass_varies) {
+    System::SecondDerivatives h;
+    c.system.second_derivatives(u, c.p, up, Vector::Zero(c.n), h);
+    if (h.mass_varies) j += h.hb_u[0];
+  }
+  SUNMatZero(jac);
+  for (int col = 0; col < c.n; ++col) {
+    realtype* column = SUNDenseMatrix_Column(jac, col);
+    for (SparseMatrix::InnerIterator it(j, col); it; ++it) column[it.row()] = it.value();
+  }
+  return 0;
+}
+
+struct SunDeleter {
+  void operator()(SUNContext c) const { SUNContext_Free(&c); }
+};
+
+}  // namespace
+
+std::vector<bool> differential_components(const System& system, const Vector& u, const Vector& p) {
+  const SparseMatrix b = system.mass(u, p);
+  std::vector<bool> d(system.dimension(), false);
+  for (int j = 0; j < b.cols(); ++j)
+    for (SparseMatrix::InnerIterator it(b, j); it; ++it)
+      if (it.value() != 0.0) d[j] = true;
+  return d;
+}
+
+Vector derivative_guess(const System& system, const Vector& u, const Vector& p) {
+  const int n = system.dimension();
+  const auto diff = differential_components(system, u, p);
+  std::vector<int> idx;
+  for (int i = 0; i < n; ++i)
+    if (diff[i]) idx.push_back(i);
+  const Matrix b(system.mass(u, p));
+  Vector f;
+  system.residual(u, p, f);
+  Matrix bdd(idx.size(), idx.size());
+  Vector fd(idx.size());
+  for (std::size_t r = 0; r < idx.size(); ++r) {
+    fd[r] = f[idx[r]];
+    for (std::size_t c = 0; c < idx.size(); ++c) bdd(r, c) = b(idx[r], idx[c]);
+  }
+  const Vector x = bdd.partialPivLu().solve(fd);
+  Vector up = Vector::Zero(n);
+  for (std::size_t r = 0; r < idx.size(); ++r) up[idx[r]] = x[r];
+  return up;
+}
+
+Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, const Vector& p,
+                    const SimulationOptions& options) {
+  const int n = system.dimension();
+  if (u0.size() != n || up0.size() != n) throw input_error("simulate: the initial state has the wrong size");
+  if (!(options.t_end > 0) || !(options.output_interval > 0))
+    throw input_error("simulate: t_end and the output interval must be positive");
+  const auto t0 = std::chrono::steady_clock::now();
+  SUNContext raw = nullptr;
+  if (SUNContext_Create(nullptr, &raw) != 0) throw numerical_error("simulate: SUNContext_Create failed");
+  std::unique_ptr<std::remove_pointer_t<SUNContext>, SunDeleter> ctx(raw);
+  N_Vector y = N_VNew_Serial(n, raw), yp = N_VNew_Serial(n, raw), id = N_VNew_Serial(n, raw);
+  view_mut(y, n) = u0;
+  view_mut(yp, n) = up0;
+  const auto diff = differential_components(system, u0, p);
+  for (int i = 0; i < n; ++i) NV_Ith_S(id, i) = diff[i] ? 1.0 : 0.0;
+  Context context{system, p, n, !system.identity_mass()};
+  void* mem = IDACreate(raw);
+  SUNMatrix a = SUNDenseMatrix(n, n, raw);
+  SUNLinearSolver ls = SUNLinSol_Dense(y, a, raw);
+  auto cleanup = [&] {
+    IDAFree(&mem);
+    SUNLinSolFree(ls);
+    SUNMatDestroy(a);
+    N_VDestroy(y);
+    N_VDestroy(yp);
+    N_VDestroy(id);
+  };
+  auto check = [&](int flag, const char* what) {
+    if (flag < 0) {
+      cleanup();
+      throw numerical_error("simulate: {} failed (IDA flag {})", what, flag);
+    }
+  };
+  check(IDAInit(mem, residual, 0.0, y, yp), "IDAInit");
+  // Algebraic components (multipliers) are out of the error test; give them a loose
+  // absolute tolerance too, so that the corrector's convergence test (which does include
+  // them) does not ask index-2/3 multipliers for digits that small steps cannot deliver.
+  N_Vector atol = N_VNew_Serial(n, raw);
+  for (int i = 0; i < n; ++i)
+    NV_Ith_S(atol, i) = diff[i] ? options.atol : options.algebraic_atol * (1.0 + std::abs(u0[i]));
+  const int tol_flag = IDASVtolerances(mem, options.rtol, atol);
+  N_VDestroy(atol);
+  check(tol_flag, "IDASVtolerances");
+  check(IDASetUserData(mem, &context), "IDASetUserData");
+  check(IDASetLinearSolver(mem, ls, a), "IDASetLinearSolver");
+  check(IDASetJacFn(mem, jacobian), "IDASetJacFn");
+  check(IDASetId(mem, id), "IDASetId");
+  check(IDASetSuppressAlg(mem, SUNTRUE), "IDASetSuppressAlg");
+  check(IDASetMaxNumSteps(mem, options.max_steps), "IDASetMaxNumSteps");
+  if (options.max_step > 0) check(IDASetMaxStep(mem, options.max_step), "IDASetMaxStep");
+  check(IDASetStopTime(mem, options.t_end), "IDASetStopTime");
+  Trajectory run;
+  run.t.push_back(0.0);
+  run.u.push_back(u0);
+  const int outputs = static_cast<int>(std::ceil(options.t_end / options.output_interval - 1e-9));
+  for (int k = 1; k <= outputs; ++k) {
+    const double tout = std::min(options.t_end, k * options.output_interval);
+    realtype tret = 0;
+    const int flag = IDASolve(mem, tout, &tret, y, yp, IDA_NORMAL);
+    if (flag < 0) {
+      cleanup();
+      throw numerical_error("simulate: IDA failed at t = {:.6g} (flag {}) after {} outputs", tret, flag, k - 1);
+    }
+    run.t.push_back(tret);
+    run.u.push_back(view(y, n));
+    if (options.progress) options.progress(tret);
+  }
+  long v = 0;
+  IDAGetNumSteps(mem, &v);
+  run.steps = v;
+  IDAGetNumResEvals(mem, &v);
+  run.residual_evaluations = v;
+  IDAGetNumJacEvals(mem, &v);
+  run.jacobian_evaluations = v;
+  cleanup();
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+const char* describe(Behaviour b) {
+  switch (b) {
+    case Behaviour::decaying: return "decaying";
+    case Behaviour::growing: return "growing";
+    case Behaviour::limit_cycle: return "limit cycle";
+    case Behaviour::marginal: return "marginal";
+  }
+  return "marginal";
+}
+
+Classification classify(const Trajectory& run, int component, double reference) {
+  Classification c;
+  const std::size_t m = run.t.size();
+  if (m < 10) return c;
+  auto peak = [&](std::size_t a, std::size_t b) {
+    double v = 0;
+    for (std::size_t i = a; i < b; ++i) v = std::max(v, std::abs(run.u[i][component] - reference));
+    return v;
+  };
+  const std::size_t w = m / 5;
+  const double first = peak(0, w), fourth = peak(3 * w, 4 * w), last = peak(m - w, m);
+  c.amplitude = last;
+  c.growth = first > 0 ? last / first : 1.0;
+  int crossings = 0;
+  double t_first = NAN, t_last = NAN;
+  for (std::size_t i = m - w + 1; i < m; ++i) {
+    const double a = run.u[i - 1][component] - reference, b = run.u[i][component] - reference;
+    if ((a < 0) != (b < 0)) {
+      const double tc = run.t[i - 1] + (run.t[i] - run.t[i - 1]) * a / (a - b);
+      if (std::isnan(t_first)) t_first = tc;
+      t_last = tc;
+      ++crossings;
+    }
+  }
+  if (crossings >= 3) c.frequency_hz = 0.5 * (crossings - 1) / (t_last - t_first);
+  if (c.growth < 0.8)
+    c.behaviour = Behaviour::decaying;
+  else if (c.growth > 1.25)
+    c.behaviour = std::abs(last - fourth) < 0.05 * last ? Behaviour::limit_cycle : Behaviour::growing;
+  else
+    c.behaviour = Behaviour::marginal;
+  return c;
+}
+
+}  // namespace shimmy::analyse

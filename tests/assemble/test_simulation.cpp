@@ -1,0 +1,127 @@
+// Time simulation of assembled models with IDA: a free rigid body conserves momentum and
+// energy; the castering wheel's runs decay outside the Routh-Hurwitz speed range and grow
+// to a limit cycle inside it, at the Hopf frequency.
+#include "analyse/bifurcation.h"
+#include "analyse/simulation.h"
+#include "assemble/model_file.h"
+#include "assemble/multibody.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace shimmy::assemble {
+namespace {
+
+using analyse::AutoDiffSystem;
+using analyse::Vector;
+
+Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
+
+TEST(Simulation, FreeRigidBodyConservesMomentumAndEnergy) {
+  const std::string text = R"(
+name = "tumbling block"
+[bodies.block]
+mass = 3.0
+inertia = [1.0, 2.0, 3.0]
+position = [0.1, -0.2, 0.3]
+)";
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "block.toml")));
+  const Layout& l = s.model().layout();
+  Vector u = as_vector(s.model().initial_state());
+  // Tumbling near the intermediate axis (the unstable one) and drifting.
+  const double w[3] = {0.05, 1.5, 0.1}, v[3] = {0.3, 0.1, -0.2};
+  for (int k = 0; k < 3; ++k) {
+    u[l.v(0) + k] = v[k];
+    u[l.v(0) + 3 + k] = w[k];
+  }
+  const Vector p(0);
+  analyse::SimulationOptions o;
+  o.t_end = 20.0;
+  o.output_interval = 0.05;
+  o.rtol = 1e-9;
+  o.atol = 1e-11;
+  const analyse::Trajectory run = analyse::simulate(s, u, analyse::derivative_guess(s, u, p), p, o);
+  auto invariants = [&](const Vector& x) {
+    const Eigen::Quaterniond e(x[l.q(0) + 3], x[l.q(0) + 4], x[l.q(0) + 5], x[l.q(0) + 6]);
+    const Eigen::Vector3d om(x[l.v(0) + 3], x[l.v(0) + 4], x[l.v(0) + 5]), vel(x[l.v(0)], x[l.v(0) + 1], x[l.v(0) + 2]);
+    const Eigen::Vector3d jw = Eigen::Vector3d(1.0, 2.0, 3.0).cwiseProduct(om);
+    const double energy = 0.5 * om.dot(jw) + 0.5 * 3.0 * vel.squaredNorm();
+    const Eigen::Vector3d h = e.normalized().toRotationMatrix() * jw;  // global angular momentum
+    return std::make_tuple(energy, h, 3.0 * vel, e.norm());
+  };
+  const auto [e0, h0, m0, n0] = invariants(run.u.front());
+  double max_w_change = 0;
+  for (const Vector& x : run.u) {
+    const auto [e, h, m, nrm] = invariants(x);
+    EXPECT_NEAR(e, e0, 1e-6 * e0);
+    EXPECT_LT((h - h0).norm(), 1e-6 * h0.norm());
+    EXPECT_LT((m - m0).norm(), 1e-12);
+    EXPECT_NEAR(nrm, 1.0, 1e-9);
+    max_w_change = std::max(max_w_change, std::abs(x[l.v(0) + 4] - w[1]));
+  }
+  // The tumble really happens (near the intermediate axis the body flips).
+  EXPECT_GT(max_w_change, 1.0);
+  // The centre of mass moves in a straight line at constant speed.
+  const Vector& last = run.u.back();
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(last[l.q(0) + k], u[l.q(0) + k] + v[k] * 20.0, 1e-7);
+}
+
+std::string caster_text() {
+  std::ifstream in(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+analyse::Classification caster_run(double speed, double* hopf_frequency = nullptr) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(caster_text(), "caster.toml")));
+  Vector p = as_vector(s.model().model().parameter_values());
+  p[s.parameter_index("V")] = speed;
+  Vector u = as_vector(s.model().initial_state());
+  EXPECT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  analyse::SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  analyse::EigenOptions eo;
+  eo.method = analyse::EigenMethod::dense;
+  eo.vectors = true;
+  const analyse::Spectrum sp = analyse::pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
+  int k = 0;
+  while (sp.values[k].imag() <= 0) ++k;  // the yaw-tire pair
+  if (hopf_frequency) *hopf_frequency = sp.values[k].imag() / (2 * M_PI);
+  // Start on the pair's eigenvector: consistent with the constraints to first order.
+  analyse::CVector q = sp.vectors.col(k);
+  const int yaw = s.model().layout().q(0) + 6;
+  q /= q[yaw];  // unit yaw (Euler parameter e3 ~ psi/2) component
+  const double eps = 1e-5;
+  // Simulate the stabilised (index-2) form: the same states plus the velocity multipliers.
+  AutoDiffSystem<Multibody> g(Multibody(read_model_text(caster_text(), "caster.toml"), true));
+  Vector u0 = Vector::Zero(g.dimension()), up0 = Vector::Zero(g.dimension());
+  u0.head(u.size()) = u + eps * q.real();
+  up0.head(u.size()) = eps * (sp.values[k] * q).real();
+  analyse::SimulationOptions o;
+  o.t_end = 12.0;
+  o.output_interval = 0.004;
+  const analyse::Trajectory run = analyse::simulate(g, u0, up0, p, o);
+  return analyse::classify(run, yaw, u[yaw]);
+}
+
+TEST(Simulation, CasteringWheelDecaysOutsideAndShimmiesInsideTheHopfSpeeds) {
+  // Hopf speeds 3.82 and 26.18 m/s (Routh-Hurwitz, test_multibody.cpp).
+  EXPECT_EQ(caster_run(2.0).behaviour, analyse::Behaviour::decaying);
+  EXPECT_EQ(caster_run(35.0).behaviour, analyse::Behaviour::decaying);
+  double f = 0;
+  const analyse::Classification inside = caster_run(10.0, &f);
+  // Supercritical Hopf points (l1 < 0): the run grows and settles on a limit cycle, whose
+  // frequency is below the linear one because the saturating tire is softer at amplitude.
+  EXPECT_EQ(inside.behaviour, analyse::Behaviour::limit_cycle)
+      << analyse::describe(inside.behaviour) << " growth " << inside.growth;
+  EXPECT_GT(inside.growth, 30.0);
+  EXPECT_GT(inside.amplitude, 0.01);  // Euler parameter e3 ~ psi/2: a few degrees of yaw
+  EXPECT_LT(inside.frequency_hz, f);
+  EXPECT_GT(inside.frequency_hz, 0.6 * f);
+}
+
+}  // namespace
+}  // namespace shimmy::assemble
