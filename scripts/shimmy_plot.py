@@ -37,10 +37,28 @@ def attr_strings(a):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("branch_file")
+    ap.add_argument("branch_file", help="branch file (.h5), or with --history a simulate.csv")
+    ap.add_argument("--history", action="store_true", help="plot a time history CSV (t, signal)")
     ap.add_argument("--state", type=int, default=None, help="plot this state component instead of |u|")
     args = ap.parse_args()
     stem = os.path.splitext(args.branch_file)[0]
+    if args.history:
+        with open(args.branch_file) as f:
+            header = f.readline().strip().split(",")
+            rows = [l for l in f if not l.startswith("#")]
+        with open(args.branch_file) as f:
+            verdict = [l[1:].strip() for l in f if l.startswith("#")]
+        data = np.array([[float(x) for x in r.split(",")] for r in rows])
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        ax.plot(data[:, 0], data[:, 1], lw=0.8)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(header[1])
+        ax.set_title("Time history" + (f": {verdict[0]}" if verdict else ""))
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(f"{stem}.png", dpi=120)
+        print(f"wrote {stem}.png")
+        return
     with h5py.File(args.branch_file, "r") as f:
         if f.attrs.get("schema", b"") not in (b"shimmy.branch", "shimmy.branch"):
             sys.exit(f"shimmy_plot: {args.branch_file} is not a shimmy.branch file")

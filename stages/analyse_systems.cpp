@@ -84,9 +84,29 @@ LoadedSystem load_system(const std::string& spec) {
     s.p0 = Eigen::Map<const Vector>(p0.data(), p0.size());
     s.description = fmt::format("multibody model '{}' from {} ({} bodies, {} finite eigenvalues)", name, spec,
                                 mb.layout().bodies, mb.finite_eigenvalue_count());
+    s.state_names = mb.state_names();
+    s.motion_states.assign(mb.dimension(), false);
+    for (int b = 0; b < mb.layout().bodies; ++b)
+      for (int k : {0, 1, 2, 4, 5, 6}) s.motion_states[mb.layout().q(b) + k] = true;
+    s.simulation_system =
+        std::make_unique<AutoDiffSystem<assemble::Multibody>>(assemble::Multibody(mb.model(), /*stabilized=*/true));
     s.system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
   }
+  if (s.state_names.empty())
+    for (int i = 0; i < s.system->dimension(); ++i) s.state_names.push_back(fmt::format("u{}", i));
   return s;
+}
+
+std::string LoadedSystem::motion_label(int i) const {
+  const std::string& n = state_names.at(i);
+  const auto dot = n.rfind('.');
+  if (dot == std::string::npos) return n;
+  const std::string body = n.substr(0, dot), what = n.substr(dot + 1);
+  if (what == "e1") return body + " rotation about x";
+  if (what == "e2") return body + " rotation about y";
+  if (what == "e3") return body + " rotation about z";
+  if (what.rfind("r_", 0) == 0) return body + " translation along " + what.substr(2);
+  return n;
 }
 
 void apply_settings(const analyse::System& system, Vector& p, const std::vector<std::string>& settings) {

@@ -13,6 +13,15 @@ namespace shimmy::stages {
 
 struct LoadedSystem {
   std::unique_ptr<analyse::System> system;
+  /// The form to integrate in time (multibody: the GGL-stabilised index-2 form, whose
+  /// states are `system`'s followed by the velocity multipliers); null: `system` itself.
+  std::unique_ptr<analyse::System> simulation_system;
+  std::vector<std::string> state_names;
+  /// States that may name a mode's dominant motion (multibody: positions and rotations;
+  /// otherwise all differential states). Empty: all.
+  std::vector<bool> motion_states;
+  /// A readable name of state i's motion ("fork rotation about z" for fork.e3).
+  [[nodiscard]] std::string motion_label(int i) const;
   analyse::Vector u0;   // starting guess for the equilibrium
   analyse::Vector p0;   // default parameter values
   std::string description;

@@ -15,6 +15,8 @@
 
 #include "analyse/bifurcation.h"
 #include "analyse/branch_file.h"
+#include "analyse/simulation.h"
+#include "io/atomic_output.h"
 #include "io/cli.h"
 #include "io/error.h"
 #include "io/progress.h"
@@ -39,6 +41,14 @@ struct Common {
   std::string output_dir = ".";
   std::string eigen = "auto";
   bool plot = false;
+};
+
+struct SimulateOptions {
+  double t_end = 10.0;
+  double dt = 0.01;
+  double amplitude = 1e-3;
+  std::string signal;
+  double rtol = 1e-7;
 };
 
 struct ContinueOptions {
@@ -199,6 +209,15 @@ int main(int argc, char** argv) {
   CLI::App* hopf = app.add_subcommand("hopf-curve", "Hopf points in one parameter, then their curves in two");
   add_system_options(hopf, c);
   add_continue_options(hopf, o, true);
+  SimulateOptions so;
+  CLI::App* sim = app.add_subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
+  add_system_options(sim, c);
+  sim->add_option("--t-end", so.t_end, "End time [s] (default 10)")->check(CLI::PositiveNumber);
+  sim->add_option("--dt", so.dt, "Output interval [s] (default 0.01)")->check(CLI::PositiveNumber);
+  sim->add_option("--amplitude", so.amplitude, "Perturbation along the rightmost mode (default 1e-3)")
+      ->check(CLI::PositiveNumber);
+  sim->add_option("--signal", so.signal, "State whose history is classified (default: the mode's largest)");
+  sim->add_option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)")->check(CLI::PositiveNumber);
   CLI::App* fold = app.add_subcommand("fold-curve", "Folds in one parameter, then their curves in two");
   add_system_options(fold, c);
   add_continue_options(fold, o, true);
@@ -221,26 +240,99 @@ int main(int argc, char** argv) {
       system.jacobian(u, p, j, nullptr);
       analyse::EigenOptions e2 = eo;
       if (!analyse::use_sparse(system, eo)) e2.method = analyse::EigenMethod::dense;
+      e2.vectors = true;
       const analyse::Spectrum s =
           analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
       const std::filesystem::path csv = dir / "equilibrium_modes.csv";
       std::ofstream f(csv);
-      f << "mode,real,imag,frequency_hz,damping_ratio\n";
+      f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
       spdlog::info("equilibrium: |u| = {:.6g}; {} finite eigenvalues{}, {} unstable", u.norm(), s.values.size(),
                    s.complete ? "" : " (nearest the shift)", s.unstable);
-      spdlog::info("  {:>4} {:>14} {:>14} {:>14} {:>10}", "mode", "Re", "Im", "f [Hz]", "zeta");
+      spdlog::info("  {:>4} {:>14} {:>14} {:>14} {:>10}  {}", "mode", "Re", "Im", "f [Hz]", "zeta", "dominant state");
+      const auto diff = analyse::differential_components(system, u, p);
       for (int k = 0; k < s.values.size(); ++k) {
         const auto l = s.values[k];
         if (l.imag() < 0) continue;  // one line per pair
         const double mag = std::abs(l);
         const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
-        f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g}\n", k + 1, l.real(), l.imag(), fhz, zeta);
-        spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}", k + 1, l.real(), l.imag(), fhz, zeta);
+        // The dominant motion: the differential state with the largest mode component.
+        int dom = -1;
+        for (int i = 0; i < u.size(); ++i)
+          if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
+              (dom < 0 || std::abs(s.vectors(i, k)) > std::abs(s.vectors(dom, k))))
+            dom = i;
+        const std::string label = dom < 0 ? std::string("-") : ls.motion_label(dom);
+        f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", k + 1, l.real(), l.imag(), fhz, zeta, label);
+        spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", k + 1, l.real(), l.imag(), fhz, zeta, label);
       }
       std::ofstream fs(dir / "equilibrium_state.csv");
       fs << "index,value\n";
       for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{:.15g}\n", i, u[i]);
       spdlog::info("wrote {} and {}", csv.string(), (dir / "equilibrium_state.csv").string());
+      return;
+    }
+
+    if (app.got_subcommand(sim)) {
+      const analyse::System& integ = ls.simulation_system ? *ls.simulation_system : system;
+      analyse::SparseMatrix j;
+      system.jacobian(u, p, j, nullptr);
+      analyse::EigenOptions e2 = eo;
+      e2.vectors = true;
+      if (!analyse::use_sparse(system, eo)) e2.method = analyse::EigenMethod::dense;
+      const analyse::Spectrum s =
+          analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
+      if (s.values.size() == 0) throw numerical_error("simulate: the equilibrium has no finite eigenvalue to perturb");
+      const auto diff = analyse::differential_components(system, u, p);
+      analyse::CVector q = s.vectors.col(0);
+      int signal = -1;
+      for (int i = 0; i < u.size(); ++i)
+        if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
+            (signal < 0 || std::abs(q[i]) > std::abs(q[signal])))
+          signal = i;
+      if (signal < 0) signal = 0;
+      if (!so.signal.empty()) {
+        const auto it = std::find(ls.state_names.begin(), ls.state_names.end(), so.signal);
+        if (it == ls.state_names.end()) throw input_error("--signal {}: no such state", so.signal);
+        signal = static_cast<int>(it - ls.state_names.begin());
+      }
+      q /= q.cwiseAbs().maxCoeff();
+      Vector u0 = Vector::Zero(integ.dimension()), up0 = Vector::Zero(integ.dimension());
+      u0.head(u.size()) = u + so.amplitude * q.real();
+      up0.head(u.size()) = so.amplitude * (s.values[0] * q).real();
+      if (!ls.simulation_system && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
+        throw input_error("--system {}: an index-3 system without a stabilised form cannot be integrated; "
+                          "use a model.h5 (GGL form) or an ODE demo",
+                          c.system);
+      analyse::SimulationOptions sim_options;
+      sim_options.t_end = so.t_end;
+      sim_options.output_interval = so.dt;
+      sim_options.rtol = so.rtol;
+      io::Progress progress("simulation", 1000);
+      sim_options.progress = [&](double t) { progress.update(static_cast<std::uint64_t>(1000 * t / so.t_end)); };
+      const analyse::Trajectory run = analyse::simulate(integ, u0, up0, p, sim_options);
+      progress.finish();
+      const analyse::Classification cl = analyse::classify(run, signal, u[signal]);
+      spdlog::info("simulation: {} steps in {:.3f} s; rightmost eigenvalue {:.6g}{:+.6g}i; signal {}: {} "
+                   "(growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
+                   run.steps, run.seconds, s.values[0].real(), s.values[0].imag(), ls.state_names[signal],
+                   analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
+      const std::filesystem::path csv = dir / "simulate.csv";
+      {
+        io::AtomicOutput out(csv);
+        std::ofstream f(out.temp_path());
+        f << "t," << ls.state_names[signal] << "\n";
+        for (std::size_t i = 0; i < run.t.size(); ++i)
+          f << fmt::format("{:.9g},{:.12g}\n", run.t[i], run.u[i][signal]);
+        f << fmt::format("# {} growth={:.6g} amplitude={:.6g} frequency_hz={:.6g}\n", analyse::describe(cl.behaviour),
+                         cl.growth, cl.amplitude, cl.frequency_hz);
+        f.close();
+        out.commit();
+      }
+      spdlog::info("wrote {}", csv.string());
+      if (c.plot) {
+        const std::string cmd = fmt::format("'{}' '{}' --history '{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, csv.string());
+        if (std::system(cmd.c_str()) != 0) throw input_error("plotting {} failed", csv.string());
+      }
       return;
     }
 

@@ -24,7 +24,8 @@ target_compile_definitions(shimmy_test_support PUBLIC
   SHIMMY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SHIMMY_MESH_EXE="$<TARGET_FILE:shimmy-mesh>"
   SHIMMY_REDUCE_EXE="$<TARGET_FILE:shimmy-reduce>"
-  SHIMMY_ANALYSE_EXE="$<TARGET_FILE:shimmy-analyse>")
+  SHIMMY_ANALYSE_EXE="$<TARGET_FILE:shimmy-analyse>"
+  SHIMMY_ASSEMBLE_EXE="$<TARGET_FILE:shimmy-assemble>")
 
 function(shimmy_add_test name)
   add_executable(${name} ${ARGN})
@@ -43,9 +44,10 @@ shimmy_add_test(test_mesh
   mesh/test_readers.cpp)
 shimmy_add_test(test_reduce reduce/test_craig_bampton.cpp)
 target_link_libraries(test_reduce PRIVATE shimmy::reduce)
-shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp stages/test_shimmy_reduce.cpp stages/test_shimmy_analyse.cpp)
+shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp stages/test_shimmy_reduce.cpp stages/test_shimmy_analyse.cpp
+  stages/test_shimmy_assemble.cpp)
 target_link_libraries(test_stages PRIVATE shimmy::reduce shimmy::analyse)
-add_dependencies(test_stages shimmy-mesh shimmy-reduce shimmy-analyse)
+add_dependencies(test_stages shimmy-mesh shimmy-reduce shimmy-analyse shimmy-assemble)
 
 # The example gear end to end through the make DAG: mesh and reduce every part and check
 # the eigenfrequency tables against the committed references (data/nose_gear/reference).

@@ -86,7 +86,7 @@ TEST_F(AnalyseStage, EquilibriumWritesTheModesTable) {
   std::string header, row;
   std::getline(csv, header);
   std::getline(csv, row);
-  EXPECT_EQ(header, "mode,real,imag,frequency_hz,damping_ratio");
+  EXPECT_EQ(header, "mode,real,imag,frequency_hz,damping_ratio,dominant_state");
   // lambda^2 - ((mu - c0)/m) lambda + g/L = 0: |lambda| = sqrt(g/L), zeta = (c0 - mu)/(2 m sqrt(g/L)).
   double re = 0, im = 0, f = 0, zeta = 0;
   int mode = 0;

@@ -1,0 +1,94 @@
+// shimmy-assemble and shimmy-analyse on model.h5 end to end: the castering wheel's budget
+// is printed, model.h5 is written and re-read by analyse, whose continuation finds the
+// Routh-Hurwitz Hopf speeds and whose simulation classifies the run; bad model files and a
+// redundant joint fail with file:line messages, exit code 1 and no model.h5.
+#include "analyse/branch_file.h"
+#include "tests/support/stage_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy {
+namespace {
+
+using test::StageRun;
+
+class AssembleStage : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::fresh_directory(std::string("assemble-") +
+                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::ifstream in(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
+    std::stringstream s;
+    s << in.rdbuf();
+    caster = s.str();
+  }
+  StageRun assemble(const std::string& args) { return test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, args); }
+  StageRun analyse(const std::string& args) { return test::run_stage(SHIMMY_ANALYSE_EXE, dir, args); }
+  void expect_failure(const std::string& text, const std::vector<std::string>& needles) {
+    test::write(dir / "bad.toml", text);
+    std::filesystem::remove(dir / "bad.h5");
+    const StageRun r = assemble("bad.toml -o bad.h5");
+    EXPECT_EQ(r.code, 1) << r.err;
+    for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
+  }
+  static std::string replace(std::string s, const std::string& from, const std::string& to) {
+    const auto pos = s.find(from);
+    EXPECT_NE(pos, std::string::npos) << from;
+    return s.replace(pos, from.size(), to);
+  }
+  std::filesystem::path dir;
+  std::string caster;
+};
+
+TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
+  test::write(dir / "model.toml", caster);
+  const StageRun a = assemble("model.toml -o model.h5");
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_NE(a.err.find("= independent states              4"), std::string::npos) << a.err;
+  const StageRun c = analyse("continue --system model.h5 --set V=1 --parameter V --to 40 -o . -q");
+  ASSERT_EQ(c.code, 0) << c.err;
+  const analyse::Branch b = analyse::read_branch(dir / "continue.h5", "equilibria");
+  std::vector<double> hopf;
+  for (const auto& s : b.special)
+    if (s.type == analyse::PointType::hopf) hopf.push_back(s.p[0]);
+  ASSERT_EQ(hopf.size(), 2u);
+  EXPECT_NEAR(hopf[0], 15 - std::sqrt(125.0), 1e-8);
+  EXPECT_NEAR(hopf[1], 15 + std::sqrt(125.0), 1e-7);
+  const StageRun s = analyse("simulate --system model.h5 --set V=2 --t-end 4 -o . -q");
+  ASSERT_EQ(s.code, 0) << s.err;
+  std::ifstream csv(dir / "simulate.csv");
+  std::string line, last;
+  while (std::getline(csv, line)) last = line;
+  EXPECT_EQ(last.rfind("# decaying", 0), 0u) << last;
+  const StageRun e = analyse("equilibrium --system model.h5 -o . -q");
+  ASSERT_EQ(e.code, 0) << e.err;
+  std::ifstream modes(dir / "equilibrium_modes.csv");
+  std::getline(modes, line);
+  std::getline(modes, line);
+  EXPECT_NE(line.find("fork rotation about z"), std::string::npos) << line;
+}
+
+TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
+  expect_failure(replace(caster, "mass = 10.0", "mass = 10.0\nmas = 1.0"), {"bad.toml:", "bodies.fork.mas"});
+  expect_failure(replace(caster, "mass = 10.0", "mass = -1.0"), {"bad.toml:", "bodies.fork.mass"});
+  expect_failure(replace(caster, "marker = \"contact\"", "marker = \"contakt\""),
+                 {"bad.toml:", "tires.wheel.marker", "no marker 'contakt'"});
+  expect_failure(replace(caster, "damping = \"c_yaw\"", "damping = \"c_roll\""), {"forces.yaw_damper.damping", "c_roll"});
+  expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
+                 {"redundant constraints", "joint 'again'", "5 of its 5"});
+  expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
+  const StageRun r = assemble("missing.toml -o out.h5");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("missing.toml"), std::string::npos) << r.err;
+  // A foreign HDF5 file given to analyse as a model.
+  test::write(dir / "fake.h5", "not hdf5");
+  const StageRun f = analyse("continue --system fake.h5 --parameter V --to 3 -o .");
+  EXPECT_EQ(f.code, 1);
+  EXPECT_NE(f.err.find("fake.h5"), std::string::npos) << f.err;
+}
+
+}  // namespace
+}  // namespace shimmy
