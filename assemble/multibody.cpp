@@ -47,6 +47,53 @@ std::vector<double> Multibody::initial_state() const {
   return u;
 }
 
+std::vector<std::pair<int, int>> Multibody::sparsity() const {
+  std::vector<std::pair<int, int>> e;
+  auto body_states = [&](int b, std::vector<int>& out) {
+    if (b < 0) return;
+    for (int k = 0; k < 7; ++k) out.push_back(layout_.q(b) + k);
+    for (int k = 0; k < 6; ++k) out.push_back(layout_.v(b) + k);
+    out.push_back(layout_.euler(b));
+  };
+  auto block = [&](const std::vector<int>& s) {
+    for (int i : s)
+      for (int j : s) e.emplace_back(i, j);
+  };
+  for (int b = 0; b < layout_.bodies; ++b) {
+    std::vector<int> s;
+    body_states(b, s);
+    block(s);
+  }
+  int row = 0;
+  for (const Joint& j : model_.joints) {
+    std::vector<int> s;
+    body_states(model_.markers[j.marker_i].body, s);
+    body_states(model_.markers[j.marker_j].body, s);
+    for (int k = 0; k < j.equations(); ++k) {
+      s.push_back(layout_.lambda(row + k));
+      if (layout_.stabilized) s.push_back(layout_.nu(row + k));
+    }
+    row += j.equations();
+    block(s);
+  }
+  for (const ForceElement& f : model_.forces) {
+    std::vector<int> s;
+    body_states(model_.markers[f.marker_i].body, s);
+    if (f.marker_j >= 0) body_states(model_.markers[f.marker_j].body, s);
+    block(s);
+  }
+  for (int t = 0; t < layout_.tires; ++t) {
+    std::vector<int> s;
+    body_states(model_.markers[model_.tires[t].marker].body, s);
+    s.push_back(layout_.tire(t));
+    s.push_back(layout_.tire(t) + 1);
+    block(s);
+  }
+  std::sort(e.begin(), e.end());
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  return e;
+}
+
 std::vector<std::string> Multibody::state_names() const {
   std::vector<std::string> n(layout_.size());
   const char* qn[7] = {"r_x", "r_y", "r_z", "e0", "e1", "e2", "e3"};

@@ -130,6 +130,11 @@ class Multibody {
   [[nodiscard]] int finite_eigenvalue_count() const;
   /// Initial state: the model's positions and orientations, zero velocities and multipliers.
   [[nodiscard]] std::vector<double> initial_state() const;
+  /// The entries F_u, B and d(B z)/du may have: each body's own states form a block, and
+  /// every joint, force element and tire couples all states of the bodies it connects
+  /// with its own (multipliers, relaxation states). With it the AD Jacobian is coloured
+  /// and costs a few residual evaluations however many bodies the model has.
+  [[nodiscard]] std::vector<std::pair<int, int>> sparsity() const;
   /// Name of every state ("fork.r_x", "fork.e0", "steer.lambda2", "nose.Y", ...).
   [[nodiscard]] std::vector<std::string> state_names() const;
 

@@ -128,6 +128,17 @@ TEST(Multibody, ExactJacobianAndMassMatchFiniteDifferences) {
   }
 }
 
+/// The multibody model without its sparsity declaration: the dense AD reference.
+struct DenseMultibody {
+  Multibody mb;
+  int dimension() const { return mb.dimension(); }
+  std::vector<std::string> parameter_names() const { return mb.parameter_names(); }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    mb.rhs<T>(u, p, f);
+  }
+};
+
 // --- four-bar linkage ------------------------------------------------------------------------------
 
 std::string four_bar(const std::string& coupler_rocker) {
@@ -196,6 +207,23 @@ i = "g2"
 j = "rocker_b"
 )",
                      coupler_rocker, coupler_rocker == "universal" ? "1, 0, 0" : "0, 1, 0");
+}
+
+TEST(Multibody, DeclaredSparsityGivesTheDenseJacobianExactly) {
+  for (bool stabilized : {false, true}) {
+    const Model m = read_model_text(four_bar("universal") + kCaster.substr(kCaster.find("[parameters]")),
+                                    "four_bar_and_caster.toml");
+    AutoDiffSystem<Multibody> sparse(Multibody(m, stabilized));
+    AutoDiffSystem<DenseMultibody> dense(DenseMultibody{Multibody(m, stabilized)});
+    Vector u = as_vector(sparse.model().initial_state());
+    for (int i = 0; i < u.size(); ++i) u[i] += 0.03 * std::cos(0.9 * i + 0.2);
+    const Vector p = as_vector(m.parameter_values());
+    analyse::SparseMatrix js, jd;
+    sparse.jacobian(u, p, js, nullptr);
+    dense.jacobian(u, p, jd, nullptr);
+    EXPECT_EQ((analyse::Matrix(js) - analyse::Matrix(jd)).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_LT(sparse.colors(), u.size());  // two mechanisms side by side share colours
+  }
 }
 
 TEST(Multibody, FourBarHasOneDegreeOfFreedomAndARedundantJointIsNamed) {
