@@ -642,6 +642,10 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     br.unstable.push_back(-1);
   };
   auto special = [&](PointType type, const CurvePoint& c, const std::string& note) {
+    const Vector pc = problem.parameters(c.x);
+    if (pc[first] < options.continuation.parameter_min || pc[first] > options.continuation.parameter_max ||
+        pc[second] < options.second_min || pc[second] > options.second_max)
+      return;  // found in the step that left the range
     SpecialPoint sp;
     sp.type = type;
     sp.index = static_cast<int>(br.u.size()) - 1;

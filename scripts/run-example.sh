@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds shimmy (release) and runs the pipeline on the shipped
-# example nose gear (data/nose_gear). Outputs go to data/nose_gear/out (or $OUT).
+# examples. Outputs go to data/<example>/out (or $OUT).
 #
-# Stages present so far: shimmy-mesh and shimmy-reduce (with the eigenfrequency tables). The later stages (reduce, assemble, analyse) are
-# appended here as they land, ending with the stability map.
+# 1. The nose gear (data/nose_gear): shimmy-mesh and shimmy-reduce on its four flexible
+#    parts, with the eigenfrequency tables. Its model.toml needs flexible bodies in
+#    shimmy-assemble, which are not there yet.
+# 2. The castering wheel (data/caster): shimmy-assemble, then shimmy-analyse: linear
+#    modes, continuation in speed V with its two Hopf points, the Hopf curves in
+#    (V, yaw damping), i.e. the stability map, and time simulations on either side.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -11,5 +15,17 @@ cmake --preset release
 cmake --build --preset release
 OUT="${OUT:-out}"
 make -C data/nose_gear -j"$(nproc)" OUT="$OUT" all
-echo "run-example: outputs in data/nose_gear/$OUT"
+echo "run-example: nose gear outputs in data/nose_gear/$OUT"
 ls -l "data/nose_gear/$OUT"
+
+BIN=build/release/stages
+CASTER="data/caster/$OUT"
+mkdir -p "$CASTER"
+"$BIN/shimmy-assemble" data/caster/model.toml -o "$CASTER/model.h5"
+"$BIN/shimmy-analyse" equilibrium --system "$CASTER/model.h5" -o "$CASTER"
+"$BIN/shimmy-analyse" continue --system "$CASTER/model.h5" --set V=1 --parameter V --to 40 -o "$CASTER" --plot
+"$BIN/shimmy-analyse" hopf-curve --system "$CASTER/model.h5" --set V=1 --parameter V --to 40 \
+  --second c_yaw --second-range 1:60 -o "$CASTER" --plot
+"$BIN/shimmy-analyse" simulate --system "$CASTER/model.h5" --set V=10 --t-end 15 -o "$CASTER" --plot
+echo "run-example: castering-wheel stability map in $CASTER/hopf-curve_curves.png"
+ls -l "$CASTER"

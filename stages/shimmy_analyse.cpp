@@ -361,8 +361,9 @@ int main(int argc, char** argv) {
           analyse::CurveOptions co;
           co.continuation = bo.continuation;
           co.continuation.direction = direction;
-          co.continuation.parameter_min = -INFINITY;
-          co.continuation.parameter_max = INFINITY;
+          // The curves stay in the first parameter's range of the one-parameter run.
+          co.continuation.parameter_min = bo.continuation.parameter_min;
+          co.continuation.parameter_max = bo.continuation.parameter_max;
           co.second_min = lo;
           co.second_max = hi;
           co.eigen = eo;

@@ -335,6 +335,42 @@ TEST(CasteringWheel, ContinuationInSpeedFindsTheRouthHurwitzHopfPoints) {
   EXPECT_EQ(br.unstable.back(), 0);
 }
 
+TEST(CasteringWheel, HopfCurveInSpeedAndDampingIsTheRouthHurwitzBoundary) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
+  Vector p = as_vector(s.model().model().parameter_values());
+  p[0] = 1.0;
+  Vector u = as_vector(s.model().initial_state());
+  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  analyse::BranchOptions o;
+  o.continuation.parameter_max = 10.0;
+  o.continuation.max_step = 5.0;
+  const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+  ASSERT_FALSE(br.special.empty());
+  const int c_yaw = s.parameter_index("c_yaw");
+  analyse::CurveOptions co;
+  co.continuation.max_step = 2.0;
+  co.continuation.max_points = 300;
+  co.continuation.parameter_min = 0.5;
+  co.continuation.parameter_max = 60.0;
+  co.second_min = 2.0;
+  co.second_max = 40.0;
+  const analyse::Branch curve = analyse::continue_hopf_curve(s, br.special[0], 0, c_yaw, co);
+  ASSERT_GT(curve.u.size(), 20u);
+  double c_max = 0;
+  for (std::size_t i = 0; i < curve.u.size(); ++i) {
+    Caster ref;
+    ref.c = curve.p[i][c_yaw];
+    const double v = curve.p[i][0];
+    const double a2 = ref.c / ref.inertia + v / ref.sigma, a1 = ref.omega_squared(v),
+                 a0 = (ref.k + ref.C * ref.e) * v / (ref.inertia * ref.sigma);
+    EXPECT_NEAR(a2 * a1, a0, 1e-8 * a0) << "point " << i << ": V = " << v << ", c = " << ref.c;
+    EXPECT_NEAR(curve.omega[i], std::sqrt(a1), 1e-8 * std::sqrt(a1));
+    c_max = std::max(c_max, ref.c);
+  }
+  // The curve passes over its maximum damping (the most damping that still shimmies).
+  EXPECT_GT(c_max, 24.0);
+}
+
 // --- bad model files ------------------------------------------------------------------------------------
 
 void expect_model_error(const std::string& text, const std::vector<std::string>& needles) {
