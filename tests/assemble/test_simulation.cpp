@@ -8,6 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -66,6 +69,71 @@ position = [0.1, -0.2, 0.3]
   // The centre of mass moves in a straight line at constant speed.
   const Vector& last = run.u.back();
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(last[l.q(0) + k], u[l.q(0) + k] + v[k] * 20.0, 1e-7);
+}
+
+TEST(Simulation, SymmetricTopPrecessesAtTheSteadyRate) {
+  // A top of mass m with its centre of mass at d above a spherical pivot, inertia A, A, C
+  // about the centre of mass, tilted by theta. Steady precession at rate W with spin
+  // component w3 requires m g d = W (C w3 - A' W cos theta), A' = A + m d^2 (Goldstein).
+  const double m = 1.5, d = 0.1, a = 0.004, c = 0.006, g = 9.81, theta = 0.5, w3 = 60.0;
+  const double ap = a + m * d * d, ct = std::cos(theta), st = std::sin(theta);
+  const double omega = (c * w3 - std::sqrt(c * c * w3 * w3 - 4 * ap * ct * m * g * d)) / (2 * ap * ct);
+  const std::string text = fmt::format(R"(
+name = "top"
+gravity = [0, 0, -9.81]
+[bodies.top]
+mass = {0}
+inertia = [{2}, {2}, {3}]
+position = [0, {4}, {5}]
+x = [1, 0, 0]
+z = [0, {6}, {7}]
+[markers.pivot]
+body = "ground"
+[markers.tip]
+body = "top"
+position = [0, 0, {1}]
+[joints.ball]
+type = "spherical"
+i = "pivot"
+j = "tip"
+)",
+                                       m, -d, a, c, -d * st, d * ct, -st, ct);
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "top.toml"), /*stabilized=*/true));
+  const Layout& l = s.model().layout();
+  Vector u = as_vector(s.model().initial_state());
+  // Body-axes angular velocity (0, W sin theta, w3); the centre of mass moves with w x r.
+  const Eigen::Vector3d wb(0.0, omega * st, w3);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Vector3d rc(0.0, -d * st, d * ct);
+  const Eigen::Vector3d vc = (r * wb).cross(rc);
+  for (int k = 0; k < 3; ++k) {
+    u[l.v(0) + k] = vc[k];
+    u[l.v(0) + 3 + k] = wb[k];
+  }
+  // Reaction for the steady motion: m (a_c - g) with a_c the centripetal acceleration.
+  const Eigen::Vector3d ac = Eigen::Vector3d(0, 0, omega).cross(Eigen::Vector3d(0, 0, omega).cross(rc));
+  const Eigen::Vector3d reaction = m * (ac - Eigen::Vector3d(0, 0, -g));
+  for (int k = 0; k < 3; ++k) u[l.lambda(k)] = -reaction[k];
+  const Vector p(0);
+  analyse::SimulationOptions o;
+  o.t_end = 2.0 * M_PI / omega;  // one precession period
+  o.output_interval = o.t_end / 200;
+  o.rtol = 1e-9;
+  o.atol = 1e-11;
+  const analyse::Trajectory run = analyse::simulate(s, u, analyse::derivative_guess(s, u, p), p, o);
+  double phi_prev = 0, phi_total = 0, max_nutation = 0;
+  for (std::size_t i = 0; i < run.u.size(); ++i) {
+    const Vector& x = run.u[i];
+    const Eigen::Quaterniond e(x[3], x[4], x[5], x[6]);
+    const Eigen::Vector3d axis = e.normalized().toRotationMatrix().col(2);
+    const double phi = std::atan2(axis.y(), axis.x());
+    if (i > 0) phi_total += std::remainder(phi - phi_prev, 2 * M_PI);
+    phi_prev = phi;
+    max_nutation = std::max(max_nutation, std::abs(std::acos(axis.z()) - theta));
+  }
+  // One full turn of the axis in one precession period, at constant tilt.
+  EXPECT_NEAR(phi_total, 2 * M_PI, 1e-4);
+  EXPECT_LT(max_nutation, 1e-5);
 }
 
 std::string caster_text() {
