@@ -22,6 +22,7 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
   Budget b;
   b.bodies = l.bodies;
   b.body_coordinates = 7 * l.bodies;
+  b.modal_coordinates = l.modal_coordinates();
   b.generalized = b.body_coordinates + b.modal_coordinates + b.extra_joint_coordinates;
   b.euler_constraints = l.bodies;
   b.joint_constraints = l.joint_equations;
@@ -54,18 +55,21 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
     for (int mk : {j.marker_i, j.marker_j})
       if (m.markers[mk].body >= 0) constrained[m.markers[mk].body] = 1;
   Matrix kernel;
+  const int cols = static_cast<int>(phi_v.cols());
   if (phi_v.rows() == 0) {
-    kernel = Matrix::Identity(6 * l.bodies, 6 * l.bodies);
+    kernel = Matrix::Identity(cols, cols);
   } else {
     Eigen::JacobiSVD<Matrix> svd(phi_v, Eigen::ComputeFullV);
-    kernel = svd.matrixV().rightCols(6 * l.bodies - rank);
+    kernel = svd.matrixV().rightCols(cols - rank);
   }
+  std::vector<int> col_of(l.bodies, 0);
+  for (int body = 1; body < l.bodies; ++body) col_of[body] = col_of[body - 1] + l.velocities(body - 1);
   for (int body = 0; body < l.bodies; ++body) {
     if (!constrained[body]) {
       b.free_motion.push_back(fmt::format("body '{}' has no joint: free-floating (6 DOFs)", m.bodies[body].name));
       continue;
     }
-    const double part = kernel.middleRows(6 * body, 6).norm();
+    const double part = kernel.middleRows(col_of[body], 6).norm();  // rigid motion of the body
     if (part > 1e-8)
       b.free_motion.push_back(fmt::format("body '{}' moves in the model's {} free DOF(s)", m.bodies[body].name,
                                           b.independent));

@@ -6,6 +6,7 @@
 #include "io/eigen_types.h"
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,8 +33,29 @@ struct Parameter {
   std::string unit;
 };
 
+/// What a flexible body needs from its modes.h5 (reduce/invariants.h for the definitions),
+/// restricted to the kept modes: invariants about the FE origin, modal stiffness, and the
+/// mode shapes at the interface masters (3 translation and 3 rotation rows each).
+struct FlexibleData {
+  std::string file;
+  std::string sha256;
+  double mass = 0.0;
+  Vector3 first_moment = Vector3::Zero();
+  Matrix3 inertia = Matrix3::Zero();
+  Matrix s_psi, i_psi, m_ee;     // 3 x m, 3 x m, m x m
+  std::vector<Matrix3> j1, j2;   // m, m * m (k * m + l)
+  std::vector<Matrix> g;         // m of 3 x m
+  Vector omega2;                 // modal stiffness (mass-normalised modes)
+  double damping_ratio = 0.0;
+  std::vector<std::string> interfaces;
+  Points master_positions;       // 3 x n_interfaces, body (FE) coordinates
+  Matrix psi_masters;            // 6 n_interfaces x m
+  [[nodiscard]] int modes() const { return static_cast<int>(omega2.size()); }
+};
+
 struct Body {
   std::string name;
+  std::shared_ptr<const FlexibleData> flexible;  // null for a rigid body
   Value mass;
   Value3 inertia;  // principal moments about the centre of mass, body axes
   Vector3 position = Vector3::Zero();      // initial centre of mass, global
@@ -45,6 +67,7 @@ struct Body {
 struct Marker {
   std::string name;
   int body = -1;
+  int interface = -1;        // flexible bodies: index of the interface master it sits on
   Value3 position;           // body coordinates (relative to the centre of mass)
   Matrix3 axes = Matrix3::Identity();  // columns x, y, z in body coordinates
   std::string source;

@@ -10,10 +10,12 @@ Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
   layout_.bodies = static_cast<int>(model_.bodies.size());
   layout_.tires = static_cast<int>(model_.tires.size());
   for (const Joint& j : model_.joints) layout_.joint_equations += j.equations();
+  for (const Body& b : model_.bodies) layout_.modes.push_back(b.flexible ? b.flexible->modes() : 0);
+  layout_.finalize();
 }
 
 int Multibody::finite_eigenvalue_count() const {
-  return 2 * (6 * layout_.bodies - layout_.joint_equations) + 2 * layout_.tires;
+  return 2 * (6 * layout_.bodies + layout_.modal_coordinates() - layout_.joint_equations) + 2 * layout_.tires;
 }
 
 std::vector<double> Multibody::initial_state() const {
@@ -36,12 +38,13 @@ std::vector<double> Multibody::initial_state() const {
     const auto p = model_.parameter_values();
     std::vector<double> f(u.size());
     rhs<double>(std::span<const double>(u), std::span<const double>(p), std::span<double>(f));
-    Vector loads(6 * layout_.bodies);
+    std::vector<double> loads;
     for (int b = 0; b < layout_.bodies; ++b)
-      for (int k = 0; k < 6; ++k) loads[6 * b + k] = f[layout_.v(b) + k];
+      for (int k = 0; k < layout_.velocities(b); ++k) loads.push_back(f[layout_.v(b) + k]);
     Matrix phi_v;
     constraint_jacobian(u, p, phi_v);
-    const Vector lambda = phi_v.transpose().colPivHouseholderQr().solve(loads);
+    const Vector lambda =
+        phi_v.transpose().colPivHouseholderQr().solve(Eigen::Map<const Vector>(loads.data(), loads.size()));
     for (int k = 0; k < layout_.joint_equations; ++k) u[layout_.lambda(k)] = lambda[k];
   }
   return u;
@@ -51,8 +54,8 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
   std::vector<std::pair<int, int>> e;
   auto body_states = [&](int b, std::vector<int>& out) {
     if (b < 0) return;
-    for (int k = 0; k < 7; ++k) out.push_back(layout_.q(b) + k);
-    for (int k = 0; k < 6; ++k) out.push_back(layout_.v(b) + k);
+    for (int k = 0; k < 7 + layout_.modes[b]; ++k) out.push_back(layout_.q(b) + k);
+    for (int k = 0; k < layout_.velocities(b); ++k) out.push_back(layout_.v(b) + k);
     out.push_back(layout_.euler(b));
   };
   auto block = [&](const std::vector<int>& s) {
@@ -102,6 +105,10 @@ std::vector<std::string> Multibody::state_names() const {
     const std::string& name = model_.bodies[b].name;
     for (int k = 0; k < 7; ++k) n[layout_.q(b) + k] = name + "." + qn[k];
     for (int k = 0; k < 6; ++k) n[layout_.v(b) + k] = name + "." + vn[k];
+    for (int k = 0; k < layout_.modes[b]; ++k) {
+      n[layout_.eta(b) + k] = name + ".eta" + std::to_string(k + 1);
+      n[layout_.eta_dot(b) + k] = name + ".eta_dot" + std::to_string(k + 1);
+    }
     n[layout_.euler(b)] = name + ".mu_euler";
   }
   int row = 0;
@@ -120,23 +127,29 @@ std::vector<std::string> Multibody::state_names() const {
 }
 
 void Multibody::constraint_jacobian(std::span<const double> u, std::span<const double> p, Matrix& phi_v) const {
-  // The reactions of unit multipliers are the columns of -Phi_v^T.
+  // The reactions of unit multipliers are the rows of -Phi_v.
   const int m = layout_.joint_equations, nb = layout_.bodies;
-  phi_v.setZero(m, 6 * nb);
-  std::vector<double> uu(u.begin(), u.end());
-  std::vector<double> phi(m);
+  int cols = 0;
+  for (int b = 0; b < nb; ++b) cols += layout_.velocities(b);
+  phi_v.setZero(m, cols);
+  std::vector<Frame<double>> fr(nb + 1);
+  fr[0] = frame<double>(u, -1);
+  for (int b = 0; b < nb; ++b) fr[b + 1] = frame<double>(u, b);
+  std::vector<double> phi(m), unit(m, 0.0);
   for (int k = 0; k < m; ++k) {
-    for (int i = 0; i < m; ++i) uu[layout_.lambda(i)] = i == k ? 1.0 : 0.0;
-    std::vector<Frame<double>> fr(nb + 1);
-    std::vector<Load<double>> loads(nb + 1);
-    fr[0] = frame<double>(std::span<const double>(uu), -1);
-    for (int b = 0; b < nb; ++b) fr[b + 1] = frame<double>(std::span<const double>(uu), b);
-    constraints<double>(std::span<const double>(uu), p, fr, loads, std::span<double>(phi), true);
-    for (int b = 0; b < nb; ++b)
+    unit[k] = 1.0;
+    std::vector<Load<double>> loads = zero_loads<double>();
+    constraints_with<double>(p, fr, loads, std::span<double>(phi), true, std::span<const double>(unit));
+    unit[k] = 0.0;
+    int col = 0;
+    for (int b = 0; b < nb; ++b) {
       for (int c = 0; c < 3; ++c) {
-        phi_v(k, 6 * b + c) = -loads[b + 1].f[c];
-        phi_v(k, 6 * b + 3 + c) = -loads[b + 1].n[c];
+        phi_v(k, col + c) = -loads[b + 1].f[c];
+        phi_v(k, col + 3 + c) = -loads[b + 1].n[c];
       }
+      for (int i = 0; i < layout_.modes[b]; ++i) phi_v(k, col + 6 + i) = -loads[b + 1].q[i];
+      col += layout_.velocities(b);
+    }
   }
 }
 

@@ -102,40 +102,86 @@ T spline(const Curve& c, const T& x) {
 
 }  // namespace mb
 
-/// State offsets of a model.
+/// State offsets of a model: all position blocks (r, e, eta per body), then all velocity
+/// blocks (v, w, eta' per body), Euler multipliers, joint multipliers, tire states and,
+/// in the stabilised form, the velocity multipliers.
 struct Layout {
   int bodies = 0, joint_equations = 0, tires = 0;
   bool stabilized = false;  // GGL: velocity constraints with their own multipliers nu
-  [[nodiscard]] int q(int b) const { return 7 * b; }
-  [[nodiscard]] int v(int b) const { return 7 * bodies + 6 * b; }
-  [[nodiscard]] int euler(int b) const { return 13 * bodies + b; }
-  [[nodiscard]] int lambda(int k) const { return 14 * bodies + k; }
-  [[nodiscard]] int tire(int t) const { return 14 * bodies + joint_equations + 2 * t; }
-  [[nodiscard]] int nu(int k) const { return 14 * bodies + joint_equations + 2 * tires + k; }
-  [[nodiscard]] int size() const { return 14 * bodies + joint_equations + 2 * tires + (stabilized ? joint_equations : 0); }
+  std::vector<int> modes;   // modal coordinates per body (0: rigid)
+  std::vector<int> q_off, v_off;
+  int euler_base = 0, lambda_base = 0, tire_base = 0, nu_base = 0, total = 0;
+  void finalize() {
+    q_off.assign(bodies, 0);
+    v_off.assign(bodies, 0);
+    int at = 0;
+    for (int b = 0; b < bodies; ++b) {
+      q_off[b] = at;
+      at += 7 + modes[b];
+    }
+    for (int b = 0; b < bodies; ++b) {
+      v_off[b] = at;
+      at += 6 + modes[b];
+    }
+    euler_base = at;
+    lambda_base = euler_base + bodies;
+    tire_base = lambda_base + joint_equations;
+    nu_base = tire_base + 2 * tires;
+    total = nu_base + (stabilized ? joint_equations : 0);
+  }
+  [[nodiscard]] int q(int b) const { return q_off[b]; }
+  [[nodiscard]] int v(int b) const { return v_off[b]; }
+  [[nodiscard]] int eta(int b) const { return q_off[b] + 7; }
+  [[nodiscard]] int eta_dot(int b) const { return v_off[b] + 6; }
+  [[nodiscard]] int velocities(int b) const { return 6 + modes[b]; }
+  [[nodiscard]] int euler(int b) const { return euler_base + b; }
+  [[nodiscard]] int lambda(int k) const { return lambda_base + k; }
+  [[nodiscard]] int tire(int t) const { return tire_base + 2 * t; }
+  [[nodiscard]] int nu(int k) const { return nu_base + k; }
+  [[nodiscard]] int size() const { return total; }
+  [[nodiscard]] int modal_coordinates() const {
+    int n = 0;
+    for (int m : modes) n += m;
+    return n;
+  }
 };
 
 /// The model's equations as a `ResidualModel` (see analyse/system.h).
+///
+/// Flexible bodies follow the floating frame of reference with full inertia coupling
+/// (REFERENCE.md section 2): point i at r + A (x_i + Psi_i eta); with S(eta) = S + S_psi eta,
+/// J(eta) = J + sum J1_k eta_k + sum J2_kl eta_k eta_l and I_psi(eta) = I_psi + sum G_k eta_k,
+/// the mass matrix on (v, w, eta') is
+///   [ m I          -A [S]x    A S_psi ]
+///   [ [S]x A^T      J(eta)    I_psi   ]
+///   [ S_psi^T A^T   I_psi^T   M_ee    ]
+/// and the quadratic-velocity terms, from the virtual work of the nodal accelerations, are
+///   v:   -A (w x (w x S) + 2 w x S_psi eta'),
+///   w:   -w x J w - J' w - w x I_psi eta',
+///   eta_k: +1/2 w^T (J1_k + sum_l (J2_kl + J2_lk) eta_l) w + 2 w . G_k eta'.
+/// Markers on flexible bodies sit on interface masters and move and rotate with the modes
+/// (small rotations Phi eta of the master).
 class Multibody {
  public:
   /// `stabilized`: the Gear-Gupta-Leimkuhler index-2 form for time integration. The joint
   /// velocity constraints Phi_v v = 0 are added with multipliers nu that enter the
-  /// kinematic equations as r' = v + f(nu), e' = 1/2 L^T w + mu e + 2 L^T n(nu), where
-  /// (f, n) are the reactions nu would produce. Its solutions are those of the index-3 form.
+  /// kinematic equations as r' = v + f(nu), e' = 1/2 L^T w + mu e + 2 L^T n(nu),
+  /// eta' = eta_dot + q(nu), where (f, n, q) are the reactions nu would produce.
   explicit Multibody(Model model, bool stabilized = false);
   [[nodiscard]] const Model& model() const { return model_; }
   [[nodiscard]] const Layout& layout() const { return layout_; }
   [[nodiscard]] int dimension() const { return layout_.size(); }
   [[nodiscard]] std::vector<std::string> parameter_names() const { return model_.parameter_names(); }
   [[nodiscard]] int finite_eigenvalue_count() const;
-  /// Initial state: the model's positions and orientations, zero velocities and multipliers.
+  /// Initial state: the model's positions and orientations, undeformed, at rest, with
+  /// multipliers that balance the applied loads.
   [[nodiscard]] std::vector<double> initial_state() const;
   /// The entries F_u, B and d(B z)/du may have: each body's own states form a block, and
   /// every joint, force element and tire couples all states of the bodies it connects
   /// with its own (multipliers, relaxation states). With it the AD Jacobian is coloured
   /// and costs a few residual evaluations however many bodies the model has.
   [[nodiscard]] std::vector<std::pair<int, int>> sparsity() const;
-  /// Name of every state ("fork.r_x", "fork.e0", "steer.lambda2", "nose.Y", ...).
+  /// Name of every state ("fork.r_x", "fork.e0", "cyl.eta3", "steer.lambda2", "nose.Y", ...).
   [[nodiscard]] std::vector<std::string> state_names() const;
 
   template <typename T>
@@ -143,8 +189,8 @@ class Multibody {
   template <typename T>
   void mass_times(std::span<const T> u, std::span<const T> p, std::span<const T> z, std::span<T> out) const;
 
-  /// The constraint equations only (joint order), for rank checks: Phi(q) and the
-  /// velocity Jacobian Phi_v (rows: equations, columns: 6 per body).
+  /// The velocity Jacobian of the joint constraints Phi_v (rows: equations, columns: the
+  /// velocity block of each body in turn: v, w, eta').
   void constraint_jacobian(std::span<const double> u, std::span<const double> p, Matrix& phi_v) const;
 
  private:
@@ -152,22 +198,38 @@ class Multibody {
   struct Frame {  // a body's current pose and velocities (ground: identity, zero)
     V3<T> r{}, v{}, w{};  // w in body axes
     M3<T> a{};
+    std::vector<T> eta, eta_dot;
   };
   template <typename T>
-  struct Load {  // generalized force on a body: global force, body-axes torque
+  struct Load {  // generalized force on a body: global force, body-axes torque, modal forces
     V3<T> f{}, n{};
+    std::vector<T> q;
+  };
+  template <typename T>
+  struct Point {  // a marker now: body-coordinate position and axes, and its body
+    int body = -1;
+    V3<T> s{};
+    M3<T> axes{};  // rows: x, y, z axes in body coordinates
   };
   template <typename T>
   Frame<T> frame(std::span<const T> u, int body) const;
   template <typename T>
-  void constraints(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& frames,
-                   std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions) const {
-    constraints_with(u, p, frames, loads, phi, with_reactions, u.subspan(layout_.lambda(0), layout_.joint_equations));
-  }
+  std::vector<Load<T>> zero_loads() const;
   template <typename T>
-  void constraints_with(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& frames,
-                        std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions,
-                        std::span<const T> multipliers) const;
+  Point<T> point(int marker, std::span<const T> p, const std::vector<Frame<T>>& fr) const;
+  // Virtual work of a global vector w on the marker's point, on one of its body vectors
+  // (body coordinates a), and of a global torque.
+  template <typename T>
+  void add_point(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker, const Point<T>& pt,
+                 const V3<T>& w) const;
+  template <typename T>
+  void add_vector(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker, const V3<T>& a,
+                  const V3<T>& w) const;
+  template <typename T>
+  void add_torque(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker, const V3<T>& tau) const;
+  template <typename T>
+  void constraints_with(std::span<const T> p, const std::vector<Frame<T>>& frames, std::vector<Load<T>>& loads,
+                        std::span<T> phi, bool with_reactions, std::span<const T> multipliers) const;
 
   Model model_;
   Layout layout_;
@@ -187,83 +249,152 @@ Multibody::Frame<T> Multibody::frame(std::span<const T> u, int body) const {
   fr.a = mb::rotation(&u[q + 3]);
   fr.v = {u[v], u[v + 1], u[v + 2]};
   fr.w = {u[v + 3], u[v + 4], u[v + 5]};
+  const int nm = layout_.modes[body];
+  fr.eta.assign(u.begin() + layout_.eta(body), u.begin() + layout_.eta(body) + nm);
+  fr.eta_dot.assign(u.begin() + layout_.eta_dot(body), u.begin() + layout_.eta_dot(body) + nm);
   return fr;
 }
 
 template <typename T>
-void Multibody::constraints_with(std::span<const T> u, std::span<const T> p, std::vector<Frame<T>>& fr,
-                                 std::vector<Load<T>>& loads, std::span<T> phi, bool with_reactions,
-                                 std::span<const T> multipliers) const {
+std::vector<Multibody::Load<T>> Multibody::zero_loads() const {
+  std::vector<Load<T>> loads(layout_.bodies + 1);
+  for (int b = 0; b < layout_.bodies; ++b) loads[b + 1].q.assign(layout_.modes[b], T(0.0));
+  return loads;
+}
+
+template <typename T>
+Multibody::Point<T> Multibody::point(int marker, std::span<const T> p, const std::vector<Frame<T>>& fr) const {
   using namespace mb;
-  (void)u;  // the frames carry the state
+  const Marker& mk = model_.markers[marker];
+  Point<T> pt;
+  pt.body = mk.body;
+  for (int k = 0; k < 3; ++k) pt.axes[k] = lift<T>(mk.axes.col(k));
+  if (mk.interface < 0) {
+    pt.s = {mk.position[0].eval<T>(p), mk.position[1].eval<T>(p), mk.position[2].eval<T>(p)};
+    return pt;
+  }
+  // On an interface master of a flexible body: displaced by Psi eta, turned by Phi eta.
+  const FlexibleData& fx = *model_.bodies[mk.body].flexible;
+  const Frame<T>& fb = fr[mk.body + 1];
+  const int row = 6 * mk.interface;
+  V3<T> disp{}, rot{};
+  for (int c = 0; c < 3; ++c) {
+    T d = T(0.0), r = T(0.0);
+    for (int k = 0; k < fx.modes(); ++k) {
+      d = d + fx.psi_masters(row + c, k) * fb.eta[k];
+      r = r + fx.psi_masters(row + 3 + c, k) * fb.eta[k];
+    }
+    disp[c] = d;
+    rot[c] = r;
+  }
+  pt.s = add(lift<T>(fx.master_positions.col(mk.interface)), disp);
+  for (int k = 0; k < 3; ++k) pt.axes[k] = add(pt.axes[k], cross(rot, pt.axes[k]));
+  return pt;
+}
+
+template <typename T>
+void Multibody::add_point(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker,
+                          const Point<T>& pt, const V3<T>& w) const {
+  using namespace mb;
+  if (pt.body < 0) return;
+  Load<T>& l = loads[pt.body + 1];
+  const V3<T> wb = mul_t(fr[pt.body + 1].a, w);
+  l.f = add(l.f, w);
+  l.n = add(l.n, cross(pt.s, wb));
+  const Marker& mk = model_.markers[marker];
+  if (mk.interface >= 0) {
+    const FlexibleData& fx = *model_.bodies[mk.body].flexible;
+    for (int k = 0; k < fx.modes(); ++k)
+      for (int c = 0; c < 3; ++c) l.q[k] = l.q[k] + fx.psi_masters(6 * mk.interface + c, k) * wb[c];
+  }
+}
+
+template <typename T>
+void Multibody::add_vector(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker, const V3<T>& a,
+                           const V3<T>& w) const {
+  using namespace mb;
+  const Marker& mk = model_.markers[marker];
+  if (mk.body < 0) return;
+  Load<T>& l = loads[mk.body + 1];
+  const V3<T> t = cross(a, mul_t(fr[mk.body + 1].a, w));  // virtual rotation coefficient, body axes
+  l.n = add(l.n, t);
+  if (mk.interface >= 0) {
+    const FlexibleData& fx = *model_.bodies[mk.body].flexible;
+    for (int k = 0; k < fx.modes(); ++k)
+      for (int c = 0; c < 3; ++c) l.q[k] = l.q[k] + fx.psi_masters(6 * mk.interface + 3 + c, k) * t[c];
+  }
+}
+
+template <typename T>
+void Multibody::add_torque(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker,
+                           const V3<T>& tau) const {
+  using namespace mb;
+  const Marker& mk = model_.markers[marker];
+  if (mk.body < 0) return;
+  Load<T>& l = loads[mk.body + 1];
+  const V3<T> tb = mul_t(fr[mk.body + 1].a, tau);
+  l.n = add(l.n, tb);
+  if (mk.interface >= 0) {
+    const FlexibleData& fx = *model_.bodies[mk.body].flexible;
+    for (int k = 0; k < fx.modes(); ++k)
+      for (int c = 0; c < 3; ++c) l.q[k] = l.q[k] + fx.psi_masters(6 * mk.interface + 3 + c, k) * tb[c];
+  }
+}
+
+template <typename T>
+void Multibody::constraints_with(std::span<const T> p, const std::vector<Frame<T>>& fr, std::vector<Load<T>>& loads,
+                                 std::span<T> phi, bool with_reactions, std::span<const T> multipliers) const {
+  using namespace mb;
   int row = 0;
-  auto body_of = [&](int m) { return model_.markers[m].body; };
-  auto frame_of = [&](int b) -> const Frame<T>& { return fr[b + 1]; };
-  auto load_of = [&](int b) -> Load<T>& { return loads[b + 1]; };
   for (const Joint& j : model_.joints) {
-    const Marker& mi = model_.markers[j.marker_i];
-    const Marker& mj = model_.markers[j.marker_j];
-    const int bi = body_of(j.marker_i), bj = body_of(j.marker_j);
-    const Frame<T>& fi = frame_of(bi);
-    const Frame<T>& fj = frame_of(bj);
-    const V3<T> si = {mi.position[0].eval<T>(p), mi.position[1].eval<T>(p), mi.position[2].eval<T>(p)};
-    const V3<T> sj = {mj.position[0].eval<T>(p), mj.position[1].eval<T>(p), mj.position[2].eval<T>(p)};
-    const V3<T> pi = add(fi.r, mul(fi.a, si)), pj = add(fj.r, mul(fj.a, sj));
-    auto axis_i = [&](int k) { return lift<T>(mi.axes.col(k)); };  // body coordinates
-    auto axis_j = [&](int k) { return lift<T>(mj.axes.col(k)); };
+    const Point<T> pti = point<T>(j.marker_i, p, fr), ptj = point<T>(j.marker_j, p, fr);
+    const Frame<T>& fi = fr[pti.body + 1];
+    const Frame<T>& fj = fr[ptj.body + 1];
+    const V3<T> pi = add(fi.r, mul(fi.a, pti.s)), pj = add(fj.r, mul(fj.a, ptj.s));
     auto lam = [&](int k) { return multipliers[k]; };
     // Point coincidence P_j - P_i = 0 (3 equations).
-    auto point = [&]() {
+    auto coincide = [&]() {
       const V3<T> c = sub(pj, pi);
       for (int k = 0; k < 3; ++k) phi[row + k] = c[k];
       if (with_reactions) {
         const V3<T> l = {lam(row), lam(row + 1), lam(row + 2)};
-        Load<T>& li = load_of(bi);
-        Load<T>& lj = load_of(bj);
-        lj.f = sub(lj.f, l);
-        lj.n = sub(lj.n, cross(sj, mul_t(fj.a, l)));
-        li.f = add(li.f, l);
-        li.n = add(li.n, cross(si, mul_t(fi.a, l)));
+        add_point(loads, fr, j.marker_j, ptj, scale(T(-1.0), l));
+        add_point(loads, fr, j.marker_i, pti, l);
       }
       row += 3;
     };
     // (A_i a) . (A_j b) = 0.
     auto perpendicular = [&](int ka, int kb) {
-      const V3<T> a = axis_i(ka), b = axis_j(kb);
+      const V3<T>& a = pti.axes[ka];
+      const V3<T>& b = ptj.axes[kb];
       const V3<T> ag = mul(fi.a, a), bg = mul(fj.a, b);
       phi[row] = dot(ag, bg);
       if (with_reactions) {
         const T l = lam(row);
-        Load<T>& li = load_of(bi);
-        Load<T>& lj = load_of(bj);
-        li.n = sub(li.n, scale(l, cross(a, mul_t(fi.a, bg))));
-        lj.n = sub(lj.n, scale(l, cross(b, mul_t(fj.a, ag))));
+        add_vector(loads, fr, j.marker_i, a, scale(-l, bg));
+        add_vector(loads, fr, j.marker_j, b, scale(-l, ag));
       }
       ++row;
     };
     // (A_i a) . (P_j - P_i) = offset.
     auto along = [&](int ka, const T& offset) {
-      const V3<T> a = axis_i(ka);
+      const V3<T>& a = pti.axes[ka];
       const V3<T> ag = mul(fi.a, a);
       const V3<T> d = sub(pj, pi);
       phi[row] = dot(ag, d) - offset;
       if (with_reactions) {
         const T l = lam(row);
-        Load<T>& li = load_of(bi);
-        Load<T>& lj = load_of(bj);
-        li.n = sub(li.n, scale(l, cross(a, mul_t(fi.a, d))));
-        li.f = add(li.f, scale(l, ag));
-        li.n = add(li.n, scale(l, cross(si, mul_t(fi.a, ag))));
-        lj.f = sub(lj.f, scale(l, ag));
-        lj.n = sub(lj.n, scale(l, cross(sj, mul_t(fj.a, ag))));
+        add_vector(loads, fr, j.marker_i, a, scale(-l, d));
+        add_point(loads, fr, j.marker_i, pti, scale(l, ag));
+        add_point(loads, fr, j.marker_j, ptj, scale(-l, ag));
       }
       ++row;
     };
     switch (j.type) {
-      case JointType::spherical: point(); break;
-      case JointType::revolute: point(); perpendicular(2, 0); perpendicular(2, 1); break;
-      case JointType::universal: point(); perpendicular(2, 2); break;
-      case JointType::fixed: point(); perpendicular(2, 0); perpendicular(2, 1); perpendicular(0, 1); break;
+      case JointType::spherical: coincide(); break;
+      case JointType::revolute: coincide(); perpendicular(2, 0); perpendicular(2, 1); break;
+      case JointType::universal: coincide(); perpendicular(2, 2); break;
+      case JointType::fixed: coincide(); perpendicular(2, 0); perpendicular(2, 1); perpendicular(0, 1); break;
       case JointType::cylindrical:
         perpendicular(2, 0); perpendicular(2, 1); along(0, T(0.0)); along(1, T(0.0));
         break;
@@ -283,51 +414,58 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
   using std::sqrt;
   const int nb = layout_.bodies;
   std::vector<Frame<T>> fr(nb + 1);
-  std::vector<Load<T>> loads(nb + 1);
+  std::vector<Load<T>> loads = zero_loads<T>();
   fr[0] = frame<T>(u, -1);
   for (int b = 0; b < nb; ++b) fr[b + 1] = frame<T>(u, b);
-  auto marker_point = [&](int m, V3<T>& s, V3<T>& pos, V3<T>& vel) {
+  // A marker's current point: global position and velocity.
+  auto where = [&](int m, Point<T>& pt, V3<T>& pos, V3<T>& vel) {
+    pt = point<T>(m, p, fr);
+    const Frame<T>& fb = fr[pt.body + 1];
+    pos = add(fb.r, mul(fb.a, pt.s));
+    V3<T> rel = cross(fb.w, pt.s);
     const Marker& mk = model_.markers[m];
-    const Frame<T>& fb = fr[mk.body + 1];
-    s = {mk.position[0].eval<T>(p), mk.position[1].eval<T>(p), mk.position[2].eval<T>(p)};
-    const V3<T> sg = mul(fb.a, s);
-    pos = add(fb.r, sg);
-    vel = add(fb.v, mul(fb.a, cross(fb.w, s)));
+    if (mk.interface >= 0) {  // + Psi eta'
+      const FlexibleData& fx = *model_.bodies[mk.body].flexible;
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < fx.modes(); ++k) rel[c] = rel[c] + fx.psi_masters(6 * mk.interface + c, k) * fb.eta_dot[k];
+    }
+    vel = add(fb.v, mul(fb.a, rel));
   };
-  auto apply_point_force = [&](int m, const V3<T>& s, const V3<T>& force) {
-    const int b = model_.markers[m].body;
-    if (b < 0) return;
-    Load<T>& l = loads[b + 1];
-    l.f = add(l.f, force);
-    l.n = add(l.n, cross(s, mul_t(fr[b + 1].a, force)));
-  };
-  auto apply_torque = [&](int m, const V3<T>& torque) {
-    const int b = model_.markers[m].body;
-    if (b < 0) return;
-    Load<T>& l = loads[b + 1];
-    l.n = add(l.n, mul_t(fr[b + 1].a, torque));
-  };
-  auto marker_axis = [&](int m, int k) {
-    const Marker& mk = model_.markers[m];
-    return mul(fr[mk.body + 1].a, lift<T>(mk.axes.col(k)));
-  };
+  auto axis_of = [&](const Point<T>& pt, int k) { return mul(fr[pt.body + 1].a, pt.axes[k]); };
 
-  // Gravity.
-  for (int b = 0; b < nb; ++b) loads[b + 1].f = add(loads[b + 1].f, scale(model_.bodies[b].mass.eval<T>(p), lift<T>(model_.gravity)));
+  // Gravity (on a flexible body through its first moment and S_psi).
+  for (int b = 0; b < nb; ++b) {
+    const Body& body = model_.bodies[b];
+    Load<T>& l = loads[b + 1];
+    if (!body.flexible) {
+      l.f = add(l.f, scale(body.mass.eval<T>(p), lift<T>(model_.gravity)));
+      continue;
+    }
+    const FlexibleData& fx = *body.flexible;
+    const V3<T> g = lift<T>(model_.gravity);
+    l.f = add(l.f, scale(fx.mass, g));
+    const V3<T> gb = mul_t(fr[b + 1].a, g);
+    V3<T> s = lift<T>(fx.first_moment);
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < fx.modes(); ++k) s[c] = s[c] + fx.s_psi(c, k) * fr[b + 1].eta[k];
+    l.n = add(l.n, cross(s, gb));
+    for (int k = 0; k < fx.modes(); ++k)
+      for (int c = 0; c < 3; ++c) l.q[k] = l.q[k] + fx.s_psi(c, k) * gb[c];
+  }
 
   // Force elements.
   for (const ForceElement& fe : model_.forces) {
+    Point<T> pti, ptj;
+    V3<T> pi, vi, pj, vj;
+    where(fe.marker_i, pti, pi, vi);
     if (fe.type == ForceType::applied) {
-      V3<T> s, pos, vel;
-      marker_point(fe.marker_i, s, pos, vel);
-      apply_point_force(fe.marker_i, s, {fe.force[0].eval<T>(p), fe.force[1].eval<T>(p), fe.force[2].eval<T>(p)});
-      apply_torque(fe.marker_i, {fe.torque[0].eval<T>(p), fe.torque[1].eval<T>(p), fe.torque[2].eval<T>(p)});
+      add_point(loads, fr, fe.marker_i, pti, {fe.force[0].eval<T>(p), fe.force[1].eval<T>(p), fe.force[2].eval<T>(p)});
+      add_torque(loads, fr, fe.marker_i, {fe.torque[0].eval<T>(p), fe.torque[1].eval<T>(p), fe.torque[2].eval<T>(p)});
       continue;
     }
+    where(fe.marker_j, ptj, pj, vj);
     T x, xdot;
-    V3<T> si, pi, vi, sj, pj, vj, dir;
-    marker_point(fe.marker_i, si, pi, vi);
-    marker_point(fe.marker_j, sj, pj, vj);
+    V3<T> dir;
     if (fe.type == ForceType::translational) {
       const V3<T> d = sub(pj, pi);
       const T len = sqrt(dot(d, d));
@@ -335,11 +473,9 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
       x = len - fe.free_value.eval<T>(p);
       xdot = dot(dir, sub(vj, vi));
     } else {
-      const V3<T> zi = marker_axis(fe.marker_i, 2), xi = marker_axis(fe.marker_i, 0), xj = marker_axis(fe.marker_j, 0);
+      const V3<T> zi = axis_of(pti, 2), xi = axis_of(pti, 0), xj = axis_of(ptj, 0);
       x = atan2(dot(cross(xi, xj), zi), dot(xi, xj)) - fe.free_value.eval<T>(p);
-      const Marker& mi = model_.markers[fe.marker_i];
-      const Marker& mj = model_.markers[fe.marker_j];
-      const V3<T> wi = mul(fr[mi.body + 1].a, fr[mi.body + 1].w), wj = mul(fr[mj.body + 1].a, fr[mj.body + 1].w);
+      const V3<T> wi = mul(fr[pti.body + 1].a, fr[pti.body + 1].w), wj = mul(fr[ptj.body + 1].a, fr[ptj.body + 1].w);
       xdot = dot(sub(wj, wi), zi);
       dir = zi;
     }
@@ -348,24 +484,25 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     if (!fe.damper.empty()) force = force + fe.damper_scale.eval<T>(p) * spline(fe.damper, xdot);
     // A positive force pulls the markers together (tension) / turns j back towards i.
     if (fe.type == ForceType::translational) {
-      apply_point_force(fe.marker_i, si, scale(force, dir));
-      apply_point_force(fe.marker_j, sj, scale(-force, dir));
+      add_point(loads, fr, fe.marker_i, pti, scale(force, dir));
+      add_point(loads, fr, fe.marker_j, ptj, scale(-force, dir));
     } else {
-      apply_torque(fe.marker_i, scale(force, dir));
-      apply_torque(fe.marker_j, scale(-force, dir));
+      add_torque(loads, fr, fe.marker_i, scale(force, dir));
+      add_torque(loads, fr, fe.marker_j, scale(-force, dir));
     }
   }
 
   // Tires: slip at the contact marker relative to the moving runway.
   for (std::size_t t = 0; t < model_.tires.size(); ++t) {
     const Tire& ty = model_.tires[t];
-    V3<T> s, pos, vel;
-    marker_point(ty.marker, s, pos, vel);
+    Point<T> pt;
+    V3<T> pos, vel;
+    where(ty.marker, pt, pos, vel);
     const V3<T> run = scale(ty.speed.eval<T>(p), lift<T>(ty.runway_direction));
     const V3<T> slip = sub(vel, run);
     const V3<T> up = {T(0.0), T(0.0), T(1.0)};
-    // Heading: the marker's x and y axes projected on the runway plane.
-    V3<T> xh = marker_axis(ty.marker, 0);
+    // Heading: the marker's x axis projected on the runway plane.
+    V3<T> xh = axis_of(pt, 0);
     xh[2] = T(0.0);
     xh = scale(T(1.0) / sqrt(dot(xh, xh)), xh);
     const V3<T> yh = cross(up, xh);
@@ -398,34 +535,37 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     const T yrel = u[k], mrel = u[k + 1];
     f[k] = vxa * (ystatic - yrel);
     f[k + 1] = vxa * (mstatic - mrel);
-    apply_point_force(ty.marker, s, add(scale(yrel, yh), scale(fn, up)));
-    apply_torque(ty.marker, scale(mrel, up));
+    add_point(loads, fr, ty.marker, pt, add(scale(yrel, yh), scale(fn, up)));
+    add_torque(loads, fr, ty.marker, scale(mrel, up));
   }
 
   // Joint reactions and constraint equations.
-  constraints<T>(u, p, fr, loads, f.subspan(layout_.lambda(0), layout_.joint_equations), true);
+  const int m = layout_.joint_equations;
+  constraints_with<T>(p, fr, loads, f.subspan(layout_.lambda(0), m), true, u.subspan(layout_.lambda(0), m));
 
   // GGL stabilisation: reactions of nu correct the kinematics; Phi_v v = 0 row by row.
-  std::vector<Load<T>> nu_loads(nb + 1);
-  if (layout_.stabilized && layout_.joint_equations > 0) {
-    const int m = layout_.joint_equations;
+  std::vector<Load<T>> nu_loads = zero_loads<T>();
+  if (layout_.stabilized && m > 0) {
     std::vector<T> phi_scratch(m);
-    constraints_with<T>(u, p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m));
+    constraints_with<T>(p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m));
     std::vector<T> unit(m, T(0.0));
     for (int k = 0; k < m; ++k) {
-      std::vector<Load<T>> lk(nb + 1);
+      std::vector<Load<T>> lk = zero_loads<T>();
       unit[k] = T(1.0);
-      constraints_with<T>(u, p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit));
+      constraints_with<T>(p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit));
       unit[k] = T(0.0);
-      T rate = T(0.0);  // Phi_v[k, :] v = -(f . v + n . w) of a unit multiplier's reactions
-      for (int b = 0; b < nb; ++b) rate = rate - dot(lk[b + 1].f, fr[b + 1].v) - dot(lk[b + 1].n, fr[b + 1].w);
+      T rate = T(0.0);  // Phi_v[k, :] v = -(f . v + n . w + q . eta') of a unit multiplier's reactions
+      for (int b = 0; b < nb; ++b) {
+        rate = rate - dot(lk[b + 1].f, fr[b + 1].v) - dot(lk[b + 1].n, fr[b + 1].w);
+        for (int i = 0; i < layout_.modes[b]; ++i) rate = rate - lk[b + 1].q[i] * fr[b + 1].eta_dot[i];
+      }
       f[layout_.nu(k)] = rate;
     }
   }
 
   // Kinematics, dynamics, Euler-parameter normalisation.
   for (int b = 0; b < nb; ++b) {
-    const int q = layout_.q(b), v = layout_.v(b), eu = layout_.euler(b);
+    const int q = layout_.q(b), v = layout_.v(b), eu = layout_.euler(b), nm = layout_.modes[b];
     const Frame<T>& fb = fr[b + 1];
     const Load<T>& g = nu_loads[b + 1];  // zero unless stabilized
     for (int k = 0; k < 3; ++k) f[q + k] = u[v + k] + g.f[k];
@@ -438,27 +578,139 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     f[q + 6] = 0.5 * (-e2 * w0 + e1 * w1 + e0 * w2) + mu_e * e3;
     f[eu] = e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3 - 1.0;
     const Body& body = model_.bodies[b];
-    const V3<T> jw = {body.inertia[0].eval<T>(p) * fb.w[0], body.inertia[1].eval<T>(p) * fb.w[1],
-                      body.inertia[2].eval<T>(p) * fb.w[2]};
-    const V3<T> gyro = cross(fb.w, jw);
+    if (!body.flexible) {
+      const V3<T> jw = {body.inertia[0].eval<T>(p) * fb.w[0], body.inertia[1].eval<T>(p) * fb.w[1],
+                        body.inertia[2].eval<T>(p) * fb.w[2]};
+      const V3<T> gyro = cross(fb.w, jw);
+      for (int k = 0; k < 3; ++k) {
+        f[v + k] = loads[b + 1].f[k];
+        f[v + 3 + k] = loads[b + 1].n[k] - gyro[k];
+      }
+      continue;
+    }
+    // Flexible body: eta' = eta_dot (+ GGL), and the FFRF dynamics.
+    const FlexibleData& fx = *body.flexible;
+    for (int k = 0; k < nm; ++k) f[layout_.eta(b) + k] = fb.eta_dot[k] + g.q[k];
+    const std::vector<T>& eta = fb.eta;
+    const std::vector<T>& ed = fb.eta_dot;
+    V3<T> s = lift<T>(fx.first_moment), spd{};  // S(eta), S_psi eta'
+    M3<T> jm, jd{};                             // J(eta), J'
+    for (int r = 0; r < 3; ++r) jm[r] = lift<T>(Vector3(fx.inertia.row(r).transpose()));
+    std::vector<V3<T>> ipsi(nm);               // columns of I_psi(eta)
+    for (int k = 0; k < nm; ++k) {
+      for (int c = 0; c < 3; ++c) {
+        s[c] = s[c] + fx.s_psi(c, k) * eta[k];
+        spd[c] = spd[c] + fx.s_psi(c, k) * ed[k];
+        ipsi[k][c] = T(fx.i_psi(c, k));
+      }
+    }
+    for (int k = 0; k < nm; ++k) {
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+          jm[r][c] = jm[r][c] + fx.j1[k](r, c) * eta[k];
+          jd[r][c] = jd[r][c] + fx.j1[k](r, c) * ed[k];
+        }
+      for (int l = 0; l < nm; ++l) {
+        const Matrix3& j2 = fx.j2[k * nm + l];
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) {
+            jm[r][c] = jm[r][c] + j2(r, c) * eta[k] * eta[l];
+            jd[r][c] = jd[r][c] + j2(r, c) * (ed[k] * eta[l] + eta[k] * ed[l]);
+          }
+      }
+      for (int l = 0; l < nm; ++l)  // I_psi(eta) = I_psi + sum_k G_k eta_k
+        for (int c = 0; c < 3; ++c) ipsi[l][c] = ipsi[l][c] + fx.g[k](c, l) * eta[k];
+    }
+    V3<T> ipsi_ed{};
+    for (int k = 0; k < nm; ++k) ipsi_ed = add(ipsi_ed, scale(ed[k], ipsi[k]));
+    const V3<T>& w = fb.w;
+    const V3<T> qv_t = add(cross(w, cross(w, s)), scale(T(2.0), cross(w, spd)));
+    const V3<T> qv_w = add(add(cross(w, mul(jm, w)), mul(jd, w)), cross(w, ipsi_ed));
+    const V3<T> qv_tg = mul(fb.a, qv_t);
     for (int k = 0; k < 3; ++k) {
-      f[v + k] = loads[b + 1].f[k];
-      f[v + 3 + k] = loads[b + 1].n[k] - gyro[k];
+      f[v + k] = loads[b + 1].f[k] - qv_tg[k];
+      f[v + 3 + k] = loads[b + 1].n[k] - qv_w[k];
+    }
+    for (int k = 0; k < nm; ++k) {
+      // 1/2 w^T (J1_k + sum_l (J2_kl + J2_lk) eta_l) w + 2 w . G_k eta'
+      M3<T> dk;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) dk[r][c] = T(fx.j1[k](r, c));
+      for (int l = 0; l < nm; ++l)
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) dk[r][c] = dk[r][c] + (fx.j2[k * nm + l](r, c) + fx.j2[l * nm + k](r, c)) * eta[l];
+      V3<T> gk{};
+      for (int c = 0; c < 3; ++c)
+        for (int l = 0; l < nm; ++l) gk[c] = gk[c] + fx.g[k](c, l) * ed[l];
+      const T centrifugal = 0.5 * dot(w, mul(dk, w)) + 2.0 * dot(w, gk);
+      const double om2 = fx.omega2[k];
+      const double damp = 2.0 * fx.damping_ratio * std::sqrt(std::max(0.0, om2));
+      f[layout_.eta_dot(b) + k] = loads[b + 1].q[k] - om2 * eta[k] - damp * ed[k] + centrifugal;
     }
   }
 }
 
 template <typename T>
-void Multibody::mass_times(std::span<const T> /*u*/, std::span<const T> p, std::span<const T> z,
+void Multibody::mass_times(std::span<const T> u, std::span<const T> p, std::span<const T> z,
                            std::span<T> out) const {
+  using namespace mb;
   for (int i = 0; i < layout_.size(); ++i) out[i] = 0.0 * z[i];
   for (int b = 0; b < layout_.bodies; ++b) {
-    const int q = layout_.q(b), v = layout_.v(b);
-    for (int k = 0; k < 7; ++k) out[q + k] = z[q + k];
-    const T m = model_.bodies[b].mass.eval<T>(p);
+    const int q = layout_.q(b), v = layout_.v(b), nm = layout_.modes[b];
+    for (int k = 0; k < 7 + nm; ++k) out[q + k] = z[q + k];
+    const Body& body = model_.bodies[b];
+    if (!body.flexible) {
+      const T m = body.mass.eval<T>(p);
+      for (int k = 0; k < 3; ++k) {
+        out[v + k] = m * z[v + k];
+        out[v + 3 + k] = body.inertia[k].eval<T>(p) * z[v + 3 + k];
+      }
+      continue;
+    }
+    const FlexibleData& fx = *body.flexible;
+    const M3<T> a = rotation(&u[q + 3]);
+    const V3<T> zv = {z[v], z[v + 1], z[v + 2]}, zw = {z[v + 3], z[v + 4], z[v + 5]};
+    std::vector<T> eta(u.begin() + layout_.eta(b), u.begin() + layout_.eta(b) + nm);
+    std::vector<T> ze(z.begin() + layout_.eta_dot(b), z.begin() + layout_.eta_dot(b) + nm);
+    V3<T> s = lift<T>(fx.first_moment);
+    M3<T> jm;
+    for (int r = 0; r < 3; ++r) jm[r] = lift<T>(Vector3(fx.inertia.row(r).transpose()));
+    std::vector<V3<T>> ipsi(nm);
+    for (int k = 0; k < nm; ++k)
+      for (int c = 0; c < 3; ++c) {
+        s[c] = s[c] + fx.s_psi(c, k) * eta[k];
+        ipsi[k][c] = T(fx.i_psi(c, k));
+      }
+    for (int k = 0; k < nm; ++k) {
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) jm[r][c] = jm[r][c] + fx.j1[k](r, c) * eta[k];
+      for (int l = 0; l < nm; ++l)
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) jm[r][c] = jm[r][c] + fx.j2[k * nm + l](r, c) * eta[k] * eta[l];
+      for (int l = 0; l < nm; ++l)
+        for (int c = 0; c < 3; ++c) ipsi[l][c] = ipsi[l][c] + fx.g[k](c, l) * eta[k];
+    }
+    V3<T> spz{}, ipz{};
+    for (int k = 0; k < nm; ++k)
+      for (int c = 0; c < 3; ++c) {
+        spz[c] = spz[c] + fx.s_psi(c, k) * ze[k];
+        ipz[c] = ipz[c] + ipsi[k][c] * ze[k];
+      }
+    // Row v: m z_v - A [S]x z_w + A S_psi z_eta.
+    const V3<T> rv = add(scale(T(fx.mass), zv), mul(a, sub(spz, cross(s, zw))));
+    // Row w: [S]x A^T z_v + J z_w + I_psi z_eta.
+    const V3<T> atzv = mul_t(a, zv);
+    const V3<T> rw = add(add(cross(s, atzv), mul(jm, zw)), ipz);
     for (int k = 0; k < 3; ++k) {
-      out[v + k] = m * z[v + k];
-      out[v + 3 + k] = model_.bodies[b].inertia[k].eval<T>(p) * z[v + 3 + k];
+      out[v + k] = rv[k];
+      out[v + 3 + k] = rw[k];
+    }
+    // Rows eta: S_psi^T A^T z_v + I_psi^T z_w + M_ee z_eta.
+    for (int k = 0; k < nm; ++k) {
+      T r = dot(ipsi[k], zw);
+      for (int c = 0; c < 3; ++c) r = r + fx.s_psi(c, k) * atzv[c];
+      for (int l = 0; l < nm; ++l) r = r + fx.m_ee(k, l) * ze[l];
+      out[layout_.eta_dot(b) + k] = r;
     }
   }
   for (std::size_t t = 0; t < model_.tires.size(); ++t) {
