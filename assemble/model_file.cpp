@@ -1,7 +1,9 @@
 #include "assemble/model_file.h"
 
 #include "io/error.h"
+#include "io/provenance.h"
 #include "io/toml_reader.h"
+#include "reduce/modes_file.h"
 
 #include <fmt/ranges.h>
 
@@ -14,9 +16,45 @@ namespace {
 const std::vector<std::string> kUnits = {"1", "m", "m/s", "s", "kg", "kg m^2", "N", "N m", "N/m", "N s/m",
                                          "N m/rad", "N m s/rad", "N/rad", "rad", "m/s^2"};
 
+/// The kept modes (0-based) of a full set.
+std::shared_ptr<FlexibleData> subset(const FlexibleData& all, const std::vector<int>& keep) {
+  auto d = std::make_shared<FlexibleData>();
+  const int m = static_cast<int>(keep.size()), n = all.modes();
+  d->file = all.file;
+  d->sha256 = all.sha256;
+  d->mass = all.mass;
+  d->first_moment = all.first_moment;
+  d->inertia = all.inertia;
+  d->interfaces = all.interfaces;
+  d->master_positions = all.master_positions;
+  d->s_psi.resize(3, m);
+  d->i_psi.resize(3, m);
+  d->m_ee.resize(m, m);
+  d->omega2.resize(m);
+  d->psi_masters.resize(all.psi_masters.rows(), m);
+  for (int a = 0; a < m; ++a) {
+    const int k = keep[a];
+    d->s_psi.col(a) = all.s_psi.col(k);
+    d->i_psi.col(a) = all.i_psi.col(k);
+    d->omega2[a] = all.omega2[k];
+    d->psi_masters.col(a) = all.psi_masters.col(k);
+    d->j1.push_back(all.j1[k]);
+    Matrix g(3, m);
+    for (int b = 0; b < m; ++b) {
+      d->m_ee(a, b) = all.m_ee(k, keep[b]);
+      g.col(b) = all.g[k].col(keep[b]);
+    }
+    d->g.push_back(g);
+  }
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b) d->j2.push_back(all.j2[keep[a] * n + keep[b]]);
+  return d;
+}
+
 class Reader {
  public:
-  Reader(const toml::table& root, std::string file) : root_(root), file_(std::move(file)) {}
+  Reader(const toml::table& root, std::string file, ModesLoader loader)
+      : root_(root), file_(std::move(file)), loader_(std::move(loader)) {}
 
   Model read() {
     io::TomlTable top(root_, file_, "");
@@ -108,8 +146,35 @@ class Reader {
     Body b;
     b.name = name;
     b.source = t.where();
-    b.mass = value(t, "mass", "kg", 1e-300, 1e300);
-    b.inertia = value3(t, "inertia", "kg m^2", 1e-300, 1e300);
+    if (t.has("modes")) {
+      const std::string modes = t.string("modes");
+      if (!loader_) throw input_error("{}: a flexible body needs its modes file", t.where("modes"));
+      std::shared_ptr<FlexibleData> all;
+      try {
+        all = loader_(name, modes);
+      } catch (const InputError& e) {
+        throw input_error("{}: {}", t.where("modes"), e.what());
+      }
+      std::vector<int> keep;
+      if (t.has("keep")) {
+        const auto k = t.numbers("keep");
+        for (double x : k) {
+          if (x != std::floor(x) || x < 1 || x > all->modes())
+            throw input_error("{}: mode numbers run from 1 to {}, found {}", t.where("keep"), all->modes(), x);
+          keep.push_back(static_cast<int>(x) - 1);
+        }
+      } else {
+        for (int k = 0; k < all->modes(); ++k) keep.push_back(k);
+      }
+      auto d = subset(*all, keep);
+      d->damping_ratio = t.number_or("modal_damping", 0.0, 0.0, 1.0);
+      b.flexible = d;
+      b.mass = Value::of(d->mass);
+      b.inertia = {Value::of(d->inertia(0, 0)), Value::of(d->inertia(1, 1)), Value::of(d->inertia(2, 2))};
+    } else {
+      b.mass = value(t, "mass", "kg", 1e-300, 1e300);
+      b.inertia = value3(t, "inertia", "kg m^2", 1e-300, 1e300);
+    }
     if (t.has("position")) b.position = t.vector3("position");
     b.orientation = axes(t, "x", "z");
     t.finish();
@@ -133,7 +198,18 @@ class Reader {
         throw input_error("{}: no body '{}' (bodies: {})", t.where("body"), body, fmt::join(names, ", "));
       }
     }
-    m.position = value3_or_zero(t, "position", "m");
+    const bool flexible = m.body >= 0 && model_.bodies[m.body].flexible;
+    if (flexible) {
+      const auto& names = model_.bodies[m.body].flexible->interfaces;
+      const std::string iface = t.string("interface");
+      const auto it = std::find(names.begin(), names.end(), iface);
+      if (it == names.end())
+        throw input_error("{}: body '{}' has no interface '{}' (interfaces: {})", t.where("interface"), body, iface,
+                          fmt::join(names, ", "));
+      m.interface = static_cast<int>(it - names.begin());
+    } else {
+      m.position = value3_or_zero(t, "position", "m");
+    }
     m.axes = axes(t, "x", "z");
     t.finish();
     model_.markers.push_back(std::move(m));
@@ -235,6 +311,7 @@ class Reader {
 
   const toml::table& root_;
   std::string file_;
+  ModesLoader loader_;
   Model model_;
   std::map<std::string, int> index_;
 
@@ -270,16 +347,42 @@ class Reader {
 
 }  // namespace
 
-Model read_model_text(std::string_view text, const std::string& source) {
+ModesLoader file_modes_loader(const std::filesystem::path& base) {
+  return [base](const std::string& /*body*/, const std::string& modes) {
+    std::filesystem::path path(modes);
+    if (path.is_relative()) path = base / path;
+    const reduce::ModesFile f = reduce::read_modes_file(path);
+    auto d = std::make_shared<FlexibleData>();
+    d->file = path.string();
+    d->sha256 = io::hashed_input(path).sha256;
+    const reduce::Invariants& inv = f.invariants;
+    d->mass = inv.mass;
+    d->first_moment = inv.first_moment;
+    d->inertia = inv.inertia;
+    d->s_psi = inv.s_psi;
+    d->i_psi = inv.i_psi;
+    d->m_ee = inv.m_ee;  // consistent-mass invariants (reduce/invariants.h): M_ee = I
+    d->j1 = inv.j1;
+    d->j2 = inv.j2;
+    d->g = inv.g;
+    d->omega2 = f.omega2;
+    d->interfaces = f.interface_names;
+    d->master_positions = f.master_positions;
+    d->psi_masters = f.psi_masters;
+    return d;
+  };
+}
+
+Model read_model_text(std::string_view text, const std::string& source, const ModesLoader& loader) {
   const toml::table root = io::parse_toml_text(text, source);
-  Reader r(root, source);
+  Reader r(root, source, loader);
   r.read_parameter_table();
   return r.read();
 }
 
 Model read_model_file(const std::filesystem::path& path) {
   const toml::table root = io::parse_toml_file(path);
-  Reader r(root, path.string());
+  Reader r(root, path.string(), file_modes_loader(path.parent_path()));
   r.read_parameter_table();
   return r.read();
 }

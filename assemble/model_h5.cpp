@@ -9,6 +9,59 @@ namespace shimmy::assemble {
 namespace {
 constexpr const char* kSchema = "shimmy.model";
 constexpr std::int64_t kVersion = 1;
+
+Matrix stack(const std::vector<Matrix3>& v) {
+  Matrix m(3 * v.size(), 3);
+  for (std::size_t k = 0; k < v.size(); ++k) m.middleRows(3 * k, 3) = v[k];
+  return m;
+}
+std::vector<Matrix3> unstack(const Matrix& m) {
+  std::vector<Matrix3> v(m.rows() / 3);
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = m.middleRows(3 * k, 3);
+  return v;
+}
+
+void write_flexible(io::h5::Group& g, const FlexibleData& d) {
+  g.set_attribute("source_file", d.file);
+  g.set_attribute("source_sha256", d.sha256);
+  g.set_attribute("mass", d.mass);
+  g.write_vector("first_moment", d.first_moment, "(3,)");
+  g.write_matrix("inertia", d.inertia, "(3, 3)");
+  g.write_matrix("s_psi", d.s_psi, "(3, n_modes)");
+  g.write_matrix("i_psi", d.i_psi, "(3, n_modes)");
+  g.write_matrix("m_ee", d.m_ee, "(n_modes, n_modes)");
+  g.write_matrix("j1", stack(d.j1), "(3 n_modes, 3)", "J1_k stacked");
+  g.write_matrix("j2", stack(d.j2), "(3 n_modes^2, 3)", "J2_kl stacked, k major");
+  Matrix gs(3 * d.g.size(), d.modes());
+  for (std::size_t k = 0; k < d.g.size(); ++k) gs.middleRows(3 * k, 3) = d.g[k];
+  g.write_matrix("g", gs, "(3 n_modes, n_modes)", "G_k stacked");
+  g.write_vector("omega2", d.omega2, "(n_modes,)", "modal stiffness, rad^2/s^2");
+  g.write_strings("interfaces", d.interfaces);
+  g.write_matrix("master_positions", d.master_positions, "(3, n_interfaces)");
+  g.write_matrix("psi_masters", d.psi_masters, "(6 n_interfaces, n_modes)");
+}
+
+std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g) {
+  auto d = std::make_shared<FlexibleData>();
+  d->file = g.string_attribute("source_file");
+  d->sha256 = g.string_attribute("source_sha256");
+  d->mass = g.double_attribute("mass");
+  d->first_moment = g.read_vector("first_moment", 3);
+  d->inertia = g.read_matrix("inertia", 3, 3);
+  d->s_psi = g.read_matrix("s_psi");
+  const Index m = d->s_psi.cols();
+  d->i_psi = g.read_matrix("i_psi", 3, m);
+  d->m_ee = g.read_matrix("m_ee", m, m);
+  d->j1 = unstack(g.read_matrix("j1", 3 * m, 3));
+  d->j2 = unstack(g.read_matrix("j2", 3 * m * m, 3));
+  const Matrix gs = g.read_matrix("g", 3 * m, m);
+  for (Index k = 0; k < m; ++k) d->g.push_back(gs.middleRows(3 * k, 3));
+  d->omega2 = g.read_vector("omega2", m);
+  d->interfaces = g.read_strings("interfaces");
+  d->master_positions = g.read_matrix("master_positions", 3, Index(d->interfaces.size()));
+  d->psi_masters = g.read_matrix("psi_masters", 6 * Index(d->interfaces.size()), m);
+  return d;
+}
 }  // namespace
 
 void write_model_h5(const std::filesystem::path& path, const Multibody& mb, const std::string& model_text,
@@ -34,6 +87,14 @@ void write_model_h5(const std::filesystem::path& path, const Multibody& mb, cons
     const auto u0 = mb.initial_state();
     root.write_vector("initial_state", Eigen::Map<const Vector>(u0.data(), u0.size()), "(n_states,)",
                       "positions and Euler parameters from the model, zero velocities and multipliers");
+    // Modal data copied in (all modes of each set; the model file says which are kept).
+    io::h5::Group flex = root.create_group("flexible");
+    for (const Body& b : m.bodies) {
+      if (!b.flexible) continue;
+      const auto full = file_modes_loader(".")(b.name, b.flexible->file);
+      io::h5::Group g = flex.create_group(b.name);
+      write_flexible(g, *full);
+    }
     io::h5::Group g = root.create_group("budget");
     g.set_attribute("bodies", std::int64_t(budget.bodies));
     g.set_attribute("generalized_coordinates", std::int64_t(budget.generalized));
@@ -52,7 +113,12 @@ Model read_model_h5(const std::filesystem::path& path) {
   io::check_schema(root, kSchema, kVersion);
   const auto text = root.read_strings("model_toml");
   if (text.size() != 1) throw input_error("{}: dataset 'model_toml' must hold one string", path.string());
-  return read_model_text(text[0], path.string() + ":model_toml");
+  ModesLoader loader = [&root, &path](const std::string& body, const std::string&) {
+    if (!root.contains("flexible") || !root.open_group("flexible").contains(body))
+      throw input_error("{}: no modal data for flexible body '{}'", path.string(), body);
+    return read_flexible(root.open_group("flexible").open_group(body));
+  };
+  return read_model_text(text[0], path.string() + ":model_toml", loader);
 }
 
 }  // namespace shimmy::assemble

@@ -43,4 +43,48 @@ Invariants inertia_invariants(const Points& nodes, const Vector& node_mass, cons
   return inv;
 }
 
+namespace {
+
+/// X(w): rows 3i..3i+2 = -[w_i]x, so that X(w) theta = theta x w_i at every node.
+Matrix rotation_field(const Eigen::Ref<const Vector>& w) {
+  const Index n = w.size() / 3;
+  Matrix x = Matrix::Zero(3 * n, 3);
+  for (Index i = 0; i < n; ++i) x.middleRows(3 * i, 3) = -skew(w.segment<3>(3 * i));
+  return x;
+}
+
+}  // namespace
+
+Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, const Matrix& psi) {
+  const Index n = nodes.cols(), n_m = psi.cols();
+  Invariants inv;
+  Vector xs(3 * n);
+  for (Index i = 0; i < n; ++i) xs.segment<3>(3 * i) = nodes.col(i);
+  Matrix rt = Matrix::Zero(3 * n, 3);
+  for (Index i = 0; i < n; ++i) rt.middleRows(3 * i, 3).setIdentity();
+  const Matrix xx = rotation_field(xs);
+  const Matrix m_rt = mass * rt, m_xx = mass * xx, m_psi = mass * psi;
+  inv.mass = (rt.transpose() * m_rt).trace() / 3.0;
+  inv.first_moment = m_rt.transpose() * xs;
+  inv.inertia = xx.transpose() * m_xx;
+  inv.s_psi = rt.transpose() * m_psi;
+  inv.i_psi = xx.transpose() * m_psi;
+  inv.m_ee = psi.transpose() * m_psi;
+  std::vector<Matrix> xk(static_cast<std::size_t>(n_m)), m_xk(static_cast<std::size_t>(n_m));
+  for (Index k = 0; k < n_m; ++k) {
+    xk[static_cast<std::size_t>(k)] = rotation_field(psi.col(k));
+    m_xk[static_cast<std::size_t>(k)] = mass * xk[static_cast<std::size_t>(k)];
+  }
+  for (Index k = 0; k < n_m; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    const Matrix3 a = xx.transpose() * m_xk[kk];
+    inv.j1.push_back(a + a.transpose());
+    inv.g.push_back(xk[kk].transpose() * m_psi);
+  }
+  for (Index k = 0; k < n_m; ++k)
+    for (Index l = 0; l < n_m; ++l)
+      inv.j2.push_back(xk[static_cast<std::size_t>(k)].transpose() * m_xk[static_cast<std::size_t>(l)]);
+  return inv;
+}
+
 }  // namespace shimmy::reduce

@@ -40,4 +40,14 @@ struct Invariants {
 /// `node_mass` per node (n_nodes), `nodes` 3 x n_nodes, `psi` (3 n_nodes) x n_m.
 [[nodiscard]] Invariants inertia_invariants(const Points& nodes, const Vector& node_mass, const Matrix& psi);
 
+/// The same invariants from the consistent mass matrix M (3 n_nodes square): with the
+/// rigid fields R_t (translations) and X(w) (rows -[w_i]x: the field w x theta ... of a
+/// rotation theta), m = tr(R_t^T M R_t)/3, S = R_t^T M x, J = X(x)^T M X(x),
+/// S_psi = R_t^T M Psi, I_psi = X(x)^T M Psi, M_ee = Psi^T M Psi,
+/// J1_k = X(x)^T M X(psi_k) + transpose, J2_kl = X(psi_k)^T M X(psi_l),
+/// G_k = X(psi_k)^T M Psi. This is the FE model's exact kinetic energy under the floating
+/// frame kinematics; with M-orthogonal rigid-body removal S_psi = I_psi = 0 and M_ee = I,
+/// so a body clamped at an interface keeps the FE fixed-interface frequencies.
+[[nodiscard]] Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, const Matrix& psi);
+
 }  // namespace shimmy::reduce

@@ -214,6 +214,22 @@ ModesFile read_modes_file(const std::filesystem::path& path) {
   out.invariants.s_psi = iv.read_matrix("S_psi", 3, n_m);
   out.invariants.i_psi = iv.read_matrix("I_psi", 3, n_m);
   out.invariants.m_ee = iv.read_matrix("M_ee", n_m, n_m);
+  {
+    // C-order (n_m, 3, 3), (n_m, n_m, 3, 3) and (n_m, 3, n_m) arrays.
+    std::vector<std::uint64_t> dims;
+    const auto j1 = iv.read_doubles("J1", &dims);
+    const auto j2 = iv.read_doubles("J2");
+    const auto g = iv.read_doubles("G");
+    const std::size_t m = static_cast<std::size_t>(n_m);
+    if (j1.size() != 9 * m || j2.size() != 9 * m * m || g.size() != 3 * m * m)
+      throw input_error("{}: /invariants J1, J2 or G has the wrong size for {} modes", path.string(), n_m);
+    using Row3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    for (std::size_t k = 0; k < m; ++k) out.invariants.j1.push_back(Eigen::Map<const Row3>(j1.data() + 9 * k));
+    for (std::size_t k = 0; k < m * m; ++k) out.invariants.j2.push_back(Eigen::Map<const Row3>(j2.data() + 9 * k));
+    using RowX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    for (std::size_t k = 0; k < m; ++k)
+      out.invariants.g.push_back(Eigen::Map<const RowX>(g.data() + 3 * m * k, 3, n_m));
+  }
   const io::h5::Group tables = root.open_group("tables");
   const auto sets = tables.read_strings("set");
   const auto numbers = tables.read_ints("mode");

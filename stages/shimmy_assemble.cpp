@@ -51,6 +51,10 @@ int main(int argc, char** argv) {
     spdlog::info("shimmy-assemble: model '{}' from {}: {} bodies, {} markers, {} joints, {} force elements, {} tires",
                  model.name, input, model.bodies.size(), model.markers.size(), model.joints.size(),
                  model.forces.size(), model.tires.size());
+    for (const auto& b : model.bodies)
+      if (b.flexible)
+        spdlog::info("  flexible body '{}': {} modes from {} (mass {:.6g} kg, modal damping {})", b.name,
+                     b.flexible->modes(), b.flexible->file, b.flexible->mass, b.flexible->damping_ratio);
     spdlog::info("DOF budget:\n{}", assemble::format_budget(budget));
     for (const auto& f : budget.free_motion) spdlog::info("  {}", f);
     if (!budget.redundant.empty()) {
@@ -65,6 +69,8 @@ int main(int argc, char** argv) {
     io::Provenance pv;
     pv.program = "shimmy-assemble";
     pv.inputs.push_back(io::hashed_input(input));
+    for (const auto& b : model.bodies)
+      if (b.flexible) pv.inputs.push_back(io::InputFile{b.flexible->file, b.flexible->sha256});
     pv.options = fmt::format("allow_redundant = {}\n", allow_redundant);
     assemble::write_model_h5(out, mb, text.str(), budget, pv);
     spdlog::info("wrote {} ({} states, {} finite eigenvalues expected)", out.string(), mb.dimension(),

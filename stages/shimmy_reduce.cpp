@@ -65,8 +65,8 @@ int main(int argc, char** argv) {
     // 3-4. Reduction and invariants.
     options.progress = !common.quiet;
     const reduce::ModeSet modes = reduce::craig_bampton(model, options);
-    const reduce::Invariants invariants =
-        reduce::inertia_invariants(model.mesh.nodes, reduce::node_masses(model), modes.psi);
+    // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
+    const reduce::Invariants invariants = reduce::consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
     spdlog::info("Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
                  "(|w^2| <= {:.2e}); {} elastic modes",
                  modes.n_boundary, modes.n_fixed, modes.rigid_omega2.size(),

@@ -58,5 +58,6 @@ set_tests_properties(ExampleGear.FrequencyTablesMatchReference PROPERTIES TIMEOU
 
 shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_bifurcation.cpp)
 target_link_libraries(test_analyse PRIVATE shimmy::analyse)
-shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp)
+shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp assemble/test_flexible.cpp)
+add_dependencies(test_assemble shimmy-mesh shimmy-reduce shimmy-assemble shimmy-analyse)
 target_link_libraries(test_assemble PRIVATE shimmy::assemble shimmy::analyse)

@@ -1,0 +1,167 @@
+// Flexible bodies in the floating frame of reference, on a mode set made by the real
+// stages (shimmy-mesh, shimmy-reduce) from a 100 x 20 x 20 mm steel bar: clamped to ground
+// at its root interface, the multibody model's linear modes are the part's fixed-interface
+// FE frequencies; flying free, it conserves energy and linear momentum while it spins and
+// vibrates; and model.h5 carries the modal data so that analyse needs no modes file.
+#include "analyse/bifurcation.h"
+#include "analyse/simulation.h"
+#include "assemble/budget.h"
+#include "assemble/model_file.h"
+#include "assemble/model_h5.h"
+#include "assemble/multibody.h"
+#include "reduce/modes_file.h"
+#include "tests/support/stage_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy::assemble {
+namespace {
+
+using analyse::AutoDiffSystem;
+using analyse::Vector;
+
+Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
+
+/// One bar, meshed and reduced for each test (ctest runs the tests of this file as
+/// separate processes in parallel, so each gets its own directory).
+class FlexibleBar : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::fresh_directory(std::string("flexible-bar-") +
+                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    test::write(dir / "box.stl", test::k_box_stl);
+    std::string part = test::good_part();
+    part = part.substr(0, part.find("[interfaces.tip]"));  // the root interface only: 6 DOFs
+    test::write(dir / "bar.toml", part);
+    ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "bar.toml -o bar.fe.h5 -q").code, 0);
+    const auto r = test::run_stage(SHIMMY_REDUCE_EXE, dir, "bar.fe.h5 -o bar.modes.h5 --modes 4 --no-view -q");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  std::filesystem::path dir;
+};
+
+const char* kClamped = R"(
+name = "clamped bar"
+[bodies.bar]
+modes = "bar.modes.h5"
+[markers.wall]
+body = "ground"
+position = [0.0, 0.01, 0.01]
+[markers.root]
+body = "bar"
+interface = "root"
+[joints.clamp]
+type = "fixed"
+i = "wall"
+j = "root"
+)";
+
+TEST_F(FlexibleBar, ClampedAtTheRootGivesTheFixedInterfaceFrequencies) {
+  const reduce::ModesFile mf = reduce::read_modes_file(dir / "bar.modes.h5");
+  std::vector<double> fixed_hz;
+  for (const auto& row : mf.table)
+    if (row.set == "fixed_interface") fixed_hz.push_back(row.frequency_hz);
+  ASSERT_EQ(fixed_hz.size(), 4u);
+  ASSERT_EQ(mf.omega2.size(), 4);  // 6 boundary + 4 fixed-interface - 6 rigid
+  // The root master sits at (0, 10, 10) mm.
+  EXPECT_LT((mf.master_positions.col(0) - Vector3(0.0, 0.01, 0.01)).norm(), 1e-12);
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kClamped, "clamped.toml", file_modes_loader(dir))));
+  EXPECT_EQ(s.finite_eigenvalue_count(), 8);
+  const Budget b = dof_budget(s.model(), s.model().initial_state(), {});
+  EXPECT_EQ(b.modal_coordinates, 4);
+  EXPECT_EQ(b.independent, 4);
+  EXPECT_TRUE(b.redundant.empty());
+  Vector u = as_vector(s.model().initial_state());
+  const Vector p(0);
+  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  analyse::SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  analyse::EigenOptions eo;
+  eo.method = analyse::EigenMethod::dense;
+  const analyse::Spectrum sp = analyse::pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
+  std::vector<double> hz;
+  for (const auto& l : sp.values) {
+    EXPECT_NEAR(l.real(), 0.0, 1e-4 * std::abs(l));  // round-off of the index-3 pencil
+    if (l.imag() > 0) hz.push_back(l.imag() / (2 * M_PI));
+  }
+  std::sort(hz.begin(), hz.end());
+  ASSERT_EQ(hz.size(), 4u);
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(hz[k], fixed_hz[k], 1e-7 * fixed_hz[k]) << "mode " << k + 1;
+}
+
+TEST_F(FlexibleBar, FreeFlexibleBodyConservesEnergyAndMomentum) {
+  const std::string text = "name = \"free bar\"\n[bodies.bar]\nmodes = \"bar.modes.h5\"\nposition = [0.1, 0.0, 0.0]\n";
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "free.toml", file_modes_loader(dir))));
+  const Layout& l = s.model().layout();
+  ASSERT_EQ(l.modes[0], 4);
+  Vector u = as_vector(s.model().initial_state());
+  // Spinning about an oblique axis, drifting, and vibrating in all four modes.
+  // Mostly rotational energy, so that the coupling terms (not BDF's damping of the 1.6 to
+  // 8.6 kHz vibration) decide whether energy is conserved.
+  const double w[3] = {30.0, -20.0, 50.0}, v[3] = {0.2, 0.0, -0.1};
+  for (int k = 0; k < 3; ++k) {
+    u[l.v(0) + k] = v[k];
+    u[l.v(0) + 3 + k] = w[k];
+  }
+  const reduce::ModesFile mf = reduce::read_modes_file(dir / "bar.modes.h5");
+  for (int k = 0; k < 4; ++k) u[l.eta(0) + k] = 1e-7 * (k + 1);  // modal amplitudes (kg^0.5 m)
+  const Vector p(0);
+  auto invariants = [&](const Vector& x) {
+    const analyse::Matrix b(s.mass(x, p));
+    const int v0 = l.v(0), nv = l.velocities(0);
+    const Vector vel = x.segment(v0, nv);
+    double energy = 0.5 * vel.dot(b.block(v0, v0, nv, nv) * vel);
+    for (int k = 0; k < 4; ++k) energy += 0.5 * mf.omega2[k] * x[l.eta(0) + k] * x[l.eta(0) + k];
+    const Vector momentum = (b.block(v0, v0, 3, nv) * vel);  // sum of m_i r_i'
+    return std::make_pair(energy, Eigen::Vector3d(momentum));
+  };
+  const auto [e0, p0] = invariants(u);
+  analyse::SimulationOptions o;
+  o.t_end = 0.02;  // tens of periods of the lowest mode
+  o.output_interval = 0.0005;
+  o.rtol = 1e-9;
+  o.atol = 1e-12;
+  const analyse::Trajectory run = analyse::simulate(s, u, analyse::derivative_guess(s, u, p), p, o);
+  double max_eta_change = 0;
+  for (const Vector& x : run.u) {
+    const auto [e, mom] = invariants(x);
+    EXPECT_NEAR(e, e0, 2e-6 * e0);  // BDF damps the kHz vibration slightly
+    EXPECT_LT((mom - p0).norm(), 1e-7 * p0.norm());
+    max_eta_change = std::max(max_eta_change, std::abs(x[l.eta(0)] - u[l.eta(0)]));
+  }
+  EXPECT_GT(max_eta_change, 1e-7);  // it really vibrates (and the spin loads the modes)
+}
+
+TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
+  test::write(dir / "clamped.toml", kClamped);
+  const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o clamped.h5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("+ modal coordinates               4"), std::string::npos) << r.err;
+  // Without the modes file, analyse still runs from model.h5 alone.
+  std::filesystem::rename(dir / "bar.modes.h5", dir / "bar.modes.h5.away");
+  const auto e = test::run_stage(SHIMMY_ANALYSE_EXE, dir, "equilibrium --system clamped.h5 -o . -q");
+  std::filesystem::rename(dir / "bar.modes.h5.away", dir / "bar.modes.h5");
+  ASSERT_EQ(e.code, 0) << e.err;
+  const Model m = read_model_h5(dir / "clamped.h5");
+  ASSERT_TRUE(m.bodies[0].flexible);
+  EXPECT_EQ(m.bodies[0].flexible->modes(), 4);
+  // A mode number that does not exist, and an interface that does not.
+  std::string bad = kClamped;
+  bad.replace(bad.find("modes = \"bar.modes.h5\""), 22, "modes = \"bar.modes.h5\"\nkeep = [1, 7]");
+  test::write(dir / "bad.toml", bad);
+  auto b1 = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "bad.toml -o bad.h5");
+  EXPECT_EQ(b1.code, 1);
+  EXPECT_NE(b1.err.find("bodies.bar.keep"), std::string::npos) << b1.err;
+  bad = kClamped;
+  bad.replace(bad.find("interface = \"root\""), 18, "interface = \"tip\"");
+  test::write(dir / "bad.toml", bad);
+  auto b2 = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "bad.toml -o bad.h5");
+  EXPECT_EQ(b2.code, 1);
+  EXPECT_NE(b2.err.find("no interface 'tip'"), std::string::npos) << b2.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
+}
+
+}  // namespace
+}  // namespace shimmy::assemble
