@@ -128,6 +128,24 @@ std::optional<CurvePoint> locate_zero(Continuation& cont, const CurvePoint& a, d
   return best;
 }
 
+/// Bisection on a sign that changes between `a` (sign `sign_a`) and arclength h along its
+/// tangent (determinant signs have no useful magnitude for regula falsi); returns the last
+/// corrected point, within `tolerance` (relative to |x|) of the change.
+template <typename SignAt>
+std::optional<CurvePoint> bisect_sign(Continuation& cont, const CurvePoint& a, double h, int sign_a, SignAt sign_at,
+                                      double tolerance) {
+  double s0 = 0.0, s1 = h;
+  std::optional<CurvePoint> at;
+  for (int it = 0; it < 60 && s1 - s0 > tolerance * (1.0 + a.x.norm()); ++it) {
+    const double s = 0.5 * (s0 + s1);
+    auto q = cont.point_at(a, s);
+    if (!q) break;
+    (sign_at(*q) == sign_a ? s0 : s1) = s;
+    at = std::move(q);
+  }
+  return at;
+}
+
 /// The complex eigenvalue (Im > 0) nearest the imaginary axis.
 std::optional<int> critical_complex(const Spectrum& s) {
   std::optional<int> best;
@@ -360,20 +378,9 @@ class EquilibriumDriver {
 
   void record_branch_point(const Sample& a, const Sample& b) {
     const double h = (b.point.x - a.point.x).norm();
-    auto test = [&](const CurvePoint& q) { return double(augmented_det_sign(problem_, q.x, q.tangent)); };
+    auto test = [&](const CurvePoint& q) { return augmented_det_sign(problem_, q.x, q.tangent); };
     // The sign alone brackets; bisect on it to the locate tolerance in arclength.
-    double s0 = 0.0, s1 = h;
-    std::optional<CurvePoint> at;
-    for (int it = 0; it < 60 && s1 - s0 > options_.locate.tolerance * (1.0 + a.point.x.norm()); ++it) {
-      const double s = 0.5 * (s0 + s1);
-      auto q = cont_.point_at(a.point, s);
-      if (!q) break;
-      if (test(*q) == a.det_sign)
-        s0 = s;
-      else
-        s1 = s;
-      at = std::move(q);
-    }
+    const auto at = bisect_sign(cont_, a.point, h, a.det_sign, test, options_.locate.tolerance);
     SpecialPoint sp;
     sp.type = PointType::branch_point;
     sp.index = static_cast<int>(branch_.u.size()) - 1;
@@ -700,18 +707,10 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
         }
         if (!stop && tc.det_sign != tn.det_sign && tc.det_sign != 0 && tn.det_sign != 0) {
           // A real eigenvalue crosses zero while the pair stays on the axis; bisect on the sign.
-          double s0 = 0.0, s1 = h;
-          std::optional<CurvePoint> at;
-          while (s1 - s0 > tol * (1.0 + current.x.norm())) {
-            const double s = 0.5 * (s0 + s1);
-            auto q = cont.point_at(current, s);
-            if (!q) break;
-            if (jacobian_det_sign(system, q->x.head(n), problem.parameters(q->x), sparse) == tc.det_sign)
-              s0 = s;
-            else
-              s1 = s;
-            at = std::move(q);
-          }
+          const auto at = bisect_sign(
+              cont, current, h, tc.det_sign,
+              [&](const CurvePoint& q) { return jacobian_det_sign(system, q.x.head(n), problem.parameters(q.x), sparse); },
+              tol);
           if (at) special(PointType::zero_hopf, *at, "a real eigenvalue crosses zero on the Hopf curve");
         }
       } else {
