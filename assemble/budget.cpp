@@ -23,7 +23,8 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
   b.bodies = l.bodies;
   b.body_coordinates = 7 * l.bodies;
   b.modal_coordinates = l.modal_coordinates();
-  b.generalized = b.body_coordinates + b.modal_coordinates + b.extra_joint_coordinates;
+  b.extra_joint_coordinates = l.curve_coordinates;
+  b.generalized = b.body_coordinates + l.modal_coordinates() + l.curve_coordinates;
   b.euler_constraints = l.bodies;
   b.joint_constraints = l.joint_equations;
   b.constraints = b.euler_constraints + b.joint_constraints;

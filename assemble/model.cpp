@@ -13,6 +13,7 @@ int Joint::equations() const {
     case JointType::spherical: return 3;
     case JointType::universal: return 4;
     case JointType::driver: return 1;
+    case JointType::point_on_curve: return 3;
   }
   return 0;
 }
@@ -26,6 +27,7 @@ const char* name_of(JointType type) {
     case JointType::spherical: return "spherical";
     case JointType::universal: return "universal";
     case JointType::driver: return "driver";
+    case JointType::point_on_curve: return "point_on_curve";
   }
   return "?";
 }

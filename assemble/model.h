@@ -73,12 +73,15 @@ struct Marker {
   std::string source;
 };
 
-enum class JointType { fixed, revolute, cylindrical, translational, spherical, universal, driver };
+enum class JointType { fixed, revolute, cylindrical, translational, spherical, universal, driver, point_on_curve };
 
 struct Joint {
   std::string name;
   JointType type = JointType::revolute;
   int marker_i = -1, marker_j = -1;
+  /// point_on_curve: marker j's origin stays on the segment from marker i to marker i2
+  /// (both on one body, deforming with it), at the extra coordinate s (0 at i, 1 at i2).
+  int marker_i2 = -1;
   Value value;  // driver: prescribed distance of marker j's origin along marker i's z
   std::string source;
   /// Number of scalar constraint equations.

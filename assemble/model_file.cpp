@@ -220,16 +220,22 @@ class Reader {
     j.name = name;
     j.source = t.where();
     const std::string type = t.choice(
-        "type", {"fixed", "revolute", "cylindrical", "translational", "spherical", "universal", "driver"});
+        "type", {"fixed", "revolute", "cylindrical", "translational", "spherical", "universal", "driver",
+                 "point_on_curve"});
     const std::map<std::string, JointType> types = {
         {"fixed", JointType::fixed},         {"revolute", JointType::revolute},
         {"cylindrical", JointType::cylindrical}, {"translational", JointType::translational},
         {"spherical", JointType::spherical}, {"universal", JointType::universal},
-        {"driver", JointType::driver}};
+        {"driver", JointType::driver}, {"point_on_curve", JointType::point_on_curve}};
     j.type = types.at(type);
     j.marker_i = marker_index(t, "i");
     j.marker_j = marker_index(t, "j");
     if (j.type == JointType::driver) j.value = value(t, "distance", "m", -1e300, 1e300);
+    if (j.type == JointType::point_on_curve) {
+      j.marker_i2 = marker_index(t, "i2");
+      if (model_.markers[j.marker_i2].body != model_.markers[j.marker_i].body)
+        throw input_error("{}: the curve's two markers i and i2 must be on the same body", t.where("i2"));
+    }
     if (model_.markers[j.marker_i].body == model_.markers[j.marker_j].body)
       throw input_error("{}: both markers are on the same body", t.where("j"));
     t.finish();

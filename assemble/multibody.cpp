@@ -3,19 +3,29 @@
 #include <Eigen/Geometry>
 #include <Eigen/QR>
 
+#include "io/error.h"
+
 namespace shimmy::assemble {
 
 Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
   layout_.stabilized = stabilized;
   layout_.bodies = static_cast<int>(model_.bodies.size());
   layout_.tires = static_cast<int>(model_.tires.size());
-  for (const Joint& j : model_.joints) layout_.joint_equations += j.equations();
+  for (const Joint& j : model_.joints) {
+    layout_.joint_equations += j.equations();
+    if (j.type == JointType::point_on_curve) ++layout_.curve_coordinates;
+  }
+  if (stabilized && layout_.curve_coordinates > 0)
+    throw input_error("{}: time integration of point-on-curve joints is not available yet (the stabilised form "
+                      "needs the curve coordinates' rates)",
+                      model_.file);
   for (const Body& b : model_.bodies) layout_.modes.push_back(b.flexible ? b.flexible->modes() : 0);
   layout_.finalize();
 }
 
 int Multibody::finite_eigenvalue_count() const {
-  return 2 * (6 * layout_.bodies + layout_.modal_coordinates() - layout_.joint_equations) + 2 * layout_.tires;
+  return 2 * (6 * layout_.bodies + layout_.modal_coordinates() + layout_.curve_coordinates - layout_.joint_equations) +
+         2 * layout_.tires;
 }
 
 std::vector<double> Multibody::initial_state() const {
@@ -32,6 +42,25 @@ std::vector<double> Multibody::initial_state() const {
     u[q + 5] = e.y();
     u[q + 6] = e.z();
   }
+  // Curve coordinates: the projection of each point on its segment.
+  {
+    std::vector<Frame<double>> fr(layout_.bodies + 1);
+    fr[0] = frame<double>(std::span<const double>(u), -1);
+    for (int b = 0; b < layout_.bodies; ++b) fr[b + 1] = frame<double>(std::span<const double>(u), b);
+    const auto p = model_.parameter_values();
+    int k = 0;
+    for (const Joint& j : model_.joints) {
+      if (j.type != JointType::point_on_curve) continue;
+      auto at = [&](int m) {
+        const Point<double> pt = point<double>(m, std::span<const double>(p), fr);
+        const Frame<double>& f = fr[pt.body + 1];
+        const V3<double> g = mb::add(f.r, mb::mul(f.a, pt.s));
+        return Vector3(g[0], g[1], g[2]);
+      };
+      const Vector3 a = at(j.marker_i), b = at(j.marker_i2), c = at(j.marker_j);
+      u[layout_.curve(k++)] = (c - a).dot(b - a) / (b - a).squaredNorm();
+    }
+  }
   // Multipliers that balance the applied forces at rest (least squares): with lambda = 0
   // the Jacobian would miss every stiffness that acts through a reaction (a pendulum's).
   if (layout_.joint_equations > 0) {
@@ -41,6 +70,7 @@ std::vector<double> Multibody::initial_state() const {
     std::vector<double> loads;
     for (int b = 0; b < layout_.bodies; ++b)
       for (int k = 0; k < layout_.velocities(b); ++k) loads.push_back(f[layout_.v(b) + k]);
+    for (int k = 0; k < layout_.curve_coordinates; ++k) loads.push_back(0.0);  // t . lambda = 0
     Matrix phi_v;
     constraint_jacobian(u, p, phi_v);
     const Vector lambda =
@@ -67,11 +97,12 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
     body_states(b, s);
     block(s);
   }
-  int row = 0;
+  int row = 0, curve = 0;
   for (const Joint& j : model_.joints) {
     std::vector<int> s;
     body_states(model_.markers[j.marker_i].body, s);
     body_states(model_.markers[j.marker_j].body, s);
+    if (j.type == JointType::point_on_curve) s.push_back(layout_.curve(curve++));
     for (int k = 0; k < j.equations(); ++k) {
       s.push_back(layout_.lambda(row + k));
       if (layout_.stabilized) s.push_back(layout_.nu(row + k));
@@ -118,6 +149,11 @@ std::vector<std::string> Multibody::state_names() const {
     n[layout_.tire(t)] = model_.tires[t].name + ".Y";
     n[layout_.tire(t) + 1] = model_.tires[t].name + ".M";
   }
+  {
+    int k = 0;
+    for (const Joint& j : model_.joints)
+      if (j.type == JointType::point_on_curve) n[layout_.curve(k++)] = j.name + ".s";
+  }
   if (layout_.stabilized) {
     row = 0;
     for (const Joint& j : model_.joints)
@@ -127,19 +163,22 @@ std::vector<std::string> Multibody::state_names() const {
 }
 
 void Multibody::constraint_jacobian(std::span<const double> u, std::span<const double> p, Matrix& phi_v) const {
-  // The reactions of unit multipliers are the rows of -Phi_v.
+  // The reactions of unit multipliers are the rows of -Phi_v; the curve coordinates add
+  // columns dPhi/ds = -(P_b - P_a) for their joint's three equations.
   const int m = layout_.joint_equations, nb = layout_.bodies;
   int cols = 0;
   for (int b = 0; b < nb; ++b) cols += layout_.velocities(b);
-  phi_v.setZero(m, cols);
+  phi_v.setZero(m, cols + layout_.curve_coordinates);
   std::vector<Frame<double>> fr(nb + 1);
   fr[0] = frame<double>(u, -1);
   for (int b = 0; b < nb; ++b) fr[b + 1] = frame<double>(u, b);
-  std::vector<double> phi(m), unit(m, 0.0);
+  const auto cs = u.subspan(layout_.curve(0), layout_.curve_coordinates);
+  std::vector<double> phi(m), unit(m, 0.0), rows(layout_.curve_coordinates);
   for (int k = 0; k < m; ++k) {
     unit[k] = 1.0;
     std::vector<Load<double>> loads = zero_loads<double>();
-    constraints_with<double>(p, fr, loads, std::span<double>(phi), true, std::span<const double>(unit));
+    constraints_with<double>(p, fr, loads, std::span<double>(phi), true, std::span<const double>(unit), cs,
+                             std::span<double>(rows));
     unit[k] = 0.0;
     int col = 0;
     for (int b = 0; b < nb; ++b) {
@@ -150,6 +189,8 @@ void Multibody::constraint_jacobian(std::span<const double> u, std::span<const d
       for (int i = 0; i < layout_.modes[b]; ++i) phi_v(k, col + 6 + i) = -loads[b + 1].q[i];
       col += layout_.velocities(b);
     }
+    // t . e_k is row k's derivative with respect to s, up to the sign: dPhi/ds = -t.
+    for (int c = 0; c < layout_.curve_coordinates; ++c) phi_v(k, cols + c) = -rows[c];
   }
 }
 

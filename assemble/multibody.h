@@ -107,10 +107,11 @@ T spline(const Curve& c, const T& x) {
 /// in the stabilised form, the velocity multipliers.
 struct Layout {
   int bodies = 0, joint_equations = 0, tires = 0;
+  int curve_coordinates = 0;  // one s per point-on-curve joint
   bool stabilized = false;  // GGL: velocity constraints with their own multipliers nu
   std::vector<int> modes;   // modal coordinates per body (0: rigid)
   std::vector<int> q_off, v_off;
-  int euler_base = 0, lambda_base = 0, tire_base = 0, nu_base = 0, total = 0;
+  int euler_base = 0, lambda_base = 0, tire_base = 0, curve_base = 0, nu_base = 0, total = 0;
   void finalize() {
     q_off.assign(bodies, 0);
     v_off.assign(bodies, 0);
@@ -126,7 +127,8 @@ struct Layout {
     euler_base = at;
     lambda_base = euler_base + bodies;
     tire_base = lambda_base + joint_equations;
-    nu_base = tire_base + 2 * tires;
+    curve_base = tire_base + 2 * tires;
+    nu_base = curve_base + curve_coordinates;
     total = nu_base + (stabilized ? joint_equations : 0);
   }
   [[nodiscard]] int q(int b) const { return q_off[b]; }
@@ -138,6 +140,7 @@ struct Layout {
   [[nodiscard]] int lambda(int k) const { return lambda_base + k; }
   [[nodiscard]] int tire(int t) const { return tire_base + 2 * t; }
   [[nodiscard]] int nu(int k) const { return nu_base + k; }
+  [[nodiscard]] int curve(int k) const { return curve_base + k; }
   [[nodiscard]] int size() const { return total; }
   [[nodiscard]] int modal_coordinates() const {
     int n = 0;
@@ -229,7 +232,8 @@ class Multibody {
   void add_torque(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker, const V3<T>& tau) const;
   template <typename T>
   void constraints_with(std::span<const T> p, const std::vector<Frame<T>>& frames, std::vector<Load<T>>& loads,
-                        std::span<T> phi, bool with_reactions, std::span<const T> multipliers) const;
+                        std::span<T> phi, bool with_reactions, std::span<const T> multipliers,
+                        std::span<const T> curve_s, std::span<T> curve_rows = {}) const;
 
   Model model_;
   Layout layout_;
@@ -343,9 +347,10 @@ void Multibody::add_torque(std::vector<Load<T>>& loads, const std::vector<Frame<
 
 template <typename T>
 void Multibody::constraints_with(std::span<const T> p, const std::vector<Frame<T>>& fr, std::vector<Load<T>>& loads,
-                                 std::span<T> phi, bool with_reactions, std::span<const T> multipliers) const {
+                                 std::span<T> phi, bool with_reactions, std::span<const T> multipliers,
+                                 std::span<const T> curve_s, std::span<T> curve_rows) const {
   using namespace mb;
-  int row = 0;
+  int row = 0, curve = 0;
   for (const Joint& j : model_.joints) {
     const Point<T> pti = point<T>(j.marker_i, p, fr), ptj = point<T>(j.marker_j, p, fr);
     const Frame<T>& fi = fr[pti.body + 1];
@@ -402,6 +407,25 @@ void Multibody::constraints_with(std::span<const T> p, const std::vector<Frame<T
         perpendicular(2, 0); perpendicular(2, 1); along(0, T(0.0)); along(1, T(0.0)); perpendicular(0, 1);
         break;
       case JointType::driver: along(2, j.value.eval<T>(p)); break;
+      case JointType::point_on_curve: {
+        // P_j = (1 - s) P_a + s P_b, with P_a, P_b moving (and deforming) with body i.
+        const Point<T> ptb = point<T>(j.marker_i2, p, fr);
+        const V3<T> pb = add(fi.r, mul(fi.a, ptb.s));
+        const T sc = curve_s[curve];
+        const V3<T> c = sub(pj, add(scale(T(1.0) - sc, pi), scale(sc, pb)));
+        for (int k = 0; k < 3; ++k) phi[row + k] = c[k];
+        const V3<T> l = {lam(row), lam(row + 1), lam(row + 2)};
+        if (with_reactions) {
+          add_point(loads, fr, j.marker_j, ptj, scale(T(-1.0), l));
+          add_point(loads, fr, j.marker_i, pti, scale(T(1.0) - sc, l));
+          add_point(loads, fr, j.marker_i2, ptb, scale(sc, l));
+        }
+        // s has no inertia: the reaction has no component along the curve, t . lambda = 0.
+        if (!curve_rows.empty()) curve_rows[curve] = dot(sub(pb, pi), l);
+        row += 3;
+        ++curve;
+        break;
+      }
     }
   }
 }
@@ -541,18 +565,21 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
 
   // Joint reactions and constraint equations.
   const int m = layout_.joint_equations;
-  constraints_with<T>(p, fr, loads, f.subspan(layout_.lambda(0), m), true, u.subspan(layout_.lambda(0), m));
+  constraints_with<T>(p, fr, loads, f.subspan(layout_.lambda(0), m), true, u.subspan(layout_.lambda(0), m),
+                      u.subspan(layout_.curve(0), layout_.curve_coordinates),
+                      f.subspan(layout_.curve(0), layout_.curve_coordinates));
 
   // GGL stabilisation: reactions of nu correct the kinematics; Phi_v v = 0 row by row.
   std::vector<Load<T>> nu_loads = zero_loads<T>();
   if (layout_.stabilized && m > 0) {
     std::vector<T> phi_scratch(m);
-    constraints_with<T>(p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m));
+    const auto cs = u.subspan(layout_.curve(0), layout_.curve_coordinates);
+    constraints_with<T>(p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m), cs);
     std::vector<T> unit(m, T(0.0));
     for (int k = 0; k < m; ++k) {
       std::vector<Load<T>> lk = zero_loads<T>();
       unit[k] = T(1.0);
-      constraints_with<T>(p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit));
+      constraints_with<T>(p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit), cs);
       unit[k] = T(0.0);
       T rate = T(0.0);  // Phi_v[k, :] v = -(f . v + n . w + q . eta') of a unit multiplier's reactions
       for (int b = 0; b < nb; ++b) {

@@ -263,6 +263,82 @@ j = "rocker_b"
   }
 }
 
+// --- point on curve -------------------------------------------------------------------------------
+
+TEST(Multibody, PistonOnTwoPointOnCurveBearingsSlidesAndTurns) {
+  // Two bearings on the piston slide on the cylinder's axis (a curve between two markers):
+  // 2 x 2 DOFs removed, leaving the axial slide and the turn about the axis, whose
+  // frequencies with an axial spring k and a torsion spring kt are sqrt(k/m) and sqrt(kt/Izz).
+  const std::string text = R"(
+name = "piston in cylinder"
+[bodies.piston]
+mass = 2.0
+inertia = [0.1, 0.1, 0.05]
+[markers.bottom]
+body = "ground"
+position = [0, 0, -0.5]
+[markers.top]
+body = "ground"
+position = [0, 0, 0.5]
+[markers.anchor]
+body = "ground"
+position = [0, 0, -1.0]
+[markers.bearing_low]
+body = "piston"
+position = [0, 0, -0.1]
+[markers.bearing_up]
+body = "piston"
+position = [0, 0, 0.1]
+[markers.centre]
+body = "piston"
+[joints.lower]
+type = "point_on_curve"
+i = "bottom"
+i2 = "top"
+j = "bearing_low"
+[joints.upper]
+type = "point_on_curve"
+i = "bottom"
+i2 = "top"
+j = "bearing_up"
+[forces.stroke]
+type = "translational"
+i = "anchor"
+j = "centre"
+stiffness = 1000.0
+free_length = 1.0
+[forces.twist]
+type = "rotational"
+i = "anchor"
+j = "centre"
+stiffness = 20.0
+)";
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "piston.toml")));
+  const Budget b = dof_budget(s.model(), s.model().initial_state(), {});
+  EXPECT_EQ(b.extra_joint_coordinates, 2);
+  EXPECT_EQ(b.generalized, 7 + 2);
+  EXPECT_EQ(b.rank, 6);
+  EXPECT_EQ(b.independent, 2);
+  EXPECT_TRUE(b.redundant.empty());
+  EXPECT_EQ(s.finite_eigenvalue_count(), 4);
+  Vector u = as_vector(s.model().initial_state());
+  // The curve coordinates start at the bearings' projections.
+  EXPECT_NEAR(u[s.model().layout().curve(0)], 0.4, 1e-12);
+  EXPECT_NEAR(u[s.model().layout().curve(1)], 0.6, 1e-12);
+  const Vector p(0);
+  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  const analyse::Spectrum sp = spectrum(s, u, p);
+  std::vector<double> w;
+  for (const auto& l : sp.values) {
+    EXPECT_NEAR(l.real(), 0.0, 1e-8);
+    if (l.imag() > 0) w.push_back(l.imag());
+  }
+  std::sort(w.begin(), w.end());
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_NEAR(w[0], std::sqrt(20.0 / 0.05), 1e-9);
+  EXPECT_NEAR(w[1], std::sqrt(1000.0 / 2.0), 1e-9);
+}
+
 // --- castering wheel ---------------------------------------------------------------------------------
 // Yaw psi about the pivot, inertia I, yaw spring k and damper c; the tire at trail e behind
 // the pivot with cornering stiffness C and relaxation length sigma, runway speed V:
