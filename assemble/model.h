@@ -125,6 +125,11 @@ struct Tire {
   Value load;                          // prescribed F_n [N]
   Value radial_stiffness, radial_damping;  // otherwise: F_n = k pen + c pen'
   Vector3 runway_direction = Vector3::UnitX();
+  /// "relaxation" (section 4: the slip of the contact point, relaxed) or "string" (the
+  /// straight-tangent approximation of the von Schlippe stretched string: the slip of the
+  /// leading contact point, a = contact_half_length ahead, is what relaxes).
+  bool string_model = false;
+  Value contact_half_length;
   std::string source;
 };
 

@@ -305,6 +305,8 @@ class Reader {
       ty.radial_stiffness = value(t, "radial_stiffness", "N/m", 1e-300, 1e300);
       ty.radial_damping = value_or(t, "radial_damping", 0.0, "N s/m", 0.0, 1e300);
     }
+    ty.string_model = t.choice("model", {"relaxation", "string"}, std::string("relaxation")) == "string";
+    ty.contact_half_length = ty.string_model ? value(t, "contact_half_length", "m", 0.0, 1e300) : Value::of(0.0);
     if (t.has("runway_direction")) {
       ty.runway_direction = t.vector3("runway_direction");
       if (std::abs(ty.runway_direction.z()) > 1e-12 || ty.runway_direction.norm() == 0)

@@ -523,8 +523,16 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     V3<T> pos, vel;
     where(ty.marker, pt, pos, vel);
     const V3<T> run = scale(ty.speed.eval<T>(p), lift<T>(ty.runway_direction));
-    const V3<T> slip = sub(vel, run);
+    V3<T> slip = sub(vel, run);
     const V3<T> up = {T(0.0), T(0.0), T(1.0)};
+    if (ty.string_model) {
+      // Straight-tangent string: the slip of the leading point, a ahead of the contact
+      // (ahead: against the runway's motion), which adds w x (-a t) to the velocity.
+      const Frame<T>& fb = fr[pt.body + 1];
+      const V3<T> wg = mul(fb.a, fb.w);
+      const V3<T> ahead = scale(-ty.contact_half_length.eval<T>(p), lift<T>(ty.runway_direction));
+      slip = add(slip, cross(wg, ahead));
+    }
     // Heading: the marker's x axis projected on the runway plane.
     V3<T> xh = axis_of(pt, 0);
     xh[2] = T(0.0);

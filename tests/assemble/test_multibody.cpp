@@ -447,6 +447,42 @@ TEST(CasteringWheel, HopfCurveInSpeedAndDampingIsTheRouthHurwitzBoundary) {
   EXPECT_GT(c_max, 24.0);
 }
 
+TEST(CasteringWheel, StretchedStringTireShiftsTheHopfSpeedsAsItsClosedFormSays) {
+  // The straight-tangent string: the leading point a ahead of the contact slips at
+  // (e - a) psi' + V psi, so a1 = (k + (c V + C e (e - a))/sigma)/I; the rest as before.
+  const double a = 0.04;
+  std::string text = kCaster;
+  text.replace(text.find("pneumatic_trail = 0.0"), 21,
+               fmt::format("pneumatic_trail = 0.0\nmodel = \"string\"\ncontact_half_length = {}", a));
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "string.toml")));
+  const Caster ref;
+  // a2 a1 = a0 with a2 = c/I + V/sigma, a1 = (k + (cV + C e (e-a))/sigma)/I, a0 = (k + C e) V/(I sigma):
+  const double i = ref.inertia, sg = ref.sigma, c = ref.c, k = ref.k, e = ref.e, cc = ref.C;
+  const double qa = c / (i * i * sg * sg), qb = c * c / (i * i * sg) + cc * e * (e - a) / (i * i * sg * sg) -
+                                                (k + cc * e) / (i * sg) + k / (i * i * sg),
+               qc = c / (i * i) * (k + cc * e * (e - a) / sg);
+  const double disc = std::sqrt(qb * qb - 4 * qa * qc);
+  const double v1 = (-qb - disc) / (2 * qa), v2 = (-qb + disc) / (2 * qa);
+  Vector p = as_vector(s.model().model().parameter_values());
+  p[0] = 1.0;
+  Vector u = as_vector(s.model().initial_state());
+  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  analyse::BranchOptions o;
+  o.continuation.parameter_max = 60.0;
+  o.continuation.max_step = 5.0;
+  const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+  std::vector<double> hb;
+  for (const auto& sp : br.special)
+    if (sp.type == analyse::PointType::hopf) hb.push_back(sp.p[0]);
+  ASSERT_EQ(hb.size(), 2u);
+  EXPECT_NEAR(hb[0], v1, 1e-8 * v1);
+  EXPECT_NEAR(hb[1], v2, 1e-8 * v2);
+  // The leading-point slip lowers the tire's yaw damping C e (e - a)/sigma: the shimmy range
+  // is wider than with the relaxation tire (3.82 to 26.18 m/s).
+  EXPECT_LT(hb[0], 15 - std::sqrt(125.0));
+  EXPECT_GT(hb[1], 15 + std::sqrt(125.0));
+}
+
 // --- bad model files ------------------------------------------------------------------------------------
 
 void expect_model_error(const std::string& text, const std::vector<std::string>& needles) {
