@@ -15,10 +15,7 @@ Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
     layout_.joint_equations += j.equations();
     if (j.type == JointType::point_on_curve) ++layout_.curve_coordinates;
   }
-  if (stabilized && layout_.curve_coordinates > 0)
-    throw input_error("{}: time integration of point-on-curve joints is not available yet (the stabilised form "
-                      "needs the curve coordinates' rates)",
-                      model_.file);
+
   for (const Body& b : model_.bodies) layout_.modes.push_back(b.flexible ? b.flexible->modes() : 0);
   layout_.finalize();
 }
@@ -102,7 +99,10 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
     std::vector<int> s;
     body_states(model_.markers[j.marker_i].body, s);
     body_states(model_.markers[j.marker_j].body, s);
-    if (j.type == JointType::point_on_curve) s.push_back(layout_.curve(curve++));
+    if (j.type == JointType::point_on_curve) {
+      if (layout_.stabilized) s.push_back(layout_.curve_rate(curve));
+      s.push_back(layout_.curve(curve++));
+    }
     for (int k = 0; k < j.equations(); ++k) {
       s.push_back(layout_.lambda(row + k));
       if (layout_.stabilized) s.push_back(layout_.nu(row + k));
@@ -152,7 +152,10 @@ std::vector<std::string> Multibody::state_names() const {
   {
     int k = 0;
     for (const Joint& j : model_.joints)
-      if (j.type == JointType::point_on_curve) n[layout_.curve(k++)] = j.name + ".s";
+      if (j.type == JointType::point_on_curve) {
+        if (layout_.stabilized) n[layout_.curve_rate(k)] = j.name + ".s_rate";
+        n[layout_.curve(k++)] = j.name + ".s";
+      }
   }
   if (layout_.stabilized) {
     row = 0;

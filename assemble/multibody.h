@@ -111,7 +111,7 @@ struct Layout {
   bool stabilized = false;  // GGL: velocity constraints with their own multipliers nu
   std::vector<int> modes;   // modal coordinates per body (0: rigid)
   std::vector<int> q_off, v_off;
-  int euler_base = 0, lambda_base = 0, tire_base = 0, curve_base = 0, nu_base = 0, total = 0;
+  int euler_base = 0, lambda_base = 0, tire_base = 0, curve_base = 0, nu_base = 0, curve_rate_base = 0, total = 0;
   void finalize() {
     q_off.assign(bodies, 0);
     v_off.assign(bodies, 0);
@@ -129,7 +129,8 @@ struct Layout {
     tire_base = lambda_base + joint_equations;
     curve_base = tire_base + 2 * tires;
     nu_base = curve_base + curve_coordinates;
-    total = nu_base + (stabilized ? joint_equations : 0);
+    curve_rate_base = nu_base + (stabilized ? joint_equations : 0);
+    total = curve_rate_base + (stabilized ? curve_coordinates : 0);
   }
   [[nodiscard]] int q(int b) const { return q_off[b]; }
   [[nodiscard]] int v(int b) const { return v_off[b]; }
@@ -141,6 +142,8 @@ struct Layout {
   [[nodiscard]] int tire(int t) const { return tire_base + 2 * t; }
   [[nodiscard]] int nu(int k) const { return nu_base + k; }
   [[nodiscard]] int curve(int k) const { return curve_base + k; }
+  /// Stabilised form: the rate of curve coordinate k (a massless velocity).
+  [[nodiscard]] int curve_rate(int k) const { return curve_rate_base + k; }
   [[nodiscard]] int size() const { return total; }
   [[nodiscard]] int modal_coordinates() const {
     int n = 0;
@@ -577,24 +580,33 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
                       u.subspan(layout_.curve(0), layout_.curve_coordinates),
                       f.subspan(layout_.curve(0), layout_.curve_coordinates));
 
-  // GGL stabilisation: reactions of nu correct the kinematics; Phi_v v = 0 row by row.
+  // GGL stabilisation: reactions of nu correct the kinematics; Phi_v v + Phi_s s' = 0 row
+  // by row. Curve coordinates get a (massless) rate w_s: s' = w_s + t . nu, t . lambda = 0.
   std::vector<Load<T>> nu_loads = zero_loads<T>();
   if (layout_.stabilized && m > 0) {
-    std::vector<T> phi_scratch(m);
-    const auto cs = u.subspan(layout_.curve(0), layout_.curve_coordinates);
-    constraints_with<T>(p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m), cs);
+    const int nc = layout_.curve_coordinates;
+    std::vector<T> phi_scratch(m), t_nu(nc), t_unit(nc);
+    const auto cs = u.subspan(layout_.curve(0), nc);
+    constraints_with<T>(p, fr, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m), cs,
+                        std::span<T>(t_nu));
     std::vector<T> unit(m, T(0.0));
     for (int k = 0; k < m; ++k) {
       std::vector<Load<T>> lk = zero_loads<T>();
       unit[k] = T(1.0);
-      constraints_with<T>(p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit), cs);
+      constraints_with<T>(p, fr, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit), cs,
+                          std::span<T>(t_unit));
       unit[k] = T(0.0);
       T rate = T(0.0);  // Phi_v[k, :] v = -(f . v + n . w + q . eta') of a unit multiplier's reactions
       for (int b = 0; b < nb; ++b) {
         rate = rate - dot(lk[b + 1].f, fr[b + 1].v) - dot(lk[b + 1].n, fr[b + 1].w);
         for (int i = 0; i < layout_.modes[b]; ++i) rate = rate - lk[b + 1].q[i] * fr[b + 1].eta_dot[i];
       }
+      for (int c = 0; c < nc; ++c) rate = rate - t_unit[c] * u[layout_.curve_rate(c)];  // Phi_s = -t
       f[layout_.nu(k)] = rate;
+    }
+    for (int c = 0; c < nc; ++c) {
+      f[layout_.curve_rate(c)] = f[layout_.curve(c)];  // t . lambda = 0 moves to the rate's row
+      f[layout_.curve(c)] = u[layout_.curve_rate(c)] + t_nu[c];
     }
   }
 
@@ -754,6 +766,8 @@ void Multibody::mass_times(std::span<const T> u, std::span<const T> p, std::span
     out[k] = sigma * z[k];
     out[k + 1] = sigma * z[k + 1];
   }
+  if (layout_.stabilized)  // curve coordinates are differential in the stabilised form
+    for (int c = 0; c < layout_.curve_coordinates; ++c) out[layout_.curve(c)] = z[layout_.curve(c)];
 }
 
 }  // namespace shimmy::assemble

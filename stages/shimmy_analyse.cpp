@@ -18,6 +18,8 @@
 #include "analyse/simulation.h"
 #include "io/atomic_output.h"
 #include "io/cli.h"
+#include "io/hdf5.h"
+#include "io/provenance.h"
 #include "io/error.h"
 #include "io/progress.h"
 #include "stages/analyse_systems.h"
@@ -328,7 +330,32 @@ int main(int argc, char** argv) {
         f.close();
         out.commit();
       }
-      spdlog::info("wrote {}", csv.string());
+      // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
+      const std::filesystem::path h5 = dir / "simulate.h5";
+      {
+        io::AtomicOutput out(h5);
+        io::h5::File file = io::h5::File::create(out.temp_path());
+        io::h5::Group root = file.root();
+        io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\n", so.t_end,
+                                                                  so.dt, so.amplitude));
+        pv.schema = "shimmy.simulation";
+        io::write_provenance(root, pv);
+        analyse::Matrix hist(run.t.size(), integ.dimension());
+        for (std::size_t i = 0; i < run.t.size(); ++i) hist.row(i) = run.u[i].transpose();
+        root.write_vector("t", Eigen::Map<const Vector>(run.t.data(), run.t.size()), "(n_t,)", "time [s]");
+        root.write_matrix("u", hist, "(n_t, n_states)", "state history");
+        std::vector<std::string> names = ls.state_names;
+        for (int i = static_cast<int>(names.size()); i < integ.dimension(); ++i) names.push_back(fmt::format("aux{}", i));
+        root.write_strings("state_names", names);
+        root.set_attribute("signal", ls.state_names[signal]);
+        root.set_attribute("behaviour", std::string(analyse::describe(cl.behaviour)));
+        root.set_attribute("growth", cl.growth);
+        root.set_attribute("amplitude", cl.amplitude);
+        root.set_attribute("frequency_hz", cl.frequency_hz);
+        file.close();
+        out.commit();
+      }
+      spdlog::info("wrote {} and {}", csv.string(), h5.string());
       if (c.plot) {
         const std::string cmd = fmt::format("'{}' '{}' --history '{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, csv.string());
         if (std::system(cmd.c_str()) != 0) throw input_error("plotting {} failed", csv.string());

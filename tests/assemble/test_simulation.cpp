@@ -136,6 +136,70 @@ j = "tip"
   EXPECT_LT(max_nutation, 1e-5);
 }
 
+TEST(Simulation, PistonSlidesOnItsPointOnCurveBearings) {
+  // The piston of test_multibody.cpp, released with an axial velocity: it oscillates along
+  // the curve at sqrt(k/m) with constant amplitude, and its bearings stay on the axis.
+  const std::string text = R"(
+name = "piston in cylinder"
+[bodies.piston]
+mass = 2.0
+inertia = [0.1, 0.1, 0.05]
+[markers.bottom]
+body = "ground"
+position = [0, 0, -0.5]
+[markers.top]
+body = "ground"
+position = [0, 0, 0.5]
+[markers.anchor]
+body = "ground"
+position = [0, 0, -1.0]
+[markers.bearing_low]
+body = "piston"
+position = [0, 0, -0.1]
+[markers.bearing_up]
+body = "piston"
+position = [0, 0, 0.1]
+[markers.centre]
+body = "piston"
+[joints.lower]
+type = "point_on_curve"
+i = "bottom"
+i2 = "top"
+j = "bearing_low"
+[joints.upper]
+type = "point_on_curve"
+i = "bottom"
+i2 = "top"
+j = "bearing_up"
+[forces.stroke]
+type = "translational"
+i = "anchor"
+j = "centre"
+stiffness = 1000.0
+free_length = 1.0
+)";
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "piston.toml"), /*stabilized=*/true));
+  const Layout& l = s.model().layout();
+  Vector u = as_vector(s.model().initial_state());
+  u[l.v(0) + 2] = 0.5;               // axial velocity
+  u[l.curve_rate(0)] = 0.5;          // the curve coordinates move with it (segment length 1)
+  u[l.curve_rate(1)] = 0.5;
+  const Vector p(0);
+  analyse::SimulationOptions o;
+  o.t_end = 2.0;
+  o.output_interval = 0.001;
+  const analyse::Trajectory run = analyse::simulate(s, u, analyse::derivative_guess(s, u, p), p, o);
+  const analyse::Classification c = analyse::classify(run, l.q(0) + 2, 0.0);
+  const double w = std::sqrt(1000.0 / 2.0);
+  EXPECT_NEAR(c.frequency_hz, w / (2 * M_PI), 2e-3 * w / (2 * M_PI));
+  EXPECT_NEAR(c.amplitude, 0.5 / w, 1e-3 * 0.5 / w);
+  EXPECT_EQ(c.behaviour, analyse::Behaviour::marginal);
+  for (const Vector& x : run.u) {
+    EXPECT_NEAR(x[l.q(0)], 0.0, 1e-9);      // no lateral motion
+    EXPECT_NEAR(x[l.curve(1)] - x[l.curve(0)], 0.2, 1e-9);  // the bearings keep their spacing on the curve
+  }
+}
+
 std::string caster_text() {
   std::ifstream in(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
   std::stringstream s;
