@@ -2,7 +2,8 @@
 // same Jacobian by finite differences, and one continuation step (corrector, spectrum,
 // detection), for models of growing size built from N castering wheels (one body, one
 // revolute joint, one yaw damper and one relaxation tire each: 21 descriptor states and 4
-// independent states per wheel), all measured in the same run.
+// independent states per wheel), rigid and with flexible forks (4 modes each, synthetic
+// invariants: the cost, not the physics, is measured), all in the same run.
 //
 //   bench_assemble [N ...]     (default: 3 16 19 50)
 
@@ -14,6 +15,8 @@
 #include <fmt/format.h>
 
 using namespace shimmy;
+using shimmy::Matrix;
+using shimmy::Matrix3;
 
 namespace {
 
@@ -56,6 +59,46 @@ load = 1000.0
   return s;
 }
 
+/// Makes every fork flexible with `modes` synthetic modes and its markers interface masters.
+assemble::Model flexible_forks(assemble::Model m, int modes) {
+  for (std::size_t b = 0; b < m.bodies.size(); ++b) {
+    auto d = std::make_shared<assemble::FlexibleData>();
+    d->mass = 10.0;
+    d->inertia = Eigen::Vector3d(0.5, 0.5, 1.0).asDiagonal();
+    d->s_psi = Matrix::Zero(3, modes);
+    d->i_psi = Matrix::Zero(3, modes);
+    d->m_ee = Matrix::Identity(modes, modes);
+    d->omega2.resize(modes);
+    for (int k = 0; k < modes; ++k) {
+      d->omega2[k] = std::pow(2 * M_PI * (40.0 + 25.0 * k), 2);
+      Matrix3 a = Matrix3::Zero();
+      a(0, 0) = a(1, 1) = 0.01 * (k + 1);
+      d->j1.push_back(a);
+      Matrix g = Matrix::Zero(3, modes);
+      g(2, (k + 1) % modes) = 0.001;
+      d->g.push_back(g);
+    }
+    for (int k = 0; k < modes * modes; ++k) d->j2.push_back(1e-4 * Matrix3::Identity());
+    std::vector<int> on_body;
+    for (std::size_t mk = 0; mk < m.markers.size(); ++mk)
+      if (m.markers[mk].body == static_cast<int>(b)) on_body.push_back(static_cast<int>(mk));
+    d->master_positions.resize(3, on_body.size());
+    d->psi_masters = Matrix::Zero(6 * on_body.size(), modes);
+    for (std::size_t i = 0; i < on_body.size(); ++i) {
+      assemble::Marker& mk = m.markers[on_body[i]];
+      for (int c = 0; c < 3; ++c) d->master_positions(c, i) = mk.position[c].constant;
+      d->interfaces.push_back(mk.name);
+      mk.interface = static_cast<int>(i);
+      for (int k = 0; k < modes; ++k) {
+        d->psi_masters(6 * i + 1, k) = 0.05 * std::cos(1.0 + k + i);  // lateral
+        d->psi_masters(6 * i + 5, k) = 0.2 * std::sin(2.0 + k - i);   // twist
+      }
+    }
+    m.bodies[b].flexible = d;
+  }
+  return m;
+}
+
 template <typename F>
 double time_per_call(F&& f, double min_seconds = 0.3) {
   int calls = 0;
@@ -70,15 +113,18 @@ double time_per_call(F&& f, double min_seconds = 0.3) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<int> sizes = {3, 16, 19, 50};
+  std::vector<int> sizes = {3, 16, 19, 50, -2, -14};  // negative: flexible forks
   if (argc > 1) {
     sizes.clear();
     for (int i = 1; i < argc; ++i) sizes.push_back(std::atoi(argv[i]));
   }
   fmt::print("{:>6} {:>7} {:>6} | {:>11} {:>11} {:>11} {:>8} | {:>10} {:>10}\n", "wheels", "states", "indep",
              "F [us]", "AD F_u [us]", "FD F_u [us]", "FD/AD", "step [ms]", "AD err");
-  for (int n : sizes) {
-    analyse::AutoDiffSystem<assemble::Multibody> s(assemble::Multibody(assemble::read_model_text(wheels(n), "wheels")));
+  for (int signed_n : sizes) {
+    const int n = std::abs(signed_n);
+    assemble::Model model = assemble::read_model_text(wheels(n), "wheels");
+    if (signed_n < 0) model = flexible_forks(std::move(model), 4);
+    analyse::AutoDiffSystem<assemble::Multibody> s(assemble::Multibody(std::move(model)));
     const auto u0 = s.model().initial_state();
     const auto pv = s.model().model().parameter_values();
     analyse::Vector u = Eigen::Map<const analyse::Vector>(u0.data(), u0.size());
@@ -110,11 +156,13 @@ int main(int argc, char** argv) {
     const auto t0 = bench::Clock::now();
     const analyse::Branch b = analyse::continue_equilibria(s, ue, p, 0, o);
     const double t_step = bench::seconds_since(t0) / std::max<std::size_t>(1, b.u.size() - 1);
-    fmt::print("{:6d} {:7d} {:6d} | {:11.1f} {:11.1f} {:11.1f} {:8.1f} | {:10.2f} {:10.1e}\n", n, s.dimension(),
+    fmt::print("{:>6} {:7d} {:6d} | {:11.1f} {:11.1f} {:11.1f} {:8.1f} | {:10.2f} {:10.1e}\n",
+               signed_n < 0 ? fmt::format("{}f", n) : fmt::format("{}", n), s.dimension(),
                s.finite_eigenvalue_count(), 1e6 * t_f, 1e6 * t_ad, 1e6 * t_fd, t_fd / t_ad, 1e3 * t_step, err);
     std::fflush(stdout);
   }
-  fmt::print("\nstates: descriptor dimension; indep: independent states (finite eigenvalues).\n"
+  fmt::print("\nNf: N wheels with flexible forks (4 modes each).\n"
+             "states: descriptor dimension; indep: independent states (finite eigenvalues).\n"
              "FD: one-sided differences, n + 1 residuals. AD err: |J_AD - J_FD| / |J_FD| (the FD error).\n");
   return 0;
 }
