@@ -30,6 +30,8 @@ std::string read_text(const std::string& path) {
   return s.str();
 }
 
+std::string test_data(const std::string& name) { return read_text(std::string(SHIMMY_TEST_DATA) + "/" + name); }
+
 const std::string kCaster = read_text(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
 
 Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
@@ -269,50 +271,7 @@ TEST(Multibody, PistonOnTwoPointOnCurveBearingsSlidesAndTurns) {
   // Two bearings on the piston slide on the cylinder's axis (a curve between two markers):
   // 2 x 2 DOFs removed, leaving the axial slide and the turn about the axis, whose
   // frequencies with an axial spring k and a torsion spring kt are sqrt(k/m) and sqrt(kt/Izz).
-  const std::string text = R"(
-name = "piston in cylinder"
-[bodies.piston]
-mass = 2.0
-inertia = [0.1, 0.1, 0.05]
-[markers.bottom]
-body = "ground"
-position = [0, 0, -0.5]
-[markers.top]
-body = "ground"
-position = [0, 0, 0.5]
-[markers.anchor]
-body = "ground"
-position = [0, 0, -1.0]
-[markers.bearing_low]
-body = "piston"
-position = [0, 0, -0.1]
-[markers.bearing_up]
-body = "piston"
-position = [0, 0, 0.1]
-[markers.centre]
-body = "piston"
-[joints.lower]
-type = "point_on_curve"
-i = "bottom"
-i2 = "top"
-j = "bearing_low"
-[joints.upper]
-type = "point_on_curve"
-i = "bottom"
-i2 = "top"
-j = "bearing_up"
-[forces.stroke]
-type = "translational"
-i = "anchor"
-j = "centre"
-stiffness = 1000.0
-free_length = 1.0
-[forces.twist]
-type = "rotational"
-i = "anchor"
-j = "centre"
-stiffness = 20.0
-)";
+  const std::string text = test_data("piston.toml");
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "piston.toml")));
   const Budget b = dof_budget(s.model(), s.model().initial_state(), {});
   EXPECT_EQ(b.extra_joint_coordinates, 2);

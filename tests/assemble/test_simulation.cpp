@@ -139,45 +139,10 @@ j = "tip"
 TEST(Simulation, PistonSlidesOnItsPointOnCurveBearings) {
   // The piston of test_multibody.cpp, released with an axial velocity: it oscillates along
   // the curve at sqrt(k/m) with constant amplitude, and its bearings stay on the axis.
-  const std::string text = R"(
-name = "piston in cylinder"
-[bodies.piston]
-mass = 2.0
-inertia = [0.1, 0.1, 0.05]
-[markers.bottom]
-body = "ground"
-position = [0, 0, -0.5]
-[markers.top]
-body = "ground"
-position = [0, 0, 0.5]
-[markers.anchor]
-body = "ground"
-position = [0, 0, -1.0]
-[markers.bearing_low]
-body = "piston"
-position = [0, 0, -0.1]
-[markers.bearing_up]
-body = "piston"
-position = [0, 0, 0.1]
-[markers.centre]
-body = "piston"
-[joints.lower]
-type = "point_on_curve"
-i = "bottom"
-i2 = "top"
-j = "bearing_low"
-[joints.upper]
-type = "point_on_curve"
-i = "bottom"
-i2 = "top"
-j = "bearing_up"
-[forces.stroke]
-type = "translational"
-i = "anchor"
-j = "centre"
-stiffness = 1000.0
-free_length = 1.0
-)";
+  std::ifstream in(std::string(SHIMMY_TEST_DATA) + "/piston.toml");
+  std::stringstream file;
+  file << in.rdbuf();
+  const std::string text = file.str();  // its torsion spring stays idle: nothing twists here
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "piston.toml"), /*stabilized=*/true));
   const Layout& l = s.model().layout();
   Vector u = as_vector(s.model().initial_state());
