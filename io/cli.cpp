@@ -1,6 +1,7 @@
 #include "io/cli.h"
 
 #include "io/error.h"
+#include "io/memory.h"
 #include "io/progress.h"
 #include "shimmy_version.h"
 
@@ -22,6 +23,7 @@ void add_common_options(CLI::App& app, CommonOptions& options, const std::string
 }
 
 int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body) {
+  use_huge_pages_for_malloc(argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <string>
 
 namespace shimmy::io {
 
@@ -18,6 +21,25 @@ void advise_huge_pages(void* data, std::size_t bytes) {
 #else
   (void)data;
   (void)bytes;
+#endif
+}
+
+void use_huge_pages_for_malloc(char** argv) {
+#ifdef __linux__
+  constexpr const char* k_tunable = "glibc.malloc.hugetlb=1";
+  const char* opt_out = std::getenv("SHIMMY_HUGE_PAGES");
+  if (opt_out != nullptr && std::string(opt_out) == "0") return;
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  const std::string current = tunables != nullptr ? tunables : "";
+  if (current.find("glibc.malloc.hugetlb") != std::string::npos) return;  // set already (or by us)
+  std::string mode;
+  std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
+  if (mode.find("[madvise]") == std::string::npos) return;
+  const std::string value = current.empty() ? std::string(k_tunable) : current + ":" + k_tunable;
+  if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure: carry on without
+#else
+  (void)argv;
 #endif
 }
 
