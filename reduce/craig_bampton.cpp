@@ -3,8 +3,9 @@
 #include "io/error.h"
 #include "io/progress.h"
 #include "mesh/mass_properties.h"
+#include "reduce/block_lanczos.h"
+#include "reduce/sparse_cholesky.h"
 
-#include <Eigen/CholmodSupport>
 #include <Eigen/Dense>
 #include <Spectra/MatOp/SparseSymMatProd.h>
 #include <Spectra/SymGEigsShiftSolver.h>
@@ -14,13 +15,13 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <optional>
 #include <numbers>
 
 namespace shimmy::reduce {
 namespace {
 
 using Sparse = SparseMatrix;
-using Cholesky = Eigen::CholmodSupernodalLLT<Sparse, Eigen::Lower>;
 
 /// y = (A - sigma B)^-1 x through a factor the caller owns (Spectra's op concept).
 class FactorOp {
@@ -73,15 +74,6 @@ Matrix rigid_motions_hat(const mesh::FeModel& model) {
     }
   }
   return r;
-}
-
-/// Fill-reducing ordering: METIS nested dissection and AMD are both tried and the one with
-/// less fill is kept (for 3-D solids nested dissection usually wins by a wide margin).
-void configure_ordering(cholmod_common& common) {
-  common.nmethods = 2;
-  common.method[0].ordering = CHOLMOD_METIS;
-  common.method[1].ordering = CHOLMOD_AMD;
-  common.postorder = 1;
 }
 
 std::string describe_motion(const Eigen::Matrix<double, 6, 1>& motion) {
@@ -149,7 +141,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   const Eigen::SparseMatrix<double, Eigen::RowMajor, int> t_rows = coupling.T;
   std::vector<bool> is_long(static_cast<std::size_t>(n_fe), false);
   for (Index d = 0; d < n_fe; ++d) is_long[static_cast<std::size_t>(d)] = t_rows.outerIndexPtr()[d + 1] - t_rows.outerIndexPtr()[d] > 8;
-  auto split = [&](const Sparse& a, bool want_ib, Sparse& ii, Sparse& ib) {
+  auto split = [&](const Sparse& a, Sparse& ii, Sparse& ib, Matrix& bb) {
     // Direct part: uncoupled rows and columns, lower triangle, already sorted.
     std::vector<int> outer(static_cast<std::size_t>(n_i + 1), 0);
     std::vector<int> inner;
@@ -158,13 +150,15 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     values.reserve(static_cast<std::size_t>(a.nonZeros() / 2));
     std::vector<Triplet> t_ii;
     std::vector<Triplet> t_ib;
+    bb = Matrix::Zero(n_b, n_b);
     auto emit = [&](Index hat_row, Index hat_col, double v) {
       const bool rb = boundary[static_cast<std::size_t>(hat_row)];
       const bool cb = boundary[static_cast<std::size_t>(hat_col)];
       const auto li = static_cast<int>(local[static_cast<std::size_t>(hat_row)]);
       const auto lj = static_cast<int>(local[static_cast<std::size_t>(hat_col)]);
       if (!rb && !cb && li >= lj) t_ii.emplace_back(li, lj, v);
-      if (!rb && cb && want_ib) t_ib.emplace_back(li, lj, v);
+      if (!rb && cb) t_ib.emplace_back(li, lj, v);
+      if (rb && cb) bb(li, lj) += v;
     };
     // Entries between two "long" rows of T (RBE3 dependent DOFs, which spread over the whole
     // patch) are summed first and expanded once: the expansion is dense in the patch.
@@ -231,18 +225,18 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     Sparse coupled(n_i, n_i);
     coupled.setFromTriplets(t_ii.begin(), t_ii.end());
     ii = direct + coupled;
-    if (want_ib) {
-      ib.resize(n_i, n_b);
-      ib.setFromTriplets(t_ib.begin(), t_ib.end());
-    }
+    ib.resize(n_i, n_b);
+    ib.setFromTriplets(t_ib.begin(), t_ib.end());
   };
   Sparse k_ii;
   Sparse k_ib;
+  Matrix k_bb;
   Sparse m_ii;
-  Sparse m_unused;
-  split(model.matrices.stiffness, true, k_ii, k_ib);
-  split(model.matrices.mass, false, m_ii, m_unused);
-  lap("K_ii, K_ib, M_ii from K, M and T");
+  Sparse m_ib;
+  Matrix m_bb;
+  split(model.matrices.stiffness, k_ii, k_ib, k_bb);
+  split(model.matrices.mass, m_ii, m_ib, m_bb);
+  lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb from K, M and T");
 
   // 2. Does the boundary hold the part? A rigid motion with zero boundary DOFs makes K_ii singular.
   const Matrix r_hat = rigid_motions_hat(model);
@@ -263,22 +257,46 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     }
   }
 
-  // 3. One sparse Cholesky of K_ii (CHOLMOD, fill-reducing ordering); constraint modes.
+  // 3. One sparse Cholesky of K_ii (CHOLMOD supernodal, nested dissection of the node
+  //    graph); constraint modes in one block solve.
   io::Progress progress("reducing: factor K_ii", 0, options.progress);
-  Cholesky factor;
-  configure_ordering(factor.cholmod());
-  factor.compute(k_ii);
-  if (factor.info() != Eigen::Success) {
-    throw numerical_error("{}: K_ii ({} x {}) of part '{}' is not positive definite: a mechanism inside the part "
-                          "(an element or node not held by the rest)",
-                          model.mesh.source, n_i, n_i, model.part_name);
+  std::vector<Index> group(static_cast<std::size_t>(n_i));
+  {
+    Index next = model.mesh.n_nodes();  // master DOFs: a group each
+    for (Index k = 0; k < n_i; ++k) {
+      const Index d = internal[static_cast<std::size_t>(k)];
+      group[static_cast<std::size_t>(k)] = d < static_cast<Index>(coupling.free_fe_dofs.size())
+                                               ? coupling.free_fe_dofs[static_cast<std::size_t>(d)] / 3
+                                               : next++;
+    }
+  }
+  std::optional<SparseCholesky> factor;
+  try {
+    factor.emplace(k_ii, group);
+  } catch (const NotPositiveDefinite& e) {
+    std::string where = "a master DOF";
+    if (e.column >= 0) {
+      const Index d = internal[static_cast<std::size_t>(e.column)];
+      if (d < static_cast<Index>(coupling.free_fe_dofs.size())) {
+        const Index dof = coupling.free_fe_dofs[static_cast<std::size_t>(d)];
+        const Index node = dof / 3;
+        const Index label = node < static_cast<Index>(model.mesh.node_ids.size()) ? model.mesh.node_ids[static_cast<std::size_t>(node)] : node + 1;
+        where = fmt::format("node {} (u{})", label, "xyz"[dof % 3]);
+      }
+    }
+    throw numerical_error("{}: K_ii ({} x {}) of part '{}' is not positive definite, first at {}: a mechanism inside the "
+                          "part (an element or node not held by the rest)",
+                          model.mesh.source, n_i, n_i, model.part_name, where);
   }
   lap("CHOLMOD factor of K_ii");
-  const Matrix t_ib = -factor.solve(Matrix(k_ib));
+  spdlog::debug("  reduce: factor of K_ii: {:.3g} nonzeros, {:.0f} MB, {:.3g} flop", factor->factor_nonzeros(),
+                factor->factor_megabytes(), factor->factor_flops());
+  const Matrix t_ib = -factor->solve(Matrix(k_ib));
   lap("constraint modes");
   progress.update(1);
 
-  // 4. Fixed-interface normal modes, reusing the factor when the shift is zero.
+  // 4. Fixed-interface normal modes: block shift-invert Lanczos, reusing the factor when
+  //    the shift is zero.
   Vector fixed_omega2;
   Matrix fixed_phi;
   const double sigma = std::pow(2.0 * std::numbers::pi * options.shift_hz, 2);
@@ -288,38 +306,53 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
       throw input_error("{}: {} fixed-interface modes asked for, but part '{}' has only {} internal DOFs",
                         model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
     }
-    Eigen::CholmodSimplicialLDLT<Sparse, Eigen::Lower> shifted;
-    std::function<void(const double*, double*)> solve;
-    if (sigma == 0.0) {
-      solve = [&](const double* x, double* y) {
-        Eigen::Map<Vector>(y, n_i) = factor.solve(Eigen::Map<const Vector>(x, n_i));
-      };
-    } else {
-      shifted.compute(Sparse(k_ii - sigma * m_ii));
-      if (shifted.info() != Eigen::Success) throw numerical_error("{}: K_ii - sigma M_ii could not be factored", model.mesh.source);
-      solve = [&](const double* x, double* y) {
-        Eigen::Map<Vector>(y, n_i) = shifted.solve(Eigen::Map<const Vector>(x, n_i));
-      };
-    }
-    FactorOp op(n_i, solve);
-    Index n = options.n_fixed_modes > 0 ? options.n_fixed_modes : 8;
-    while (true) {
-      n = std::min<Index>(n, n_i - 1);
-      auto [values, vectors] = lowest_pairs(op, m_ii, n, sigma, "fixed-interface modes");
-      fixed_omega2 = values;
-      fixed_phi = vectors;
-      if (options.n_fixed_modes > 0) break;
-      const double w_max = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
-      if (values[values.size() - 1] > w_max || n >= n_i - 1) {
-        Index keep = 0;
-        while (keep < values.size() && values[keep] <= w_max) ++keep;
-        fixed_omega2 = values.head(keep);
-        fixed_phi = vectors.leftCols(keep);
-        break;
+    std::optional<SparseCholesky> shifted;
+    if (sigma != 0.0) {
+      try {
+        shifted.emplace(Sparse(k_ii - sigma * m_ii), group);
+      } catch (const NotPositiveDefinite&) {
+        throw numerical_error("{}: K_ii - sigma M_ii is not positive definite at the shift {} Hz: a fixed-interface "
+                              "mode lies below the shift; use a lower --shift",
+                              model.mesh.source, options.shift_hz);
       }
-      n *= 2;
+    }
+    const SparseCholesky& op = shifted ? *shifted : *factor;
+    auto apply_m = [&](const Matrix& x) { return Matrix(m_ii.selfadjointView<Eigen::Lower>() * x); };
+    if (options.eigensolver == Eigensolver::block_lanczos) {
+      BlockLanczosOptions lanczos;
+      lanczos.sigma = sigma;
+      if (options.max_frequency_hz > 0.0) lanczos.max_eigenvalue = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
+      const BlockLanczosResult eig = block_lanczos(n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m,
+                                                   options.n_fixed_modes, lanczos);
+      fixed_omega2 = eig.values;
+      fixed_phi = eig.vectors;
+      spdlog::debug("  reduce: block Lanczos: {} block solves of {} vectors, basis {}", eig.block_solves, lanczos.block_size,
+                    eig.basis_size);
+    } else {
+      // Spectra's single-vector shift-invert Lanczos on the same factor (the cross-check).
+      FactorOp spectra_op(n_i, [&](const double* x, double* y) {
+        Eigen::Map<Vector>(y, n_i) = op.solve(Eigen::Map<const Vector>(x, n_i));
+      });
+      Index n = options.n_fixed_modes > 0 ? options.n_fixed_modes : 8;
+      while (true) {
+        n = std::min<Index>(n, n_i - 1);
+        auto [values, vectors] = lowest_pairs(spectra_op, m_ii, n, sigma, "fixed-interface modes");
+        fixed_omega2 = values;
+        fixed_phi = vectors;
+        if (options.n_fixed_modes > 0) break;
+        const double w_max = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
+        if (values[values.size() - 1] > w_max || n >= n_i - 1) {
+          Index keep = 0;
+          while (keep < values.size() && values[keep] <= w_max) ++keep;
+          fixed_omega2 = values.head(keep);
+          fixed_phi = vectors.leftCols(keep);
+          break;
+        }
+        n *= 2;
+      }
     }
   }
+  factor.reset();  // the factor is the largest allocation: gone before the dense mode sets
   lap("fixed-interface modes");
   out.n_fixed = fixed_omega2.size();
   out.fixed_interface_hz = fixed_omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
@@ -333,14 +366,22 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     psi_hat.row(internal[static_cast<std::size_t>(k)]).head(n_b) = t_ib.row(k);
     if (out.n_fixed > 0) psi_hat.row(internal[static_cast<std::size_t>(k)]).tail(out.n_fixed) = fixed_phi.row(k);
   }
-  // K_hat Psi_CB = T^T K (T Psi_CB): products with the sparse T, never K_hat itself.
+  // K_CB = E^T K_bb E + E^T K_bi X + X^T K_ib E + X^T K_ii X with X = [T_ib, Phi] the
+  // internal rows of Psi_CB and E = [I, 0] its boundary rows; M_CB likewise.
   const Matrix psi_fe = coupling.T * psi_hat;
-  const Matrix k_psi = coupling.T.transpose() * (model.matrices.stiffness * psi_fe);
-  const Matrix m_psi = coupling.T.transpose() * (model.matrices.mass * psi_fe);
-  out.k_cb = psi_hat.transpose() * k_psi;
-  out.m_cb = psi_hat.transpose() * m_psi;
-  out.k_cb = 0.5 * (out.k_cb + out.k_cb.transpose()).eval();
-  out.m_cb = 0.5 * (out.m_cb + out.m_cb.transpose()).eval();
+  Matrix x_int(n_i, n_cb);
+  x_int.leftCols(n_b) = t_ib;
+  if (out.n_fixed > 0) x_int.rightCols(out.n_fixed) = fixed_phi;
+  auto reduced = [&](const Sparse& ii, const Sparse& ib, const Matrix& bb) {
+    Matrix r = x_int.transpose() * (ii.selfadjointView<Eigen::Lower>() * x_int);
+    const Matrix bx = Matrix(ib.transpose() * x_int);  // n_b x n_cb
+    r.topRows(n_b) += bx;
+    r.leftCols(n_b) += bx.transpose();
+    r.topLeftCorner(n_b, n_b) += bb;
+    return Matrix(0.5 * (r + r.transpose()));
+  };
+  out.k_cb = reduced(k_ii, k_ib, k_bb);
+  out.m_cb = reduced(m_ii, m_ib, m_bb);
 
   lap("Psi_CB, K_CB, M_CB");
   // 6. Orthogonalisation and removal of the rigid-body vectors.
@@ -408,17 +449,22 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   // 8. Optional full FE free-free solution, for comparison tables.
   if (options.n_free_free > 0) {
     const double free_sigma = -std::pow(2.0 * std::numbers::pi, 2);
-    Sparse k_lower = Sparse(model.matrices.stiffness - free_sigma * model.matrices.mass).triangularView<Eigen::Lower>();
-    Cholesky free_factor;
-    configure_ordering(free_factor.cholmod());
-    free_factor.compute(k_lower);
-    if (free_factor.info() != Eigen::Success) throw numerical_error("{}: K + s M could not be factored", model.mesh.source);
-    FactorOp op(n_fe, [&](const double* x, double* y) {
-      Eigen::Map<Vector>(y, n_fe) = free_factor.solve(Eigen::Map<const Vector>(x, n_fe));
-    });
+    std::vector<Index> node_of(static_cast<std::size_t>(n_fe));
+    for (Index d = 0; d < n_fe; ++d) node_of[static_cast<std::size_t>(d)] = d / 3;
     const Sparse m_lower = model.matrices.mass.triangularView<Eigen::Lower>();
-    auto [values, vectors] = lowest_pairs(op, m_lower, options.n_free_free + 6, free_sigma, "full free-free modes");
-    out.free_free_hz = values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
+    std::optional<SparseCholesky> free_factor;
+    try {
+      free_factor.emplace(Sparse(Sparse(model.matrices.stiffness - free_sigma * model.matrices.mass).triangularView<Eigen::Lower>()), node_of);
+    } catch (const NotPositiveDefinite&) {
+      throw numerical_error("{}: K + s M could not be factored", model.mesh.source);
+    }
+    BlockLanczosOptions lanczos;
+    lanczos.sigma = free_sigma;
+    lanczos.block_size = 8;
+    const BlockLanczosResult eig = block_lanczos(
+        n_fe, [&](const Matrix& x) { return free_factor->solve(x); },
+        [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6, lanczos);
+    out.free_free_hz = eig.values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   }
   lap("full free-free");
   progress.finish();

@@ -5,7 +5,8 @@
 /// other independent DOF is internal (i).
 ///
 ///   T_ib = -K_ii^-1 K_ib              static constraint modes (one CHOLMOD factor of K_ii)
-///   (K_ii - w^2 M_ii) phi = 0         n_k fixed-interface modes (Spectra shift-invert)
+///   (K_ii - w^2 M_ii) phi = 0         n_k fixed-interface modes (block shift-invert Lanczos,
+///                                     or Spectra's, on the same factor)
 ///   Psi_CB = [[I, 0], [T_ib, Phi_ik]],  K_CB = Psi_CB^T K Psi_CB,  M_CB = Psi_CB^T M Psi_CB
 ///   (K_CB - w^2 M_CB) xi = 0          orthogonalisation; rigid-body xi removed
 ///   Psi = Psi_CB Xi_fl                the elastic mode set of the multibody model
@@ -18,12 +19,19 @@
 
 namespace shimmy::reduce {
 
+/// The solver of the fixed-interface modes. Both reuse the one factor of K_ii.
+enum class Eigensolver {
+  block_lanczos,  ///< block shift-invert Lanczos (reduce/block_lanczos.h): a few block solves
+  spectra,        ///< Spectra's single-vector shift-invert Lanczos: the cross-check
+};
+
 struct ReduceOptions {
   int n_fixed_modes = 0;          ///< n_k fixed-interface normal modes
   double max_frequency_hz = 0.0;  ///< > 0: keep all fixed-interface modes below this instead
   double shift_hz = 0.0;          ///< shift of the shift-invert solver (0 reuses the K_ii factor)
   int n_free_free = 0;            ///< > 0: also solve this many full FE free-free modes (comparison)
   double modal_damping = 0.0;     ///< damping ratio given to every elastic mode
+  Eigensolver eigensolver = Eigensolver::block_lanczos;
   bool progress = true;
 };
 

@@ -1,7 +1,8 @@
 // shimmy-reduce: <part>.fe.h5 -> <part>.modes.h5 (+ <part>.modes.vtkhdf for ParaView)
 //
 // Craig-Bampton reduction of a meshed part: static constraint modes from one CHOLMOD
-// factor of K_ii, fixed-interface normal modes by Spectra shift-invert on the same factor,
+// factor of K_ii, fixed-interface normal modes by block shift-invert Lanczos on the same
+// factor (or Spectra's single-vector solver, --eigensolver spectra),
 // orthogonalisation, removal of the rigid-body vectors, FFRF inertia invariants, and the
 // eigenfrequency tables; optionally compared against a reference table.
 //
@@ -20,6 +21,8 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+
+#include <map>
 
 int main(int argc, char** argv) {
   using namespace shimmy;
@@ -51,6 +54,12 @@ int main(int argc, char** argv) {
   app.add_option("--rtol", rtol, "Relative tolerance of --check (default 1e-6)")->check(CLI::PositiveNumber);
   app.add_option("--damping", options.modal_damping, "Modal damping ratio of every elastic mode (default 0)")
       ->check(CLI::Range(0.0, 1.0));
+  const std::map<std::string, reduce::Eigensolver> solvers{{"block", reduce::Eigensolver::block_lanczos},
+                                                           {"spectra", reduce::Eigensolver::spectra}};
+  app.add_option("--eigensolver", options.eigensolver,
+                 "Fixed-interface mode solver: block (block shift-invert Lanczos, default) or spectra (Spectra's "
+                 "single-vector Lanczos, the cross-check)")
+      ->transform(CLI::CheckedTransformer(solvers, CLI::ignore_case));
   app.add_flag("--no-view", no_view, "Do not write the ParaView (VTKHDF) view of the mode shapes");
 
   return io::run_stage(app, common, argc, argv, [&] {
@@ -92,9 +101,10 @@ int main(int argc, char** argv) {
     provenance.program = "shimmy-reduce";
     provenance.inputs = {io::hashed_input(input)};
     provenance.options = fmt::format("n_fixed_modes = {}\nmax_frequency_hz = {}\nshift_hz = {}\nn_free_free = {}\n"
-                                     "modal_damping = {}\n",
+                                     "modal_damping = {}\neigensolver = \"{}\"\n",
                                      options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free,
-                                     options.modal_damping);
+                                     options.modal_damping,
+                                     options.eigensolver == reduce::Eigensolver::spectra ? "spectra" : "block");
     reduce::write_modes_file(out, model, modes, invariants, provenance, !no_view);
     spdlog::info("wrote {}", out.string());
   });

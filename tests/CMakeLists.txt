@@ -42,7 +42,7 @@ shimmy_add_test(test_mesh
   mesh/test_calculix.cpp
   mesh/test_interfaces.cpp
   mesh/test_readers.cpp)
-shimmy_add_test(test_reduce reduce/test_craig_bampton.cpp)
+shimmy_add_test(test_reduce reduce/test_craig_bampton.cpp reduce/test_block_lanczos.cpp)
 target_link_libraries(test_reduce PRIVATE shimmy::reduce)
 shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp stages/test_shimmy_reduce.cpp stages/test_shimmy_analyse.cpp
   stages/test_shimmy_assemble.cpp)

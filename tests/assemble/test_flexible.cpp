@@ -88,7 +88,10 @@ TEST_F(FlexibleBar, ClampedAtTheRootGivesTheFixedInterfaceFrequencies) {
   }
   std::sort(hz.begin(), hz.end());
   ASSERT_EQ(hz.size(), 4u);
-  for (int k = 0; k < 4; ++k) EXPECT_NEAR(hz[k], fixed_hz[k], 1e-7 * fixed_hz[k]) << "mode " << k + 1;
+  // The dense solve of the index-3 pencil loses about 1e-7 on the stiffest mode (8.6 kHz):
+  // 0.7e-7 with Spectra's fixed-interface vectors, 1.3e-7 with the block solver's, which
+  // agree with each other to round-off. The lower three agree to 2e-9.
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(hz[k], fixed_hz[k], (k < 3 ? 1e-8 : 2e-7) * fixed_hz[k]) << "mode " << k + 1;
 }
 
 TEST_F(FlexibleBar, FreeFlexibleBodyConservesEnergyAndMomentum) {

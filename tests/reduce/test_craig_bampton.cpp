@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -185,6 +186,62 @@ TEST(CraigBampton, SingularKiiNamesTheFreeMotion) {
   EXPECT_THROW((void)craig_bampton(beam_model({}), {.progress = false}), InputError);  // no boundary DOFs
   EXPECT_THROW((void)craig_bampton(beam_model({face("root", 0.0, Coupling::rbe2)}), {.n_fixed_modes = 1000000, .progress = false}),
                InputError);
+}
+
+TEST(CraigBampton, InnerMechanismNamesANodeOfTheLoosePiece) {
+  // Two beams side by side, not touching; only the first is held. The whole part's rigid
+  // motions are all held, so the up-front check passes and the factor finds the loose piece.
+  mesh::FeModel m;
+  m.part_name = "two";
+  mesh::VolumeMesh a = test::box_mesh(ElementType::tet10, Vector3(k_len, k_h, k_h), {8, 2, 2}, 0.1, 9);
+  const mesh::VolumeMesh b = test::box_mesh(ElementType::tet10, Vector3(k_len, k_h, k_h), {8, 2, 2}, 0.1, 3);
+  const Index offset = a.n_nodes();
+  a.nodes.conservativeResize(3, offset + b.n_nodes());
+  a.nodes.rightCols(b.n_nodes()) = b.nodes.colwise() + Vector3(0.0, 2 * k_h, 0.0);
+  for (Index k = 0; k < b.n_nodes(); ++k) a.node_ids.push_back(offset + k + 1);
+  auto& block = a.blocks.front();
+  const Index elements = block.size();
+  block.connectivity.conservativeResize(Eigen::NoChange, elements + b.blocks.front().size());
+  block.connectivity.rightCols(b.blocks.front().size()) = b.blocks.front().connectivity.array() + offset;
+  for (Index e = 0; e < b.blocks.front().size(); ++e) block.ids.push_back(elements + e + 1);
+  m.mesh = a;
+  m.material = mesh::Material{"steel", 2e11, 0.3, 7860};
+  m.matrices = mesh::assemble(m.mesh, m.material, {.progress = false});
+  m.interfaces = mesh::build_interfaces(m.mesh, {face("root", 0.0, Coupling::rbe2)});
+  m.interfaces.front().nodes.erase(std::remove_if(m.interfaces.front().nodes.begin(), m.interfaces.front().nodes.end(),
+                                                  [&](Index n) { return n >= offset; }),
+                                   m.interfaces.front().nodes.end());
+  m.coupling = mesh::build_coupling(m.mesh, m.interfaces);
+  try {
+    (void)craig_bampton(m, {.progress = false});
+    FAIL() << "a part with a loose piece was reduced";
+  } catch (const NumericalError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("not positive definite, first at node"), std::string::npos) << msg;
+    // The node named belongs to the loose beam.
+    const auto at = msg.find("at node ");
+    const long label = std::stol(msg.substr(at + 8));
+    EXPECT_GT(label, offset) << msg;
+  }
+}
+
+TEST(CraigBampton, BlockLanczosAndSpectraGiveTheSameModeSet) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
+  const ModeSet block = craig_bampton(model, {.n_fixed_modes = 8, .progress = false});
+  const ModeSet spectra = craig_bampton(model, {.n_fixed_modes = 8, .eigensolver = Eigensolver::spectra, .progress = false});
+  ASSERT_EQ(block.fixed_interface_hz.size(), 8);
+  ASSERT_EQ(spectra.fixed_interface_hz.size(), 8);
+  for (Index k = 0; k < 8; ++k) EXPECT_NEAR(block.fixed_interface_hz[k], spectra.fixed_interface_hz[k], 1e-9 * spectra.fixed_interface_hz[k]) << k;
+  ASSERT_EQ(block.n_modes(), spectra.n_modes());
+  const Vector fb = block.frequencies_hz(), fs = spectra.frequencies_hz();
+  for (Index k = 0; k < fb.size(); ++k) EXPECT_NEAR(fb[k], fs[k], 1e-9 * fs[k]) << k;
+  // A frequency bound keeps exactly the modes below it.
+  const double bound = 0.5 * (spectra.fixed_interface_hz[4] + spectra.fixed_interface_hz[5]);
+  for (const Eigensolver solver : {Eigensolver::block_lanczos, Eigensolver::spectra}) {
+    const ModeSet below = craig_bampton(model, {.max_frequency_hz = bound, .eigensolver = solver, .progress = false});
+    ASSERT_EQ(below.fixed_interface_hz.size(), 5);
+    EXPECT_NEAR(below.fixed_interface_hz[4], spectra.fixed_interface_hz[4], 1e-9 * spectra.fixed_interface_hz[4]);
+  }
 }
 
 /// Writes the box mesh as a CalculiX deck with the node set ROOT (x = 0); `extra` follows

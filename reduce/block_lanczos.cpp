@@ -1,0 +1,226 @@
+#include "reduce/block_lanczos.h"
+
+#include "io/error.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <random>
+#include <vector>
+
+namespace shimmy::reduce {
+namespace {
+
+/// Deterministic start block in [-0.5, 0.5): the raw output of mt19937_64 is specified by
+/// the standard (its distributions are not), so every platform draws the same block.
+Matrix start_block(Index n, Index p, std::uint64_t seed) {
+  std::mt19937_64 engine(seed);
+  Matrix x(n, p);
+  for (Index k = 0; k < p; ++k) {
+    for (Index i = 0; i < n; ++i) x(i, k) = static_cast<double>(engine() >> 11) * 0x1.0p-53 - 0.5;
+  }
+  return x;
+}
+
+/// Which Ritz values are wanted: indices into theta ordered by |theta| descending (the
+/// eigenvalues nearest the shift first), and how many of them are needed.
+struct Wanted {
+  std::vector<Index> order;
+  Index needed = 0;
+};
+Wanted wanted_pairs(const Vector& theta, double sigma, Index count, double max_eigenvalue) {
+  Wanted w;
+  w.order.resize(static_cast<std::size_t>(theta.size()));
+  std::iota(w.order.begin(), w.order.end(), Index{0});
+  std::stable_sort(w.order.begin(), w.order.end(), [&](Index a, Index b) { return std::abs(theta[a]) > std::abs(theta[b]); });
+  if (max_eigenvalue > 0.0) {
+    Index below = 0;
+    for (Index k : w.order) {
+      if (sigma + 1.0 / theta[k] > max_eigenvalue) break;
+      ++below;
+    }
+    w.needed = below + 1;  // and the first one beyond, to know the list is complete
+  } else {
+    w.needed = count;
+  }
+  return w;
+}
+
+BlockLanczosResult finish(const Vector& theta, const std::vector<Index>& chosen, double sigma, Matrix vectors) {
+  // Ascending lambda.
+  std::vector<Index> k(chosen.size());
+  std::iota(k.begin(), k.end(), Index{0});
+  auto lambda = [&](Index i) { return sigma + 1.0 / theta[chosen[static_cast<std::size_t>(i)]]; };
+  std::stable_sort(k.begin(), k.end(), [&](Index a, Index b) { return lambda(a) < lambda(b); });
+  BlockLanczosResult r;
+  r.values.resize(static_cast<Index>(k.size()));
+  r.vectors.resize(vectors.rows(), static_cast<Index>(k.size()));
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    r.values[static_cast<Index>(i)] = lambda(k[i]);
+    r.vectors.col(static_cast<Index>(i)) = vectors.col(k[i]);
+  }
+  return r;
+}
+
+/// Small operators: the whole space at once, M S M x = theta M x with S = (K - sigma M)^-1.
+BlockLanczosResult dense(Index n, const std::function<Matrix(const Matrix&)>& solve,
+                         const std::function<Matrix(const Matrix&)>& apply_m, Index count, const BlockLanczosOptions& o) {
+  const Matrix m = apply_m(Matrix::Identity(n, n));
+  Matrix msm = m * solve(m);
+  msm = 0.5 * (msm + msm.transpose()).eval();
+  Eigen::GeneralizedSelfAdjointEigenSolver<Matrix> eig(msm, 0.5 * (m + m.transpose()));
+  if (eig.info() != Eigen::Success) throw numerical_error("block Lanczos: the dense {} x {} eigenproblem failed", n, n);
+  const Vector& theta = eig.eigenvalues();
+  Wanted w = wanted_pairs(theta, o.sigma, count, o.max_eigenvalue);
+  w.needed = std::min<Index>(w.needed, n);
+  if (o.max_eigenvalue > 0.0 && w.needed <= n) {
+    // Everything up to the bound; the one beyond is not returned.
+    Index below = 0;
+    while (below < n && o.sigma + 1.0 / theta[w.order[static_cast<std::size_t>(below)]] <= o.max_eigenvalue) ++below;
+    w.needed = below;
+  }
+  std::vector<Index> chosen(w.order.begin(), w.order.begin() + w.needed);
+  Matrix vectors(n, w.needed);
+  for (Index k = 0; k < w.needed; ++k) vectors.col(k) = eig.eigenvectors().col(chosen[static_cast<std::size_t>(k)]);
+  BlockLanczosResult r = finish(theta, chosen, o.sigma, std::move(vectors));
+  r.block_solves = 1;
+  r.basis_size = n;
+  return r;
+}
+
+}  // namespace
+
+BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matrix&)>& solve,
+                                 const std::function<Matrix(const Matrix&)>& apply_m, Index count,
+                                 const BlockLanczosOptions& options) {
+  const Index p = std::min(std::max<Index>(options.block_size, 1), n);
+  if (n <= std::max<Index>(300, 4 * (count + p))) return dense(n, solve, apply_m, count, options);
+  const Index limit = std::min(options.max_basis, n - p);
+
+  std::vector<Matrix> q;   // M-orthonormal blocks Q_0 ... Q_j
+  std::vector<Matrix> mq;  // M Q_i
+  Matrix h = Matrix::Zero(0, 0);  // V^T M A V, grown block by block
+  std::uint64_t seed = 20261215;
+
+  // M-orthogonalises w against every block (classical Gram-Schmidt, twice), adding the
+  // coefficients to column block `col` of h when col >= 0, then M-orthonormalises its
+  // columns among themselves (modified Gram-Schmidt, twice) and returns R with w_in = Q R
+  // beyond the basis. A column that vanishes (below 1e-12 of its norm on entry: it lay in
+  // the basis) is replaced by a fresh random direction with a zero in R, which keeps the
+  // Lanczos relation exact while the basis grows.
+  auto against_basis = [&](Matrix& w, Index col) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::size_t i = 0; i < q.size(); ++i) {
+        const Matrix c = mq[i].transpose() * w;
+        w.noalias() -= q[i] * c;
+        if (col >= 0) h.block(static_cast<Index>(i) * p, col * p, p, p) += c;
+      }
+    }
+  };
+  auto orthonormalise = [&](Matrix& w, Matrix& mw, Index col) -> Matrix {
+    const Vector entry_norm = w.colwise().norm().transpose();
+    against_basis(w, col);
+    mw = apply_m(w);
+    Matrix r = Matrix::Zero(p, p);
+    for (Index k = 0; k < p; ++k) {
+      for (int pass = 0; pass < 2; ++pass) {
+        for (Index l = 0; l < k; ++l) {
+          const double c = mw.col(l).dot(w.col(k));
+          w.col(k) -= c * w.col(l);
+          mw.col(k) -= c * mw.col(l);
+          r(l, k) += c;
+        }
+      }
+      double norm = std::sqrt(std::max(w.col(k).dot(mw.col(k)), 0.0));
+      if (!(norm > 0.0 && w.col(k).norm() > 1e-12 * entry_norm[k])) {
+        // Vanished: a fresh direction, M-orthogonal to the basis and to this block.
+        for (int attempt = 0; attempt < 3; ++attempt) {
+          Matrix fresh = start_block(n, 1, seed++);
+          const double fresh_norm = fresh.norm();
+          against_basis(fresh, -1);
+          Matrix mfresh = apply_m(fresh);
+          for (int pass = 0; pass < 2; ++pass) {
+            for (Index l = 0; l < k; ++l) {
+              const double c = mw.col(l).dot(fresh.col(0));
+              fresh.col(0) -= c * w.col(l);
+              mfresh.col(0) -= c * mw.col(l);
+            }
+          }
+          norm = std::sqrt(std::max(fresh.col(0).dot(mfresh.col(0)), 0.0));
+          w.col(k) = fresh.col(0);
+          mw.col(k) = mfresh.col(0);
+          if (norm > 0.0 && fresh.norm() > 1e-8 * fresh_norm) break;
+          norm = 0.0;
+        }
+        if (norm == 0.0) throw numerical_error("block Lanczos: no new direction at basis size {}", q.size() * p);
+        w.col(k) /= norm;
+        mw.col(k) /= norm;
+        continue;  // r(k, k) = 0
+      }
+      w.col(k) /= norm;
+      mw.col(k) /= norm;
+      r(k, k) = norm;
+    }
+    return r;
+  };
+
+  BlockLanczosResult result;
+  {
+    Matrix w = start_block(n, p, seed++);
+    Matrix mw;
+    (void)orthonormalise(w, mw, -1);
+    q.push_back(std::move(w));
+    mq.push_back(std::move(mw));
+  }
+  for (Index j = 0;; ++j) {
+    const Index m = (j + 1) * p;
+    {
+      Matrix grown = Matrix::Zero(m + p, m + p);
+      grown.topLeftCorner(h.rows(), h.cols()) = h;
+      h = std::move(grown);
+    }
+    Matrix w = solve(mq.back());
+    ++result.block_solves;
+    Matrix mw;
+    const Matrix r = orthonormalise(w, mw, j);
+    h.block(m, j * p, p, p) = r;
+
+    // Rayleigh-Ritz on the m-dimensional basis.
+    Matrix hs = h.topLeftCorner(m, m);
+    hs = 0.5 * (hs + hs.transpose()).eval();
+    Eigen::SelfAdjointEigenSolver<Matrix> eig(hs);
+    const Vector& theta = eig.eigenvalues();
+    const Wanted wanted = wanted_pairs(theta, options.sigma, count, options.max_eigenvalue);
+    bool converged = wanted.needed <= m;
+    for (Index k = 0; converged && k < wanted.needed; ++k) {
+      const Index i = wanted.order[static_cast<std::size_t>(k)];
+      const double residual = (r * eig.eigenvectors().col(i).tail(p)).norm();
+      converged = residual <= options.tolerance * std::abs(theta[i]);
+    }
+    q.push_back(std::move(w));
+    mq.push_back(std::move(mw));
+    if (converged) {
+      // With a bound, the one beyond it was only needed to close the list.
+      const Index keep = options.max_eigenvalue > 0.0 ? wanted.needed - 1 : wanted.needed;
+      std::vector<Index> chosen(wanted.order.begin(), wanted.order.begin() + keep);
+      Matrix s(m, keep);
+      for (Index k = 0; k < keep; ++k) s.col(k) = eig.eigenvectors().col(chosen[static_cast<std::size_t>(k)]);
+      Matrix y = Matrix::Zero(n, keep);
+      for (Index b = 0; b <= j; ++b) y.noalias() += q[static_cast<std::size_t>(b)] * s.middleRows(b * p, p);
+      const Index solves = result.block_solves;
+      result = finish(theta, chosen, options.sigma, std::move(y));
+      result.block_solves = solves;
+      result.basis_size = m;
+      return result;
+    }
+    if (m + p > limit) {
+      throw numerical_error("block Lanczos: {} eigenpairs not converged with a basis of {} vectors (limit {})",
+                            wanted.needed, m, limit);
+    }
+  }
+}
+
+}  // namespace shimmy::reduce
