@@ -188,6 +188,15 @@ void write_fe_file(const std::filesystem::path& path, const FeModel& model, cons
   output.commit();
 }
 
+SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path) {
+  const io::h5::File file = io::h5::File::open(path);
+  const io::h5::Group root = file.root();
+  io::check_schema(root, k_fe_schema, k_fe_schema_version);
+  SparseMatrix m = root.read_csc("M");
+  if (m.rows() != m.cols()) throw input_error("{}: M must be square, found {} x {}", path.string(), m.rows(), m.cols());
+  return m;
+}
+
 FeModel read_fe_file(const std::filesystem::path& path) {
   const io::h5::File file = io::h5::File::open(path);
   const io::h5::Group root = file.root();

@@ -38,6 +38,10 @@ void write_fe_file(const std::filesystem::path& path, const FeModel& model, cons
 /// Reads `fe.h5`; refuses other schemas, newer versions and truncated files.
 [[nodiscard]] FeModel read_fe_file(const std::filesystem::path& path);
 
+/// Reads only the consistent mass matrix M of `fe.h5` (schema checked): for a stage that
+/// released it to keep it out of a memory peak.
+[[nodiscard]] SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path);
+
 /// A one-screen summary: nodes, elements, DOFs, mass properties, quality, interfaces.
 [[nodiscard]] std::string summary(const FeModel& model);
 

@@ -16,6 +16,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <numbers>
 
 namespace shimmy::reduce {
@@ -96,25 +97,14 @@ Vector ModeSet::frequencies_hz() const {
   return omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
 }
 
-ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) {
+PartitionedMatrices partition(const mesh::FeModel& model) {
   const auto& coupling = model.coupling;
   const Index n_hat = coupling.n_independent();
   const auto n_b = static_cast<Index>(coupling.boundary.size());
-  if (n_b == 0) {
-    throw input_error("{}: part '{}' has no boundary DOFs (define interfaces with dofs in its part file)",
-                      model.mesh.source, model.part_name);
-  }
   const Index n_i = n_hat - n_b;
-  auto t_last = std::chrono::steady_clock::now();
-  auto lap = [&](const char* what) {
-    const auto now = std::chrono::steady_clock::now();
-    spdlog::debug("  reduce: {:<34} {:7.3f} s", what, std::chrono::duration<double>(now - t_last).count());
-    t_last = now;
-  };
-  ModeSet out;
-  out.n_boundary = n_b;
-  out.boundary_labels = coupling.boundary_labels;
-
+  if (model.matrices.stiffness.rows() != model.mesh.n_dofs() || model.matrices.mass.rows() != model.mesh.n_dofs()) {
+    throw std::invalid_argument("reduce::partition: the model's K and M are not loaded");
+  }
   // 1. The internal / boundary blocks of K_hat = T^T K T (and M_ii) without forming K_hat:
   //    FE DOFs that are independent map to one internal DOF each (in increasing order), so
   //    their block of K is copied column by column; only the few entries that touch a
@@ -228,16 +218,52 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
     ib.resize(n_i, n_b);
     ib.setFromTriplets(t_ib.begin(), t_ib.end());
   };
-  Sparse k_ii;
-  Sparse k_ib;
-  Matrix k_bb;
-  Sparse m_ii;
-  Sparse m_ib;
-  Matrix m_bb;
-  split(model.matrices.stiffness, k_ii, k_ib, k_bb);
-  split(model.matrices.mass, m_ii, m_ib, m_bb);
-  lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb from K, M and T");
+  PartitionedMatrices out;
+  split(model.matrices.stiffness, out.k_ii, out.k_ib, out.k_bb);
+  split(model.matrices.mass, out.m_ii, out.m_ib, out.m_bb);
+  out.internal = std::move(internal);
+  return out;
 
+}
+
+ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) {
+  if (model.coupling.boundary.empty()) {
+    throw input_error("{}: part '{}' has no boundary DOFs (define interfaces with dofs in its part file)",
+                      model.mesh.source, model.part_name);
+  }
+  return craig_bampton(model, partition(model), options);
+}
+
+ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, const ReduceOptions& options) {
+  const auto& coupling = model.coupling;
+  const Index n_hat = coupling.n_independent();
+  const auto n_b = static_cast<Index>(coupling.boundary.size());
+  if (n_b == 0) {
+    throw input_error("{}: part '{}' has no boundary DOFs (define interfaces with dofs in its part file)",
+                      model.mesh.source, model.part_name);
+  }
+  const Index n_i = n_hat - n_b;
+  auto t_last = std::chrono::steady_clock::now();
+  auto lap = [&](const char* what) {
+    const auto now = std::chrono::steady_clock::now();
+    spdlog::debug("  reduce: {:<34} {:7.3f} s", what, std::chrono::duration<double>(now - t_last).count());
+    t_last = now;
+  };
+  ModeSet out;
+  out.n_boundary = n_b;
+  out.boundary_labels = coupling.boundary_labels;
+
+  const std::vector<Index>& internal = blocks.internal;
+  const Sparse& k_ii = blocks.k_ii;
+  const Sparse& k_ib = blocks.k_ib;
+  const Matrix& k_bb = blocks.k_bb;
+  const Sparse& m_ii = blocks.m_ii;
+  const Sparse& m_ib = blocks.m_ib;
+  const Matrix& m_bb = blocks.m_bb;
+  if (static_cast<Index>(internal.size()) != n_i || k_ii.rows() != n_i || k_bb.rows() != n_b) {
+    throw std::invalid_argument("reduce::craig_bampton: the blocks do not belong to this model");
+  }
+  const Index n_fe = model.mesh.n_dofs();
   // 2. Does the boundary hold the part? A rigid motion with zero boundary DOFs makes K_ii singular.
   const Matrix r_hat = rigid_motions_hat(model);
   Matrix r_b(n_b, 6);
@@ -448,6 +474,9 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   lap("mode set at the FE DOFs and masters");
   // 8. Optional full FE free-free solution, for comparison tables.
   if (options.n_free_free > 0) {
+    if (model.matrices.stiffness.rows() != n_fe || model.matrices.mass.rows() != n_fe) {
+      throw std::invalid_argument("reduce::craig_bampton: the full free-free solve needs the model's K and M");
+    }
     const double free_sigma = -std::pow(2.0 * std::numbers::pi, 2);
     std::vector<Index> node_of(static_cast<std::size_t>(n_fe));
     for (Index d = 0; d < n_fe; ++d) node_of[static_cast<std::size_t>(d)] = d / 3;

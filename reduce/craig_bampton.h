@@ -57,9 +57,26 @@ struct ModeSet {
   [[nodiscard]] Vector frequencies_hz() const;
 };
 
+/// The internal / boundary blocks of K_hat = T^T K T and M_hat = T^T M T, all that the
+/// reduction needs of the FE matrices (besides the optional full free-free solve).
+struct PartitionedMatrices {
+  std::vector<Index> internal;  ///< independent-DOF index of each internal DOF, increasing
+  SparseMatrix k_ii, m_ii;      ///< lower triangles, n_i x n_i
+  SparseMatrix k_ib, m_ib;      ///< n_i x n_b
+  Matrix k_bb, m_bb;            ///< n_b x n_b
+};
+
+/// Partitions the model's K and M (which must be loaded) without forming K_hat.
+[[nodiscard]] PartitionedMatrices partition(const mesh::FeModel& model);
+
 /// Reduces a meshed part. Throws InputError for no boundary DOFs or n_k larger than the
-/// internal DOFs, and NumericalError (naming the free motion) when K_ii is singular, i.e.
-/// the interfaces do not hold the part.
+/// internal DOFs, and NumericalError when K_ii is singular: naming the free motion when the
+/// interfaces do not hold the part, or the first node of an inner mechanism.
 [[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options);
+
+/// The same from blocks partitioned beforehand: the caller may then release the model's K
+/// and M (they are used again only by the full free-free solve, n_free_free > 0), which
+/// keeps them out of the memory peak of the factorisation.
+[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, const ReduceOptions& options);
 
 }  // namespace shimmy::reduce

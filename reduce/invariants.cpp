@@ -55,7 +55,16 @@ Matrix rotation_field(const Eigen::Ref<const Vector>& w) {
 
 }  // namespace
 
+/// X(w)^T Y without forming X(w): the sum over nodes of -[w_i]x^T Y_i = [w_i]x Y_i.
+Matrix rotation_field_transpose_times(const Eigen::Ref<const Vector>& w, const Matrix& y) {
+  Matrix out = Matrix::Zero(3, y.cols());
+  for (Index i = 0; i < w.size() / 3; ++i) out.noalias() += skew(w.segment<3>(3 * i)) * y.middleRows(3 * i, 3);
+  return out;
+}
+
 Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, const Matrix& psi) {
+  // One 3-column field M X(psi_l) at a time: storing all of them would take 2 n_m fields of
+  // 3 n_dof x 3 (463 MB each at 290k DOFs and 22 modes).
   const Index n = nodes.cols(), n_m = psi.cols();
   Invariants inv;
   Vector xs(3 * n);
@@ -70,20 +79,19 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
   inv.s_psi = rt.transpose() * m_psi;
   inv.i_psi = xx.transpose() * m_psi;
   inv.m_ee = psi.transpose() * m_psi;
-  std::vector<Matrix> xk(static_cast<std::size_t>(n_m)), m_xk(static_cast<std::size_t>(n_m));
-  for (Index k = 0; k < n_m; ++k) {
-    xk[static_cast<std::size_t>(k)] = rotation_field(psi.col(k));
-    m_xk[static_cast<std::size_t>(k)] = mass * xk[static_cast<std::size_t>(k)];
+  inv.j1.resize(static_cast<std::size_t>(n_m));
+  inv.g.resize(static_cast<std::size_t>(n_m));
+  inv.j2.resize(static_cast<std::size_t>(n_m * n_m));
+  for (Index l = 0; l < n_m; ++l) {
+    const auto ll = static_cast<std::size_t>(l);
+    const Matrix m_xl = mass * rotation_field(psi.col(l));
+    const Matrix3 a = xx.transpose() * m_xl;
+    inv.j1[ll] = a + a.transpose();
+    inv.g[ll] = rotation_field_transpose_times(psi.col(l), m_psi);
+    for (Index k = 0; k < n_m; ++k) {
+      inv.j2[static_cast<std::size_t>(k * n_m + l)] = rotation_field_transpose_times(psi.col(k), m_xl);
+    }
   }
-  for (Index k = 0; k < n_m; ++k) {
-    const auto kk = static_cast<std::size_t>(k);
-    const Matrix3 a = xx.transpose() * m_xk[kk];
-    inv.j1.push_back(a + a.transpose());
-    inv.g.push_back(xk[kk].transpose() * m_psi);
-  }
-  for (Index k = 0; k < n_m; ++k)
-    for (Index l = 0; l < n_m; ++l)
-      inv.j2.push_back(xk[static_cast<std::size_t>(k)].transpose() * m_xk[static_cast<std::size_t>(l)]);
   return inv;
 }
 

@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
 
   return io::run_stage(app, common, argc, argv, [&] {
     // 1-2. Options and the meshed part.
-    const mesh::FeModel model = mesh::read_fe_file(input);
+    mesh::FeModel model = mesh::read_fe_file(input);
     const std::filesystem::path out = output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
     std::optional<reduce::FrequencyTable> reference;
     if (!check.empty()) reference = reduce::read_frequency_table(check);
@@ -73,7 +73,19 @@ int main(int argc, char** argv) {
 
     // 3-4. Reduction and invariants.
     options.progress = !common.quiet;
-    const reduce::ModeSet modes = reduce::craig_bampton(model, options);
+    if (model.coupling.boundary.empty()) {
+      throw input_error("{}: part '{}' has no boundary DOFs (define interfaces with dofs in its part file)", input,
+                        model.part_name);
+    }
+    // K and M leave memory once partitioned, before the factorisation (the memory peak);
+    // M is read again for the invariants.
+    reduce::PartitionedMatrices blocks = reduce::partition(model);
+    if (options.n_free_free == 0) {
+      SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
+      SparseMatrix().swap(model.matrices.mass);
+    }
+    const reduce::ModeSet modes = reduce::craig_bampton(model, std::move(blocks), options);
+    if (model.matrices.mass.rows() == 0) model.matrices.mass = mesh::read_fe_mass_matrix(input);
     // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
     const reduce::Invariants invariants = reduce::consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
     spdlog::info("Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
