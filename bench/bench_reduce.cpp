@@ -1,31 +1,38 @@
 // Benchmark of shimmy-reduce (prints figures; not a test).
 //
 // A Tet10 steel block 0.05 x 0.05 x 1 m at about 30k, 100k and 300k DOFs with three
-// interfaces of 6 boundary DOFs (18 in all) and 10 fixed-interface modes: wall time and
-// peak memory of the whole reduction (constraint modes, fixed-interface modes,
-// orthogonalisation, invariants), against (a) Debian's CalculiX computing the 10 clamped
-// frequencies of the same mesh (the interface nodes fixed; single thread) and (b) one
-// CHOLMOD factorisation of K_ii alone. Each measurement runs in its own child process.
+// interfaces of 6 boundary DOFs (18 in all) and 10 fixed-interface modes. Measured side by
+// side in one run, each in its own process (wall time, peak resident memory):
+//   shimmy     the shimmy-reduce stage on the part's fe.h5: read, reduce (constraint modes,
+//              block-Lanczos fixed-interface modes, orthogonalisation), invariants, and
+//              writing modes.h5 and its ParaView view;
+//   spectra    the same stage with --eigensolver spectra (single-vector shift-invert
+//              Lanczos on the same factor): the baseline of the block solver;
+//   factor     one CHOLMOD factorisation of K_ii alone, with shimmy's ordering (nested
+//              dissection of the node graph), K_ii formed beforehand and not timed;
+//   ccx        Debian's CalculiX computing the 10 clamped frequencies of the same mesh
+//              (the interface nodes fixed; single thread): reading, assembly and solve.
+// Every process runs with the same memory settings (transparent huge pages for malloc,
+// io/memory.h), ccx included.
 //
-//   bench_reduce [--sizes 30000,100000,300000]
+//   bench_reduce [--sizes 30000,100000,300000] [--no-ccx] [--no-spectra] [--keep]
+// (--keep leaves the meshes, decks and logs in the temporary folder.)
 
 #include "bench/bench_support.h"
+#include "io/memory.h"
+#include "io/provenance.h"
 #include "mesh/assembly.h"
-#include "mesh/inp_writer.h"
 #include "mesh/fe_model.h"
+#include "mesh/inp_writer.h"
 #include "mesh/surface.h"
 #include "mesh/tet_mesher.h"
-#include "reduce/craig_bampton.h"
-#include "reduce/invariants.h"
-#include "reduce/modes_file.h"
+#include "reduce/sparse_cholesky.h"
 
-#include <Eigen/CholmodSupport>
 #include <fmt/format.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -36,25 +43,10 @@
 namespace {
 
 using namespace shimmy;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
 
-struct Measured {
-  double seconds = 0;
-  double peak_mb = 0;
-  int status = -1;
-};
-
-double rss_now_mb() {
-  std::ifstream in("/proc/self/statm");
-  long pages = 0, resident = 0;
-  in >> pages >> resident;
-  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
-}
-
-/// Runs `work` in a forked child; peak memory is the child's maximum resident set minus what
-/// it inherited.
-Measured in_child(const std::function<void()>& work) {
-  const double inherited = rss_now_mb();
+/// Runs `work` in a forked child: wall time and the child's peak resident memory.
+bench::ChildRun in_child(const std::function<void()>& work) {
   const auto t0 = Clock::now();
   const pid_t pid = fork();
   if (pid == 0) {
@@ -69,11 +61,26 @@ Measured in_child(const std::function<void()>& work) {
   int status = 0;
   rusage u{};
   wait4(pid, &status, 0, &u);
-  return {std::chrono::duration<double>(Clock::now() - t0).count(), static_cast<double>(u.ru_maxrss) / 1024.0 - inherited,
-          WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+  return {bench::seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
 }
 
-mesh::TriangleSurface block_surface() { return mesh::box_surface(Vector3(1.0, 0.05, 0.05)); }
+/// Runs a program with arguments, stdout and stderr to `log`.
+bench::ChildRun run_program(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  const auto t0 = Clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (std::freopen(log.c_str(), "w", stdout) == nullptr || std::freopen(log.c_str(), "a", stderr) == nullptr) _exit(127);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage u{};
+  wait4(pid, &status, 0, &u);
+  return {bench::seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+}
 
 mesh::InterfaceSpec box_interface(const std::string& name, const Vector3& master, const Vector3& lo, const Vector3& hi,
                                   mesh::Coupling coupling) {
@@ -89,20 +96,28 @@ mesh::InterfaceSpec box_interface(const std::string& name, const Vector3& master
   return s;
 }
 
-void one_size(Index target_dofs) {
+struct Flags {
+  bool ccx = true;
+  bool spectra = true;
+  bool keep = false;
+};
+
+void one_size(Index target_dofs, const Flags& flags) {
   const auto dir = std::filesystem::temp_directory_path() / fmt::format("shimmy-bench-reduce-{}", target_dofs);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
 
+  const mesh::TriangleSurface block = mesh::box_surface(Vector3(1.0, 0.05, 0.05));
   mesh::TetMeshOptions options;
   options.size = 0.02;
   for (int pass = 0; pass < 2; ++pass) {
-    const Index dofs = 3 * mesh::tetrahedralize(block_surface(), options).n_nodes();
+    const Index dofs = 3 * mesh::tetrahedralize(block, options).n_nodes();
     options.size *= std::cbrt(static_cast<double>(dofs) / static_cast<double>(target_dofs));
   }
   mesh::FeModel model;
   model.part_name = "block";
-  model.mesh = mesh::tetrahedralize(block_surface(), options);
+  model.mesh = mesh::tetrahedralize(block, options);
+  model.mesh.source = (dir / "block.fe.h5").string();
   model.material = mesh::Material{"steel", 2e11, 0.3, 7860};
   model.matrices = mesh::assemble(model.mesh, model.material, {.progress = false});
   const double e = 1e-9;
@@ -111,8 +126,14 @@ void one_size(Index target_dofs) {
                    box_interface("tip", {1, 0.025, 0.025}, {1 - e, -1, -1}, {1 + e, 1, 1}, mesh::Coupling::rbe2),
                    box_interface("mid", {0.5, 0.025, 0.05}, {0.47, -1, 0.05 - e}, {0.53, 1, 0.05 + e}, mesh::Coupling::rbe3)});
   model.coupling = mesh::build_coupling(model.mesh, model.interfaces);
+  model.mass = mesh::mass_properties(model.mesh.nodes, model.matrices.mass);
+  io::Provenance provenance;
+  provenance.schema = mesh::k_fe_schema;
+  provenance.schema_version = mesh::k_fe_schema_version;
+  provenance.program = "bench_reduce";
+  mesh::write_fe_file(dir / "block.fe.h5", model, provenance);
 
-  // (a) CalculiX: the 10 lowest frequencies with the interface nodes clamped.
+  // CalculiX deck: the 10 lowest frequencies with the interface nodes clamped.
   {
     mesh::VolumeMesh deck = model.mesh;
     std::vector<Index> fixed;
@@ -123,17 +144,21 @@ void one_size(Index target_dofs) {
                     "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n10\n*END STEP\n");
   }
 
-  // (b) one CHOLMOD factorisation of K_ii (the interface DOFs removed).
-  const Measured factor = in_child([&] {
-    const SparseMatrix tt = model.coupling.T.transpose();
-    std::vector<bool> is_boundary(static_cast<std::size_t>(model.coupling.n_independent()), false);
-    for (Index b : model.coupling.boundary) is_boundary[static_cast<std::size_t>(b)] = true;
-    const SparseMatrix k_hat = tt * model.matrices.stiffness * model.coupling.T;
+  // The bare factorisation of K_ii = (T^T K T)_ii, ordered as shimmy-reduce orders it.
+  double factor_seconds = 0.0;
+  const bench::ChildRun factor = in_child([&] {
+    const auto& c = model.coupling;
+    std::vector<bool> is_boundary(static_cast<std::size_t>(c.n_independent()), false);
+    for (Index b : c.boundary) is_boundary[static_cast<std::size_t>(b)] = true;
     std::vector<int> map(is_boundary.size(), -1);
-    int n = 0;
+    std::vector<Index> group;
+    Index next = model.mesh.n_nodes();
     for (std::size_t d = 0; d < is_boundary.size(); ++d) {
-      if (!is_boundary[d]) map[d] = n++;
+      if (is_boundary[d]) continue;
+      map[d] = static_cast<int>(group.size());
+      group.push_back(d < c.free_fe_dofs.size() ? c.free_fe_dofs[d] / 3 : next++);
     }
+    const SparseMatrix k_hat = SparseMatrix(c.T.transpose()) * model.matrices.stiffness * c.T;
     std::vector<Triplet> t;
     for (Index j = 0; j < k_hat.outerSize(); ++j) {
       for (SparseMatrix::InnerIterator it(k_hat, j); it; ++it) {
@@ -142,57 +167,82 @@ void one_size(Index target_dofs) {
         if (r >= 0 && col >= 0 && r >= col) t.emplace_back(r, col, it.value());
       }
     }
+    const auto n = static_cast<Index>(group.size());
     SparseMatrix k_ii(n, n);
     k_ii.setFromTriplets(t.begin(), t.end());
+    t = {};
     const auto t0 = Clock::now();
-    Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> llt;
-    llt.cholmod().nmethods = 2;  // as shimmy-reduce: METIS and AMD, the better kept
-    llt.cholmod().method[0].ordering = CHOLMOD_METIS;
-    llt.cholmod().method[1].ordering = CHOLMOD_AMD;
-    llt.compute(k_ii);
-    if (llt.info() != Eigen::Success) throw std::runtime_error("factor failed");
-    const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    const reduce::SparseCholesky llt(k_ii, group);
+    const double seconds = bench::seconds_since(t0);
     std::ofstream(dir / "factor.txt") << seconds;
-    std::fprintf(stderr, "  factor alone: %.2f s\n", seconds);
+    std::fprintf(stderr, "  factor alone: %.2f s (%.3g nonzeros in L, %.0f MB, %.3g flop)\n", seconds, llt.factor_nonzeros(),
+                 llt.factor_megabytes(), llt.factor_flops());
   });
-
-  // The whole shimmy reduction.
-  const Measured ours = in_child([&] {
-    const reduce::ModeSet modes = reduce::craig_bampton(model, {.n_fixed_modes = 10, .progress = false});
-    const reduce::Invariants inv = reduce::inertia_invariants(model.mesh.nodes, reduce::node_masses(model), modes.psi);
-    std::fprintf(stderr, "  shimmy: first fixed-interface %.4f Hz, %ld elastic modes, mass %.4f kg\n", modes.fixed_interface_hz[0],
-                 static_cast<long>(modes.n_modes()), inv.mass);
-  });
-  const bench::ChildRun ccx = bench::run_ccx(dir, "clamped");
-  double factor_seconds = 0.0;
   std::ifstream(dir / "factor.txt") >> factor_seconds;
 
-  fmt::print("{:>8} {:>4} | {:>8.2f} {:>8.0f} | {:>8.2f} {:>8.0f} | {:>8.2f} {:>8.0f} | {:>7.1f}x {:>6.2f}x\n", model.mesh.n_dofs(),
-             model.coupling.boundary.size(), ours.seconds, ours.peak_mb, factor_seconds, factor.peak_mb, ccx.seconds, ccx.peak_mb,
-             ccx.seconds / ours.seconds, ours.seconds / factor_seconds);
-  std::fflush(stdout);
-  if (ours.status != 0 || factor.status != 0 || ccx.status != 0) {
-    fmt::print("   (exit status: shimmy {}, factor {}, ccx {})\n", ours.status, factor.status, ccx.status);
+  const std::string input = (dir / "block.fe.h5").string();
+  const bench::ChildRun ours = run_program({SHIMMY_REDUCE_EXE, input, "-o", (dir / "block.modes.h5").string(), "--modes", "10", "-vv"},
+                                           dir / "shimmy.log");
+  bench::ChildRun spectra;
+  if (flags.spectra) {
+    spectra = run_program({SHIMMY_REDUCE_EXE, input, "-o", (dir / "spectra.modes.h5").string(), "--modes", "10", "--eigensolver",
+                           "spectra", "--no-view", "-vv"},
+                          dir / "spectra.log");
   }
-  std::filesystem::remove_all(dir);
+  bench::ChildRun ccx;
+  if (flags.ccx) ccx = bench::run_ccx(dir, "clamped");
+  {
+    std::ifstream log(dir / "shimmy.log");
+    for (std::string line; std::getline(log, line);) {
+      if (line.find("reduce:") != std::string::npos) std::fprintf(stderr, "  %s\n", line.c_str());
+    }
+  }
+
+  auto cell = [](const bench::ChildRun& r, bool ran) { return ran ? fmt::format("{:>8.2f} {:>7.0f}", r.seconds, r.peak_mb) : fmt::format("{:>8} {:>7}", "-", "-"); };
+  fmt::print("{:>8} {:>4} | {} | {} | {} | {} | {:>8} {:>8} {:>8}\n", model.mesh.n_dofs(), model.coupling.boundary.size(),
+             cell(ours, true), cell(spectra, flags.spectra), fmt::format("{:>8.2f} {:>7.0f}", factor_seconds, factor.peak_mb),
+             cell(ccx, flags.ccx), flags.ccx ? fmt::format("{:.1f}x", ccx.seconds / ours.seconds) : "-",
+             flags.spectra ? fmt::format("{:.2f}x", spectra.seconds / ours.seconds) : "-",
+             fmt::format("{:.2f}x", ours.seconds / factor_seconds));
+  std::fflush(stdout);
+  if (ours.status != 0 || factor.status != 0 || (flags.ccx && ccx.status != 0) || (flags.spectra && spectra.status != 0)) {
+    fmt::print("   (exit status: shimmy {}, spectra {}, factor {}, ccx {}; logs in {})\n", ours.status, spectra.status,
+               factor.status, ccx.status, dir.string());
+    return;
+  }
+  if (!flags.keep) std::filesystem::remove_all(dir);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  io::use_huge_pages_for_malloc(argv);
   std::vector<Index> sizes = {30000, 100000, 300000};
-  if (argc == 3 && std::string(argv[1]) == "--sizes") {
-    sizes.clear();
-    std::stringstream list(argv[2]);
-    std::string item;
-    while (std::getline(list, item, ',')) sizes.push_back(std::atoll(item.c_str()));
+  Flags flags;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--sizes" && k + 1 < argc) {
+      sizes.clear();
+      std::stringstream list(argv[++k]);
+      for (std::string item; std::getline(list, item, ',');) sizes.push_back(std::atoll(item.c_str()));
+    } else if (a == "--no-ccx") {
+      flags.ccx = false;
+    } else if (a == "--no-spectra") {
+      flags.spectra = false;
+    } else if (a == "--keep") {
+      flags.keep = true;
+    } else {
+      std::fprintf(stderr, "usage: bench_reduce [--sizes N,N,...] [--no-ccx] [--no-spectra] [--keep]\n");
+      return 2;
+    }
   }
-  fmt::print("shimmy-reduce benchmark: Tet10 block, 3 interfaces (18 boundary DOFs), 10 fixed-interface modes\n");
-  fmt::print("times in s (wall), memory in MB (peak resident, beyond the mesh already in memory for shimmy);\n"
-             "factor = one CHOLMOD factorisation of K_ii alone (its peak includes forming K_ii)\n");
-  fmt::print("{:>8} {:>4} | {:>8} {:>8} | {:>8} {:>8} | {:>8} {:>8} | {:>8} {:>7}\n", "DOFs", "n_b", "shimmy", "peak",
-             "factor", "peak", "ccx", "peak", "ccx/ours", "ours/LLT");
+  fmt::print("shimmy-reduce benchmark: Tet10 block, 3 interfaces (18 boundary DOFs), 10 fixed-interface modes\n"
+             "times in s (wall), memory in MB (peak resident of the process);\n"
+             "shimmy / spectra = the shimmy-reduce stage with the block / Spectra eigensolver (read, reduce, write);\n"
+             "factor = one CHOLMOD factorisation of K_ii alone (its peak includes the mesh and forming K_ii)\n");
+  fmt::print("{:>8} {:>4} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>8} {:>8}\n", "DOFs", "n_b", "shimmy",
+             "peak", "spectra", "peak", "factor", "peak", "ccx", "peak", "ccx/ours", "spec/ours", "ours/LLT");
   std::fflush(stdout);
-  for (Index n : sizes) one_size(n);
+  for (Index n : sizes) one_size(n, flags);
   return 0;
 }
