@@ -191,16 +191,24 @@ void one_size(Index target_dofs, const Flags& flags) {
   }
   bench::ChildRun ccx;
   if (flags.ccx) ccx = bench::run_ccx(dir, "clamped");
+  // The stage's own breakdown; "reduce" is the sum of its steps but reading fe.h5 and
+  // writing modes.h5 (and the process start): the reduction proper, with the invariants.
+  double reduce_seconds = 0.0;
   {
     std::ifstream log(dir / "shimmy.log");
     for (std::string line; std::getline(log, line);) {
-      if (line.find("reduce:") != std::string::npos) std::fprintf(stderr, "  %s\n", line.c_str());
+      if (line.find("reduce:") == std::string::npos) continue;
+      std::fprintf(stderr, "  %s\n", line.c_str());
+      const bool io = line.find("read fe.h5") != std::string::npos || line.find("write modes.h5") != std::string::npos;
+      if (!io && line.size() > 2 && line.substr(line.size() - 2) == " s") {
+        reduce_seconds += std::atof(line.substr(line.rfind(' ', line.size() - 3) + 1).c_str());
+      }
     }
   }
 
   auto cell = [](const bench::ChildRun& r, bool ran) { return ran ? fmt::format("{:>8.2f} {:>7.0f}", r.seconds, r.peak_mb) : fmt::format("{:>8} {:>7}", "-", "-"); };
-  fmt::print("{:>8} {:>4} | {} | {} | {} | {} | {:>8} {:>8} {:>8}\n", model.mesh.n_dofs(), model.coupling.boundary.size(),
-             cell(ours, true), cell(spectra, flags.spectra), fmt::format("{:>8.2f} {:>7.0f}", factor_seconds, factor.peak_mb),
+  fmt::print("{:>8} {:>4} | {} {:>7.2f} | {} | {} | {} | {:>8} {:>8} {:>8}\n", model.mesh.n_dofs(), model.coupling.boundary.size(),
+             cell(ours, true), reduce_seconds, cell(spectra, flags.spectra), fmt::format("{:>8.2f} {:>7.0f}", factor_seconds, factor.peak_mb),
              cell(ccx, flags.ccx), flags.ccx ? fmt::format("{:.1f}x", ccx.seconds / ours.seconds) : "-",
              flags.spectra ? fmt::format("{:.2f}x", spectra.seconds / ours.seconds) : "-",
              fmt::format("{:.2f}x", ours.seconds / factor_seconds));
@@ -239,9 +247,10 @@ int main(int argc, char** argv) {
   fmt::print("shimmy-reduce benchmark: Tet10 block, 3 interfaces (18 boundary DOFs), 10 fixed-interface modes\n"
              "times in s (wall), memory in MB (peak resident of the process);\n"
              "shimmy / spectra = the shimmy-reduce stage with the block / Spectra eigensolver (read, reduce, write);\n"
+             "reduce = the stage's steps but reading fe.h5 and writing modes.h5 (from its -vv log);\n"
              "factor = one CHOLMOD factorisation of K_ii alone (its peak includes the mesh and forming K_ii)\n");
-  fmt::print("{:>8} {:>4} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>8} {:>8}\n", "DOFs", "n_b", "shimmy",
-             "peak", "spectra", "peak", "factor", "peak", "ccx", "peak", "ccx/ours", "spec/ours", "ours/LLT");
+  fmt::print("{:>8} {:>4} | {:>8} {:>7} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>8} {:>8}\n", "DOFs", "n_b",
+             "shimmy", "peak", "reduce", "spectra", "peak", "factor", "peak", "ccx", "peak", "ccx/ours", "spec/ours", "ours/LLT");
   std::fflush(stdout);
   for (Index n : sizes) one_size(n, flags);
   return 0;

@@ -495,7 +495,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
         [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6, lanczos);
     out.free_free_hz = eig.values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   }
-  lap("full free-free");
+  if (options.n_free_free > 0) lap("full free-free");
   progress.finish();
   return out;
 }
