@@ -44,6 +44,11 @@ SparseMatrix laplacian_2d(Index n) {
   return a;
 }
 
+/// The k-th eigenvalue (1-based) of the n-point Laplacian: 4 sin^2(k pi / 2(n+1)).
+double laplacian_eigenvalue(Index k, Index n) {
+  return 4.0 * std::pow(std::sin(static_cast<double>(k) * std::numbers::pi / (2.0 * static_cast<double>(n + 1))), 2);
+}
+
 SparseMatrix identity(Index n) {
   SparseMatrix m(n, n);
   m.setIdentity();
@@ -83,7 +88,7 @@ TEST(BlockLanczos, LowestEigenvaluesOfTheLaplacianMatchTheClosedForm) {
   const BlockLanczosResult r = solve(p, 12);
   ASSERT_EQ(r.values.size(), 12);
   for (Index k = 0; k < 12; ++k) {
-    const double exact = 4.0 * std::pow(std::sin(static_cast<double>(k + 1) * std::numbers::pi / (2.0 * static_cast<double>(n + 1))), 2);
+    const double exact = laplacian_eigenvalue(k + 1, n);
     // Round-off bounds an eigenvalue's error by about eps ||K|| = 1e-15: the lowest are 1e-6.
     EXPECT_NEAR(r.values[k], exact, 1e-11 * exact + 1e-15) << "k = " << k;
   }
@@ -99,8 +104,7 @@ TEST(BlockLanczos, DoubleEigenvaluesOfTheSquareAreAllFound) {
   std::vector<double> exact;
   for (Index j = 1; j <= 8; ++j) {
     for (Index k = 1; k <= 8; ++k) {
-      auto s = [&](Index i) { return 4.0 * std::pow(std::sin(static_cast<double>(i) * std::numbers::pi / (2.0 * static_cast<double>(n + 1))), 2); };
-      exact.push_back(s(j) + s(k));
+      exact.push_back(laplacian_eigenvalue(j, n) + laplacian_eigenvalue(k, n));
     }
   }
   std::sort(exact.begin(), exact.end());
@@ -165,8 +169,7 @@ TEST(BlockLanczos, RunsRepeatBitForBitAndSmallProblemsAreSolvedWhole) {
   const BlockLanczosResult r = solve(small, 5);
   ASSERT_EQ(r.values.size(), 5);
   for (Index k = 0; k < 5; ++k) {
-    const double exact = 4.0 * std::pow(std::sin(static_cast<double>(k + 1) * std::numbers::pi / (2.0 * static_cast<double>(n + 1))), 2);
-    EXPECT_NEAR(r.values[k], exact, 1e-12);
+    EXPECT_NEAR(r.values[k], laplacian_eigenvalue(k + 1, n), 1e-12);
   }
   expect_eigenpairs(small, r, 1e-10);
 }
