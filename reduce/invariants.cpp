@@ -45,10 +45,14 @@ Invariants inertia_invariants(const Points& nodes, const Vector& node_mass, cons
 
 namespace {
 
+/// A field of three columns over the nodes' DOFs (fixed width: the per-node blocks are
+/// fixed-size 3 x 3 products).
+using Field = Eigen::Matrix<double, Eigen::Dynamic, 3>;
+
 /// X(w): rows 3i..3i+2 = -[w_i]x, so that X(w) theta = theta x w_i at every node.
-Matrix rotation_field(const Eigen::Ref<const Vector>& w) {
+Field rotation_field(const Eigen::Ref<const Vector>& w) {
   const Index n = w.size() / 3;
-  Matrix x = Matrix::Zero(3 * n, 3);
+  Field x = Field::Zero(3 * n, 3);
   for (Index i = 0; i < n; ++i) x.middleRows(3 * i, 3) = -skew(w.segment<3>(3 * i));
   return x;
 }
@@ -61,6 +65,11 @@ Matrix rotation_field_transpose_times(const Eigen::Ref<const Vector>& w, const M
   for (Index i = 0; i < w.size() / 3; ++i) out.noalias() += skew(w.segment<3>(3 * i)) * y.middleRows(3 * i, 3);
   return out;
 }
+Matrix3 rotation_field_transpose_times(const Eigen::Ref<const Vector>& w, const Field& y) {
+  Matrix3 out = Matrix3::Zero();
+  for (Index i = 0; i < w.size() / 3; ++i) out.noalias() += skew(w.segment<3>(3 * i)) * y.middleRows<3>(3 * i);
+  return out;
+}
 
 Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, const Matrix& psi) {
   // One 3-column field M X(psi_l) at a time: storing all of them would take 2 n_m fields of
@@ -71,7 +80,7 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
   for (Index i = 0; i < n; ++i) xs.segment<3>(3 * i) = nodes.col(i);
   Matrix rt = Matrix::Zero(3 * n, 3);
   for (Index i = 0; i < n; ++i) rt.middleRows(3 * i, 3).setIdentity();
-  const Matrix xx = rotation_field(xs);
+  const Field xx = rotation_field(xs);
   const Matrix m_rt = mass * rt, m_xx = mass * xx, m_psi = mass * psi;
   inv.mass = (rt.transpose() * m_rt).trace() / 3.0;
   inv.first_moment = m_rt.transpose() * xs;
@@ -84,7 +93,7 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
   inv.j2.resize(static_cast<std::size_t>(n_m * n_m));
   for (Index l = 0; l < n_m; ++l) {
     const auto ll = static_cast<std::size_t>(l);
-    const Matrix m_xl = mass * rotation_field(psi.col(l));
+    const Field m_xl = mass * rotation_field(psi.col(l));
     const Matrix3 a = xx.transpose() * m_xl;
     inv.j1[ll] = a + a.transpose();
     inv.g[ll] = rotation_field_transpose_times(psi.col(l), m_psi);
