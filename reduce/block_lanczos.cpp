@@ -14,6 +14,10 @@
 namespace shimmy::reduce {
 namespace {
 
+/// Below this many rows the whole space is projected when the Lanczos basis reaches its
+/// limit (a 3000 x 3000 dense generalised eigenproblem takes a few seconds).
+constexpr Index k_dense_fallback = 3000;
+
 /// Deterministic start block in [-0.5, 0.5): the raw output of mt19937_64 is specified by
 /// the standard (its distributions are not), so every platform draws the same block.
 Matrix start_block(Index n, Index p, std::uint64_t seed) {
@@ -217,6 +221,8 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
       return result;
     }
     if (m + p > limit) {
+      // The basis may not grow: a part of moderate size is solved whole instead.
+      if (n <= k_dense_fallback) return dense(n, solve, apply_m, count, options);
       throw numerical_error("block Lanczos: {} eigenpairs not converged with a basis of {} vectors (limit {})",
                             wanted.needed, m, limit);
     }

@@ -45,8 +45,10 @@ struct BlockLanczosResult {
 /// `solve(X)` returns (K - sigma M)^-1 X, `apply_m(X)` returns M X, for blocks X of the
 /// operator's size n. Finds the `count` eigenvalues nearest above sigma (the lowest when
 /// sigma is at or below the spectrum), or with options.max_eigenvalue > 0 all those up to
-/// it. The start block is deterministic, so runs repeat bit for bit. Throws NumericalError
-/// when the basis reaches max_basis or n before the pairs have converged.
+/// it. The start block is deterministic, so runs repeat bit for bit. Operators of at most
+/// max(300, 4 (count + p)) rows are solved whole (dense); so are those of at most 3000 rows
+/// whose basis reaches max_basis before the pairs converge. Larger ones then throw
+/// NumericalError.
 [[nodiscard]] BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matrix&)>& solve,
                                                const std::function<Matrix(const Matrix&)>& apply_m, Index count,
                                                const BlockLanczosOptions& options);

@@ -174,6 +174,20 @@ TEST(BlockLanczos, RunsRepeatBitForBitAndSmallProblemsAreSolvedWhole) {
   expect_eigenpairs(small, r, 1e-10);
 }
 
+TEST(BlockLanczos, ABasisAtItsLimitFallsBackToTheWholeSpaceOrSaysSo) {
+  BlockLanczosOptions o;
+  o.max_basis = 24;  // far too small for 20 pairs
+  const Index n = 800;
+  const Problem p{laplacian_1d(n), identity(n)};
+  const BlockLanczosResult r = solve(p, 20, o);
+  ASSERT_EQ(r.values.size(), 20);
+  EXPECT_EQ(r.basis_size, n);  // solved whole
+  for (Index k = 0; k < 20; ++k) EXPECT_NEAR(r.values[k], laplacian_eigenvalue(k + 1, n), 1e-12);
+  const Index big = 4000;
+  const Problem q{laplacian_1d(big), identity(big)};
+  EXPECT_THROW((void)solve(q, 20, o), NumericalError);
+}
+
 TEST(SparseCholesky, NodeGroupedOrderingSolvesAndNamesTheFailingColumn) {
   // Three DOFs per "node" along a chain: the group ordering and the scalar one agree.
   const Index n = 900;
