@@ -223,14 +223,9 @@ PartitionedMatrices partition(const mesh::FeModel& model) {
   split(model.matrices.mass, out.m_ii, out.m_ib, out.m_bb);
   out.internal = std::move(internal);
   return out;
-
 }
 
 ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) {
-  if (model.coupling.boundary.empty()) {
-    throw input_error("{}: part '{}' has no boundary DOFs (define interfaces with dofs in its part file)",
-                      model.mesh.source, model.part_name);
-  }
   return craig_bampton(model, partition(model), options);
 }
 
@@ -332,13 +327,13 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
       throw input_error("{}: {} fixed-interface modes asked for, but part '{}' has only {} internal DOFs",
                         model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
     }
-    std::optional<SparseCholesky> shifted;
+    std::optional<SparseCholesky> shifted;  // may be indefinite: L D L^T
     if (sigma != 0.0) {
       try {
-        shifted.emplace(Sparse(k_ii - sigma * m_ii), group);
+        shifted.emplace(Sparse(k_ii - sigma * m_ii), group, Factorization::ldlt);
       } catch (const NotPositiveDefinite&) {
-        throw numerical_error("{}: K_ii - sigma M_ii is not positive definite at the shift {} Hz: a fixed-interface "
-                              "mode lies below the shift; use a lower --shift",
+        throw numerical_error("{}: K_ii - sigma M_ii is singular at the shift {} Hz (a fixed-interface frequency); "
+                              "move --shift a little",
                               model.mesh.source, options.shift_hz);
       }
     }

@@ -83,8 +83,13 @@ struct SparseCholesky::Impl {
   }
 };
 
-SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index> group) : m_impl(std::make_unique<Impl>()) {
+SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index> group, Factorization kind)
+    : m_impl(std::make_unique<Impl>()) {
   auto& c = m_impl->common;
+  if (kind == Factorization::ldlt) {
+    c.supernodal = CHOLMOD_SIMPLICIAL;
+    c.final_ll = 0;
+  }
   const Index n = lower.rows();
   m_impl->n = n;
   cholmod_sparse a = view(lower, -1);

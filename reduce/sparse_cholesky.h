@@ -16,18 +16,25 @@
 
 namespace shimmy::reduce {
 
-/// Thrown when the matrix is not positive definite; `column` is the first failing column
-/// of the original (unpermuted) matrix.
+/// Thrown when the matrix is not positive definite (LL^T), or has a zero pivot (LDL^T);
+/// `column` is the first failing column of the original (unpermuted) matrix.
 struct NotPositiveDefinite {
   Index column = -1;
+};
+
+enum class Factorization {
+  llt,  ///< supernodal L L^T: positive definite matrices (fast, BLAS-3)
+  ldlt, ///< simplicial L D L^T without pivoting: symmetric indefinite matrices whose
+        ///< leading minors are regular, e.g. K - sigma M with sigma inside the spectrum
 };
 
 class SparseCholesky {
  public:
   /// Factors the symmetric matrix whose lower triangle is `lower`. `group[k]` is the FE
   /// node of row k (rows of one node are ordered together); empty: every row on its own.
-  /// Throws NotPositiveDefinite when the matrix is not positive definite.
-  SparseCholesky(const SparseMatrix& lower, std::span<const Index> group);
+  /// Throws NotPositiveDefinite when the matrix is not positive definite (or, for ldlt,
+  /// meets a zero pivot).
+  SparseCholesky(const SparseMatrix& lower, std::span<const Index> group, Factorization kind = Factorization::llt);
   ~SparseCholesky();
   SparseCholesky(const SparseCholesky&) = delete;
   SparseCholesky& operator=(const SparseCholesky&) = delete;

@@ -81,10 +81,6 @@ int main(int argc, char** argv) {
 
     // 3-4. Reduction and invariants.
     options.progress = !common.quiet;
-    if (model.coupling.boundary.empty()) {
-      throw input_error("{}: part '{}' has no boundary DOFs (define interfaces with dofs in its part file)", input,
-                        model.part_name);
-    }
     // K and M leave memory once partitioned, before the factorisation (the memory peak);
     // M is read again for the invariants.
     reduce::PartitionedMatrices blocks = reduce::partition(model);

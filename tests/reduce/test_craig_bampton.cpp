@@ -225,6 +225,29 @@ TEST(CraigBampton, InnerMechanismNamesANodeOfTheLoosePiece) {
   }
 }
 
+TEST(CraigBampton, AShiftInsideTheSpectrumGivesTheModesNearestIt) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2)});
+  const ModeSet lowest = craig_bampton(model, {.n_fixed_modes = 8, .progress = false});
+  const Vector& f = lowest.fixed_interface_hz;
+  // Between f[3] and f[4], a little nearer f[4]: those two are the nearest.
+  ASSERT_GT(f[4] - f[3], 1e-3 * f[4]);
+  const double shift = 0.5 * (f[3] + f[4]) + 0.1 * (f[4] - f[3]);
+  for (const Eigensolver solver : {Eigensolver::block_lanczos, Eigensolver::spectra}) {
+    const ModeSet near = craig_bampton(model, {.n_fixed_modes = 3, .shift_hz = shift, .eigensolver = solver, .progress = false});
+    ASSERT_EQ(near.fixed_interface_hz.size(), 3);
+    const Vector& g = near.fixed_interface_hz;
+    // The three nearest the shift in omega^2 (shift-invert), ascending.
+    std::vector<double> expected(f.data(), f.data() + f.size());
+    std::sort(expected.begin(), expected.end(), [&](double a, double b) {
+      return std::abs(a * a - shift * shift) < std::abs(b * b - shift * shift);
+    });
+    expected.resize(3);
+    std::sort(expected.begin(), expected.end());
+    EXPECT_TRUE(std::find(expected.begin(), expected.end(), f[4]) != expected.end());
+    for (Index k = 0; k < 3; ++k) EXPECT_NEAR(g[k], expected[static_cast<std::size_t>(k)], 1e-9 * g[k]) << k;
+  }
+}
+
 TEST(CraigBampton, BlockLanczosAndSpectraGiveTheSameModeSet) {
   const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
   const ModeSet block = craig_bampton(model, {.n_fixed_modes = 8, .progress = false});
