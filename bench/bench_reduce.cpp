@@ -9,7 +9,7 @@
 //   spectra    the same stage with --eigensolver spectra (single-vector shift-invert
 //              Lanczos on the same factor): the baseline of the block solver;
 //   factor     one CHOLMOD factorisation of K_ii alone, with shimmy's ordering (nested
-//              dissection of the node graph), K_ii formed beforehand and not timed;
+//              dissection of the node graph), K_ii partitioned beforehand and not timed;
 //   ccx        Debian's CalculiX computing the 10 clamped frequencies of the same mesh
 //              (the interface nodes fixed; single thread): reading, assembly and solve.
 // Every process runs with the same memory settings (transparent huge pages for malloc,
@@ -26,6 +26,7 @@
 #include "mesh/inp_writer.h"
 #include "mesh/surface.h"
 #include "mesh/tet_mesher.h"
+#include "reduce/craig_bampton.h"
 #include "reduce/sparse_cholesky.h"
 
 #include <fmt/format.h>
@@ -144,35 +145,13 @@ void one_size(Index target_dofs, const Flags& flags) {
                     "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n10\n*END STEP\n");
   }
 
-  // The bare factorisation of K_ii = (T^T K T)_ii, ordered as shimmy-reduce orders it.
+  // The bare factorisation of K_ii, partitioned and ordered as shimmy-reduce does it.
   double factor_seconds = 0.0;
   const bench::ChildRun factor = in_child([&] {
-    const auto& c = model.coupling;
-    std::vector<bool> is_boundary(static_cast<std::size_t>(c.n_independent()), false);
-    for (Index b : c.boundary) is_boundary[static_cast<std::size_t>(b)] = true;
-    std::vector<int> map(is_boundary.size(), -1);
-    std::vector<Index> group;
-    Index next = model.mesh.n_nodes();
-    for (std::size_t d = 0; d < is_boundary.size(); ++d) {
-      if (is_boundary[d]) continue;
-      map[d] = static_cast<int>(group.size());
-      group.push_back(d < c.free_fe_dofs.size() ? c.free_fe_dofs[d] / 3 : next++);
-    }
-    const SparseMatrix k_hat = SparseMatrix(c.T.transpose()) * model.matrices.stiffness * c.T;
-    std::vector<Triplet> t;
-    for (Index j = 0; j < k_hat.outerSize(); ++j) {
-      for (SparseMatrix::InnerIterator it(k_hat, j); it; ++it) {
-        const int r = map[static_cast<std::size_t>(it.row())];
-        const int col = map[static_cast<std::size_t>(j)];
-        if (r >= 0 && col >= 0 && r >= col) t.emplace_back(r, col, it.value());
-      }
-    }
-    const auto n = static_cast<Index>(group.size());
-    SparseMatrix k_ii(n, n);
-    k_ii.setFromTriplets(t.begin(), t.end());
-    t = {};
+    const reduce::PartitionedMatrices blocks = reduce::partition(model);
+    const std::vector<Index> group = reduce::node_groups(model, blocks.internal);
     const auto t0 = Clock::now();
-    const reduce::SparseCholesky llt(k_ii, group);
+    const reduce::SparseCholesky llt(blocks.k_ii, group);
     const double seconds = bench::seconds_since(t0);
     std::ofstream(dir / "factor.txt") << seconds;
     std::fprintf(stderr, "  factor alone: %.2f s (%.3g nonzeros in L, %.0f MB, %.3g flop)\n", seconds, llt.factor_nonzeros(),

@@ -225,6 +225,17 @@ PartitionedMatrices partition(const mesh::FeModel& model) {
   return out;
 }
 
+std::vector<Index> node_groups(const mesh::FeModel& model, const std::vector<Index>& internal) {
+  const auto& free = model.coupling.free_fe_dofs;
+  std::vector<Index> group(internal.size());
+  Index next = model.mesh.n_nodes();  // master DOFs: a group each
+  for (std::size_t k = 0; k < internal.size(); ++k) {
+    const Index d = internal[k];
+    group[k] = d < static_cast<Index>(free.size()) ? free[static_cast<std::size_t>(d)] / 3 : next++;
+  }
+  return group;
+}
+
 ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) {
   return craig_bampton(model, partition(model), options);
 }
@@ -281,16 +292,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
   // 3. One sparse Cholesky of K_ii (CHOLMOD supernodal, nested dissection of the node
   //    graph); constraint modes in one block solve.
   io::Progress progress("reducing: factor K_ii", 0, options.progress);
-  std::vector<Index> group(static_cast<std::size_t>(n_i));
-  {
-    Index next = model.mesh.n_nodes();  // master DOFs: a group each
-    for (Index k = 0; k < n_i; ++k) {
-      const Index d = internal[static_cast<std::size_t>(k)];
-      group[static_cast<std::size_t>(k)] = d < static_cast<Index>(coupling.free_fe_dofs.size())
-                                               ? coupling.free_fe_dofs[static_cast<std::size_t>(d)] / 3
-                                               : next++;
-    }
-  }
+  const std::vector<Index> group = node_groups(model, internal);
   std::optional<SparseCholesky> factor;
   try {
     factor.emplace(k_ii, group);

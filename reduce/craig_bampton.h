@@ -69,6 +69,10 @@ struct PartitionedMatrices {
 /// Partitions the model's K and M (which must be loaded) without forming K_hat.
 [[nodiscard]] PartitionedMatrices partition(const mesh::FeModel& model);
 
+/// The FE node of every internal DOF (a group of its own for master DOFs): what
+/// SparseCholesky orders K_ii by.
+[[nodiscard]] std::vector<Index> node_groups(const mesh::FeModel& model, const std::vector<Index>& internal);
+
 /// Reduces a meshed part. Throws InputError for no boundary DOFs or n_k larger than the
 /// internal DOFs, and NumericalError when K_ii is singular: naming the free motion when the
 /// interfaces do not hold the part, or the first node of an inner mechanism.

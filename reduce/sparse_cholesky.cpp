@@ -1,6 +1,6 @@
 #include "reduce/sparse_cholesky.h"
 
-#include <cholmod.h>
+#include <Eigen/CholmodSupport>
 
 #include <algorithm>
 #include <new>
@@ -9,24 +9,6 @@
 
 namespace shimmy::reduce {
 namespace {
-
-/// A CHOLMOD view of an Eigen column-major matrix (no copy).
-cholmod_sparse view(const SparseMatrix& a, int stype) {
-  cholmod_sparse s{};
-  s.nrow = static_cast<std::size_t>(a.rows());
-  s.ncol = static_cast<std::size_t>(a.cols());
-  s.nzmax = static_cast<std::size_t>(a.nonZeros());
-  s.p = const_cast<int*>(a.outerIndexPtr());
-  s.i = const_cast<int*>(a.innerIndexPtr());
-  s.x = const_cast<double*>(a.valuePtr());
-  s.stype = stype;
-  s.itype = CHOLMOD_INT;
-  s.xtype = CHOLMOD_REAL;
-  s.dtype = CHOLMOD_DOUBLE;
-  s.sorted = 1;
-  s.packed = 1;
-  return s;
-}
 
 /// Lower triangle (no diagonal) of the group graph of `lower`, in CSC.
 struct Graph {
@@ -92,7 +74,8 @@ SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index>
   }
   const Index n = lower.rows();
   m_impl->n = n;
-  cholmod_sparse a = view(lower, -1);
+  cholmod_sparse a = Eigen::viewAsCholmod(lower);
+  a.stype = -1;  // the lower triangle of a symmetric matrix
 
   // Nested dissection (METIS) of the group graph, expanded to the rows of each group.
   std::vector<Index> identity;
@@ -158,14 +141,7 @@ SparseCholesky::~SparseCholesky() = default;
 
 Matrix SparseCholesky::solve(const Matrix& b) const {
   auto& c = m_impl->common;
-  cholmod_dense rhs{};
-  rhs.nrow = static_cast<std::size_t>(b.rows());
-  rhs.ncol = static_cast<std::size_t>(b.cols());
-  rhs.nzmax = rhs.nrow * rhs.ncol;
-  rhs.d = rhs.nrow;
-  rhs.x = const_cast<double*>(b.data());
-  rhs.xtype = CHOLMOD_REAL;
-  rhs.dtype = CHOLMOD_DOUBLE;
+  cholmod_dense rhs = Eigen::viewAsCholmod(const_cast<Matrix&>(b));  // read only
   cholmod_dense* x = cholmod_solve(CHOLMOD_A, m_impl->factor, &rhs, &c);
   if (x == nullptr) {
     if (c.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
