@@ -118,10 +118,7 @@ void write_one(io::h5::Group& g, const Branch& b) {
 
 void write_branch_file(const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
                        io::Provenance provenance) {
-  io::AtomicOutput out(path);
-  {
-    io::h5::File file = io::h5::File::create(out.temp_path());
-    io::h5::Group root = file.root();
+  io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
     provenance.schema = kSchema;
     provenance.schema_version = kVersion;
     io::write_provenance(root, provenance);
@@ -133,9 +130,7 @@ void write_branch_file(const std::filesystem::path& path, const std::vector<Name
       names.push_back(nb.name);
     }
     all.set_attribute("order", names);
-    file.close();
-  }
-  out.commit();
+  });
 }
 
 void write_special_points_csv(const std::filesystem::path& path, const std::vector<NamedBranch>& branches) {

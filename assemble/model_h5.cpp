@@ -1,7 +1,6 @@
 #include "assemble/model_h5.h"
 
 #include "assemble/model_file.h"
-#include "io/atomic_output.h"
 #include "io/error.h"
 
 namespace shimmy::assemble {
@@ -66,10 +65,7 @@ std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g) {
 
 void write_model_h5(const std::filesystem::path& path, const Multibody& mb, const std::string& model_text,
                     const Budget& budget, io::Provenance provenance) {
-  io::AtomicOutput out(path);
-  {
-    io::h5::File file = io::h5::File::create(out.temp_path());
-    io::h5::Group root = file.root();
+  io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
     provenance.schema = kSchema;
     provenance.schema_version = kVersion;
     io::write_provenance(root, provenance);
@@ -102,9 +98,7 @@ void write_model_h5(const std::filesystem::path& path, const Multibody& mb, cons
     g.set_attribute("joint_constraints", std::int64_t(budget.joint_constraints));
     g.set_attribute("independent_coordinates", std::int64_t(budget.independent));
     g.set_attribute("independent_states", std::int64_t(budget.independent_states));
-    file.close();
-  }
-  out.commit();
+  });
 }
 
 Model read_model_h5(const std::filesystem::path& path) {

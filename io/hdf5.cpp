@@ -1,5 +1,6 @@
 #include "io/hdf5.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 
 #include <fmt/format.h>
@@ -489,6 +490,19 @@ void File::close() {
   if (!m_handle.valid()) return;
   check(H5Fflush(m_handle.id(), H5F_SCOPE_GLOBAL), m_path.string() + ": cannot flush HDF5 file");
   check(H5Fclose(m_handle.release()), m_path.string() + ": cannot close HDF5 file");
+}
+
+void write_file_atomically(const std::filesystem::path& path, const std::function<void(Group& root)>& fill) {
+  AtomicOutput output(path);
+  {
+    File file = File::create(output.temp_path());
+    {
+      Group root = file.root();
+      fill(root);
+    }
+    file.close();
+  }
+  output.commit();
 }
 
 }  // namespace shimmy::io::h5

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -147,5 +148,10 @@ class File {
   Handle m_handle;
   std::filesystem::path m_path;
 };
+
+/// Writes `path` atomically: `fill` writes the root group of a temporary HDF5 file, which is
+/// closed and renamed onto `path` only when `fill` returns (io/atomic_output.h). On an
+/// exception nothing is left behind and an existing `path` is untouched.
+void write_file_atomically(const std::filesystem::path& path, const std::function<void(Group& root)>& fill);
 
 }  // namespace shimmy::io::h5

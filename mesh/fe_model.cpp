@@ -1,6 +1,5 @@
 #include "mesh/fe_model.h"
 
-#include "io/atomic_output.h"
 #include "io/error.h"
 #include "mesh/inp_reader.h"
 #include "mesh/surface.h"
@@ -111,81 +110,74 @@ std::string summary(const FeModel& model) {
 }
 
 void write_fe_file(const std::filesystem::path& path, const FeModel& model, const io::Provenance& provenance) {
-  io::AtomicOutput output(path);
-  {
-    io::h5::File file = io::h5::File::create(output.temp_path());
-    {
-      io::h5::Group root = file.root();
-      write_provenance(root, provenance);
-      root.set_attribute("part", std::string_view(model.part_name));
-      const auto n_nodes = static_cast<std::uint64_t>(model.mesh.n_nodes());
-      root.write("nodes", std::span<const double>(model.mesh.nodes.data(), 3 * n_nodes), {n_nodes, 3}, "(n_nodes, 3)",
-                 "node coordinates [m]");
-      root.write("node_ids", std::span<const std::int64_t>(model.mesh.node_ids.data(), model.mesh.node_ids.size()),
-                 {model.mesh.node_ids.size()}, "(n_nodes,)", "node labels in the source mesh");
+  io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
+    write_provenance(root, provenance);
+    root.set_attribute("part", std::string_view(model.part_name));
+    const auto n_nodes = static_cast<std::uint64_t>(model.mesh.n_nodes());
+    root.write("nodes", std::span<const double>(model.mesh.nodes.data(), 3 * n_nodes), {n_nodes, 3}, "(n_nodes, 3)",
+               "node coordinates [m]");
+    root.write("node_ids", std::span<const std::int64_t>(model.mesh.node_ids.data(), model.mesh.node_ids.size()),
+               {model.mesh.node_ids.size()}, "(n_nodes,)", "node labels in the source mesh");
 
-      io::h5::Group elements = root.create_group("elements");
-      for (const auto& block : model.mesh.blocks) {
-        io::h5::Group g = elements.create_group(std::string(element_name(block.type)));
-        const auto n = static_cast<std::uint64_t>(block.size());
-        const auto per = static_cast<std::uint64_t>(n_element_nodes(block.type));
-        g.write("connectivity", std::span<const std::int64_t>(block.connectivity.data(), n * per), {n, per},
-                "(n_elements, n_element_nodes)", "0-based node indices, Abaqus/CalculiX node order");
-        g.write("ids", std::span<const std::int64_t>(block.ids.data(), block.ids.size()), {block.ids.size()},
-                "(n_elements,)", "element labels in the source mesh");
-      }
-
-      io::h5::Group material = root.create_group("material");
-      material.set_attribute("name", std::string_view(model.material.name));
-      material.set_attribute("E", model.material.youngs_modulus);
-      material.set_attribute("nu", model.material.poisson_ratio);
-      material.set_attribute("rho", model.material.density);
-
-      root.write_csc("K", model.matrices.stiffness, "stiffness [N/m], DOF 3*node + component, both triangles");
-      root.write_csc("M", model.matrices.mass, "consistent mass [kg], same numbering as K");
-      root.write_vector("M_lumped", model.matrices.lumped_mass, "(n_dof,)", "HRZ-lumped diagonal mass [kg]");
-
-      io::h5::Group interfaces = root.create_group("interfaces");
-      for (const auto& itf : model.interfaces) {
-        io::h5::Group g = interfaces.create_group(itf.spec.name);
-        g.set_attribute("coupling", std::string_view(coupling_name(itf.spec.coupling)));
-        g.set_attribute("master", std::span<const double>(itf.spec.master.data(), 3));
-        std::vector<std::string> dofs;
-        for (int c = 0; c < 6; ++c) {
-          if (itf.spec.dofs[static_cast<std::size_t>(c)]) dofs.emplace_back(k_dof_names[static_cast<std::size_t>(c)]);
-        }
-        g.set_attribute("dofs", dofs);
-        g.write("nodes", std::span<const std::int64_t>(itf.nodes.data(), itf.nodes.size()), {itf.nodes.size()},
-                "(n_selected,)", "0-based indices of the tied FE nodes");
-        if (itf.weights.size() > 0) g.write_vector("weights", itf.weights, "(n_selected,)", "RBE3 weights, sum 1");
-      }
-
-      io::h5::Group coupling = root.create_group("coupling");
-      coupling.write_csc("T", model.coupling.T, "u = T u_hat: FE DOFs from the independent DOFs");
-      coupling.write("boundary", std::span<const std::int64_t>(model.coupling.boundary.data(), model.coupling.boundary.size()),
-                     {model.coupling.boundary.size()}, "(n_boundary,)", "independent-DOF indices of the boundary DOFs");
-      coupling.write_strings("boundary_labels", model.coupling.boundary_labels, "interface:dof of each boundary DOF");
-      coupling.write("master_offset",
-                     std::span<const std::int64_t>(model.coupling.master_offset.data(), model.coupling.master_offset.size()),
-                     {model.coupling.master_offset.size()}, "(n_interfaces,)",
-                     "first independent index of each interface's master DOFs (interface order as in /interfaces attribute 'order')");
-      std::vector<std::string> order;
-      for (const auto& itf : model.interfaces) order.push_back(itf.spec.name);
-      coupling.set_attribute("interface_order", order);
-
-      io::h5::Group mass = root.create_group("mass_properties");
-      mass.set_attribute("mass", model.mass.mass);
-      mass.set_attribute("center_of_mass", std::span<const double>(model.mass.center_of_mass.data(), 3));
-      mass.write_matrix("inertia", model.mass.inertia, "(3, 3)", "inertia tensor about the centre of mass [kg m^2]");
-      mass.write_matrix("rigid_body_mass", model.mass.rigid_body_mass, "(6, 6)", "R^T M R about the origin");
-
-      io::h5::Group quality = root.create_group("quality");
-      quality.write_vector("mean_ratio", model.quality.mean_ratio, "(n_elements,)", "1 = regular tetrahedron");
-      quality.write_vector("jacobian_ratio", model.quality.jacobian_ratio, "(n_elements,)", "min/max det J");
+    io::h5::Group elements = root.create_group("elements");
+    for (const auto& block : model.mesh.blocks) {
+      io::h5::Group g = elements.create_group(std::string(element_name(block.type)));
+      const auto n = static_cast<std::uint64_t>(block.size());
+      const auto per = static_cast<std::uint64_t>(n_element_nodes(block.type));
+      g.write("connectivity", std::span<const std::int64_t>(block.connectivity.data(), n * per), {n, per},
+              "(n_elements, n_element_nodes)", "0-based node indices, Abaqus/CalculiX node order");
+      g.write("ids", std::span<const std::int64_t>(block.ids.data(), block.ids.size()), {block.ids.size()},
+              "(n_elements,)", "element labels in the source mesh");
     }
-    file.close();
-  }
-  output.commit();
+
+    io::h5::Group material = root.create_group("material");
+    material.set_attribute("name", std::string_view(model.material.name));
+    material.set_attribute("E", model.material.youngs_modulus);
+    material.set_attribute("nu", model.material.poisson_ratio);
+    material.set_attribute("rho", model.material.density);
+
+    root.write_csc("K", model.matrices.stiffness, "stiffness [N/m], DOF 3*node + component, both triangles");
+    root.write_csc("M", model.matrices.mass, "consistent mass [kg], same numbering as K");
+    root.write_vector("M_lumped", model.matrices.lumped_mass, "(n_dof,)", "HRZ-lumped diagonal mass [kg]");
+
+    io::h5::Group interfaces = root.create_group("interfaces");
+    for (const auto& itf : model.interfaces) {
+      io::h5::Group g = interfaces.create_group(itf.spec.name);
+      g.set_attribute("coupling", std::string_view(coupling_name(itf.spec.coupling)));
+      g.set_attribute("master", std::span<const double>(itf.spec.master.data(), 3));
+      std::vector<std::string> dofs;
+      for (int c = 0; c < 6; ++c) {
+        if (itf.spec.dofs[static_cast<std::size_t>(c)]) dofs.emplace_back(k_dof_names[static_cast<std::size_t>(c)]);
+      }
+      g.set_attribute("dofs", dofs);
+      g.write("nodes", std::span<const std::int64_t>(itf.nodes.data(), itf.nodes.size()), {itf.nodes.size()},
+              "(n_selected,)", "0-based indices of the tied FE nodes");
+      if (itf.weights.size() > 0) g.write_vector("weights", itf.weights, "(n_selected,)", "RBE3 weights, sum 1");
+    }
+
+    io::h5::Group coupling = root.create_group("coupling");
+    coupling.write_csc("T", model.coupling.T, "u = T u_hat: FE DOFs from the independent DOFs");
+    coupling.write("boundary", std::span<const std::int64_t>(model.coupling.boundary.data(), model.coupling.boundary.size()),
+                   {model.coupling.boundary.size()}, "(n_boundary,)", "independent-DOF indices of the boundary DOFs");
+    coupling.write_strings("boundary_labels", model.coupling.boundary_labels, "interface:dof of each boundary DOF");
+    coupling.write("master_offset",
+                   std::span<const std::int64_t>(model.coupling.master_offset.data(), model.coupling.master_offset.size()),
+                   {model.coupling.master_offset.size()}, "(n_interfaces,)",
+                   "first independent index of each interface's master DOFs (interface order as in /interfaces attribute 'order')");
+    std::vector<std::string> order;
+    for (const auto& itf : model.interfaces) order.push_back(itf.spec.name);
+    coupling.set_attribute("interface_order", order);
+
+    io::h5::Group mass = root.create_group("mass_properties");
+    mass.set_attribute("mass", model.mass.mass);
+    mass.set_attribute("center_of_mass", std::span<const double>(model.mass.center_of_mass.data(), 3));
+    mass.write_matrix("inertia", model.mass.inertia, "(3, 3)", "inertia tensor about the centre of mass [kg m^2]");
+    mass.write_matrix("rigid_body_mass", model.mass.rigid_body_mass, "(6, 6)", "R^T M R about the origin");
+
+    io::h5::Group quality = root.create_group("quality");
+    quality.write_vector("mean_ratio", model.quality.mean_ratio, "(n_elements,)", "1 = regular tetrahedron");
+    quality.write_vector("jacobian_ratio", model.quality.jacobian_ratio, "(n_elements,)", "min/max det J");
+  });
 }
 
 SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path) {

@@ -332,10 +332,7 @@ int main(int argc, char** argv) {
       }
       // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
       const std::filesystem::path h5 = dir / "simulate.h5";
-      {
-        io::AtomicOutput out(h5);
-        io::h5::File file = io::h5::File::create(out.temp_path());
-        io::h5::Group root = file.root();
+      io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
         io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\n", so.t_end,
                                                                   so.dt, so.amplitude));
         pv.schema = "shimmy.simulation";
@@ -352,9 +349,7 @@ int main(int argc, char** argv) {
         root.set_attribute("growth", cl.growth);
         root.set_attribute("amplitude", cl.amplitude);
         root.set_attribute("frequency_hz", cl.frequency_hz);
-        file.close();
-        out.commit();
-      }
+      });
       spdlog::info("wrote {} and {}", csv.string(), h5.string());
       if (c.plot) {
         const std::string cmd = fmt::format("'{}' '{}' --history '{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, csv.string());
