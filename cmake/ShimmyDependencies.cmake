@@ -53,32 +53,33 @@ target_include_directories(shimmy_gmsh SYSTEM INTERFACE ${GMSH_INCLUDE_DIR})
 target_link_libraries(shimmy_gmsh INTERFACE ${GMSH_LIBRARY})
 add_library(shimmy::gmsh ALIAS shimmy_gmsh)
 
+# An imported target shimmy::<name> from a header and plain libraries, for packages that
+# ship no CMake config (or whose config requires optional components we do not use). A
+# missing piece names the Debian package. Cache variables: <PREFIX>_INCLUDE_DIR and
+# <PREFIX>_<lib>_LIBRARY.
+function(shimmy_plain_libraries name prefix header debian_package)
+  cmake_parse_arguments(arg "" "PATH_SUFFIX;WHAT" "LIBS" ${ARGN})
+  find_path(${prefix}_INCLUDE_DIR ${header} PATH_SUFFIXES ${arg_PATH_SUFFIX})
+  shimmy_require_found(${prefix}_INCLUDE_DIR "${arg_WHAT} headers" ${debian_package})
+  set(libs)
+  foreach(lib ${arg_LIBS})
+    find_library(${prefix}_${lib}_LIBRARY NAMES ${lib})
+    shimmy_require_found(${prefix}_${lib}_LIBRARY "${arg_WHAT} ${lib}" ${debian_package})
+    list(APPEND libs ${${prefix}_${lib}_LIBRARY})
+  endforeach()
+  add_library(shimmy_${name} INTERFACE IMPORTED)
+  target_include_directories(shimmy_${name} SYSTEM INTERFACE ${${prefix}_INCLUDE_DIR})
+  target_link_libraries(shimmy_${name} INTERFACE ${libs})
+  add_library(shimmy::${name} ALIAS shimmy_${name})
+endfunction()
+
 # SuiteSparse 5.x (CHOLMOD, UMFPACK) ships no CMake config either.
-find_path(SUITESPARSE_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
-shimmy_require_found(SUITESPARSE_INCLUDE_DIR "SuiteSparse headers" libsuitesparse-dev)
-set(_shimmy_ss_libs)
-foreach(_lib cholmod umfpack amd colamd camd ccolamd suitesparseconfig)
-  find_library(SUITESPARSE_${_lib}_LIBRARY NAMES ${_lib})
-  shimmy_require_found(SUITESPARSE_${_lib}_LIBRARY "SuiteSparse ${_lib}" libsuitesparse-dev)
-  list(APPEND _shimmy_ss_libs ${SUITESPARSE_${_lib}_LIBRARY})
-endforeach()
-add_library(shimmy_suitesparse INTERFACE IMPORTED)
-target_include_directories(shimmy_suitesparse SYSTEM INTERFACE ${SUITESPARSE_INCLUDE_DIR})
-target_link_libraries(shimmy_suitesparse INTERFACE ${_shimmy_ss_libs})
-add_library(shimmy::suitesparse ALIAS shimmy_suitesparse)
+shimmy_plain_libraries(suitesparse SUITESPARSE cholmod.h libsuitesparse-dev WHAT SuiteSparse PATH_SUFFIX suitesparse
+  LIBS cholmod umfpack amd colamd camd ccolamd suitesparseconfig)
 
 find_package(Threads REQUIRED)
 
 # SUNDIALS IDA (time integration of the descriptor systems): plain libraries, so that its
 # CMake package's optional components (PETSc, hypre, ...) are not required.
-find_path(SUNDIALS_INCLUDE_DIR ida/ida.h)
-shimmy_require_found(SUNDIALS_INCLUDE_DIR "SUNDIALS IDA headers" libsundials-dev)
-foreach(_lib sundials_ida sundials_nvecserial sundials_sunmatrixdense sundials_sunlinsoldense sundials_generic)
-  find_library(SHIMMY_${_lib}_LIBRARY NAMES ${_lib})
-  shimmy_require_found(SHIMMY_${_lib}_LIBRARY "SUNDIALS ${_lib}" libsundials-dev)
-  list(APPEND _shimmy_sundials_libs ${SHIMMY_${_lib}_LIBRARY})
-endforeach()
-add_library(shimmy_sundials INTERFACE IMPORTED)
-target_include_directories(shimmy_sundials SYSTEM INTERFACE ${SUNDIALS_INCLUDE_DIR})
-target_link_libraries(shimmy_sundials INTERFACE ${_shimmy_sundials_libs})
-add_library(shimmy::sundials ALIAS shimmy_sundials)
+shimmy_plain_libraries(sundials SHIMMY_SUNDIALS ida/ida.h libsundials-dev WHAT "SUNDIALS IDA"
+  LIBS sundials_ida sundials_nvecserial sundials_sunmatrixdense sundials_sunlinsoldense sundials_generic)
