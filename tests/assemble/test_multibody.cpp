@@ -317,6 +317,21 @@ struct Caster {
   [[nodiscard]] double omega_squared(double v) const { return (k + (c * v + C * e * e) / sigma) / inertia; }
 };
 
+/// The equilibrium branch of a caster model in V (parameter 0) from 1 m/s up to v_max.
+analyse::Branch speed_branch(AutoDiffSystem<Multibody>& s, double v_max) {
+  Vector p = as_vector(s.model().model().parameter_values());
+  p[0] = 1.0;
+  Vector u = as_vector(s.model().initial_state());
+  if (!analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged) {
+    ADD_FAILURE() << "no equilibrium at V = 1 m/s";
+    return {};
+  }
+  analyse::BranchOptions o;
+  o.continuation.parameter_max = v_max;
+  o.continuation.max_step = 5.0;
+  return analyse::continue_equilibria(s, u, p, 0, o);
+}
+
 TEST(CasteringWheel, LinearModesMatchTheClosedFormModel) {
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
   EXPECT_EQ(s.finite_eigenvalue_count(), 4);
@@ -347,15 +362,8 @@ TEST(CasteringWheel, ContinuationInSpeedFindsTheRouthHurwitzHopfPoints) {
   const Caster ref;
   const auto [v1, v2] = ref.hopf_speeds();
   ASSERT_NEAR(v1, 15 - std::sqrt(125.0), 1e-12);
-  Vector p = as_vector(s.model().model().parameter_values());
   ASSERT_EQ(s.parameter_index("V"), 0);  // file order
-  p[0] = 1.0;
-  Vector u = as_vector(s.model().initial_state());
-  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
-  analyse::BranchOptions o;
-  o.continuation.parameter_max = 40.0;
-  o.continuation.max_step = 5.0;
-  const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+  const analyse::Branch br = speed_branch(s, 40.0);
   std::vector<const analyse::SpecialPoint*> hb;
   for (const auto& sp : br.special)
     if (sp.type == analyse::PointType::hopf) hb.push_back(&sp);
@@ -372,14 +380,7 @@ TEST(CasteringWheel, ContinuationInSpeedFindsTheRouthHurwitzHopfPoints) {
 
 TEST(CasteringWheel, HopfCurveInSpeedAndDampingIsTheRouthHurwitzBoundary) {
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
-  Vector p = as_vector(s.model().model().parameter_values());
-  p[0] = 1.0;
-  Vector u = as_vector(s.model().initial_state());
-  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
-  analyse::BranchOptions o;
-  o.continuation.parameter_max = 10.0;
-  o.continuation.max_step = 5.0;
-  const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+  const analyse::Branch br = speed_branch(s, 10.0);
   ASSERT_FALSE(br.special.empty());
   const int c_yaw = s.parameter_index("c_yaw");
   analyse::CurveOptions co;
@@ -422,14 +423,7 @@ TEST(CasteringWheel, StretchedStringTireShiftsTheHopfSpeedsAsItsClosedFormSays) 
                qc = c / (i * i) * (k + cc * e * (e - a) / sg);
   const double disc = std::sqrt(qb * qb - 4 * qa * qc);
   const double v1 = (-qb - disc) / (2 * qa), v2 = (-qb + disc) / (2 * qa);
-  Vector p = as_vector(s.model().model().parameter_values());
-  p[0] = 1.0;
-  Vector u = as_vector(s.model().initial_state());
-  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
-  analyse::BranchOptions o;
-  o.continuation.parameter_max = 60.0;
-  o.continuation.max_step = 5.0;
-  const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+  const analyse::Branch br = speed_branch(s, 60.0);
   std::vector<double> hb;
   for (const auto& sp : br.special)
     if (sp.type == analyse::PointType::hopf) hb.push_back(sp.p[0]);
