@@ -38,6 +38,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <functional>
 #include <sstream>
 
@@ -178,10 +179,12 @@ void one_size(Index target_dofs, const Flags& flags) {
     for (std::string line; std::getline(log, line);) {
       if (line.find("reduce:") == std::string::npos) continue;
       std::fprintf(stderr, "  %s\n", line.c_str());
-      const bool io = line.find("read fe.h5") != std::string::npos || line.find("write modes.h5") != std::string::npos;
-      if (!io && line.size() > 2 && line.substr(line.size() - 2) == " s") {
-        reduce_seconds += std::atof(line.substr(line.rfind(' ', line.size() - 3) + 1).c_str());
-      }
+      // io::StepLog's lines: "reduce: <step>   <seconds> s   <MiB> MiB (peak <MiB> MiB)".
+      static const std::regex step(R"(reduce: (.*\S)\s+([0-9.]+) s\s+[0-9]+ MiB)");
+      std::smatch m;
+      if (!std::regex_search(line, m, step)) continue;
+      const bool io = m[1].str() == "read fe.h5" || m[1].str().starts_with("write modes.h5");
+      if (!io) reduce_seconds += std::stod(m[2].str());
     }
   }
 

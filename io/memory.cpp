@@ -43,4 +43,18 @@ void use_huge_pages_for_malloc(char** argv) {
 #endif
 }
 
+ResidentMemory resident_memory() {
+  ResidentMemory out;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    // "VmRSS:    123456 kB"
+    const bool rss = line.rfind("VmRSS:", 0) == 0;
+    const bool hwm = line.rfind("VmHWM:", 0) == 0;
+    if (!rss && !hwm) continue;
+    const double mib = std::strtod(line.c_str() + 6, nullptr) / 1024.0;
+    (rss ? out.current_mib : out.peak_mib) = mib;
+  }
+  return out;
+}
+
 }  // namespace shimmy::io

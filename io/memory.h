@@ -25,4 +25,12 @@ void advise_huge_pages(void* data, std::size_t bytes);
 /// fails.
 void use_huge_pages_for_malloc(char** argv);
 
+/// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];
+/// zeros where unavailable.
+struct ResidentMemory {
+  double current_mib = 0.0;
+  double peak_mib = 0.0;
+};
+[[nodiscard]] ResidentMemory resident_memory();
+
 }  // namespace shimmy::io

@@ -1,6 +1,9 @@
 #include "io/progress.h"
 
+#include "io/memory.h"
+
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <unistd.h>
 
@@ -65,6 +68,20 @@ void Progress::finish() {
   if (m_finished) return;
   m_finished = true;
   if (m_enabled && m_shown) draw(m_total > 0 ? m_total : m_done, true);
+}
+
+StepLog::StepLog(std::string prefix) : m_prefix(std::move(prefix)), m_last(std::chrono::steady_clock::now()) {}
+
+void StepLog::restart() { m_last = std::chrono::steady_clock::now(); }
+
+void StepLog::lap(std::string_view step) {
+  const auto now = std::chrono::steady_clock::now();
+  if (spdlog::should_log(spdlog::level::debug)) {
+    const ResidentMemory memory = resident_memory();
+    spdlog::debug("  {}: {:<36} {:7.3f} s {:7.0f} MiB (peak {:.0f} MiB)", m_prefix, step,
+                  std::chrono::duration<double>(now - m_last).count(), memory.current_mib, memory.peak_mib);
+  }
+  m_last = std::chrono::steady_clock::now();
 }
 
 }  // namespace shimmy::io

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace shimmy::io {
 
@@ -37,6 +38,20 @@ class Progress {
   std::uint64_t m_done = 0;
   Clock::time_point m_start;
   Clock::time_point m_last_draw;
+};
+
+/// Timing of the steps of a long computation, logged at debug level (-vv) as
+///   "  <prefix>: <step>   <seconds> s  <resident> MiB (peak <peak> MiB)".
+/// Each lap measures the time since the previous one (or since construction / restart).
+class StepLog {
+ public:
+  explicit StepLog(std::string prefix);
+  void lap(std::string_view step);
+  void restart();  ///< the next lap starts now (time spent outside the steps is not counted)
+
+ private:
+  std::string m_prefix;
+  std::chrono::steady_clock::time_point m_last;
 };
 
 }  // namespace shimmy::io

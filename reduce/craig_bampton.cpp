@@ -12,7 +12,6 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <functional>
 #include <map>
 #include <optional>
@@ -249,24 +248,18 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
                       model.mesh.source, model.part_name);
   }
   const Index n_i = n_hat - n_b;
-  auto t_last = std::chrono::steady_clock::now();
-  auto lap = [&](const char* what) {
-    const auto now = std::chrono::steady_clock::now();
-    spdlog::debug("  reduce: {:<34} {:7.3f} s", what, std::chrono::duration<double>(now - t_last).count());
-    t_last = now;
-  };
+  io::StepLog steps("reduce");
   ModeSet out;
   out.n_boundary = n_b;
   out.boundary_labels = coupling.boundary_labels;
 
   const std::vector<Index>& internal = blocks.internal;
-  const Sparse& k_ii = blocks.k_ii;
   const Sparse& k_ib = blocks.k_ib;
   const Matrix& k_bb = blocks.k_bb;
   const Sparse& m_ii = blocks.m_ii;
   const Sparse& m_ib = blocks.m_ib;
   const Matrix& m_bb = blocks.m_bb;
-  if (static_cast<Index>(internal.size()) != n_i || k_ii.rows() != n_i || k_bb.rows() != n_b) {
+  if (static_cast<Index>(internal.size()) != n_i || blocks.k_ii.rows() != n_i || k_bb.rows() != n_b) {
     throw std::invalid_argument("reduce::craig_bampton: the blocks do not belong to this model");
   }
   const Index n_fe = model.mesh.n_dofs();
@@ -290,56 +283,57 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
   }
 
   // 3. One sparse Cholesky of K_ii (CHOLMOD supernodal, nested dissection of the node
-  //    graph); constraint modes in one block solve.
+  //    graph), which takes K_ii over; constraint modes in one block solve.
+  const double sigma = std::pow(2.0 * std::numbers::pi * options.shift_hz, 2);
+  const bool want_modes = options.n_fixed_modes > 0 || options.max_frequency_hz > 0.0;
+  if (want_modes && options.n_fixed_modes >= n_i) {
+    throw input_error("{}: {} fixed-interface modes asked for, but part '{}' has only {} internal DOFs",
+                      model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
+  }
+  Sparse shifted_matrix;
+  if (want_modes && sigma != 0.0) shifted_matrix = blocks.k_ii - sigma * m_ii;
   io::Progress progress("reducing: factor K_ii", 0, options.progress);
   const std::vector<Index> group = node_groups(model, internal);
+  auto name_column = [&](Index column) {
+    if (column < 0) return std::string("a master DOF");
+    const Index d = internal[static_cast<std::size_t>(column)];
+    if (d >= static_cast<Index>(coupling.free_fe_dofs.size())) return std::string("a master DOF");
+    const Index dof = coupling.free_fe_dofs[static_cast<std::size_t>(d)];
+    const Index node = dof / 3;
+    const Index label = node < static_cast<Index>(model.mesh.node_ids.size()) ? model.mesh.node_ids[static_cast<std::size_t>(node)] : node + 1;
+    return fmt::format("node {} (u{})", label, "xyz"[dof % 3]);
+  };
   std::optional<SparseCholesky> factor;
   try {
-    factor.emplace(k_ii, group);
+    factor.emplace(std::move(blocks.k_ii), group);
   } catch (const NotPositiveDefinite& e) {
-    std::string where = "a master DOF";
-    if (e.column >= 0) {
-      const Index d = internal[static_cast<std::size_t>(e.column)];
-      if (d < static_cast<Index>(coupling.free_fe_dofs.size())) {
-        const Index dof = coupling.free_fe_dofs[static_cast<std::size_t>(d)];
-        const Index node = dof / 3;
-        const Index label = node < static_cast<Index>(model.mesh.node_ids.size()) ? model.mesh.node_ids[static_cast<std::size_t>(node)] : node + 1;
-        where = fmt::format("node {} (u{})", label, "xyz"[dof % 3]);
-      }
-    }
     throw numerical_error("{}: K_ii ({} x {}) of part '{}' is not positive definite, first at {}: a mechanism inside the "
                           "part (an element or node not held by the rest)",
-                          model.mesh.source, n_i, n_i, model.part_name, where);
+                          model.mesh.source, n_i, n_i, model.part_name, name_column(e.column));
   }
-  lap("CHOLMOD factor of K_ii");
+  steps.lap("CHOLMOD factor of K_ii");
   spdlog::debug("  reduce: factor of K_ii: {:.3g} nonzeros, {:.0f} MB, {:.3g} flop", factor->factor_nonzeros(),
                 factor->factor_megabytes(), factor->factor_flops());
   const Matrix t_ib = -factor->solve(Matrix(k_ib));
-  lap("constraint modes");
+  steps.lap("constraint modes");
   progress.update(1);
 
   // 4. Fixed-interface normal modes: block shift-invert Lanczos, reusing the factor when
   //    the shift is zero.
   Vector fixed_omega2;
   Matrix fixed_phi;
-  const double sigma = std::pow(2.0 * std::numbers::pi * options.shift_hz, 2);
-  const bool want_modes = options.n_fixed_modes > 0 || options.max_frequency_hz > 0.0;
   if (want_modes) {
-    if (options.n_fixed_modes >= n_i) {
-      throw input_error("{}: {} fixed-interface modes asked for, but part '{}' has only {} internal DOFs",
-                        model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
-    }
-    std::optional<SparseCholesky> shifted;  // may be indefinite: L D L^T
     if (sigma != 0.0) {
+      factor.reset();
       try {
-        shifted.emplace(Sparse(k_ii - sigma * m_ii), group, Factorization::ldlt);
+        factor.emplace(std::move(shifted_matrix), group, Factorization::ldlt);  // may be indefinite: L D L^T
       } catch (const NotPositiveDefinite&) {
         throw numerical_error("{}: K_ii - sigma M_ii is singular at the shift {} Hz (a fixed-interface frequency); "
                               "move --shift a little",
                               model.mesh.source, options.shift_hz);
       }
     }
-    const SparseCholesky& op = shifted ? *shifted : *factor;
+    const SparseCholesky& op = *factor;
     auto apply_m = [&](const Matrix& x) { return Matrix(m_ii.selfadjointView<Eigen::Lower>() * x); };
     if (options.eigensolver == Eigensolver::block_lanczos) {
       BlockLanczosOptions lanczos;
@@ -376,7 +370,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
     }
   }
   factor.reset();  // the factor is the largest allocation: gone before the dense mode sets
-  lap("fixed-interface modes");
+  steps.lap("fixed-interface modes");
   out.n_fixed = fixed_omega2.size();
   out.fixed_interface_hz = fixed_omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   progress.update(2);
@@ -403,10 +397,20 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
     r.topLeftCorner(n_b, n_b) += bb;
     return Matrix(0.5 * (r + r.transpose()));
   };
-  out.k_cb = reduced(k_ii, k_ib, k_bb);
+  // K_CB needs no K_ii (the factor has taken it over): with K_ii T_ib = -K_ib and
+  // K_ii Phi = M_ii Phi diag(w^2), its constraint block is the Schur complement
+  // K_bb + K_ib^T T_ib, its modal block diag(w^2), and the coupling between them
+  // (K_ib + K_ii T_ib)^T Phi vanishes. These hold to the solves' round-off and to the
+  // square of the Ritz residuals (below 1e-8): the explicit product adds nothing.
+  out.k_cb = Matrix::Zero(n_cb, n_cb);
+  {
+    const Matrix schur = k_bb + Matrix(k_ib.transpose() * t_ib);
+    out.k_cb.topLeftCorner(n_b, n_b) = 0.5 * (schur + schur.transpose());
+    for (Index k = 0; k < out.n_fixed; ++k) out.k_cb(n_b + k, n_b + k) = fixed_omega2[k];
+  }
   out.m_cb = reduced(m_ii, m_ib, m_bb);
 
-  lap("Psi_CB, K_CB, M_CB");
+  steps.lap("Psi_CB, K_CB, M_CB");
   // 6. Orthogonalisation and removal of the rigid-body vectors.
   Eigen::GeneralizedSelfAdjointEigenSolver<Matrix> gevp(out.k_cb, out.m_cb);
   if (gevp.info() != Eigen::Success) throw numerical_error("{}: M_CB is not positive definite", model.mesh.source);
@@ -445,7 +449,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
     out.rigid_projection[static_cast<Index>(k)] = projection[rigid[k]];
   }
 
-  lap("orthogonalisation");
+  steps.lap("orthogonalisation");
   out.damping_ratio = Vector::Constant(out.n_modes(), options.modal_damping);
 
   // 7. The mode set at every FE DOF and at the masters.
@@ -468,7 +472,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
   }
   progress.update(3);
 
-  lap("mode set at the FE DOFs and masters");
+  steps.lap("mode set at the FE DOFs and masters");
   // 8. Optional full FE free-free solution, for comparison tables.
   if (options.n_free_free > 0) {
     if (model.matrices.stiffness.rows() != n_fe || model.matrices.mass.rows() != n_fe) {
@@ -492,7 +496,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, co
         [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6, lanczos);
     out.free_free_hz = eig.values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   }
-  if (options.n_free_free > 0) lap("full free-free");
+  if (options.n_free_free > 0) steps.lap("full free-free");
   progress.finish();
   return out;
 }

@@ -1,10 +1,13 @@
 #include "reduce/sparse_cholesky.h"
 
+#include "io/progress.h"
+
 #include <Eigen/CholmodSupport>
 
 #include <algorithm>
 #include <new>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace shimmy::reduce {
@@ -47,6 +50,53 @@ Graph group_graph(const SparseMatrix& lower, std::span<const Index> group, int n
   return g;
 }
 
+/// tril(P A P^T) of the symmetric matrix whose lower triangle is `lower`, where row k of the
+/// result is row perm[k] of A; columns sorted. Two counting passes: the rows of the result
+/// first (unsorted within a row), then their transpose, which sorts every column.
+SparseMatrix permuted_lower(const SparseMatrix& lower, const std::vector<int>& perm) {
+  const Index n = lower.rows();
+  std::vector<int> position(static_cast<std::size_t>(n));
+  for (Index k = 0; k < n; ++k) position[static_cast<std::size_t>(perm[static_cast<std::size_t>(k)])] = static_cast<int>(k);
+  const auto nnz = static_cast<std::size_t>(lower.nonZeros());
+  std::vector<int> row_start(static_cast<std::size_t>(n) + 1, 0);
+  auto each = [&](auto&& f) {
+    for (Index c = 0; c < n; ++c) {
+      const int pc = position[static_cast<std::size_t>(c)];
+      for (SparseMatrix::InnerIterator it(lower, c); it; ++it) {
+        const int pr = position[static_cast<std::size_t>(it.row())];
+        f(std::max(pr, pc), std::min(pr, pc), it.value());
+      }
+    }
+  };
+  each([&](int r, int, double) { ++row_start[static_cast<std::size_t>(r) + 1]; });
+  for (std::size_t k = 0; k < static_cast<std::size_t>(n); ++k) row_start[k + 1] += row_start[k];
+  std::vector<int> row_cols(nnz);
+  std::vector<double> row_values(nnz);
+  {
+    std::vector<int> at(row_start.begin(), row_start.end() - 1);
+    each([&](int r, int c, double v) {
+      const auto slot = static_cast<std::size_t>(at[static_cast<std::size_t>(r)]++);
+      row_cols[slot] = c;
+      row_values[slot] = v;
+    });
+  }
+  SparseMatrix out(n, n);
+  out.resizeNonZeros(static_cast<Index>(nnz));
+  int* outer = out.outerIndexPtr();
+  std::fill(outer, outer + n + 1, 0);
+  for (int c : row_cols) ++outer[c + 1];
+  for (Index k = 0; k < n; ++k) outer[k + 1] += outer[k];
+  std::vector<int> at(outer, outer + n);
+  for (Index r = 0; r < n; ++r) {
+    for (int k = row_start[static_cast<std::size_t>(r)]; k < row_start[static_cast<std::size_t>(r) + 1]; ++k) {
+      const int slot = at[static_cast<std::size_t>(row_cols[static_cast<std::size_t>(k)])]++;
+      out.innerIndexPtr()[slot] = static_cast<int>(r);
+      out.valuePtr()[slot] = row_values[static_cast<std::size_t>(k)];
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 struct SparseCholesky::Impl {
@@ -54,6 +104,8 @@ struct SparseCholesky::Impl {
   cholmod_factor* factor = nullptr;
   Index n = 0;
   double flops = 0.0;
+  double nonzeros = 0.0;
+  std::vector<int> perm;  ///< row k of the factored matrix is row perm[k] of the caller's
   Impl() {
     cholmod_start(&common);
     common.print = 0;  // failures are reported by the caller, with context
@@ -63,21 +115,32 @@ struct SparseCholesky::Impl {
     if (factor != nullptr) cholmod_free_factor(&factor, &common);
     cholmod_finish(&common);
   }
+  void check(const char* what) const {
+    if (common.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+    if (common.status < CHOLMOD_OK) throw std::runtime_error(std::string("CHOLMOD: ") + what + " failed");
+  }
 };
 
 SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index> group, Factorization kind)
     : m_impl(std::make_unique<Impl>()) {
+  factorize(lower, nullptr, group, kind);
+}
+
+SparseCholesky::SparseCholesky(SparseMatrix&& lower, std::span<const Index> group, Factorization kind)
+    : m_impl(std::make_unique<Impl>()) {
+  factorize(lower, &lower, group, kind);
+}
+
+void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release, std::span<const Index> group,
+                               Factorization kind) {
+  io::StepLog steps("factor");
   auto& c = m_impl->common;
-  if (kind == Factorization::ldlt) {
-    c.supernodal = CHOLMOD_SIMPLICIAL;
-    c.final_ll = 0;
-  }
   const Index n = lower.rows();
   m_impl->n = n;
-  cholmod_sparse a = Eigen::viewAsCholmod(lower);
+  cholmod_sparse a = Eigen::viewAsCholmod(const_cast<SparseMatrix&>(lower));  // read only
   a.stype = -1;  // the lower triangle of a symmetric matrix
 
-  // Nested dissection (METIS) of the group graph, expanded to the rows of each group.
+  // 1. Nested dissection (METIS) of the group graph, expanded to the rows of each group.
   std::vector<Index> identity;
   if (group.empty()) {
     identity.resize(static_cast<std::size_t>(n));
@@ -86,6 +149,8 @@ SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index>
   }
   const int n_groups = n == 0 ? 0 : static_cast<int>(*std::max_element(group.begin(), group.end()) + 1);
   Graph g = group_graph(lower, group, n_groups);
+  steps.lap("node graph");
+  std::vector<int> group_order(static_cast<std::size_t>(n_groups));
   cholmod_sparse gs{};
   gs.nrow = gs.ncol = static_cast<std::size_t>(n_groups);
   gs.nzmax = g.inner.size();
@@ -97,12 +162,12 @@ SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index>
   gs.dtype = CHOLMOD_DOUBLE;
   gs.sorted = 1;
   gs.packed = 1;
-  std::vector<int> group_order(static_cast<std::size_t>(n_groups));
   c.nmethods = 1;
   c.method[0].ordering = CHOLMOD_METIS;
   if (n_groups > 0 && !cholmod_metis(&gs, nullptr, 0, 1, group_order.data(), &c)) {
     throw std::runtime_error("CHOLMOD: METIS ordering of the node graph failed");
   }
+  g = Graph{};
   std::vector<int> first(static_cast<std::size_t>(n_groups) + 1, 0);
   for (Index k = 0; k < n; ++k) ++first[static_cast<std::size_t>(group[static_cast<std::size_t>(k)]) + 1];
   for (std::size_t k = 0; k < static_cast<std::size_t>(n_groups); ++k) first[k + 1] += first[k];
@@ -116,45 +181,72 @@ SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index>
   for (int gi : group_order) {
     for (int k = first[static_cast<std::size_t>(gi)]; k < first[static_cast<std::size_t>(gi) + 1]; ++k) perm.push_back(members[static_cast<std::size_t>(k)]);
   }
-  g = Graph{};
+  steps.lap("METIS on the node graph");
 
+  // 2. CHOLMOD's postorder of the elimination tree (a simplicial analysis suffices), then
+  //    the matrix itself in the final order. Factoring that one in its natural order spares
+  //    CHOLMOD's two permuted copies of the input, and the caller's matrix (when given as
+  //    an rvalue) leaves memory before the factorisation: one matrix instead of three.
   c.nmethods = 1;
   c.method[0].ordering = CHOLMOD_GIVEN;
   c.postorder = 1;
-  m_impl->factor = cholmod_analyze_p(&a, perm.data(), nullptr, 0, &c);
-  if (m_impl->factor == nullptr) {
-    if (c.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
-    throw std::runtime_error("CHOLMOD: symbolic analysis failed");
+  c.supernodal = CHOLMOD_SIMPLICIAL;
+  {
+    cholmod_factor* order = cholmod_analyze_p(&a, perm.data(), nullptr, 0, &c);
+    if (order == nullptr) m_impl->check("symbolic analysis");
+    const int* p = static_cast<const int*>(order->Perm);
+    m_impl->perm.assign(p, p + n);
+    cholmod_free_factor(&order, &c);
   }
+  perm = {};
+  SparseMatrix permuted = permuted_lower(lower, m_impl->perm);
+  if (release != nullptr) SparseMatrix().swap(*release);  // swap: assignment would keep the storage
+  steps.lap("postorder, permuted copy");
+  cholmod_sparse s = Eigen::viewAsCholmod(permuted);
+  s.stype = -1;
+  c.method[0].ordering = CHOLMOD_NATURAL;
+  c.postorder = 0;
+  c.supernodal = kind == Factorization::llt ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+  if (kind == Factorization::ldlt) c.final_ll = 0;
+  m_impl->factor = cholmod_analyze(&s, &c);
+  if (m_impl->factor == nullptr) m_impl->check("symbolic analysis");
   m_impl->flops = c.fl;
-  cholmod_factorize(&a, m_impl->factor, &c);
-  if (c.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
-  if (c.status == CHOLMOD_NOT_POSDEF || m_impl->factor->minor < m_impl->factor->n) {
+  m_impl->nonzeros = c.lnz;
+  steps.lap("symbolic");
+
+  // 3. Numerical factorisation.
+  cholmod_factorize(&s, m_impl->factor, &c);
+  if (c.status == CHOLMOD_NOT_POSDEF || (c.status >= CHOLMOD_OK && m_impl->factor->minor < m_impl->factor->n)) {
     const auto minor = m_impl->factor->minor;
-    const int* p = static_cast<const int*>(m_impl->factor->Perm);
-    throw NotPositiveDefinite{minor < m_impl->factor->n ? static_cast<Index>(p[minor]) : -1};
+    const int* p = static_cast<const int*>(m_impl->factor->Perm);  // identity unless CHOLMOD reordered
+    throw NotPositiveDefinite{minor < m_impl->factor->n ? static_cast<Index>(m_impl->perm[static_cast<std::size_t>(p[minor])]) : -1};
   }
-  if (c.status < CHOLMOD_OK) throw std::runtime_error("CHOLMOD: numerical factorisation failed");
+  m_impl->check("numerical factorisation");
+  steps.lap("numeric");
 }
 
 SparseCholesky::~SparseCholesky() = default;
 
 Matrix SparseCholesky::solve(const Matrix& b) const {
   auto& c = m_impl->common;
-  cholmod_dense rhs = Eigen::viewAsCholmod(const_cast<Matrix&>(b));  // read only
+  const auto& perm = m_impl->perm;
+  Matrix pb(b.rows(), b.cols());
+  for (Index k = 0; k < b.rows(); ++k) pb.row(k) = b.row(perm[static_cast<std::size_t>(k)]);
+  cholmod_dense rhs = Eigen::viewAsCholmod(pb);
   cholmod_dense* x = cholmod_solve(CHOLMOD_A, m_impl->factor, &rhs, &c);
   if (x == nullptr) {
     if (c.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
     throw std::runtime_error("CHOLMOD: solve failed");
   }
-  Matrix out = Eigen::Map<const Matrix>(static_cast<const double*>(x->x), b.rows(), b.cols());
+  const Eigen::Map<const Matrix> px(static_cast<const double*>(x->x), b.rows(), b.cols());
+  for (Index k = 0; k < b.rows(); ++k) pb.row(perm[static_cast<std::size_t>(k)]) = px.row(k);
   cholmod_free_dense(&x, &c);
-  return out;
+  return pb;
 }
 
 Index SparseCholesky::rows() const { return m_impl->n; }
 double SparseCholesky::factor_flops() const { return m_impl->flops; }
-double SparseCholesky::factor_nonzeros() const { return m_impl->common.lnz; }
+double SparseCholesky::factor_nonzeros() const { return m_impl->nonzeros; }
 double SparseCholesky::factor_megabytes() const {
   return static_cast<double>(m_impl->factor->xsize) * 8.0 / (1024.0 * 1024.0);
 }

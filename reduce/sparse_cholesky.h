@@ -35,6 +35,9 @@ class SparseCholesky {
   /// Throws NotPositiveDefinite when the matrix is not positive definite (or, for ldlt,
   /// meets a zero pivot).
   SparseCholesky(const SparseMatrix& lower, std::span<const Index> group, Factorization kind = Factorization::llt);
+  /// The same, releasing `lower` as soon as the factor's own (permuted) copy is made: for
+  /// the largest matrices, one matrix less in memory during the factorisation.
+  SparseCholesky(SparseMatrix&& lower, std::span<const Index> group, Factorization kind = Factorization::llt);
   ~SparseCholesky();
   SparseCholesky(const SparseCholesky&) = delete;
   SparseCholesky& operator=(const SparseCholesky&) = delete;
@@ -48,6 +51,7 @@ class SparseCholesky {
   [[nodiscard]] double factor_megabytes() const;  ///< storage of L, relaxed supernodes included
 
  private:
+  void factorize(const SparseMatrix& lower, SparseMatrix* release, std::span<const Index> group, Factorization kind);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

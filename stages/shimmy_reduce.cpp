@@ -16,13 +16,13 @@
 
 #include "io/cli.h"
 #include "io/error.h"
+#include "io/progress.h"
 #include "reduce/craig_bampton.h"
 #include "reduce/modes_file.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <map>
 
 int main(int argc, char** argv) {
@@ -65,14 +65,9 @@ int main(int argc, char** argv) {
 
   return io::run_stage(app, common, argc, argv, [&] {
     // 1-2. Options and the meshed part.
-    auto t_last = std::chrono::steady_clock::now();
-    auto lap = [&](const char* what) {  // the same "reduce:" lines as reduce::craig_bampton
-      const auto now = std::chrono::steady_clock::now();
-      spdlog::debug("  reduce: {:<34} {:7.3f} s", what, std::chrono::duration<double>(now - t_last).count());
-      t_last = now;
-    };
+    io::StepLog steps("reduce");  // the same "reduce:" lines as reduce::craig_bampton
     mesh::FeModel model = mesh::read_fe_file(input);
-    lap("read fe.h5");
+    steps.lap("read fe.h5");
     const std::filesystem::path out = output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
     std::optional<reduce::FrequencyTable> reference;
     if (!check.empty()) reference = reduce::read_frequency_table(check);
@@ -84,17 +79,17 @@ int main(int argc, char** argv) {
     // K and M leave memory once partitioned, before the factorisation (the memory peak);
     // M is read again for the invariants.
     reduce::PartitionedMatrices blocks = reduce::partition(model);
-    lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
+    steps.lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
     if (options.n_free_free == 0) {
       SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
       SparseMatrix().swap(model.matrices.mass);
     }
     const reduce::ModeSet modes = reduce::craig_bampton(model, std::move(blocks), options);
-    t_last = std::chrono::steady_clock::now();
+    steps.restart();
     if (model.matrices.mass.rows() == 0) model.matrices.mass = mesh::read_fe_mass_matrix(input);
     // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
     const reduce::Invariants invariants = reduce::consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
-    lap("M again, inertia invariants");
+    steps.lap("M again, inertia invariants");
     spdlog::info("Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
                  "(|w^2| <= {:.2e}); {} elastic modes",
                  modes.n_boundary, modes.n_fixed, modes.rigid_omega2.size(),
@@ -125,7 +120,7 @@ int main(int argc, char** argv) {
                                      options.modal_damping,
                                      options.eigensolver == reduce::Eigensolver::spectra ? "spectra" : "block");
     reduce::write_modes_file(out, model, modes, invariants, provenance, !no_view);
-    lap("write modes.h5 and its view");
+    steps.lap("write modes.h5 and its view");
     spdlog::info("wrote {}", out.string());
   });
 }
