@@ -115,8 +115,9 @@ void write_array(Group& group, const std::string& name, std::span<const T> data,
   if (!description.empty()) as_object.set_attribute("description", description);
 }
 
+/// Checks that `dset` holds numbers readable as T; returns its element count (and shape).
 template <typename T>
-std::vector<T> read_array(hid_t dset, const std::string& where, std::vector<std::uint64_t>* dims_out) {
+std::uint64_t array_size(hid_t dset, const std::string& where, std::vector<std::uint64_t>* dims_out) {
   Handle space = checked(H5Dget_space(dset), H5Sclose, where + ": cannot read its dataspace");
   const int rank = H5Sget_simple_extent_ndims(space.id());
   if (rank < 0) throw input_error("{}: cannot read its rank", where);
@@ -128,12 +129,23 @@ std::vector<T> read_array(hid_t dset, const std::string& where, std::vector<std:
   if (std::is_integral_v<T> && cls == H5T_FLOAT) throw input_error("{}: expected integers, found floating point", where);
   std::uint64_t n = 1;
   for (hsize_t d : dims) n *= d;
-  std::vector<T> out(n);
+  if (dims_out != nullptr) dims_out->assign(dims.begin(), dims.end());
+  return n;
+}
+
+/// Reads the whole of `dset` (array_size elements) into `out`, converting to T.
+template <typename T>
+void read_array_into(hid_t dset, const std::string& where, T* out, std::uint64_t n) {
   if (n > 0) {
-    check(H5Dread(dset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
+    check(H5Dread(dset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out),
           where + ": cannot read dataset (truncated file?)");
   }
-  if (dims_out != nullptr) dims_out->assign(dims.begin(), dims.end());
+}
+
+template <typename T>
+std::vector<T> read_array(hid_t dset, const std::string& where, std::vector<std::uint64_t>* dims_out) {
+  std::vector<T> out(array_size<T>(dset, where, dims_out));
+  read_array_into(dset, where, out.data(), out.size());
   return out;
 }
 
@@ -433,31 +445,40 @@ SparseMatrix Group::read_csc(const std::string& name) const {
   }
   const auto shape = g.read_ints("shape");
   if (shape.size() != 2 || shape[0] < 0 || shape[1] < 0) throw input_error("{}: bad 'shape'", g.where());
-  auto data = g.read_doubles("data");
-  auto indices = g.read_ints("indices");
-  auto indptr = g.read_ints("indptr");
+  // Straight into the matrix's own arrays (indices converted to 32 bits by HDF5): a
+  // 300k-DOF K is 250 MB, and every extra copy is memory touched for the first time.
+  const Handle data = g.open_dataset("data");
+  const Handle indices = g.open_dataset("indices");
+  const Handle indptr = g.open_dataset("indptr");
+  const std::uint64_t nnz = array_size<double>(data.id(), g.where("data"), nullptr);
+  const std::uint64_t n_indices = array_size<std::int32_t>(indices.id(), g.where("indices"), nullptr);
+  const std::uint64_t n_indptr = array_size<std::int32_t>(indptr.id(), g.where("indptr"), nullptr);
   const auto n_cols = shape[1];
-  if (static_cast<std::uint64_t>(data.size()) > static_cast<std::uint64_t>(std::numeric_limits<SparseMatrix::StorageIndex>::max()) ||
+  if (nnz > static_cast<std::uint64_t>(std::numeric_limits<SparseMatrix::StorageIndex>::max()) ||
       shape[0] > std::numeric_limits<SparseMatrix::StorageIndex>::max() ||
       shape[1] > std::numeric_limits<SparseMatrix::StorageIndex>::max()) {
     throw input_error("{}: sparse matrix too large for 32-bit indices", g.where());
   }
-  if (static_cast<Index>(indptr.size()) != n_cols + 1 || indices.size() != data.size() || indptr.front() != 0 ||
-      indptr.back() != static_cast<std::int64_t>(data.size())) {
-    throw input_error("{}: inconsistent CSC arrays (indptr {}, indices {}, data {}, shape {}x{})", g.where(),
-                      indptr.size(), indices.size(), data.size(), shape[0], shape[1]);
-  }
-  for (Index j = 0; j < n_cols; ++j) {
-    if (indptr[j + 1] < indptr[j]) throw input_error("{}: indptr is not non-decreasing", g.where());
-  }
-  for (auto r : indices) {
-    if (r < 0 || r >= shape[0]) throw input_error("{}: row index {} outside 0..{}", g.where(), r, shape[0] - 1);
+  if (n_indptr != static_cast<std::uint64_t>(n_cols + 1) || n_indices != nnz) {
+    throw input_error("{}: inconsistent CSC arrays (indptr {}, indices {}, data {}, shape {}x{})", g.where(), n_indptr,
+                      n_indices, nnz, shape[0], shape[1]);
   }
   SparseMatrix a(shape[0], shape[1]);
-  a.resizeNonZeros(static_cast<Index>(data.size()));
-  std::copy(data.begin(), data.end(), a.valuePtr());
-  std::copy(indices.begin(), indices.end(), a.innerIndexPtr());
-  std::copy(indptr.begin(), indptr.end(), a.outerIndexPtr());
+  a.resizeNonZeros(static_cast<Index>(nnz));
+  read_array_into(data.id(), g.where("data"), a.valuePtr(), nnz);
+  read_array_into(indices.id(), g.where("indices"), a.innerIndexPtr(), nnz);
+  read_array_into(indptr.id(), g.where("indptr"), a.outerIndexPtr(), n_indptr);
+  const auto* p = a.outerIndexPtr();
+  if (p[0] != 0 || static_cast<std::uint64_t>(p[n_cols]) != nnz) {
+    throw input_error("{}: inconsistent CSC arrays (indptr runs from {} to {}, data {})", g.where(), p[0], p[n_cols], nnz);
+  }
+  for (Index j = 0; j < n_cols; ++j) {
+    if (p[j + 1] < p[j]) throw input_error("{}: indptr is not non-decreasing", g.where());
+  }
+  const auto* r = a.innerIndexPtr();
+  for (std::uint64_t k = 0; k < nnz; ++k) {
+    if (r[k] < 0 || r[k] >= shape[0]) throw input_error("{}: row index {} outside 0..{}", g.where(), r[k], shape[0] - 1);
+  }
   return a;
 }
 

@@ -20,6 +20,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 namespace shimmy::reduce {
 namespace {
@@ -70,6 +71,43 @@ Matrix dense_schur(const SparseMatrix& k, const mesh::CouplingTransform& c) {
   const Matrix kbi = k_hat(bi, ii);
   const Matrix kii = k_hat(ii, ii);
   return kbb - kbi * kii.ldlt().solve(kbi.transpose());
+}
+
+TEST(CraigBampton, PartitionGivesTheBlocksOfTheCoupledMatrices) {
+  // An RBE2 holding translations only (its rotations become internal master DOFs) and an
+  // RBE3 (whose dependent DOFs spread over the whole patch): every block against the dense
+  // T^T K T and T^T M T.
+  mesh::InterfaceSpec root = face("root", 0.0, Coupling::rbe2);
+  root.dofs = {true, true, true, false, false, false};
+  const auto model = beam_model({root, face("tip", k_len, Coupling::rbe3)});
+  const PartitionedMatrices blocks = partition(model);
+  const auto& c = model.coupling;
+  const Matrix t = Matrix(c.T);
+  std::vector<Index> internal;
+  std::vector<bool> is_b(static_cast<std::size_t>(t.cols()), false);
+  for (Index b : c.boundary) is_b[static_cast<std::size_t>(b)] = true;
+  for (Index d = 0; d < t.cols(); ++d) {
+    if (!is_b[static_cast<std::size_t>(d)]) internal.push_back(d);
+  }
+  ASSERT_EQ(blocks.internal, internal);
+  for (const auto& [fe, ii, ib, bb] : {std::tuple{&model.matrices.stiffness, &blocks.k_ii, &blocks.k_ib, &blocks.k_bb},
+                                       std::tuple{&model.matrices.mass, &blocks.m_ii, &blocks.m_ib, &blocks.m_bb}}) {
+    const Matrix hat = t.transpose() * Matrix(*fe) * t;
+    const double scale = hat.norm();
+    const Matrix ii_full = Matrix(SparseMatrix(ii->selfadjointView<Eigen::Lower>()));
+    EXPECT_LT((ii_full - hat(internal, internal)).norm(), 1e-13 * scale);
+    EXPECT_LT((Matrix(*ib) - hat(internal, c.boundary)).norm(), 1e-13 * scale);
+    EXPECT_LT((*bb - hat(c.boundary, c.boundary)).norm(), 1e-13 * scale);
+    // Stored as a lower triangle, columns sorted, no duplicates.
+    for (Index j = 0; j < ii->outerSize(); ++j) {
+      Index last = -1;
+      for (SparseMatrix::InnerIterator it(*ii, j); it; ++it) {
+        EXPECT_GE(it.row(), j);
+        EXPECT_GT(it.row(), last);
+        last = it.row();
+      }
+    }
+  }
 }
 
 TEST(CraigBampton, GuyanStiffnessIsTheExactSchurComplement) {
@@ -170,6 +208,53 @@ TEST(Invariants, EqualDirectNodalSums) {
   }
   EXPECT_LT((inv.j1[static_cast<std::size_t>(k)] - j1).norm(), 1e-12 * (1 + j1.norm()));
   EXPECT_LT((inv.j2[static_cast<std::size_t>(k * n_m + l)] - j2).norm(), 1e-12 * (1 + j2.norm()));
+}
+
+TEST(Invariants, ConsistentFormsEqualNodalSumsForALumpedMassAndTheBoxInertia) {
+  // 12 modes: the consistent forms run in batches of 8 modes, so a remainder too.
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe2)});
+  ReduceOptions options{.progress = false};
+  options.n_fixed_modes = 6;
+  const ModeSet modes = craig_bampton(model, options);
+  ASSERT_EQ(modes.n_modes(), 12);
+  const Index n_m = modes.n_modes();
+  // (1) A diagonal (lumped) mass: the consistent forms are the nodal sums, term by term.
+  const Vector m = node_masses(model);
+  std::vector<Triplet> diagonal;
+  for (Index i = 0; i < model.mesh.n_nodes(); ++i) {
+    for (Index d = 0; d < 3; ++d) diagonal.emplace_back(3 * i + d, 3 * i + d, m[i]);
+  }
+  SparseMatrix lumped(model.mesh.n_dofs(), model.mesh.n_dofs());
+  lumped.setFromTriplets(diagonal.begin(), diagonal.end());
+  const Invariants sums = inertia_invariants(model.mesh.nodes, m, modes.psi);
+  const Invariants forms = consistent_invariants(lumped, model.mesh.nodes, modes.psi);
+  auto near = [](const auto& a, const auto& b) { return (a - b).norm() <= 1e-12 * (1.0 + b.norm()); };
+  EXPECT_NEAR(forms.mass, sums.mass, 1e-12 * sums.mass);
+  EXPECT_TRUE(near(forms.first_moment, sums.first_moment));
+  EXPECT_TRUE(near(forms.inertia, sums.inertia));
+  EXPECT_TRUE(near(forms.s_psi, sums.s_psi));
+  EXPECT_TRUE(near(forms.i_psi, sums.i_psi));
+  EXPECT_TRUE(near(forms.m_ee, sums.m_ee));
+  for (Index k = 0; k < n_m; ++k) {
+    EXPECT_TRUE(near(forms.j1[static_cast<std::size_t>(k)], sums.j1[static_cast<std::size_t>(k)])) << "J1 " << k;
+    EXPECT_TRUE(near(forms.g[static_cast<std::size_t>(k)], sums.g[static_cast<std::size_t>(k)])) << "G " << k;
+    for (Index l = 0; l < n_m; ++l) {
+      const auto kl = static_cast<std::size_t>(k * n_m + l);
+      EXPECT_TRUE(near(forms.j2[kl], sums.j2[kl])) << "J2 " << k << ", " << l;
+    }
+  }
+  // (2) The consistent mass of straight-sided Tet10 integrates quadratic fields exactly:
+  //     the box's mass and its inertia tensor about the origin in closed form.
+  const Invariants exact = consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
+  const double rho = 7860.0, a = k_len, b = k_h, c = k_h;
+  const double xx = a * a * a * b * c / 3, yy = a * b * b * b * c / 3, zz = a * b * c * c * c / 3;
+  const double xy = a * a * b * b * c / 4, xz = a * a * b * c * c / 4, yz = a * b * b * c * c / 4;
+  Matrix3 inertia;
+  inertia << yy + zz, -xy, -xz, -xy, xx + zz, -yz, -xz, -yz, xx + yy;
+  inertia *= rho;
+  EXPECT_NEAR(exact.mass, rho * a * b * c, 1e-12 * rho * a * b * c);
+  EXPECT_LT((exact.first_moment - rho * Vector3(a * a * b * c / 2, a * b * b * c / 2, a * b * c * c / 2)).norm(), 1e-12 * exact.mass);
+  EXPECT_LT((exact.inertia - inertia).norm(), 1e-12 * inertia.norm());
 }
 
 TEST(CraigBampton, SingularKiiNamesTheFreeMotion) {
