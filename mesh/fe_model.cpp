@@ -250,6 +250,30 @@ FeModel read_fe_file(const std::filesystem::path& path) {
   model.coupling.boundary_labels = coupling.read_strings("boundary_labels");
   const auto offsets = coupling.read_ints("master_offset");
   model.coupling.master_offset.assign(offsets.begin(), offsets.end());
+  {
+    // The first independent DOFs are the uncoupled FE DOFs in increasing order (identity
+    // rows of T), the masters' DOFs follow (mesh/interface.h): rebuild that list.
+    const Index n_hat = model.coupling.T.cols();
+    const Index n_free = model.coupling.master_offset.empty() ? n_hat : model.coupling.master_offset.front();
+    if (n_free < 0 || n_free > n_hat) throw input_error("{}: /coupling/master_offset {} out of range", path.string(), n_free);
+    const Eigen::SparseMatrix<double, Eigen::RowMajor, int> rows = model.coupling.T;
+    auto& free = model.coupling.free_fe_dofs;
+    free.clear();
+    free.reserve(static_cast<std::size_t>(n_free));
+    for (Index d = 0; d < n_dof; ++d) {
+      const int begin = rows.outerIndexPtr()[d], end = rows.outerIndexPtr()[d + 1];
+      if (end - begin != 1 || rows.valuePtr()[begin] != 1.0 || rows.innerIndexPtr()[begin] >= n_free) continue;
+      if (rows.innerIndexPtr()[begin] != static_cast<int>(free.size())) {
+        throw input_error("{}: /coupling/T: uncoupled FE DOF {} maps to independent DOF {}, expected {}", path.string(), d,
+                          rows.innerIndexPtr()[begin], free.size());
+      }
+      free.push_back(d);
+    }
+    if (static_cast<Index>(free.size()) != n_free) {
+      throw input_error("{}: /coupling/T has {} uncoupled FE DOFs, expected {} (master_offset)", path.string(), free.size(),
+                        n_free);
+    }
+  }
 
   const io::h5::Group interfaces = root.open_group("interfaces");
   for (const auto& name : coupling.strings_attribute("interface_order")) {

@@ -58,6 +58,14 @@ TEST_F(MeshStage, GoodPartWritesAReadableFeFile) {
   EXPECT_EQ(m.coupling.boundary.size(), 9u);
   EXPECT_EQ(m.coupling.boundary_labels.front(), "root:ux");
   EXPECT_EQ(m.matrices.stiffness.rows(), 3 * m.mesh.n_nodes());
+  // The coupling read back is the one its mesh and interfaces build, uncoupled-DOF list
+  // included (shimmy-reduce partitions and orders K by it).
+  const mesh::CouplingTransform built = mesh::build_coupling(m.mesh, m.interfaces);
+  EXPECT_FALSE(m.coupling.free_fe_dofs.empty());
+  EXPECT_EQ(m.coupling.free_fe_dofs, built.free_fe_dofs);
+  EXPECT_EQ(m.coupling.master_offset, built.master_offset);
+  EXPECT_EQ(m.coupling.boundary, built.boundary);
+  EXPECT_EQ((m.coupling.T - built.T).norm(), 0.0);
   // Provenance: the part file and the geometry with their hashes.
   const auto file = io::h5::File::open(dir / "bar.fe.h5");
   const auto inputs = io::read_inputs(file.root());
