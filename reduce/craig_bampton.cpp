@@ -319,7 +319,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   return craig_bampton(model, partition(model), options);
 }
 
-ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, const ReduceOptions& options) {
+ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options) {
   const auto& coupling = model.coupling;
   const Index n_hat = coupling.n_independent();
   const auto n_b = static_cast<Index>(coupling.boundary.size());

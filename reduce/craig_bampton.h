@@ -80,7 +80,9 @@ struct PartitionedMatrices {
 
 /// The same from blocks partitioned beforehand: the caller may then release the model's K
 /// and M (they are used again only by the full free-free solve, n_free_free > 0), which
-/// keeps them out of the memory peak of the factorisation.
-[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices blocks, const ReduceOptions& options);
+/// keeps them out of the memory peak of the factorisation. The blocks are taken over (K_ii
+/// goes into the factor): an rvalue reference, because Eigen 3.4's SparseMatrix has no
+/// move constructor and a by-value parameter would copy K_ii and M_ii.
+[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options);
 
 }  // namespace shimmy::reduce

@@ -78,13 +78,15 @@ int main(int argc, char** argv) {
     options.progress = !common.quiet;
     // K and M leave memory once partitioned, before the factorisation (the memory peak);
     // M is read again for the invariants.
-    reduce::PartitionedMatrices blocks = reduce::partition(model);
-    steps.lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
-    if (options.n_free_free == 0) {
-      SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
-      SparseMatrix().swap(model.matrices.mass);
-    }
-    const reduce::ModeSet modes = reduce::craig_bampton(model, std::move(blocks), options);
+    const reduce::ModeSet modes = [&] {
+      reduce::PartitionedMatrices blocks = reduce::partition(model);  // gone with this scope
+      steps.lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
+      if (options.n_free_free == 0) {
+        SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
+        SparseMatrix().swap(model.matrices.mass);
+      }
+      return reduce::craig_bampton(model, std::move(blocks), options);
+    }();
     steps.restart();
     if (model.matrices.mass.rows() == 0) model.matrices.mass = mesh::read_fe_mass_matrix(input);
     // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
