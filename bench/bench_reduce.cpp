@@ -12,7 +12,7 @@
 //              dissection of the node graph), K_ii partitioned beforehand and not timed;
 //   ccx        Debian's CalculiX computing the 10 clamped frequencies of the same mesh
 //              (the interface nodes fixed; single thread): reading, assembly and solve.
-// Every process runs with the same memory settings (transparent huge pages for malloc,
+// Every process runs with the same malloc settings (huge pages, no mmap: io::tune_malloc_for_large_arrays,
 // io/memory.h), ccx included.
 //
 //   bench_reduce [--sizes 30000,100000,300000] [--no-ccx] [--no-spectra] [--keep]
@@ -206,7 +206,7 @@ void one_size(Index target_dofs, const Flags& flags) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  io::use_huge_pages_for_malloc(argv);
+  io::tune_malloc_for_large_arrays(argv);
   std::vector<Index> sizes = {30000, 100000, 300000};
   Flags flags;
   for (int k = 1; k < argc; ++k) {

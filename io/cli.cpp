@@ -23,7 +23,7 @@ void add_common_options(CLI::App& app, CommonOptions& options, const std::string
 }
 
 int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body) {
-  use_huge_pages_for_malloc(argv);
+  tune_malloc_for_large_arrays(argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

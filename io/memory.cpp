@@ -24,18 +24,20 @@ void advise_huge_pages(void* data, std::size_t bytes) {
 #endif
 }
 
-void use_huge_pages_for_malloc(char** argv) {
+void tune_malloc_for_large_arrays(char** argv) {
 #ifdef __linux__
-  constexpr const char* k_tunable = "glibc.malloc.hugetlb=1";
-  const char* opt_out = std::getenv("SHIMMY_HUGE_PAGES");
+  const char* opt_out = std::getenv("SHIMMY_MALLOC_TUNING");
   if (opt_out != nullptr && std::string(opt_out) == "0") return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   const std::string current = tunables != nullptr ? tunables : "";
-  if (current.find("glibc.malloc.hugetlb") != std::string::npos) return;  // set already (or by us)
+  if (current.find("glibc.malloc.mmap_max") != std::string::npos) return;  // set already (or by us)
   std::string mode;
   std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
-  if (mode.find("[madvise]") == std::string::npos) return;
-  const std::string value = current.empty() ? std::string(k_tunable) : current + ":" + k_tunable;
+  std::string ours = "glibc.malloc.mmap_max=0";
+  if (mode.find("[madvise]") != std::string::npos && current.find("glibc.malloc.hugetlb") == std::string::npos) {
+    ours = "glibc.malloc.hugetlb=1:" + ours;
+  }
+  const std::string value = current.empty() ? ours : current + ":" + ours;
   if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
   execv("/proc/self/exe", argv);  // returns only on failure: carry on without
 #else

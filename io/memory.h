@@ -16,14 +16,19 @@ namespace shimmy::io {
 /// unsupported.
 void advise_huge_pages(void* data, std::size_t bytes);
 
-/// Makes every large allocation of this process eligible for transparent huge pages, when
-/// the kernel gives them only on request (`/sys/kernel/mm/transparent_hugepage/enabled` is
-/// "madvise"): the program re-executes itself once with glibc's `glibc.malloc.hugetlb=1`
-/// tunable, which glibc reads only at start-up. Call first in main, before any thread
-/// starts. Returns normally (and does nothing) when the tunable is already set, when the
-/// kernel mode is "always" or "never", when SHIMMY_HUGE_PAGES=0, or when the re-execution
-/// fails.
-void use_huge_pages_for_malloc(char** argv);
+/// Sets glibc's malloc up for programs that allocate, free and allocate again arrays of
+/// hundreds of MB, where every first touch of fresh memory costs (docs/performance.md):
+///  - huge pages: when the kernel gives transparent huge pages only on request
+///    (`/sys/kernel/mm/transparent_hugepage/enabled` is "madvise"), `glibc.malloc.hugetlb=1`
+///    makes every large allocation eligible;
+///  - no mmap: with `glibc.malloc.mmap_max=0` large blocks come from the heap too, so memory
+///    freed by one step is reused by the next instead of being unmapped and faulted in
+///    anew (290k-DOF reduction: 1-3 s less in 24-27 s, peak resident memory +1.6%).
+/// glibc reads its tunables only at start-up, so the program re-executes itself once with
+/// them in GLIBC_TUNABLES. Call first in main, before any thread starts. Returns normally
+/// (and does nothing) when the tunables are set already, when SHIMMY_MALLOC_TUNING=0, or
+/// when the re-execution fails.
+void tune_malloc_for_large_arrays(char** argv);
 
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];
 /// zeros where unavailable.
