@@ -3,6 +3,7 @@
 // CalculiX references (clamped-face frequencies and the stiffness ccx stores).
 #include "io/error.h"
 #include "mesh/assembly.h"
+#include "mesh/fe_model.h"
 #include "mesh/inp_writer.h"
 #include "mesh/mass_properties.h"
 #include "reduce/craig_bampton.h"
@@ -17,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -297,17 +299,30 @@ TEST(CraigBampton, InnerMechanismNamesANodeOfTheLoosePiece) {
                                                   [&](Index n) { return n >= offset; }),
                                    m.interfaces.front().nodes.end());
   m.coupling = mesh::build_coupling(m.mesh, m.interfaces);
-  try {
-    (void)craig_bampton(m, {.progress = false});
-    FAIL() << "a part with a loose piece was reduced";
-  } catch (const NumericalError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("not positive definite, first at node"), std::string::npos) << msg;
-    // The node named belongs to the loose beam.
-    const auto at = msg.find("at node ");
-    const long label = std::stol(msg.substr(at + 8));
-    EXPECT_GT(label, offset) << msg;
-  }
+  m.mass = mesh::mass_properties(m.mesh.nodes, m.matrices.mass);
+  auto expect_loose_node = [&](const mesh::FeModel& model, const char* what) {
+    try {
+      (void)craig_bampton(model, {.progress = false});
+      ADD_FAILURE() << what << ": a part with a loose piece was reduced";
+    } catch (const NumericalError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("not positive definite, first at node"), std::string::npos) << what << ": " << msg;
+      // The node named belongs to the loose beam.
+      const auto at = msg.find("at node ");
+      ASSERT_NE(at, std::string::npos) << what << ": " << msg;
+      EXPECT_GT(std::stol(msg.substr(at + 8)), offset) << what << ": " << msg;
+    }
+  };
+  expect_loose_node(m, "in memory");
+  // The same part through fe.h5, as shimmy-reduce sees it.
+  const auto path = std::filesystem::temp_directory_path() / "shimmy-test-two-beams.fe.h5";
+  io::Provenance provenance;
+  provenance.schema = mesh::k_fe_schema;
+  provenance.schema_version = mesh::k_fe_schema_version;
+  provenance.program = "test";
+  mesh::write_fe_file(path, m, provenance);
+  expect_loose_node(mesh::read_fe_file(path), "read from fe.h5");
+  std::filesystem::remove(path);
 }
 
 TEST(CraigBampton, AShiftInsideTheSpectrumGivesTheModesNearestIt) {
