@@ -1,5 +1,7 @@
 #include "reduce/invariants.h"
 
+#include <array>
+
 namespace shimmy::reduce {
 
 Matrix3 skew(const Vector3& a) {
@@ -56,16 +58,19 @@ void put_rotation_field(const Eigen::Ref<const Vector>& w, Rows& x, Index col) {
   for (Index i = 0; i < w.size() / 3; ++i) x.block<3, 3>(3 * i, col) = -skew(w.segment<3>(3 * i));
 }
 
-/// X(w)^T Y without forming X(w): the sum over nodes of -[w_i]x^T Y_i = [w_i]x Y_i, for
-/// the `width` columns of y from `col`.
-template <int Width>
-Eigen::Matrix<double, 3, Width> rotation_field_transpose_times(const Eigen::Ref<const Vector>& w, const Rows& y, Index col,
-                                                               Index width = Width) {
-  Eigen::Matrix<double, 3, Width> out = Eigen::Matrix<double, 3, Width>::Zero(3, width);
-  for (Index i = 0; i < w.size() / 3; ++i) {
-    out.noalias() += skew(w.segment<3>(3 * i)) * y.block(3 * i, col, 3, width);
-  }
-  return out;
+/// X(psi_k)^T Y for every mode k at once, without forming X: the sum over nodes of
+/// -[w_i]x^T Y_i = [w_i]x Y_i with w = psi_k, for the `width` columns of y from `col`. With
+/// P_c the c-components of the modes at the nodes (n x n_m) and Y_r the r-rows of the
+/// nodes' blocks (n x width), row r of mode k's 3 x width result is row k of
+///   R_0 = P_1^T Y_2 - P_2^T Y_1,  R_1 = P_2^T Y_0 - P_0^T Y_2,  R_2 = P_0^T Y_1 - P_1^T Y_0:
+/// six matrix products instead of n_m loops over the nodes.
+std::array<Matrix, 3> rotation_field_transposes_times(const std::array<Matrix, 3>& p, const Rows& y, Index col, Index width) {
+  const Index n = p[0].rows();
+  using Strided = Eigen::Map<const Rows, 0, Eigen::OuterStride<>>;
+  auto y_r = [&](Index r) { return Strided(y.data() + r * y.cols() + col, n, width, Eigen::OuterStride<>(3 * y.cols())); };
+  const Strided y0 = y_r(0), y1 = y_r(1), y2 = y_r(2);
+  return {Matrix(p[1].transpose() * y2 - p[2].transpose() * y1), Matrix(p[2].transpose() * y0 - p[0].transpose() * y2),
+          Matrix(p[0].transpose() * y1 - p[1].transpose() * y0)};
 }
 
 }  // namespace
@@ -95,8 +100,18 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
   inv.j1.resize(static_cast<std::size_t>(n_m));
   inv.g.resize(static_cast<std::size_t>(n_m));
   inv.j2.resize(static_cast<std::size_t>(n_m * n_m));
-  for (Index l = 0; l < n_m; ++l) {
-    inv.g[static_cast<std::size_t>(l)] = rotation_field_transpose_times<Eigen::Dynamic>(psi.col(l), m_fixed, 6, n_m);
+  std::array<Matrix, 3> p;  // components of the modes at the nodes
+  for (Index c = 0; c < 3; ++c) {
+    p[static_cast<std::size_t>(c)].resize(n, n_m);
+    for (Index i = 0; i < n; ++i) p[static_cast<std::size_t>(c)].row(i) = psi.row(3 * i + c);
+  }
+  {
+    const std::array<Matrix, 3> r = rotation_field_transposes_times(p, m_fixed, 6, n_m);
+    for (Index l = 0; l < n_m; ++l) {
+      Matrix g(3, n_m);
+      for (Index row = 0; row < 3; ++row) g.row(row) = r[static_cast<std::size_t>(row)].row(l);
+      inv.g[static_cast<std::size_t>(l)] = g;
+    }
   }
   Rows x(3 * n, 3 * k_batch);
   for (Index l0 = 0; l0 < n_m; l0 += k_batch) {
@@ -104,12 +119,14 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
     if (nb < k_batch) x.resize(3 * n, 3 * nb);
     for (Index b = 0; b < nb; ++b) put_rotation_field(psi.col(l0 + b), x, 3 * b);
     const Rows m_x = mass * x;
+    const std::array<Matrix, 3> r = rotation_field_transposes_times(p, m_x, 0, 3 * nb);
     for (Index b = 0; b < nb; ++b) {
       const Index l = l0 + b;
       const Matrix3 a = xx.transpose() * m_x.middleCols(3 * b, 3);
       inv.j1[static_cast<std::size_t>(l)] = a + a.transpose();
       for (Index k = 0; k < n_m; ++k) {
-        inv.j2[static_cast<std::size_t>(k * n_m + l)] = rotation_field_transpose_times<3>(psi.col(k), m_x, 3 * b);
+        Matrix3& j2 = inv.j2[static_cast<std::size_t>(k * n_m + l)];
+        for (Index row = 0; row < 3; ++row) j2.row(row) = r[static_cast<std::size_t>(row)].block(k, 3 * b, 1, 3);
       }
     }
   }

@@ -88,10 +88,13 @@ int main(int argc, char** argv) {
       return reduce::craig_bampton(model, std::move(blocks), options);
     }();
     steps.restart();
-    if (model.matrices.mass.rows() == 0) model.matrices.mass = mesh::read_fe_mass_matrix(input);
+    if (model.matrices.mass.rows() == 0) {
+      model.matrices.mass = mesh::read_fe_mass_matrix(input);
+      steps.lap("M again");
+    }
     // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
     const reduce::Invariants invariants = reduce::consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
-    steps.lap("M again, inertia invariants");
+    steps.lap("inertia invariants");
     spdlog::info("Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
                  "(|w^2| <= {:.2e}); {} elastic modes",
                  modes.n_boundary, modes.n_fixed, modes.rigid_omega2.size(),
