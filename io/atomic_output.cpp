@@ -2,6 +2,7 @@
 
 #include "io/error.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <system_error>
@@ -18,7 +19,8 @@ AtomicOutput::AtomicOutput(std::filesystem::path final_path) : m_final(std::move
   if (std::filesystem::is_directory(m_final, ec)) {
     throw input_error("{}: is a directory, expected an output file path", m_final.string());
   }
-  m_temp = dir / ("." + m_final.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  // fmt rather than "." + string: GCC 12's -Wrestrict misfires on that at -O3 (PR 105329).
+  m_temp = dir / fmt::format(".{}.tmp-{}", m_final.filename().string(), ::getpid());
 }
 
 AtomicOutput::~AtomicOutput() {
