@@ -43,7 +43,7 @@ Eigen::Matrix<double, 3, N> gather_coordinates(const VolumeMesh& mesh, const Ele
   std::string nodes;
   for (Index a = 0; a < block.connectivity.rows(); ++a) {
     const Index node = block.connectivity(a, e);
-    nodes += (a ? " " : "") + std::to_string(mesh.node_ids.empty() ? node : mesh.node_ids[node]);
+    nodes += (a ? " " : "") + std::to_string(mesh.node_label(node));
   }
   throw input_error(
       "{}: element {} ({}) is inverted or degenerate: det J = {:.3e} at an integration point "

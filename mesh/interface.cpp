@@ -132,7 +132,7 @@ std::vector<Interface> build_interfaces(const VolumeMesh& mesh, const std::vecto
       if (!inserted) {
         throw input_error("{}: interface '{}' selects node {} at ({:.4g}, {:.4g}, {:.4g}), which interface '{}' "
                           "already ties; interface patches must not overlap",
-                          spec.where, spec.name, mesh.node_ids.empty() ? node : mesh.node_ids[node],
+                          spec.where, spec.name, mesh.node_label(node),
                           mesh.nodes(0, node), mesh.nodes(1, node), mesh.nodes(2, node), out[it->second].spec.name);
       }
     }

@@ -31,6 +31,10 @@ struct VolumeMesh {
   [[nodiscard]] Index n_nodes() const { return nodes.cols(); }
   [[nodiscard]] Index n_elements() const;
   [[nodiscard]] Index n_dofs() const { return 3 * n_nodes(); }
+  /// The label of node `node` for messages: its source-file label, else its index.
+  [[nodiscard]] Index node_label(Index node) const {
+    return node < static_cast<Index>(node_ids.size()) ? node_ids[static_cast<std::size_t>(node)] : node;
+  }
 };
 
 /// Removes nodes no element references (orphans would make K singular) and renumbers

@@ -379,9 +379,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     const Index d = internal[static_cast<std::size_t>(column)];
     if (d >= static_cast<Index>(coupling.free_fe_dofs.size())) return std::string("a master DOF");
     const Index dof = coupling.free_fe_dofs[static_cast<std::size_t>(d)];
-    const Index node = dof / 3;
-    const Index label = node < static_cast<Index>(model.mesh.node_ids.size()) ? model.mesh.node_ids[static_cast<std::size_t>(node)] : node + 1;
-    return fmt::format("node {} (u{})", label, "xyz"[dof % 3]);
+    return fmt::format("node {} (u{})", model.mesh.node_label(dof / 3), "xyz"[dof % 3]);
   };
   std::optional<SparseCholesky> factor;
   try {
