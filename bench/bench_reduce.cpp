@@ -130,8 +130,6 @@ void one_size(Index target_dofs, const Flags& flags) {
   model.coupling = mesh::build_coupling(model.mesh, model.interfaces);
   model.mass = mesh::mass_properties(model.mesh.nodes, model.matrices.mass);
   io::Provenance provenance;
-  provenance.schema = mesh::k_fe_schema;
-  provenance.schema_version = mesh::k_fe_schema_version;
   provenance.program = "bench_reduce";
   mesh::write_fe_file(dir / "block.fe.h5", model, provenance);
 

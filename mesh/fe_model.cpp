@@ -109,7 +109,9 @@ std::string summary(const FeModel& model) {
   return s;
 }
 
-void write_fe_file(const std::filesystem::path& path, const FeModel& model, const io::Provenance& provenance) {
+void write_fe_file(const std::filesystem::path& path, const FeModel& model, io::Provenance provenance) {
+  provenance.schema = k_fe_schema;
+  provenance.schema_version = k_fe_schema_version;
   io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
     write_provenance(root, provenance);
     root.set_attribute("part", std::string_view(model.part_name));

@@ -32,8 +32,9 @@ struct FeModel {
 /// Loads the volume mesh a part file names (read or tetrahedralised), scaled to metres.
 [[nodiscard]] VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose = false);
 
-/// Writes `fe.h5` atomically (temporary file renamed into place).
-void write_fe_file(const std::filesystem::path& path, const FeModel& model, const io::Provenance& provenance);
+/// Writes `fe.h5` atomically (temporary file renamed into place). The file's schema and
+/// version are stamped here; the caller's provenance gives the program, inputs and options.
+void write_fe_file(const std::filesystem::path& path, const FeModel& model, io::Provenance provenance);
 
 /// Reads `fe.h5`; refuses other schemas, newer versions and truncated files.
 [[nodiscard]] FeModel read_fe_file(const std::filesystem::path& path);

@@ -47,8 +47,6 @@ int main(int argc, char** argv) {
 
     // 5. Output.
     io::Provenance provenance;
-    provenance.schema = mesh::k_fe_schema;
-    provenance.schema_version = mesh::k_fe_schema_version;
     provenance.program = "shimmy-mesh";
     provenance.inputs = {io::hashed_input(part_file), io::hashed_input(spec.geometry)};
     provenance.options = spec.effective_options;

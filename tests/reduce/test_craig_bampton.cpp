@@ -317,8 +317,6 @@ TEST(CraigBampton, InnerMechanismNamesANodeOfTheLoosePiece) {
   // The same part through fe.h5, as shimmy-reduce sees it.
   const auto path = std::filesystem::temp_directory_path() / "shimmy-test-two-beams.fe.h5";
   io::Provenance provenance;
-  provenance.schema = mesh::k_fe_schema;
-  provenance.schema_version = mesh::k_fe_schema_version;
   provenance.program = "test";
   mesh::write_fe_file(path, m, provenance);
   expect_loose_node(mesh::read_fe_file(path), "read from fe.h5");
