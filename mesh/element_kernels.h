@@ -8,6 +8,7 @@
 #include "mesh/volume_mesh.h"
 
 #include <Eigen/Dense>
+#include <fmt/format.h>
 
 #include <vector>
 
@@ -43,7 +44,7 @@ Eigen::Matrix<double, 3, N> gather_coordinates(const VolumeMesh& mesh, const Ele
   std::string nodes;
   for (Index a = 0; a < block.connectivity.rows(); ++a) {
     const Index node = block.connectivity(a, e);
-    nodes += (a ? " " : "") + std::to_string(mesh.node_label(node));
+    nodes += fmt::format("{}{}", a ? " " : "", mesh.node_label(node));  // fmt: GCC 12 -Wrestrict misfires on "" + string
   }
   throw input_error(
       "{}: element {} ({}) is inverted or degenerate: det J = {:.3e} at an integration point "

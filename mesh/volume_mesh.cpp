@@ -71,7 +71,7 @@ std::vector<bool> boundary_nodes(const VolumeMesh& mesh) {
         const int* local = tet ? k_tet_faces[f] : k_hex_faces[f];
         FaceRef ref{{-1, -1, -1, -1}, b, e, static_cast<std::uint8_t>(f)};
         for (int c = 0; c < n_corners; ++c) ref.key[c] = block.connectivity(local[c], e);
-        std::sort(ref.key.begin(), ref.key.begin() + n_corners);
+        std::ranges::sort(std::span(ref.key).first(static_cast<std::size_t>(n_corners)));
         faces.push_back(ref);
       }
     }
