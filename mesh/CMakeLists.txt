@@ -2,6 +2,7 @@
 add_library(shimmy_mesh
   assembly.cpp
   element_type.cpp
+  fe_file.cpp
   fe_model.cpp
   gmsh_session.cpp
   inp_reader.cpp
