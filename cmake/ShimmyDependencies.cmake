@@ -77,6 +77,11 @@ endfunction()
 shimmy_plain_libraries(suitesparse SUITESPARSE cholmod.h libsuitesparse-dev WHAT SuiteSparse PATH_SUFFIX suitesparse
   LIBS cholmod umfpack amd colamd camd ccolamd suitesparseconfig)
 
+# BLAS: the library CHOLMOD calls (Debian's alternatives point it at OpenBLAS); reduce's own
+# supernodal triangular solves call it too.
+find_package(BLAS QUIET)
+shimmy_require_found(BLAS_FOUND "BLAS" libblas-dev)
+
 find_package(Threads REQUIRED)
 
 # SUNDIALS IDA (time integration of the descriptor systems): plain libraries, so that its

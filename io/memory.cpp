@@ -1,6 +1,9 @@
 #include "io/memory.h"
 
 #include <sys/mman.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <unistd.h>
 
 #include <cstdint>
@@ -42,6 +45,12 @@ void tune_malloc_for_large_arrays(char** argv) {
   execv("/proc/self/exe", argv);  // returns only on failure: carry on without
 #else
   (void)argv;
+#endif
+}
+
+void release_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
 #endif
 }
 

@@ -30,6 +30,13 @@ void advise_huge_pages(void* data, std::size_t bytes);
 /// when the re-execution fails.
 void tune_malloc_for_large_arrays(char** argv);
 
+/// Gives the pages of freed heap blocks back to the kernel (glibc's malloc_trim). With
+/// mmap_max=0 a freed block stays resident until malloc reuses it, which it cannot for a
+/// larger allocation: call after releasing large arrays and before allocating one larger
+/// than any of them (290k-DOF reduction: 250 MiB less resident memory during the
+/// factorisation). A no-op without glibc.
+void release_free_memory();
+
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];
 /// zeros where unavailable.
 struct ResidentMemory {

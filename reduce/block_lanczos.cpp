@@ -72,7 +72,7 @@ BlockLanczosResult finish(const Vector& theta, const std::vector<Index>& chosen,
 /// Small operators: the whole space at once, M S M x = theta M x with S = (K - sigma M)^-1.
 BlockLanczosResult dense(Index n, const std::function<Matrix(const Matrix&)>& solve,
                          const std::function<Matrix(const Matrix&)>& apply_m, Index count, const BlockLanczosOptions& o) {
-  const Matrix m = apply_m(Matrix::Identity(n, n));
+  const Matrix m = apply_m ? apply_m(Matrix::Identity(n, n)) : Matrix::Identity(n, n);
   Matrix msm = m * solve(m);
   msm = 0.5 * (msm + msm.transpose()).eval();
   Eigen::GeneralizedSelfAdjointEigenSolver<Matrix> eig(msm, 0.5 * (m + m.transpose()));
@@ -104,8 +104,10 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
   if (n <= std::max<Index>(300, 4 * (count + p))) return dense(n, solve, apply_m, count, options);
   const Index limit = std::min(options.max_basis, n - p);
 
+  const bool euclidean = !apply_m;
   std::vector<Matrix> q;   // M-orthonormal blocks Q_0 ... Q_j
-  std::vector<Matrix> mq;  // M Q_i
+  std::vector<Matrix> mq;  // M Q_i (none in the Euclidean inner product)
+  auto b_image = [&](std::size_t i) -> const Matrix& { return euclidean ? q[i] : mq[i]; };
   Matrix h = Matrix::Zero(0, 0);  // V^T M A V, grown block by block
   std::uint64_t seed = 20261215;
 
@@ -118,7 +120,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
   auto against_basis = [&](Matrix& w, Index col) {
     for (int pass = 0; pass < 2; ++pass) {
       for (std::size_t i = 0; i < q.size(); ++i) {
-        const Matrix c = mq[i].transpose() * w;
+        const Matrix c = b_image(i).transpose() * w;
         w.noalias() -= q[i] * c;
         if (col >= 0) h.block(static_cast<Index>(i) * p, col * p, p, p) += c;
       }
@@ -127,7 +129,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
   auto orthonormalise = [&](Matrix& w, Matrix& mw, Index col) -> Matrix {
     const Vector entry_norm = w.colwise().norm().transpose();
     against_basis(w, col);
-    mw = apply_m(w);
+    mw = euclidean ? w : apply_m(w);
     Matrix r = Matrix::Zero(p, p);
     for (Index k = 0; k < p; ++k) {
       for (int pass = 0; pass < 2; ++pass) {
@@ -145,7 +147,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
           Matrix fresh = start_block(n, 1, seed++);
           const double fresh_norm = fresh.norm();
           against_basis(fresh, -1);
-          Matrix mfresh = apply_m(fresh);
+          Matrix mfresh = euclidean ? fresh : apply_m(fresh);
           for (int pass = 0; pass < 2; ++pass) {
             for (Index l = 0; l < k; ++l) {
               const double c = mw.col(l).dot(fresh.col(0));
@@ -177,7 +179,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
     Matrix mw;
     (void)orthonormalise(w, mw, -1);
     q.push_back(std::move(w));
-    mq.push_back(std::move(mw));
+    if (!euclidean) mq.push_back(std::move(mw));
   }
   for (Index j = 0;; ++j) {
     const Index m = (j + 1) * p;
@@ -186,7 +188,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
       grown.topLeftCorner(h.rows(), h.cols()) = h;
       h = std::move(grown);
     }
-    Matrix w = solve(mq.back());
+    Matrix w = solve(b_image(q.size() - 1));
     ++result.block_solves;
     Matrix mw;
     const Matrix r = orthonormalise(w, mw, j);
@@ -205,7 +207,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
       converged = residual <= options.tolerance * std::abs(theta[i]);
     }
     q.push_back(std::move(w));
-    mq.push_back(std::move(mw));
+    if (!euclidean) mq.push_back(std::move(mw));
     if (converged) {
       // With a bound, the one beyond it was only needed to close the list.
       const Index keep = options.max_eigenvalue > 0.0 ? wanted.needed - 1 : wanted.needed;

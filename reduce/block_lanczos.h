@@ -43,7 +43,11 @@ struct BlockLanczosResult {
 };
 
 /// `solve(X)` returns (K - sigma M)^-1 X, `apply_m(X)` returns M X, for blocks X of the
-/// operator's size n. Finds the `count` eigenvalues nearest above sigma (the lowest when
+/// operator's size n. With an empty `apply_m` the inner product is the Euclidean one and
+/// `solve` is a symmetric operator applied to the basis itself, e.g. L^-1 M L^-T with
+/// K = L L^T: then no products with M are stored (a basis' worth of memory less), and the
+/// returned vectors are the operator's orthonormal eigenvectors y (x = L^-T y solves
+/// K x = lambda M x). Finds the `count` eigenvalues nearest above sigma (the lowest when
 /// sigma is at or below the spectrum), or with options.max_eigenvalue > 0 all those up to
 /// it. The start block is deterministic, so runs repeat bit for bit. Operators of at most
 /// max(300, 4 (count + p)) rows are solved whole (dense); so are those of at most 3000 rows

@@ -8,6 +8,11 @@
 /// 1.83e8 nonzeros either way, 2.3 s less analysis). The factor answers block solves with
 /// many right-hand sides at once, which cost little more than one: the supernodal
 /// triangular solves then read the factor once for all of them.
+///
+/// The supernodal LL^T factor is kept without the upper triangles of its diagonal blocks,
+/// which CHOLMOD stores and never uses (290k DOFs: 1450 MiB instead of 1661), and solved by
+/// shimmy's own supernodal triangular solves (BLAS-3 per panel of 32 columns, as
+/// CHOLMOD's), which can also apply L^-1 and L^-T alone.
 
 #include "io/eigen_types.h"
 
@@ -44,11 +49,15 @@ class SparseCholesky {
 
   /// X = A^-1 B for all columns of B in one supernodal solve.
   [[nodiscard]] Matrix solve(const Matrix& b) const;
+  /// With A = P^T L L^T P (the supernodal LL^T only): Y = L^-1 P B, and X = P^T L^-T Y. For
+  /// the symmetric operator L^-1 P M P^T L^-T of a shift-invert Lanczos.
+  [[nodiscard]] Matrix solve_lower(const Matrix& b) const;
+  [[nodiscard]] Matrix solve_upper(const Matrix& y) const;
 
   [[nodiscard]] Index rows() const;
   [[nodiscard]] double factor_nonzeros() const;  ///< nonzeros of L
   [[nodiscard]] double factor_flops() const;     ///< floating-point operations of the factorisation
-  [[nodiscard]] double factor_megabytes() const;  ///< storage of L, relaxed supernodes included
+  [[nodiscard]] double factor_megabytes() const;  ///< storage of L [MiB], relaxed supernodes included
 
  private:
   void factorize(const SparseMatrix& lower, SparseMatrix* release, std::span<const Index> group, Factorization kind);

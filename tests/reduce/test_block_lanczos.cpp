@@ -1,7 +1,8 @@
 // Block shift-invert Lanczos and the node-ordered sparse Cholesky factor: closed-form
 // spectra (1-D and 2-D Laplacians, with double eigenvalues), a generalised problem with a
-// singular K against a dense solver, the eigenvalue bound, repeatability, and the failing
-// column of an indefinite matrix.
+// singular K against a dense solver, the eigenvalue bound, repeatability, the symmetric
+// (Euclidean) form of the operator, the compact supernodal factor's solves, and the
+// failing column of an indefinite matrix.
 #include "io/error.h"
 #include "reduce/block_lanczos.h"
 #include "reduce/sparse_cholesky.h"
@@ -40,6 +41,26 @@ SparseMatrix laplacian_2d(Index n) {
     }
   }
   SparseMatrix a(n * n, n * n);
+  a.setFromTriplets(t.begin(), t.end());
+  return a;
+}
+
+/// Lower triangle of the N^3 seven-point Dirichlet Laplacian: its separators make
+/// supernodes of hundreds of columns, several panels of the compact factor each.
+SparseMatrix laplacian_3d(Index n) {
+  std::vector<Triplet> t;
+  auto id = [n](Index i, Index j, Index k) { return (i * n + j) * n + k; };
+  for (Index i = 0; i < n; ++i) {
+    for (Index j = 0; j < n; ++j) {
+      for (Index k = 0; k < n; ++k) {
+        t.emplace_back(id(i, j, k), id(i, j, k), 6.0);
+        if (i + 1 < n) t.emplace_back(id(i + 1, j, k), id(i, j, k), -1.0);
+        if (j + 1 < n) t.emplace_back(id(i, j + 1, k), id(i, j, k), -1.0);
+        if (k + 1 < n) t.emplace_back(id(i, j, k + 1), id(i, j, k), -1.0);
+      }
+    }
+  }
+  SparseMatrix a(n * n * n, n * n * n);
   a.setFromTriplets(t.begin(), t.end());
   return a;
 }
@@ -186,6 +207,62 @@ TEST(BlockLanczos, ABasisAtItsLimitFallsBackToTheWholeSpaceOrSaysSo) {
   const Index big = 4000;
   const Problem q{laplacian_1d(big), identity(big)};
   EXPECT_THROW((void)solve(q, 20, o), NumericalError);
+}
+
+TEST(BlockLanczos, EuclideanFormOfTheSymmetricOperatorGivesTheSameEigenpairs) {
+  // K x = lambda M x with a lumped, non-uniform M through L^-1 P M P^T L^-T (K = P^T L L^T P)
+  // in the Euclidean inner product: no M-products stored; x = P^T L^-T y.
+  const Index n = 3000;
+  std::vector<Triplet> t;
+  for (Index i = 0; i < n; ++i) t.emplace_back(i, i, 1.0 + 0.5 * std::sin(0.01 * static_cast<double>(i)));
+  SparseMatrix m(n, n);
+  m.setFromTriplets(t.begin(), t.end());
+  const Problem p{laplacian_1d(n), m};
+  const SparseCholesky factor(p.k_lower, {});
+  const BlockLanczosResult y = block_lanczos(
+      n, [&](const Matrix& v) { return factor.solve_lower(p.m(factor.solve_upper(v))); }, {}, 10, {});
+  ASSERT_EQ(y.values.size(), 10);
+  EXPECT_GT(y.block_solves, 1);
+  EXPECT_LT((y.vectors.transpose() * y.vectors - Matrix::Identity(10, 10)).norm(), 1e-10);
+  BlockLanczosResult x = y;
+  x.vectors = factor.solve_upper(y.vectors);
+  for (Index k = 0; k < 10; ++k) x.vectors.col(k) /= std::sqrt(x.vectors.col(k).dot(p.m(x.vectors.col(k)).col(0)));
+  expect_eigenpairs(p, x, 1e-7);
+  const BlockLanczosResult reference = solve(p, 10);
+  for (Index k = 0; k < 10; ++k) EXPECT_NEAR(y.values[k], reference.values[k], 1e-10 * reference.values[k]) << k;
+}
+
+TEST(SparseCholesky, CompactSupernodalFactorSolvesLikeTheMatrix) {
+  // A 3-D Laplacian (separators of up to 20^2 columns: supernodes of many panels, with rows
+  // below) and a dense SPD matrix (one supernode, no rows below).
+  Matrix g = Matrix::Random(150, 150);
+  const Matrix dense = g * g.transpose() + 150.0 * Matrix::Identity(150, 150);
+  const SparseMatrix dense_lower = SparseMatrix(dense.sparseView()).triangularView<Eigen::Lower>();
+  for (const SparseMatrix& a : {laplacian_3d(20), dense_lower}) {
+    const Index n = a.rows();
+    const SparseCholesky f(a, {});
+    const Matrix b = Matrix::Random(n, 7);
+    const Matrix x = f.solve(b);
+    const Matrix ax = a.selfadjointView<Eigen::Lower>() * x;
+    EXPECT_LT((ax - b).norm(), 1e-12 * b.norm()) << n;
+    // The two triangular halves: X = P^T L^-T L^-1 P B, and ||L^-1 P b||^2 = b^T A^-1 b.
+    const Matrix y = f.solve_lower(b);
+    EXPECT_LT((f.solve_upper(y) - x).norm(), 1e-13 * x.norm()) << n;
+    for (Index k = 0; k < 7; ++k) EXPECT_NEAR(y.col(k).squaredNorm(), b.col(k).dot(x.col(k)), 1e-12 * b.col(k).dot(x.col(k))) << n;
+    // One right-hand side as well as many.
+    EXPECT_LT((f.solve(Matrix(b.col(3))) - x.col(3)).norm(), 1e-13 * x.col(3).norm()) << n;
+    // The storage holds every nonzero of L, without the diagonal blocks' upper triangles:
+    // for the dense matrix well under the n^2 of one full supernode.
+    const double stored = f.factor_megabytes() * 1024.0 * 1024.0 / 8.0;
+    EXPECT_GE(stored, f.factor_nonzeros()) << n;
+    if (n == 150) {
+      EXPECT_LT(stored, 0.65 * 150.0 * 150.0);
+    }
+  }
+  // The triangular halves need the supernodal LL^T.
+  const SparseCholesky ldlt(laplacian_1d(400), {}, Factorization::ldlt);
+  EXPECT_THROW((void)ldlt.solve_lower(Matrix::Ones(400, 1)), std::logic_error);
+  EXPECT_LT((laplacian_1d(400).selfadjointView<Eigen::Lower>() * ldlt.solve(Matrix::Ones(400, 1)) - Matrix::Ones(400, 1)).norm(), 1e-10);
 }
 
 TEST(SparseCholesky, NodeGroupedOrderingSolvesAndNamesTheFailingColumn) {
