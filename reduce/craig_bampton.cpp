@@ -1,6 +1,7 @@
 #include "reduce/craig_bampton.h"
 
 #include "io/error.h"
+#include "io/memory.h"
 #include "io/progress.h"
 #include "mesh/mass_properties.h"
 #include "reduce/block_lanczos.h"
@@ -97,13 +98,16 @@ Vector ModeSet::frequencies_hz() const {
   return omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
 }
 
-PartitionedMatrices partition(const mesh::FeModel& model) {
+PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which) {
   const auto& coupling = model.coupling;
   const Index n_hat = coupling.n_independent();
   const auto n_b = static_cast<Index>(coupling.boundary.size());
   const Index n_i = n_hat - n_b;
-  if (model.matrices.stiffness.rows() != model.mesh.n_dofs() || model.matrices.mass.rows() != model.mesh.n_dofs()) {
-    throw std::invalid_argument("reduce::partition: the model's K and M are not loaded");
+  const bool want_k = which != PartitionBlocks::mass;
+  const bool want_m = which != PartitionBlocks::stiffness;
+  if ((want_k && model.matrices.stiffness.rows() != model.mesh.n_dofs()) ||
+      (want_m && model.matrices.mass.rows() != model.mesh.n_dofs())) {
+    throw std::invalid_argument("reduce::partition: the model's K or M is not loaded");
   }
   // 1. The internal / boundary blocks of K_hat = T^T K T (and M_ii) without forming K_hat:
   //    FE DOFs that are independent map to one internal DOF each (in increasing order), so
@@ -298,8 +302,8 @@ PartitionedMatrices partition(const mesh::FeModel& model) {
     ib.setFromTriplets(t_ib.begin(), t_ib.end());
   };
   PartitionedMatrices out;
-  split(model.matrices.stiffness, out.k_ii, out.k_ib, out.k_bb);
-  split(model.matrices.mass, out.m_ii, out.m_ib, out.m_bb);
+  if (want_k) split(model.matrices.stiffness, out.k_ii, out.k_ib, out.k_bb);
+  if (want_m) split(model.matrices.mass, out.m_ii, out.m_ib, out.m_bb);
   out.internal = std::move(internal);
   return out;
 }
@@ -319,7 +323,8 @@ ModeSet craig_bampton(const mesh::FeModel& model, const ReduceOptions& options) 
   return craig_bampton(model, partition(model), options);
 }
 
-ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options) {
+ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options,
+                      const std::function<PartitionedMatrices()>& mass_blocks) {
   const auto& coupling = model.coupling;
   const Index n_hat = coupling.n_independent();
   const auto n_b = static_cast<Index>(coupling.boundary.size());
@@ -342,6 +347,20 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   if (static_cast<Index>(internal.size()) != n_i || blocks.k_ii.rows() != n_i || k_bb.rows() != n_b) {
     throw std::invalid_argument("reduce::craig_bampton: the blocks do not belong to this model");
   }
+  // The M blocks, when they came later (m_ii, m_ib and m_bb are references into `blocks`).
+  auto load_mass = [&] {
+    if (blocks.m_bb.rows() == n_b) return;
+    if (!mass_blocks) throw std::invalid_argument("reduce::craig_bampton: no M blocks and no way to get them");
+    io::release_free_memory();  // the solves' work space, before M is read
+    PartitionedMatrices m = mass_blocks();
+    if (m.m_ii.rows() != n_i || m.m_bb.rows() != n_b) {
+      throw std::invalid_argument("reduce::craig_bampton: the M blocks do not belong to this model");
+    }
+    blocks.m_ii.swap(m.m_ii);
+    blocks.m_ib.swap(m.m_ib);
+    blocks.m_bb = std::move(m.m_bb);
+    steps.lap("M_ii, M_ib, M_bb");
+  };
   const Index n_fe = model.mesh.n_dofs();
   // 2. Does the boundary hold the part? A rigid motion with zero boundary DOFs makes K_ii singular.
   const Matrix r_hat = rigid_motions_hat(model);
@@ -371,7 +390,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
                       model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
   }
   Sparse shifted_matrix;
-  if (want_modes && sigma != 0.0) shifted_matrix = blocks.k_ii - sigma * m_ii;
+  if (want_modes && sigma != 0.0) {
+    load_mass();
+    shifted_matrix = blocks.k_ii - sigma * m_ii;
+  }
   io::Progress progress("reducing: factor K_ii", 0, options.progress);
   const std::vector<Index> group = node_groups(model, internal);
   auto name_column = [&](Index column) {
@@ -395,6 +417,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   const Matrix t_ib = -factor->solve(Matrix(k_ib));
   steps.lap("constraint modes");
   progress.update(1);
+  load_mass();
 
   // 4. Fixed-interface normal modes: block shift-invert Lanczos, reusing the factor when
   //    the shift is zero.
@@ -417,10 +440,22 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
       BlockLanczosOptions lanczos;
       lanczos.sigma = sigma;
       if (options.max_frequency_hz > 0.0) lanczos.max_eigenvalue = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
-      const BlockLanczosResult eig = block_lanczos(n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m,
-                                                   options.n_fixed_modes, lanczos);
+      BlockLanczosResult eig;
+      if (sigma == 0.0) {
+        // K_ii = P^T L L^T P: the symmetric operator L^-1 P M P^T L^-T in the Euclidean inner
+        // product stores no M-products of the basis (168 MiB on the 290k-DOF block); its
+        // eigenvectors y give phi = P^T L^-T y, M-normalised here.
+        eig = block_lanczos(
+            n_i, [&](const Matrix& y) { return op.solve_lower(apply_m(op.solve_upper(y))); }, {}, options.n_fixed_modes,
+            lanczos);
+        eig.vectors = op.solve_upper(eig.vectors);
+        const Matrix m_phi = apply_m(eig.vectors);
+        for (Index k = 0; k < eig.vectors.cols(); ++k) eig.vectors.col(k) /= std::sqrt(eig.vectors.col(k).dot(m_phi.col(k)));
+      } else {
+        eig = block_lanczos(n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m, options.n_fixed_modes, lanczos);
+      }
       fixed_omega2 = eig.values;
-      fixed_phi = eig.vectors;
+      fixed_phi = std::move(eig.vectors);
       spdlog::debug("  reduce: block Lanczos: {} block solves of {} vectors, basis {}", eig.block_solves, lanczos.block_size,
                     eig.basis_size);
     } else {

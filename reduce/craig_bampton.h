@@ -14,6 +14,7 @@
 #include "io/eigen_types.h"
 #include "mesh/fe_model.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -66,8 +67,14 @@ struct PartitionedMatrices {
   Matrix k_bb, m_bb;            ///< n_b x n_b
 };
 
-/// Partitions the model's K and M (which must be loaded) without forming K_hat.
-[[nodiscard]] PartitionedMatrices partition(const mesh::FeModel& model);
+enum class PartitionBlocks {
+  all,        ///< the K and the M blocks
+  stiffness,  ///< k_ii, k_ib, k_bb only
+  mass,       ///< m_ii, m_ib, m_bb only (with `internal`)
+};
+
+/// Partitions the model's K and/or M (which must be loaded) without forming K_hat.
+[[nodiscard]] PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which = PartitionBlocks::all);
 
 /// The FE node of every internal DOF (a group of its own for master DOFs): what
 /// SparseCholesky orders K_ii by.
@@ -83,6 +90,12 @@ struct PartitionedMatrices {
 /// keeps them out of the memory peak of the factorisation. The blocks are taken over (K_ii
 /// goes into the factor): an rvalue reference, because Eigen 3.4's SparseMatrix has no
 /// move constructor and a by-value parameter would copy K_ii and M_ii.
-[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options);
+///
+/// `blocks` may come without the M blocks (PartitionBlocks::stiffness): `mass_blocks()`
+/// then gives them (partition(..., PartitionBlocks::mass)) once K_ii is factored, or before
+/// that with a shift. M_ii is not needed by the factorisation, the memory peak of the
+/// reduction (290k DOFs: 50 MiB of its 1.99 GiB).
+[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options,
+                                    const std::function<PartitionedMatrices()>& mass_blocks = {});
 
 }  // namespace shimmy::reduce

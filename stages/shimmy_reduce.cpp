@@ -76,16 +76,24 @@ int main(int argc, char** argv) {
 
     // 3-4. Reduction and invariants.
     options.progress = !common.quiet;
-    // K and M leave memory once partitioned, before the factorisation (the memory peak);
-    // M is read again for the invariants.
+    // K and M leave memory once K is partitioned, before the factorisation (the memory
+    // peak); M is read again for its blocks once K_ii is factored, and for the invariants.
     const reduce::ModeSet modes = [&] {
-      reduce::PartitionedMatrices blocks = reduce::partition(model);  // gone with this scope
-      steps.lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
-      if (options.n_free_free == 0) {
-        SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
-        SparseMatrix().swap(model.matrices.mass);
+      if (options.n_free_free > 0) {  // the full free-free solve needs K and M whole
+        reduce::PartitionedMatrices blocks = reduce::partition(model);
+        steps.lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
+        return reduce::craig_bampton(model, std::move(blocks), options);
       }
-      return reduce::craig_bampton(model, std::move(blocks), options);
+      reduce::PartitionedMatrices blocks = reduce::partition(model, reduce::PartitionBlocks::stiffness);  // gone with this scope
+      steps.lap("K_ii, K_ib, K_bb");
+      SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
+      SparseMatrix().swap(model.matrices.mass);
+      return reduce::craig_bampton(model, std::move(blocks), options, [&] {
+        model.matrices.mass = mesh::read_fe_mass_matrix(input);
+        reduce::PartitionedMatrices m = reduce::partition(model, reduce::PartitionBlocks::mass);
+        SparseMatrix().swap(model.matrices.mass);
+        return m;
+      });
     }();
     steps.restart();
     if (model.matrices.mass.rows() == 0) {

@@ -112,6 +112,35 @@ TEST(CraigBampton, PartitionGivesTheBlocksOfTheCoupledMatrices) {
   }
 }
 
+TEST(CraigBampton, MassBlocksGivenAfterTheFactorGiveTheSameModeSet) {
+  // The stage partitions K alone, factors K_ii, and only then reads M for its blocks (with a
+  // shift, before the factorisation of K_ii - sigma M_ii).
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
+  const PartitionedMatrices all = partition(model);
+  const PartitionedMatrices k_only = partition(model, PartitionBlocks::stiffness);
+  const PartitionedMatrices m_only = partition(model, PartitionBlocks::mass);
+  EXPECT_EQ(k_only.m_ii.rows(), 0);
+  EXPECT_EQ(m_only.k_ii.rows(), 0);
+  EXPECT_EQ(Matrix(m_only.m_ii), Matrix(all.m_ii));
+  EXPECT_EQ(Matrix(k_only.k_ii), Matrix(all.k_ii));
+  const ModeSet first = craig_bampton(model, {.n_fixed_modes = 6, .progress = false});
+  for (const double shift : {0.0, 0.5 * first.fixed_interface_hz[0]}) {
+    const ReduceOptions o{.n_fixed_modes = 6, .shift_hz = shift, .progress = false};
+    const ModeSet whole = craig_bampton(model, o);
+    int calls = 0;
+    const ModeSet later = craig_bampton(model, partition(model, PartitionBlocks::stiffness), o, [&] {
+      ++calls;
+      return partition(model, PartitionBlocks::mass);
+    });
+    EXPECT_EQ(calls, 1);
+    EXPECT_LT((later.m_cb - whole.m_cb).norm(), 1e-14 * whole.m_cb.norm()) << shift;
+    EXPECT_LT((later.k_cb - whole.k_cb).norm(), 1e-14 * whole.k_cb.norm()) << shift;
+    EXPECT_LT((later.omega2 - whole.omega2).norm(), 1e-14 * whole.omega2.norm()) << shift;
+  }
+  EXPECT_THROW((void)craig_bampton(model, partition(model, PartitionBlocks::stiffness), {.progress = false}),
+               std::invalid_argument);
+}
+
 TEST(CraigBampton, GuyanStiffnessIsTheExactSchurComplement) {
   const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
   const ModeSet modes = craig_bampton(model, {.progress = false});
