@@ -359,6 +359,8 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     blocks.m_ii.swap(m.m_ii);
     blocks.m_ib.swap(m.m_ib);
     blocks.m_bb = std::move(m.m_bb);
+    m = PartitionedMatrices{};
+    io::release_free_memory();  // and M, read for its blocks
     steps.lap("M_ii, M_ib, M_bb");
   };
   const Index n_fe = model.mesh.n_dofs();
@@ -382,7 +384,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   }
 
   // 3. One sparse Cholesky of K_ii (CHOLMOD supernodal, nested dissection of the node
-  //    graph), which takes K_ii over; constraint modes in one block solve.
+  //    graph), which takes K_ii over; constraint modes in one block solve (below).
   const double sigma = std::pow(2.0 * std::numbers::pi * options.shift_hz, 2);
   const bool want_modes = options.n_fixed_modes > 0 || options.max_frequency_hz > 0.0;
   if (want_modes && options.n_fixed_modes >= n_i) {
@@ -414,9 +416,16 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   steps.lap("CHOLMOD factor of K_ii");
   spdlog::debug("  reduce: factor of K_ii: {:.3g} nonzeros, {:.0f} MB, {:.3g} flop", factor->factor_nonzeros(),
                 factor->factor_megabytes(), factor->factor_flops());
-  const Matrix t_ib = -factor->solve(Matrix(k_ib));
-  steps.lap("constraint modes");
-  progress.update(1);
+  // Constraint modes from the factor of K_ii: after the fixed-interface modes when those
+  // reuse it (T_ib is then not in memory beside the Lanczos basis, the peak), before them
+  // when a shift replaces it.
+  Matrix t_ib;
+  auto constraint_modes = [&] {
+    t_ib = -factor->solve(Matrix(k_ib));
+    steps.lap("constraint modes");
+  };
+  const bool shifted = want_modes && sigma != 0.0;
+  if (shifted) constraint_modes();
   load_mass();
 
   // 4. Fixed-interface normal modes: block shift-invert Lanczos, reusing the factor when
@@ -482,8 +491,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
       }
     }
   }
+  if (want_modes) steps.lap("fixed-interface modes");
+  progress.update(1);
+  if (!shifted) constraint_modes();
   factor.reset();  // the factor is the largest allocation: gone before the dense mode sets
-  steps.lap("fixed-interface modes");
   out.n_fixed = fixed_omega2.size();
   out.fixed_interface_hz = fixed_omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   progress.update(2);
