@@ -2,6 +2,7 @@
 
 #include "io/memory.h"
 #include "io/progress.h"
+#include "reduce/blas.h"
 
 #include <Eigen/CholmodSupport>
 #include <fmt/format.h>
@@ -13,14 +14,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-extern "C" {
-// Fortran BLAS, the library CHOLMOD itself calls.
-void dtrsm_(const char* side, const char* uplo, const char* transa, const char* diag, const int* m, const int* n,
-            const double* alpha, const double* a, const int* lda, double* b, const int* ldb);
-void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k, const double* alpha,
-            const double* a, const int* lda, const double* b, const int* ldb, const double* beta, double* c, const int* ldc);
-}
 
 namespace shimmy::reduce {
 namespace {
