@@ -181,11 +181,15 @@ class CompactFactor {
         const int wd = std::min(k, j0 + k_panel) - j0;
         const int mp = m - j0;
         const int below = mp - wd;
-        // w_p^T := w_p^T L_pp^-T, then w_below^T -= w_p^T L_below^T
-        dtrsm_("R", "L", "T", "N", &r, &wd, &k_one, l, &mp, w.data() + static_cast<std::ptrdiff_t>(j0) * r, &r);
-        if (below > 0) {
-          dgemm_("N", "T", &r, &below, &wd, &k_minus_one, w.data() + static_cast<std::ptrdiff_t>(j0) * r, &r, l + wd, &mp,
-                 &k_one, w.data() + static_cast<std::ptrdiff_t>(j0 + wd) * r, &r);
+        double* wp = w.data() + static_cast<std::ptrdiff_t>(j0) * r;
+        double* wb = w.data() + static_cast<std::ptrdiff_t>(j0 + wd) * r;
+        if (r == 1) {  // level 2: BLAS-3 with one row runs at a fraction of the bandwidth
+          dtrsv_("L", "N", "N", &wd, l, &mp, wp, &k_inc);
+          if (below > 0) dgemv_("N", &below, &wd, &k_minus_one, l + wd, &mp, wp, &k_inc, &k_one, wb, &k_inc);
+        } else {
+          // w_p^T := w_p^T L_pp^-T, then w_below^T -= w_p^T L_below^T
+          dtrsm_("R", "L", "T", "N", &r, &wd, &k_one, l, &mp, wp, &r);
+          if (below > 0) dgemm_("N", "T", &r, &below, &wd, &k_minus_one, wp, &r, l + wd, &mp, &k_one, wb, &r);
         }
         l += static_cast<std::ptrdiff_t>(mp) * wd;
       }
@@ -217,12 +221,16 @@ class CompactFactor {
         const int mp = m - j0;
         const int below = mp - wd;
         const double* lp = panel[static_cast<std::size_t>(p)];
-        // w_p^T -= w_below^T L_below, then w_p^T := w_p^T L_pp^-1
-        if (below > 0) {
-          dgemm_("N", "N", &r, &wd, &below, &k_minus_one, w.data() + static_cast<std::ptrdiff_t>(j0 + wd) * r, &r, lp + wd, &mp,
-                 &k_one, w.data() + static_cast<std::ptrdiff_t>(j0) * r, &r);
+        double* wp = w.data() + static_cast<std::ptrdiff_t>(j0) * r;
+        const double* wb = w.data() + static_cast<std::ptrdiff_t>(j0 + wd) * r;
+        if (r == 1) {
+          if (below > 0) dgemv_("T", &below, &wd, &k_minus_one, lp + wd, &mp, wb, &k_inc, &k_one, wp, &k_inc);
+          dtrsv_("L", "T", "N", &wd, lp, &mp, wp, &k_inc);
+        } else {
+          // w_p^T -= w_below^T L_below, then w_p^T := w_p^T L_pp^-1
+          if (below > 0) dgemm_("N", "N", &r, &wd, &below, &k_minus_one, wb, &r, lp + wd, &mp, &k_one, wp, &r);
+          dtrsm_("R", "L", "N", "N", &r, &wd, &k_one, lp, &mp, wp, &r);
         }
-        dtrsm_("R", "L", "N", "N", &r, &wd, &k_one, lp, &mp, w.data() + static_cast<std::ptrdiff_t>(j0) * r, &r);
       }
       b.middleRows(m_super[s], k) = w.topRows(k);
     }
@@ -231,6 +239,7 @@ class CompactFactor {
  private:
   static constexpr double k_one = 1.0;
   static constexpr double k_minus_one = -1.0;
+  static constexpr int k_inc = 1;
   const int* m_super = nullptr;
   const int* m_pi = nullptr;
   const int* m_rows = nullptr;
