@@ -4,7 +4,7 @@
 ///
 /// Spectra's (and ARPACK's) Lanczos apply (K - sigma M)^-1 to one vector at a time. With a
 /// supernodal factor a solve is bound by reading the factor from memory, so a solve with p
-/// right-hand sides costs much less than p solves (290k DOFs: 0.17 s for one, 0.44 s for 8;
+/// right-hand sides costs much less than p solves (290k DOFs: 0.18 s for one, 0.40 s for 8;
 /// docs/performance.md). The block method needs a few block solves where the
 /// single-vector one needs dozens of single solves.
 ///
@@ -22,8 +22,9 @@
 namespace shimmy::reduce {
 
 struct BlockLanczosOptions {
-  /// p vectors per block. CHOLMOD's supernodal solve takes right-hand sides four at a time
-  /// (290k DOFs: 0.17 s for 1, 0.38 s for 4, 0.57 s for 7, 0.44 s for 8), so a multiple of 4.
+  /// p vectors per block. A supernodal solve costs little more for 8 right-hand sides than
+  /// for 1 (290k DOFs: 0.18 s for 1, 0.32 s for 4, 0.40 s for 8, 0.56 s for 12, 0.82 s for
+  /// 16); 8 converged in the fewest seconds (docs/performance.md).
   Index block_size = 8;
   /// Relative residual of a converged Ritz pair: the vectors' error is of this order (over
   /// the relative gap), the eigenvalues' of its square. On the 290k-DOF block, 1e-8 costs

@@ -11,8 +11,9 @@
 ///
 /// The supernodal LL^T factor is kept without the upper triangles of its diagonal blocks,
 /// which CHOLMOD stores and never uses (290k DOFs: 1450 MiB instead of 1661), and solved by
-/// shimmy's own supernodal triangular solves (BLAS-3 per panel of 32 columns, as
-/// CHOLMOD's), which can also apply L^-1 and L^-T alone.
+/// shimmy's own supernodal triangular solves (dtrsm and dgemm per panel of 32 columns, as
+/// CHOLMOD's; level-2 BLAS for one right-hand side), which can also apply L^-1 and L^-T
+/// alone.
 
 #include "io/eigen_types.h"
 
