@@ -113,8 +113,6 @@ SparseMatrix permuted_lower(const SparseMatrix& lower, const std::vector<int>& p
   return out;
 }
 
-}  // namespace
-
 /// CHOLMOD's supernodal L without the upper triangles of the diagonal blocks.
 ///
 /// CHOLMOD stores supernode s (columns super[s] .. super[s+1]-1, its m row indices in
@@ -249,6 +247,8 @@ class CompactFactor {
   double* m_x = nullptr;
   std::int64_t m_values = 0;
 };
+
+}  // namespace
 
 struct SparseCholesky::Impl {
   cholmod_common common{};
