@@ -29,6 +29,22 @@ constexpr int k_panel = 32;
 /// gathering a row of all of them reads one cache line.
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+/// The rows of b in the factor's order: row k of the result is row perm[k] of b.
+template <class Out, class In>
+Out to_factor_order(const Eigen::MatrixBase<In>& b, const std::vector<int>& perm) {
+  Out out(b.rows(), b.cols());
+  for (Index k = 0; k < b.rows(); ++k) out.row(k) = b.row(perm[static_cast<std::size_t>(k)]);
+  return out;
+}
+
+/// The inverse: row perm[k] of the result is row k of y.
+template <class In>
+Matrix from_factor_order(const Eigen::MatrixBase<In>& y, const std::vector<int>& perm) {
+  Matrix x(y.rows(), y.cols());
+  for (Index k = 0; k < y.rows(); ++k) x.row(perm[static_cast<std::size_t>(k)]) = y.row(k);
+  return x;
+}
+
 /// Lower triangle (no diagonal) of the group graph of `lower`, in CSC.
 struct Graph {
   std::vector<int> outer, inner;
@@ -162,6 +178,7 @@ class CompactFactor {
     m_values = at;
   }
 
+  [[nodiscard]] bool holds_values() const { return m_x != nullptr; }
   [[nodiscard]] double megabytes() const { return static_cast<double>(m_values) * 8.0 / (1024.0 * 1024.0); }
 
   /// b := L^-1 b for the r right-hand sides stored by rows in b (factor order).
@@ -172,8 +189,7 @@ class CompactFactor {
       const int k = m_super[s + 1] - m_super[s];
       const int m = m_pi[s + 1] - m_pi[s];
       const int* rows = m_rows + m_pi[s];
-      w.topRows(k) = b.middleRows(m_super[s], k);
-      for (int i = k; i < m; ++i) w.row(i) = b.row(rows[i]);
+      gather(s, b, w);
       const double* l = m_x + m_start[static_cast<std::size_t>(s)];
       for (int j0 = 0; j0 < k; j0 += k_panel) {
         const int wd = std::min(k, j0 + k_panel) - j0;
@@ -204,9 +220,7 @@ class CompactFactor {
     for (int s = m_n_super - 1; s >= 0; --s) {
       const int k = m_super[s + 1] - m_super[s];
       const int m = m_pi[s + 1] - m_pi[s];
-      const int* rows = m_rows + m_pi[s];
-      w.topRows(k) = b.middleRows(m_super[s], k);
-      for (int i = k; i < m; ++i) w.row(i) = b.row(rows[i]);
+      gather(s, b, w);
       panel.clear();
       const double* l = m_x + m_start[static_cast<std::size_t>(s)];
       for (int j0 = 0; j0 < k; j0 += k_panel) {
@@ -235,6 +249,14 @@ class CompactFactor {
   }
 
  private:
+  /// w's first m rows := b's rows of supernode s (its k columns first, then the rows below).
+  void gather(int s, const RowMatrix& b, RowMatrix& w) const {
+    const int k = m_super[s + 1] - m_super[s];
+    const int* rows = m_rows + m_pi[s];
+    w.topRows(k) = b.middleRows(m_super[s], k);
+    for (int i = k; i < m_pi[s + 1] - m_pi[s]; ++i) w.row(i) = b.row(rows[i]);
+  }
+
   static constexpr double k_one = 1.0;
   static constexpr double k_minus_one = -1.0;
   static constexpr int k_inc = 1;
@@ -254,7 +276,6 @@ struct SparseCholesky::Impl {
   cholmod_common common{};
   cholmod_factor* factor = nullptr;
   CompactFactor compact;  ///< L's values, for the supernodal LL^T (CHOLMOD's L keeps the structure)
-  bool supernodal = false;
   Index n = 0;
   double flops = 0.0;
   double nonzeros = 0.0;
@@ -381,7 +402,6 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
   if (m_impl->factor->is_super) {
     const double before = factor_megabytes();
     m_impl->compact.take(*m_impl->factor);
-    m_impl->supernodal = true;
     io::release_free_memory();
     steps.lap(fmt::format("compact factor ({:.0f} -> {:.0f} MiB)", before, factor_megabytes()));
   }
@@ -390,55 +410,45 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
 SparseCholesky::~SparseCholesky() = default;
 
 Matrix SparseCholesky::solve_lower(const Matrix& b) const {
-  if (!m_impl->supernodal) throw std::logic_error("SparseCholesky::solve_lower: only for the supernodal LL^T factor");
-  const auto& perm = m_impl->perm;
-  RowMatrix pb(b.rows(), b.cols());
-  for (Index k = 0; k < b.rows(); ++k) pb.row(k) = b.row(perm[static_cast<std::size_t>(k)]);
+  if (!m_impl->compact.holds_values()) throw std::logic_error("SparseCholesky::solve_lower: only for the supernodal LL^T factor");
+  auto pb = to_factor_order<RowMatrix>(b, m_impl->perm);
   m_impl->compact.forward(pb);
   return pb;
 }
 
 Matrix SparseCholesky::solve_upper(const Matrix& y) const {
-  if (!m_impl->supernodal) throw std::logic_error("SparseCholesky::solve_upper: only for the supernodal LL^T factor");
-  const auto& perm = m_impl->perm;
+  if (!m_impl->compact.holds_values()) throw std::logic_error("SparseCholesky::solve_upper: only for the supernodal LL^T factor");
   RowMatrix py = y;
   m_impl->compact.backward(py);
-  Matrix x(y.rows(), y.cols());
-  for (Index k = 0; k < y.rows(); ++k) x.row(perm[static_cast<std::size_t>(k)]) = py.row(k);
-  return x;
+  return from_factor_order(py, m_impl->perm);
 }
 
 Matrix SparseCholesky::solve(const Matrix& b) const {
-  auto& c = m_impl->common;
   const auto& perm = m_impl->perm;
-  if (m_impl->supernodal) {
-    RowMatrix pb(b.rows(), b.cols());
-    for (Index k = 0; k < b.rows(); ++k) pb.row(k) = b.row(perm[static_cast<std::size_t>(k)]);
+  if (m_impl->compact.holds_values()) {
+    auto pb = to_factor_order<RowMatrix>(b, perm);
     m_impl->compact.forward(pb);
     m_impl->compact.backward(pb);
-    Matrix x(b.rows(), b.cols());
-    for (Index k = 0; k < b.rows(); ++k) x.row(perm[static_cast<std::size_t>(k)]) = pb.row(k);
-    return x;
+    return from_factor_order(pb, perm);
   }
-  Matrix pb(b.rows(), b.cols());
-  for (Index k = 0; k < b.rows(); ++k) pb.row(k) = b.row(perm[static_cast<std::size_t>(k)]);
+  auto& c = m_impl->common;
+  Matrix pb = to_factor_order<Matrix>(b, perm);
   cholmod_dense rhs = Eigen::viewAsCholmod(pb);
   cholmod_dense* x = cholmod_solve(CHOLMOD_A, m_impl->factor, &rhs, &c);
   if (x == nullptr) {
     if (c.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
     throw std::runtime_error("CHOLMOD: solve failed");
   }
-  const Eigen::Map<const Matrix> px(static_cast<const double*>(x->x), b.rows(), b.cols());
-  for (Index k = 0; k < b.rows(); ++k) pb.row(perm[static_cast<std::size_t>(k)]) = px.row(k);
+  Matrix out = from_factor_order(Eigen::Map<const Matrix>(static_cast<const double*>(x->x), b.rows(), b.cols()), perm);
   cholmod_free_dense(&x, &c);
-  return pb;
+  return out;
 }
 
 Index SparseCholesky::rows() const { return m_impl->n; }
 double SparseCholesky::factor_flops() const { return m_impl->flops; }
 double SparseCholesky::factor_nonzeros() const { return m_impl->nonzeros; }
 double SparseCholesky::factor_megabytes() const {
-  if (m_impl->supernodal) return m_impl->compact.megabytes();
+  if (m_impl->compact.holds_values()) return m_impl->compact.megabytes();
   return static_cast<double>(m_impl->factor->xsize) * 8.0 / (1024.0 * 1024.0);
 }
 
