@@ -15,6 +15,16 @@ namespace {
 
 const char* coupling_name(Coupling c) { return c == Coupling::rbe3 ? "rbe3" : "rbe2"; }
 
+/// K or M of an fe.h5 file, checked to be n_dofs x n_dofs.
+SparseMatrix read_fe_matrix(const io::h5::Group& root, const char* name, const std::filesystem::path& path, Index n_dofs) {
+  SparseMatrix a = root.read_csc(name);
+  if (a.rows() != n_dofs || a.cols() != n_dofs) {
+    throw input_error("{}: {} must be {} x {} (3 DOFs per node), found {} x {}", path.string(), name, n_dofs, n_dofs,
+                      a.rows(), a.cols());
+  }
+  return a;
+}
+
 }  // namespace
 
 std::string summary(const FeModel& model) {
@@ -125,16 +135,14 @@ void write_fe_file(const std::filesystem::path& path, const FeModel& model, io::
   });
 }
 
-SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path) {
+SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path, Index n_dofs) {
   const io::h5::File file = io::h5::File::open(path);
   const io::h5::Group root = file.root();
   io::check_schema(root, k_fe_schema, k_fe_schema_version);
-  SparseMatrix m = root.read_csc("M");
-  if (m.rows() != m.cols()) throw input_error("{}: M must be square, found {} x {}", path.string(), m.rows(), m.cols());
-  return m;
+  return read_fe_matrix(root, "M", path, n_dofs);
 }
 
-FeModel read_fe_file(const std::filesystem::path& path) {
+FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices) {
   const io::h5::File file = io::h5::File::open(path);
   const io::h5::Group root = file.root();
   io::check_schema(root, k_fe_schema, k_fe_schema_version);
@@ -173,16 +181,10 @@ FeModel read_fe_file(const std::filesystem::path& path) {
   model.material.poisson_ratio = material.double_attribute("nu");
   model.material.density = material.double_attribute("rho");
 
-  model.matrices.stiffness = root.read_csc("K");
-  model.matrices.mass = root.read_csc("M");
-  model.matrices.lumped_mass = root.read_vector("M_lumped", model.mesh.n_dofs());
   const Index n_dof = model.mesh.n_dofs();
-  for (const auto* a : {&model.matrices.stiffness, &model.matrices.mass}) {
-    if (a->rows() != n_dof || a->cols() != n_dof) {
-      throw input_error("{}: K and M must be {} x {} (3 DOFs per node), found {} x {}", path.string(), n_dof, n_dof,
-                        a->rows(), a->cols());
-    }
-  }
+  model.matrices.stiffness = read_fe_matrix(root, "K", path, n_dof);
+  if (matrices == FeFileMatrices::stiffness_and_mass) model.matrices.mass = read_fe_matrix(root, "M", path, n_dof);
+  model.matrices.lumped_mass = root.read_vector("M_lumped", n_dof);
 
   const io::h5::Group coupling = root.open_group("coupling");
   model.coupling.T = coupling.read_csc("T");

@@ -36,12 +36,19 @@ struct FeModel {
 /// version are stamped here; the caller's provenance gives the program, inputs and options.
 void write_fe_file(const std::filesystem::path& path, const FeModel& model, io::Provenance provenance);
 
-/// Reads `fe.h5`; refuses other schemas, newer versions and truncated files.
-[[nodiscard]] FeModel read_fe_file(const std::filesystem::path& path);
+/// Which of the FE matrices read_fe_file loads.
+enum class FeFileMatrices {
+  stiffness_and_mass,
+  stiffness,  ///< M left out (read_fe_mass_matrix reads it when it is needed)
+};
 
-/// Reads only the consistent mass matrix M of `fe.h5` (schema checked): for a stage that
-/// released it to keep it out of a memory peak.
-[[nodiscard]] SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path);
+/// Reads `fe.h5`; refuses other schemas, newer versions and truncated files.
+[[nodiscard]] FeModel read_fe_file(const std::filesystem::path& path,
+                                   FeFileMatrices matrices = FeFileMatrices::stiffness_and_mass);
+
+/// Reads only the consistent mass matrix M of `fe.h5` (schema checked, and n_dofs x n_dofs):
+/// for a stage that keeps M out of a memory peak.
+[[nodiscard]] SparseMatrix read_fe_mass_matrix(const std::filesystem::path& path, Index n_dofs);
 
 /// A one-screen summary: nodes, elements, DOFs, mass properties, quality, interfaces.
 [[nodiscard]] std::string summary(const FeModel& model);

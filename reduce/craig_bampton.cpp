@@ -421,6 +421,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   // when a shift replaces it.
   Matrix t_ib;
   auto constraint_modes = [&] {
+    io::release_free_memory();  // the Lanczos basis' pages, which the solve cannot all reuse
     t_ib = -factor->solve(Matrix(k_ib));
     steps.lap("constraint modes");
   };

@@ -66,7 +66,10 @@ int main(int argc, char** argv) {
   return io::run_stage(app, common, argc, argv, [&] {
     // 1-2. Options and the meshed part.
     io::StepLog steps("reduce");  // the same "reduce:" lines as reduce::craig_bampton
-    mesh::FeModel model = mesh::read_fe_file(input);
+    // M only where the full free-free solve needs K and M whole: the reduction reads it
+    // once K_ii is factored (and again for the invariants), out of the factorisation's peak.
+    mesh::FeModel model = mesh::read_fe_file(
+        input, options.n_free_free > 0 ? mesh::FeFileMatrices::stiffness_and_mass : mesh::FeFileMatrices::stiffness);
     steps.lap("read fe.h5");
     const std::filesystem::path out = output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
     std::optional<reduce::FrequencyTable> reference;
@@ -76,8 +79,8 @@ int main(int argc, char** argv) {
 
     // 3-4. Reduction and invariants.
     options.progress = !common.quiet;
-    // K and M leave memory once K is partitioned, before the factorisation (the memory
-    // peak); M is read again for its blocks once K_ii is factored, and for the invariants.
+    // K leaves memory once partitioned, before the factorisation (the memory peak); M is
+    // read for its blocks once K_ii is factored, and again for the invariants.
     const reduce::ModeSet modes = [&] {
       if (options.n_free_free > 0) {  // the full free-free solve needs K and M whole
         reduce::PartitionedMatrices blocks = reduce::partition(model);
@@ -87,9 +90,8 @@ int main(int argc, char** argv) {
       reduce::PartitionedMatrices blocks = reduce::partition(model, reduce::PartitionBlocks::stiffness);  // gone with this scope
       steps.lap("K_ii, K_ib, K_bb");
       SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
-      SparseMatrix().swap(model.matrices.mass);
       return reduce::craig_bampton(model, std::move(blocks), options, [&] {
-        model.matrices.mass = mesh::read_fe_mass_matrix(input);
+        model.matrices.mass = mesh::read_fe_mass_matrix(input, model.mesh.n_dofs());
         reduce::PartitionedMatrices m = reduce::partition(model, reduce::PartitionBlocks::mass);
         SparseMatrix().swap(model.matrices.mass);
         return m;
@@ -97,7 +99,7 @@ int main(int argc, char** argv) {
     }();
     steps.restart();
     if (model.matrices.mass.rows() == 0) {
-      model.matrices.mass = mesh::read_fe_mass_matrix(input);
+      model.matrices.mass = mesh::read_fe_mass_matrix(input, model.mesh.n_dofs());
       steps.lap("M again");
     }
     // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
