@@ -136,7 +136,8 @@ std::optional<CurvePoint> bisect_sign(Continuation& cont, const CurvePoint& a, d
                                       double tolerance) {
   double s0 = 0.0, s1 = h;
   std::optional<CurvePoint> at;
-  for (int it = 0; it < 60 && s1 - s0 > tolerance * (1.0 + a.x.norm()); ++it) {
+  const double size = cont.distance(a.x, Vector::Zero(a.x.size()));
+  for (int it = 0; it < 60 && s1 - s0 > tolerance * (1.0 + size); ++it) {
     const double s = 0.5 * (s0 + s1);
     auto q = cont.point_at(a, s);
     if (!q) break;
@@ -156,17 +157,38 @@ std::optional<int> critical_complex(const Spectrum& s) {
   }
   return best;
 }
+/// The unknowns' natural sizes for the arclength: max(|x_j|, 1) at the start (a multiplier
+/// of 2e4 N and a rotation of 1e-4 rad then weigh by their relative changes), unless the
+/// options give a scale.
+ContinuationOptions with_scale(ContinuationOptions o, const Vector& x0, const std::vector<double>& fixed) {
+  if (o.scale.size() == x0.size()) return o;
+  o.scale = x0.cwiseAbs().cwiseMax(1.0);
+  const int free = static_cast<int>(fixed.size());
+  for (int k = 0; k < free; ++k)
+    if (fixed[k] > 0) o.scale[x0.size() - free + k] = fixed[k];
+  return o;
+}
+
 class EquilibriumDriver {
  public:
-  EquilibriumDriver(const System& system, const Vector& p, int parameter, const BranchOptions& options)
+  /// Steps are in the continued parameter's units (its scale is 1), the states' scales
+  /// their starting magnitudes.
+  EquilibriumDriver(const System& system, const Vector& u0, const Vector& p, int parameter,
+                    const BranchOptions& options)
       : system_(system),
         options_(options),
         parameter_(parameter),
         n_(system.dimension()),
         sparse_(use_sparse(system, options.eigen)),
         problem_(system, p, {parameter}, sparse_),
-        cont_(problem_, options.continuation, n_),
+        cont_(problem_, with_scale(options.continuation, start_point(u0, p[parameter]), {1.0}), n_),
         p_(p) {}
+
+  static Vector start_point(const Vector& u0, double parameter) {
+    Vector x(u0.size() + 1);
+    x << u0, parameter;
+    return x;
+  }
 
   Branch run(const Vector& u0) {
     const auto t0 = Clock::now();
@@ -262,8 +284,12 @@ class EquilibriumDriver {
 
   /// Classifies what happened between a and b; bisects until each piece holds one event.
   void detect(const Sample& a, const Sample& b, int depth) {
-    const int delta = b.spectrum.unstable - a.spectrum.unstable;
-    const int delta_complex = b.spectrum.unstable_complex - a.spectrum.unstable_complex;
+    const Complex centre = options_.eigen.shift;
+    const double nt = options_.eigen.neutral_tolerance;
+    const auto [ua, uca] = unstable_within(a.spectrum, centre, INFINITY, nt);
+    const auto [ub, ucb] = unstable_within(b.spectrum, centre, INFINITY, nt);
+    const int delta = ub - ua;
+    const int delta_complex = ucb - uca;
     const bool fold = options_.detect_fold && a.point.tangent[n_] * b.point.tangent[n_] < 0;
     const bool bp = options_.detect_branch_points && a.det_sign != b.det_sign && a.det_sign != 0 && b.det_sign != 0;
     if (delta == 0 && !fold && !bp) return;
@@ -276,11 +302,19 @@ class EquilibriumDriver {
       return;
     }
     if (single_hopf && (!options_.detect_hopf || same_pair_crossed(a, b) || depth >= options_.bisection_depth)) {
-      if (options_.detect_hopf) record_hopf(a, b);
+      if (!options_.detect_hopf) return;
+      if (!same_pair_crossed(a, b) && (!a.spectrum.complete || !b.spectrum.complete) && !pair_crosses(a, b)) {
+        // Bisected to the end and still no pair crossing the axis in the computed part of
+        // the spectrum: the count changed at its edge (an eigenvalue entered or left the
+        // disk around the shift), which is not a bifurcation.
+        ++branch_.discarded_events;
+        return;
+      }
+      record_hopf(a, b);
       return;
     }
     if (depth < options_.bisection_depth) {
-      const double h = (b.point.x - a.point.x).norm();
+      const double h = cont_.distance(b.point.x, a.point.x);
       auto mid = cont_.point_at(a.point, 0.5 * h);
       if (mid) {
         Sample m = sample(std::move(*mid));
@@ -297,6 +331,27 @@ class EquilibriumDriver {
     sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate",
                           delta, delta_complex);
     branch_.special.push_back(std::move(sp));
+  }
+
+  /// Some complex eigenvalue within both ends' computed disks lies on the stable side (or in
+  /// the neutral band) at one end and has a partner on the unstable side at the other,
+  /// near enough to be the same eigenvalue moved.
+  bool pair_crosses(const Sample& a, const Sample& b) const {
+    constexpr double all = std::numeric_limits<double>::infinity();
+    const double radius = std::min(a.spectrum.complete ? all : a.spectrum.radius,
+                                   b.spectrum.complete ? all : b.spectrum.radius);
+    const Complex centre = options_.eigen.shift;
+    const double nt = options_.eigen.neutral_tolerance;
+    auto side = [&](const Spectrum& s, Complex l) { return is_neutral(s, l, nt) ? 0 : l.real() > 0 ? 1 : -1; };
+    for (const Complex& la : a.spectrum.values) {
+      if (la.imag() <= 0 || std::abs(la - centre) >= radius) continue;
+      for (const Complex& lb : b.spectrum.values) {
+        if (lb.imag() <= 0 || std::abs(lb - centre) >= radius) continue;
+        if (side(a.spectrum, la) == side(b.spectrum, lb)) continue;
+        if (std::abs(la - lb) <= 0.25 * std::max(std::abs(la), std::abs(lb))) return true;
+      }
+    }
+    return false;
   }
 
   /// The pair nearest the axis is the same at both ends and lies on opposite sides: then
@@ -329,17 +384,22 @@ class EquilibriumDriver {
         sp.note = e.what();
       }
     }
+    const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
+    if (sp.located) {
+      // A point is located only inside the step that detected it (and inside the range):
+      // Newton may converge to another Hopf point of the same branch, far away.
+      confirm_in_step(sp, lo, hi, "Hopf");
+    }
+    sp.bracket_lo = lo;
+    sp.bracket_hi = hi;
     if (!sp.located) {
       sp.type = PointType::hopf;
       sp.u = s.point.x.head(n_);
       sp.p = parameters(s.point.x);
       if (k) sp.omega = with_vectors.values[*k].imag();
+      sp.l1 = NAN;
       if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";
     } else {
-      const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
-      const double tol = 1e-6 * (1.0 + hi - lo);
-      if (sp.p[parameter_] < lo - tol || sp.p[parameter_] > hi + tol)
-        sp.note = "located outside the step that detected it (another Hopf point may be nearby)";
       if (options_.lyapunov) {
         try {
           HopfProblem hp(system_, sp.p, {parameter_}, sp.mode, sp.mode, sparse_);
@@ -357,6 +417,21 @@ class EquilibriumDriver {
     branch_.special.push_back(std::move(sp));
   }
 
+  /// A point is located only inside the step that detected it and inside the requested
+  /// range: Newton may converge to another point of the same kind, far away. The margin
+  /// (2 % of the step) covers the neutral band, in which the count does not change.
+  void confirm_in_step(SpecialPoint& sp, double lo, double hi, const char* what) const {
+    const double tol = 0.02 * (hi - lo) + 1e-9 * (std::abs(lo) + std::abs(hi)) + 1e-300;
+    const double at = sp.p[parameter_];
+    const auto& co = options_.continuation;
+    if (!(at >= lo - tol && at <= hi + tol) || at < co.parameter_min || at > co.parameter_max) {
+      sp.located = false;
+      sp.note = fmt::format("Newton on the {} system converged to {} = {:.10g}, outside the detecting step "
+                            "[{:.10g}, {:.10g}]",
+                            what, system_.parameter_names()[parameter_], at, lo, hi);
+    }
+  }
+
   void record_fold(const Sample& a, const Sample& b) {
     const Sample& s = std::abs(a.point.tangent[n_]) < std::abs(b.point.tangent[n_]) ? a : b;
     SpecialPoint sp;
@@ -366,6 +441,24 @@ class EquilibriumDriver {
     } catch (const NumericalError& e) {
       sp.note = e.what();
     }
+    // The fold's parameter lies beyond both ends of its step (it is the extremum): judge
+    // the located point by its distance from them instead.
+    const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
+    if (sp.located) {
+      Vector x(n_ + 1);
+      x << sp.u, sp.p[parameter_];
+      const double h = cont_.distance(a.point.x, b.point.x);
+      const auto& co = options_.continuation;
+      if (cont_.distance(x, a.point.x) > 1.5 * h || cont_.distance(x, b.point.x) > 1.5 * h ||
+          sp.p[parameter_] < co.parameter_min || sp.p[parameter_] > co.parameter_max) {
+        sp.located = false;
+        sp.note = fmt::format("Newton on the fold system converged to {} = {:.10g}, away from the detecting step "
+                              "[{:.10g}, {:.10g}]",
+                              system_.parameter_names()[parameter_], sp.p[parameter_], lo, hi);
+      }
+    }
+    sp.bracket_lo = lo;
+    sp.bracket_hi = hi;
     if (!sp.located) {
       sp.type = PointType::fold;
       sp.u = s.point.x.head(n_);
@@ -377,7 +470,7 @@ class EquilibriumDriver {
   }
 
   void record_branch_point(const Sample& a, const Sample& b) {
-    const double h = (b.point.x - a.point.x).norm();
+    const double h = cont_.distance(b.point.x, a.point.x);
     auto test = [&](const CurvePoint& q) { return augmented_det_sign(problem_, q.x, q.tangent); };
     // The sign alone brackets; bisect on it to the locate tolerance in arclength.
     const auto at = bisect_sign(cont_, a.point, h, a.det_sign, test, options_.locate.tolerance);
@@ -419,7 +512,7 @@ Branch continue_equilibria(const System& system, const Vector& u0, const Vector&
   if (u0.size() != system.dimension())
     throw input_error("continuation: the starting state has {} entries, the system {}", u0.size(),
                       system.dimension());
-  EquilibriumDriver driver(system, p, parameter, options);
+  EquilibriumDriver driver(system, u0, p, parameter, options);
   return driver.run(u0);
 }
 
@@ -611,7 +704,17 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
   br.kind = kind;
   br.parameter_names = system.parameter_names();
   br.free_parameters = {first, second};
-  Continuation cont(problem, options.continuation, n);
+  // Each parameter weighs by its requested range, so that a step moves a fraction of the
+  // ranges whatever their units (V in m/s beside Fz in N); states by their magnitudes.
+  auto range_of = [](double lo, double hi, double at) {
+    return std::isfinite(lo) && std::isfinite(hi) && hi > lo ? hi - lo : std::max(std::abs(at), 1.0);
+  };
+  const Vector pstart = problem.parameters(x);
+  std::vector<double> fixed = {range_of(options.continuation.parameter_min, options.continuation.parameter_max,
+                                        pstart[first]),
+                               range_of(options.second_min, options.second_max, pstart[second])};
+  if constexpr (hopf) fixed.push_back(std::max(std::abs(x[x.size() - 1]), 1.0));
+  Continuation cont(problem, with_scale(options.continuation, x, fixed), n);
   struct Tests {
     double omega = 0.0, l1 = NAN;
     int det_sign = 0;
@@ -680,6 +783,32 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
       br.stop_reason = "step size below the minimum";
       break;
     }
+    // Land exactly on the bound the step crossed.
+    bool leaving = false;
+    {
+      const Vector pn = problem.parameters(next->x);
+      struct Bound {
+        int component;
+        double value;
+      };
+      std::optional<Bound> crossed;
+      if (pn[first] > options.continuation.parameter_max) crossed = Bound{n, options.continuation.parameter_max};
+      else if (pn[first] < options.continuation.parameter_min) crossed = Bound{n, options.continuation.parameter_min};
+      else if (pn[second] > options.second_max) crossed = Bound{n + 1, options.second_max};
+      else if (pn[second] < options.second_min) crossed = Bound{n + 1, options.second_min};
+      if (crossed) {
+        leaving = true;
+        const int c = crossed->component;
+        const double fa = current.x[c] - crossed->value, fb = next->x[c] - crossed->value;
+        if (fa * fb < 0) {
+          auto at = locate_zero(
+              cont, current, fa, fb, next->step, [&](const CurvePoint& q) { return q.x[c] - crossed->value; },
+              1e-12);
+          if (at && std::abs(at->x[c] - crossed->value) <= 1e-8 * (std::abs(crossed->value) + cont.scale()[c]))
+            next = std::move(at);
+        }
+      }
+    }
     Tests tn = tests_at(*next);
     const double h = next->step;
     const double tol = options.locate.tolerance;
@@ -725,8 +854,11 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     const Vector pn = problem.parameters(next->x);
     record(*next, tn);
     if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
-    if (pn[first] < options.continuation.parameter_min || pn[first] > options.continuation.parameter_max ||
-        pn[second] < options.second_min || pn[second] > options.second_max) {
+    const double slack = 1e-9;
+    if (leaving || pn[first] < options.continuation.parameter_min - slack * cont.scale()[n] ||
+        pn[first] > options.continuation.parameter_max + slack * cont.scale()[n] ||
+        pn[second] < options.second_min - slack * cont.scale()[n + 1] ||
+        pn[second] > options.second_max + slack * cont.scale()[n + 1]) {
       br.stop_reason = "parameter bound";
       break;
     }

@@ -36,6 +36,11 @@ struct SpecialPoint {
   int newton_iterations = 0;
   std::vector<double> newton_updates;  // |dx| per Newton iteration of the refinement
   bool located = false;    // refined on the augmented system (false: detected only)
+  /// The detecting step: the continued parameter lies in [bracket_lo, bracket_hi]. An
+  /// unlocated point is known only by this bracket (its u and p are those of the nearer
+  /// end of the step, not a location).
+  double bracket_lo = std::numeric_limits<double>::quiet_NaN();
+  double bracket_hi = std::numeric_limits<double>::quiet_NaN();
   CVector mode;            // critical eigenvector (Hopf: q with F_u q = i w B q)
   std::string note;
 };
@@ -63,6 +68,9 @@ struct Branch {
   std::vector<std::string> monitor_names;
   std::vector<std::vector<double>> monitors;  // [point][monitor]
   std::vector<SpecialPoint> special;
+  /// Eigenvalue-count changes seen only at the edge of an incomplete (sparse) spectrum,
+  /// with no pair crossing the axis: not bifurcations, counted here.
+  int discarded_events = 0;
   std::string stop_reason;
   double seconds = 0.0;
   int eigen_solves = 0;
@@ -124,8 +132,20 @@ struct BranchStart {
 [[nodiscard]] double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega,
                                     const CVector& q, const CVector& w, bool sparse);
 
+/// Steps on curves are scaled arclengths in which each free parameter weighs by its range
+/// (both bounds finite; else by its magnitude) and each state by its magnitude: a step of
+/// 0.05 moves about 5 % of the ranges, whatever the units. The curve is clipped exactly
+/// at the bound it leaves through.
+[[nodiscard]] inline ContinuationOptions curve_steps() {
+  ContinuationOptions o;
+  o.initial_step = 0.005;
+  o.max_step = 0.05;
+  o.max_points = 2000;
+  return o;
+}
 struct CurveOptions {
-  ContinuationOptions continuation;  // bounds apply to the first free parameter
+  ContinuationOptions continuation = curve_steps();
+  // bounds apply to the first free parameter
   double second_min = -INFINITY;     // bounds of the second free parameter
   double second_max = INFINITY;
   EigenOptions eigen;

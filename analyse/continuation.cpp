@@ -35,6 +35,32 @@ Vector extended_residual(Problem& problem, const Vector& x, const Vector* t, con
 
 }  // namespace
 
+Vector row_scales(const SparseMatrix& a, const Vector& x) {
+  Vector s = Vector::Zero(a.rows());
+  for (int j = 0; j < a.cols(); ++j) {
+    const double xj = std::abs(x[j]) + 1.0;
+    for (SparseMatrix::InnerIterator it(a, j); it; ++it) s[it.row()] += std::abs(it.value()) * xj;
+  }
+  for (int i = 0; i < s.size(); ++i)
+    if (!(s[i] > 0.0)) s[i] = 1.0;
+  return s;
+}
+
+double scaled_norm(const Vector& r, const Vector& scales) {
+  double m = 0.0;
+  for (int i = 0; i < r.size(); ++i) m = std::max(m, std::abs(r[i]) / scales[i]);
+  return m;
+}
+
+namespace {
+/// max_j |dx_j| / (|x_j| + 1).
+double scaled_update(const Vector& dx, const Vector& x) {
+  double m = 0.0;
+  for (int j = 0; j < dx.size(); ++j) m = std::max(m, std::abs(dx[j]) / (std::abs(x[j]) + 1.0));
+  return m;
+}
+}  // namespace
+
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t, const Vector* x0) {
   NewtonResult result;
   LuSolver<double> lu;
@@ -42,14 +68,21 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
   result.residual_norm = r.norm();
-  if (result.residual_norm <= options.residual_tolerance * 1e-3) {
-    result.converged = true;  // already a solution (e.g. a located point handed on)
-    return result;
-  }
   for (int it = 0; it < options.max_iterations; ++it) {
     problem.jacobian(x, jac);
     const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
     if (a.rows() != a.cols()) throw std::logic_error("newton: the problem is not square");
+    // The row scales of this Jacobian also judge the residual after the update (they
+    // change little within one step), so convergence costs no extra Jacobian.
+    const Vector scales = row_scales(a, x);
+    const double now = scaled_norm(r, scales);
+    if (it == 0) {
+      result.scaled_residual = now;
+      if (now <= options.residual_tolerance * 1e-3) {
+        result.converged = true;  // already a solution (e.g. a located point handed on)
+        return result;
+      }
+    }
     if (!lu.factor(a, problem.sparse())) return result;
     Vector dx = lu.solve(Vector(-r));
     if (!dx.allFinite()) return result;
@@ -57,28 +90,29 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     Vector trial = x + dx;
     Vector rt = extended_residual(problem, trial, t, x0);
     if (options.damping) {
-      // Halve the step while the residual grows (but accept a full step near convergence).
-      while ((!rt.allFinite() || rt.norm() > r.norm() * (1.0 - 1e-4 * lambda)) && lambda > 1.0 / 64 &&
-             r.norm() > options.residual_tolerance) {
+      // Halve the step while the scaled residual grows (but accept a full step near
+      // convergence).
+      while ((!rt.allFinite() || scaled_norm(rt, scales) > now * (1.0 - 1e-4 * lambda)) && lambda > 1.0 / 64 &&
+             now > options.residual_tolerance) {
         lambda *= 0.5;
         trial = x + lambda * dx;
         rt = extended_residual(problem, trial, t, x0);
       }
     }
     if (!rt.allFinite()) return result;
+    const double update = scaled_update(lambda * dx, trial);
     x = trial;
     r = rt;
     ++result.iterations;
-    const double step = lambda * dx.norm();
-    result.update_norms.push_back(step);
+    result.update_norms.push_back(update);
     result.residual_norm = r.norm();
-    const double scale = 1.0 + x.norm();
-    if (step <= options.tolerance * scale && result.residual_norm <= options.residual_tolerance * 10.0) {
+    result.scaled_residual = scaled_norm(r, scales);
+    if (update <= options.tolerance && result.scaled_residual <= options.residual_tolerance * 10.0) {
       result.converged = true;
       return result;
     }
-    // Round-off floor: the residual is met and the last update was already tiny.
-    if (result.residual_norm <= options.residual_tolerance && step <= 1e-6 * scale) {
+    // Round-off floor: the residual is met and the update was already tiny.
+    if (result.scaled_residual <= options.residual_tolerance && update <= 1e-6) {
       result.converged = true;
       return result;
     }
@@ -86,17 +120,21 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   return result;
 }
 
-Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, int component, int direction) {
+Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, int component, int direction,
+                     const Vector* scale) {
   SparseMatrix jac;
   problem.jacobian(x, jac);
   const int k = problem.unknowns();
+  // In the scaled unknowns y = x / d the Jacobian is J diag(d).
+  if (scale) jac = jac * scale->asDiagonal();
   Vector seed;
   if (previous) {
-    seed = *previous;
+    seed = scale ? Vector(previous->cwiseQuotient(*scale)) : *previous;
   } else {
     seed = Vector::Zero(k);
     seed[component] = 1.0;
   }
+  const Vector orient = seed;
   LuSolver<double> lu;
   Vector tangent;
   // Solve [J; seed^T] t = e_{m+1}; if the seed happens to be (nearly) in the row space,
@@ -112,25 +150,37 @@ Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, 
     seed[(component + attempt + 1) % k] = 1.0;
     tangent.resize(0);
   }
-  if (tangent.size() == 0) throw numerical_error("continuation: the Jacobian has no one-dimensional kernel here");
+  if (tangent.size() == 0)
+    throw numerical_error("continuation: the Jacobian has no one-dimensional kernel here (a singular point of the "
+                          "curve, or a parameter the equations do not depend on)");
   tangent.normalize();
   if (previous) {
-    if (tangent.dot(*previous) < 0) tangent = -tangent;
+    if (tangent.dot(orient) < 0) tangent = -tangent;
   } else if (tangent[component] * direction < 0) {
     tangent = -tangent;
   }
+  if (scale) tangent = tangent.cwiseProduct(*scale);
   return tangent;
 }
 
 Continuation::Continuation(Problem& problem, ContinuationOptions options, int parameter_component)
-    : problem_(problem), options_(options), component_(parameter_component), h_(options.initial_step) {
+    : problem_(problem), options_(std::move(options)), component_(parameter_component), h_(options_.initial_step) {
   if (problem.unknowns() != problem.equations() + 1)
     throw std::logic_error("continuation: a curve problem needs one more unknown than equations");
+  d_ = Vector::Ones(problem.unknowns());
+  if (options_.scale.size() == problem.unknowns()) {
+    for (int j = 0; j < d_.size(); ++j)
+      if (std::isfinite(options_.scale[j]) && options_.scale[j] > 0.0) d_[j] = options_.scale[j];
+  } else if (options_.scale.size() != 0) {
+    throw std::logic_error("continuation: the scale has the wrong size");
+  }
 }
 
 bool Continuation::out_of_bounds(const Vector& x) const {
   return x[component_] < options_.parameter_min || x[component_] > options_.parameter_max;
 }
+
+double Continuation::distance(const Vector& a, const Vector& b) const { return (a - b).cwiseQuotient(d_).norm(); }
 
 CurvePoint Continuation::start(Vector x, const Vector* direction) {
   Vector axis = Vector::Zero(x.size());
@@ -143,17 +193,19 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
     // correct orthogonally to the estimated tangent instead.
     x = x0;
     try {
-      axis = curve_tangent(problem_, x0, nullptr, component_, options_.direction);
-      r = newton(problem_, x, options_.newton, &axis, &x0);
+      axis = curve_tangent(problem_, x0, nullptr, component_, options_.direction, &d_);
+      const Vector row = axis.cwiseQuotient(d_).cwiseQuotient(d_);
+      r = newton(problem_, x, options_.newton, &row, &x0);
     } catch (const NumericalError&) {
     }
   }
   if (!r.converged)
-    throw numerical_error("continuation: Newton did not converge at the starting point (residual {:.3g})",
-                          r.residual_norm);
+    throw numerical_error("continuation: Newton did not converge at the starting point (scaled residual {:.3g} "
+                          "after {} iterations)",
+                          r.scaled_residual, r.iterations);
   problem_.accept(x);
   CurvePoint p;
-  p.tangent = curve_tangent(problem_, x, direction ? &axis : nullptr, component_, options_.direction);
+  p.tangent = curve_tangent(problem_, x, direction ? &axis : nullptr, component_, options_.direction, &d_);
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
   return p;
@@ -162,10 +214,16 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
 std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double s) {
   const Vector predicted = from.x + s * from.tangent;
   Vector x = predicted;
-  const NewtonResult r = newton(problem_, x, options_.newton, &from.tangent, &predicted);
+  // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
+  const Vector row = from.tangent.cwiseQuotient(d_).cwiseQuotient(d_);
+  const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted);
   if (!r.converged) return std::nullopt;
   CurvePoint p;
-  p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction);
+  try {
+    p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
+  } catch (const NumericalError&) {
+    return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
+  }
   p.x = std::move(x);
   p.step = s;
   p.newton_iterations = r.iterations;
@@ -173,18 +231,26 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
 }
 
 std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
+  const double cos_jump = 0.5, cos_turn = std::cos(options_.max_turn), cos_calm = std::cos(0.25 * options_.max_turn);
   while (h_ >= options_.min_step) {
     auto p = point_at(from, h_);
-    // Reject corrections that jumped: the new tangent must not reverse or turn sharply.
-    if (p && p->tangent.dot(from.tangent) > 0.5 && (p->x - from.x).norm() < 2.0 * h_) {
-      problem_.accept(p->x);
-      const double used = h_;
-      if (p->newton_iterations <= options_.fast_iterations)
-        h_ = std::min(options_.max_step, 1.5 * h_);
-      else if (p->newton_iterations >= options_.slow_iterations)
-        h_ = std::max(options_.min_step, 0.5 * h_);
-      p->step = used;
-      return p;
+    if (p) {
+      const double c = p->tangent.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_));
+      // Reject corrections that jumped (the tangent reversed or turned sharply, or the
+      // point is far from the prediction) and steps that turn more than max_turn while
+      // a smaller step is still allowed: the steps follow the curve's curvature.
+      const bool jumped = c <= cos_jump || distance(p->x, from.x) >= 2.0 * h_;
+      const bool too_sharp = c < cos_turn && 0.5 * h_ >= options_.min_step;
+      if (!jumped && !too_sharp) {
+        problem_.accept(p->x);
+        const double used = h_;
+        if (p->newton_iterations >= options_.slow_iterations)
+          h_ = std::max(options_.min_step, 0.5 * h_);
+        else if (p->newton_iterations <= options_.fast_iterations && c >= cos_calm)
+          h_ = std::min(options_.max_step, 1.5 * h_);
+        p->step = used;
+        return p;
+      }
     }
     h_ *= 0.5;
   }

@@ -25,29 +25,51 @@ class Problem {
   virtual void accept(const Vector& /*x*/) {}
 };
 
+/// Newton's convergence tests are scaled, so that they hold on models whose unknowns span
+/// many orders of magnitude (rotations of 1e-4 rad beside multipliers of 1e5 N):
+/// - the update, component by component: max_j |dx_j| / (|x_j| + 1) <= tolerance;
+/// - the residual, equation by equation, against the size of its own terms:
+///   max_i |r_i| / s_i <= residual_tolerance with s_i = sum_j |J_ij| (|x_j| + 1) (the
+///   row scale; see `row_scales`). A force balance of 1e5 N is then met to 1e-10 of its
+///   terms, not to 1e-10 N, which round-off cannot reach.
 struct NewtonOptions {
   int max_iterations = 12;
-  double tolerance = 1e-10;      // on the scaled update |dx| / (1 + |x|)
-  double residual_tolerance = 1e-9;
-  bool damping = true;           // halve the step while the residual grows
+  double tolerance = 1e-10;           // scaled update
+  double residual_tolerance = 1e-9;   // scaled residual
+  bool damping = true;                // halve the step while the scaled residual grows
 };
 
 struct NewtonResult {
   bool converged = false;
   int iterations = 0;
-  double residual_norm = 0.0;
-  std::vector<double> update_norms;  // |dx| per iteration, for convergence-rate checks
+  double residual_norm = 0.0;         // |r| (2-norm, unscaled) at the last iterate
+  double scaled_residual = 0.0;       // max_i |r_i| / s_i at the last iterate
+  std::vector<double> update_norms;   // scaled update per iteration, for convergence-rate checks
 };
+
+/// Row scales s_i = sum_j |A_ij| (|x_j| + 1) of a Jacobian A at x: the size of the terms
+/// of equation i (1 for an empty row).
+[[nodiscard]] Vector row_scales(const SparseMatrix& a, const Vector& x);
+/// max_i |r_i| / s_i.
+[[nodiscard]] double scaled_norm(const Vector& r, const Vector& scales);
 
 /// Damped Newton on a square problem, or on a curve problem closed by one extra linear
 /// equation t^T (x - x0) = 0 when `t` is given (the pseudo-arclength corrector).
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t = nullptr,
                     const Vector* x0 = nullptr);
 
+/// Steps are arclengths in scaled unknowns y_j = x_j / d_j, with d = `scale` (empty: all
+/// ones). Giving each unknown its natural size (a parameter its range, a multiplier its
+/// magnitude) makes the steps follow the curve in the quantities that matter instead of
+/// in the largest raw numbers.
 struct ContinuationOptions {
   double initial_step = 0.01;
   double min_step = 1e-8;
   double max_step = 0.1;
+  /// Largest angle [rad] between successive (scaled) tangents; a step that turns more is
+  /// halved, one that turns less than a quarter of it (and converges fast) grows.
+  double max_turn = 0.2;
+  Vector scale;
   int max_points = 500;
   /// Stop when the continued parameter (component `parameter_component` of x) leaves
   /// [min, max].
@@ -64,15 +86,16 @@ struct ContinuationOptions {
 /// A point on a curve with its unit tangent.
 struct CurvePoint {
   Vector x;
-  Vector tangent;
-  double step = 0.0;   // arclength from the previous point
+  Vector tangent;      // unit in the scaled unknowns: |t / d| = 1
+  double step = 0.0;   // scaled arclength from the previous point
   int newton_iterations = 0;
 };
 
 /// Unit tangent of the curve at x (kernel of the m x (m+1) Jacobian), oriented along `previous`
 /// (or with positive component `component` when no previous tangent is given).
+/// With `scale` (d), the kernel is normalised in the scaled unknowns: |t / d| = 1.
 [[nodiscard]] Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, int component,
-                                   int direction);
+                                   int direction, const Vector* scale = nullptr);
 
 /// Pseudo-arclength stepper: predicts along the tangent, corrects with Newton, adapts the step.
 class Continuation {
@@ -91,12 +114,17 @@ class Continuation {
   [[nodiscard]] double current_step() const { return h_; }
   [[nodiscard]] const ContinuationOptions& options() const { return options_; }
   [[nodiscard]] bool out_of_bounds(const Vector& x) const;
+  /// Scaled distance |(a - b) / d| between two points.
+  [[nodiscard]] double distance(const Vector& a, const Vector& b) const;
+  /// Scale d of the unknowns (all ones when none was given).
+  [[nodiscard]] const Vector& scale() const { return d_; }
 
  private:
   Problem& problem_;
   ContinuationOptions options_;
   int component_;
   double h_;
+  Vector d_;
 };
 
 }  // namespace shimmy::analyse

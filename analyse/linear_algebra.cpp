@@ -145,7 +145,9 @@ class PencilShiftInvert {
   LuSolver<double> lu_;
 };
 
-void finish(Spectrum& s) {
+bool is_complex(Complex l) { return std::abs(l.imag()) > 1e-10 * std::max(1.0, std::abs(l)); }
+
+void finish(Spectrum& s, double neutral_tolerance) {
   std::vector<int> order(s.values.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
@@ -160,14 +162,12 @@ void finish(Spectrum& s) {
   }
   s.values = v;
   s.vectors = vec;
-  s.unstable = s.unstable_complex = 0;
-  for (const Complex& l : s.values) {
-    if (l.real() > 0.0) {
-      ++s.unstable;
-      // A complex eigenvalue of a real pencil: relative imaginary part above round-off.
-      if (std::abs(l.imag()) > 1e-10 * std::max(1.0, std::abs(l))) ++s.unstable_complex;
-    }
-  }
+  double rho = 0.0;
+  for (const Complex& l : s.values) rho = std::max(rho, std::abs(l));
+  s.neutral_band = neutral_tolerance * 1e-4 * rho;
+  s.neutral = 0;
+  for (const Complex& l : s.values) s.neutral += is_neutral(s, l, neutral_tolerance) ? 1 : 0;
+  std::tie(s.unstable, s.unstable_complex) = unstable_within(s, 0.0, INFINITY, neutral_tolerance);
 }
 
 Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
@@ -179,7 +179,7 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
     if (es.info() != Eigen::Success) throw numerical_error("stability: the dense eigenvalue solver failed");
     s.values = es.eigenvalues();
     if (options.vectors) s.vectors = es.eigenvectors();
-    finish(s);
+    finish(s, options.neutral_tolerance);
     return s;
   }
   // Shift-invert: C = (J - sigma B)^{-1} B has nu = 1/(lambda - sigma); infinite
@@ -214,7 +214,7 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
     s.values[k] = sigma + 1.0 / nu[keep[k]];
     if (options.vectors) s.vectors.col(k) = es.eigenvectors().col(keep[k]);
   }
-  finish(s);
+  finish(s, options.neutral_tolerance);
   return s;
 }
 
@@ -259,7 +259,7 @@ Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, const Eig
       s.vectors = vec;
     }
     for (const Complex& l : s.values) s.radius = std::max(s.radius, std::abs(l - options.shift));
-    finish(s);
+    finish(s, options.neutral_tolerance);
     // Grow the set until it contains stable eigenvalues: then every unstable one lies
     // inside the disk, unless it is farther from the shift than all computed ones.
     if (s.unstable < static_cast<int>(s.values.size()) - 2 || nev >= n - 2) return s;
@@ -268,6 +268,20 @@ Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, const Eig
 }
 
 }  // namespace
+
+bool is_neutral(const Spectrum& s, Complex lambda, double neutral_tolerance) {
+  return std::abs(lambda.real()) <= std::max(neutral_tolerance * std::abs(lambda), s.neutral_band);
+}
+
+std::pair<int, int> unstable_within(const Spectrum& s, Complex centre, double radius, double neutral_tolerance) {
+  int all = 0, complex = 0;
+  for (const Complex& l : s.values) {
+    if (l.real() <= 0.0 || is_neutral(s, l, neutral_tolerance) || std::abs(l - centre) >= radius) continue;
+    ++all;
+    if (is_complex(l)) ++complex;
+  }
+  return {all, complex};
+}
 
 Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
                          const EigenOptions& options) {

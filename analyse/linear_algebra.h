@@ -57,6 +57,12 @@ struct EigenOptions {
   /// Dense, no declared finite count: |nu| below this fraction of the largest is treated as
   /// an infinite eigenvalue (nu = 1/(lambda - shift)).
   double infinite_tolerance = 1e-7;
+  /// An eigenvalue is neutral, neither stable nor unstable, when
+  ///   |Re lambda| <= neutral_tolerance * max(|lambda|, 1e-4 rho),
+  /// rho the largest |lambda| found: undamped modes, conservative (gyroscopic) pairs and
+  /// the round-off of constraint eigenvalues then never flip the unstable count. A real
+  /// crossing passes through the band and is counted once it has left it.
+  double neutral_tolerance = 1e-8;
   bool vectors = false;
 };
 
@@ -64,11 +70,20 @@ struct EigenOptions {
 struct Spectrum {
   CVector values;
   CMatrix vectors;          // columns match `values` when requested
-  int unstable = 0;         // Re(lambda) > 0
+  int unstable = 0;         // Re(lambda) above the neutral band (EigenOptions::neutral_tolerance)
   int unstable_complex = 0; // of which Im(lambda) != 0 (each of a pair counted)
+  int neutral = 0;          // |Re(lambda)| within the neutral band
+  double neutral_band = 0.0;  // neutral_tolerance * 1e-4 rho: the band's floor
   bool complete = true;     // false when only the eigenvalues nearest the shift are known
   double radius = 0.0;      // sparse: all eigenvalues within this distance of the shift are in `values`
 };
+
+/// Whether lambda is neutral in spectrum s (see EigenOptions::neutral_tolerance).
+[[nodiscard]] bool is_neutral(const Spectrum& s, Complex lambda, double neutral_tolerance);
+/// Counts of unstable eigenvalues (all, complex) among those within `radius` of `centre`
+/// (all when radius is infinite), outside the neutral band.
+[[nodiscard]] std::pair<int, int> unstable_within(const Spectrum& s, Complex centre, double radius,
+                                                  double neutral_tolerance);
 
 [[nodiscard]] Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass,
                                        int finite_count, const EigenOptions& options);

@@ -382,6 +382,11 @@ int main(int argc, char** argv) {
         for (int direction : {+1, -1}) {
           analyse::CurveOptions co;
           co.continuation = bo.continuation;
+          // Curve steps are fractions of the parameters' ranges (CurveOptions).
+          const double range = bo.continuation.parameter_max - bo.continuation.parameter_min;
+          co.continuation.initial_step = o.step > 0 ? o.step / range : 0.005;
+          co.continuation.max_step = o.max_step > 0 ? o.max_step / range : 0.05;
+          co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
           co.continuation.direction = direction;
           // The curves stay in the first parameter's range of the one-parameter run.
           co.continuation.parameter_min = bo.continuation.parameter_min;

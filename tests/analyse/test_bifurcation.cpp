@@ -243,6 +243,7 @@ TEST(AbModel, BautinPointOnTheHopfCurveMatchesHandDerivedLyapunovCoefficient) {
   co.continuation.max_step = 0.2;
   co.continuation.max_points = 1000;
   co.second_min = 5.0;
+  co.second_max = 60.0;  // the curve's l1 vanishes once more near B = 157, where D ~ 2e-14
   co.continuation.direction = +1;  // D grows, B falls towards the turning point
   const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
   const auto gh = of_type(curve, PointType::bautin);
