@@ -5,6 +5,7 @@ add_library(shimmy_analyse
   bifurcation.cpp
   branch_file.cpp
   continuation.cpp
+  deflation.cpp
   linear_algebra.cpp
   simulation.cpp
   system.cpp)

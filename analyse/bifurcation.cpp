@@ -561,7 +561,9 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
   sp.newton_iterations = r.iterations;
   sp.newton_updates = r.update_norms;
   if (!r.converged) {
-    sp.note = fmt::format("Newton on the Hopf system did not converge (residual {:.3g})", r.residual_norm);
+    sp.note = fmt::format("Newton on the Hopf system did not converge ({} iterations, scaled residual {:.3g}, "
+                          "last scaled update {:.3g})",
+                          r.iterations, r.scaled_residual, r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
     return sp;
   }
   sp.located = true;
@@ -596,7 +598,9 @@ SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p,
   sp.newton_iterations = r.iterations;
   sp.newton_updates = r.update_norms;
   if (!r.converged) {
-    sp.note = fmt::format("Newton on the fold system did not converge (residual {:.3g})", r.residual_norm);
+    sp.note = fmt::format("Newton on the fold system did not converge ({} iterations, scaled residual {:.3g}, "
+                          "last scaled update {:.3g})",
+                          r.iterations, r.scaled_residual, r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
     return sp;
   }
   sp.located = true;

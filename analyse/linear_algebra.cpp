@@ -6,6 +6,7 @@
 #pragma GCC diagnostic ignored "-Wuse-after-free"
 #endif
 
+#include "analyse/deflation.h"
 #include "io/error.h"
 
 #include <Eigen/Eigenvalues>
@@ -43,7 +44,11 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
 template <typename Scalar>
 struct LuSolver<Scalar>::Impl {
   bool sparse = false;
+  // Dense: the factors of Dr A Dc (rows, then columns equilibrated to unit largest entry in
+  // powers of two), so that the singularity test compares pivots of like size on models
+  // whose rows span many orders of magnitude.
   Eigen::PartialPivLU<Mat> dense;
+  Vector row_scale, col_scale;
   Umfpack<Scalar> umf;
   Sparse matrix;  // UMFPACK's solve reads the matrix arrays again: keep them alive
 };
@@ -68,20 +73,36 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
     impl_->umf.compute(impl_->matrix);
     return impl_->umf.info() == Eigen::Success && sign_log_determinant().first != 0;
   }
-  impl_->dense.compute(Mat(a));
+  Mat d(a);
+  impl_->row_scale = Vector::Ones(rows_);
+  impl_->col_scale = Vector::Ones(rows_);
+  auto power_of_two = [](double m) { return m > 0.0 && std::isfinite(m) ? std::exp2(-std::round(std::log2(m))) : 1.0; };
+  for (int i = 0; i < rows_; ++i) {
+    impl_->row_scale[i] = power_of_two(d.row(i).cwiseAbs().maxCoeff());
+    d.row(i) *= impl_->row_scale[i];
+  }
+  for (int k = 0; k < rows_; ++k) {
+    impl_->col_scale[k] = power_of_two(d.col(k).cwiseAbs().maxCoeff());
+    d.col(k) *= impl_->col_scale[k];
+  }
+  impl_->dense.compute(d);
   return pivot_ratio() > 1e-15;
 }
 
 template <typename Scalar>
 typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve(const Vec& b) const {
   if (impl_->sparse) return impl_->umf.solve(b);
-  return impl_->dense.solve(b);
+  const auto r = impl_->row_scale.template cast<Scalar>();
+  const auto c = impl_->col_scale.template cast<Scalar>();
+  return c.cwiseProduct(impl_->dense.solve(Vec(r.cwiseProduct(b))));
 }
 
 template <typename Scalar>
 typename LuSolver<Scalar>::Mat LuSolver<Scalar>::solve(const Mat& b) const {
   if (impl_->sparse) return impl_->umf.solve(b);
-  return impl_->dense.solve(b);
+  const auto r = impl_->row_scale.template cast<Scalar>();
+  const auto c = impl_->col_scale.template cast<Scalar>();
+  return c.asDiagonal() * impl_->dense.solve(Mat(r.asDiagonal() * b));
 }
 
 template <typename Scalar>
@@ -100,6 +121,8 @@ std::pair<int, double> LuSolver<Scalar>::sign_log_determinant() const {
       if (d < 0) sign = -sign;
     log_det += std::log(m);
   }
+  // det A = det(Dr A Dc) / (prod Dr prod Dc), the scales positive.
+  log_det -= impl_->row_scale.array().log().sum() + impl_->col_scale.array().log().sum();
   return {sign, log_det};
 }
 
@@ -173,26 +196,58 @@ void finish(Spectrum& s, double neutral_tolerance) {
 Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
                         const EigenOptions& options) {
   Spectrum s;
-  const Matrix jd(j);
   if (identity_mass) {
-    Eigen::EigenSolver<Matrix> es(jd, options.vectors);
+    Eigen::EigenSolver<Matrix> es{Matrix(j), options.vectors};
     if (es.info() != Eigen::Success) throw numerical_error("stability: the dense eigenvalue solver failed");
     s.values = es.eigenvalues();
     if (options.vectors) s.vectors = es.eigenvectors();
     finish(s, options.neutral_tolerance);
     return s;
   }
+  // A constrained model in Hessenberg form: deflate the infinite eigenvalues exactly.
+  if (auto d = deflate_hessenberg(Matrix(j), Matrix(b), options.vectors);
+      d && (finite_count < 0 || d->values.size() == finite_count)) {
+    s.values = std::move(d->values);
+    s.vectors = std::move(d->vectors);
+    finish(s, options.neutral_tolerance);
+    return s;
+  }
+  // Equilibrate the pencil first (rows, then columns of [J B] to unit largest entry, in
+  // powers of two, twice): the eigenvalues do not change, the eigenvectors are Dc x, and
+  // the singularity test below then means what it says on a model whose rows span
+  // 1e-4 rad to 1e5 N.
+  const int n = static_cast<int>(j.rows());
+  Matrix jd(j), bd(b);
+  Vector dc = Vector::Ones(n);
+  for (int sweep = 0; sweep < 2; ++sweep) {
+    for (int i = 0; i < n; ++i) {
+      const double m = std::max(jd.row(i).cwiseAbs().maxCoeff(), bd.row(i).cwiseAbs().maxCoeff());
+      if (m > 0.0 && std::isfinite(m)) {
+        const double f = std::exp2(-std::round(std::log2(m)));
+        jd.row(i) *= f;
+        bd.row(i) *= f;
+      }
+    }
+    for (int k = 0; k < n; ++k) {
+      const double m = std::max(jd.col(k).cwiseAbs().maxCoeff(), bd.col(k).cwiseAbs().maxCoeff());
+      if (m > 0.0 && std::isfinite(m)) {
+        const double f = std::exp2(-std::round(std::log2(m)));
+        jd.col(k) *= f;
+        bd.col(k) *= f;
+        dc[k] *= f;
+      }
+    }
+  }
   // Shift-invert: C = (J - sigma B)^{-1} B has nu = 1/(lambda - sigma); infinite
-  // eigenvalues of the pencil map to nu = 0 and are discarded.
-  const Matrix bd(b);
+  // eigenvalues of the pencil map to nu = 0 and are discarded. When J - sigma B is
+  // singular (a zero eigenvalue at the shift), move the shift by small, growing amounts.
   double sigma = options.shift;
   Eigen::PartialPivLU<Matrix> lu;
-  const double scale = std::max(1.0, jd.cwiseAbs().maxCoeff() / std::max(1e-300, bd.cwiseAbs().maxCoeff()));
-  for (int attempt = 0; attempt < 4; ++attempt) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
     lu.compute(jd - sigma * bd);
     const auto d = lu.matrixLU().diagonal().cwiseAbs();
     if (d.minCoeff() > 1e-13 * d.maxCoeff()) break;
-    sigma = options.shift + 0.1234567 * scale * (attempt + 1) * (attempt % 2 == 0 ? -1.0 : 1.0);
+    sigma = options.shift + 0.1234567 * std::pow(10.0, attempt) * (attempt % 2 == 0 ? -1.0 : 1.0);
   }
   const Matrix c = lu.solve(bd);
   Eigen::EigenSolver<Matrix> es(c, options.vectors);
@@ -212,7 +267,7 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
   if (options.vectors) s.vectors.resize(j.rows(), count);
   for (int k = 0; k < count; ++k) {
     s.values[k] = sigma + 1.0 / nu[keep[k]];
-    if (options.vectors) s.vectors.col(k) = es.eigenvectors().col(keep[k]);
+    if (options.vectors) s.vectors.col(k) = dc.cast<Complex>().cwiseProduct(es.eigenvectors().col(keep[k]));
   }
   finish(s, options.neutral_tolerance);
   return s;

@@ -1,0 +1,135 @@
+#include "analyse/deflation.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include <cmath>
+#include <vector>
+
+namespace shimmy::analyse {
+namespace {
+
+Matrix take(const Matrix& m, const std::vector<int>& rows, const std::vector<int>& cols) {
+  Matrix out(rows.size(), cols.size());
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t k = 0; k < cols.size(); ++k) out(i, k) = m(rows[i], cols[k]);
+  return out;
+}
+
+/// Numerical rank from singular values, relative to the largest.
+int rank_of(const Vector& sigma, double rtol) {
+  if (sigma.size() == 0 || sigma[0] == 0.0) return 0;
+  int r = 0;
+  while (r < sigma.size() && sigma[r] > rtol * sigma[0]) ++r;
+  return r;
+}
+
+/// Balances a square matrix by a diagonal similarity in powers of two (Parlett-Reinsch),
+/// so that its eigenvalues are computed to round-off relative to their own size rather
+/// than to the largest stiffness over the smallest mass. Returns the scaling d (A <- D^-1 A D).
+Vector balance(Matrix& a) {
+  const int n = static_cast<int>(a.rows());
+  Vector d = Vector::Ones(n);
+  for (int sweep = 0; sweep < 20; ++sweep) {
+    bool changed = false;
+    for (int i = 0; i < n; ++i) {
+      const double c = a.col(i).cwiseAbs().sum() - std::abs(a(i, i));
+      const double r = a.row(i).cwiseAbs().sum() - std::abs(a(i, i));
+      if (c == 0.0 || r == 0.0) continue;
+      double f = 1.0;
+      double cc = c, rr = r;
+      while (cc < rr / 2.0) {
+        cc *= 2.0;
+        rr /= 2.0;
+        f *= 2.0;
+      }
+      while (cc >= rr * 2.0) {
+        cc /= 2.0;
+        rr *= 2.0;
+        f /= 2.0;
+      }
+      if ((c + r) * 0.95 > cc + rr) {
+        changed = true;
+        d[i] *= f;
+        a.row(i) /= f;
+        a.col(i) *= f;
+      }
+    }
+    if (!changed) break;
+  }
+  return d;
+}
+
+}  // namespace
+
+std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix& b, bool vectors) {
+  const int n = static_cast<int>(j.rows());
+  std::vector<int> dcols, acols, drows, arows;
+  for (int k = 0; k < n; ++k) (b.col(k).cwiseAbs().maxCoeff() > 0.0 ? dcols : acols).push_back(k);
+  for (int i = 0; i < n; ++i) (b.row(i).cwiseAbs().maxCoeff() > 0.0 ? drows : arows).push_back(i);
+  const int m = static_cast<int>(acols.size()), ny = n - m;
+  if (m == 0 || static_cast<int>(arows.size()) != m || ny <= 0) return std::nullopt;
+  const Matrix j22 = take(j, arows, acols);
+  const double jscale = j.cwiseAbs().maxCoeff();
+  if (j22.size() > 0 && j22.cwiseAbs().maxCoeff() > 1e-14 * jscale) return std::nullopt;
+
+  const Matrix b11 = take(b, drows, dcols);
+  Eigen::PartialPivLU<Matrix> lu(b11);
+  {
+    const auto piv = lu.matrixLU().diagonal().cwiseAbs();
+    if (!(piv.minCoeff() > 1e-13 * piv.maxCoeff())) return std::nullopt;
+  }
+  const Matrix a = lu.solve(take(j, drows, dcols));
+  const Matrix e = lu.solve(take(j, drows, acols));
+  const Matrix c = take(j, arows, dcols);
+
+  // Level 1: C E reaches the multipliers of the index-2 rows; the rest (U2) constrain y.
+  const Matrix ce = c * e;
+  Eigen::JacobiSVD<Matrix> svd_ce(ce, Eigen::ComputeFullU);
+  const int k = rank_of(svd_ce.singularValues(), 1e-10);
+  const Matrix u1 = svd_ce.matrixU().leftCols(k), u2 = svd_ce.matrixU().rightCols(m - k);
+  const Matrix c2 = u2.transpose() * c * a;
+
+  // The multipliers: [U1^T C E; C2 E] a = -[U1^T C A; C2 A] y.
+  Matrix kk(m, m), rr(m, ny);
+  kk << u1.transpose() * ce, c2 * e;
+  rr << u1.transpose() * c * a, c2 * a;
+  Eigen::FullPivLU<Matrix> klu(kk);
+  klu.setThreshold(1e-11);
+  if (!klu.isInvertible()) return std::nullopt;
+  const Matrix lambda = -klu.solve(rr);
+
+  // The finite subspace S = null([C; C2]), equilibrated row by row so that the rank test
+  // compares constraints of different units fairly.
+  Matrix g(2 * m - k, ny);
+  g << c, c2;
+  for (int i = 0; i < g.rows(); ++i) {
+    const double s = g.row(i).norm();
+    if (s > 0) g.row(i) /= s;
+  }
+  Eigen::JacobiSVD<Matrix> svd_g(g, Eigen::ComputeFullV);
+  const int rg = rank_of(svd_g.singularValues(), 1e-10);
+  if (rg != 2 * m - k) return std::nullopt;
+  const Matrix y = svd_g.matrixV().rightCols(ny - rg);
+
+  Matrix reduced = y.transpose() * (a + e * lambda) * y;
+  const Vector d = balance(reduced);
+  Eigen::EigenSolver<Matrix> es(reduced, vectors);
+  if (es.info() != Eigen::Success) return std::nullopt;
+  DeflatedSpectrum out;
+  out.values = es.eigenvalues();
+  if (vectors) {
+    // z = D z_balanced; y = Y z; multipliers Lambda y.
+    const CMatrix z = d.cast<Complex>().asDiagonal() * es.eigenvectors();
+    const CMatrix yy = y.cast<Complex>() * z;
+    const CMatrix aa = lambda.cast<Complex>() * yy;
+    out.vectors.resize(n, z.cols());
+    for (int i = 0; i < ny; ++i) out.vectors.row(dcols[i]) = yy.row(i);
+    for (int i = 0; i < m; ++i) out.vectors.row(acols[i]) = aa.row(i);
+    for (int col = 0; col < out.vectors.cols(); ++col) out.vectors.col(col).normalize();
+  }
+  return out;
+}
+
+}  // namespace shimmy::analyse
