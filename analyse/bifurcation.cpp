@@ -333,35 +333,43 @@ class EquilibriumDriver {
     branch_.special.push_back(std::move(sp));
   }
 
-  /// Some complex eigenvalue within both ends' computed disks lies on the stable side (or in
-  /// the neutral band) at one end and has a partner on the unstable side at the other,
-  /// near enough to be the same eigenvalue moved.
-  bool pair_crosses(const Sample& a, const Sample& b) const {
+  /// The eigenvalue (Im > 0) that crossed between a and b: on different sides of the axis
+  /// at the two ends (the neutral band counting as a side of its own, so that a neutral
+  /// pair at both ends never qualifies), within both ends' computed disks, and the best
+  /// matched such pair (the smallest move relative to its size, at most 1/4).
+  std::optional<std::pair<Complex, Complex>> crossing(const Sample& a, const Sample& b) const {
     constexpr double all = std::numeric_limits<double>::infinity();
-    const double radius = std::min(a.spectrum.complete ? all : a.spectrum.radius,
-                                   b.spectrum.complete ? all : b.spectrum.radius);
+    // The disk's edge holds the farthest computed eigenvalue: it counts as inside.
+    const double radius = (1.0 + 1e-9) * std::min(a.spectrum.complete ? all : a.spectrum.radius,
+                                                  b.spectrum.complete ? all : b.spectrum.radius);
     const Complex centre = options_.eigen.shift;
     const double nt = options_.eigen.neutral_tolerance;
     auto side = [&](const Spectrum& s, Complex l) { return is_neutral(s, l, nt) ? 0 : l.real() > 0 ? 1 : -1; };
+    std::optional<std::pair<Complex, Complex>> best;
+    double best_move = 0.25;
     for (const Complex& la : a.spectrum.values) {
-      if (la.imag() <= 0 || std::abs(la - centre) >= radius) continue;
+      if (la.imag() <= 0 || std::abs(la - centre) > radius) continue;
       for (const Complex& lb : b.spectrum.values) {
-        if (lb.imag() <= 0 || std::abs(lb - centre) >= radius) continue;
+        if (lb.imag() <= 0 || std::abs(lb - centre) > radius) continue;
         if (side(a.spectrum, la) == side(b.spectrum, lb)) continue;
-        if (std::abs(la - lb) <= 0.25 * std::max(std::abs(la), std::abs(lb))) return true;
+        const double move = std::abs(la - lb) / std::max(std::abs(la), std::abs(lb));
+        if (move <= best_move) {
+          best_move = move;
+          best = std::make_pair(la, lb);
+        }
       }
     }
-    return false;
+    return best;
   }
 
-  /// The pair nearest the axis is the same at both ends and lies on opposite sides: then
-  /// Newton from either end converges to this crossing and not to a neighbouring one.
-  static bool same_pair_crossed(const Sample& a, const Sample& b) {
-    const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
-    if (!ka || !kb) return false;
-    const Complex la = a.spectrum.values[*ka], lb = b.spectrum.values[*kb];
-    if (la.real() * lb.real() > 0) return false;
-    // The crossing pair must move less than its distance to the other pairs.
+  bool pair_crosses(const Sample& a, const Sample& b) const { return crossing(a, b).has_value(); }
+
+  /// The crossing pair moved less than half its distance to the other pairs: then Newton
+  /// from either end converges to this crossing and not to a neighbouring one.
+  bool same_pair_crossed(const Sample& a, const Sample& b) const {
+    const auto c = crossing(a, b);
+    if (!c) return false;
+    const auto [la, lb] = *c;
     double gap = INFINITY;
     for (const Complex& l : a.spectrum.values)
       if (l != la && l.imag() > 0) gap = std::min(gap, std::abs(l - la));
@@ -369,16 +377,30 @@ class EquilibriumDriver {
   }
 
   void record_hopf(const Sample& a, const Sample& b) {
-    // Start from the end whose critical pair is nearer the axis.
-    const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
-    const bool use_b = kb && (!ka || std::abs(b.spectrum.values[*kb].real()) < std::abs(a.spectrum.values[*ka].real()));
-    const Sample& s = use_b ? b : a;
-    const Spectrum with_vectors = spectrum_at(s.point.x, true);
-    const auto k = critical_complex(with_vectors);
+    // Start from the end where the crossing pair is nearer the axis (without a matched
+    // pair, the complex eigenvalue nearest the axis).
+    std::optional<int> k;
+    const Sample* s = &a;
+    Spectrum with_vectors;
+    if (const auto c = crossing(a, b)) {
+      const bool use_b = std::abs(c->second.real()) < std::abs(c->first.real());
+      s = use_b ? &b : &a;
+      const Complex target = use_b ? c->second : c->first;
+      with_vectors = spectrum_at(s->point.x, true);
+      for (int i = 0; i < with_vectors.values.size(); ++i)
+        if (!k || std::abs(with_vectors.values[i] - target) < std::abs(with_vectors.values[*k] - target)) k = i;
+    } else {
+      const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
+      const bool use_b =
+          kb && (!ka || std::abs(b.spectrum.values[*kb].real()) < std::abs(a.spectrum.values[*ka].real()));
+      s = use_b ? &b : &a;
+      with_vectors = spectrum_at(s->point.x, true);
+      k = critical_complex(with_vectors);
+    }
     SpecialPoint sp;
     if (k) {
       try {
-        sp = locate_hopf(system_, s.point.x.head(n_), parameters(s.point.x), parameter_, with_vectors.values[*k],
+        sp = locate_hopf(system_, s->point.x.head(n_), parameters(s->point.x), parameter_, with_vectors.values[*k],
                          with_vectors.vectors.col(*k), options_.locate, options_.eigen);
       } catch (const NumericalError& e) {
         sp.note = e.what();
@@ -394,8 +416,8 @@ class EquilibriumDriver {
     sp.bracket_hi = hi;
     if (!sp.located) {
       sp.type = PointType::hopf;
-      sp.u = s.point.x.head(n_);
-      sp.p = parameters(s.point.x);
+      sp.u = s->point.x.head(n_);
+      sp.p = parameters(s->point.x);
       if (k) sp.omega = with_vectors.values[*k].imag();
       sp.l1 = NAN;
       if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";

@@ -56,8 +56,9 @@ add_test(NAME ExampleGear.FrequencyTablesMatchReference
                  "OUT=${CMAKE_CURRENT_BINARY_DIR}/example_gear" "SHIMMY_BIN=$<TARGET_FILE_DIR:shimmy-mesh>")
 set_tests_properties(ExampleGear.FrequencyTablesMatchReference PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 
-shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_bifurcation.cpp)
+shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_bifurcation.cpp analyse/test_robust_detection.cpp)
 target_link_libraries(test_analyse PRIVATE shimmy::analyse)
-shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp assemble/test_flexible.cpp)
+shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp assemble/test_flexible.cpp
+  assemble/test_gear_stability.cpp)
 add_dependencies(test_assemble shimmy-mesh shimmy-reduce shimmy-assemble shimmy-analyse)
 target_link_libraries(test_assemble PRIVATE shimmy::assemble shimmy::analyse)

@@ -1,0 +1,196 @@
+// The engine on models shaped like real gears: states that span ten orders of magnitude
+// (rotations of 1e-4 rad beside forces of 1e5 N), undamped modes and a spinning wheel's
+// gyroscopic pair whose eigenvalues stay on the imaginary axis at every speed, mixed so
+// that round-off scatters their real parts around zero. The Hopf points have a closed
+// form; every one must be found and located, and nothing else reported.
+#include "analyse/bifurcation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy::analyse {
+namespace {
+
+constexpr double k_v1 = 5.8, k_v2 = 75.0;       // Hopf speeds [m/s] (the study's)
+constexpr double k_omega = 2.0 * M_PI * 15.0;   // shimmy frequency [rad/s]
+constexpr double k_omega0 = 2.0 * M_PI * 54.8;  // an undamped structural mode [rad/s]
+constexpr double k_stiff = 4.0e4;               // gyroscopic pair: k [1/s^2]
+constexpr double k_gyro = 8.0;                  // spin coupling per m/s of speed [1/s / (m/s)]
+
+/// A shimmy-like normal form in (x, y), x' = mu x - w y - x r^2, y' = w x + mu y - y r^2 with
+/// mu(V) = -(V - V1)(V - V2) / 400 (unstable between V1 and V2, supercritical), beside a
+/// conservative block: an undamped oscillator at omega0 and a gyroscopic pair
+/// a'' + g V b' + k a = 0, b'' - g V a' + k b = 0 (eigenvalues
+/// +-i (sqrt(k + (g V / 2)^2) +- g V / 2): on the axis at every V). The conservative block's
+/// six states are mixed by a fixed rotation, the physical states are u = S z with scales
+/// S from 1e-4 to 1e5, and each equation is multiplied by a row scale R from 1e-3 to 1e6:
+/// R S z' = R f(S z), a descriptor system with a diagonal, badly scaled B.
+struct BadlyScaledShimmy {
+  Vector s, r;
+  Matrix q;  // 6 x 6 rotation of the conservative block
+  BadlyScaledShimmy() : s(8), r(8), q(6, 6) {
+    s << 1e-4, 1e5, 3e-3, 2e4, 1e-2, 5e2, 1e-4, 1e3;
+    r << 1e6, 1e-3, 1e2, 1e-4, 1e3, 1e-1, 1e5, 1e-2;
+    // A fixed rotation: product of Givens rotations over all pairs.
+    q.setIdentity();
+    for (int i = 0; i < 6; ++i)
+      for (int j = i + 1; j < 6; ++j) {
+        const double t = 0.37 + 0.61 * i + 0.23 * j;
+        Matrix g = Matrix::Identity(6, 6);
+        g(i, i) = g(j, j) = std::cos(t);
+        g(i, j) = -std::sin(t);
+        g(j, i) = std::sin(t);
+        q = g * q;
+      }
+  }
+  int dimension() const { return 8; }
+  std::vector<std::string> parameter_names() const { return {"V"}; }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    T z[8];
+    for (int i = 0; i < 8; ++i) z[i] = u[i] * s[i];
+    const T v = p[0];
+    const T mu = -(v - k_v1) * (v - k_v2) / 400.0;
+    const T r2 = z[0] * z[0] + z[1] * z[1];
+    T g[8];
+    g[0] = mu * z[0] - k_omega * z[1] - z[0] * r2;
+    g[1] = k_omega * z[0] + mu * z[1] - z[1] * r2;
+    // Conservative block in its own coordinates c = q^T z[2..7]: (osc, osc', a, b, a', b').
+    T c[6], dc[6];
+    for (int i = 0; i < 6; ++i) {
+      c[i] = T(0.0);
+      for (int k = 0; k < 6; ++k) c[i] += q(k, i) * z[2 + k];
+    }
+    const T gv = k_gyro * v;
+    dc[0] = c[1];
+    dc[1] = -k_omega0 * k_omega0 * c[0];
+    dc[2] = c[4];
+    dc[3] = c[5];
+    dc[4] = -k_stiff * c[2] - gv * c[5];
+    dc[5] = -k_stiff * c[3] + gv * c[4];
+    for (int i = 0; i < 6; ++i) {
+      g[2 + i] = T(0.0);
+      for (int k = 0; k < 6; ++k) g[2 + i] += q(i, k) * dc[k];
+    }
+    for (int i = 0; i < 8; ++i) f[i] = r[i] * g[i];
+  }
+  template <typename T>
+  void mass_times(std::span<const T> /*u*/, std::span<const T> /*p*/, std::span<const T> x, std::span<T> out) const {
+    for (int i = 0; i < 8; ++i) out[i] = r[i] * s[i] * x[i];
+  }
+};
+
+std::vector<const SpecialPoint*> hopf_points(const Branch& b) {
+  std::vector<const SpecialPoint*> r;
+  for (const auto& sp : b.special)
+    if (sp.type == PointType::hopf) r.push_back(&sp);
+  return r;
+}
+
+class BadlyScaled : public ::testing::TestWithParam<EigenMethod> {};
+
+TEST_P(BadlyScaled, EveryHopfPointIsLocatedAndNeutralModesMakeNone) {
+  AutoDiffSystem<BadlyScaledShimmy> system(BadlyScaledShimmy{});
+  ASSERT_FALSE(system.identity_mass());
+  BranchOptions o;
+  o.eigen.method = GetParam();
+  o.eigen.sparse_count = 4;  // the sparse path sees part of the spectrum only
+  o.continuation.parameter_min = 1.0;
+  o.continuation.parameter_max = 80.0;
+  o.continuation.initial_step = 0.79;
+  o.continuation.max_step = 7.9;
+  const Branch br = continue_equilibria(system, Vector::Zero(8), Vector::Constant(1, 1.0), 0, o);
+  EXPECT_EQ(br.stop_reason, "parameter bound");
+  EXPECT_NEAR(br.p.back()[0], 80.0, 1e-10);
+  // Only the two Hopf points: the conservative pairs never count as crossings.
+  ASSERT_EQ(br.special.size(), 2u);
+  const auto hb = hopf_points(br);
+  ASSERT_EQ(hb.size(), 2u);
+  const double ref[2] = {k_v1, k_v2};
+  for (int k = 0; k < 2; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_TRUE(hb[k]->located) << hb[k]->note;
+    EXPECT_NEAR(hb[k]->p[0], ref[k], 1e-10 * ref[k]);
+    EXPECT_NEAR(hb[k]->omega, k_omega, 1e-9 * k_omega);
+    EXPECT_LT(hb[k]->l1, 0.0);  // supercritical
+    EXPECT_LE(hb[k]->bracket_lo, hb[k]->p[0]);
+    EXPECT_GE(hb[k]->bracket_hi, hb[k]->p[0]);
+    // Located to round-off in the scaled sense: the state is the origin to 1e-10 of
+    // each component's scale (|u_i| <= 1e-10 (1 + ...) with u in the physical units).
+    EXPECT_LT(hb[k]->u.cwiseAbs().maxCoeff(), 1e-10);
+  }
+  // Between the Hopf speeds the pair is unstable: two eigenvalues, never the neutral ones.
+  for (std::size_t i = 0; i < br.p.size(); ++i) {
+    const double v = br.p[i][0];
+    if (v > k_v1 + 0.5 && v < k_v2 - 0.5) {
+      EXPECT_EQ(br.unstable[i], 2) << "V = " << v;
+    } else if (v < k_v1 - 0.5 || v > k_v2 + 0.5) {
+      EXPECT_EQ(br.unstable[i], 0) << "V = " << v;
+    }
+  }
+}
+
+std::string method_name(const ::testing::TestParamInfo<EigenMethod>& m) {
+  return m.param == EigenMethod::dense ? "dense" : "sparse";
+}
+INSTANTIATE_TEST_SUITE_P(DenseAndSparse, BadlyScaled, ::testing::Values(EigenMethod::dense, EigenMethod::sparse),
+                         method_name);
+
+/// The same with a second parameter c that the Hopf pair does not see: its Hopf curve in
+/// (V, c) is V = V1 for every c.
+struct WithSecond : BadlyScaledShimmy {
+  std::vector<std::string> parameter_names() const { return {"V", "c"}; }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    BadlyScaledShimmy::rhs<T>(u, p.first(1), f);
+    f[7] += r[7] * 1e-9 * p[1] * u[6] * s[6];
+  }
+};
+
+TEST(BadlyScaled, NewtonMeetsScaledTolerancesWhereAbsoluteOnesCannotBeMet) {
+  // Equilibrium rows of 1e6 beside rows of 1e-3: round-off leaves an absolute residual far
+  // above 1e-10 on the big rows, yet each row is met to round-off of its own terms.
+  const BadlyScaledShimmy model;
+  AutoDiffSystem<BadlyScaledShimmy> system(model);
+  // Start at physical values of 0.3 (so the states from 3e3 down to 6e-4).
+  Vector u = Vector::Constant(8, 0.3).cwiseQuotient(model.s);
+  const NewtonResult r = solve_equilibrium(system, u, Vector::Constant(1, 30.0), {.max_iterations = 30}, false);
+  ASSERT_TRUE(r.converged) << r.scaled_residual;
+  EXPECT_LE(r.scaled_residual, 1e-8);
+  // The only equilibrium is the origin.
+  EXPECT_LT(u.cwiseAbs().maxCoeff(), 1e-8);
+}
+
+TEST(BadlyScaled, HopfCurveInSpeedAndAParameterCoversItsRange) {
+  // Continue the V1 Hopf point in (V, c) where the conservative block's gyroscopic rate
+  // does not change the Hopf condition: the curve is V = V1 exactly for every c, and
+  // must reach both ends of c in [-1e4, 1e4] (a range 1e4 times the speeds').
+  AutoDiffSystem<WithSecond> system(WithSecond{});
+  BranchOptions o;
+  o.continuation.parameter_min = 1.0;
+  o.continuation.parameter_max = 80.0;
+  o.continuation.max_step = 7.9;
+  o.detect_fold = o.detect_branch_points = false;
+  const Branch br = continue_equilibria(system, Vector::Zero(8), Vector::Zero(2).array() + 1.0, 0, o);
+  const auto hb = hopf_points(br);
+  ASSERT_FALSE(hb.empty());
+  for (int direction : {+1, -1}) {
+    CurveOptions co;
+    co.continuation.parameter_min = 1.0;
+    co.continuation.parameter_max = 80.0;
+    co.continuation.direction = direction;
+    co.second_min = -1e4;
+    co.second_max = 1e4;
+    const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
+    EXPECT_EQ(curve.stop_reason, "parameter bound");
+    const double end = curve.p.back()[1];
+    EXPECT_NEAR(std::abs(end), 1e4, 1e-6) << "direction " << direction;
+    // Steps are fractions of the range: tens of points, not thousands.
+    EXPECT_LT(curve.u.size(), 200u);
+    for (const Vector& p : curve.p) EXPECT_NEAR(p[0], k_v1, 1e-8);
+  }
+}
+
+}  // namespace
+}  // namespace shimmy::analyse

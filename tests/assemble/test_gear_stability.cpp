@@ -1,0 +1,139 @@
+// The continuation engine on a gear-like flexible multibody model (tests/data/simple_gear:
+// a rigid cylinder on a caster-tilted steering revolute with a linear yaw damper, the
+// shipped flexible piston with n_k = 0 and undamped modes fixed at its upper bearing, a
+// rigid wheel, a point-contact tire at Fz = 20 kN). Its states span 1e-4 rad to 1e4 N,
+// its twelve elastic modes have no damping of their own, and its pencil is index 3.
+// The dense and sparse paths must find the same shimmy Hopf points, each located, inside
+// the requested range, with nothing spurious; the Hopf curve in (V, Fz) must cover its
+// whole load range.
+#include "analyse/bifurcation.h"
+#include "assemble/model_file.h"
+#include "assemble/multibody.h"
+#include "tests/support/stage_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy::assemble {
+namespace {
+
+using analyse::AutoDiffSystem;
+using analyse::Vector;
+
+class SimpleGear : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::fresh_directory(std::string("simple-gear-") +
+                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    const std::string data = std::string(SHIMMY_TEST_DATA) + "/simple_gear";
+    ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "'" + data + "/piston.toml' -o piston.fe.h5 -q").code, 0);
+    const auto r = test::run_stage(SHIMMY_REDUCE_EXE, dir, "piston.fe.h5 -o piston.modes.h5 --modes 0 --no-view -q");
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::ifstream in(data + "/model.toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    system = std::make_unique<AutoDiffSystem<Multibody>>(
+        Multibody(read_model_text(text.str(), "model.toml", file_modes_loader(dir))));
+    p = Vector(system->parameter_count());
+    for (int k = 0; k < p.size(); ++k) p[k] = system->model().model().parameters[static_cast<std::size_t>(k)].value;
+    p[system->parameter_index("V")] = 1.0;
+    const auto u0 = system->model().initial_state();
+    u = Eigen::Map<const Vector>(u0.data(), static_cast<Eigen::Index>(u0.size()));
+    ASSERT_TRUE(analyse::solve_equilibrium(*system, u, p, {.max_iterations = 40}, false).converged);
+  }
+
+  analyse::Branch branch(analyse::EigenMethod method) const {
+    analyse::BranchOptions o;
+    o.eigen.method = method;
+    o.continuation.parameter_min = 1.0;
+    o.continuation.parameter_max = 80.0;
+    o.continuation.initial_step = 0.79;  // the stage's defaults: 1 % and 10 % of the range
+    o.continuation.max_step = 7.9;
+    return analyse::continue_equilibria(*system, u, p, system->parameter_index("V"), o);
+  }
+
+  std::filesystem::path dir;
+  std::unique_ptr<AutoDiffSystem<Multibody>> system;
+  Vector u, p;
+};
+
+TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingElse) {
+  ASSERT_GT(system->dimension(), 80);
+  const int v = system->parameter_index("V");
+  const analyse::Branch dense = branch(analyse::EigenMethod::dense);
+  const analyse::Branch sparse = branch(analyse::EigenMethod::sparse);
+  for (const analyse::Branch* b : {&dense, &sparse}) {
+    EXPECT_EQ(b->stop_reason, "parameter bound");
+    EXPECT_NEAR(b->p.back()[v], 80.0, 1e-9);
+    // Stable at the start: the undamped elastic modes are not counted as unstable.
+    EXPECT_EQ(b->unstable.front(), 0);
+    ASSERT_EQ(b->special.size(), 2u);
+    for (const auto& sp : b->special) {
+      EXPECT_EQ(sp.type, analyse::PointType::hopf);
+      EXPECT_TRUE(sp.located) << sp.note;
+      EXPECT_GE(sp.p[v], 1.0);
+      EXPECT_LE(sp.p[v], 80.0);
+      EXPECT_GE(sp.p[v], sp.bracket_lo - 1e-9);
+      EXPECT_LE(sp.p[v], sp.bracket_hi + 1e-9);
+      EXPECT_LT(sp.l1, 0.0);  // supercritical shimmy onset and end
+      // The equilibrium residual at the located point, relative to the terms of each row.
+      Vector f;
+      system->residual(sp.u, sp.p, f);
+      analyse::SparseMatrix j;
+      system->jacobian(sp.u, sp.p, j, nullptr);
+      EXPECT_LT(analyse::scaled_norm(f, analyse::row_scales(j, sp.u)), 1e-10);
+    }
+  }
+  ASSERT_EQ(dense.special.size(), sparse.special.size());
+  for (std::size_t k = 0; k < dense.special.size(); ++k) {
+    EXPECT_NEAR(dense.special[k].p[v], sparse.special[k].p[v], 1e-9 * dense.special[k].p[v]);
+    EXPECT_NEAR(dense.special[k].omega, sparse.special[k].omega, 1e-9 * dense.special[k].omega);
+  }
+  // Unstable between the two: the shimmy pair, nothing else.
+  for (std::size_t i = 0; i < dense.p.size(); ++i) {
+    const double at = dense.p[i][v];
+    if (at > dense.special[0].p[v] + 1e-6 && at < dense.special[1].p[v] - 1e-6) {
+      EXPECT_EQ(dense.unstable[i], 2);
+    }
+  }
+}
+
+TEST_F(SimpleGear, HopfCurveInSpeedAndLoadCoversTheWholeLoadRange) {
+  const int v = system->parameter_index("V"), fz = system->parameter_index("Fz");
+  const analyse::Branch b = branch(analyse::EigenMethod::automatic);
+  ASSERT_EQ(b.special.size(), 2u);
+  for (const auto& sp : b.special) {
+    ASSERT_TRUE(sp.located);
+    double reached[2] = {NAN, NAN};
+    for (int direction : {+1, -1}) {
+      analyse::CurveOptions co;
+      co.continuation.parameter_min = 1.0;
+      co.continuation.parameter_max = 80.0;
+      co.continuation.direction = direction;
+      co.second_min = 4000.0;   // Fz / 20 kN from 0.2
+      co.second_max = 24000.0;  // to 1.2
+      const analyse::Branch curve = analyse::continue_hopf_curve(*system, sp, v, fz, co);
+      EXPECT_EQ(curve.stop_reason, "parameter bound");
+      EXPECT_LT(curve.u.size(), 300u);  // steps adapt to the curve: tens of points
+      reached[direction > 0 ? 0 : 1] = curve.p.back()[fz];
+      // Every fifth point: a pair of the linearisation sits on the axis at the curve's omega.
+      for (std::size_t i = 0; i < curve.p.size(); i += 5) {
+        analyse::SparseMatrix j;
+        system->jacobian(curve.u[i], curve.p[i], j, nullptr);
+        const analyse::Spectrum s = analyse::pencil_spectrum(j, system->mass(curve.u[i], curve.p[i]), false,
+                                                             system->finite_eigenvalue_count(), {});
+        double best = INFINITY;
+        for (const auto& l : s.values) best = std::min(best, std::abs(l - analyse::Complex(0.0, curve.omega[i])));
+        EXPECT_LT(best, 1e-6 * curve.omega[i]) << "Fz = " << curve.p[i][fz];
+      }
+    }
+    // One direction ends at each load bound, exactly.
+    const double lo = std::min(reached[0], reached[1]), hi = std::max(reached[0], reached[1]);
+    EXPECT_NEAR(lo, 4000.0, 1e-6);
+    EXPECT_NEAR(hi, 24000.0, 1e-6);
+  }
+}
+
+}  // namespace
+}  // namespace shimmy::assemble
