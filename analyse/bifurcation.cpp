@@ -634,7 +634,6 @@ SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p,
 
 double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
                       const CVector& w, bool sparse) {
-  const int n = system.dimension();
   SparseMatrix fu;
   system.jacobian(u, p, fu, nullptr);
   const SparseMatrix b = system.mass(u, p);
@@ -644,19 +643,50 @@ double first_lyapunov(const System& system, const Vector& u, const Vector& p, do
   if (std::abs(alpha) == 0.0) throw numerical_error("Lyapunov coefficient: the left and right modes are B-orthogonal");
   const CVector pl = w / std::conj(alpha);  // pl^H B q = 1
   const CVector qb = q.conjugate();
-  const CVector b_qqb = complex_bilinear(system, u, p, q, qb);  // real up to round-off
-  const CVector b_qq = complex_bilinear(system, u, p, q, q);
+  const Complex iw(0.0, omega);
+  // With B(u0 + x) = B0 + B1[x] + B2[x, x] / 2, the terms B1[x] x' and B2[x, x] x' / 2 of
+  // B(u) u' enter the normal form through the centre manifold's velocities
+  // (x' = i w z q - i w zb qb + i w w20 z^2 - i w w02 zb^2 + ...): the quadratic forms become
+  //   B~(q, q)  = F2(q, q)  - 2 i w B1[q] q,
+  //   B~(q, qb) = F2(q, qb) + i w (B1[q] qb - B1[qb] q),
+  // and the cubic coefficient gains
+  //   - 2 i w B1[qb] w20 + i w B1[w20] qb - 2 i w B1[w11] q + i w B2[q, q] qb - 2 i w B2[q, qb] q.
+  // Constant B: all of these vanish and the classical formula remains.
+  const auto b1 = [&](const CVector& x, const CVector& z) {  // B1[x] z, bilinear
+    const Vector xr = x.real(), xi = x.imag(), zr = z.real(), zi = z.imag();
+    CVector r(u.size());
+    r.real() = system.mass_derivative(u, p, xr, zr) - system.mass_derivative(u, p, xi, zi);
+    r.imag() = system.mass_derivative(u, p, xr, zi) + system.mass_derivative(u, p, xi, zr);
+    return r;
+  };
+  const auto b2 = [&](const CVector& x, const CVector& y, const CVector& z) {  // B2[x, y] z, trilinear
+    const Vector xs[2] = {x.real(), x.imag()}, ys[2] = {y.real(), y.imag()}, zs[2] = {z.real(), z.imag()};
+    CVector r = CVector::Zero(u.size());
+    for (int a = 0; a < 2; ++a)
+      for (int c = 0; c < 2; ++c)
+        for (int d = 0; d < 2; ++d) {
+          Complex factor = 1.0;
+          for (int k = 0; k < a + c + d; ++k) factor *= Complex(0.0, 1.0);
+          r += factor * system.mass_second_derivative(u, p, xs[a], ys[c], zs[d]).cast<Complex>();
+        }
+    return r;
+  };
+  CVector b_qqb = complex_bilinear(system, u, p, q, qb);
+  CVector b_qq = complex_bilinear(system, u, p, q, q);
+  b_qqb += iw * (b1(q, qb) - b1(qb, q));
+  b_qq -= 2.0 * iw * b1(q, q);
   LuSolver<double> lu;
   if (!lu.factor(fu, sparse)) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
-  const Vector h11 = -lu.solve(Vector(b_qqb.real()));
+  const Vector h11 = -lu.solve(Vector(b_qqb.real()));  // B~(q, qb) is real
+  const CVector h11c = h11.cast<Complex>();
   LuSolver<Complex> lc;
   const CSparse a2 = Complex(0.0, 2.0 * omega) * bc - fu.cast<Complex>();
   if (!lc.factor(a2, sparse)) throw numerical_error("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)");
   const CVector h20 = lc.solve(b_qq);
-  const CVector c_qqqb = complex_trilinear(system, u, p, q, q, qb);
-  const Complex value = pl.dot(c_qqqb) + 2.0 * pl.dot(complex_bilinear(system, u, p, q, h11.cast<Complex>())) +
-                        pl.dot(complex_bilinear(system, u, p, qb, h20));
-  (void)n;
+  CVector cubic = complex_trilinear(system, u, p, q, q, qb) + 2.0 * complex_bilinear(system, u, p, q, h11c) +
+                  complex_bilinear(system, u, p, qb, h20);
+  cubic += iw * (-2.0 * b1(qb, h20) + b1(h20, qb) - 2.0 * b1(h11c, q) + b2(q, q, qb) - 2.0 * b2(q, qb, q));
+  const Complex value = pl.dot(cubic);
   return value.real() / (2.0 * omega);
 }
 

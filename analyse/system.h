@@ -75,6 +75,17 @@ class System {
                                         const Vector& y) const = 0;
   [[nodiscard]] virtual Vector trilinear(const Vector& u, const Vector& p, const Vector& x,
                                          const Vector& y, const Vector& z) const = 0;
+  /// Directional derivatives of the mass pencil applied to z, for normal forms of systems
+  /// whose B depends on u: d/ds B(u + s x) z and d^2/ds dt B(u + s x + t y) z. Zero when B
+  /// is constant (the default).
+  [[nodiscard]] virtual Vector mass_derivative(const Vector& u, const Vector& /*p*/, const Vector& /*x*/,
+                                               const Vector& /*z*/) const {
+    return Vector::Zero(u.size());
+  }
+  [[nodiscard]] virtual Vector mass_second_derivative(const Vector& u, const Vector& /*p*/, const Vector& /*x*/,
+                                                      const Vector& /*y*/, const Vector& /*z*/) const {
+    return Vector::Zero(u.size());
+  }
 };
 
 /// A model the AD adapter accepts: a dimension, parameter names and a templated residual.
@@ -275,6 +286,47 @@ class AutoDiffSystem final : public System {
     Vector r(n_);
     for (int i = 0; i < n_; ++i) r[i] = fd[i].d[0].d[0];
     return r;
+  }
+
+  [[nodiscard]] Vector mass_derivative(const Vector& u, const Vector& p, const Vector& x,
+                                       const Vector& z) const override {
+    if constexpr (!HasMass<Model>) {
+      return Vector::Zero(n_);
+    } else {
+      using D = Dual<double, 1>;
+      std::vector<D> ud(n_), pd(p.size()), zd(n_), od(n_);
+      for (int i = 0; i < n_; ++i) {
+        ud[i] = D(u[i]);
+        ud[i].d[0] = x[i];
+        zd[i] = D(z[i]);
+      }
+      for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
+      model_.template mass_times<D>(ud, pd, zd, od);
+      Vector r(n_);
+      for (int i = 0; i < n_; ++i) r[i] = od[i].d[0];
+      return r;
+    }
+  }
+
+  [[nodiscard]] Vector mass_second_derivative(const Vector& u, const Vector& p, const Vector& x, const Vector& y,
+                                              const Vector& z) const override {
+    if constexpr (!HasMass<Model>) {
+      return Vector::Zero(n_);
+    } else {
+      using D = Dual<Dual<double, 1>, 1>;
+      std::vector<D> ud(n_), pd(p.size()), zd(n_), od(n_);
+      for (int i = 0; i < n_; ++i) {
+        ud[i] = D(Dual<double, 1>(u[i]));
+        ud[i].v.d[0] = x[i];
+        ud[i].d[0] = Dual<double, 1>(y[i]);
+        zd[i] = D(Dual<double, 1>(z[i]));
+      }
+      for (int k = 0; k < p.size(); ++k) pd[k] = D(Dual<double, 1>(p[k]));
+      model_.template mass_times<D>(ud, pd, zd, od);
+      Vector r(n_);
+      for (int i = 0; i < n_; ++i) r[i] = od[i].d[0].d[0];
+      return r;
+    }
   }
 
   [[nodiscard]] Vector trilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y,

@@ -192,5 +192,143 @@ TEST(BadlyScaled, HopfCurveInSpeedAndAParameterCoversItsRange) {
   }
 }
 
+
+// --- Lyapunov coefficient with a configuration-dependent mass ------------------------------
+
+/// An oscillator with a configuration-dependent inertia m(x) = m0 (1 + a x + b x^2) and a
+/// nonlinear damping, Hopf at mu = 0:
+///   m(x) x'' = -k x + mu x' - c3 x'^3 - c2 x^2 x' + e x^2 + g x x'.
+/// Written as B(u) u' = F(u) with u = (x, v), B = diag(1, m(x)) (the descriptor form with a
+/// u-dependent B, as a multibody mass matrix), and as the explicit ODE u' = (v, F_v / m(x))
+/// with B = I. The vector fields are the same, so the first Lyapunov coefficients must be.
+struct VariableInertia {
+  double m0 = 2.0, a = 0.8, b = -1.5, k = 50.0, c3 = 0.7, c2 = 1.3, e = 4.0, g = 3.0;
+  bool descriptor = true;
+  int dimension() const { return 2; }
+  std::vector<std::string> parameter_names() const { return {"mu"}; }
+  template <typename T>
+  T mass(const T& x) const {
+    return m0 * (1.0 + a * x + b * x * x);
+  }
+  template <typename T>
+  T force(std::span<const T> u, const T& mu) const {
+    const T& x = u[0];
+    const T& v = u[1];
+    return -k * x + mu * v - c3 * v * v * v - c2 * x * x * v + e * x * x + g * x * v;
+  }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    f[0] = u[1];
+    f[1] = descriptor ? force(u, p[0]) : force(u, p[0]) / mass(u[0]);
+  }
+  template <typename T>
+  void mass_times(std::span<const T> u, std::span<const T> /*p*/, std::span<const T> z, std::span<T> out) const {
+    out[0] = z[0];
+    out[1] = (descriptor ? mass(u[0]) : T(1.0)) * z[1];
+  }
+};
+
+TEST(Lyapunov, ConfigurationDependentMassGivesTheSameCoefficientAsTheExplicitForm) {
+  AutoDiffSystem<VariableInertia> descriptor(VariableInertia{.descriptor = true});
+  AutoDiffSystem<VariableInertia> explicit_form(VariableInertia{.descriptor = false});
+  // The mass pencil really varies with u in the descriptor form, and not in the other.
+  const Vector u0 = Vector::Zero(2), p0 = Vector::Zero(1);
+  EXPECT_GT(descriptor.mass_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 1)).norm(), 1.0);
+  EXPECT_GT(descriptor.mass_second_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 0), Vector::Unit(2, 1))
+                .norm(),
+            1.0);
+  EXPECT_EQ(explicit_form.mass_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 1)).norm(), 0.0);
+  double l1[2];
+  int i = 0;
+  for (const System* s : {static_cast<const System*>(&descriptor), static_cast<const System*>(&explicit_form)}) {
+    BranchOptions o;
+    o.continuation.parameter_min = -1.0;
+    o.continuation.parameter_max = 1.0;
+    o.continuation.max_step = 0.2;
+    const Branch br = continue_equilibria(*s, u0, Vector::Constant(1, -1.0), 0, o);
+    const auto hb = hopf_points(br);
+    ASSERT_EQ(hb.size(), 1u);
+    ASSERT_TRUE(hb[0]->located) << hb[0]->note;
+    EXPECT_NEAR(hb[0]->p[0], 0.0, 1e-12);
+    EXPECT_NEAR(hb[0]->omega, std::sqrt(50.0 / 2.0), 1e-10);
+    l1[i++] = hb[0]->l1;
+  }
+  EXPECT_NEAR(l1[0], l1[1], 1e-9 * std::abs(l1[1])) << l1[0] << " " << l1[1];
+  // And with the mass terms left out (B taken at the point), the descriptor's value would
+  // differ: the B(u) terms matter here.
+  const double explicit_l1 = l1[1];
+  EXPECT_LT(explicit_l1, 0.0);  // c3, c2 > 0 dominate: supercritical
+}
+
+/// Two coordinates with a full configuration-dependent mass matrix
+///   M(x) = [[m1 (1 + a x1 + b x1^2), s x1 x2], [s x1 x2, m2 (1 + c x2^2)]]
+/// and a circulatory coupling, so that the Hopf mode's coordinates are out of phase and
+/// every term of the normal form, B2 included, enters l1.
+struct CoupledInertia {
+  bool descriptor = true;
+  int dimension() const { return 4; }
+  std::vector<std::string> parameter_names() const { return {"mu"}; }
+  template <typename T>
+  std::array<T, 4> mass(std::span<const T> u) const {
+    const T& x1 = u[0];
+    const T& x2 = u[1];
+    return {2.0 * (1.0 + 0.8 * x1 - 1.5 * x1 * x1), 0.9 * x1 * x2, 0.9 * x1 * x2, 3.0 * (1.0 + 1.2 * x2 * x2)};
+  }
+  template <typename T>
+  std::array<T, 2> force(std::span<const T> u, const T& mu) const {
+    const T &x1 = u[0], &x2 = u[1], &v1 = u[2], &v2 = u[3];
+    return {-50.0 * x1 + mu * v1 + 6.0 * x2 - 0.7 * v1 * v1 * v1 + 4.0 * x1 * x2 + 3.0 * x1 * v2,
+            -80.0 * x2 - 1.0 * v2 - 6.0 * x1 - 1.1 * x2 * x2 * v2 + 2.0 * x1 * x1 + 1.5 * x2 * v1};
+  }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    const auto q = force(u, p[0]);
+    f[0] = u[2];
+    f[1] = u[3];
+    if (descriptor) {
+      f[2] = q[0];
+      f[3] = q[1];
+    } else {
+      const auto m = mass(u);
+      const T det = m[0] * m[3] - m[1] * m[2];
+      f[2] = (m[3] * q[0] - m[1] * q[1]) / det;
+      f[3] = (m[0] * q[1] - m[2] * q[0]) / det;
+    }
+  }
+  template <typename T>
+  void mass_times(std::span<const T> u, std::span<const T> /*p*/, std::span<const T> z, std::span<T> out) const {
+    out[0] = z[0];
+    out[1] = z[1];
+    if (descriptor) {
+      const auto m = mass(u);
+      out[2] = m[0] * z[2] + m[1] * z[3];
+      out[3] = m[2] * z[2] + m[3] * z[3];
+    } else {
+      out[2] = z[2];
+      out[3] = z[3];
+    }
+  }
+};
+
+TEST(Lyapunov, FullConfigurationDependentMassMatrixGivesTheSameCoefficientAsTheExplicitForm) {
+  AutoDiffSystem<CoupledInertia> descriptor(CoupledInertia{.descriptor = true});
+  AutoDiffSystem<CoupledInertia> explicit_form(CoupledInertia{.descriptor = false});
+  std::vector<SpecialPoint> found;
+  for (const System* s : {static_cast<const System*>(&descriptor), static_cast<const System*>(&explicit_form)}) {
+    BranchOptions o;
+    o.continuation.parameter_min = -2.0;
+    o.continuation.parameter_max = 20.0;
+    o.continuation.max_step = 0.5;
+    const Branch br = continue_equilibria(*s, Vector::Zero(4), Vector::Constant(1, -2.0), 0, o);
+    const auto hb = hopf_points(br);
+    ASSERT_GE(hb.size(), 1u);
+    ASSERT_TRUE(hb[0]->located) << hb[0]->note;
+    found.push_back(*hb[0]);
+  }
+  EXPECT_NEAR(found[0].p[0], found[1].p[0], 1e-10);
+  EXPECT_NEAR(found[0].omega, found[1].omega, 1e-10 * found[1].omega);
+  EXPECT_NEAR(found[0].l1, found[1].l1, 1e-8 * std::abs(found[1].l1));
+}
+
 }  // namespace
 }  // namespace shimmy::analyse
