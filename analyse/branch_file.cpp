@@ -5,6 +5,7 @@
 
 #include <fmt/ostream.h>
 
+#include <algorithm>
 #include <fstream>
 
 namespace shimmy::analyse {
@@ -85,6 +86,7 @@ void write_one(io::h5::Group& g, const Branch& b) {
   std::vector<std::uint8_t> located;
   std::vector<Vector> su, sp;
   Vector omega(b.special.size()), l1(b.special.size());
+  Matrix bracket(b.special.size(), 2);
   Matrix mode_re = Matrix::Zero(b.special.size(), n), mode_im = mode_re;
   for (std::size_t i = 0; i < b.special.size(); ++i) {
     const SpecialPoint& x = b.special[i];
@@ -96,6 +98,8 @@ void write_one(io::h5::Group& g, const Branch& b) {
     sp.push_back(x.p);
     omega[i] = x.omega;
     l1[i] = x.l1;
+    bracket(i, 0) = x.bracket_lo;
+    bracket(i, 1) = x.bracket_hi;
     if (x.mode.size() == n) {
       mode_re.row(i) = x.mode.real().transpose();
       mode_im.row(i) = x.mode.imag().transpose();
@@ -110,6 +114,9 @@ void write_one(io::h5::Group& g, const Branch& b) {
   s.write_matrix("p", rows_of(sp, np), "(n_special, n_parameters)");
   s.write_vector("omega", omega, "(n_special,)", "Hopf angular frequency, rad/s (NaN otherwise)");
   s.write_vector("l1", l1, "(n_special,)", "first Lyapunov coefficient: < 0 supercritical, > 0 subcritical");
+  s.write_matrix("bracket", bracket, "(n_special, 2)",
+                 "continued parameter's interval of the detecting step (NaN on curves); an unlocated point is only "
+                 "known to lie in it");
   s.write_matrix("mode_real", mode_re, "(n_special, n_states)", "critical eigenvector, real part");
   s.write_matrix("mode_imag", mode_im, "(n_special, n_states)", "critical eigenvector, imaginary part");
 }
@@ -141,15 +148,21 @@ void write_special_points_csv(const std::filesystem::path& path, const std::vect
     std::vector<std::string> names = branches.empty() ? std::vector<std::string>{} : branches[0].branch->parameter_names;
     f << "branch,label,type";
     for (const auto& n : names) f << ',' << n;
-    f << ",omega,frequency_hz,l1,criticality,located,note\n";
+    f << ",omega,frequency_hz,l1,criticality,located,bracket_lo,bracket_hi,note\n";
     for (const auto& nb : branches)
       for (const SpecialPoint& s : nb.branch->special) {
         f << nb.name << ',' << label(s.type) << ',' << describe(s.type);
-        for (int k = 0; k < s.p.size(); ++k) f << ',' << fmt::format("{:.12g}", s.p[k]);
+        // An unlocated point has no value for its free parameters, only its bracket.
+        const auto& free = nb.branch->free_parameters;
+        for (int k = 0; k < s.p.size(); ++k) {
+          const bool is_free = std::find(free.begin(), free.end(), k) != free.end();
+          f << ',' << (s.located || !is_free ? fmt::format("{:.12g}", s.p[k]) : std::string());
+        }
         f << ',' << fmt::format("{:.12g}", s.omega) << ',' << fmt::format("{:.12g}", s.omega / (2 * M_PI)) << ','
           << fmt::format("{:.6g}", s.l1) << ','
           << (std::isnan(s.l1) ? "" : (s.l1 < 0 ? "supercritical" : "subcritical")) << ','
-          << (s.located ? 1 : 0) << ",\"" << s.note << "\"\n";
+          << (s.located ? 1 : 0) << ',' << fmt::format("{:.12g}", s.bracket_lo) << ','
+          << fmt::format("{:.12g}", s.bracket_hi) << ",\"" << s.note << "\"\n";
       }
     if (!f) throw input_error("{}: write failed", path.string());
   }
@@ -194,6 +207,16 @@ Branch read_branch(const std::filesystem::path& path, const std::string& name) {
     x.omega = om[i];
     x.l1 = l1[i];
     b.special.push_back(std::move(x));
+  }
+  if (s.contains("bracket")) {
+    const Matrix br = s.read_matrix("bracket");
+    if (br.rows() != static_cast<Eigen::Index>(b.special.size()) || br.cols() != 2)
+      throw input_error("{}: branch '{}': special/bracket has shape ({}, {}), expected ({}, 2)", path.string(), name,
+                        br.rows(), br.cols(), b.special.size());
+    for (std::size_t i = 0; i < b.special.size(); ++i) {
+      b.special[i].bracket_lo = br(static_cast<Eigen::Index>(i), 0);
+      b.special[i].bracket_hi = br(static_cast<Eigen::Index>(i), 1);
+    }
   }
   return b;
 }

@@ -99,7 +99,16 @@ def main():
                     spp = sp["p"][:, k]
                     spu = sp["u"][()]
                     spy = spu[:, args.state] if args.state is not None else np.linalg.norm(spu, axis=1)
-                    for lab, x, yv in zip(labels, spp, spy):
+                    located = sp["located"][()] if "located" in sp else np.ones(len(labels), dtype=np.uint8)
+                    bracket = sp["bracket"][()] if "bracket" in sp else None
+                    for i, (lab, x, yv) in enumerate(zip(labels, spp, spy)):
+                        if not located[i]:
+                            # Known only by its bracket: draw the interval, not a point.
+                            if bracket is not None:
+                                ax_e.axvspan(bracket[i, 0], bracket[i, 1], color="tab:orange", alpha=0.25)
+                                ax_e.annotate(lab + "?", (bracket[i, 0], 0), textcoords="offset points",
+                                              xytext=(2, 4), fontsize=8)
+                            continue
                         ax_d.plot([x], [yv], "o", color="tab:red" if lab == "HB" else "tab:blue", ms=5)
                         ax_d.annotate(lab, (x, yv), textcoords="offset points", xytext=(4, 4), fontsize=8)
                         ax_e.axvline(x, color="0.7", lw=0.8)

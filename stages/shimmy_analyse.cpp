@@ -152,9 +152,16 @@ Vector equilibrium(const analyse::System& system, Vector u, const Vector& p, con
 }
 
 void log_special(const analyse::Branch& b) {
+  int unlocated = 0;
   for (const auto& s : b.special) {
     std::string params;
-    for (int k : b.free_parameters) params += fmt::format(" {} = {:.10g}", b.parameter_names[k], s.p[k]);
+    if (s.located) {
+      for (int k : b.free_parameters) params += fmt::format(" {} = {:.10g}", b.parameter_names[k], s.p[k]);
+    } else {
+      ++unlocated;
+      params = fmt::format(" NOT LOCATED: {} in [{:.10g}, {:.10g}]", b.parameter_names[b.free_parameters[0]],
+                           s.bracket_lo, s.bracket_hi);
+    }
     std::string extra;
     if (s.type == analyse::PointType::hopf)
       extra = fmt::format(", omega = {:.8g} rad/s ({:.6g} Hz), l1 = {:.4g} ({})", s.omega, s.omega / (2 * M_PI), s.l1,
@@ -162,6 +169,13 @@ void log_special(const analyse::Branch& b) {
     spdlog::info("  {} {}{}{}{}", analyse::label(s.type), analyse::describe(s.type), params, extra,
                  s.note.empty() ? "" : " [" + s.note + "]");
   }
+  if (unlocated > 0)
+    spdlog::warn("{} special point(s) detected but not located: only their brackets are known (see the CSV)",
+                 unlocated);
+  if (b.discarded_events > 0)
+    spdlog::info("  {} eigenvalue-count change(s) at the edge of the computed (sparse) spectrum, with no pair "
+                 "crossing the axis: not bifurcations",
+                 b.discarded_events);
 }
 
 analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o, double from, io::Progress& progress) {

@@ -55,7 +55,7 @@ TEST_F(AnalyseStage, ContinuationWritesBranchFileCsvAndPictures) {
   std::ifstream csv(dir / "continue_special_points.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "branch,label,type,D,B,beta,omega,frequency_hz,l1,criticality,located,note");
+  EXPECT_EQ(header, "branch,label,type,D,B,beta,omega,frequency_hz,l1,criticality,located,bracket_lo,bracket_hi,note");
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
   EXPECT_EQ(rows, 4);
