@@ -582,6 +582,7 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
   sp.type = PointType::hopf;
   sp.newton_iterations = r.iterations;
   sp.newton_updates = r.update_norms;
+  sp.scaled_residual = r.scaled_residual;
   if (!r.converged) {
     sp.note = fmt::format("Newton on the Hopf system did not converge ({} iterations, scaled residual {:.3g}, "
                           "last scaled update {:.3g})",
@@ -619,6 +620,7 @@ SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p,
   sp.type = PointType::fold;
   sp.newton_iterations = r.iterations;
   sp.newton_updates = r.update_norms;
+  sp.scaled_residual = r.scaled_residual;
   if (!r.converged) {
     sp.note = fmt::format("Newton on the fold system did not converge ({} iterations, scaled residual {:.3g}, "
                           "last scaled update {:.3g})",

@@ -34,7 +34,8 @@ struct SpecialPoint {
   double omega = std::numeric_limits<double>::quiet_NaN();  // Hopf: angular frequency
   double l1 = std::numeric_limits<double>::quiet_NaN();     // Hopf: first Lyapunov coefficient
   int newton_iterations = 0;
-  std::vector<double> newton_updates;  // |dx| per Newton iteration of the refinement
+  std::vector<double> newton_updates;  // scaled |dx| per Newton iteration of the refinement
+  double scaled_residual = std::numeric_limits<double>::quiet_NaN();  // of the refinement's last iterate
   bool located = false;    // refined on the augmented system (false: detected only)
   /// The detecting step: the continued parameter lies in [bracket_lo, bracket_hi]. An
   /// unlocated point is known only by this bracket (its u and p are those of the nearer

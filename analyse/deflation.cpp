@@ -86,7 +86,7 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
 
   // Level 1: C E reaches the multipliers of the index-2 rows; the rest (U2) constrain y.
   const Matrix ce = c * e;
-  Eigen::JacobiSVD<Matrix> svd_ce(ce, Eigen::ComputeFullU);
+  Eigen::BDCSVD<Matrix> svd_ce(ce, Eigen::ComputeFullU);
   const int k = rank_of(svd_ce.singularValues(), 1e-10);
   const Matrix u1 = svd_ce.matrixU().leftCols(k), u2 = svd_ce.matrixU().rightCols(m - k);
   const Matrix c2 = u2.transpose() * c * a;
@@ -108,7 +108,7 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     const double s = g.row(i).norm();
     if (s > 0) g.row(i) /= s;
   }
-  Eigen::JacobiSVD<Matrix> svd_g(g, Eigen::ComputeFullV);
+  Eigen::BDCSVD<Matrix> svd_g(g, Eigen::ComputeFullV);
   const int rg = rank_of(svd_g.singularValues(), 1e-10);
   if (rg != 2 * m - k) return std::nullopt;
   const Matrix y = svd_g.matrixV().rightCols(ny - rg);

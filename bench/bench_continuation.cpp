@@ -120,8 +120,12 @@ OurRun ours(int cells, EigenMethod method, int target_steps) {
   o.eigen.method = method;
   o.lyapunov = false;  // AUTO computes none
   o.continuation.parameter_max = 12.0;
-  // Arclength per unit B is sqrt(1 + N / A^2) on this branch: pick the step for the target count.
-  const double per_b = std::sqrt(1.0 + cells / (p[1] * p[1]));
+  // Arclength per unit B on this branch (u = A, v = B / A in every cell), in the engine's
+  // scaled unknowns (each state over its starting magnitude, at least 1; B in its own
+  // units): sqrt(1 + N / (A d_v)^2) with d_v = max(B0 / A, 1). Pick the step for the
+  // target count.
+  const double d_v = std::max(std::abs(p[0] / p[1]), 1.0);
+  const double per_b = std::sqrt(1.0 + cells / (p[1] * p[1] * d_v * d_v));
   o.continuation.max_step = o.continuation.initial_step = 7.5 / target_steps * per_b;
   o.continuation.max_points = 100000;
   const auto t0 = bench::Clock::now();

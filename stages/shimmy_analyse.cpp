@@ -166,6 +166,9 @@ void log_special(const analyse::Branch& b) {
     if (s.type == analyse::PointType::hopf)
       extra = fmt::format(", omega = {:.8g} rad/s ({:.6g} Hz), l1 = {:.4g} ({})", s.omega, s.omega / (2 * M_PI), s.l1,
                           std::isnan(s.l1) ? "?" : s.l1 < 0 ? "supercritical" : "subcritical");
+    if (s.located && s.newton_iterations > 0)
+      extra += fmt::format("; located in {} Newton iterations, scaled residual {:.2g}", s.newton_iterations,
+                           s.scaled_residual);
     spdlog::info("  {} {}{}{}{}", analyse::label(s.type), analyse::describe(s.type), params, extra,
                  s.note.empty() ? "" : " [" + s.note + "]");
   }
