@@ -328,6 +328,8 @@ class EquilibriumDriver {
     sp.index = static_cast<int>(branch_.u.size()) - 1;
     sp.u = b.point.x.head(n_);
     sp.p = parameters(b.point.x);
+    sp.bracket_lo = std::min(a.point.x[n_], b.point.x[n_]);
+    sp.bracket_hi = std::max(a.point.x[n_], b.point.x[n_]);
     sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate",
                           delta, delta_complex);
     branch_.special.push_back(std::move(sp));

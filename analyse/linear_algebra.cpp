@@ -273,10 +273,13 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
   return s;
 }
 
-Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, const EigenOptions& options) {
+Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, int finite_count, const EigenOptions& options) {
   const int n = static_cast<int>(j.rows());
   PencilShiftInvert op(j, b);
-  int nev = std::min(options.sparse_count, n - 2);
+  // Never ask for more eigenvalues than the pencil has finite ones: the rest would be the
+  // round-off images of its infinite eigenvalues, with real parts of either sign.
+  const int most = finite_count >= 0 ? std::min(n - 2, finite_count - 2) : n - 2;
+  int nev = std::min(options.sparse_count, most);
   for (;;) {
     const int ncv = std::min(n, std::max(2 * nev + 1, nev + 20));
     Spectra::GenEigsRealShiftSolver<PencilShiftInvert> solver(op, nev, ncv, options.shift);
@@ -317,8 +320,8 @@ Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, const Eig
     finish(s, options.neutral_tolerance);
     // Grow the set until it contains stable eigenvalues: then every unstable one lies
     // inside the disk, unless it is farther from the shift than all computed ones.
-    if (s.unstable < static_cast<int>(s.values.size()) - 2 || nev >= n - 2) return s;
-    nev = std::min(n - 2, 2 * nev);
+    if (s.unstable < static_cast<int>(s.values.size()) - 2 || nev >= most) return s;
+    nev = std::min(most, 2 * nev);
   }
 }
 
@@ -342,7 +345,9 @@ Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool iden
                          const EigenOptions& options) {
   const bool sparse = options.method == EigenMethod::sparse ||
                       (options.method == EigenMethod::automatic && j.rows() > options.dense_limit);
-  if (sparse && j.rows() > options.sparse_count + 2) return sparse_spectrum(j, b, options);
+  // A partial spectrum pays only when it is a small part of the finite one.
+  const int finite = finite_count >= 0 ? finite_count : static_cast<int>(j.rows());
+  if (sparse && finite > options.sparse_count + 4) return sparse_spectrum(j, b, finite_count, options);
   return dense_spectrum(j, b, identity_mass, finite_count, options);
 }
 

@@ -4,6 +4,7 @@
 // that round-off scatters their real parts around zero. The Hopf points have a closed
 // form; every one must be found and located, and nothing else reported.
 #include "analyse/bifurcation.h"
+#include "analyse/demos.h"
 
 #include <gtest/gtest.h>
 
@@ -328,6 +329,57 @@ TEST(Lyapunov, FullConfigurationDependentMassMatrixGivesTheSameCoefficientAsTheE
   EXPECT_NEAR(found[0].p[0], found[1].p[0], 1e-10);
   EXPECT_NEAR(found[0].omega, found[1].omega, 1e-10 * found[1].omega);
   EXPECT_NEAR(found[0].l1, found[1].l1, 1e-8 * std::abs(found[1].l1));
+}
+
+/// Ten independent index-3 pendulums of different lengths: 50 states, 20 finite eigenvalues.
+struct PendulumBank {
+  static constexpr int k_count = 10;
+  demos::PendulumCartesian one;
+  int dimension() const { return 5 * k_count; }
+  std::vector<std::string> parameter_names() const { return {"mu"}; }
+  int finite_eigenvalue_count() const { return 2 * k_count; }
+  template <typename T>
+  std::array<T, 6> params(std::span<const T> p, int k) const {
+    return {p[0], T(2.0), T(0.5 + 0.1 * k), T(9.81), T(0.3), T(0.5)};
+  }
+  template <typename T>
+  void rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
+    for (int k = 0; k < k_count; ++k) {
+      const auto pk = params(p, k);
+      one.rhs<T>(u.subspan(5 * k, 5), std::span<const T>(pk), f.subspan(5 * k, 5));
+    }
+  }
+  template <typename T>
+  void mass_times(std::span<const T> u, std::span<const T> p, std::span<const T> z, std::span<T> out) const {
+    for (int k = 0; k < k_count; ++k) {
+      const auto pk = params(p, k);
+      one.mass_times<T>(u.subspan(5 * k, 5), std::span<const T>(pk), z.subspan(5 * k, 5), out.subspan(5 * k, 5));
+    }
+  }
+};
+
+TEST(SparseSpectrum, NeverReturnsTheRoundOffImagesOfInfiniteEigenvalues) {
+  // Asked for 24 eigenvalues "nearest the shift" of a pencil with 20 finite ones, the
+  // sparse path must not hand back perturbed infinite eigenvalues (whose real parts have
+  // random signs: they made a gear branch report 676 special points).
+  AutoDiffSystem<PendulumBank> s(PendulumBank{});
+  Vector u(50);
+  for (int k = 0; k < PendulumBank::k_count; ++k) {
+    const double len = 0.5 + 0.1 * k;
+    u.segment(5 * k, 5) << 0, -len, 0, 0, 2.0 * 9.81 / (2 * len);
+  }
+  const Vector p = Vector::Zero(1);
+  Vector f;
+  s.residual(u, p, f);
+  ASSERT_LT(f.norm(), 1e-12);
+  SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  EigenOptions eo;
+  eo.method = EigenMethod::sparse;
+  const Spectrum sp = pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
+  ASSERT_EQ(sp.values.size(), 20);
+  for (const Complex& l : sp.values) EXPECT_LT(std::abs(l), 10.0);  // sqrt(g / L) <= 4.5 rad/s
+  EXPECT_EQ(sp.unstable, 0);
 }
 
 }  // namespace

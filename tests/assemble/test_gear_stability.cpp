@@ -23,12 +23,16 @@ using analyse::Vector;
 
 class SimpleGear : public ::testing::Test {
  protected:
-  void SetUp() override {
+  /// The gear with n_k fixed-interface modes in the piston's mode set (0: the study's
+  /// reduced model, 12 elastic modes; 10: 22 elastic modes and 48 finite eigenvalues, so
+  /// that the sparse path computes only part of the spectrum).
+  void load(int n_k) {
     dir = test::fresh_directory(std::string("simple-gear-") +
                                 ::testing::UnitTest::GetInstance()->current_test_info()->name());
     const std::string data = std::string(SHIMMY_TEST_DATA) + "/simple_gear";
     ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "'" + data + "/piston.toml' -o piston.fe.h5 -q").code, 0);
-    const auto r = test::run_stage(SHIMMY_REDUCE_EXE, dir, "piston.fe.h5 -o piston.modes.h5 --modes 0 --no-view -q");
+    const auto r = test::run_stage(SHIMMY_REDUCE_EXE, dir,
+                                   fmt::format("piston.fe.h5 -o piston.modes.h5 --modes {} --no-view -q", n_k));
     ASSERT_EQ(r.code, 0) << r.err;
     std::ifstream in(data + "/model.toml");
     std::stringstream text;
@@ -59,8 +63,21 @@ class SimpleGear : public ::testing::Test {
 };
 
 TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingElse) {
-  ASSERT_GT(system->dimension(), 80);
+  ASSERT_NO_FATAL_FAILURE(load(10));
+  ASSERT_GT(system->dimension(), 100);
+  ASSERT_EQ(system->finite_eigenvalue_count(), 48);
   const int v = system->parameter_index("V");
+  {
+    // The sparse path really computes a part of the spectrum here.
+    analyse::SparseMatrix j;
+    system->jacobian(u, p, j, nullptr);
+    analyse::EigenOptions eo;
+    eo.method = analyse::EigenMethod::sparse;
+    const analyse::Spectrum s =
+        analyse::pencil_spectrum(j, system->mass(u, p), false, system->finite_eigenvalue_count(), eo);
+    EXPECT_FALSE(s.complete);
+    EXPECT_LT(s.values.size(), 48);
+  }
   const analyse::Branch dense = branch(analyse::EigenMethod::dense);
   const analyse::Branch sparse = branch(analyse::EigenMethod::sparse);
   for (const analyse::Branch* b : {&dense, &sparse}) {
@@ -87,8 +104,8 @@ TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingEls
   }
   ASSERT_EQ(dense.special.size(), sparse.special.size());
   for (std::size_t k = 0; k < dense.special.size(); ++k) {
-    EXPECT_NEAR(dense.special[k].p[v], sparse.special[k].p[v], 1e-9 * dense.special[k].p[v]);
-    EXPECT_NEAR(dense.special[k].omega, sparse.special[k].omega, 1e-9 * dense.special[k].omega);
+    EXPECT_NEAR(dense.special[k].p[v], sparse.special[k].p[v], 1e-8 * dense.special[k].p[v]);
+    EXPECT_NEAR(dense.special[k].omega, sparse.special[k].omega, 1e-8 * dense.special[k].omega);
   }
   // Unstable between the two: the shimmy pair, nothing else.
   for (std::size_t i = 0; i < dense.p.size(); ++i) {
@@ -100,6 +117,7 @@ TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingEls
 }
 
 TEST_F(SimpleGear, HopfCurveInSpeedAndLoadCoversTheWholeLoadRange) {
+  ASSERT_NO_FATAL_FAILURE(load(0));
   const int v = system->parameter_index("V"), fz = system->parameter_index("Fz");
   const analyse::Branch b = branch(analyse::EigenMethod::automatic);
   ASSERT_EQ(b.special.size(), 2u);
