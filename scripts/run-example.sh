@@ -3,11 +3,15 @@
 # examples. Outputs go to data/<example>/out (or $OUT).
 #
 # 1. The nose gear (data/nose_gear): shimmy-mesh and shimmy-reduce on its four flexible
-#    parts, with the eigenfrequency tables. Its model.toml needs flexible bodies in
-#    shimmy-assemble, which are not there yet.
-# 2. The castering wheel (data/caster): shimmy-assemble, then shimmy-analyse: linear
-#    modes, continuation in speed V with its two Hopf points, the Hopf curves in
-#    (V, yaw damping), i.e. the stability map, and time simulations on either side.
+#    parts, with the eigenfrequency tables.
+# 2. The castering wheel (data/caster), a small closed-form example: shimmy-assemble,
+#    then shimmy-analyse: linear modes, continuation in speed V with its two Hopf points,
+#    the Hopf curves in (V, yaw damping) and a time simulation.
+# 3. Last, a flexible gear's stability map: the simplified nose gear
+#    (data/nose_gear/models/simple_gear.toml: the flexible piston of step 1 on a rigid
+#    cylinder, a rigid wheel and the tire) assembled, its Hopf points in V at Fz = 20 kN
+#    and their curves in (V, Fz) for Fz from 4 to 24 kN. The full study model with the
+#    flexible cylinder, torque links and shock absorber is not there yet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -29,3 +33,6 @@ mkdir -p "$CASTER"
 "$BIN/shimmy-analyse" simulate --system "$CASTER/model.h5" --set V=10 --t-end 15 -o "$CASTER" --plot
 echo "run-example: castering-wheel stability map in $CASTER/hopf-curve_curves.png"
 ls -l "$CASTER"
+
+make -C data/nose_gear -j"$(nproc)" OUT="$OUT" simple-map
+echo "run-example: simplified nose gear, stability map in (V, Fz): data/nose_gear/$OUT/simple_map/hopf-curve_curves.png"

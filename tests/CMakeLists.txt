@@ -55,6 +55,13 @@ add_test(NAME ExampleGear.FrequencyTablesMatchReference
          COMMAND make -C "${PROJECT_SOURCE_DIR}/data/nose_gear" -j2 check
                  "OUT=${CMAKE_CURRENT_BINARY_DIR}/example_gear" "SHIMMY_BIN=$<TARGET_FILE_DIR:shimmy-mesh>")
 set_tests_properties(ExampleGear.FrequencyTablesMatchReference PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+# The main command's last step: the simplified flexible gear's map through the same DAG;
+# both shimmy Hopf points at Fz = 20 kN must be located (the physics is asserted in
+# tests/assemble/test_gear_stability.cpp on a coarser mesh).
+add_test(NAME ExampleGear.SimplifiedGearStabilityMap
+         COMMAND sh -c "make -C '${PROJECT_SOURCE_DIR}/data/nose_gear' -j2 simple-map OUT='${CMAKE_CURRENT_BINARY_DIR}/example_gear' SHIMMY_BIN='$<TARGET_FILE_DIR:shimmy-mesh>' && test $(grep -c '^equilibria,HB,Hopf,.*,supercritical,1,' '${CMAKE_CURRENT_BINARY_DIR}/example_gear/simple_map/hopf-curve_special_points.csv') -eq 2")
+set_tests_properties(ExampleGear.SimplifiedGearStabilityMap PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+                     DEPENDS ExampleGear.FrequencyTablesMatchReference)
 
 shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_bifurcation.cpp analyse/test_robust_detection.cpp)
 target_link_libraries(test_analyse PRIVATE shimmy::analyse)
