@@ -41,29 +41,39 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using CSparse = Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>;
 
-CVector complex_bilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y) {
+/// A real bilinear form f(x, y) applied to complex arguments, by parts.
+template <typename F>
+CVector complexified(F f, const CVector& x, const CVector& y) {
   const Vector xr = x.real(), xi = x.imag(), yr = y.real(), yi = y.imag();
-  const Vector rr = s.bilinear(u, p, xr, yr), ii = s.bilinear(u, p, xi, yi);
-  const Vector ri = s.bilinear(u, p, xr, yi), ir = s.bilinear(u, p, xi, yr);
-  CVector r(u.size());
-  r.real() = rr - ii;
-  r.imag() = ri + ir;
+  CVector r(x.size());
+  r.real() = f(xr, yr) - f(xi, yi);
+  r.imag() = f(xr, yi) + f(xi, yr);
   return r;
 }
 
-CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y,
-                          const CVector& z) {
-  // Expand each argument into real and imaginary parts: 8 real trilinear evaluations.
+/// A real trilinear form f(x, y, z) applied to complex arguments: 8 real evaluations.
+template <typename F>
+CVector complexified(F f, const CVector& x, const CVector& y, const CVector& z) {
   const Vector xs[2] = {x.real(), x.imag()}, ys[2] = {y.real(), y.imag()}, zs[2] = {z.real(), z.imag()};
-  CVector r = CVector::Zero(u.size());
+  CVector r = CVector::Zero(x.size());
   for (int a = 0; a < 2; ++a)
     for (int b = 0; b < 2; ++b)
       for (int c = 0; c < 2; ++c) {
         Complex factor = 1.0;
         for (int k = 0; k < a + b + c; ++k) factor *= Complex(0.0, 1.0);
-        r += factor * s.trilinear(u, p, xs[a], ys[b], zs[c]).cast<Complex>();
+        r += factor * f(xs[a], ys[b], zs[c]).template cast<Complex>();
       }
   return r;
+}
+
+CVector complex_bilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y) {
+  return complexified([&](const Vector& a, const Vector& b) { return s.bilinear(u, p, a, b); }, x, y);
+}
+
+CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y,
+                          const CVector& z) {
+  return complexified([&](const Vector& a, const Vector& b, const Vector& c) { return s.trilinear(u, p, a, b, c); },
+                      x, y, z);
 }
 
 /// Sign of det of the Jacobian [F_u F_p] bordered with the tangent: changes at branch points.
@@ -656,24 +666,13 @@ double first_lyapunov(const System& system, const Vector& u, const Vector& p, do
   // and the cubic coefficient gains
   //   - 2 i w B1[qb] w20 + i w B1[w20] qb - 2 i w B1[w11] q + i w B2[q, q] qb - 2 i w B2[q, qb] q.
   // Constant B: all of these vanish and the classical formula remains.
-  const auto b1 = [&](const CVector& x, const CVector& z) {  // B1[x] z, bilinear
-    const Vector xr = x.real(), xi = x.imag(), zr = z.real(), zi = z.imag();
-    CVector r(u.size());
-    r.real() = system.mass_derivative(u, p, xr, zr) - system.mass_derivative(u, p, xi, zi);
-    r.imag() = system.mass_derivative(u, p, xr, zi) + system.mass_derivative(u, p, xi, zr);
-    return r;
+  const auto b1 = [&](const CVector& x, const CVector& z) {  // B1[x] z
+    return complexified([&](const Vector& a, const Vector& c) { return system.mass_derivative(u, p, a, c); }, x, z);
   };
-  const auto b2 = [&](const CVector& x, const CVector& y, const CVector& z) {  // B2[x, y] z, trilinear
-    const Vector xs[2] = {x.real(), x.imag()}, ys[2] = {y.real(), y.imag()}, zs[2] = {z.real(), z.imag()};
-    CVector r = CVector::Zero(u.size());
-    for (int a = 0; a < 2; ++a)
-      for (int c = 0; c < 2; ++c)
-        for (int d = 0; d < 2; ++d) {
-          Complex factor = 1.0;
-          for (int k = 0; k < a + c + d; ++k) factor *= Complex(0.0, 1.0);
-          r += factor * system.mass_second_derivative(u, p, xs[a], ys[c], zs[d]).cast<Complex>();
-        }
-    return r;
+  const auto b2 = [&](const CVector& x, const CVector& y, const CVector& z) {  // B2[x, y] z
+    return complexified(
+        [&](const Vector& a, const Vector& y2, const Vector& c) { return system.mass_second_derivative(u, p, a, y2, c); },
+        x, y, z);
   };
   CVector b_qqb = complex_bilinear(system, u, p, q, qb);
   CVector b_qq = complex_bilinear(system, u, p, q, q);

@@ -41,6 +41,11 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
 
 }  // namespace
 
+namespace {
+/// The power of two nearest 1/m (1 for a zero or non-finite m): scaling by it is exact.
+double inverse_power_of_two(double m) { return m > 0.0 && std::isfinite(m) ? std::exp2(-std::round(std::log2(m))) : 1.0; }
+}  // namespace
+
 template <typename Scalar>
 struct LuSolver<Scalar>::Impl {
   bool sparse = false;
@@ -76,13 +81,12 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
   Mat d(a);
   impl_->row_scale = Vector::Ones(rows_);
   impl_->col_scale = Vector::Ones(rows_);
-  auto power_of_two = [](double m) { return m > 0.0 && std::isfinite(m) ? std::exp2(-std::round(std::log2(m))) : 1.0; };
   for (int i = 0; i < rows_; ++i) {
-    impl_->row_scale[i] = power_of_two(d.row(i).cwiseAbs().maxCoeff());
+    impl_->row_scale[i] = inverse_power_of_two(d.row(i).cwiseAbs().maxCoeff());
     d.row(i) *= impl_->row_scale[i];
   }
   for (int k = 0; k < rows_; ++k) {
-    impl_->col_scale[k] = power_of_two(d.col(k).cwiseAbs().maxCoeff());
+    impl_->col_scale[k] = inverse_power_of_two(d.col(k).cwiseAbs().maxCoeff());
     d.col(k) *= impl_->col_scale[k];
   }
   impl_->dense.compute(d);
@@ -221,21 +225,15 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
   Vector dc = Vector::Ones(n);
   for (int sweep = 0; sweep < 2; ++sweep) {
     for (int i = 0; i < n; ++i) {
-      const double m = std::max(jd.row(i).cwiseAbs().maxCoeff(), bd.row(i).cwiseAbs().maxCoeff());
-      if (m > 0.0 && std::isfinite(m)) {
-        const double f = std::exp2(-std::round(std::log2(m)));
-        jd.row(i) *= f;
-        bd.row(i) *= f;
-      }
+      const double f = inverse_power_of_two(std::max(jd.row(i).cwiseAbs().maxCoeff(), bd.row(i).cwiseAbs().maxCoeff()));
+      jd.row(i) *= f;
+      bd.row(i) *= f;
     }
     for (int k = 0; k < n; ++k) {
-      const double m = std::max(jd.col(k).cwiseAbs().maxCoeff(), bd.col(k).cwiseAbs().maxCoeff());
-      if (m > 0.0 && std::isfinite(m)) {
-        const double f = std::exp2(-std::round(std::log2(m)));
-        jd.col(k) *= f;
-        bd.col(k) *= f;
-        dc[k] *= f;
-      }
+      const double f = inverse_power_of_two(std::max(jd.col(k).cwiseAbs().maxCoeff(), bd.col(k).cwiseAbs().maxCoeff()));
+      jd.col(k) *= f;
+      bd.col(k) *= f;
+      dc[k] *= f;
     }
   }
   // Shift-invert: C = (J - sigma B)^{-1} B has nu = 1/(lambda - sigma); infinite
