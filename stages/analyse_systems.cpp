@@ -9,6 +9,7 @@
 
 #include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -110,12 +111,16 @@ std::string LoadedSystem::motion_label(int i) const {
 }
 
 void apply_settings(const analyse::System& system, Vector& p, const std::vector<std::string>& settings) {
+  std::vector<int> seen;
   for (const std::string& s : settings) {
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0)
       throw input_error("--set {}: expected NAME=VALUE", s);
     const std::string name = s.substr(0, eq), value = s.substr(eq + 1);
     const int k = system.parameter_index(name);
+    if (std::find(seen.begin(), seen.end(), k) != seen.end())
+      throw input_error("--set {}: parameter '{}' is set twice; expected one --set per parameter", s, name);
+    seen.push_back(k);
     double v = 0.0;
     const auto r = std::from_chars(value.data(), value.data() + value.size(), v);
     if (r.ec != std::errc{} || r.ptr != value.data() + value.size() || !std::isfinite(v))

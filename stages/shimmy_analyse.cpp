@@ -90,6 +90,48 @@ void add_continue_options(CLI::App* app, ContinueOptions& o, bool curve) {
   }
 }
 
+/// A numerical option must be finite and inside [lo, hi]; the message names the option
+/// and the allowed range.
+void require_in(const char* option, double value, double lo, double hi) {
+  if (!std::isfinite(value) || value < lo || value > hi)
+    throw input_error("{} {}: expected a finite number in [{:g}, {:g}]", option, value, lo, hi);
+}
+
+/// The continuation options that do not depend on the system, checked before any work.
+void validate(const ContinueOptions& o) {
+  if (!std::isfinite(o.to)) throw input_error("--to {}: expected a finite number", o.to);
+  if (o.step != 0.0) require_in("--step", o.step, 1e-300, 1e300);
+  if (o.max_step != 0.0) require_in("--max-step", o.max_step, 1e-300, 1e300);
+  require_in("--min-step", o.min_step, 1e-300, 1e300);
+  if (o.max_step > 0.0 && o.min_step > o.max_step)
+    throw input_error("--min-step {} is above --max-step {}: expected min <= max", o.min_step, o.max_step);
+  if (o.step > 0.0 && o.min_step > o.step)
+    throw input_error("--min-step {} is above --step {}: expected min <= step", o.min_step, o.step);
+  if (o.step > 0.0 && o.max_step > 0.0 && o.step > o.max_step)
+    throw input_error("--step {} is above --max-step {}: expected step <= max", o.step, o.max_step);
+}
+
+/// The range of the continued parameter from its starting value: not empty, and not so
+/// wide that its steps are beyond double precision.
+void validate_range(const std::string& parameter, double from, double to) {
+  const double range = std::abs(to - from);
+  if (range == 0.0) throw input_error("--to {}: equals the starting value of '{}'", to, parameter);
+  if (range > 1e12 * std::max(1.0, std::abs(from)))
+    throw input_error("--to {}: the range from {} = {} is more than 1e12 times the starting value; expected a "
+                      "physical range",
+                      to, parameter, from);
+}
+
+void validate(const SimulateOptions& s) {
+  require_in("--t-end", s.t_end, 1e-9, 1e7);
+  require_in("--dt", s.dt, 1e-12, s.t_end);
+  if (s.t_end / s.dt > 1e7)
+    throw input_error("--t-end {} / --dt {} = {:g} output samples: expected at most 1e7 (raise --dt)", s.t_end, s.dt,
+                      s.t_end / s.dt);
+  require_in("--amplitude", s.amplitude, 1e-300, 1e300);
+  require_in("--rtol", s.rtol, 1e-14, 1e-2);
+}
+
 analyse::EigenOptions eigen_options(const Common& c) {
   analyse::EigenOptions e;
   e.method = c.eigen == "dense" ? analyse::EigenMethod::dense
@@ -184,7 +226,7 @@ void log_special(const analyse::Branch& b) {
 analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o, double from, io::Progress& progress) {
   analyse::BranchOptions bo;
   const double range = std::abs(o.to - from);
-  if (range == 0.0) throw input_error("--to {}: equals the starting value of '{}'", o.to, o.parameter);
+  validate_range(o.parameter, from, o.to);
   bo.continuation.initial_step = o.step > 0 ? o.step : 0.01 * range;
   bo.continuation.max_step = o.max_step > 0 ? o.max_step : 0.1 * range;
   bo.continuation.min_step = o.min_step;
@@ -242,6 +284,9 @@ int main(int argc, char** argv) {
   add_continue_options(fold, o, true);
 
   return io::run_stage(app, common, argc, argv, [&] {
+    // 0. Options that need no system, checked before any work.
+    if (app.got_subcommand(sim)) validate(so);
+    if (app.got_subcommand(cont) || app.got_subcommand(hopf) || app.got_subcommand(fold)) validate(o);
     // 1-2. The system and its parameters.
     const std::filesystem::path dir = prepare_output_dir(c.output_dir);
     stages::LoadedSystem ls = stages::load_system(c.system);
@@ -377,7 +422,6 @@ int main(int argc, char** argv) {
 
     // 4. Continuation.
     const int k = system.parameter_index(o.parameter);
-    if (!std::isfinite(o.to)) throw input_error("--to: expected a finite number");
     io::Progress progress(fmt::format("continuation in {}", o.parameter), 1000);
     const analyse::BranchOptions bo = branch_options(c, o, p[k], progress);
     analyse::Branch branch = analyse::continue_equilibria(system, u, p, k, bo);

@@ -115,5 +115,20 @@ TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   EXPECT_NE(r.err.find("no/such/dir"), std::string::npos) << r.err;
 }
 
+TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
+  // Each of these ran before and gave a wrong or misleading answer with exit code 0 (a
+  // "decaying" verdict at --rtol 10, "marginal" after 0 steps, the last of two --set).
+  const std::string cont = "continue --system demo:ab --set B=14 --parameter D ";
+  expect_failure(cont + "--to 0.2 --step nan", {"--step", "finite"});
+  expect_failure(cont + "--to 0.2 --min-step 0.1 --max-step 0.01", {"--min-step", "--max-step"});
+  expect_failure(cont + "--to 1e300", {"--to", "1e12"});
+  expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"});
+  const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
+  expect_failure(sim + "--rtol 10", {"--rtol", "[1e-14, 0.01]"});
+  expect_failure(sim + "--t-end 1e300", {"--t-end"});
+  expect_failure(sim + "--dt 1e-300", {"--dt"});
+  expect_failure(sim + "--t-end 1e5 --dt 1e-4", {"1e7", "--dt"});
+}
+
 }  // namespace
 }  // namespace shimmy
