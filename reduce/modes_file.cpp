@@ -176,6 +176,54 @@ void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& mo
   }
 }
 
+namespace {
+
+/// What a multibody model trusts in a mode set, checked once on read: finite values,
+/// non-negative modal stiffness and nodal masses, symmetric mass blocks, the mode count
+/// attribute agreeing with the arrays. Each failure names the file and the dataset.
+void validate(const ModesFile& m, const std::filesystem::path& path, std::int64_t n_modes_attribute) {
+  const std::string f = path.string();
+  const Index n = m.omega2.size();
+  if (n_modes_attribute != n)
+    throw input_error("{}: attribute n_modes = {} but /modes/omega2 has {} entries", f, n_modes_attribute, n);
+  auto finite = [&](const auto& a, const char* what) {
+    if (!a.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", f, what);
+  };
+  finite(m.nodes, "/nodes");
+  finite(m.node_mass, "/node_mass");
+  finite(m.omega2, "/modes/omega2");
+  finite(m.psi_masters, "/masters/psi");
+  finite(m.invariants.first_moment, "/invariants/first_moment");
+  finite(m.invariants.inertia, "/invariants/inertia");
+  finite(m.invariants.s_psi, "/invariants/S_psi");
+  finite(m.invariants.i_psi, "/invariants/I_psi");
+  finite(m.invariants.m_ee, "/invariants/M_ee");
+  for (const auto& a : m.invariants.j1) finite(a, "/invariants/J1");
+  for (const auto& a : m.invariants.j2) finite(a, "/invariants/J2");
+  for (const auto& a : m.invariants.g) finite(a, "/invariants/G");
+  if (!(m.invariants.mass > 0.0) || !std::isfinite(m.invariants.mass))
+    throw input_error("{}: /invariants mass = {}; expected a finite positive mass [kg]", f, m.invariants.mass);
+  if (m.node_mass.size() > 0 && m.node_mass.minCoeff() < 0.0)
+    throw input_error("{}: /node_mass has a negative entry ({}); expected nodal masses >= 0", f,
+                      m.node_mass.minCoeff());
+  // Elastic modes only: omega^2 >= 0 (to round-off of the largest).
+  const double top = n > 0 ? m.omega2.cwiseAbs().maxCoeff() : 0.0;
+  for (Index k = 0; k < n; ++k)
+    if (m.omega2[k] < -1e-9 * top)
+      throw input_error("{}: /modes/omega2[{}] = {} < 0: a negative modal stiffness is no elastic mode "
+                        "(expected omega^2 >= 0)",
+                        f, k, m.omega2[k]);
+  auto symmetric = [&](const Matrix& a, const char* what) {
+    const double scale = a.cwiseAbs().maxCoeff();
+    if ((a - a.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+      throw input_error("{}: {} is not symmetric (to 1e-9 of its largest entry)", f, what);
+  };
+  symmetric(m.invariants.m_ee, "/invariants/M_ee");
+  symmetric(m.invariants.inertia, "/invariants/inertia");
+}
+
+}  // namespace
+
 ModesFile read_modes_file(const std::filesystem::path& path) {
   const io::h5::File file = io::h5::File::open(path);
   const io::h5::Group root = file.root();
@@ -220,6 +268,7 @@ ModesFile read_modes_file(const std::filesystem::path& path) {
   const Vector hz = tables.read_vector("frequency_hz", static_cast<Index>(sets.size()));
   if (numbers.size() != sets.size()) throw input_error("{}: /tables columns differ in length", path.string());
   for (std::size_t r = 0; r < sets.size(); ++r) out.table.push_back({sets[r], static_cast<int>(numbers[r]), hz[static_cast<Index>(r)]});
+  validate(out, path, root.has_attribute("n_modes") ? root.int_attribute("n_modes") : n_m);
   return out;
 }
 

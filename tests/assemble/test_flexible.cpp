@@ -166,5 +166,32 @@ TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
 }
 
+TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
+  // A negative omega^2 went through assemble and analyse and came out as an unstable mode:
+  // a wrong verdict from corrupt data. Each damage below must stop shimmy-assemble with
+  // the dataset named, exit code 1 and no model.h5.
+  const std::string python = SHIMMY_SYSTEM_PYTHON;
+  if (test::run(python + " -c 'import h5py' 2>/dev/null") != 0) GTEST_SKIP() << "Debian python3-h5py not installed";
+  test::write(dir / "clamped.toml", kClamped);
+  const std::pair<const char*, const char*> damages[] = {
+      {"f['modes/omega2'][0] = -f['modes/omega2'][0]", "/modes/omega2[0]"},
+      {"m = f['invariants/M_ee'][()]; m[0, 1] += 1.0; f['invariants/M_ee'][...] = m", "/invariants/M_ee"},
+      {"m = f['invariants/S_psi'][()]; m[0, 0] = float('nan'); f['invariants/S_psi'][...] = m", "/invariants/S_psi"},
+      {"f.attrs['n_modes'] = 99", "n_modes = 99"},
+  };
+  for (const auto& [code, needle] : damages) {
+    SCOPED_TRACE(code);
+    std::filesystem::copy_file(dir / "bar.modes.h5", dir / "good.modes.h5", std::filesystem::copy_options::overwrite_existing);
+    test::write(dir / "damage.py", fmt::format("import h5py\nf = h5py.File('bar.modes.h5', 'r+')\n{}\nf.close()\n", code));
+    ASSERT_EQ(test::run(fmt::format("cd '{}' && {} damage.py", dir.string(), python)), 0);
+    const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o damaged.h5");
+    std::filesystem::rename(dir / "good.modes.h5", dir / "bar.modes.h5");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("bar.modes.h5"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "damaged.h5"));
+  }
+}
+
 }  // namespace
 }  // namespace shimmy::assemble
