@@ -150,6 +150,7 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
   model.part_name = root.string_attribute("part");
   model.mesh.source = path.string();
   const Matrix nodes = root.read_matrix("nodes", -1, 3);
+  if (!nodes.allFinite()) throw input_error("{}: /nodes holds NaN or Inf coordinates", path.string());
   model.mesh.nodes = nodes.transpose();
   const auto ids = root.read_ints("node_ids");
   model.mesh.node_ids.assign(ids.begin(), ids.end());
@@ -191,10 +192,21 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
   if (model.coupling.T.rows() != n_dof) throw input_error("{}: /coupling/T must have {} rows", path.string(), n_dof);
   const auto boundary = coupling.read_ints("boundary");
   model.coupling.boundary.assign(boundary.begin(), boundary.end());
-  for (Index b : model.coupling.boundary) {
-    if (b < 0 || b >= model.coupling.T.cols()) throw input_error("{}: /coupling/boundary index {} out of range", path.string(), b);
+  {
+    std::vector<bool> seen(static_cast<std::size_t>(model.coupling.T.cols()), false);
+    for (Index b : model.coupling.boundary) {
+      if (b < 0 || b >= model.coupling.T.cols())
+        throw input_error("{}: /coupling/boundary index {} out of range 0..{}", path.string(), b,
+                          model.coupling.T.cols() - 1);
+      if (seen[static_cast<std::size_t>(b)])
+        throw input_error("{}: /coupling/boundary lists independent DOF {} twice", path.string(), b);
+      seen[static_cast<std::size_t>(b)] = true;
+    }
   }
   model.coupling.boundary_labels = coupling.read_strings("boundary_labels");
+  if (model.coupling.boundary_labels.size() != model.coupling.boundary.size())
+    throw input_error("{}: /coupling/boundary_labels has {} entries, /coupling/boundary {}", path.string(),
+                      model.coupling.boundary_labels.size(), model.coupling.boundary.size());
   const auto offsets = coupling.read_ints("master_offset");
   model.coupling.master_offset.assign(offsets.begin(), offsets.end());
   {
@@ -238,8 +250,37 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
     }
     const auto nodes_sel = g.read_ints("nodes");
     itf.nodes.assign(nodes_sel.begin(), nodes_sel.end());
-    if (g.contains("weights")) itf.weights = g.read_vector("weights");
+    if (itf.nodes.empty()) throw input_error("{}: 'nodes' is empty; an interface needs at least one node", g.where());
+    for (Index node : itf.nodes)
+      if (node < 0 || node >= model.mesh.n_nodes())
+        throw input_error("{}: 'nodes' holds {}, outside the mesh's nodes 0..{}", g.where(), node,
+                          model.mesh.n_nodes() - 1);
+    if (g.contains("weights")) {
+      itf.weights = g.read_vector("weights");
+      if (itf.weights.size() != static_cast<Index>(itf.nodes.size()))
+        throw input_error("{}: 'weights' has {} entries for {} nodes", g.where(), itf.weights.size(), itf.nodes.size());
+      if (!itf.weights.allFinite() || itf.weights.minCoeff() < 0.0)
+        throw input_error("{}: 'weights' must be finite and >= 0", g.where());
+    } else if (itf.spec.coupling == Coupling::rbe3) {
+      throw input_error("{}: an rbe3 interface needs its 'weights'", g.where());
+    }
     model.interfaces.push_back(std::move(itf));
+  }
+  if (model.coupling.master_offset.size() != model.interfaces.size())
+    throw input_error("{}: /coupling/master_offset has {} entries for {} interfaces", path.string(),
+                      model.coupling.master_offset.size(), model.interfaces.size());
+  // The masters' chosen DOFs follow the uncoupled FE DOFs, interface by interface, inside
+  // the independent DOFs: each master's block must fit before the next one begins.
+  for (std::size_t k = 0; k < model.interfaces.size(); ++k) {
+    const Index at = model.coupling.master_offset[k];
+    const Index size = std::count(model.interfaces[k].spec.dofs.begin(), model.interfaces[k].spec.dofs.end(), true);
+    const Index lo = k == 0 ? 0 : model.coupling.master_offset[k - 1] +
+                                      std::count(model.interfaces[k - 1].spec.dofs.begin(),
+                                                 model.interfaces[k - 1].spec.dofs.end(), true);
+    if (at < lo || at + size > model.coupling.T.cols())
+      throw input_error("{}: /coupling/master_offset[{}] = {}: interface '{}' needs {} DOFs from at least {} within "
+                        "the {} independent DOFs",
+                        path.string(), k, at, model.interfaces[k].spec.name, size, lo, model.coupling.T.cols());
   }
 
   const io::h5::Group mass = root.open_group("mass_properties");

@@ -110,5 +110,35 @@ TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
   EXPECT_EQ(reduce("bar.fe.h5 --modes -3").code, 2);
 }
 
+TEST_F(ReduceStage, DamagedIndexDataInFeFilesIsRefusedNamingTheDataset) {
+  // Index and shape data were trusted: out-of-range RBE3 nodes, weights of another length,
+  // a huge master offset or a duplicated boundary index crashed the stage or gave garbage
+  // with exit code 0. Each must be refused, naming the dataset, with no output.
+  const std::string python = SHIMMY_SYSTEM_PYTHON;
+  if (test::run(python + " -c 'import h5py' 2>/dev/null") != 0) GTEST_SKIP() << "Debian python3-h5py not installed";
+  const std::pair<const char*, std::vector<std::string>> damages[] = {
+      {"g = f['interfaces/tip']; n = g['nodes'][()]; n[0] = 10**9; del g['nodes']; g['nodes'] = n",
+       {"interfaces/tip", "nodes"}},
+      {"g = f['interfaces/tip']; w = g['weights'][()]; del g['weights']; g['weights'] = w[:-1]",
+       {"interfaces/tip", "weights"}},
+      {"o = f['coupling/master_offset'][()]; o[-1] = 10**12; del f['coupling/master_offset']; "
+       "f['coupling/master_offset'] = o",
+       {"master_offset"}},
+      {"b = f['coupling/boundary'][()]; b[1] = b[0]; del f['coupling/boundary']; f['coupling/boundary'] = b",
+       {"/coupling/boundary", "twice"}},
+      {"x = f['nodes'][()]; x[3, 1] = float('nan'); del f['nodes']; f['nodes'] = x", {"/nodes", "NaN"}},
+  };
+  for (const auto& [code, needles] : damages) {
+    SCOPED_TRACE(code);
+    std::filesystem::copy_file(dir / "bar.fe.h5", dir / "damaged.fe.h5", std::filesystem::copy_options::overwrite_existing);
+    test::write(dir / "damage.py",
+                fmt::format("import h5py\nf = h5py.File('damaged.fe.h5', 'r+')\n{}\nf.close()\n", code));
+    ASSERT_EQ(test::run(fmt::format("cd '{}' && {} damage.py", dir.string(), python)), 0);
+    std::vector<std::string> all = needles;
+    all.push_back("damaged.fe.h5");
+    expect_failure("damaged.fe.h5", all);
+  }
+}
+
 }  // namespace
 }  // namespace shimmy
