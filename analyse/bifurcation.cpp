@@ -157,6 +157,19 @@ std::optional<CurvePoint> bisect_sign(Continuation& cont, const CurvePoint& a, d
   return at;
 }
 
+/// The corrected point where component `c` of the curve equals `bound`, between `from`
+/// and `past` (which lies beyond it); empty when it cannot be located to round-off.
+std::optional<CurvePoint> land_on_bound(Continuation& cont, const CurvePoint& from, const CurvePoint& past, int c,
+                                        double bound) {
+  const double fa = from.x[c] - bound, fb = past.x[c] - bound;
+  if (!(fa * fb < 0)) return std::nullopt;
+  // The bound's fraction of the step, widened a little: the corrector moves the points.
+  const double h = std::min(1.0, 1.05 * fa / (fa - fb)) * past.step + 1e-300;
+  auto at = locate_zero(cont, from, fa, fb, h, [&](const CurvePoint& q) { return q.x[c] - bound; }, 1e-13);
+  if (!at || std::abs(at->x[c] - bound) > 1e-8 * (std::abs(bound) + cont.scale()[c])) return std::nullopt;
+  return at;
+}
+
 /// The complex eigenvalue (Im > 0) nearest the imaginary axis.
 std::optional<int> critical_complex(const Spectrum& s) {
   std::optional<int> best;
@@ -227,12 +240,7 @@ class EquilibriumDriver {
         // Land exactly on the bound.
         const double bound = s.point.x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
                                                                                   : options_.continuation.parameter_min;
-        const double pa = current.point.x[n_], pb = s.point.x[n_];
-        const double frac = (bound - pa) / (pb - pa);
-        auto clipped = locate_zero(
-            cont_, current.point, pa - bound, pb - bound, s.point.step * frac * 1.05 + 1e-300,
-            [&](const CurvePoint& q) { return q.x[n_] - bound; }, 1e-13);
-        if (clipped) s = sample(std::move(*clipped));
+        if (auto clipped = land_on_bound(cont_, current.point, s.point, n_, bound)) s = sample(std::move(*clipped));
       }
       detect(current, s, 0);
       record(s);
@@ -294,12 +302,9 @@ class EquilibriumDriver {
 
   /// Classifies what happened between a and b; bisects until each piece holds one event.
   void detect(const Sample& a, const Sample& b, int depth) {
-    const Complex centre = options_.eigen.shift;
-    const double nt = options_.eigen.neutral_tolerance;
-    const auto [ua, uca] = unstable_within(a.spectrum, centre, INFINITY, nt);
-    const auto [ub, ucb] = unstable_within(b.spectrum, centre, INFINITY, nt);
-    const int delta = ub - ua;
-    const int delta_complex = ucb - uca;
+    // The counts leave out the neutral band (EigenOptions::neutral_tolerance).
+    const int delta = b.spectrum.unstable - a.spectrum.unstable;
+    const int delta_complex = b.spectrum.unstable_complex - a.spectrum.unstable_complex;
     const bool fold = options_.detect_fold && a.point.tangent[n_] * b.point.tangent[n_] < 0;
     const bool bp = options_.detect_branch_points && a.det_sign != b.det_sign && a.det_sign != 0 && b.det_sign != 0;
     if (delta == 0 && !fold && !bp) return;
@@ -311,16 +316,18 @@ class EquilibriumDriver {
       if (bp) record_branch_point(a, b);
       return;
     }
-    if (single_hopf && (!options_.detect_hopf || same_pair_crossed(a, b) || depth >= options_.bisection_depth)) {
+    const auto pair = single_hopf && options_.detect_hopf ? crossing(a, b) : std::nullopt;
+    const bool separated = pair && same_pair_crossed(a, *pair);
+    if (single_hopf && (!options_.detect_hopf || separated || depth >= options_.bisection_depth)) {
       if (!options_.detect_hopf) return;
-      if (!same_pair_crossed(a, b) && (!a.spectrum.complete || !b.spectrum.complete) && !pair_crosses(a, b)) {
+      if (!pair && (!a.spectrum.complete || !b.spectrum.complete)) {
         // Bisected to the end and still no pair crossing the axis in the computed part of
         // the spectrum: the count changed at its edge (an eigenvalue entered or left the
         // disk around the shift), which is not a bifurcation.
         ++branch_.discarded_events;
         return;
       }
-      record_hopf(a, b);
+      record_hopf(a, b, pair);
       return;
     }
     if (depth < options_.bisection_depth) {
@@ -374,27 +381,23 @@ class EquilibriumDriver {
     return best;
   }
 
-  bool pair_crosses(const Sample& a, const Sample& b) const { return crossing(a, b).has_value(); }
-
-  /// The crossing pair moved less than half its distance to the other pairs: then Newton
-  /// from either end converges to this crossing and not to a neighbouring one.
-  bool same_pair_crossed(const Sample& a, const Sample& b) const {
-    const auto c = crossing(a, b);
-    if (!c) return false;
-    const auto [la, lb] = *c;
+  /// The crossing pair moved less than half its distance to the other pairs at a: then
+  /// Newton from either end converges to this crossing and not to a neighbouring one.
+  static bool same_pair_crossed(const Sample& a, const std::pair<Complex, Complex>& pair) {
+    const auto [la, lb] = pair;
     double gap = INFINITY;
     for (const Complex& l : a.spectrum.values)
       if (l != la && l.imag() > 0) gap = std::min(gap, std::abs(l - la));
     return std::abs(la - lb) < 0.5 * gap;
   }
 
-  void record_hopf(const Sample& a, const Sample& b) {
+  void record_hopf(const Sample& a, const Sample& b, const std::optional<std::pair<Complex, Complex>>& c) {
     // Start from the end where the crossing pair is nearer the axis (without a matched
     // pair, the complex eigenvalue nearest the axis).
     std::optional<int> k;
     const Sample* s = &a;
     Spectrum with_vectors;
-    if (const auto c = crossing(a, b)) {
+    if (c) {
       const bool use_b = std::abs(c->second.real()) < std::abs(c->first.real());
       s = use_b ? &b : &a;
       const Complex target = use_b ? c->second : c->first;
@@ -857,15 +860,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
       else if (pn[second] < options.second_min) crossed = Bound{n + 1, options.second_min};
       if (crossed) {
         leaving = true;
-        const int c = crossed->component;
-        const double fa = current.x[c] - crossed->value, fb = next->x[c] - crossed->value;
-        if (fa * fb < 0) {
-          auto at = locate_zero(
-              cont, current, fa, fb, next->step, [&](const CurvePoint& q) { return q.x[c] - crossed->value; },
-              1e-12);
-          if (at && std::abs(at->x[c] - crossed->value) <= 1e-8 * (std::abs(crossed->value) + cont.scale()[c]))
-            next = std::move(at);
-        }
+        if (auto at = land_on_bound(cont, current, *next, crossed->component, crossed->value)) next = std::move(at);
       }
     }
     Tests tn = tests_at(*next);
@@ -913,11 +908,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     const Vector pn = problem.parameters(next->x);
     record(*next, tn);
     if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
-    const double slack = 1e-9;
-    if (leaving || pn[first] < options.continuation.parameter_min - slack * cont.scale()[n] ||
-        pn[first] > options.continuation.parameter_max + slack * cont.scale()[n] ||
-        pn[second] < options.second_min - slack * cont.scale()[n + 1] ||
-        pn[second] > options.second_max + slack * cont.scale()[n + 1]) {
+    if (leaving) {
       br.stop_reason = "parameter bound";
       break;
     }

@@ -182,6 +182,8 @@ bool Continuation::out_of_bounds(const Vector& x) const {
 
 double Continuation::distance(const Vector& a, const Vector& b) const { return (a - b).cwiseQuotient(d_).norm(); }
 
+Vector Continuation::arclength_row(const Vector& t) const { return t.cwiseQuotient(d_).cwiseQuotient(d_); }
+
 CurvePoint Continuation::start(Vector x, const Vector* direction) {
   Vector axis = Vector::Zero(x.size());
   axis[component_] = 1.0;
@@ -194,7 +196,7 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
     x = x0;
     try {
       axis = curve_tangent(problem_, x0, nullptr, component_, options_.direction, &d_);
-      const Vector row = axis.cwiseQuotient(d_).cwiseQuotient(d_);
+      const Vector row = arclength_row(axis);
       r = newton(problem_, x, options_.newton, &row, &x0);
     } catch (const NumericalError&) {
     }
@@ -215,7 +217,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   const Vector predicted = from.x + s * from.tangent;
   Vector x = predicted;
   // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
-  const Vector row = from.tangent.cwiseQuotient(d_).cwiseQuotient(d_);
+  const Vector row = arclength_row(from.tangent);
   const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted);
   if (!r.converged) return std::nullopt;
   CurvePoint p;

@@ -116,6 +116,9 @@ class Continuation {
   [[nodiscard]] bool out_of_bounds(const Vector& x) const;
   /// Scaled distance |(a - b) / d| between two points.
   [[nodiscard]] double distance(const Vector& a, const Vector& b) const;
+  /// The row r of the corrector's hyperplane r^T (x - x_pred) = 0 that is orthogonal to
+  /// the tangent t in the scaled unknowns: r = t / d^2.
+  [[nodiscard]] Vector arclength_row(const Vector& t) const;
   /// Scale d of the unknowns (all ones when none was given).
   [[nodiscard]] const Vector& scale() const { return d_; }
 

@@ -194,7 +194,12 @@ void finish(Spectrum& s, double neutral_tolerance) {
   s.neutral_band = neutral_tolerance * 1e-4 * rho;
   s.neutral = 0;
   for (const Complex& l : s.values) s.neutral += is_neutral(s, l, neutral_tolerance) ? 1 : 0;
-  std::tie(s.unstable, s.unstable_complex) = unstable_within(s, 0.0, INFINITY, neutral_tolerance);
+  s.unstable = s.unstable_complex = 0;
+  for (const Complex& l : s.values) {
+    if (l.real() <= 0.0 || is_neutral(s, l, neutral_tolerance)) continue;
+    ++s.unstable;
+    if (is_complex(l)) ++s.unstable_complex;
+  }
 }
 
 Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
@@ -329,15 +334,6 @@ bool is_neutral(const Spectrum& s, Complex lambda, double neutral_tolerance) {
   return std::abs(lambda.real()) <= std::max(neutral_tolerance * std::abs(lambda), s.neutral_band);
 }
 
-std::pair<int, int> unstable_within(const Spectrum& s, Complex centre, double radius, double neutral_tolerance) {
-  int all = 0, complex = 0;
-  for (const Complex& l : s.values) {
-    if (l.real() <= 0.0 || is_neutral(s, l, neutral_tolerance) || std::abs(l - centre) >= radius) continue;
-    ++all;
-    if (is_complex(l)) ++complex;
-  }
-  return {all, complex};
-}
 
 Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
                          const EigenOptions& options) {

@@ -80,11 +80,6 @@ struct Spectrum {
 
 /// Whether lambda is neutral in spectrum s (see EigenOptions::neutral_tolerance).
 [[nodiscard]] bool is_neutral(const Spectrum& s, Complex lambda, double neutral_tolerance);
-/// Counts of unstable eigenvalues (all, complex) among those within `radius` of `centre`
-/// (all when radius is infinite), outside the neutral band.
-[[nodiscard]] std::pair<int, int> unstable_within(const Spectrum& s, Complex centre, double radius,
-                                                  double neutral_tolerance);
-
 [[nodiscard]] Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass,
                                        int finite_count, const EigenOptions& options);
 
