@@ -68,11 +68,11 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   std::vector<int> dcols, acols, drows, arows;
   for (int k = 0; k < n; ++k) (b.col(k).cwiseAbs().maxCoeff() > 0.0 ? dcols : acols).push_back(k);
   for (int i = 0; i < n; ++i) (b.row(i).cwiseAbs().maxCoeff() > 0.0 ? drows : arows).push_back(i);
-  const int m = static_cast<int>(acols.size()), ny = n - m;
-  if (m == 0 || static_cast<int>(arows.size()) != m || ny <= 0) return std::nullopt;
+  const int ma = static_cast<int>(acols.size()), ny = n - ma;
+  if (ma == 0 || static_cast<int>(arows.size()) != ma || ny <= 0) return std::nullopt;
+  int m = ma;  // multipliers of the Hessenberg part
   const Matrix j22 = take(j, arows, acols);
   const double jscale = j.cwiseAbs().maxCoeff();
-  if (j22.size() > 0 && j22.cwiseAbs().maxCoeff() > 1e-14 * jscale) return std::nullopt;
 
   const Matrix b11 = take(b, drows, dcols);
   Eigen::PartialPivLU<Matrix> lu(b11);
@@ -80,9 +80,32 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     const auto piv = lu.matrixLU().diagonal().cwiseAbs();
     if (!(piv.minCoeff() > 1e-13 * piv.maxCoeff())) return std::nullopt;
   }
-  const Matrix a = lu.solve(take(j, drows, dcols));
-  const Matrix e = lu.solve(take(j, drows, acols));
-  const Matrix c = take(j, arows, dcols);
+  Matrix a = lu.solve(take(j, drows, dcols));
+  Matrix e = lu.solve(take(j, drows, acols));
+  Matrix c = take(j, arows, dcols);
+
+  // Algebraic unknowns that are not multipliers (a point-on-curve joint's coordinate s:
+  // the constraint rows depend on it, and its own row t . lambda = 0 on the multipliers)
+  // make J22 nonzero. Its range is solved for first: with J22 = U S V^T of rank r,
+  // V1^T a = -S1^-1 U1^T (C y), and the rows U2 leave the constraints U2^T C y = 0 on the
+  // remaining unknowns a2 = V2^T a, a pure Hessenberg pencil again:
+  //   a = fixed y + basis a2,  A <- A + E fixed,  E <- E basis,  C <- U2^T C.
+  Matrix fixed = Matrix::Zero(m, ny), basis = Matrix::Identity(m, m);
+  const double j22_max = j22.size() > 0 ? j22.cwiseAbs().maxCoeff() : 0.0;
+  if (j22_max > 1e-14 * jscale) {
+    Eigen::BDCSVD<Matrix> svd22(j22, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const int r = rank_of(svd22.singularValues(), 1e-10);
+    if (r == 0 || r >= m) return std::nullopt;
+    const Matrix u1 = svd22.matrixU().leftCols(r), u2 = svd22.matrixU().rightCols(m - r);
+    const Matrix v1 = svd22.matrixV().leftCols(r), v2 = svd22.matrixV().rightCols(m - r);
+    const Vector s1 = svd22.singularValues().head(r);
+    fixed = -v1 * (s1.cwiseInverse().asDiagonal() * (u1.transpose() * c));
+    basis = v2;
+    a += e * fixed;
+    e = (e * v2).eval();
+    c = (u2.transpose() * c).eval();
+    m -= r;
+  }
 
   // Level 1: C E reaches the multipliers of the index-2 rows; the rest (U2) constrain y.
   const Matrix ce = c * e;
@@ -123,10 +146,10 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     // z = D z_balanced; y = Y z; multipliers Lambda y.
     const CMatrix z = d.cast<Complex>().asDiagonal() * es.eigenvectors();
     const CMatrix yy = y.cast<Complex>() * z;
-    const CMatrix aa = lambda.cast<Complex>() * yy;
+    const CMatrix aa = (fixed + basis * lambda).cast<Complex>() * yy;
     out.vectors.resize(n, z.cols());
     for (int i = 0; i < ny; ++i) out.vectors.row(dcols[i]) = yy.row(i);
-    for (int i = 0; i < m; ++i) out.vectors.row(acols[i]) = aa.row(i);
+    for (int i = 0; i < ma; ++i) out.vectors.row(acols[i]) = aa.row(i);
     for (int col = 0; col < out.vectors.cols(); ++col) out.vectors.col(col).normalize();
   }
   return out;

@@ -18,6 +18,10 @@
 /// which together fix a = Lambda y and confine y to S = null([C; C2]). The finite
 /// eigenvalues are those of (A + E Lambda) on S: an ordinary eigenproblem of size
 /// dim S = n_y - 2 m + rank(C E), which is the model's count of independent states.
+///
+/// Algebraic unknowns that are not multipliers (the coordinate s of a point-on-curve
+/// joint) make J22 nonzero; the part of them that J22 determines is eliminated first
+/// (a = fixed y + basis a2 from the SVD of J22), which leaves a Hessenberg pencil in a2.
 
 #include "analyse/system.h"
 

@@ -125,6 +125,7 @@ struct Tire {
   Value load;                          // prescribed F_n [N]
   Value radial_stiffness, radial_damping;  // otherwise: F_n = k pen + c pen'
   Vector3 runway_direction = Vector3::UnitX();
+  Value runway_height = Value::of(0.0);  // the runway is the plane z = runway_height
   /// "relaxation" (section 4: the slip of the contact point, relaxed) or "string" (the
   /// straight-tangent approximation of the von Schlippe stretched string: the slip of the
   /// leading contact point, a = contact_half_length ahead, is what relaxes).

@@ -88,18 +88,23 @@ class Reader {
     if (!t.has(key)) return Value::of(fallback);
     return value(t, key, unit, lo, hi);
   }
-  Value bound(io::TomlTable& t, const std::string& key, const std::string& name, const std::string& unit, double lo,
+  /// A parameter's name, or its name with a minus sign ("-Fz": the parameter negated).
+  Value bound(io::TomlTable& t, const std::string& key, const std::string& text, const std::string& unit, double lo,
               double hi) {
+    const bool negated = text.size() > 1 && text[0] == '-';
+    const std::string name = negated ? text.substr(1) : text;
     const auto it = index_.find(name);
     if (it == index_.end())
-      throw input_error("{}: '{}' is neither a number nor a declared parameter (declared: {})", t.where(key), name,
-                        fmt::join(model_.parameter_names(), ", "));
+      throw input_error("{}: '{}' is neither a number nor a declared parameter, with or without a minus sign "
+                        "(declared: {})",
+                        t.where(key), text, fmt::join(model_.parameter_names(), ", "));
     const Parameter& p = model_.parameters[it->second];
     if (p.unit != unit)
       throw input_error("{}: expects a value in {}, but parameter '{}' has unit '{}'", t.where(key), unit, name, p.unit);
-    if (p.value < lo || p.value > hi)
-      throw input_error("{}: parameter '{}' = {} is outside [{}, {}]", t.where(key), name, p.value, lo, hi);
-    return Value{0.0, it->second, 1.0};
+    const double sign = negated ? -1.0 : 1.0;
+    if (sign * p.value < lo || sign * p.value > hi)
+      throw input_error("{}: '{}' = {} is outside [{}, {}]", t.where(key), text, sign * p.value, lo, hi);
+    return Value{0.0, it->second, sign};
   }
   Value3 value3(io::TomlTable& t, const std::string& key, const std::string& unit, double lo, double hi) {
     std::vector<std::string> names;
@@ -305,6 +310,7 @@ class Reader {
       ty.radial_stiffness = value(t, "radial_stiffness", "N/m", 1e-300, 1e300);
       ty.radial_damping = value_or(t, "radial_damping", 0.0, "N s/m", 0.0, 1e300);
     }
+    ty.runway_height = value_or(t, "runway_height", 0.0, "m", -1e300, 1e300);
     ty.string_model = t.choice("model", {"relaxation", "string"}, std::string("relaxation")) == "string";
     ty.contact_half_length = ty.string_model ? value(t, "contact_half_length", "m", 0.0, 1e300) : Value::of(0.0);
     if (t.has("runway_direction")) {

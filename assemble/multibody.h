@@ -547,8 +547,8 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     if (ty.prescribed_load) {
       fn = ty.load.eval<T>(p);
     } else {
-      const T pen = -pos[2];
-      const T pen_pos = 0.5 * (pen + smooth_abs(pen, 1e-6));  // smooth max(0, pen)
+      const T pen = ty.runway_height.eval<T>(p) - pos[2];
+      const T pen_pos = 0.5 * (pen + sqrt(pen * pen + 1e-12));  // smooth max(0, pen), > 0
       fn = ty.radial_stiffness.eval<T>(p) * pen_pos - ty.radial_damping.eval<T>(p) * vel[2] * (pen_pos / (pen_pos + 1e-9));
     }
     const T c = ty.cornering_stiffness.eval<T>(p), mu = ty.friction.eval<T>(p);
@@ -556,7 +556,9 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     const T alpha_s = 2.5 * mu * fn / c;
     const T aa = smooth_abs(alpha, 1e-6);
     T fy;
-    if (plain(aa) < plain(alpha_s))
+    if (plain(alpha_s) < 1e-6)  // off the runway (a load under ~0.1 N): linear, vanishing with the load squared
+      fy = c * alpha * (alpha_s / 1e-6) * (alpha_s / 1e-6);
+    else if (plain(aa) < plain(alpha_s))
       fy = c * alpha - 0.8 * c * alpha * aa / alpha_s + 0.2 * c * alpha * alpha * alpha / (alpha_s * alpha_s);
     else
       fy = mu * fn * alpha / (aa + 1e-12);

@@ -4,6 +4,7 @@
 // relaxation-length tire whose Routh-Hurwitz stability boundary in V the continuation of
 // the assembled model must reproduce. Bad model files give file:line messages.
 #include "analyse/bifurcation.h"
+#include "analyse/deflation.h"
 #include "assemble/budget.h"
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
@@ -296,6 +297,50 @@ TEST(Multibody, PistonOnTwoPointOnCurveBearingsSlidesAndTurns) {
   ASSERT_EQ(w.size(), 2u);
   EXPECT_NEAR(w[0], std::sqrt(20.0 / 0.05), 1e-9);
   EXPECT_NEAR(w[1], std::sqrt(1000.0 / 2.0), 1e-9);
+
+  // The curve coordinates are algebraic unknowns that are not multipliers (J22 != 0): the
+  // exact deflation eliminates them instead of falling back to shift-invert, and its
+  // eigenvectors are those of the full pencil, J q = lambda B q.
+  analyse::SparseMatrix jac;
+  s.jacobian(u, p, jac, nullptr);
+  const analyse::Matrix jd(jac), bd(s.mass(u, p));
+  const auto d = analyse::deflate_hessenberg(jd, bd, true);
+  ASSERT_TRUE(d.has_value());
+  ASSERT_EQ(d->values.size(), 4);
+  for (int k = 0; k < 4; ++k) {
+    const auto l = d->values[k];
+    EXPECT_NEAR(l.real(), 0.0, 1e-9 * std::abs(l));
+    EXPECT_TRUE(std::abs(std::abs(l) - w[0]) < 1e-9 * w[0] || std::abs(std::abs(l) - w[1]) < 1e-9 * w[1]) << l;
+    const analyse::CVector q = d->vectors.col(k);
+    const double res = (jd.cast<analyse::Complex>() * q - l * (bd.cast<analyse::Complex>() * q)).norm();
+    EXPECT_LT(res, 1e-9 * (jd.norm() + std::abs(l) * bd.norm()) * q.norm());
+  }
+}
+
+TEST(CasteringWheel, TireOffTheRunwayCarriesNoForceAndNoSpuriousStiffness) {
+  // The caster with a radial-stiffness tire, the runway 0.1 m below its contact point: the
+  // smoothed load is a vanishing positive number and the side force vanishes with it, so
+  // the yaw is held by nothing but its spring: no tire stiffness of either sign appears
+  // (a negative smoothed load used to give -5e11 N/rad, a spurious divergence).
+  std::string text = kCaster;
+  const auto at = text.find("load = \"Fz\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("load = \"Fz\"").size(), "radial_stiffness = 1e6\nrunway_height = -0.4");
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "lifted.toml")));
+  Vector p = as_vector(s.model().model().parameter_values());
+  Vector u = as_vector(s.model().initial_state());
+  analyse::SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  const int y = s.model().layout().tire(0);
+  const analyse::Matrix jd(j);
+  // On the runway the tire's row has entries of C V = 2e5 (N/rad per s); off it, a
+  // millionth of that at most.
+  const double cv = 2e4 * 10.0;
+  for (int c = 0; c < jd.cols(); ++c)
+    if (c != y && c != y + 1) EXPECT_LT(std::abs(jd(y, c)), 1e-6 * cv) << s.model().state_names()[c];
+  Vector f;
+  s.residual(u, p, f);
+  EXPECT_LT(std::abs(f[y]), 1e-9);
 }
 
 // --- castering wheel ---------------------------------------------------------------------------------
