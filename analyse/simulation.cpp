@@ -44,9 +44,9 @@ int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*
   c.system.jacobian(u, c.p, fu, nullptr);
   SparseMatrix j = cj * c.system.mass(u, c.p) - fu;
   if (c.mass_varies) {
-    System::SecondDerivatives h;
-    c.system.second_derivatives(u, c.p, up, Vector::Zero(c.n), h);
-    if (h.mass_varies) j += h.hb_u[0];
+    SparseMatrix bu;
+    c.system.mass_jacobian(u, c.p, up, bu);
+    if (bu.size() > 0) j += bu;
   }
   SUNMatZero(jac);
   for (int col = 0; col < c.n; ++col) {
@@ -142,6 +142,7 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
   check(IDASetSuppressAlg(mem, SUNTRUE), "IDASetSuppressAlg");
   check(IDASetMaxNumSteps(mem, options.max_steps), "IDASetMaxNumSteps");
   if (options.max_step > 0) check(IDASetMaxStep(mem, options.max_step), "IDASetMaxStep");
+  if (options.max_order > 0) check(IDASetMaxOrd(mem, options.max_order), "IDASetMaxOrd");
   check(IDASetStopTime(mem, options.t_end), "IDASetStopTime");
   Trajectory run;
   run.t.push_back(0.0);

@@ -23,6 +23,10 @@ struct SimulationOptions {
   double algebraic_atol = 1.0;  // relative to 1 + |u0| for multipliers (not error-tested)
   double max_step = 0.0;  // 0: IDA's choice
   long max_steps = 1000000;
+  /// Highest BDF order (0: IDA's 5). Orders above 2 are not A-stable: lightly damped
+  /// high-frequency modes (a flexible body's kHz modes) then force tiny steps; BDF2 steps
+  /// over them, damping them numerically.
+  int max_order = 0;
   std::function<void(double)> progress;  // called with t at every output
 };
 

@@ -75,6 +75,12 @@ class System {
                                         const Vector& y) const = 0;
   [[nodiscard]] virtual Vector trilinear(const Vector& u, const Vector& p, const Vector& x,
                                          const Vector& y, const Vector& z) const = 0;
+  /// d(B(u, p) z)/du (sparse, pattern of F_u): the mass term of a DAE integrator's Newton
+  /// matrix. Empty (0 x 0) when B is constant (the default).
+  virtual void mass_jacobian(const Vector& /*u*/, const Vector& /*p*/, const Vector& /*z*/,
+                             SparseMatrix& out) const {
+    out.resize(0, 0);
+  }
   /// Directional derivatives of the mass pencil applied to z, for normal forms of systems
   /// whose B depends on u: d/ds B(u + s x) z and d^2/ds dt B(u + s x + t y) z. Zero when B
   /// is constant (the default).
@@ -200,6 +206,23 @@ class AutoDiffSystem final : public System {
       b.prune(0.0);
     }
     return b;
+  }
+
+  void mass_jacobian(const Vector& u, const Vector& p, const Vector& z, SparseMatrix& out) const override {
+    if constexpr (!HasMass<Model>) {
+      out.resize(0, 0);
+    } else {
+      // Coloured like F_u: the pattern holds the entries d(B z)/du may have.
+      using D = Dual<double, Chunk>;
+      std::vector<D> ud(n_), od(n_);
+      const std::vector<D> pd = lift<D>(p), zd = lift<D>(z);
+      out = coloring_.pattern;
+      for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+        seed_colors<double>(u, c0, ud);
+        model_.template mass_times<D>(ud, pd, zd, od);
+        scatter_colors(c0, od, out, [](const double& x) { return x; });
+      }
+    }
   }
 
   void second_derivatives(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,

@@ -54,6 +54,8 @@ int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, cons
     std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
   } catch (const NumericalError& e) {
     std::fprintf(stderr, "%s: numerical failure: %s\n", name.c_str(), e.what());
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "%s: error writing output: %s\n", name.c_str(), e.what());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "%s: error: out of memory\n", name.c_str());
   } catch (const std::exception& e) {

@@ -89,8 +89,10 @@ LoadedSystem load_system(const std::string& spec) {
     s.motion_states.assign(mb.dimension(), false);
     for (int b = 0; b < mb.layout().bodies; ++b)
       for (int k : {0, 1, 2, 4, 5, 6}) s.motion_states[mb.layout().q(b) + k] = true;
-    s.simulation_system =
-        std::make_unique<AutoDiffSystem<assemble::Multibody>>(assemble::Multibody(mb.model(), /*stabilized=*/true));
+    assemble::Multibody stabilized(mb.model(), /*stabilized=*/true);
+    for (int c = 0; c < stabilized.layout().curve_coordinates; ++c)
+      s.simulation_rates.emplace_back(stabilized.layout().curve(c), stabilized.layout().curve_rate(c));
+    s.simulation_system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(stabilized));
     s.system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
   }
   if (s.state_names.empty())

@@ -20,6 +20,9 @@ struct LoadedSystem {
   /// States that may name a mode's dominant motion (multibody: positions and rotations;
   /// otherwise all differential states). Empty: all.
   std::vector<bool> motion_states;
+  /// Multibody models: (state, state of its rate) pairs that the simulation system adds
+  /// (a point-on-curve coordinate s and its rate w_s in the GGL form), to start consistently.
+  std::vector<std::pair<int, int>> simulation_rates;
   /// A readable name of state i's motion ("fork rotation about z" for fork.e3).
   [[nodiscard]] std::string motion_label(int i) const;
   analyse::Vector u0;   // starting guess for the equilibrium

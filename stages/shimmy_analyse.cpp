@@ -29,6 +29,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <numeric>
 #include <filesystem>
 #include <fstream>
 
@@ -48,7 +49,9 @@ struct Common {
 struct SimulateOptions {
   double t_end = 10.0;
   double dt = 0.01;
-  double amplitude = 1e-3;
+  double amplitude = 1e-6;
+  double min_frequency = 0.0;
+  int max_order = 0;
   std::string signal;
   double rtol = 1e-7;
 };
@@ -129,6 +132,7 @@ void validate(const SimulateOptions& s) {
     throw input_error("--t-end {} / --dt {} = {:g} output samples: expected at most 1e7 (raise --dt)", s.t_end, s.dt,
                       s.t_end / s.dt);
   require_in("--amplitude", s.amplitude, 1e-300, 1e300);
+  require_in("--min-frequency", s.min_frequency, 0.0, 1e12);
   require_in("--rtol", s.rtol, 1e-14, 1e-2);
 }
 
@@ -275,8 +279,13 @@ int main(int argc, char** argv) {
   add_system_options(sim, c);
   sim->add_option("--t-end", so.t_end, "End time [s] (default 10)")->check(CLI::PositiveNumber);
   sim->add_option("--dt", so.dt, "Output interval [s] (default 0.01)")->check(CLI::PositiveNumber);
-  sim->add_option("--amplitude", so.amplitude, "Perturbation along the rightmost mode (default 1e-3)")
+  sim->add_option("--amplitude", so.amplitude, "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is consistent with the joints to first order only)")
       ->check(CLI::PositiveNumber);
+  sim->add_option("--max-order", so.max_order,
+                  "Highest BDF order, 1 to 5 (default 5; 2 steps over a flexible body's lightly damped kHz modes)")
+      ->check(CLI::Range(1, 5));
+  sim->add_option("--min-frequency", so.min_frequency,
+                  "Perturb the rightmost mode of at least this frequency [Hz] (default 0: the rightmost)");
   sim->add_option("--signal", so.signal, "State whose history is classified (default: the mode's largest)");
   sim->add_option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)")->check(CLI::PositiveNumber);
   CLI::App* fold = app.add_subcommand("fold-curve", "Folds in one parameter, then their curves in two");
@@ -308,7 +317,8 @@ int main(int argc, char** argv) {
       const analyse::Spectrum s =
           analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
       const std::filesystem::path csv = dir / "equilibrium_modes.csv";
-      std::ofstream f(csv);
+      io::AtomicOutput csv_out(csv);
+      std::ofstream f(csv_out.temp_path());
       f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
       spdlog::info("equilibrium: |u| = {:.6g}; {} finite eigenvalues{}, {} unstable", u.norm(), s.values.size(),
                    s.complete ? "" : " (nearest the shift)", s.unstable);
@@ -329,10 +339,33 @@ int main(int argc, char** argv) {
         f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", k + 1, l.real(), l.imag(), fhz, zeta, label);
         spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", k + 1, l.real(), l.imag(), fhz, zeta, label);
       }
-      std::ofstream fs(dir / "equilibrium_state.csv");
-      fs << "index,value\n";
-      for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{:.15g}\n", i, u[i]);
-      spdlog::info("wrote {} and {}", csv.string(), (dir / "equilibrium_state.csv").string());
+      f.close();
+      if (!f) throw OutputError(fmt::format("{}: writing failed", csv.string()));
+      io::AtomicOutput state_out(dir / "equilibrium_state.csv");
+      std::ofstream fs(state_out.temp_path());
+      fs << "index,name,value\n";
+      for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{},{:.15g}\n", i, ls.state_names[i], u[i]);
+      fs.close();
+      if (!fs) throw OutputError(fmt::format("{}: writing failed", (dir / "equilibrium_state.csv").string()));
+      // The state and the modes with their shapes, for scripts (schema shimmy.equilibrium).
+      const std::filesystem::path h5 = dir / "equilibrium.h5";
+      io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
+        io::Provenance pv = provenance(c, "equilibrium", "");
+        pv.schema = "shimmy.equilibrium";
+        io::write_provenance(root, pv);
+        root.write_strings("state_names", ls.state_names);
+        root.write_strings("parameter_names", system.parameter_names());
+        root.write_vector("parameters", p, "(n_parameters,)");
+        root.write_vector("state", u, "(n_states,)", "the equilibrium");
+        analyse::Matrix values(s.values.size(), 2);
+        for (int k = 0; k < s.values.size(); ++k) values.row(k) << s.values[k].real(), s.values[k].imag();
+        root.write_matrix("eigenvalues", values, "(n_modes, 2)", "real and imaginary parts [1/s]");
+        root.write_matrix("vectors_real", s.vectors.real(), "(n_states, n_modes)", "mode shapes, real parts");
+        root.write_matrix("vectors_imag", s.vectors.imag(), "(n_states, n_modes)", "mode shapes, imaginary parts");
+      });
+      csv_out.commit();
+      state_out.commit();
+      spdlog::info("wrote {}, {} and {}", csv.string(), (dir / "equilibrium_state.csv").string(), h5.string());
       return;
     }
 
@@ -347,22 +380,30 @@ int main(int argc, char** argv) {
           analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
       if (s.values.size() == 0) throw numerical_error("simulate: the equilibrium has no finite eigenvalue to perturb");
       const auto diff = analyse::differential_components(system, u, p);
-      analyse::CVector q = s.vectors.col(0);
+      int mode = -1;  // the rightmost of at least --min-frequency (the spectrum is sorted)
+      for (int k = 0; k < s.values.size() && mode < 0; ++k)
+        if (std::abs(s.values[k].imag()) / (2 * M_PI) >= so.min_frequency) mode = k;
+      if (mode < 0)
+        throw input_error("--min-frequency {}: no mode of the equilibrium has that frequency or more", so.min_frequency);
+      analyse::CVector q = s.vectors.col(mode);
       int signal = -1;
       for (int i = 0; i < u.size(); ++i)
         if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
             (signal < 0 || std::abs(q[i]) > std::abs(q[signal])))
           signal = i;
       if (signal < 0) signal = 0;
+      // The mode scaled so that its largest motion (not a multiplier, a force) is `amplitude`.
+      const double motion = std::abs(q[signal]);
+      q /= motion > 0 ? motion : q.cwiseAbs().maxCoeff();
       if (!so.signal.empty()) {
         const auto it = std::find(ls.state_names.begin(), ls.state_names.end(), so.signal);
         if (it == ls.state_names.end()) throw input_error("--signal {}: no such state", so.signal);
         signal = static_cast<int>(it - ls.state_names.begin());
       }
-      q /= q.cwiseAbs().maxCoeff();
       Vector u0 = Vector::Zero(integ.dimension()), up0 = Vector::Zero(integ.dimension());
       u0.head(u.size()) = u + so.amplitude * q.real();
-      up0.head(u.size()) = so.amplitude * (s.values[0] * q).real();
+      up0.head(u.size()) = so.amplitude * (s.values[mode] * q).real();
+      for (const auto& [state, rate] : ls.simulation_rates) u0[rate] = up0[state];  // s' = w_s
       if (!ls.simulation_system && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
         throw input_error("--system {}: an index-3 system without a stabilised form cannot be integrated; "
                           "use a model.h5 (GGL form) or an ODE demo",
@@ -371,14 +412,16 @@ int main(int argc, char** argv) {
       sim_options.t_end = so.t_end;
       sim_options.output_interval = so.dt;
       sim_options.rtol = so.rtol;
+      sim_options.max_order = so.max_order;
       io::Progress progress("simulation", 1000);
       sim_options.progress = [&](double t) { progress.update(static_cast<std::uint64_t>(1000 * t / so.t_end)); };
       const analyse::Trajectory run = analyse::simulate(integ, u0, up0, p, sim_options);
       progress.finish();
       const analyse::Classification cl = analyse::classify(run, signal, u[signal]);
-      spdlog::info("simulation: {} steps in {:.3f} s; rightmost eigenvalue {:.6g}{:+.6g}i; signal {}: {} "
-                   "(growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
-                   run.steps, run.seconds, s.values[0].real(), s.values[0].imag(), ls.state_names[signal],
+      spdlog::info("simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
+                   "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
+                   run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(),
+                   s.values[0].imag(), ls.state_names[signal],
                    analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
       const std::filesystem::path csv = dir / "simulate.csv";
       {

@@ -137,6 +137,37 @@ TEST_F(FlexibleBar, FreeFlexibleBodyConservesEnergyAndMomentum) {
   EXPECT_GT(max_eta_change, 1e-7);  // it really vibrates (and the spin loads the modes)
 }
 
+TEST_F(FlexibleBar, MassJacobianOfASpinningVibratingBarMatchesFiniteDifferences) {
+  // d(B(u) z)/du, the mass term of the integrator's Newton matrix, against central
+  // differences of B(u) z, for a bar turned, displaced and deformed.
+  const std::string text = "name = \"free bar\"\n[bodies.bar]\nmodes = \"bar.modes.h5\"\nposition = [0.1, 0.0, 0.0]\n";
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "free.toml", file_modes_loader(dir))));
+  const Layout& l = s.model().layout();
+  Vector u = as_vector(s.model().initial_state());
+  const double e[4] = {0.9, 0.3, -0.2, 0.25};
+  const double en = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3]);
+  for (int k = 0; k < 4; ++k) u[l.q(0) + 3 + k] = e[k] / en;
+  for (int k = 0; k < l.modes[0]; ++k) u[l.eta(0) + k] = 1e-4 * (k + 1);
+  const Vector p(0);
+  Vector z = Vector::Zero(u.size());
+  for (int i = 0; i < z.size(); ++i) z[i] = std::sin(1.0 + i);
+  analyse::SparseMatrix bu;
+  s.mass_jacobian(u, p, z, bu);
+  ASSERT_EQ(bu.rows(), u.size());
+  const analyse::Matrix exact(bu);
+  double worst = 0, scale = exact.cwiseAbs().maxCoeff();
+  ASSERT_GT(scale, 0.0);
+  for (int j = 0; j < u.size(); ++j) {
+    const double h = 1e-6 * (1.0 + std::abs(u[j]));
+    Vector up = u, um = u;
+    up[j] += h;
+    um[j] -= h;
+    const Vector fd = (s.mass(up, p) * z - s.mass(um, p) * z) / (2 * h);
+    worst = std::max(worst, (fd - exact.col(j)).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6 * scale);
+}
+
 TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   test::write(dir / "clamped.toml", kClamped);
   const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o clamped.h5");
