@@ -55,9 +55,19 @@ add_test(NAME ExampleGear.FrequencyTablesMatchReference
          COMMAND make -C "${PROJECT_SOURCE_DIR}/data/nose_gear" -j2 check
                  "OUT=${CMAKE_CURRENT_BINARY_DIR}/example_gear" "SHIMMY_BIN=$<TARGET_FILE_DIR:shimmy-mesh>")
 set_tests_properties(ExampleGear.FrequencyTablesMatchReference PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
-# The main command's last step: the simplified flexible gear's map through the same DAG;
-# both shimmy Hopf points at Fz = 20 kN must be located (the physics is asserted in
-# tests/assemble/test_gear_stability.cpp on a coarser mesh).
+# The main command's result on a coarse grid: the nose gear's airborne modes against the
+# study's Table 7.1 (10 %, with the parts' tables: `check`), its stability map in (V, Fz)
+# with slices at two loads and six time simulations, the Hopf points at 20 kN against the
+# study's 5.8 and 75 m/s (15 %) and every simulation agreeing with the map (`check-map`).
+add_test(NAME ExampleGear.NoseGearAirborneModesAndStabilityMap
+         COMMAND make -C "${PROJECT_SOURCE_DIR}/data/nose_gear" -j2 check check-map
+                 "OUT=${CMAKE_CURRENT_BINARY_DIR}/example_gear" "SHIMMY_BIN=$<TARGET_FILE_DIR:shimmy-mesh>"
+                 "FZ_SLICES=8000 20000" "SIM_V=10 45 90" "SIM_FZ=8000 20000")
+set_tests_properties(ExampleGear.NoseGearAirborneModesAndStabilityMap PROPERTIES TIMEOUT 1500 RUN_SERIAL TRUE
+                     DEPENDS ExampleGear.FrequencyTablesMatchReference)
+# The simplified flexible gear's map through the same DAG; both shimmy Hopf points at
+# Fz = 20 kN must be located (the physics is asserted in tests/assemble/test_gear_stability.cpp
+# on a coarser mesh).
 add_test(NAME ExampleGear.SimplifiedGearStabilityMap
          COMMAND sh -c "make -C '${PROJECT_SOURCE_DIR}/data/nose_gear' -j2 simple-map OUT='${CMAKE_CURRENT_BINARY_DIR}/example_gear' SHIMMY_BIN='$<TARGET_FILE_DIR:shimmy-mesh>' && test $(grep -c '^equilibria,HB,Hopf,.*,supercritical,1,' '${CMAKE_CURRENT_BINARY_DIR}/example_gear/simple_map/hopf-curve_special_points.csv') -eq 2")
 set_tests_properties(ExampleGear.SimplifiedGearStabilityMap PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Benchmark of the nose gear end to end (data/nose_gear), in one run on a fresh output
+# folder: each stage's time (mesh and reduce of the four parts, assemble, the equilibrium,
+# the branch at 20 kN), the stability map's parts (Hopf curves in (V, Fz); 11 slices in V)
+# and the simulations that verify it, with the map's cost as a fraction of the simulation
+# grid's (the issue's goal: at least 100 times cheaper).
+#
+#   bench/nose_gear.sh [BUILD_DIR]     (default build/release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN="$(realpath "${1:-build/release}")/stages"
+OUT="$(mktemp -d)"
+trap 'rm -rf "$OUT"' EXIT
+M=(make -s -C data/nose_gear -j2 "OUT=$OUT" "SHIMMY_BIN=$BIN")
+declare -A T
+step() {  # name, make targets...
+  local name=$1; shift
+  local t0 t1
+  t0=$(date +%s.%N)
+  "${M[@]}" "$@" > "$OUT/$name.log" 2>&1 || { echo "bench: $name failed:"; tail -20 "$OUT/$name.log"; exit 1; }
+  t1=$(date +%s.%N)
+  T[$name]=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
+  printf '%-34s %8.2f s\n' "$name" "${T[$name]}"
+}
+step "mesh (4 parts, 2 at a time)" "$OUT/cylinder.fe.h5" "$OUT/piston.fe.h5" "$OUT/upper_link.fe.h5" "$OUT/lower_link.fe.h5"
+step "reduce (4 parts, n_k = 0)" "$OUT/cylinder.modes.h5" "$OUT/piston.modes.h5" "$OUT/upper_link.modes.h5" "$OUT/lower_link.modes.h5"
+step "assemble" "$OUT/model.h5"
+step "airborne equilibrium (n_k = 0)" "$OUT/airborne/nk0/equilibrium.h5"
+step "branch in V at 20 kN" "$OUT/branch/continue.h5"
+step "map: Hopf curves in (V, Fz)" "$OUT/map/hopf-curve.h5"
+step "map: 11 slices in V" "$OUT/map/slices.csv"
+step "map: 30 simulations (1 s each)" "$OUT/map/simulations.csv"
+awk -v m="${T[map: Hopf curves in (V, Fz)]}" -v s="${T[map: 30 simulations (1 s each)]}" \
+  'BEGIN { printf "map (Hopf curves) / simulation grid: %.3g (the simulations cost %.1f maps)\n", m / s, s / m }'
