@@ -200,8 +200,8 @@ def hopf_curves(path):
     return curves
 
 
-def inside(curves, v, fz):
-    """Unstable when V lies between the boundary's left and right branches at this load."""
+def crossings(curves, fz):
+    """The speeds at which the Hopf curves cross the load fz (linear between their points)."""
     vs = []
     for cv, cf in curves:
         for k in range(len(cf) - 1):
@@ -209,6 +209,12 @@ def inside(curves, v, fz):
             if lo <= fz <= hi and hi > lo:
                 t = (fz - cf[k]) / (cf[k + 1] - cf[k])
                 vs.append(cv[k] + t * (cv[k + 1] - cv[k]))
+    return vs
+
+
+def inside(curves, v, fz):
+    """Unstable when V lies between the boundary's left and right branches at this load."""
+    vs = crossings(curves, fz)
     if len(vs) < 2:
         return None
     return min(vs) < v < max(vs)
@@ -224,13 +230,7 @@ def stability_map(folder, out):
     grid = np.linspace(allf.min(), allf.max(), 200)
     left, right, fz_ok = [], [], []
     for fz in grid:
-        vs = []
-        for cv, cf in curves:
-            for k in range(len(cf) - 1):
-                lo, hi = sorted((cf[k], cf[k + 1]))
-                if lo <= fz <= hi and hi > lo:
-                    t = (fz - cf[k]) / (cf[k + 1] - cf[k])
-                    vs.append(cv[k] + t * (cv[k + 1] - cv[k]))
+        vs = crossings(curves, fz)
         if len(vs) >= 2:
             left.append(min(vs))
             right.append(max(vs))
@@ -247,9 +247,7 @@ def stability_map(folder, out):
         fz, v = float(r["Fz_N"]), float(r["V_m_s"])
         # Distance in V to the curve at the same load: inside a segment, or at an end point
         # (a curve ends on the load range's bound).
-        cands = [abs(v - (cv[k] + (fz - cf[k]) / (cf[k + 1] - cf[k]) * (cv[k + 1] - cv[k])))
-                 for cv, cf in curves for k in range(len(cf) - 1)
-                 if min(cf[k], cf[k + 1]) <= fz <= max(cf[k], cf[k + 1]) and cf[k + 1] != cf[k]]
+        cands = [abs(v - c) for c in crossings(curves, fz)]
         cands += [abs(v - cv[k]) for cv, cf in curves for k in range(len(cf)) if abs(cf[k] - fz) <= 1e-6 * fz]
         best = min(cands, default=math.inf)
         worst = max(worst, best)
