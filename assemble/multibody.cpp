@@ -5,6 +5,10 @@
 
 #include "io/error.h"
 
+#include <fmt/format.h>
+
+#include <cmath>
+
 namespace shimmy::assemble {
 
 Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
@@ -18,6 +22,42 @@ Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
 
   for (const Body& b : model_.bodies) layout_.modes.push_back(b.flexible ? b.flexible->modes() : 0);
   layout_.finalize();
+}
+
+Multibody::PointReport Multibody::check_point(std::span<const double> u, std::span<const double> p) const {
+  using namespace mb;
+  PointReport r;
+  std::vector<Frame<double>> fr(layout_.bodies + 1);
+  fr[0] = frame<double>(u, -1);
+  for (int b = 0; b < layout_.bodies; ++b) fr[b + 1] = frame<double>(u, b);
+  auto position = [&](const Point<double>& pt) { return add(fr[pt.body + 1].r, mul(fr[pt.body + 1].a, pt.s)); };
+  auto axis = [&](const Point<double>& pt, int k) { return mul(fr[pt.body + 1].a, pt.axes[k]); };
+  for (const ForceElement& fe : model_.forces) {
+    if (fe.spring.empty()) continue;
+    const Point<double> pi = point<double>(fe.marker_i, p, fr), pj = point<double>(fe.marker_j, p, fr);
+    double x;
+    if (fe.type == ForceType::translational) {
+      const V3<double> d = sub(position(pj), position(pi));
+      x = std::sqrt(dot(d, d)) - fe.free_value.eval<double>(p);
+    } else {
+      const V3<double> zi = axis(pi, 2), xi = axis(pi, 0), xj = axis(pj, 0);
+      x = std::atan2(dot(cross(xi, xj), zi), dot(xi, xj)) - fe.free_value.eval<double>(p);
+    }
+    if (x < fe.spring.x.front() || x > fe.spring.x.back())
+      r.errors.push_back(fmt::format("{}: force element '{}': the deflection {:.6g} is outside its spring curve "
+                                     "[{:.6g}, {:.6g}] at this equilibrium",
+                                     fe.source, fe.name, x, fe.spring.x.front(), fe.spring.x.back()));
+  }
+  for (const Tire& ty : model_.tires) {
+    if (ty.prescribed_load) continue;
+    const Point<double> pt = point<double>(ty.marker, p, fr);
+    const double clearance = position(pt)[2] - ty.runway_height.eval<double>(p);
+    if (clearance >= 0)
+      r.warnings.push_back(fmt::format("{}: tire '{}' does not reach its runway at this equilibrium (its contact "
+                                       "point is {:.4g} m above it): it carries no load",
+                                       ty.source, ty.name, clearance));
+  }
+  return r;
 }
 
 int Multibody::finite_eigenvalue_count() const {

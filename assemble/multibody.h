@@ -182,6 +182,13 @@ class Multibody {
   /// Initial state: the model's positions and orientations, undeformed, at rest, with
   /// multipliers that balance the applied loads.
   [[nodiscard]] std::vector<double> initial_state() const;
+  /// What an operating point (an equilibrium) does outside the model's data: a spring
+  /// curve's deflection outside its table (an error: the extrapolation is not the model),
+  /// a radial-stiffness tire off its runway (a warning: wanted for a gear in the air).
+  struct PointReport {
+    std::vector<std::string> errors, warnings;
+  };
+  [[nodiscard]] PointReport check_point(std::span<const double> u, std::span<const double> p) const;
   /// The entries F_u, B and d(B z)/du may have: each body's own states form a block, and
   /// every joint, force element and tire couples all states of the bodies it connects
   /// with its own (multipliers, relaxation states). With it the AD Jacobian is coloured

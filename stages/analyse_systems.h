@@ -5,6 +5,7 @@
 
 #include "analyse/system.h"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,11 @@ struct LoadedSystem {
   /// Multibody models: (state, state of its rate) pairs that the simulation system adds
   /// (a point-on-curve coordinate s and its rate w_s in the GGL form), to start consistently.
   std::vector<std::pair<int, int>> simulation_rates;
+  /// Multibody models: errors and warnings about an equilibrium outside the model's data
+  /// (a spring curve's table, a tire's runway), as Multibody::check_point says them.
+  std::function<void(const Vector& u, const Vector& p, std::vector<std::string>& errors,
+                     std::vector<std::string>& warnings)>
+      check_point;
   /// A readable name of state i's motion ("fork rotation about z" for fork.e3).
   [[nodiscard]] std::string motion_label(int i) const;
   analyse::Vector u0;   // starting guess for the equilibrium

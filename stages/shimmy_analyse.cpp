@@ -307,6 +307,12 @@ int main(int argc, char** argv) {
                  fmt::join(system.parameter_names(), ", "));
     // 3. The equilibrium.
     const Vector u = equilibrium(system, ls.u0, p, eo);
+    if (ls.check_point) {  // an equilibrium outside the model's data is not the model's
+      std::vector<std::string> errors, warnings;
+      ls.check_point(u, p, errors, warnings);
+      for (const auto& w : warnings) spdlog::warn("{}", w);
+      if (!errors.empty()) throw input_error("{}", fmt::join(errors, "\n"));
+    }
 
     if (app.got_subcommand(eq)) {
       analyse::SparseMatrix j;

@@ -71,6 +71,24 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   EXPECT_NE(line.find("fork rotation about z"), std::string::npos) << line;
 }
 
+TEST_F(AssembleStage, AnEquilibriumOutsideTheModelsDataStopsWithWhereAndNoOutput) {
+  // A yaw spring tabulated for +-0.01 rad under a preload that turns the fork 0.1 rad: the
+  // equilibrium lies on the curve's extrapolation, which is not the model. shimmy-analyse
+  // stops naming the force element and its table, exit code 1, no output file.
+  std::string text = caster;
+  text += "\n[forces.centring]\ntype = \"rotational\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n"
+          "spring_curve = { x = [-0.01, 0.0, 0.01], y = [-10.0, 0.0, 10.0] }\npreload = 100.0\n";
+  test::write(dir / "model.toml", text);
+  ASSERT_EQ(assemble("model.toml -o model.h5 -q").code, 0);
+  std::filesystem::create_directory(dir / "out");
+  const StageRun r = analyse("equilibrium --system model.h5 -o out");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("force element 'centring'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("outside its spring curve [-0.01, 0.01]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("model_toml:"), std::string::npos) << r.err;  // file and line of the element
+  EXPECT_TRUE(std::filesystem::is_empty(dir / "out"));
+}
+
 TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   expect_failure(replace(caster, "mass = 10.0", "mass = 10.0\nmas = 1.0"), {"bad.toml:", "bodies.fork.mas"});
   expect_failure(replace(caster, "mass = 10.0", "mass = -1.0"), {"bad.toml:", "bodies.fork.mass"});
