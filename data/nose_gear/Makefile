@@ -6,7 +6,7 @@
 #             against the study's Table 7.1 (10 %)
 #   airborne  Table 7.1: the gear in the air, n_k = 0 beside n_k = 10
 #   branch    continuation in V at Fz = 20 kN: Hopf points, eigenvalue traces, static tire
-#             yaw and lateral offset
+#             yaw and lateral offset, the critical modes as ParaView animations
 #   map       the stability map in (V, Fz): Hopf curves, slices in V at 11 loads and the
 #             time simulations that verify it, in one figure (the main command's result)
 #   check-map the map's Hopf points at 20 kN against the study's and the simulations'
@@ -89,10 +89,12 @@ check: mesh $(OUT)/airborne_modes.csv
 	  --modes $(NK) --check reference/$$p.frequencies.csv --rtol 1e-6 || exit 1; done
 
 # Continuation in V at Fz = 20 kN, d_damper = 0.03 (the model's defaults).
-$(OUT)/branch/continue.h5: $(OUT)/model.h5 $(ANALYSE)
+$(OUT)/branch/continue.h5: $(OUT)/model.h5 $(ANALYSE) gear_plots.py critical_mode.py
 	mkdir -p $(@D)
 	$(ANALYSE) continue --system $< --set V=1 --parameter V --to 80 -o $(@D) --plot
 	$(PYTHON) gear_plots.py branch $@ $(OUT)/model.h5
+	mkdir -p $(@D)/critical
+	$(PYTHON) critical_mode.py $@ $(OUT)/model.h5 $(OUT) $(@D)/critical --frames 12
 branch: $(OUT)/branch/continue.h5
 
 # The stability map: the Hopf curves in (V, Fz), the slices in V and the simulations.
