@@ -122,10 +122,17 @@ endef
 $(eval $(call MAP_RULES,$(OUT)/map,$(OUT)/model.h5))
 $(eval $(call MAP_RULES,$(OUT)/rake15/map,$(OUT)/rake15/model.h5))
 map: $(OUT)/map/stability_map.png
-# The study's numbers at Fz = 20 kN (Hopf at 5.8 and 75 m/s, within 15 %) and the
-# simulations' agreement with the map (what CI checks, on a coarser grid).
-check-map: $(OUT)/map/stability_map.png
+# The study's numbers at Fz = 20 kN (Hopf at 5.8 and 75 m/s, within 15 %), the
+# simulations' agreement with the map and the dense and sparse paths' agreement (what CI
+# checks, on a coarser grid).
+check-map: $(OUT)/map/stability_map.png $(OUT)/sparse/continue_special_points.csv
 	$(PYTHON) gear_plots.py check $(OUT)/map 20000:5.8,75:0.15
+	$(PYTHON) gear_plots.py compare $(OUT)/map/slices/Fz20000/continue_special_points.csv \
+	  $(OUT)/sparse/continue_special_points.csv
+# The 20 kN slice again with the sparse eigenvalue path (shift-invert, part of the spectrum).
+$(OUT)/sparse/continue_special_points.csv: $(OUT)/model.h5 $(ANALYSE)
+	mkdir -p $(@D)
+	$(ANALYSE) continue --system $< --set V=1 --set Fz=20000 --parameter V --to 80 --eigen sparse -o $(@D) -q
 rake15: $(OUT)/rake15/map/stability_map.png
 
 # The simplified gear (models/simple_gear.toml: rigid cylinder, the flexible piston, a

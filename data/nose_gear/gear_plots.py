@@ -17,6 +17,9 @@
         exits 1 unless the slice at 20 kN has located supercritical Hopf points within 15 %
         of 5.8 and 75 m/s and every simulation agrees with the map
 
+    gear_plots.py compare A_special_points.csv B_special_points.csv
+        exits 1 unless both runs located the same Hopf points (to 1e-6 in V)
+
 Every file read is checked (present, schema, shapes, finite); an error names the file and
 exits 1, and no output is left half-written (each is written beside and renamed).
 """
@@ -314,12 +317,27 @@ def check(folder, spec):
         sys.exit(1)
 
 
+def compare(a_csv, b_csv):
+    """The Hopf points of two runs of one branch (dense and sparse eigenvalues) agree."""
+    runs = []
+    for path in (a_csv, b_csv):
+        if not os.path.isfile(path):
+            fail(f"{path}: no such file")
+        runs.append(sorted(float(r["V"]) for r in read_special_csv(path) if r["label"] == "HB" and r["located"] == "1"))
+    if len(runs[0]) != len(runs[1]) or not runs[0]:
+        fail(f"{a_csv} has {len(runs[0])} located Hopf points, {b_csv} {len(runs[1])}")
+    for x, y in zip(*runs):
+        if abs(x - y) > 1e-6 * abs(x):
+            fail(f"Hopf point at V = {x:.10g} in {a_csv} but {y:.10g} in {b_csv}")
+    print(f"compare: {len(runs[0])} Hopf points agree to 1e-6: " + ", ".join(f"{x:.8g}" for x in runs[0]))
+
+
 def main():
     if len(sys.argv) < 2:
         fail("usage: gear_plots.py branch|slices|simulations|map ...")
     cmd, args = sys.argv[1], sys.argv[2:]
     table = {"branch": (branch, 2), "slices": (slices, 2), "simulations": (simulations, 2), "map": (stability_map, 2),
-             "check": (check, 2)}
+             "check": (check, 2), "compare": (compare, 2)}
     if cmd not in table or len(args) != table[cmd][1]:
         fail(f"usage: see the header of {sys.argv[0]}")
     table[cmd][0](*args)
