@@ -39,7 +39,7 @@ using namespace shimmy;
 using analyse::Vector;
 
 struct Common {
-  std::string system = "demo:ab";
+  std::string system;
   std::vector<std::string> settings;
   std::string output_dir = ".";
   std::string eigen = "auto";
@@ -69,7 +69,8 @@ struct ContinueOptions {
 
 void add_system_options(CLI::App* app, Common& c) {
   app->add_option("--system", c.system,
-                  fmt::format("System: a model.h5 or one of {} (default demo:ab)", fmt::join(stages::demo_names(), ", ")));
+                  fmt::format("System: a model.h5 or one of {}", fmt::join(stages::demo_names(), ", ")))
+      ->required();
   app->add_option("--set", c.settings, "Parameter value NAME=VALUE (repeatable)");
   app->add_option("-o,--output-dir", c.output_dir, "Directory for the outputs (default .)");
   app->add_option("--eigen", c.eigen, "Eigenvalue method: auto, dense or sparse (default auto)")

@@ -108,8 +108,9 @@ TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9", {"--second-range 9"});
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second D --second-range 1:2", {"--second D"});
   expect_failure("continue --system demo:ab --parameter D --to 0", {"--to 0"});
-  // Command-line misuse is exit code 2.
+  // Command-line misuse is exit code 2; a system must be named (it once defaulted to a demo).
   expect_failure("continue --system demo:ab --parameter D", {"--to"}, 2);
+  expect_failure("equilibrium", {"--system", "required"}, 2);
   const StageRun r = analyse("continue --system demo:ab --parameter D --to 1 -o no/such/dir");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("no/such/dir"), std::string::npos) << r.err;
