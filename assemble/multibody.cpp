@@ -7,8 +7,6 @@
 
 #include <fmt/format.h>
 
-#include <cmath>
-
 namespace shimmy::assemble {
 
 Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
@@ -31,18 +29,11 @@ Multibody::PointReport Multibody::check_point(std::span<const double> u, std::sp
   fr[0] = frame<double>(u, -1);
   for (int b = 0; b < layout_.bodies; ++b) fr[b + 1] = frame<double>(u, b);
   auto position = [&](const Point<double>& pt) { return add(fr[pt.body + 1].r, mul(fr[pt.body + 1].a, pt.s)); };
-  auto axis = [&](const Point<double>& pt, int k) { return mul(fr[pt.body + 1].a, pt.axes[k]); };
   for (const ForceElement& fe : model_.forces) {
     if (fe.spring.empty()) continue;
     const Point<double> pi = point<double>(fe.marker_i, p, fr), pj = point<double>(fe.marker_j, p, fr);
-    double x;
-    if (fe.type == ForceType::translational) {
-      const V3<double> d = sub(position(pj), position(pi));
-      x = std::sqrt(dot(d, d)) - fe.free_value.eval<double>(p);
-    } else {
-      const V3<double> zi = axis(pi, 2), xi = axis(pi, 0), xj = axis(pj, 0);
-      x = std::atan2(dot(cross(xi, xj), zi), dot(xi, xj)) - fe.free_value.eval<double>(p);
-    }
+    const V3<double> rest{};
+    const double x = stretch<double>(fe, p, fr, pi, pj, position(pi), rest, position(pj), rest).x;
     if (x < fe.spring.x.front() || x > fe.spring.x.back())
       r.errors.push_back(fmt::format("{}: force element '{}': the deflection {:.6g} is outside its spring curve "
                                      "[{:.6g}, {:.6g}] at this equilibrium",

@@ -241,6 +241,17 @@ class Multibody {
   template <typename T>
   void add_torque(std::vector<Load<T>>& loads, const std::vector<Frame<T>>& fr, int marker, const V3<T>& tau) const;
   template <typename T>
+  struct Stretch {  // a spring-damper's deflection, its rate and its line of action (global)
+    T x, rate;
+    V3<T> dir;
+  };
+  // Deflection from free length / free angle of a translational or rotational force element
+  // between its markers' current points (positions p, velocities v).
+  template <typename T>
+  Stretch<T> stretch(const ForceElement& fe, std::span<const T> p, const std::vector<Frame<T>>& fr,
+                     const Point<T>& pti, const Point<T>& ptj, const V3<T>& pi, const V3<T>& vi, const V3<T>& pj,
+                     const V3<T>& vj) const;
+  template <typename T>
   void constraints_with(std::span<const T> p, const std::vector<Frame<T>>& frames, std::vector<Load<T>>& loads,
                         std::span<T> phi, bool with_reactions, std::span<const T> multipliers,
                         std::span<const T> curve_s, std::span<T> curve_rows = {}) const;
@@ -441,6 +452,25 @@ void Multibody::constraints_with(std::span<const T> p, const std::vector<Frame<T
 }
 
 template <typename T>
+Multibody::Stretch<T> Multibody::stretch(const ForceElement& fe, std::span<const T> p, const std::vector<Frame<T>>& fr,
+                                         const Point<T>& pti, const Point<T>& ptj, const V3<T>& pi, const V3<T>& vi,
+                                         const V3<T>& pj, const V3<T>& vj) const {
+  using namespace mb;
+  using std::atan2;
+  using std::sqrt;
+  if (fe.type == ForceType::translational) {
+    const V3<T> d = sub(pj, pi);
+    const T len = sqrt(dot(d, d));
+    const V3<T> dir = scale(T(1.0) / len, d);
+    return {len - fe.free_value.eval<T>(p), dot(dir, sub(vj, vi)), dir};
+  }
+  const Frame<T>&fi = fr[pti.body + 1], &fj = fr[ptj.body + 1];
+  const V3<T> zi = mul(fi.a, pti.axes[2]), xi = mul(fi.a, pti.axes[0]), xj = mul(fj.a, ptj.axes[0]);
+  const V3<T> wi = mul(fi.a, fi.w), wj = mul(fj.a, fj.w);
+  return {atan2(dot(cross(xi, xj), zi), dot(xi, xj)) - fe.free_value.eval<T>(p), dot(sub(wj, wi), zi), zi};
+}
+
+template <typename T>
 void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) const {
   using namespace mb;
   using std::atan;
@@ -498,21 +528,7 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
       continue;
     }
     where(fe.marker_j, ptj, pj, vj);
-    T x, xdot;
-    V3<T> dir;
-    if (fe.type == ForceType::translational) {
-      const V3<T> d = sub(pj, pi);
-      const T len = sqrt(dot(d, d));
-      dir = scale(T(1.0) / len, d);
-      x = len - fe.free_value.eval<T>(p);
-      xdot = dot(dir, sub(vj, vi));
-    } else {
-      const V3<T> zi = axis_of(pti, 2), xi = axis_of(pti, 0), xj = axis_of(ptj, 0);
-      x = atan2(dot(cross(xi, xj), zi), dot(xi, xj)) - fe.free_value.eval<T>(p);
-      const V3<T> wi = mul(fr[pti.body + 1].a, fr[pti.body + 1].w), wj = mul(fr[ptj.body + 1].a, fr[ptj.body + 1].w);
-      xdot = dot(sub(wj, wi), zi);
-      dir = zi;
-    }
+    const auto [x, xdot, dir] = stretch<T>(fe, p, fr, pti, ptj, pi, vi, pj, vj);
     T force = fe.stiffness.eval<T>(p) * x + fe.damping.eval<T>(p) * xdot + fe.preload.eval<T>(p);
     if (!fe.spring.empty()) force = force + fe.spring_scale.eval<T>(p) * spline(fe.spring, x);
     if (!fe.damper.empty()) force = force + fe.damper_scale.eval<T>(p) * spline(fe.damper, xdot);

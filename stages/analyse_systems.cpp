@@ -89,19 +89,19 @@ LoadedSystem load_system(const std::string& spec) {
     s.motion_states.assign(mb.dimension(), false);
     for (int b = 0; b < mb.layout().bodies; ++b)
       for (int k : {0, 1, 2, 4, 5, 6}) s.motion_states[mb.layout().q(b) + k] = true;
-    s.check_point = [checker = std::make_shared<assemble::Multibody>(mb.model())](
-                        const Vector& u, const Vector& p, std::vector<std::string>& errors,
-                        std::vector<std::string>& warnings) {
-      auto r = checker->check_point(std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
-                                    std::span<const double>(p.data(), static_cast<std::size_t>(p.size())));
-      errors = std::move(r.errors);
-      warnings = std::move(r.warnings);
-    };
     assemble::Multibody stabilized(mb.model(), /*stabilized=*/true);
     for (int c = 0; c < stabilized.layout().curve_coordinates; ++c)
       s.simulation_rates.emplace_back(stabilized.layout().curve(c), stabilized.layout().curve_rate(c));
     s.simulation_system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(stabilized));
-    s.system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
+    auto system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
+    s.check_point = [model = &system->model()](const Vector& u, const Vector& p, std::vector<std::string>& errors,
+                                               std::vector<std::string>& warnings) {
+      auto r = model->check_point(std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
+                                  std::span<const double>(p.data(), static_cast<std::size_t>(p.size())));
+      errors = std::move(r.errors);
+      warnings = std::move(r.warnings);
+    };
+    s.system = std::move(system);
   }
   if (s.state_names.empty())
     for (int i = 0; i < s.system->dimension(); ++i) s.state_names.push_back(fmt::format("u{}", i));

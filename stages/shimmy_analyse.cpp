@@ -29,8 +29,8 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
-#include <numeric>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 
 namespace {
@@ -168,6 +168,17 @@ std::filesystem::path prepare_output_dir(const std::string& dir) {
   if (!std::filesystem::is_directory(p))
     throw input_error("--output-dir {}: not a directory (create it first)", dir);
   return p;
+}
+
+/// A text output written beside and renamed when complete; a failed write is an
+/// OutputError naming the file, and leaves nothing behind.
+void write_text_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
+  io::AtomicOutput out(path);
+  std::ofstream f(out.temp_path());
+  write(f);
+  f.close();
+  if (!f) throw OutputError(fmt::format("{}: writing failed", path.string()));
+  out.commit();
 }
 
 io::Provenance provenance(const Common& c, const std::string& subcommand, const std::string& extra) {
@@ -324,36 +335,32 @@ int main(int argc, char** argv) {
       const analyse::Spectrum s =
           analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
       const std::filesystem::path csv = dir / "equilibrium_modes.csv";
-      io::AtomicOutput csv_out(csv);
-      std::ofstream f(csv_out.temp_path());
-      f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
       spdlog::info("equilibrium: |u| = {:.6g}; {} finite eigenvalues{}, {} unstable", u.norm(), s.values.size(),
                    s.complete ? "" : " (nearest the shift)", s.unstable);
       spdlog::info("  {:>4} {:>14} {:>14} {:>14} {:>10}  {}", "mode", "Re", "Im", "f [Hz]", "zeta", "dominant state");
       const auto diff = analyse::differential_components(system, u, p);
-      for (int k = 0; k < s.values.size(); ++k) {
-        const auto l = s.values[k];
-        if (l.imag() < 0) continue;  // one line per pair
-        const double mag = std::abs(l);
-        const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
-        // The dominant motion: the differential state with the largest mode component.
-        int dom = -1;
-        for (int i = 0; i < u.size(); ++i)
-          if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
-              (dom < 0 || std::abs(s.vectors(i, k)) > std::abs(s.vectors(dom, k))))
-            dom = i;
-        const std::string label = dom < 0 ? std::string("-") : ls.motion_label(dom);
-        f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", k + 1, l.real(), l.imag(), fhz, zeta, label);
-        spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", k + 1, l.real(), l.imag(), fhz, zeta, label);
-      }
-      f.close();
-      if (!f) throw OutputError(fmt::format("{}: writing failed", csv.string()));
-      io::AtomicOutput state_out(dir / "equilibrium_state.csv");
-      std::ofstream fs(state_out.temp_path());
-      fs << "index,name,value\n";
-      for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{},{:.15g}\n", i, ls.state_names[i], u[i]);
-      fs.close();
-      if (!fs) throw OutputError(fmt::format("{}: writing failed", (dir / "equilibrium_state.csv").string()));
+      write_text_atomically(csv, [&](std::ostream& f) {
+        f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
+        for (int k = 0; k < s.values.size(); ++k) {
+          const auto l = s.values[k];
+          if (l.imag() < 0) continue;  // one line per pair
+          const double mag = std::abs(l);
+          const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
+          // The dominant motion: the differential state with the largest mode component.
+          int dom = -1;
+          for (int i = 0; i < u.size(); ++i)
+            if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
+                (dom < 0 || std::abs(s.vectors(i, k)) > std::abs(s.vectors(dom, k))))
+              dom = i;
+          const std::string label = dom < 0 ? std::string("-") : ls.motion_label(dom);
+          f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", k + 1, l.real(), l.imag(), fhz, zeta, label);
+          spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", k + 1, l.real(), l.imag(), fhz, zeta, label);
+        }
+      });
+      write_text_atomically(dir / "equilibrium_state.csv", [&](std::ostream& fs) {
+        fs << "index,name,value\n";
+        for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{},{:.15g}\n", i, ls.state_names[i], u[i]);
+      });
       // The state and the modes with their shapes, for scripts (schema shimmy.equilibrium).
       const std::filesystem::path h5 = dir / "equilibrium.h5";
       io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
@@ -370,8 +377,6 @@ int main(int argc, char** argv) {
         root.write_matrix("vectors_real", s.vectors.real(), "(n_states, n_modes)", "mode shapes, real parts");
         root.write_matrix("vectors_imag", s.vectors.imag(), "(n_states, n_modes)", "mode shapes, imaginary parts");
       });
-      csv_out.commit();
-      state_out.commit();
       spdlog::info("wrote {}, {} and {}", csv.string(), (dir / "equilibrium_state.csv").string(), h5.string());
       return;
     }
@@ -431,17 +436,12 @@ int main(int argc, char** argv) {
                    s.values[0].imag(), ls.state_names[signal],
                    analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
       const std::filesystem::path csv = dir / "simulate.csv";
-      {
-        io::AtomicOutput out(csv);
-        std::ofstream f(out.temp_path());
+      write_text_atomically(csv, [&](std::ostream& f) {
         f << "t," << ls.state_names[signal] << "\n";
-        for (std::size_t i = 0; i < run.t.size(); ++i)
-          f << fmt::format("{:.9g},{:.12g}\n", run.t[i], run.u[i][signal]);
+        for (std::size_t i = 0; i < run.t.size(); ++i) f << fmt::format("{:.9g},{:.12g}\n", run.t[i], run.u[i][signal]);
         f << fmt::format("# {} growth={:.6g} amplitude={:.6g} frequency_hz={:.6g}\n", analyse::describe(cl.behaviour),
                          cl.growth, cl.amplitude, cl.frequency_hz);
-        f.close();
-        out.commit();
-      }
+      });
       // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
       const std::filesystem::path h5 = dir / "simulate.h5";
       io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
