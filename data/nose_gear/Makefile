@@ -78,7 +78,7 @@ $(OUT)/airborne/nk0/equilibrium.h5: $(OUT)/model.h5 $(ANALYSE)
 $(OUT)/airborne/nk10/equilibrium.h5: $(OUT)/nk10/model.h5 $(ANALYSE)
 	mkdir -p $(@D)
 	$(ANALYSE) equilibrium --system $< $(AIRBORNE) -o $(@D) -q
-$(OUT)/airborne_modes.csv: $(OUT)/airborne/nk0/equilibrium.h5 $(OUT)/airborne/nk10/equilibrium.h5 airborne_modes.py reference/airborne_modes.csv
+$(OUT)/airborne_modes.csv: $(OUT)/airborne/nk0/equilibrium.h5 $(OUT)/airborne/nk10/equilibrium.h5 airborne_modes.py gear_common.py reference/airborne_modes.csv
 	$(PYTHON) airborne_modes.py --reduced $(OUT)/airborne/nk0/equilibrium.h5 \
 	  --unreduced $(OUT)/airborne/nk10/equilibrium.h5 -o $@ --check reference/airborne_modes.csv
 airborne: $(OUT)/airborne_modes.csv
@@ -89,7 +89,7 @@ check: mesh $(OUT)/airborne_modes.csv
 	  --modes $(NK) --check reference/$$p.frequencies.csv --rtol 1e-6 || exit 1; done
 
 # Continuation in V at Fz = 20 kN, d_damper = 0.03 (the model's defaults).
-$(OUT)/branch/continue.h5: $(OUT)/model.h5 $(ANALYSE) gear_plots.py critical_mode.py
+$(OUT)/branch/continue.h5: $(OUT)/model.h5 $(ANALYSE) gear_plots.py critical_mode.py gear_common.py
 	mkdir -p $(@D)
 	$(ANALYSE) continue --system $< --set V=1 --parameter V --to 80 -o $(@D) --plot
 	$(PYTHON) gear_plots.py branch $@ $(OUT)/model.h5
@@ -104,7 +104,7 @@ $(1)/hopf-curve.h5: $(2) $$(ANALYSE)
 	mkdir -p $$(@D)
 	$$(ANALYSE) hopf-curve --system $$< --set V=1 --parameter V --to 80 --second Fz --second-range 4000:24000 \
 	  -o $$(@D) -q
-$(1)/slices.csv: $(2) $$(ANALYSE) gear_plots.py
+$(1)/slices.csv: $(2) $$(ANALYSE) gear_plots.py gear_common.py
 	mkdir -p $$(@D)/slices
 	for fz in $$(FZ_SLICES); do mkdir -p $$(@D)/slices/Fz$$$$fz && \
 	  $$(ANALYSE) continue --system $$< --set V=1 --set Fz=$$$$fz --parameter V --to 80 \
@@ -116,7 +116,7 @@ $(1)/simulations/V%/simulate.h5: $(2) $$(ANALYSE)
 	  --dt 0.002 --min-frequency 2 --max-order 2 -o $$(@D) -q
 $(1)/simulations.csv: $$(foreach f,$$(SIM_FZ),$$(foreach v,$$(SIM_V),$(1)/simulations/V$$(v)_Fz$$(f)/simulate.h5)) gear_plots.py
 	$$(PYTHON) gear_plots.py simulations $(1)/simulations $$@
-$(1)/stability_map.png: $(1)/hopf-curve.h5 $(1)/slices.csv $(1)/simulations.csv gear_plots.py
+$(1)/stability_map.png: $(1)/hopf-curve.h5 $(1)/slices.csv $(1)/simulations.csv gear_plots.py gear_common.py
 	$$(PYTHON) gear_plots.py map $(1) $$@
 endef
 $(eval $(call MAP_RULES,$(OUT)/map,$(OUT)/model.h5))

@@ -30,15 +30,12 @@ import tempfile
 import h5py
 import numpy as np
 
+from gear_common import fail, small_rotation
+
 STEERING_AXIS = np.array([math.sin(math.radians(17.0)), 0.0, math.cos(math.radians(17.0))])
 TIRE_RADIUS = 0.235  # m, the lever of the twist
 MAX_HZ = 300.0
 TIRE_STATES = ("nose.",)
-
-
-def fail(msg):
-    print(f"airborne_modes.py: error: {msg}", file=sys.stderr)
-    sys.exit(1)
 
 
 def read(path):
@@ -64,14 +61,7 @@ def read(path):
 def rotation(names, state, vec, body):
     """Small rotation (global axes) of a body in a mode, from its Euler-parameter components."""
     k = names.index(f"{body}.e0")
-    e0, ev = state[k], state[k + 1:k + 4]
-    # q' = (1, dtheta/2) q: de0 = -ev.dtheta/2, dev = (e0 dtheta + dtheta x ev)/2.
-    def skew(a):
-        return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    m = 0.5 * np.vstack([-ev[None, :], e0 * np.eye(3) - skew(ev)])
-    de = vec[k:k + 4]
-    sol, *_ = np.linalg.lstsq(m.astype(complex), de, rcond=None)
-    return sol
+    return small_rotation(state[k:k + 4], vec[k:k + 4])
 
 
 def classify(path):

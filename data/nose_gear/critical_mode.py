@@ -16,27 +16,12 @@ dominant motions (the largest rigid and modal components of the mode).
 import argparse
 import math
 import os
-import sys
 import tempfile
 
 import h5py
 import numpy as np
 
-
-def fail(msg):
-    print(f"critical_mode.py: error: {msg}", file=sys.stderr)
-    sys.exit(1)
-
-
-def strings(ds):
-    return [x.decode() if isinstance(x, bytes) else str(x) for x in ds[()]]
-
-
-def rotation(e):
-    e0, e1, e2, e3 = e
-    return np.array([[e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
-                     [2 * (e1 * e2 + e0 * e3), e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3, 2 * (e2 * e3 - e0 * e1)],
-                     [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3]])
+from gear_common import fail, rotation_matrix, small_rotation, strings
 
 
 def write_vtu(path, points, conn, offsets, types):
@@ -117,9 +102,9 @@ def main():
             dr, de = qk[i:i + 3], qk[i + 3:i + 7]
             ie = names.index(f"{b}.eta1")
             eta, deta = uk[ie:ie + phi.shape[2]], qk[ie:ie + phi.shape[2]]
-            R = rotation(e)
+            R = rotation_matrix(e)
             local = X + phi @ eta
-            dth = 2 * (e[0] * de[1:] - de[0] * e[1:] - np.cross(de[1:], e[1:]))
+            dth = small_rotation(e, de)
             x0 = r + local @ R.T
             elastic = (phi @ deta) @ R.T
             shapes[b] = dr + np.cross(dth, local @ R.T) + elastic
@@ -152,7 +137,7 @@ def main():
         for b in sorted(set(n_.split(".")[0] for n_ in names if n_.endswith(".r_x"))):
             i = names.index(f"{b}.r_x")
             e, de = uk[i + 3:i + 7], qk[i + 3:i + 7]
-            dth = 2 * (e[0] * de[1:] - de[0] * e[1:] - np.cross(de[1:], e[1:]))
+            dth = small_rotation(e, de)
             for c, ax in enumerate("xyz"):
                 comps.append((abs(qk[i + c]), f"{b} translation along {ax}"))
                 comps.append((abs(dth[c]) * 0.235, f"{b} rotation about {ax}"))

@@ -29,10 +29,10 @@ import math
 import os
 import re
 import sys
-import tempfile
 
-import h5py
 import numpy as np
+
+from gear_common import atomic, fail, open_h5, rotation_matrix, strings
 
 import matplotlib
 
@@ -40,24 +40,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def fail(msg):
-    print(f"gear_plots.py: error: {msg}", file=sys.stderr)
-    sys.exit(1)
-
-
-def atomic(path, write):
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        fail(f"{path}: the output directory does not exist")
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=os.path.splitext(path)[1])
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def written(path, write):
+    atomic(path, write)
     print(f"wrote {path}")
 
 
@@ -67,27 +51,7 @@ def write_csv(path, header, rows):
             out = csv.writer(f)
             out.writerow(header)
             out.writerows(rows)
-    atomic(path, w)
-
-
-def strings(ds):
-    return [x.decode() if isinstance(x, bytes) else str(x) for x in ds[()]]
-
-
-def open_h5(path):
-    if not os.path.isfile(path):
-        fail(f"{path}: no such file")
-    try:
-        return h5py.File(path, "r")
-    except OSError as e:
-        fail(f"{path}: not a readable HDF5 file ({e})")
-
-
-def rotation(e):
-    e0, e1, e2, e3 = e
-    return np.array([[e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
-                     [2 * (e1 * e2 + e0 * e3), e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3, 2 * (e2 * e3 - e0 * e1)],
-                     [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3]])
+    written(path, w)
 
 
 CONTACT = np.array([0.0, -0.02, -0.235])  # model.toml: marker 'contact' on the axle
@@ -116,7 +80,7 @@ def branch(branch_h5, model_h5):
     v = p[:, pn.index("V")]
     yaw, offset = [], []
     for row in u:
-        r = rotation(row[ie:ie + 4])
+        r = rotation_matrix(row[ie:ie + 4])
         yaw.append(math.degrees(math.atan2(r[1, 0], r[0, 0])))
         offset.append(1e3 * (row[iy] + (r @ CONTACT)[1]))
     base = os.path.splitext(branch_h5)[0]
@@ -140,7 +104,7 @@ def branch(branch_h5, model_h5):
                 a.axvline(sp[k, pn.index("V")], color="tab:red", lw=1, ls="--")
     ax[0].set_title("Static tire yaw and offset (asymmetric piston), Fz = 20 kN; dashed: Hopf points", fontsize=10)
     fig.tight_layout()
-    atomic(base + "_static_tire.png", lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    written(base + "_static_tire.png", lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
 
 
 def read_special_csv(path):
@@ -277,7 +241,7 @@ def stability_map(folder, out):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9)
     fig.tight_layout()
-    atomic(out, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    written(out, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     print(f"slices: {len(located)} located Hopf points, farthest {worst:.3g} m/s in V from the curve")
     print(f"simulations: {len(sims)}, {len(disagree)} disagree with the map"
           + "".join(f"\n  V = {v:g} m/s, Fz = {fz:g} N: {b}" for v, fz, b in disagree))
