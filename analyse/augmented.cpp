@@ -76,12 +76,18 @@ void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
 // --- Hopf ----------------------------------------------------------------------------------
 
 struct HopfProblem::Evaluation {
+  // The point: valid while x is unchanged.
+  Vector x;
   Vector u, p, f;
   double omega = 0.0;
   SparseMatrix fu, b;
   Matrix fp;
-  CVector v, w;  // right and left null vectors (n entries)
+  // The bordered matrix: valid while x and the borders are unchanged.
+  bool bordered = false;
+  LuSolver<Complex> lu;  // factors of M = [F_u - i w B, b; c^H, 0]
+  CVector v, w;          // right and left null vectors (n entries)
   Complex g;
+  bool adjoint = false;  // w computed
 };
 
 HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse)
@@ -93,33 +99,48 @@ HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, 
       n_(system.dimension()),
       sparse_(sparse) {}
 
-void HopfProblem::evaluate(const Vector& x, bool adjoint, Evaluation& e) {
-  e.u = x.head(n_);
-  e.p = parameters(x);
-  e.omega = omega(x);
-  system_.residual(e.u, e.p, e.f);
-  system_.jacobian(e.u, e.p, e.fu, adjoint ? &e.fp : nullptr);
-  e.b = system_.mass(e.u, e.p);
-  const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
-  LuSolver<Complex> lu;
-  if (!lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
-    throw numerical_error("Hopf system: the bordered matrix is singular (borders lost the null space)");
-  CVector rhs = CVector::Zero(n_ + 1);
-  rhs[n_] = 1.0;
-  const CVector vg = lu.solve(rhs);
-  e.v = vg.head(n_);
-  e.g = vg[n_];
-  if (adjoint) {
-    const CSparse ah = a.adjoint();
-    if (!lu.factor(bordered<Complex>(ah, c_, b_.conjugate()), sparse_))
-      throw numerical_error("Hopf system: the adjoint bordered matrix is singular");
-    e.w = lu.solve(rhs).head(n_);
+HopfProblem::~HopfProblem() = default;
+
+const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoint) {
+  if (!last_ || last_->x.size() != x.size() || last_->x != x) {
+    last_.reset();
+    auto e = std::make_unique<Evaluation>();
+    e->x = x;
+    e->u = x.head(n_);
+    e->p = parameters(x);
+    e->omega = omega(x);
+    system_.residual(e->u, e->p, e->f);
+    system_.jacobian(e->u, e->p, e->fu, &e->fp);
+    e->b = system_.mass(e->u, e->p);
+    last_ = std::move(e);
   }
+  Evaluation& e = *last_;
+  if (!e.bordered) {
+    const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
+    if (!e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
+      throw numerical_error("Hopf system: the bordered matrix is singular (borders lost the null space)");
+    CVector rhs = CVector::Zero(n_ + 1);
+    rhs[n_] = 1.0;
+    const CVector vg = e.lu.solve(rhs);
+    e.v = vg.head(n_);
+    e.g = vg[n_];
+    e.adjoint = false;
+    e.bordered = true;
+  }
+  if (adjoint && !e.adjoint) {
+    // M^H [w; h] = e_{n+1}, M^H = [F_u^H + i w B^H, c; b^H, 0]: the same factors.
+    CVector rhs = CVector::Zero(n_ + 1);
+    rhs[n_] = 1.0;
+    const CVector wh = e.lu.solve_adjoint(rhs);
+    if (!wh.allFinite()) throw numerical_error("Hopf system: the adjoint bordered system has no finite solution");
+    e.w = wh.head(n_);
+    e.adjoint = true;
+  }
+  return e;
 }
 
 void HopfProblem::residual(const Vector& x, Vector& r) {
-  Evaluation e;
-  evaluate(x, false, e);
+  const Evaluation& e = evaluate(x, false);
   r.resize(n_ + 2);
   r.head(n_) = e.f;
   r[n_] = e.g.real();
@@ -127,8 +148,7 @@ void HopfProblem::residual(const Vector& x, Vector& r) {
 }
 
 void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
-  Evaluation e;
-  evaluate(x, true, e);
+  const Evaluation& e = evaluate(x, true);
   const int nf = static_cast<int>(free_.size());
   System::SecondDerivatives h;
   system_.second_derivatives(e.u, e.p, e.v.real(), e.v.imag(), h);
@@ -169,8 +189,7 @@ void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
 }
 
 std::pair<CVector, CVector> HopfProblem::null_vectors(const Vector& x) {
-  Evaluation e;
-  evaluate(x, true, e);
+  const Evaluation& e = evaluate(x, true);
   return {e.v, e.w};
 }
 
@@ -179,10 +198,26 @@ void HopfProblem::accept(const Vector& x) {
   if (v.norm() > 0 && w.norm() > 0) {
     c_ = v / v.norm();
     b_ = w / w.norm();
+    last_->bordered = false;  // M has new borders; F and its derivatives stand
   }
 }
 
+std::pair<const SparseMatrix&, const SparseMatrix&> HopfProblem::linearisation(const Vector& x) {
+  const Evaluation& e = evaluate(x, false);
+  return {e.fu, e.b};
+}
+
 // --- fold ----------------------------------------------------------------------------------
+
+struct FoldProblem::Evaluation {
+  Vector x;  // the point evaluated
+  Vector u, p, f;
+  SparseMatrix fu;
+  Matrix fp;
+  LuSolver<double> lu;  // factors of [F_u, b; c^T, 0]
+  Vector vg, wh;        // [v; g] and [w; h]
+  bool adjoint = false; // wh computed
+};
 
 FoldProblem::FoldProblem(const System& system, Vector p, std::vector<int> free, Vector b, Vector c, bool sparse)
     : system_(system),
@@ -193,46 +228,56 @@ FoldProblem::FoldProblem(const System& system, Vector p, std::vector<int> free, 
       n_(system.dimension()),
       sparse_(sparse) {}
 
+FoldProblem::~FoldProblem() = default;
+
+const FoldProblem::Evaluation& FoldProblem::evaluate(const Vector& x, bool adjoint) {
+  if (!last_ || last_->x.size() != x.size() || last_->x != x) {
+    last_.reset();
+    auto e = std::make_unique<Evaluation>();
+    e->x = x;
+    e->u = x.head(n_);
+    e->p = parameters(x);
+    system_.residual(e->u, e->p, e->f);
+    system_.jacobian(e->u, e->p, e->fu, &e->fp);
+    if (!e->lu.factor(bordered<double>(e->fu, b_, c_), sparse_))
+      throw numerical_error("fold system: the bordered matrix is singular");
+    Vector rhs = Vector::Zero(n_ + 1);
+    rhs[n_] = 1.0;
+    e->vg = e->lu.solve(rhs);
+    last_ = std::move(e);
+  }
+  if (adjoint && !last_->adjoint) {
+    Vector rhs = Vector::Zero(n_ + 1);
+    rhs[n_] = 1.0;
+    last_->wh = last_->lu.solve_adjoint(rhs);  // [F_u^T, c; b^T, 0] [w; h] = e_{n+1}
+    if (!last_->wh.allFinite()) throw numerical_error("fold system: the adjoint bordered system has no finite solution");
+    last_->adjoint = true;
+  }
+  return *last_;
+}
+
 std::pair<Vector, Vector> FoldProblem::null_vectors(const Vector& x) {
-  SparseMatrix fu;
-  system_.jacobian(x.head(n_), parameters(x), fu, nullptr);
-  LuSolver<double> lu;
-  Vector rhs = Vector::Zero(n_ + 1);
-  rhs[n_] = 1.0;
-  if (!lu.factor(bordered<double>(fu, b_, c_), sparse_))
-    throw numerical_error("fold system: the bordered matrix is singular");
-  const Vector vg = lu.solve(rhs);
-  const SparseMatrix ft = fu.transpose();
-  if (!lu.factor(bordered<double>(ft, c_, b_), sparse_))
-    throw numerical_error("fold system: the adjoint bordered matrix is singular");
-  const Vector wh = lu.solve(rhs);
-  return {vg, wh};  // n+1 entries: the last is g (and h = g)
+  const Evaluation& e = evaluate(x, true);
+  return {e.vg, e.wh};  // n+1 entries: the last is g (and h = g)
 }
 
 void FoldProblem::residual(const Vector& x, Vector& r) {
-  Vector f;
-  system_.residual(x.head(n_), parameters(x), f);
-  const auto [vg, wh] = null_vectors(x);
+  const Evaluation& e = evaluate(x, false);
   r.resize(n_ + 1);
-  r.head(n_) = f;
-  r[n_] = vg[n_];
+  r.head(n_) = e.f;
+  r[n_] = e.vg[n_];
 }
 
 void FoldProblem::jacobian(const Vector& x, SparseMatrix& jac) {
-  const Vector u = x.head(n_);
-  const Vector p = parameters(x);
-  SparseMatrix fu;
-  Matrix fp;
-  system_.jacobian(u, p, fu, &fp);
-  const auto [vg, wh] = null_vectors(x);
-  const Vector v = vg.head(n_), w = wh.head(n_);
+  const Evaluation& e = evaluate(x, true);
+  const Vector v = e.vg.head(n_), w = e.wh.head(n_);
   System::SecondDerivatives h;
-  system_.second_derivatives(u, p, v, Vector::Zero(n_), h);
+  system_.second_derivatives(e.u, e.p, v, Vector::Zero(n_), h);
   const Vector gu = -(h.hf_u[0].transpose() * w);
   const Vector gp = -(h.hf_p[0].transpose() * w);
   Triplets t;
-  t.reserve(fu.nonZeros() + (n_ + 2) * (free_.size() + 1));
-  add_equilibrium_rows(fu, fp, free_, t);
+  t.reserve(e.fu.nonZeros() + (n_ + 2) * (free_.size() + 1));
+  add_equilibrium_rows(e.fu, e.fp, free_, t);
   for (int j = 0; j < n_; ++j) t.emplace_back(n_, j, gu[j]);
   for (std::size_t k = 0; k < free_.size(); ++k) t.emplace_back(n_, n_ + int(k), gp[free_[k]]);
   jac = from_triplets(n_ + 1, unknowns(), t);
@@ -244,6 +289,7 @@ void FoldProblem::accept(const Vector& x) {
   if (v.norm() > 0 && w.norm() > 0) {
     c_ = v / v.norm();
     b_ = w / w.norm();
+    last_.reset();  // new borders
   }
 }
 

@@ -4,6 +4,8 @@
 
 #include "analyse/continuation.h"
 
+#include <memory>
+
 namespace shimmy::analyse {
 
 /// Full parameter vector with the free ones replaced by `values`.
@@ -31,9 +33,18 @@ class EquilibriumProblem final : public Problem {
 
 /// F(u, p) = 0, Re g = Im g = 0 with unknowns (u, p[free], w): Hopf points (one free
 /// parameter) and Hopf curves (two).
+///
+/// Newton asks for the residual at a trial point and then for the Jacobian at the same
+/// point; the problem keeps the last point's evaluation (F, F_u, F_p, B and the factors of
+/// the bordered matrix M), so that each Newton iteration factors M once, and the adjoint
+/// system M^H [w; h] = e reuses those factors. `accept` (new borders) keeps F and its
+/// derivatives and refactors only M.
 class HopfProblem final : public Problem {
  public:
   HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse);
+  ~HopfProblem() override;
+  HopfProblem(const HopfProblem&) = delete;
+  HopfProblem& operator=(const HopfProblem&) = delete;
   [[nodiscard]] int equations() const override { return n_ + 2; }
   [[nodiscard]] int unknowns() const override { return n_ + static_cast<int>(free_.size()) + 1; }
   void residual(const Vector& x, Vector& r) override;
@@ -45,22 +56,29 @@ class HopfProblem final : public Problem {
   [[nodiscard]] double omega(const Vector& x) const { return x[x.size() - 1]; }
   /// Right and left null vectors of F_u - i w B at x (from the bordered solves).
   [[nodiscard]] std::pair<CVector, CVector> null_vectors(const Vector& x);
+  /// F_u and B at x, as the last evaluation holds them (valid until the next call).
+  [[nodiscard]] std::pair<const SparseMatrix&, const SparseMatrix&> linearisation(const Vector& x);
 
  private:
   struct Evaluation;
-  void evaluate(const Vector& x, bool adjoint, Evaluation& e);
+  const Evaluation& evaluate(const Vector& x, bool adjoint);
   const System& system_;
   Vector p_;
   std::vector<int> free_;
   CVector b_, c_;
   int n_;
   bool sparse_;
+  std::unique_ptr<Evaluation> last_;
 };
 
-/// F(u, p) = 0, g = 0 with unknowns (u, p[free]): fold points and fold curves.
+/// F(u, p) = 0, g = 0 with unknowns (u, p[free]): fold points and fold curves. Keeps the
+/// last point's evaluation like HopfProblem.
 class FoldProblem final : public Problem {
  public:
   FoldProblem(const System& system, Vector p, std::vector<int> free, Vector b, Vector c, bool sparse);
+  ~FoldProblem() override;
+  FoldProblem(const FoldProblem&) = delete;
+  FoldProblem& operator=(const FoldProblem&) = delete;
   [[nodiscard]] int equations() const override { return n_ + 1; }
   [[nodiscard]] int unknowns() const override { return n_ + static_cast<int>(free_.size()); }
   void residual(const Vector& x, Vector& r) override;
@@ -68,15 +86,19 @@ class FoldProblem final : public Problem {
   [[nodiscard]] bool sparse() const override { return sparse_; }
   void accept(const Vector& x) override;
   [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
+  /// [v; g] and [w; h] of the bordered system and its transpose (n + 1 entries each).
   [[nodiscard]] std::pair<Vector, Vector> null_vectors(const Vector& x);
 
  private:
+  struct Evaluation;
+  const Evaluation& evaluate(const Vector& x, bool adjoint);
   const System& system_;
   Vector p_;
   std::vector<int> free_;
   Vector b_, c_;
   int n_;
   bool sparse_;
+  std::unique_ptr<Evaluation> last_;
 };
 
 }  // namespace shimmy::analyse

@@ -163,6 +163,11 @@ std::optional<CurvePoint> land_on_bound(Continuation& cont, const CurvePoint& fr
                                         double bound) {
   const double fa = from.x[c] - bound, fb = past.x[c] - bound;
   if (!(fa * fb < 0)) return std::nullopt;
+  // Directly on the hyperplane x_c = bound; a search along the arclength if that fails.
+  if (auto at = cont.point_where(from, c, bound);
+      at && at->tangent.dot(from.tangent.cwiseQuotient(cont.scale()).cwiseQuotient(cont.scale())) > 0 &&
+      cont.distance(at->x, from.x) <= 1.5 * past.step)
+    return at;
   // The bound's fraction of the step, widened a little: the corrector moves the points.
   const double h = std::min(1.0, 1.05 * fa / (fa - fb)) * past.step + 1e-300;
   auto at = locate_zero(cont, from, fa, fb, h, [&](const CurvePoint& q) { return q.x[c] - bound; }, 1e-13);
@@ -649,11 +654,11 @@ SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p,
   return sp;
 }
 
-double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
-                      const CVector& w, bool sparse) {
-  SparseMatrix fu;
-  system.jacobian(u, p, fu, nullptr);
-  const SparseMatrix b = system.mass(u, p);
+namespace {
+/// The first Lyapunov coefficient from F_u at the point and its factors.
+double first_lyapunov_with(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
+                           const CVector& w, const SparseMatrix& fu, const SparseMatrix& b, const LuSolver<double>& lu,
+                           bool sparse) {
   const CSparse bc = b.cast<Complex>();
   const CVector q = v / v.norm();
   const Complex alpha = w.dot(bc * q);  // w^H B q
@@ -681,8 +686,6 @@ double first_lyapunov(const System& system, const Vector& u, const Vector& p, do
   CVector b_qq = complex_bilinear(system, u, p, q, q);
   b_qqb += iw * (b1(q, qb) - b1(qb, q));
   b_qq -= 2.0 * iw * b1(q, q);
-  LuSolver<double> lu;
-  if (!lu.factor(fu, sparse)) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
   const Vector h11 = -lu.solve(Vector(b_qqb.real()));  // B~(q, qb) is real
   const CVector h11c = h11.cast<Complex>();
   LuSolver<Complex> lc;
@@ -694,6 +697,16 @@ double first_lyapunov(const System& system, const Vector& u, const Vector& p, do
   cubic += iw * (-2.0 * b1(qb, h20) + b1(h20, qb) - 2.0 * b1(h11c, q) + b2(q, q, qb) - 2.0 * b2(q, qb, q));
   const Complex value = pl.dot(cubic);
   return value.real() / (2.0 * omega);
+}
+}  // namespace
+
+double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
+                      const CVector& w, bool sparse) {
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  LuSolver<double> lu;
+  if (!lu.factor(fu, sparse)) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
+  return first_lyapunov_with(system, u, p, omega, v, w, fu, system.mass(u, p), lu, sparse);
 }
 
 // --- two-parameter curves --------------------------------------------------------------------
@@ -776,7 +789,12 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
                                         pstart[first]),
                                range_of(options.second_min, options.second_max, pstart[second])};
   if constexpr (hopf) fixed.push_back(std::max(std::abs(x[x.size() - 1]), 1.0));
-  Continuation cont(problem, with_scale(options.continuation, x, fixed), n);
+  // The states count as one block, by their root-mean-square relative change: otherwise
+  // a gear's 50 constraint forces, all scaling with the load, would make the arclength
+  // sqrt(50) times the parameters' and the steps that much shorter in (V, Fz).
+  ContinuationOptions steps = with_scale(options.continuation, x, fixed);
+  if (options.continuation.scale.size() != x.size()) steps.scale.head(n) *= std::sqrt(double(n));
+  Continuation cont(problem, steps, n);
   struct Tests {
     double omega = 0.0, l1 = NAN;
     int det_sign = 0;
@@ -788,13 +806,19 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     if constexpr (std::is_same_v<ProblemT, HopfProblem>) {
       t.omega = problem.omega(c.x);
       auto [v, w] = problem.null_vectors(c.x);
+      // F_u and B as the Hopf system evaluated them; one factorisation of F_u gives both
+      // the sign of det F_u (zero-Hopf) and l1.
+      const auto [fu, b] = problem.linearisation(c.x);
+      LuSolver<double> lu;
+      const bool regular = lu.factor(fu, sparse);
+      t.det_sign = lu.sign_log_determinant().first;
       try {
-        t.l1 = first_lyapunov(system, u, p, std::abs(t.omega), t.omega >= 0 ? v : CVector(v.conjugate()),
-                              t.omega >= 0 ? w : CVector(w.conjugate()), sparse);
+        if (!regular) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
+        t.l1 = first_lyapunov_with(system, u, p, std::abs(t.omega), t.omega >= 0 ? v : CVector(v.conjugate()),
+                                   t.omega >= 0 ? w : CVector(w.conjugate()), fu, b, lu, sparse);
       } catch (const NumericalError&) {
         t.l1 = NAN;
       }
-      t.det_sign = jacobian_det_sign(system, u, p, sparse);
     } else {
       auto [vg, wh] = problem.null_vectors(c.x);
       const Vector v = vg.head(n).normalized(), w = wh.head(n).normalized();

@@ -134,12 +134,13 @@ struct BranchStart {
                                     const CVector& q, const CVector& w, bool sparse);
 
 /// Steps on curves are scaled arclengths in which each free parameter weighs by its range
-/// (both bounds finite; else by its magnitude) and each state by its magnitude: a step of
-/// 0.05 moves about 5 % of the ranges, whatever the units. The curve is clipped exactly
-/// at the bound it leaves through.
+/// (both bounds finite; else by its magnitude) and the states together by their
+/// root-mean-square relative change (each by its magnitude, divided by sqrt(n)): a step of
+/// 0.05 moves about 5 % of the ranges, whatever the units and however many states. The
+/// curve is clipped exactly at the bound it leaves through (one Newton solve on the bound).
 [[nodiscard]] inline ContinuationOptions curve_steps() {
   ContinuationOptions o;
-  o.initial_step = 0.005;
+  o.initial_step = 0.02;
   o.max_step = 0.05;
   o.max_points = 2000;
   return o;

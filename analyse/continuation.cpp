@@ -232,6 +232,29 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   return p;
 }
 
+std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int c, double value) {
+  const double rate = from.tangent[c];
+  if (!(std::abs(rate) > 1e-12 * d_[c])) return std::nullopt;  // tangent to the hyperplane
+  const double s = (value - from.x[c]) / rate;
+  Vector x = from.x + s * from.tangent;
+  x[c] = value;
+  const Vector target = x;
+  Vector axis = Vector::Zero(x.size());
+  axis[c] = 1.0;
+  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target);
+  if (!r.converged) return std::nullopt;
+  CurvePoint p;
+  try {
+    p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
+  } catch (const NumericalError&) {
+    return std::nullopt;
+  }
+  p.step = distance(x, from.x);
+  p.x = std::move(x);
+  p.newton_iterations = r.iterations;
+  return p;
+}
+
 std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
   const double cos_jump = 0.5, cos_turn = std::cos(options_.max_turn), cos_calm = std::cos(0.25 * options_.max_turn);
   while (h_ >= options_.min_step) {

@@ -111,6 +111,11 @@ class Continuation {
   /// A corrected point at arclength `s` along the tangent of `from` (for locating events
   /// between two points); no step adaptation.
   std::optional<CurvePoint> point_at(const CurvePoint& from, double s);
+  /// The corrected point where component `c` equals `value`, predicted along the tangent of
+  /// `from` and corrected by Newton on the hyperplane x_c = value (one solve, where a
+  /// search along the arclength takes several); empty when Newton fails there or the curve
+  /// is tangent to the hyperplane.
+  std::optional<CurvePoint> point_where(const CurvePoint& from, int c, double value);
   [[nodiscard]] double current_step() const { return h_; }
   [[nodiscard]] const ContinuationOptions& options() const { return options_; }
   [[nodiscard]] bool out_of_bounds(const Vector& x) const;

@@ -14,6 +14,7 @@
 #include <Spectra/GenEigsRealShiftSolver.h>
 
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace shimmy::analyse {
@@ -36,6 +37,16 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
     if (mag == 0.0) return {0, -INFINITY};
     const int sign = std::is_same_v<Scalar, double> ? (mx[0] > 0 ? 1 : -1) : 1;
     return {sign, std::log(mag) + ex * std::log(10.0)};
+  }
+  /// x with A^H x = b (UMFPACK_At: the conjugate transpose for complex A, the transpose for
+  /// real A), from the factors of A.
+  [[nodiscard]] bool solve_adjoint(const Eigen::Matrix<Scalar, -1, 1>& b, Eigen::Matrix<Scalar, -1, 1>& x) const {
+    x.resize(b.size());
+    const int status = Eigen::umfpack_solve(UMFPACK_At, this->mp_matrix.outerIndexPtr(),
+                                            this->mp_matrix.innerIndexPtr(), this->mp_matrix.valuePtr(), x.data(),
+                                            b.data(), this->m_numeric, this->m_control.data(),
+                                            this->m_umfpackInfo.data());
+    return status == UMFPACK_OK;
   }
 };
 
@@ -78,17 +89,23 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
     impl_->umf.compute(impl_->matrix);
     return impl_->umf.info() == Eigen::Success && sign_log_determinant().first != 0;
   }
-  Mat d(a);
-  impl_->row_scale = Vector::Ones(rows_);
-  impl_->col_scale = Vector::Ones(rows_);
-  for (int i = 0; i < rows_; ++i) {
-    impl_->row_scale[i] = inverse_power_of_two(d.row(i).cwiseAbs().maxCoeff());
-    d.row(i) *= impl_->row_scale[i];
-  }
-  for (int k = 0; k < rows_; ++k) {
-    impl_->col_scale[k] = inverse_power_of_two(d.col(k).cwiseAbs().maxCoeff());
-    d.col(k) *= impl_->col_scale[k];
-  }
+  // The scales from the sparse entries (column by column, in storage order), then the
+  // scaled dense matrix in one pass.
+  Vector row_max = Vector::Zero(rows_), col_max = Vector::Zero(rows_);
+  for (int k = 0; k < rows_; ++k)
+    for (typename Sparse::InnerIterator it(a, k); it; ++it)
+      row_max[it.row()] = std::max(row_max[it.row()], std::abs(it.value()));
+  impl_->row_scale.resize(rows_);
+  for (int i = 0; i < rows_; ++i) impl_->row_scale[i] = inverse_power_of_two(row_max[i]);
+  for (int k = 0; k < rows_; ++k)
+    for (typename Sparse::InnerIterator it(a, k); it; ++it)
+      col_max[k] = std::max(col_max[k], std::abs(it.value()) * impl_->row_scale[it.row()]);
+  impl_->col_scale.resize(rows_);
+  for (int k = 0; k < rows_; ++k) impl_->col_scale[k] = inverse_power_of_two(col_max[k]);
+  Mat d = Mat::Zero(rows_, rows_);
+  for (int k = 0; k < rows_; ++k)
+    for (typename Sparse::InnerIterator it(a, k); it; ++it)
+      d(it.row(), k) = it.value() * (impl_->row_scale[it.row()] * impl_->col_scale[k]);
   impl_->dense.compute(d);
   return pivot_ratio() > 1e-15;
 }
@@ -107,6 +124,21 @@ typename LuSolver<Scalar>::Mat LuSolver<Scalar>::solve(const Mat& b) const {
   const auto r = impl_->row_scale.template cast<Scalar>();
   const auto c = impl_->col_scale.template cast<Scalar>();
   return c.asDiagonal() * impl_->dense.solve(Mat(r.asDiagonal() * b));
+}
+
+template <typename Scalar>
+typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve_adjoint(const Vec& b) const {
+  if (impl_->sparse) {
+    Vec x;
+    if (!impl_->umf.solve_adjoint(b, x)) x.setConstant(b.size(), Scalar(std::numeric_limits<double>::quiet_NaN()));
+    return x;
+  }
+  // A = Dr^-1 (Dr A Dc) Dc^-1 with real diagonal scales: A^-H b = Dr (Dr A Dc)^-H Dc b.
+  const auto r = impl_->row_scale.template cast<Scalar>();
+  const auto c = impl_->col_scale.template cast<Scalar>();
+  const Vec cb = c.cwiseProduct(b);
+  Vec y = impl_->dense.adjoint().solve(cb);  // assigned, not nested: Eigen evaluates adjoint solves by assignment
+  return r.cwiseProduct(y);
 }
 
 template <typename Scalar>

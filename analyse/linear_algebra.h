@@ -27,6 +27,9 @@ class LuSolver {
   bool factor(const Sparse& a, bool sparse);
   [[nodiscard]] Vec solve(const Vec& b) const;
   [[nodiscard]] Mat solve(const Mat& b) const;
+  /// Solves A^H x = b (A^T x = b for real A) with the same factors: the adjoint systems of
+  /// bordered problems cost no second factorisation.
+  [[nodiscard]] Vec solve_adjoint(const Vec& b) const;
   /// Sign (+1, -1, 0) and log|det| of the factored matrix.
   [[nodiscard]] std::pair<int, double> sign_log_determinant() const;
   /// Reciprocal condition estimate from the pivots (cheap, crude).

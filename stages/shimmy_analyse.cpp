@@ -15,6 +15,7 @@
 
 #include "analyse/bifurcation.h"
 #include "analyse/branch_file.h"
+#include "analyse/parallel.h"
 #include "analyse/simulation.h"
 #include "io/atomic_output.h"
 #include "io/cli.h"
@@ -65,6 +66,7 @@ struct ContinueOptions {
   bool modes = false;
   std::string second;
   std::string second_range;
+  int jobs = 0;  // curves: threads (0: one per hardware thread)
 };
 
 void add_system_options(CLI::App* app, Common& c) {
@@ -91,6 +93,10 @@ void add_continue_options(CLI::App* app, ContinueOptions& o, bool curve) {
   if (curve) {
     app->add_option("--second", o.second, "Second parameter of the curves")->required();
     app->add_option("--second-range", o.second_range, "Range LO:HI of the second parameter")->required();
+    app->add_option("-j,--jobs", o.jobs,
+                    "Curves continued at once, one thread each (default: one per hardware thread; results do "
+                    "not depend on it)")
+        ->check(CLI::Range(1, 1024));
   }
 }
 
@@ -488,31 +494,47 @@ int main(int argc, char** argv) {
       if (k2 == k) throw input_error("--second {}: must differ from --parameter", o.second);
       const auto [lo, hi] = parse_range(o.second_range);
       const analyse::PointType want = sub == "hopf-curve" ? analyse::PointType::hopf : analyse::PointType::fold;
-      for (const auto& sp : branch.special) {
-        if (sp.type != want || !sp.located) continue;
-        for (int direction : {+1, -1}) {
-          analyse::CurveOptions co;
-          co.continuation = bo.continuation;
-          // Curve steps are fractions of the parameters' ranges (CurveOptions).
-          const double range = bo.continuation.parameter_max - bo.continuation.parameter_min;
-          co.continuation.initial_step = o.step > 0 ? o.step / range : 0.005;
-          co.continuation.max_step = o.max_step > 0 ? o.max_step / range : 0.05;
-          co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
-          co.continuation.direction = direction;
-          // The curves stay in the first parameter's range of the one-parameter run.
-          co.continuation.parameter_min = bo.continuation.parameter_min;
-          co.continuation.parameter_max = bo.continuation.parameter_max;
-          co.second_min = lo;
-          co.second_max = hi;
-          co.eigen = eo;
-          analyse::Branch cb = want == analyse::PointType::hopf ? analyse::continue_hopf_curve(system, sp, k, k2, co)
-                                                                : analyse::continue_fold_curve(system, sp, k, k2, co);
-          spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points",
-                       analyse::describe(want), o.parameter, sp.p[k], direction, cb.u.size(), cb.stop_reason,
-                       cb.special.size());
-          log_special(cb);
-          curves.push_back(std::move(cb));
-        }
+      // Every located point in both directions: independent jobs, continued side by side
+      // and reported in this order whatever the number of threads.
+      struct CurveJob {
+        const analyse::SpecialPoint* start;
+        int direction;
+      };
+      std::vector<CurveJob> jobs;
+      for (const auto& sp : branch.special)
+        if (sp.type == want && sp.located)
+          for (int direction : {+1, -1}) jobs.push_back({&sp, direction});
+      curves.resize(jobs.size());
+      const int threads = analyse::thread_count(o.jobs, static_cast<int>(jobs.size()));
+      if (!jobs.empty())
+        spdlog::info("continuing {} {} curves on {} thread{}", jobs.size(), analyse::describe(want), threads,
+                     threads == 1 ? "" : "s");
+      analyse::parallel_for(static_cast<int>(jobs.size()), threads, [&](int i) {
+        const analyse::SpecialPoint& sp = *jobs[i].start;
+        analyse::CurveOptions co;
+        co.continuation = bo.continuation;
+        // Curve steps are fractions of the parameters' ranges (CurveOptions).
+        const double range = bo.continuation.parameter_max - bo.continuation.parameter_min;
+        const analyse::ContinuationOptions defaults = analyse::curve_steps();
+        co.continuation.initial_step = o.step > 0 ? o.step / range : defaults.initial_step;
+        co.continuation.max_step = o.max_step > 0 ? o.max_step / range : defaults.max_step;
+        co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
+        co.continuation.direction = jobs[i].direction;
+        // The curves stay in the first parameter's range of the one-parameter run.
+        co.continuation.parameter_min = bo.continuation.parameter_min;
+        co.continuation.parameter_max = bo.continuation.parameter_max;
+        co.second_min = lo;
+        co.second_max = hi;
+        co.eigen = eo;
+        curves[i] = want == analyse::PointType::hopf ? analyse::continue_hopf_curve(system, sp, k, k2, co)
+                                                     : analyse::continue_fold_curve(system, sp, k, k2, co);
+      });
+      for (std::size_t i = 0; i < jobs.size(); ++i) {
+        const analyse::Branch& cb = curves[i];
+        spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
+                     analyse::describe(want), o.parameter, jobs[i].start->p[k], jobs[i].direction, cb.u.size(),
+                     cb.stop_reason, cb.special.size(), cb.seconds);
+        log_special(cb);
       }
       if (curves.empty())
         spdlog::warn("no located {} point on the branch: no curves to continue", analyse::describe(want));

@@ -79,6 +79,28 @@ TEST_F(AnalyseStage, HopfCurveSubcommandFindsBogdanovTakens) {
   EXPECT_TRUE(bt);
 }
 
+TEST_F(AnalyseStage, HopfCurvesDoNotDependOnTheNumberOfThreads) {
+  const std::string args = "hopf-curve --system demo:ab --set B=18 --parameter D --to 0.25 --second B --second-range "
+                           "10:25 -q -o ";
+  std::filesystem::create_directories(dir / "one");
+  std::filesystem::create_directories(dir / "two");
+  ASSERT_EQ(analyse(args + "one -j 1").code, 0);
+  const StageRun r = analyse(args + "two -j 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  int curves = 0;
+  for (const char* name : {"hopf_1", "hopf_2", "hopf_3", "hopf_4"}) {
+    const analyse::Branch a = analyse::read_branch(dir / "one" / "hopf-curve.h5", name);
+    const analyse::Branch b = analyse::read_branch(dir / "two" / "hopf-curve.h5", name);
+    ASSERT_EQ(a.u.size(), b.u.size()) << name;
+    for (std::size_t k = 0; k < a.u.size(); ++k) {
+      EXPECT_EQ(a.u[k], b.u[k]) << name << " point " << k;
+      EXPECT_EQ(a.p[k], b.p[k]) << name << " point " << k;
+    }
+    ++curves;
+  }
+  EXPECT_EQ(curves, 4);
+}
+
 TEST_F(AnalyseStage, EquilibriumWritesTheModesTable) {
   const StageRun r = analyse("equilibrium --system demo:pendulum-dae --set mu=0.1 -o . -q");
   ASSERT_EQ(r.code, 0) << r.err;

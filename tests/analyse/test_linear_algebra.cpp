@@ -1,0 +1,92 @@
+// The LU layer the bordered systems stand on: adjoint solves from the same factors, dense
+// and sparse, real and complex, on badly scaled matrices; and the job runner the curves
+// share.
+#include "analyse/linear_algebra.h"
+#include "analyse/parallel.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <stdexcept>
+
+namespace shimmy::analyse {
+namespace {
+
+/// A sparse, non-symmetric, non-Hermitian matrix whose rows span 12 orders of magnitude (a
+/// gear's force rows beside its angle rows).
+template <typename Scalar>
+Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int> badly_scaled(int n) {
+  std::vector<Eigen::Triplet<Scalar, int>> t;
+  for (int i = 0; i < n; ++i) {
+    const double row = std::pow(10.0, 12.0 * i / (n - 1) - 6.0);
+    Scalar diag = Scalar(4.0 + i);
+    Scalar off = Scalar(1.0 + 0.1 * i);
+    if constexpr (!std::is_same_v<Scalar, double>) {
+      diag += Scalar(0.0, 2.0 - 0.3 * i);
+      off *= Scalar(0.6, 0.8);
+    }
+    t.emplace_back(i, i, row * diag);
+    t.emplace_back(i, (i + 1) % n, row * off);
+    t.emplace_back(i, (i + 3) % n, row * Scalar(-0.5));
+  }
+  Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int> a(n, n);
+  a.setFromTriplets(t.begin(), t.end());
+  a.makeCompressed();
+  return a;
+}
+
+template <typename Scalar>
+void expect_adjoint_solve(bool sparse) {
+  using Vec = Eigen::Matrix<Scalar, -1, 1>;
+  const int n = 23;
+  const auto a = badly_scaled<Scalar>(n);
+  LuSolver<Scalar> lu;
+  ASSERT_TRUE(lu.factor(a, sparse));
+  Vec b(n);
+  for (int i = 0; i < n; ++i) b[i] = Scalar(1.0 + i % 4);
+  const Vec x = lu.solve_adjoint(b);
+  ASSERT_TRUE(x.allFinite());
+  // A^H x = b to round-off of the terms of each equation (column j of A is row j of A^H).
+  const Vec r = Vec(a.adjoint() * x) - b;
+  for (int j = 0; j < n; ++j) {
+    double terms = std::abs(b[j]);
+    for (typename Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>::InnerIterator it(a, j); it; ++it)
+      terms += std::abs(it.value()) * std::abs(x[it.row()]);
+    EXPECT_LE(std::abs(r[j]), 1e-13 * terms) << "equation " << j;
+  }
+  // And it is the adjoint, not the plain solve: x differs from A^-1 b.
+  EXPECT_GT((lu.solve(b) - x).norm(), 1e-3 * x.norm());
+}
+
+TEST(LuSolver, AdjointSolveUsesTheSameFactorsDenseReal) { expect_adjoint_solve<double>(false); }
+TEST(LuSolver, AdjointSolveUsesTheSameFactorsSparseReal) { expect_adjoint_solve<double>(true); }
+TEST(LuSolver, AdjointSolveUsesTheSameFactorsDenseComplex) { expect_adjoint_solve<Complex>(false); }
+TEST(LuSolver, AdjointSolveUsesTheSameFactorsSparseComplex) { expect_adjoint_solve<Complex>(true); }
+
+TEST(ParallelFor, EveryJobRunsOnceWhateverTheThreads) {
+  for (int threads : {1, 2, 5}) {
+    std::vector<std::atomic<int>> runs(17);
+    parallel_for(17, threads, [&](int i) { ++runs[i]; });
+    for (int i = 0; i < 17; ++i) EXPECT_EQ(runs[i].load(), 1) << "job " << i << " on " << threads << " threads";
+  }
+}
+
+TEST(ParallelFor, TheLowestFailingJobsErrorReachesTheCallerAfterAllJobs) {
+  std::atomic<int> done{0};
+  try {
+    parallel_for(9, 3, [&](int i) {
+      ++done;
+      if (i == 6 || i == 4) throw std::runtime_error("job " + std::to_string(i));
+    });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "job 4");
+  }
+  EXPECT_EQ(done.load(), 9);
+  EXPECT_EQ(thread_count(0, 3) >= 1, true);
+  EXPECT_EQ(thread_count(8, 3), 3);
+  EXPECT_EQ(thread_count(1, 3), 1);
+}
+
+}  // namespace
+}  // namespace shimmy::analyse
