@@ -3,6 +3,9 @@
 #include "analyse/augmented.h"
 #include "io/error.h"
 
+#include <algorithm>
+#include <memory>
+
 #include <Eigen/SVD>
 
 #include <chrono>
@@ -768,6 +771,56 @@ std::optional<SpecialPoint> bogdanov_takens_near(const System& system, HopfProbl
   return std::nullopt;
 }
 
+/// The continuation options of a curve through x: each parameter weighs by its requested
+/// range, so that a step moves a fraction of the ranges whatever their units (V in m/s
+/// beside Fz in N), and the states together by their root-mean-square relative change
+/// (otherwise a gear's 50 constraint forces, all scaling with the load, would make the
+/// arclength sqrt(50) times the parameters' and the steps that much shorter in (V, Fz)).
+ContinuationOptions curve_continuation(const Vector& x, int n, const CurveOptions& options, bool hopf) {
+  auto range_of = [](double lo, double hi, double at) {
+    return std::isfinite(lo) && std::isfinite(hi) && hi > lo ? hi - lo : std::max(std::abs(at), 1.0);
+  };
+  std::vector<double> fixed = {
+      range_of(options.continuation.parameter_min, options.continuation.parameter_max, x[n]),
+      range_of(options.second_min, options.second_max, x[n + 1])};
+  if (hopf) fixed.push_back(std::max(std::abs(x[x.size() - 1]), 1.0));
+  ContinuationOptions steps = with_scale(options.continuation, x, fixed);
+  if (options.continuation.scale.size() != x.size()) steps.scale.head(n) *= std::sqrt(double(n));
+  return steps;
+}
+
+/// The two-parameter Hopf problem through a located Hopf point, with its borders from the
+/// point's null vectors, and its unknowns (u, p_first, p_second, w).
+std::pair<std::unique_ptr<HopfProblem>, Vector> hopf_curve_problem(const System& system, const SpecialPoint& hopf,
+                                                                   int first, int second, bool sparse) {
+  if (hopf.type != PointType::hopf || !hopf.located)
+    throw input_error("Hopf curve: the starting point is not a located Hopf point");
+  const int n = system.dimension();
+  HopfProblem start(system, hopf.p, {first}, hopf.mode, hopf.mode, sparse);
+  Vector x1(n + 2);
+  x1 << hopf.u, hopf.p[first], hopf.omega;
+  auto [v, w] = start.null_vectors(x1);
+  auto hp = std::make_unique<HopfProblem>(system, hopf.p, std::vector<int>{first, second}, w.normalized(),
+                                          v.normalized(), sparse);
+  Vector x(n + 3);
+  x << hopf.u, hopf.p[first], hopf.p[second], hopf.omega;
+  return {std::move(hp), std::move(x)};
+}
+
+/// The two-parameter fold problem through a located fold, and its unknowns (u, p_first, p_second).
+std::pair<std::unique_ptr<FoldProblem>, Vector> fold_curve_problem(const System& system, const SpecialPoint& fold,
+                                                                   int first, int second, bool sparse) {
+  if (fold.type != PointType::fold || !fold.located)
+    throw input_error("fold curve: the starting point is not a located fold");
+  const int n = system.dimension();
+  const Vector v = fold.mode.real().normalized();
+  auto fp = std::make_unique<FoldProblem>(system, fold.p, std::vector<int>{first, second}, v, v, sparse);
+  Vector x(n + 2);
+  x << fold.u, fold.p[first], fold.p[second];
+  fp->accept(x);
+  return {std::move(fp), std::move(x)};
+}
+
 template <typename ProblemT>
 Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, int second, const CurveOptions& options,
                  const char* kind) {
@@ -779,22 +832,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
   br.kind = kind;
   br.parameter_names = system.parameter_names();
   br.free_parameters = {first, second};
-  // Each parameter weighs by its requested range, so that a step moves a fraction of the
-  // ranges whatever their units (V in m/s beside Fz in N); states by their magnitudes.
-  auto range_of = [](double lo, double hi, double at) {
-    return std::isfinite(lo) && std::isfinite(hi) && hi > lo ? hi - lo : std::max(std::abs(at), 1.0);
-  };
-  const Vector pstart = problem.parameters(x);
-  std::vector<double> fixed = {range_of(options.continuation.parameter_min, options.continuation.parameter_max,
-                                        pstart[first]),
-                               range_of(options.second_min, options.second_max, pstart[second])};
-  if constexpr (hopf) fixed.push_back(std::max(std::abs(x[x.size() - 1]), 1.0));
-  // The states count as one block, by their root-mean-square relative change: otherwise
-  // a gear's 50 constraint forces, all scaling with the load, would make the arclength
-  // sqrt(50) times the parameters' and the steps that much shorter in (V, Fz).
-  ContinuationOptions steps = with_scale(options.continuation, x, fixed);
-  if (options.continuation.scale.size() != x.size()) steps.scale.head(n) *= std::sqrt(double(n));
-  Continuation cont(problem, steps, n);
+  Continuation cont(problem, curve_continuation(x, n, options, hopf), n);
   struct Tests {
     double omega = 0.0, l1 = NAN;
     int det_sign = 0;
@@ -930,6 +968,22 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     }
     if (stop) break;
     const Vector pn = problem.parameters(next->x);
+    // Requested values of the second parameter passed in this step, nearest first.
+    if (!options.second_values.empty()) {
+      const double a = problem.parameters(current.x)[second], b = pn[second];
+      std::vector<double> passed;
+      for (double v : options.second_values)
+        if ((v - a) * (v - b) < 0) passed.push_back(v);
+      std::sort(passed.begin(), passed.end(), [a](double x, double y) { return std::abs(x - a) < std::abs(y - a); });
+      for (double v : passed) {
+        auto at = cont.point_where(current, n + 1, v, /*tangent=*/false);
+        if (at && cont.distance(at->x, current.x) <= 1.5 * h) {
+          record(*at, tests_at(*at));
+        } else {
+          ++br.unlocated_requests;
+        }
+      }
+    }
     record(*next, tn);
     if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
     if (leaving) {
@@ -947,35 +1001,42 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
 
 Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
                            const CurveOptions& options) {
-  if (hopf.type != PointType::hopf || !hopf.located)
-    throw input_error("Hopf curve: the starting point is not a located Hopf point");
-  const int n = system.dimension();
-  const bool sparse = use_sparse(system, options.eigen);
-  HopfProblem start(system, hopf.p, {first}, hopf.mode, hopf.mode, sparse);
-  Vector x1(n + 2);
-  x1 << hopf.u, hopf.p[first], hopf.omega;
-  auto [v, w] = start.null_vectors(x1);
-  HopfProblem hp(system, hopf.p, {first, second}, w.normalized(), v.normalized(), sparse);
-  Vector x(n + 3);
-  x << hopf.u, hopf.p[first], hopf.p[second], hopf.omega;
-  // Continue with the second parameter as the driving direction.
-  CurveOptions o = options;
-  Branch br = run_curve(system, hp, x, first, second, o, "hopf_curve");
-  return br;
+  auto [problem, x] = hopf_curve_problem(system, hopf, first, second, use_sparse(system, options.eigen));
+  return run_curve(system, *problem, std::move(x), first, second, options, "hopf_curve");
 }
 
 Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
                            const CurveOptions& options) {
-  if (fold.type != PointType::fold || !fold.located)
-    throw input_error("fold curve: the starting point is not a located fold");
+  auto [problem, x] = fold_curve_problem(system, fold, first, second, use_sparse(system, options.eigen));
+  return run_curve(system, *problem, std::move(x), first, second, options, "fold_curve");
+}
+
+std::pair<double, double> curve_reach(const System& system, const SpecialPoint& start, int first, int second,
+                                      const CurveOptions& options) {
   const int n = system.dimension();
   const bool sparse = use_sparse(system, options.eigen);
-  const Vector v = fold.mode.real().normalized();
-  FoldProblem fp(system, fold.p, {first, second}, v, v, sparse);
-  Vector x(n + 2);
-  x << fold.u, fold.p[first], fold.p[second];
-  fp.accept(x);
-  return run_curve(system, fp, x, first, second, options, "fold_curve");
+  auto reach = [&](auto& problem, const Vector& x, bool hopf) {
+    const ContinuationOptions co = curve_continuation(x, n, options, hopf);
+    const Vector t = curve_tangent(problem, x, nullptr, n, +1, &co.scale);  // |t / d| = 1
+    const double lo[2] = {options.continuation.parameter_min, options.second_min};
+    const double hi[2] = {options.continuation.parameter_max, options.second_max};
+    std::pair<double, double> r{INFINITY, INFINITY};
+    for (int sigma : {+1, -1}) {
+      double& out = sigma > 0 ? r.first : r.second;
+      for (int k = 0; k < 2; ++k) {
+        const double rate = sigma * t[n + k];
+        if (rate > 0 && std::isfinite(hi[k])) out = std::min(out, (hi[k] - x[n + k]) / rate);
+        if (rate < 0 && std::isfinite(lo[k])) out = std::min(out, (lo[k] - x[n + k]) / rate);
+      }
+    }
+    return r;
+  };
+  if (start.type == PointType::hopf) {
+    auto [problem, x] = hopf_curve_problem(system, start, first, second, sparse);
+    return reach(*problem, x, true);
+  }
+  auto [problem, x] = fold_curve_problem(system, start, first, second, sparse);
+  return reach(*problem, x, false);
 }
 
 }  // namespace shimmy::analyse

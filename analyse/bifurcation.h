@@ -72,6 +72,8 @@ struct Branch {
   /// Eigenvalue-count changes seen only at the edge of an incomplete (sparse) spectrum,
   /// with no pair crossing the axis: not bifurcations, counted here.
   int discarded_events = 0;
+  /// Curves: requested points (CurveOptions::second_values) that Newton could not locate.
+  int unlocated_requests = 0;
   std::string stop_reason;
   double seconds = 0.0;
   int eigen_solves = 0;
@@ -150,6 +152,10 @@ struct CurveOptions {
   // bounds apply to the first free parameter
   double second_min = -INFINITY;     // bounds of the second free parameter
   double second_max = INFINITY;
+  /// Values of the second parameter at which the curve also gets a point located exactly
+  /// (one Newton solve on that hyperplane each time a step passes one): the curve's own
+  /// value there, to compare with a one-parameter run at that value, not an interpolation.
+  std::vector<double> second_values;
   EigenOptions eigen;
   bool detect = true;                // BT, GH, ZH on Hopf curves; BT on fold curves
   NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
@@ -162,5 +168,12 @@ struct CurveOptions {
 /// Continues a fold point in two parameters.
 [[nodiscard]] Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
                                          const CurveOptions& options);
+
+/// How far the curves from a located Hopf point or fold run, in directions +1 and -1,
+/// before they leave the box of `options`, extrapolated along the start tangent (scaled
+/// arclength as the curves step it; +inf when no bound is ahead): a cost estimate to
+/// continue the longest curves first, not a prediction of where they go.
+[[nodiscard]] std::pair<double, double> curve_reach(const System& system, const SpecialPoint& start, int first,
+                                                    int second, const CurveOptions& options);
 
 }  // namespace shimmy::analyse

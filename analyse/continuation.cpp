@@ -232,7 +232,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   return p;
 }
 
-std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int c, double value) {
+std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int c, double value, bool tangent) {
   const double rate = from.tangent[c];
   if (!(std::abs(rate) > 1e-12 * d_[c])) return std::nullopt;  // tangent to the hyperplane
   const double s = (value - from.x[c]) / rate;
@@ -243,11 +243,14 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   axis[c] = 1.0;
   const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target);
   if (!r.converged) return std::nullopt;
+  x[c] = value;  // the hyperplane row keeps it to round-off of the solves: exactly on it
   CurvePoint p;
-  try {
-    p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
-  } catch (const NumericalError&) {
-    return std::nullopt;
+  if (tangent) {
+    try {
+      p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
+    } catch (const NumericalError&) {
+      return std::nullopt;
+    }
   }
   p.step = distance(x, from.x);
   p.x = std::move(x);

@@ -114,8 +114,9 @@ class Continuation {
   /// The corrected point where component `c` equals `value`, predicted along the tangent of
   /// `from` and corrected by Newton on the hyperplane x_c = value (one solve, where a
   /// search along the arclength takes several); empty when Newton fails there or the curve
-  /// is tangent to the hyperplane.
-  std::optional<CurvePoint> point_where(const CurvePoint& from, int c, double value);
+  /// is tangent to the hyperplane. Without `tangent` the point's tangent is left empty (a
+  /// point only recorded, not stepped from: one Jacobian less).
+  std::optional<CurvePoint> point_where(const CurvePoint& from, int c, double value, bool tangent = true);
   [[nodiscard]] double current_step() const { return h_; }
   [[nodiscard]] const ContinuationOptions& options() const { return options_; }
   [[nodiscard]] bool out_of_bounds(const Vector& x) const;

@@ -28,6 +28,16 @@ step "assemble" "$OUT/model.h5"
 step "airborne equilibrium (n_k = 0)" "$OUT/airborne/nk0/equilibrium.h5"
 step "branch in V at 20 kN" "$OUT/branch/continue.h5"
 step "map: Hopf curves in (V, Fz)" "$OUT/map/hopf-curve.h5"
+# The same curves on one thread, in this run: the baseline of the threads' speed-up.
+t0=$(date +%s.%N)
+mkdir -p "$OUT/map1"
+"$BIN/shimmy-analyse" hopf-curve --system "$OUT/model.h5" --set V=1 --parameter V --to 80 --second Fz \
+  --second-range 4000:24000 --at-second 4000,6000,8000,10000,12000,14000,16000,18000,20000,22000,24000 \
+  -j 1 -o "$OUT/map1" -q
+t1=$(date +%s.%N)
+T[one]=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
+printf '%-34s %8.2f s (%.2f x the threads)\n' "map: the same on one thread" "${T[one]}" \
+  "$(awk -v a="${T[one]}" -v b="${T[map: Hopf curves in (V, Fz)]}" 'BEGIN { print a / b }')"
 step "map: 11 slices in V" "$OUT/map/slices.csv"
 step "map: 30 simulations (1 s each)" "$OUT/map/simulations.csv"
 awk -v m="${T[map: Hopf curves in (V, Fz)]}" -v s="${T[map: 30 simulations (1 s each)]}" \

@@ -32,6 +32,8 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <numeric>
+#include <tuple>
 #include <fstream>
 
 namespace {
@@ -67,6 +69,7 @@ struct ContinueOptions {
   std::string second;
   std::string second_range;
   int jobs = 0;  // curves: threads (0: one per hardware thread)
+  std::vector<double> at_second;  // curves: values of the second parameter to locate exactly
 };
 
 void add_system_options(CLI::App* app, Common& c) {
@@ -93,6 +96,10 @@ void add_continue_options(CLI::App* app, ContinueOptions& o, bool curve) {
   if (curve) {
     app->add_option("--second", o.second, "Second parameter of the curves")->required();
     app->add_option("--second-range", o.second_range, "Range LO:HI of the second parameter")->required();
+    app->add_option("--at-second", o.at_second,
+                    "Values V1,V2,... of the second parameter at which every curve gets a point located exactly "
+                    "(to compare with one-parameter runs at those values)")
+        ->delimiter(',');
     app->add_option("-j,--jobs", o.jobs,
                     "Curves continued at once, one thread each (default: one per hardware thread; results do "
                     "not depend on it)")
@@ -476,8 +483,19 @@ int main(int argc, char** argv) {
       return;
     }
 
-    // 4. Continuation.
+    // 4. Continuation (the curves' options checked before any work).
     const int k = system.parameter_index(o.parameter);
+    const std::string sub = app.got_subcommand(cont) ? "continue" : app.got_subcommand(hopf) ? "hopf-curve" : "fold-curve";
+    int k2 = -1;
+    double lo = NAN, hi = NAN;
+    if (sub != "continue") {
+      k2 = system.parameter_index(o.second);
+      if (k2 == k) throw input_error("--second {}: must differ from --parameter", o.second);
+      std::tie(lo, hi) = parse_range(o.second_range);
+      for (double v : o.at_second)
+        if (!std::isfinite(v) || v < lo || v > hi)
+          throw input_error("--at-second {}: expected finite values inside --second-range {}", v, o.second_range);
+    }
     io::Progress progress(fmt::format("continuation in {}", o.parameter), 1000);
     const analyse::BranchOptions bo = branch_options(c, o, p[k], progress);
     analyse::Branch branch = analyse::continue_equilibria(system, u, p, k, bo);
@@ -488,11 +506,7 @@ int main(int argc, char** argv) {
     log_special(branch);
 
     std::vector<analyse::Branch> curves;
-    const std::string sub = app.got_subcommand(cont) ? "continue" : app.got_subcommand(hopf) ? "hopf-curve" : "fold-curve";
     if (sub != "continue") {
-      const int k2 = system.parameter_index(o.second);
-      if (k2 == k) throw input_error("--second {}: must differ from --parameter", o.second);
-      const auto [lo, hi] = parse_range(o.second_range);
       const analyse::PointType want = sub == "hopf-curve" ? analyse::PointType::hopf : analyse::PointType::fold;
       // Every located point in both directions: independent jobs, continued side by side
       // and reported in this order whatever the number of threads.
@@ -509,8 +523,7 @@ int main(int argc, char** argv) {
       if (!jobs.empty())
         spdlog::info("continuing {} {} curves on {} thread{}", jobs.size(), analyse::describe(want), threads,
                      threads == 1 ? "" : "s");
-      analyse::parallel_for(static_cast<int>(jobs.size()), threads, [&](int i) {
-        const analyse::SpecialPoint& sp = *jobs[i].start;
+      auto options_for = [&](int direction) {
         analyse::CurveOptions co;
         co.continuation = bo.continuation;
         // Curve steps are fractions of the parameters' ranges (CurveOptions).
@@ -519,13 +532,37 @@ int main(int argc, char** argv) {
         co.continuation.initial_step = o.step > 0 ? o.step / range : defaults.initial_step;
         co.continuation.max_step = o.max_step > 0 ? o.max_step / range : defaults.max_step;
         co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
-        co.continuation.direction = jobs[i].direction;
+        co.continuation.direction = direction;
         // The curves stay in the first parameter's range of the one-parameter run.
         co.continuation.parameter_min = bo.continuation.parameter_min;
         co.continuation.parameter_max = bo.continuation.parameter_max;
         co.second_min = lo;
         co.second_max = hi;
+        co.second_values = o.at_second;
         co.eigen = eo;
+        return co;
+      };
+      // On several threads the longest curves go first (estimated along their start
+      // tangents), so that a long one does not start last; the results are the same.
+      std::vector<int> order(jobs.size());
+      std::iota(order.begin(), order.end(), 0);
+      if (threads > 1 && static_cast<int>(jobs.size()) > threads) {
+        std::vector<double> reach(jobs.size(), 0.0);
+        analyse::parallel_for(static_cast<int>(jobs.size()) / 2, threads, [&](int pt) {
+          try {
+            const auto r = analyse::curve_reach(system, *jobs[2 * pt].start, k, k2, options_for(+1));
+            reach[2 * pt] = r.first;
+            reach[2 * pt + 1] = r.second;
+          } catch (const NumericalError&) {
+            // No estimate: the curve itself will say what fails.
+          }
+        });
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return reach[a] > reach[b]; });
+      }
+      analyse::parallel_for(static_cast<int>(jobs.size()), threads, [&](int slot) {
+        const int i = order[slot];
+        const analyse::SpecialPoint& sp = *jobs[i].start;
+        const analyse::CurveOptions co = options_for(jobs[i].direction);
         curves[i] = want == analyse::PointType::hopf ? analyse::continue_hopf_curve(system, sp, k, k2, co)
                                                      : analyse::continue_fold_curve(system, sp, k, k2, co);
       });
@@ -535,6 +572,9 @@ int main(int argc, char** argv) {
                      analyse::describe(want), o.parameter, jobs[i].start->p[k], jobs[i].direction, cb.u.size(),
                      cb.stop_reason, cb.special.size(), cb.seconds);
         log_special(cb);
+        if (cb.unlocated_requests > 0)
+          spdlog::warn("  {} of the --at-second points on this curve could not be located (Newton failed there)",
+                       cb.unlocated_requests);
       }
       if (curves.empty())
         spdlog::warn("no located {} point on the branch: no curves to continue", analyse::describe(want));

@@ -23,6 +23,11 @@ FZ_SLICES ?= 4000 6000 8000 10000 12000 14000 16000 18000 20000 22000 24000
 SIM_V ?= 3 10 25 45 65 85
 SIM_FZ ?= 4000 8000 12000 16000 20000
 SIM_T ?= 1
+# The curves get a point located exactly at each slice's load (to compare the slices with).
+comma := ,
+empty :=
+space := $(empty) $(empty)
+AT_SLICES = $(subst $(space),$(comma),$(strip $(FZ_SLICES)))
 
 ANALYSE := $(SHIMMY_BIN)/shimmy-analyse
 # The gear in the air with the stroke locked at 5 in (model.toml's header says why).
@@ -103,7 +108,7 @@ define MAP_RULES
 $(1)/hopf-curve.h5: $(2) $$(ANALYSE)
 	mkdir -p $$(@D)
 	$$(ANALYSE) hopf-curve --system $$< --set V=1 --parameter V --to 80 --second Fz --second-range 4000:24000 \
-	  -o $$(@D) -q
+	  --at-second $$(AT_SLICES) -o $$(@D) -q
 $(1)/slices.csv: $(2) $$(ANALYSE) gear_plots.py gear_common.py
 	mkdir -p $$(@D)/slices
 	for fz in $$(FZ_SLICES); do mkdir -p $$(@D)/slices/Fz$$$$fz && \

@@ -187,6 +187,17 @@ def inside(curves, v, fz):
     return min(vs) < v < max(vs)
 
 
+def slices_against_curves(curves, located):
+    """Each slice's Hopf point against the nearest curve point located at the same load
+    (hopf-curve --at-second): [(V, Fz, |dV| in m/s or None when no curve point is there)]."""
+    out = []
+    for r in located:
+        fz, v = float(r["Fz_N"]), float(r["V_m_s"])
+        cands = [abs(v - cv[k]) for cv, cf in curves for k in range(len(cf)) if abs(cf[k] - fz) <= 1e-9 * fz]
+        out.append((v, fz, min(cands) if cands else None))
+    return out
+
+
 def stability_map(folder, out):
     curves = hopf_curves(os.path.join(folder, "hopf-curve.h5"))
     sl = read_special_csv(os.path.join(folder, "slices.csv"))
@@ -208,16 +219,9 @@ def stability_map(folder, out):
     located = [r for r in sl if r["located"] == "1"]
     ax.plot([float(r["V_m_s"]) for r in located], [float(r["Fz_N"]) / 1e3 for r in located], "kD", ms=5, mfc="none",
             label=f"Hopf points of {len(set(r['Fz_N'] for r in sl))} slices in V")
-    # Slices' points against the curve: distance in V at the same load.
-    worst = 0.0
-    for r in located:
-        fz, v = float(r["Fz_N"]), float(r["V_m_s"])
-        # Distance in V to the curve at the same load: inside a segment, or at an end point
-        # (a curve ends on the load range's bound).
-        cands = [abs(v - c) for c in crossings(curves, fz)]
-        cands += [abs(v - cv[k]) for cv, cf in curves for k in range(len(cf)) if abs(cf[k] - fz) <= 1e-6 * fz]
-        best = min(cands, default=math.inf)
-        worst = max(worst, best)
+    against = slices_against_curves(curves, located)
+    worst = max([d for _, _, d in against if d is not None], default=0.0)
+    off = [(v, f) for v, f, d in against if d is None]
     marks = {"decaying": ("o", "tab:blue"), "growing": ("^", "tab:red"), "limit cycle": ("s", "tab:orange"),
              "marginal": ("x", "tab:gray")}
     disagree = []
@@ -242,14 +246,16 @@ def stability_map(folder, out):
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9)
     fig.tight_layout()
     written(out, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
-    print(f"slices: {len(located)} located Hopf points, farthest {worst:.3g} m/s in V from the curve")
+    print(f"slices: {len(located)} located Hopf points, farthest {worst:.3g} m/s in V from the curves' own points "
+          f"at their loads" + (f"; {len(off)} with no curve point at their load" if off else ""))
     print(f"simulations: {len(sims)}, {len(disagree)} disagree with the map"
           + "".join(f"\n  V = {v:g} m/s, Fz = {fz:g} N: {b}" for v, fz, b in disagree))
 
 
 def check(folder, spec):
     """`Fz:V1,V2:rtol`: the slice at load Fz has located supercritical Hopf points near each
-    V_k (within rtol), and no simulation disagrees with the map."""
+    V_k (within rtol), every slice Hopf point lies on a curve point at its load within 1e-6
+    of V, and no simulation disagrees with the map."""
     try:
         fz, vs, rtol = spec.split(":")
         fz, rtol, vs = float(fz), float(rtol), [float(x) for x in vs.split(",")]
@@ -267,6 +273,19 @@ def check(folder, spec):
         else:
             print(f"check: Hopf point at V = {float(near[0]['V_m_s']):.4g} m/s (study {v:g}), l1 = {near[0]['l1']}: ok")
     curves = hopf_curves(os.path.join(folder, "hopf-curve.h5"))
+    # The slices' Hopf points lie on the curves to the location tolerance.
+    located = [r for r in read_special_csv(os.path.join(folder, "slices.csv")) if r["located"] == "1"]
+    against = slices_against_curves(curves, located)
+    for v, f, d in against:
+        if d is None:
+            bad.append(f"the slice's Hopf point at V = {v:g} m/s, Fz = {f:g} N has no curve point at its load "
+                       f"(hopf-curve --at-second)")
+        elif d > 1e-6 * v:
+            bad.append(f"the slice's Hopf point at V = {v:.10g} m/s, Fz = {f:g} N is {d:.3g} m/s off the curve "
+                       f"(more than 1e-6 of V)")
+    if all(d is not None and d <= 1e-6 * v for v, _, d in against):
+        print(f"check: {len(against)} slice Hopf points on the curves within "
+              f"{max([d for _, _, d in against], default=0.0):.2g} m/s: ok")
     for r in read_special_csv(os.path.join(folder, "simulations.csv")):
         v, f = float(r["V_m_s"]), float(r["Fz_N"])
         pred = inside(curves, v, f)

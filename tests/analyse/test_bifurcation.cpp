@@ -162,6 +162,43 @@ TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
   EXPECT_EQ(curve.stop_reason, "Bogdanov-Takens point");
 }
 
+TEST(AbModel, HopfCurveGetsExactPointsAtRequestedValuesOfTheSecondParameter) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  BranchOptions o;
+  o.continuation.max_step = 0.05;
+  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.6; };
+  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), 1u);
+  CurveOptions co;
+  co.continuation.max_step = 0.2;
+  co.second_max = 40.0;
+  co.continuation.direction = -1;
+  // Values passed by the curve (B from 14 up to the Bogdanov-Takens point at 64/3), one
+  // outside it (never passed), and one the start sits on (not a pass).
+  co.second_values = {15.5, 18.25, 21.0, 30.0, 14.0};
+  const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
+  EXPECT_EQ(curve.unlocated_requests, 0);
+  for (double b : {15.5, 18.25, 21.0}) {
+    SCOPED_TRACE(b);
+    int at = 0;
+    for (std::size_t i = 0; i < curve.u.size(); ++i) {
+      if (curve.p[i][1] != b) continue;  // exactly on the hyperplane: Newton keeps it
+      ++at;
+      const double x1 = curve.u[i][0];
+      EXPECT_NEAR(b * x1 * x1 - (4 + b) * x1 + 5, 0.0, 1e-10);
+      EXPECT_NEAR(curve.p[i][0], ab_d(x1, b), 1e-11);
+      // In order along the curve: between its neighbours in B.
+      if (i > 0 && i + 1 < curve.u.size())
+        EXPECT_LT((curve.p[i - 1][1] - b) * (curve.p[i + 1][1] - b), 0.0);
+    }
+    EXPECT_EQ(at, 1);
+  }
+  int at30 = 0;
+  for (const auto& p : curve.p) at30 += p[1] == 30.0;
+  EXPECT_EQ(at30, 0);
+}
+
 TEST(AbModel, FoldCurveSatisfiesTheFoldConditionAndMeetsBogdanovTakens) {
   AutoDiffSystem<demos::AB> system(demos::AB{});
   BranchOptions o;
