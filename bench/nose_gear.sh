@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Benchmark of the nose gear end to end (data/nose_gear), in one run on a fresh output
 # folder: each stage's time (mesh and reduce of the four parts, assemble, the equilibrium,
-# the branch at 20 kN), the stability map's parts (Hopf curves in (V, Fz); 11 slices in V)
-# and the simulations that verify it, with the map's cost as a fraction of the simulation
-# grid's (the goal: at least 100 times cheaper).
+# the branch at 20 kN), the stability map (Hopf curves in (V, Fz) on the machine's threads,
+# and the same curves on one thread as the baseline), the 11 slices in V and the
+# simulations that verify it, with the map's cost as a fraction of the simulation grid's
+# (the goal: at least 100 times cheaper).
 #
 #   bench/nose_gear.sh [BUILD_DIR]     (default build/release)
 set -euo pipefail
