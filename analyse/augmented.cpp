@@ -39,6 +39,27 @@ void add_equilibrium_rows(const SparseMatrix& fu, const Matrix& fp, const std::v
       if (fp(i, free[k]) != 0.0) t.emplace_back(i, n + static_cast<int>(k), fp(i, free[k]));
 }
 
+/// What the minimally augmented systems keep of their last point: F, F_u and F_p there.
+struct PointEvaluation {
+  Vector x;  // the unknowns evaluated
+  Vector u, p, f;
+  SparseMatrix fu;
+  Matrix fp;
+  void evaluate(const System& system, const Vector& unknowns, Vector parameters) {
+    x = unknowns;
+    u = unknowns.head(system.dimension());
+    p = std::move(parameters);
+    system.residual(u, p, f);
+    system.jacobian(u, p, fu, &fp);
+  }
+};
+
+/// Whether `last` is the evaluation of exactly these unknowns.
+template <typename E>
+bool holds(const std::unique_ptr<E>& last, const Vector& x) {
+  return last && last->x.size() == x.size() && last->x == x;
+}
+
 SparseMatrix from_triplets(int rows, int cols, const Triplets& t) {
   SparseMatrix m(rows, cols);
   m.setFromTriplets(t.begin(), t.end());
@@ -75,13 +96,9 @@ void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
 
 // --- Hopf ----------------------------------------------------------------------------------
 
-struct HopfProblem::Evaluation {
-  // The point: valid while x is unchanged.
-  Vector x;
-  Vector u, p, f;
+struct HopfProblem::Evaluation : PointEvaluation {
   double omega = 0.0;
-  SparseMatrix fu, b;
-  Matrix fp;
+  SparseMatrix b;
   // The bordered matrix: valid while x and the borders are unchanged.
   bool bordered = false;
   LuSolver<Complex> lu;  // factors of M = [F_u - i w B, b; c^H, 0]
@@ -102,15 +119,11 @@ HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, 
 HopfProblem::~HopfProblem() = default;
 
 const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoint) {
-  if (!last_ || last_->x.size() != x.size() || last_->x != x) {
+  if (!holds(last_, x)) {
     last_.reset();
     auto e = std::make_unique<Evaluation>();
-    e->x = x;
-    e->u = x.head(n_);
-    e->p = parameters(x);
+    e->evaluate(system_, x, parameters(x));
     e->omega = omega(x);
-    system_.residual(e->u, e->p, e->f);
-    system_.jacobian(e->u, e->p, e->fu, &e->fp);
     e->b = system_.mass(e->u, e->p);
     last_ = std::move(e);
   }
@@ -209,11 +222,7 @@ std::pair<const SparseMatrix&, const SparseMatrix&> HopfProblem::linearisation(c
 
 // --- fold ----------------------------------------------------------------------------------
 
-struct FoldProblem::Evaluation {
-  Vector x;  // the point evaluated
-  Vector u, p, f;
-  SparseMatrix fu;
-  Matrix fp;
+struct FoldProblem::Evaluation : PointEvaluation {
   LuSolver<double> lu;  // factors of [F_u, b; c^T, 0]
   Vector vg, wh;        // [v; g] and [w; h]
   bool adjoint = false; // wh computed
@@ -231,14 +240,10 @@ FoldProblem::FoldProblem(const System& system, Vector p, std::vector<int> free, 
 FoldProblem::~FoldProblem() = default;
 
 const FoldProblem::Evaluation& FoldProblem::evaluate(const Vector& x, bool adjoint) {
-  if (!last_ || last_->x.size() != x.size() || last_->x != x) {
+  if (!holds(last_, x)) {
     last_.reset();
     auto e = std::make_unique<Evaluation>();
-    e->x = x;
-    e->u = x.head(n_);
-    e->p = parameters(x);
-    system_.residual(e->u, e->p, e->f);
-    system_.jacobian(e->u, e->p, e->fu, &e->fp);
+    e->evaluate(system_, x, parameters(x));
     if (!e->lu.factor(bordered<double>(e->fu, b_, c_), sparse_))
       throw numerical_error("fold system: the bordered matrix is singular");
     Vector rhs = Vector::Zero(n_ + 1);

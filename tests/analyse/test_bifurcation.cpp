@@ -112,13 +112,18 @@ TEST(AbModel, HopfPointsAndFoldsInDMatchClosedForm) {
   }
 }
 
-TEST(AbModel, LyapunovSignAgreesWithTimeIntegration) {
-  AutoDiffSystem<demos::AB> system(demos::AB{});
+/// The ab model's equilibria in D at B = 14, beta = 3, from the origin up to x1 = stop_x1.
+Branch ab_equilibria_b14(const System& system, double stop_x1) {
   BranchOptions o;
   o.continuation.max_step = 0.05;
   o.continuation.max_points = 2000;
-  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.97; };
-  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  o.stop = [stop_x1](const Vector& u, const Vector&) { return u[0] > stop_x1; };
+  return continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+}
+
+TEST(AbModel, LyapunovSignAgreesWithTimeIntegration) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  const Branch br = ab_equilibria_b14(system, 0.97);
   const auto hb = of_type(br, PointType::hopf);
   ASSERT_EQ(hb.size(), 2u);
   for (const SpecialPoint* h : hb) {
@@ -135,10 +140,7 @@ TEST(AbModel, LyapunovSignAgreesWithTimeIntegration) {
 
 TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
   AutoDiffSystem<demos::AB> system(demos::AB{});
-  BranchOptions o;
-  o.continuation.max_step = 0.05;
-  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.6; };
-  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const Branch br = ab_equilibria_b14(system, 0.6);
   const auto hb = of_type(br, PointType::hopf);
   ASSERT_EQ(hb.size(), 1u);
   CurveOptions co;
@@ -164,10 +166,7 @@ TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
 
 TEST(AbModel, HopfCurveGetsExactPointsAtRequestedValuesOfTheSecondParameter) {
   AutoDiffSystem<demos::AB> system(demos::AB{});
-  BranchOptions o;
-  o.continuation.max_step = 0.05;
-  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.6; };
-  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const Branch br = ab_equilibria_b14(system, 0.6);
   const auto hb = of_type(br, PointType::hopf);
   ASSERT_EQ(hb.size(), 1u);
   CurveOptions co;
@@ -189,8 +188,9 @@ TEST(AbModel, HopfCurveGetsExactPointsAtRequestedValuesOfTheSecondParameter) {
       EXPECT_NEAR(b * x1 * x1 - (4 + b) * x1 + 5, 0.0, 1e-10);
       EXPECT_NEAR(curve.p[i][0], ab_d(x1, b), 1e-11);
       // In order along the curve: between its neighbours in B.
-      if (i > 0 && i + 1 < curve.u.size())
+      if (i > 0 && i + 1 < curve.u.size()) {
         EXPECT_LT((curve.p[i - 1][1] - b) * (curve.p[i + 1][1] - b), 0.0);
+      }
     }
     EXPECT_EQ(at, 1);
   }
@@ -269,10 +269,7 @@ TEST(AbModel, BautinPointOnTheHopfCurveMatchesHandDerivedLyapunovCoefficient) {
   }
   const double b_gh = 0.5 * (lo + hi);
   AutoDiffSystem<demos::AB> system(demos::AB{});
-  BranchOptions o;
-  o.continuation.max_step = 0.05;
-  o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.6; };
-  const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  const Branch br = ab_equilibria_b14(system, 0.6);
   const auto hb = of_type(br, PointType::hopf);
   ASSERT_EQ(hb.size(), 1u);
   EXPECT_NEAR(hb[0]->l1, ab_l1_reference(14.0), 1e-8 * std::abs(hb[0]->l1));
