@@ -15,6 +15,7 @@ endif()
 option(SHIMMY_BUILD_TESTS "Build the test suite" ON)
 option(SHIMMY_BUILD_BENCHMARKS "Build the benchmark programs" ON)
 option(SHIMMY_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (developer preset)" OFF)
+option(SHIMMY_NATIVE "Generate code for the build machine's CPU (-march=native; release preset)" OFF)
 option(SHIMMY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")

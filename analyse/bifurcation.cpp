@@ -974,7 +974,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
       std::vector<double> passed;
       for (double v : options.second_values)
         if ((v - a) * (v - b) < 0) passed.push_back(v);
-      std::sort(passed.begin(), passed.end(), [a](double x, double y) { return std::abs(x - a) < std::abs(y - a); });
+      std::sort(passed.begin(), passed.end(), [a](double l, double r) { return std::abs(l - a) < std::abs(r - a); });
       for (double v : passed) {
         auto at = cont.point_where(current, n + 1, v, /*tangent=*/false);
         if (at && cont.distance(at->x, current.x) <= 1.5 * h) {

@@ -61,9 +61,11 @@ double scaled_update(const Vector& dx, const Vector& x) {
 }
 }  // namespace
 
-NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t, const Vector* x0) {
+NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t, const Vector* x0,
+                    LuSolver<double>* last_factors) {
   NewtonResult result;
-  LuSolver<double> lu;
+  LuSolver<double> local;
+  LuSolver<double>& lu = last_factors ? *last_factors : local;
   SparseMatrix jac;
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
@@ -218,13 +220,30 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   Vector x = predicted;
   // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
   const Vector row = arclength_row(from.tangent);
-  const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted);
+  LuSolver<double> factors;
+  const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted, &factors);
   if (!r.converged) return std::nullopt;
   CurvePoint p;
-  try {
-    p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
-  } catch (const NumericalError&) {
-    return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
+  // The tangent from the corrector's last matrix [J; row^T] (J at the last iterate but
+  // one, within Newton's tolerance of x): its kernel direction y solves [J; row^T] y =
+  // e_last. A fresh Jacobian at x only when Newton took no step or y is unusable.
+  if (r.iterations > 0) {
+    Vector rhs = Vector::Zero(x.size());
+    rhs[x.size() - 1] = 1.0;
+    Vector y = factors.solve(rhs);
+    const double size = y.cwiseQuotient(d_).norm();
+    if (y.allFinite() && size > 0.0) {
+      y /= size;
+      if (y.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_)) < 0) y = -y;
+      p.tangent = std::move(y);
+    }
+  }
+  if (p.tangent.size() == 0) {
+    try {
+      p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
+    } catch (const NumericalError&) {
+      return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
+    }
   }
   p.x = std::move(x);
   p.step = s;

@@ -55,8 +55,10 @@ struct NewtonResult {
 
 /// Damped Newton on a square problem, or on a curve problem closed by one extra linear
 /// equation t^T (x - x0) = 0 when `t` is given (the pseudo-arclength corrector).
+/// With `last_factors`, the factors of the last Newton matrix are handed back (valid when
+/// at least one iteration was taken): continuation takes the new tangent from them.
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t = nullptr,
-                    const Vector* x0 = nullptr);
+                    const Vector* x0 = nullptr, LuSolver<double>* last_factors = nullptr);
 
 /// Steps are arclengths in scaled unknowns y_j = x_j / d_j, with d = `scale` (empty: all
 /// ones). Giving each unknown its natural size (a parameter its range, a multiplier its

@@ -7,6 +7,18 @@ target_compile_options(shimmy_flags INTERFACE
 if(SHIMMY_WARNINGS_AS_ERRORS)
   target_compile_options(shimmy_flags INTERFACE -Werror)
 endif()
+# Code for this machine's CPU (AVX-512 where it has it: the AD lanes are 8 doubles wide).
+# The binaries are built where they run (README: install, build, run); turn it off for
+# binaries that must run on another machine.
+if(SHIMMY_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native SHIMMY_HAS_MARCH_NATIVE)
+  if(SHIMMY_HAS_MARCH_NATIVE)
+    # GCC 12 reports false -Wmaybe-uninitialized inside its own AVX-512 intrinsics as
+    # Eigen inlines them; the portable builds (tests, dev) keep the warning.
+    target_compile_options(shimmy_flags INTERFACE -march=native -Wno-maybe-uninitialized)
+  endif()
+endif()
 if(SHIMMY_SANITIZE)
   target_compile_options(shimmy_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(shimmy_flags INTERFACE -fsanitize=address,undefined)

@@ -9,16 +9,20 @@
 
 namespace shimmy::io {
 
-AtomicOutput::AtomicOutput(std::filesystem::path final_path) : m_final(std::move(final_path)) {
-  if (m_final.empty()) throw input_error("empty output path");
-  const auto dir = m_final.has_parent_path() ? m_final.parent_path() : std::filesystem::path(".");
+void check_output_path(const std::filesystem::path& path, std::string_view option) {
+  const std::string named = option.empty() ? path.string() : fmt::format("{} {}", option, path.string());
+  if (path.empty()) throw input_error("{}: empty output path", option.empty() ? "output" : std::string(option));
+  const auto dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) {
-    throw input_error("{}: the output directory '{}' does not exist", m_final.string(), dir.string());
-  }
-  if (std::filesystem::is_directory(m_final, ec)) {
-    throw input_error("{}: is a directory, expected an output file path", m_final.string());
-  }
+  if (!std::filesystem::is_directory(dir, ec))
+    throw input_error("{}: the output directory '{}' does not exist (create it first)", named, dir.string());
+  if (std::filesystem::is_directory(path, ec))
+    throw input_error("{}: is a directory, expected an output file path", named);
+}
+
+AtomicOutput::AtomicOutput(std::filesystem::path final_path) : m_final(std::move(final_path)) {
+  check_output_path(m_final, "");
+  const auto dir = m_final.has_parent_path() ? m_final.parent_path() : std::filesystem::path(".");
   // fmt rather than "." + string: GCC 12's -Wrestrict misfires on that at -O3 (PR 105329).
   m_temp = dir / fmt::format(".{}.tmp-{}", m_final.filename().string(), ::getpid());
 }

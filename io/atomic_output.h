@@ -1,7 +1,13 @@
 #pragma once
 #include <filesystem>
+#include <string_view>
 
 namespace shimmy::io {
+
+/// Checks, before any work, that `path` can become an output file: its directory exists
+/// and it is not itself a directory. InputError naming `option` (e.g. "-o") otherwise, so a
+/// stage refuses a wrong output path in the same words before meshing, not after.
+void check_output_path(const std::filesystem::path& path, std::string_view option);
 
 /// An output file that appears only when complete: the writer fills `temp_path()`, then
 /// `commit()` renames it onto `final_path()` (atomic on POSIX within one file system).

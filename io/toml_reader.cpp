@@ -4,7 +4,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <string_view>
+#include <vector>
 
 namespace shimmy::io {
 namespace {
@@ -12,6 +16,40 @@ namespace {
 std::string line_of(const toml::node& node) {
   const auto& src = node.source();
   return src.begin.line > 0 ? std::to_string(src.begin.line) : "?";
+}
+
+/// Levenshtein distance, for "did you mean" hints on misspelt keys.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// The candidate nearest to `key` when it is a plausible misspelling (at most two edits,
+/// and fewer than half the key's letters); empty otherwise.
+template <typename Range>
+std::string nearest(const std::string& key, const Range& candidates) {
+  std::string best;
+  std::size_t best_d = std::min<std::size_t>(3, (key.size() + 1) / 2);
+  for (const auto& c : candidates) {
+    const std::string name(c);
+    if (name == key) continue;
+    const std::size_t d = edit_distance(key, name);
+    if (d < best_d) {
+      best_d = d;
+      best = name;
+    }
+  }
+  return best;
 }
 
 std::string type_name(const toml::node& node) {
@@ -31,6 +69,20 @@ std::string type_name(const toml::node& node) {
 toml::table parse_toml_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such file", path.string());
+  // A binary file (an HDF5 output handed to a TOML stage) gets a word for what it is, not
+  // a UTF-8 complaint.
+  {
+    std::ifstream in(path, std::ios::binary);
+    char head[512] = {};
+    in.read(head, sizeof head);
+    const std::string_view got(head, static_cast<std::size_t>(in.gcount()));
+    if (got.substr(0, 8) == std::string_view("\x89HDF\r\n\x1a\n", 8))
+      throw input_error("{}: an HDF5 file, where a TOML text file was expected (HDF5 files are the stages' outputs: "
+                        "give them to the next stage)",
+                        path.string());
+    if (got.find('\0') != std::string_view::npos)
+      throw input_error("{}: a binary file, where a TOML text file was expected", path.string());
+  }
   try {
     return toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
@@ -81,6 +133,13 @@ const toml::node* TomlTable::get(const std::string& key) {
 const toml::node& TomlTable::require(const std::string& key, const char* expected) {
   const toml::node* node = get(key);
   if (node == nullptr) {
+    // A key the file has but nobody asked for, one or two letters from this one, is
+    // the likelier mistake: say so.
+    std::vector<std::string> present;
+    for (const auto& [k, n] : *m_table) present.emplace_back(k.str());
+    if (const std::string typo = nearest(key, present); !typo.empty() && m_asked.count(typo) == 0)
+      throw input_error("{}:{}: unknown key '{}': did you mean '{}'? (missing key '{}', expected {})", m_file,
+                        line_of(*m_table->get(typo)), qualified(typo), qualified(key), qualified(key), expected);
     throw input_error("{}: missing key '{}' (expected {})", where(), qualified(key), expected);
   }
   return *node;
@@ -272,7 +331,9 @@ void TomlTable::finish() const {
   for (const auto& [key, node] : *m_table) {
     const std::string name(key.str());
     if (m_asked.count(name) == 0) {
-      throw input_error("{}:{}: unknown key '{}'; expected one of: {}", m_file, line_of(node), qualified(name),
+      const std::string hint = nearest(name, m_asked);
+      throw input_error("{}:{}: unknown key '{}'{}; expected one of: {}", m_file, line_of(node), qualified(name),
+                        hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", qualified(hint)),
                         m_asked.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(m_asked, ", ")));
     }
   }

@@ -1,7 +1,7 @@
 #pragma once
 /// \file The systems shimmy-analyse can run on: built-in textbook demos (`demo:ab`,
-/// `demo:lorenz`, `demo:brusselator[:N]`, `demo:pendulum`, `demo:pendulum-dae`) and,
-/// once shimmy-assemble writes them, `model.h5` files.
+/// `demo:lorenz`, `demo:brusselator[:N]`, `demo:pendulum`, `demo:pendulum-dae`) and the
+/// `model.h5` files that shimmy-assemble writes.
 
 #include "analyse/system.h"
 

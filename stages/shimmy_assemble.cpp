@@ -14,6 +14,7 @@
 #include "assemble/budget.h"
 #include "assemble/model_file.h"
 #include "assemble/model_h5.h"
+#include "io/atomic_output.h"
 #include "io/cli.h"
 #include "io/error.h"
 
@@ -41,8 +42,7 @@ int main(int argc, char** argv) {
     std::stringstream text;
     text << in.rdbuf();
     const std::filesystem::path out = output.empty() ? std::filesystem::path("model.h5") : std::filesystem::path(output);
-    if (!out.parent_path().empty() && !std::filesystem::is_directory(out.parent_path()))
-      throw input_error("-o {}: directory {} does not exist", out.string(), out.parent_path().string());
+    io::check_output_path(out, "-o");
     const assemble::Multibody mb(model);
     // 3. Budget and rank at the initial configuration.
     const auto u0 = mb.initial_state();

@@ -6,12 +6,13 @@
 // their node patches (RBE2/RBE3), and writes everything the reduce stage needs.
 //
 // Sample runs:
-//   shimmy-mesh data/nose_gear/parts/torque_link.toml -o out/torque_link.fe.h5
+//   shimmy-mesh data/nose_gear/parts/upper_link.toml -o out/upper_link.fe.h5
 //   shimmy-mesh part.toml -o part.fe.h5 -v        (Gmsh's own log too)
 //
 // Steps: 1. parse and echo options; 2. read and check the part file; 3. mesh and assemble;
 // 4. print the summary; 5. write fe.h5 atomically.
 
+#include "io/atomic_output.h"
 #include "io/cli.h"
 #include "io/provenance.h"
 #include "mesh/fe_model.h"
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
   std::string part_file;
   std::string output;
   io::add_common_options(app, common, "shimmy-mesh",
-                         "  shimmy-mesh data/nose_gear/parts/torque_link.toml -o out/torque_link.fe.h5\n"
+                         "  shimmy-mesh data/nose_gear/parts/upper_link.toml -o out/upper_link.fe.h5\n"
                          "  shimmy-mesh part.toml -o part.fe.h5 -v\n");
   app.add_option("part", part_file, "Part file (TOML): geometry, material, mesh, interfaces")->required();
   app.add_option("-o,--output", output, "Output fe.h5 file (default: <part name>.fe.h5)");
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
     // 1-2. Options and part file.
     const mesh::PartSpec spec = mesh::read_part_spec(part_file);
     const std::filesystem::path out = output.empty() ? std::filesystem::path(spec.name + ".fe.h5") : std::filesystem::path(output);
+    io::check_output_path(out, "-o");  // before meshing, not after
     spdlog::info("shimmy-mesh: part '{}' from {} -> {}", spec.name, spec.geometry.string(), out.string());
 
     // 3. Mesh and assemble.

@@ -14,6 +14,7 @@
 //
 // Steps: 1. options; 2. read fe.h5; 3. reduce; 4. invariants; 5. tables and check; 6. write.
 
+#include "io/atomic_output.h"
 #include "io/cli.h"
 #include "io/error.h"
 #include "io/progress.h"
@@ -72,6 +73,9 @@ int main(int argc, char** argv) {
         input, options.n_free_free > 0 ? mesh::FeFileMatrices::stiffness_and_mass : mesh::FeFileMatrices::stiffness);
     steps.lap("read fe.h5");
     const std::filesystem::path out = output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
+    // Every output path checked before the work, not after it.
+    io::check_output_path(out, "-o");
+    if (!table.empty()) io::check_output_path(table, "--table");
     std::optional<reduce::FrequencyTable> reference;
     if (!check.empty()) reference = reduce::read_frequency_table(check);
     spdlog::info("shimmy-reduce: part '{}' ({} DOFs, {} boundary DOFs) -> {}", model.part_name, model.mesh.n_dofs(),

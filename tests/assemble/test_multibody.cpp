@@ -337,7 +337,9 @@ TEST(CasteringWheel, TireOffTheRunwayCarriesNoForceAndNoSpuriousStiffness) {
   // millionth of that at most.
   const double cv = 2e4 * 10.0;
   for (int c = 0; c < jd.cols(); ++c)
-    if (c != y && c != y + 1) EXPECT_LT(std::abs(jd(y, c)), 1e-6 * cv) << s.model().state_names()[c];
+    if (c != y && c != y + 1) {
+      EXPECT_LT(std::abs(jd(y, c)), 1e-6 * cv) << s.model().state_names()[c];
+    }
   Vector f;
   s.residual(u, p, f);
   EXPECT_LT(std::abs(f[y]), 1e-9);

@@ -29,6 +29,54 @@ TEST(TomlReader, UnknownKeyIsReportedWithLineAndExpectedKeys) {
   EXPECT_NE(msg.find("in.toml:3: unknown key 'bee'; expected one of: a"), std::string::npos) << msg;
 }
 
+TEST(TomlReader, AMisspeltKeyIsNamedWithTheKeyItProbablyMeant) {
+  // A required key missing beside an unknown one a letter away: the typo is the news.
+  const std::string missing = error_of("[mesh]\norder = 2\nsise = 3.0\n", [](TomlTable& t) {
+    auto m = t.table("mesh");
+    (void)m.number("order");
+    (void)m.number("size");
+    m.finish();
+  });
+  EXPECT_NE(missing.find("in.toml:3: unknown key 'mesh.sise': did you mean 'mesh.size'? (missing key 'mesh.size'"),
+            std::string::npos)
+      << missing;
+  // An optional key misspelt: the unknown key gets the nearest known one.
+  const std::string unknown = error_of("radius = 1.0\nlenght = 2.0\n", [](TomlTable& t) {
+    (void)t.number("radius");
+    (void)t.number_or("length", 1.0);
+  });
+  EXPECT_NE(unknown.find("in.toml:2: unknown key 'lenght' (did you mean 'length'?)"), std::string::npos) << unknown;
+  // Far from every known key: no guess.
+  EXPECT_EQ(error_of("a = 1.0\nzzzzzz = 2\n", [](TomlTable& t) { (void)t.number("a"); }).find("did you mean"),
+            std::string::npos);
+}
+
+TEST(TomlReader, AnHdf5OrBinaryFileIsNamedForWhatItIs) {
+  const auto dir = test::fresh_directory("toml-binary");
+  {
+    std::ofstream f(dir / "model.h5", std::ios::binary);
+    f.write("\x89HDF\r\n\x1a\n\0\0\0\0", 12);
+  }
+  {
+    std::ofstream f(dir / "blob.toml", std::ios::binary);
+    f.write("a = 1\n\0\x01", 8);
+  }
+  try {
+    (void)parse_toml_file(dir / "model.h5");
+    ADD_FAILURE() << "accepted an HDF5 file";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("model.h5: an HDF5 file, where a TOML text file was expected"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    (void)parse_toml_file(dir / "blob.toml");
+    ADD_FAILURE() << "accepted a binary file";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("blob.toml: a binary file"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TomlReader, NanAndOutOfRangeNumbersAreRejected) {
   EXPECT_NE(error_of("nu = nan\n", [](TomlTable& t) { (void)t.number("nu"); }).find("in.toml:1: key 'nu': expected a finite number"),
             std::string::npos);

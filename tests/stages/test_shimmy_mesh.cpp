@@ -124,7 +124,11 @@ TEST_F(MeshStage, OutputIntoAMissingDirectory) {
   write(dir / "part.toml", good_part());
   const StageRun r = run_mesh(dir, "part.toml -o no/such/dir/bar.fe.h5");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("-o no/such/dir/bar.fe.h5: the output directory 'no/such/dir' does not exist"),
+            std::string::npos)
+      << r.err;
+  // Refused before the work: nothing was meshed.
+  EXPECT_EQ(r.err.find("elements"), std::string::npos) << r.err;
 }
 
 }  // namespace
