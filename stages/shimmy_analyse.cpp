@@ -32,6 +32,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <tuple>
 #include <fstream>
@@ -354,9 +355,14 @@ int main(int argc, char** argv) {
       const auto diff = analyse::differential_components(system, u, p);
       write_text_atomically(csv, [&](std::ostream& f) {
         f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
+        int mode = 0;  // numbered as the reader counts them: a pair is one mode
         for (int k = 0; k < s.values.size(); ++k) {
           const auto l = s.values[k];
           if (l.imag() < 0) continue;  // one line per pair
+          ++mode;
+          // A real eigenvalue is a mode without a frequency or a damping ratio: its rate
+          // alone says how fast it decays or grows.
+          const bool oscillatory = l.imag() > 0;
           const double mag = std::abs(l);
           const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
           // The dominant motion: the differential state with the largest mode component.
@@ -366,8 +372,13 @@ int main(int argc, char** argv) {
                 (dom < 0 || std::abs(s.vectors(i, k)) > std::abs(s.vectors(dom, k))))
               dom = i;
           const std::string label = dom < 0 ? std::string("-") : ls.motion_label(dom);
-          f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", k + 1, l.real(), l.imag(), fhz, zeta, label);
-          spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", k + 1, l.real(), l.imag(), fhz, zeta, label);
+          if (oscillatory) {
+            f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", mode, l.real(), l.imag(), fhz, zeta, label);
+            spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", mode, l.real(), l.imag(), fhz, zeta, label);
+          } else {
+            f << fmt::format("{},{:.12g},0,,,{}\n", mode, l.real(), label);
+            spdlog::info("  {:4d} {:14.6g} {:>14} {:>14} {:>10}  {} (real mode)", mode, l.real(), "0", "-", "-", label);
+          }
         }
       });
       write_text_atomically(dir / "equilibrium_state.csv", [&](std::ostream& fs) {
@@ -586,10 +597,30 @@ int main(int argc, char** argv) {
       named.push_back({fmt::format("{}_{}", sub == "hopf-curve" ? "hopf" : "fold", i + 1), &curves[i]});
     const std::filesystem::path h5 = dir / (sub + ".h5");
     const std::filesystem::path csv = dir / (sub + "_special_points.csv");
-    analyse::write_branch_file(h5, named,
-                               provenance(c, sub, fmt::format("parameter = \"{}\"\nto = {}\n", o.parameter, o.to)));
+    std::string options = fmt::format("parameter = \"{}\"\nto = {}\n", o.parameter, o.to);
+    if (sub != "continue")
+      options += fmt::format("second = \"{}\"\nsecond_range = \"{}\"\nat_second = [{}]\n", o.second, o.second_range,
+                             fmt::join(o.at_second, ", "));
+    analyse::write_branch_file(h5, named, provenance(c, sub, options));
     analyse::write_special_points_csv(csv, named);
-    spdlog::info("wrote {} and {}", h5.string(), csv.string());
+    if (sub == "continue") {
+      spdlog::info("wrote {} and {}", h5.string(), csv.string());
+    } else {
+      // The boundary itself as a table: every curve point in the two parameters.
+      const std::filesystem::path points = dir / (sub + "_points.csv");
+      const std::vector<std::string>& pn = system.parameter_names();
+      write_text_atomically(points, [&](std::ostream& f) {
+        f << fmt::format("curve,point,{},{},omega,frequency_hz,l1\n", pn[k], pn[k2]);
+        for (std::size_t i = 0; i < curves.size(); ++i)
+          for (std::size_t j = 0; j < curves[i].p.size(); ++j) {
+            const double w = j < curves[i].omega.size() ? curves[i].omega[j] : std::numeric_limits<double>::quiet_NaN();
+            const double l1 = j < curves[i].l1.size() ? curves[i].l1[j] : std::numeric_limits<double>::quiet_NaN();
+            f << fmt::format("{},{},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g}\n", named[i + 1].name, j,
+                             curves[i].p[j][k], curves[i].p[j][k2], w, w / (2 * M_PI), l1);
+          }
+      });
+      spdlog::info("wrote {}, {} and {}", h5.string(), csv.string(), points.string());
+    }
     // 6. Pictures.
     plot(c, h5);
   });

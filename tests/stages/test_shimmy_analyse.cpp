@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 namespace shimmy {
 namespace {
@@ -116,6 +117,59 @@ TEST_F(AnalyseStage, EquilibriumWritesTheModesTable) {
   const double w = std::sqrt(9.81 / 0.8);
   EXPECT_NEAR(f, w / (2 * M_PI), 1e-9);
   EXPECT_NEAR(zeta, (0.3 - 0.1) / (2 * 2.0 * w), 1e-9);
+}
+
+TEST_F(AnalyseStage, RealModesAreNumberedOnWithoutAFrequency) {
+  // Lorenz at the origin with rho = 0.5: three real eigenvalues, -b and
+  // (-(s + 1) +- sqrt((s + 1)^2 - 4 s (1 - rho))) / 2.
+  const StageRun r = analyse("equilibrium --system demo:lorenz --set rho=0.5 --set sigma=10 --set b=2.5 -o . -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream csv(dir / "equilibrium_modes.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "mode,real,imag,frequency_hz,damping_ratio,dominant_state");
+  const double d = std::sqrt(121.0 - 40.0 * 0.5);
+  const double expected[3] = {(-11.0 + d) / 2, -2.5, (-11.0 - d) / 2};
+  int rows = 0;
+  for (std::string line; std::getline(csv, line); ++rows) {
+    ASSERT_LT(rows, 3) << line;
+    int mode = 0;
+    double re = 0;
+    char rest[64] = {};
+    ASSERT_EQ(std::sscanf(line.c_str(), "%d,%lf,0,,,%63s", &mode, &re, rest), 3) << "no empty frequency: " << line;
+    EXPECT_EQ(mode, rows + 1);
+    EXPECT_NEAR(re, expected[rows], 1e-9 * std::abs(expected[rows]));
+  }
+  EXPECT_EQ(rows, 3);
+}
+
+TEST_F(AnalyseStage, CurvesAreWrittenAsATableToo) {
+  ASSERT_EQ(analyse("hopf-curve --system demo:ab --set B=18 --parameter D --to 0.25 --second B --second-range 10:25 "
+                    "-o . -q")
+                .code,
+            0);
+  std::ifstream csv(dir / "hopf-curve_points.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "curve,point,D,B,omega,frequency_hz,l1");
+  std::map<std::string, analyse::Branch> curves;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line); ++rows) {
+    char name[16] = {};
+    int point = 0;
+    double dv = 0, bv = 0, w = 0, f = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%15[^,],%d,%lf,%lf,%lf,%lf", name, &point, &dv, &bv, &w, &f), 6) << line;
+    if (!curves.count(name)) curves[name] = analyse::read_branch(dir / "hopf-curve.h5", name);
+    const analyse::Branch& b = curves[name];
+    ASSERT_LT(point, static_cast<int>(b.p.size())) << line;
+    EXPECT_NEAR(dv, b.p[point][0], 1e-11 * std::abs(b.p[point][0]) + 1e-14) << line;
+    EXPECT_NEAR(bv, b.p[point][1], 1e-11 * b.p[point][1]) << line;
+    EXPECT_NEAR(f, w / (2 * M_PI), 1e-11 * w) << line;
+  }
+  std::size_t total = 0;
+  for (const auto& [n, b] : curves) total += b.p.size();
+  EXPECT_EQ(curves.size(), 4u);
+  EXPECT_EQ(static_cast<std::size_t>(rows), total);
 }
 
 TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
