@@ -6,13 +6,36 @@
 #include "shimmy_version.h"
 
 #include <fmt/format.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <exception>
+#include <memory>
+#include <mutex>
 
 namespace shimmy::io {
+namespace {
+
+/// Results (info) to stdout, diagnostics (debug detail, warnings, errors) to stderr:
+/// `> results.txt` keeps what the run found, `2> log.txt` what it had to say about it.
+class ResultsAndDiagnosticsSink final : public spdlog::sinks::base_sink<std::mutex> {
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    spdlog::memory_buf_t line;
+    formatter_->format(msg, line);
+    std::FILE* to = msg.level == spdlog::level::info ? stdout : stderr;
+    if (to == stderr) std::fflush(stdout);  // keep the two streams in order on a terminal
+    std::fwrite(line.data(), 1, line.size(), to);
+    if (to == stderr) std::fflush(stderr);
+  }
+  void flush_() override {
+    std::fflush(stdout);
+    std::fflush(stderr);
+  }
+};
+
+}  // namespace
 
 void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program,
                         const std::string& examples) {
@@ -37,7 +60,7 @@ int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, cons
     return k_exit_usage;
   }
 
-  auto logger = spdlog::stderr_color_mt(app.get_name());
+  auto logger = std::make_shared<spdlog::logger>(app.get_name(), std::make_shared<ResultsAndDiagnosticsSink>());
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%v");
   spdlog::set_level(options.quiet ? spdlog::level::err

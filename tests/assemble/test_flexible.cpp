@@ -172,7 +172,7 @@ TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   test::write(dir / "clamped.toml", kClamped);
   const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o clamped.h5");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("+ modal coordinates               4"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("+ modal coordinates               4"), std::string::npos) << r.out;
   // Without the modes file, analyse still runs from model.h5 alone.
   std::filesystem::rename(dir / "bar.modes.h5", dir / "bar.modes.h5.away");
   const auto e = test::run_stage(SHIMMY_ANALYSE_EXE, dir, "equilibrium --system clamped.h5 -o . -q");

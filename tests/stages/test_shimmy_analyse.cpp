@@ -119,6 +119,20 @@ TEST_F(AnalyseStage, EquilibriumWritesTheModesTable) {
   EXPECT_NEAR(zeta, (0.3 - 0.1) / (2 * 2.0 * w), 1e-9);
 }
 
+TEST_F(AnalyseStage, ResultsGoToStdoutAndDiagnosticsToStderr) {
+  const StageRun r = analyse("equilibrium --system demo:lorenz --set rho=0.5 -o .");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 finite eigenvalues"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wrote ./equilibrium_modes.csv"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err.find("wrote"), std::string::npos) << r.err;
+  // No Hopf point below D = 0.1: a warning, on stderr only.
+  const StageRun w =
+      analyse("hopf-curve --system demo:ab --set B=14 --parameter D --to 0.1 --second B --second-range 10:25 -o .");
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.err.find("no located Hopf point on the branch"), std::string::npos) << w.err;
+  EXPECT_EQ(w.out.find("no located Hopf point"), std::string::npos) << w.out;
+}
+
 TEST_F(AnalyseStage, RealModesAreNumberedOnWithoutAFrequency) {
   // Lorenz at the origin with rho = 0.5: three real eigenvalues, -b and
   // (-(s + 1) +- sqrt((s + 1)^2 - 4 s (1 - rho))) / 2.

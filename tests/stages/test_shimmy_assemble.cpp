@@ -47,7 +47,7 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   test::write(dir / "model.toml", caster);
   const StageRun a = assemble("model.toml -o model.h5");
   ASSERT_EQ(a.code, 0) << a.err;
-  EXPECT_NE(a.err.find("= independent states              4"), std::string::npos) << a.err;
+  EXPECT_NE(a.out.find("= independent states              4"), std::string::npos) << a.out;  // a result: stdout
   const StageRun c = analyse("continue --system model.h5 --set V=1 --parameter V --to 40 -o . -q");
   ASSERT_EQ(c.code, 0) << c.err;
   const analyse::Branch b = analyse::read_branch(dir / "continue.h5", "equilibria");

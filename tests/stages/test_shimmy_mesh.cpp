@@ -49,7 +49,7 @@ TEST_F(MeshStage, GoodPartWritesAReadableFeFile) {
   write(dir / "part.toml", good_part());
   const StageRun r = run_mesh(dir, "part.toml -o bar.fe.h5");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("mass 0.3144"), std::string::npos) << r.err;  // 7860 * 0.1 * 0.02 * 0.02
+  EXPECT_NE(r.out.find("mass 0.3144"), std::string::npos) << r.out;  // 7860 * 0.1 * 0.02 * 0.02
   const mesh::FeModel m = mesh::read_fe_file(dir / "bar.fe.h5");
   EXPECT_EQ(m.part_name, "bar");
   EXPECT_NEAR(m.mass.mass, 7860.0 * 0.1 * 0.02 * 0.02, 1e-10);
@@ -127,8 +127,8 @@ TEST_F(MeshStage, OutputIntoAMissingDirectory) {
   EXPECT_NE(r.err.find("-o no/such/dir/bar.fe.h5: the output directory 'no/such/dir' does not exist"),
             std::string::npos)
       << r.err;
-  // Refused before the work: nothing was meshed.
-  EXPECT_EQ(r.err.find("elements"), std::string::npos) << r.err;
+  // Refused before the work: nothing was meshed (the summary would be on stdout).
+  EXPECT_EQ(r.out.find("elements"), std::string::npos) << r.out;
 }
 
 }  // namespace

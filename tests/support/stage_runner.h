@@ -12,17 +12,23 @@
 
 namespace shimmy::test {
 
+/// A stage's exit code, its diagnostics (stderr: warnings, errors) and its results
+/// (stdout: what it found and wrote).
 struct StageRun {
   int code;
   std::string err;
+  std::string out;
 };
 
 inline StageRun run_stage(const char* exe, const std::filesystem::path& dir, const std::string& args) {
   const int code = test::run(fmt::format("cd '{}' && '{}' {} > out.txt 2> err.txt", dir.string(), exe, args));
-  std::ifstream in(dir / "err.txt");
-  std::stringstream s;
-  s << in.rdbuf();
-  return {code, s.str()};
+  auto slurp = [&](const char* name) {
+    std::ifstream in(dir / name);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  return {code, slurp("err.txt"), slurp("out.txt")};
 }
 
 inline void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
