@@ -124,11 +124,13 @@ void write_one(io::h5::Group& g, const Branch& b) {
 }  // namespace
 
 void write_branch_file(const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
-                       io::Provenance provenance) {
+                       io::Provenance provenance, const BranchLabels& labels) {
   io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
     provenance.schema = kSchema;
     provenance.schema_version = kVersion;
     io::write_provenance(root, provenance);
+    if (!labels.state_names.empty()) root.write_strings("state_names", labels.state_names);
+    if (!labels.parameter_units.empty()) root.write_strings("parameter_units", labels.parameter_units);
     io::h5::Group all = root.create_group("branches");
     std::vector<std::string> names;
     for (const auto& nb : branches) {

@@ -15,9 +15,15 @@ struct NamedBranch {
   const Branch* branch;
 };
 
+/// What the pictures and scripts call the states and parameters (either may be empty).
+struct BranchLabels {
+  std::vector<std::string> state_names;
+  std::vector<std::string> parameter_units;  // per parameter, "" when dimensionless or unknown
+};
+
 /// Writes all branches atomically (nothing appears if writing fails).
 void write_branch_file(const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
-                       io::Provenance provenance);
+                       io::Provenance provenance, const BranchLabels& labels = {});
 /// One row per special point: branch, label, type, every parameter, omega, frequency_hz,
 /// l1, criticality, located, note.
 void write_special_points_csv(const std::filesystem::path& path, const std::vector<NamedBranch>& branches);

@@ -86,6 +86,7 @@ LoadedSystem load_system(const std::string& spec) {
     s.description = fmt::format("multibody model '{}' from {} ({} bodies, {} finite eigenvalues)", name, spec,
                                 mb.layout().bodies, mb.finite_eigenvalue_count());
     s.state_names = mb.state_names();
+    for (const auto& prm : mb.model().parameters) s.parameter_units.push_back(prm.unit);
     s.motion_states.assign(mb.dimension(), false);
     for (int b = 0; b < mb.layout().bodies; ++b)
       for (int k : {0, 1, 2, 4, 5, 6}) s.motion_states[mb.layout().q(b) + k] = true;

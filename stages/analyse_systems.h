@@ -18,6 +18,8 @@ struct LoadedSystem {
   /// states are `system`'s followed by the velocity multipliers); null: `system` itself.
   std::unique_ptr<analyse::System> simulation_system;
   std::vector<std::string> state_names;
+  /// Units of the parameters (model.h5: as declared; demos: empty).
+  std::vector<std::string> parameter_units;
   /// States that may name a mode's dominant motion (multibody: positions and rotations;
   /// otherwise all differential states). Empty: all.
   std::vector<bool> motion_states;

@@ -601,7 +601,9 @@ int main(int argc, char** argv) {
     if (sub != "continue")
       options += fmt::format("second = \"{}\"\nsecond_range = \"{}\"\nat_second = [{}]\n", o.second, o.second_range,
                              fmt::join(o.at_second, ", "));
-    analyse::write_branch_file(h5, named, provenance(c, sub, options));
+    analyse::BranchLabels labels{ls.state_names, ls.parameter_units};
+    if (labels.parameter_units.size() != system.parameter_names().size()) labels.parameter_units.clear();
+    analyse::write_branch_file(h5, named, provenance(c, sub, options), labels);
     analyse::write_special_points_csv(csv, named);
     if (sub == "continue") {
       spdlog::info("wrote {} and {}", h5.string(), csv.string());

@@ -71,6 +71,44 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   EXPECT_NE(line.find("fork rotation about z"), std::string::npos) << line;
 }
 
+TEST_F(AssembleStage, PicturesNameTheirAxesWithTheModelsUnits) {
+  test::write(dir / "model.toml", caster);
+  ASSERT_EQ(assemble("model.toml -o model.h5 -q").code, 0);
+  ASSERT_EQ(analyse("continue --system model.h5 --set V=1 --parameter V --to 40 -o . -q --plot").code, 0);
+  ASSERT_EQ(analyse("hopf-curve --system model.h5 --set V=1 --parameter V --to 40 --second c_yaw --second-range 1:60 "
+                    "-o . -q --plot")
+                .code,
+            0);
+  for (const char* f : {"continue_diagram.png", "continue_diagram.svg", "continue_eigenvalues.svg",
+                        "hopf-curve_curves.png", "hopf-curve_curves.svg"})
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  // The curve file does not repeat the equilibrium pictures of `continue`.
+  EXPECT_FALSE(std::filesystem::exists(dir / "hopf-curve_diagram.png"));
+  // Labels as the script drew them, from the units model.h5 declares (data/caster/model.toml).
+  auto labels = [&](const char* h5) {
+    const std::string cmd = fmt::format("cd '{}' && {} '{}/scripts/shimmy_plot.py' {} --describe > labels.json",
+                                        dir.string(), SHIMMY_SYSTEM_PYTHON, SHIMMY_SOURCE_DIR, h5);
+    EXPECT_EQ(test::run(cmd), 0) << cmd;
+    std::ifstream in(dir / "labels.json");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  const std::string branch = labels("continue.h5");
+  for (const char* needle : {"\"xlabel\": \"V [m/s]\"", "\"ylabel\": \"rightmost Re(lambda) [1/s]\"",
+                             "\"ylabel\": \"its frequency [Hz]\"", "Eigenvalue traces: the 4 rightmost",
+                             "\"stable\"", "\"unstable\""})
+    EXPECT_NE(branch.find(needle), std::string::npos) << needle << " in " << branch;
+  const std::string curves = labels("hopf-curve.h5");
+  for (const char* needle : {"\"xlabel\": \"V [m/s]\"", "\"ylabel\": \"c_yaw [N m s/rad]\"",
+                             "\"title\": \"Hopf curves in (V, c_yaw)\""})
+    EXPECT_NE(curves.find(needle), std::string::npos) << needle << " in " << curves;
+  // One legend entry for the boundary, however many curves (two Hopf points, two directions).
+  const auto first = curves.find("\"Hopf curve\"");
+  EXPECT_NE(first, std::string::npos) << curves;
+  EXPECT_EQ(curves.find("\"Hopf curve\"", first + 1), std::string::npos) << curves;
+}
+
 TEST_F(AssembleStage, AnEquilibriumOutsideTheModelsDataStopsWithWhereAndNoOutput) {
   // A yaw spring tabulated for +-0.01 rad under a preload that turns the fork 0.1 rad: the
   // equilibrium lies on the curve's extrapolation, which is not the model. shimmy-analyse
