@@ -29,6 +29,7 @@
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -52,7 +53,7 @@ struct Common {
 
 struct SimulateOptions {
   double t_end = 10.0;
-  double dt = 0.01;
+  double dt = 0.0;  // 0: 20 samples per period of the perturbed mode, at most 0.01 s
   double amplitude = 1e-6;
   double min_frequency = 0.0;
   int max_order = 0;
@@ -142,8 +143,8 @@ void validate_range(const std::string& parameter, double from, double to) {
 
 void validate(const SimulateOptions& s) {
   require_in("--t-end", s.t_end, 1e-9, 1e7);
-  require_in("--dt", s.dt, 1e-12, s.t_end);
-  if (s.t_end / s.dt > 1e7)
+  if (s.dt != 0.0) require_in("--dt", s.dt, 1e-12, s.t_end);
+  if (s.dt != 0.0 && s.t_end / s.dt > 1e7)
     throw input_error("--t-end {} / --dt {} = {:g} output samples: expected at most 1e7 (raise --dt)", s.t_end, s.dt,
                       s.t_end / s.dt);
   require_in("--amplitude", s.amplitude, 1e-300, 1e300);
@@ -304,7 +305,9 @@ int main(int argc, char** argv) {
   CLI::App* sim = app.add_subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
   add_system_options(sim, c);
   sim->add_option("--t-end", so.t_end, "End time [s] (default 10)")->check(CLI::PositiveNumber);
-  sim->add_option("--dt", so.dt, "Output interval [s] (default 0.01)")->check(CLI::PositiveNumber);
+  sim->add_option("--dt", so.dt,
+                  "Output interval [s] (default: 20 samples per period of the perturbed mode, at most 0.01 s)")
+      ->check(CLI::PositiveNumber);
   sim->add_option("--amplitude", so.amplitude, "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is consistent with the joints to first order only)")
       ->check(CLI::PositiveNumber);
   sim->add_option("--max-order", so.max_order,
@@ -444,6 +447,14 @@ int main(int argc, char** argv) {
         throw input_error("--system {}: an index-3 system without a stabilised form cannot be integrated; "
                           "use a model.h5 (GGL form) or an ODE demo",
                           c.system);
+      if (so.dt == 0.0) {
+        // Enough samples to see the perturbed mode's cycles (and classify them).
+        const double f = std::abs(s.values[mode].imag()) / (2 * M_PI);
+        so.dt = std::min({0.01, f > 0 ? 1.0 / (20.0 * f) : 0.01, so.t_end / 10.0});
+        spdlog::info("output every {:.4g} s ({})", so.dt,
+                     f > 0 ? fmt::format("20 samples per period of the perturbed mode, {:.4g} Hz", f)
+                           : std::string("the perturbed mode is real"));
+      }
       analyse::SimulationOptions sim_options;
       sim_options.t_end = so.t_end;
       sim_options.output_interval = so.dt;
