@@ -80,3 +80,9 @@ shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulati
   assemble/test_gear_stability.cpp)
 add_dependencies(test_assemble shimmy-mesh shimmy-reduce shimmy-assemble shimmy-analyse)
 target_link_libraries(test_assemble PRIVATE shimmy::assemble shimmy::analyse)
+
+# Every command of README.md's command blocks, as written (scripts/check-readme.sh says which
+# it leaves to CI: the install, build and test scripts and cmake itself).
+add_test(NAME Readme.CommandsRunAsWritten
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check-readme.sh" "$<TARGET_FILE_DIR:shimmy-mesh>")
+set_tests_properties(Readme.CommandsRunAsWritten PROPERTIES TIMEOUT 600)
