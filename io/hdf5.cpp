@@ -36,6 +36,14 @@ Handle simple_space(const std::vector<std::uint64_t>& dims) {
                  "H5Screate_simple failed");
 }
 
+/// Creation property lists without the objects' modification and change times: two runs
+/// with the same inputs write byte-identical files (provenance hashes downstream stay put).
+Handle untimed(hid_t plist_class) {
+  Handle p = checked(H5Pcreate(plist_class), H5Pclose, "cannot create an HDF5 property list");
+  check(H5Pset_obj_track_times(p.id(), 0), "cannot switch off HDF5 object times");
+  return p;
+}
+
 Handle vlen_string_type() {
   Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
   check(H5Tset_size(type.id(), H5T_VARIABLE), "H5Tset_size failed");
@@ -101,7 +109,8 @@ void write_array(Group& group, const std::string& name, std::span<const T> data,
     throw std::logic_error(fmt::format("{}: {} values do not fill the shape", group.where(name), data.size()));
   }
   Handle space = simple_space(dims);
-  Handle dset = checked(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, H5P_DEFAULT,
+  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle dset = checked(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, dcpl.id(),
                                    H5P_DEFAULT),
                         H5Dclose, group.where(name) + ": cannot create dataset");
   if (!data.empty()) {
@@ -172,7 +181,8 @@ std::string Group::where(std::string_view child) const {
 }
 
 Group Group::create_group(const std::string& name) {
-  Handle g = checked(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+  Handle gcpl = untimed(H5P_GROUP_CREATE);
+  Handle g = checked(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, gcpl.id(), H5P_DEFAULT), H5Gclose,
                      where(name) + ": cannot create group");
   return Group(std::move(g), m_file, where(name).substr(m_file.size() + 1));
 }
@@ -343,7 +353,8 @@ void Group::write_strings(const std::string& name, const std::vector<std::string
                           std::string_view description) {
   Handle type = vlen_string_type();
   Handle space = simple_space({values.size()});
-  Handle dset = checked(H5Dcreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle dset = checked(H5Dcreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                         H5Dclose, where(name) + ": cannot create dataset");
   std::vector<const char*> ptrs;
   for (const auto& v : values) ptrs.push_back(v.c_str());
@@ -484,7 +495,8 @@ SparseMatrix Group::read_csc(const std::string& name) const {
 
 File File::create(const std::filesystem::path& path) {
   silence_hdf5_errors();
-  Handle f = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+  Handle fcpl = untimed(H5P_FILE_CREATE);  // the root group's times
+  Handle f = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), H5P_DEFAULT), H5Fclose,
                      fmt::format("{}: cannot create HDF5 file", path.string()));
   return File(std::move(f), path);
 }

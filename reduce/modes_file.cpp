@@ -106,7 +106,7 @@ void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& mo
     ms.write_vector("frequency_hz", modes.frequencies_hz(), "(n_modes,)", "free-free reduced frequencies [Hz]");
     ms.write_matrix("xi", modes.xi, "(n_b + n_k, n_modes)", "orthogonalised vectors Xi_fl in CB coordinates");
     ms.write_vector("modal_mass", Vector::Ones(n_m), "(n_modes,)", "mass-normalised: 1");
-    ms.write_vector("modal_stiffness", modes.omega2, "(n_modes,)", "diag(Psi^T K Psi) [N m / kg]");
+    ms.write_vector("modal_stiffness", modes.omega2, "(n_modes,)", "diag(Psi^T K Psi) = omega^2 of the mass-normalised modes [1/s^2]");
     ms.write_vector("modal_damping", modes.damping_ratio.size() == n_m ? modes.damping_ratio : Vector::Zero(n_m), "(n_modes,)",
                     "modal damping ratios (--damping)");
 
@@ -139,14 +139,17 @@ void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& mo
       const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = a;
       j1.insert(j1.end(), r.data(), r.data() + 9);
     }
-    iv.write("J1", std::span<const double>(j1), {static_cast<std::uint64_t>(n_m), 3, 3}, "(n_modes, 3, 3)");
+    iv.write("J1", std::span<const double>(j1), {static_cast<std::uint64_t>(n_m), 3, 3}, "(n_modes, 3, 3)",
+             "sum m_i ([x_i]x^T [Psi_ik]x + [Psi_ik]x^T [x_i]x) per mode k: the inertia tensor's first-order "
+             "change in the modal coordinates");
     std::vector<double> j2;
     for (const auto& a : inv.j2) {
       const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = a;
       j2.insert(j2.end(), r.data(), r.data() + 9);
     }
     iv.write("J2", std::span<const double>(j2), {static_cast<std::uint64_t>(n_m), static_cast<std::uint64_t>(n_m), 3, 3},
-             "(n_modes, n_modes, 3, 3)");
+             "(n_modes, n_modes, 3, 3)",
+             "sum m_i [Psi_ik]x^T [Psi_il]x per mode pair (k, l): the inertia tensor's second-order change");
     std::vector<double> g;
     for (const auto& a : inv.g) {
       const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = a;

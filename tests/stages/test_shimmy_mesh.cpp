@@ -7,8 +7,10 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace shimmy {
 namespace {
@@ -118,6 +120,24 @@ TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
                  {"part.toml:24: [interfaces.tip]", "interface 'tip'", "matches no"});
   expect_failure(replace(replace(good_part(), "center = [100.0, 10.0, 10.0]", "center = [100.0, 0.0, 0.0]"), "radius = 15.0", "radius = 0.5"),
                  {"interface 'tip'", "cannot carry"});
+}
+
+TEST_F(MeshStage, TwoIdenticalRunsWriteIdenticalBytes) {
+  // No object times (or anything else of the moment) in the file: the SHA-256 that the
+  // next stage records of its input changes only when the input does.
+  write(dir / "part.toml", good_part());
+  std::filesystem::create_directories(dir / "a");
+  std::filesystem::create_directories(dir / "b");
+  ASSERT_EQ(run_mesh(dir, "part.toml -o a/bar.fe.h5 -q").code, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // HDF5 object times tick in seconds
+  ASSERT_EQ(run_mesh(dir, "part.toml -o b/bar.fe.h5 -q").code, 0);
+  auto bytes = [&](const char* sub) {
+    std::ifstream in(dir / sub / "bar.fe.h5", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string a = bytes("a"), b = bytes("b");
+  ASSERT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == b) << "the two runs' fe.h5 differ";
 }
 
 TEST_F(MeshStage, OutputIntoAMissingDirectory) {
