@@ -89,9 +89,14 @@ $(OUT)/airborne_modes.csv: $(OUT)/airborne/nk0/equilibrium.h5 $(OUT)/airborne/nk
 airborne: $(OUT)/airborne_modes.csv
 
 # Eigenfrequency tables against the committed references, and Table 7.1 (what CI checks).
+# Every part is checked (a drift in one does not hide another); the check's own mode sets
+# go to a scratch folder that is removed afterwards.
 check: mesh $(OUT)/airborne_modes.csv
-	for p in $(ALL_PARTS); do $(SHIMMY_BIN)/shimmy-reduce $(OUT)/$$p.fe.h5 -o $(OUT)/$$p.check.modes.h5 --no-view \
-	  --modes $(NK) --check reference/$$p.frequencies.csv --rtol 1e-6 || exit 1; done
+	@scratch=$$(mktemp -d) && trap 'rm -rf "$$scratch"' EXIT && failed="" && \
+	for p in $(ALL_PARTS); do $(SHIMMY_BIN)/shimmy-reduce $(OUT)/$$p.fe.h5 -o $$scratch/$$p.modes.h5 --no-view -q \
+	  --modes $(NK) --check reference/$$p.frequencies.csv --rtol 1e-6 && echo "check: $$p frequencies: ok" \
+	  || failed="$$failed $$p"; done; \
+	if [ -n "$$failed" ]; then echo "check: frequency tables drifted for:$$failed" >&2; exit 1; fi
 
 # Continuation in V at Fz = 20 kN, d_damper = 0.03 (the model's defaults).
 $(OUT)/branch/continue.h5: $(OUT)/model.h5 $(ANALYSE) gear_plots.py critical_mode.py gear_common.py
