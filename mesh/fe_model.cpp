@@ -46,10 +46,13 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
       mesh = read_msh(spec.geometry, verbose);
       mesh.nodes *= spec.length_scale;
       break;
-    case GeometryKind::abaqus_volume:
-      mesh = read_inp(spec.geometry).mesh;
+    case GeometryKind::abaqus_volume: {
+      InpDeck deck = read_inp(spec.geometry);
+      for (const auto& w : deck.warnings) spdlog::warn("{}", w);
+      mesh = std::move(deck.mesh);
       mesh.nodes *= spec.length_scale;
       break;
+    }
   }
   remove_unreferenced_nodes(mesh);
   return mesh;

@@ -2,6 +2,8 @@
 
 #include "io/error.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -151,6 +153,26 @@ InpDeck read_inp(const std::filesystem::path& path) {
     }
   };
 
+  // Lines before the first keyword belong to no block: CalculiX ignores them.
+  if (i < lines.size() && lines[i].text[0] != '*') {
+    const Line& first = lines[i];
+    std::size_t skipped = 0;
+    while (i < lines.size() && lines[i].text[0] != '*') ++i, ++skipped;
+    deck.warnings.push_back(fmt::format("{}:{}: {} line{} before the first keyword ignored", first.file, first.number,
+                                        skipped, skipped == 1 ? "" : "s"));
+  }
+  // Empty or missing coordinates, read as 0: counted, reported once with the first place.
+  std::size_t zero_coordinates = 0;
+  const Line* first_zero = nullptr;
+  auto coordinate = [&](const std::vector<std::string>& f, std::size_t k, const Line& l) {
+    if (k < f.size() && !f[k].empty()) return parse_double(f[k], l);
+    if (zero_coordinates++ == 0) first_zero = &l;
+    return 0.0;
+  };
+  std::size_t truncated_elements = 0;
+  const Line* first_truncated = nullptr;
+  std::unordered_map<std::string, bool> generated;  // node sets with GENERATE data
+
   while (i < lines.size()) {
     const Line& kline = lines[i];
     if (kline.text[0] != '*') {
@@ -162,11 +184,12 @@ InpDeck read_inp(const std::filesystem::path& path) {
       std::vector<Index> labels;
       data_lines([&](const Line& l) {
         const auto f = split_commas(l.text);
-        if (f.size() < 4) throw input_error("{}:{}: *NODE line needs 'label, x, y, z'", l.file, l.number);
+        if (f.size() < 2 || f[0].empty())
+          throw input_error("{}:{}: *NODE line needs 'label, x[, y[, z]]'", l.file, l.number);
         const Index label = parse_index(f[0], l);
         if (node_index.count(label) != 0) throw input_error("{}:{}: node {} defined twice", l.file, l.number, label);
         node_index[label] = static_cast<Index>(coords.size());
-        coords.emplace_back(parse_double(f[1], l), parse_double(f[2], l), parse_double(f[3], l));
+        coords.emplace_back(coordinate(f, 1, l), coordinate(f, 2, l), coordinate(f, 3, l));
         labels.push_back(label);
       });
       if (auto it = key.params.find("NSET"); it != key.params.end()) {
@@ -189,8 +212,15 @@ InpDeck read_inp(const std::filesystem::path& path) {
       data_lines([&](const Line& l) {
         auto f = split_commas(l.text);
         if (!f.empty() && f.back().empty()) f.pop_back();  // trailing comma: continuation
-        if (current.empty()) start = &l;
+        const bool fresh = current.empty();
+        if (fresh) start = &l;
         for (const auto& s : f) current.push_back(parse_index(s, l));
+        if (fresh && static_cast<int>(current.size()) > n + 1) {
+          // All on one line, more labels than the type has (a C3D8 line written with the
+          // 20 labels of a C3D20): the first ones, as CalculiX reads it.
+          current.resize(static_cast<std::size_t>(n + 1));
+          if (truncated_elements++ == 0) first_truncated = &l;
+        }
         if (static_cast<int>(current.size()) > n + 1) {
           throw input_error("{}:{}: element {} of type {} has more than {} nodes", l.file, l.number, current[0],
                             it->second, n);
@@ -221,6 +251,7 @@ InpDeck read_inp(const std::filesystem::path& path) {
       if (is_node_set) set_display_name[name] = it->second;
       auto& set = is_node_set ? node_sets_by_label[name] : element_sets[name];
       const bool generate = key.params.count("GENERATE") != 0;
+      if (generate && is_node_set) generated[name] = true;
       data_lines([&](const Line& l) {
         auto f = split_commas(l.text);
         if (!f.empty() && f.back().empty()) f.pop_back();
@@ -271,10 +302,27 @@ InpDeck read_inp(const std::filesystem::path& path) {
         const int last = f.size() >= 3 && !f[2].empty() ? static_cast<int>(parse_index(f[2], l)) : first;
         boundaries.push_back({f[0], first, last, &l});
       });
+    } else if (key.name == "*TIE" || key.name == "*EQUATION" || key.name == "*MPC" || key.name == "*RIGID BODY" ||
+               key.name == "*COUPLING" || key.name == "*KINEMATIC COUPLING" || key.name == "*DISTRIBUTING COUPLING" ||
+               key.name == "*CONTACT PAIR" || key.name == "*SURFACE INTERACTION") {
+      // Dropping these would change the part's physics without a word.
+      throw input_error("{}:{}: {} ties degrees of freedom together, which shimmy's parts cannot express: remove it "
+                        "from the deck (and model the interface in the part file's [interfaces]) or mesh the parts "
+                        "as one",
+                        kline.file, kline.number, key.name);
     } else {
       data_lines([](const Line&) {});  // keyword not needed for the FE model: skipped
     }
   }
+  if (zero_coordinates > 0)
+    deck.warnings.push_back(fmt::format("{}:{}: {} empty or missing node coordinate{} read as 0 (as CalculiX does)",
+                                        first_zero->file, first_zero->number, zero_coordinates,
+                                        zero_coordinates == 1 ? "" : "s"));
+  if (truncated_elements > 0)
+    deck.warnings.push_back(fmt::format("{}:{}: {} element line{} listed more node labels than the element type has: "
+                                        "the first ones used (as CalculiX does)",
+                                        first_truncated->file, first_truncated->number, truncated_elements,
+                                        truncated_elements == 1 ? "" : "s"));
 
   // Nodes.
   VolumeMesh& mesh = deck.mesh;
@@ -316,11 +364,23 @@ InpDeck read_inp(const std::filesystem::path& path) {
   for (auto& [name, labels] : node_sets_by_label) {
     std::vector<Index> nodes;
     nodes.reserve(labels.size());
+    std::size_t missing = 0;
     for (Index label : labels) {
       const auto it = node_index.find(label);
-      if (it == node_index.end()) throw input_error("{}: node set '{}' names undefined node {}", path.string(), name, label);
+      if (it == node_index.end()) {
+        // A GENERATE range may run over gaps in the labels (CalculiX skips them).
+        if (generated.count(name) != 0) {
+          ++missing;
+          continue;
+        }
+        throw input_error("{}: node set '{}' names undefined node {}", path.string(), name, label);
+      }
       nodes.push_back(it->second);
     }
+    if (missing > 0)
+      deck.warnings.push_back(fmt::format("{}: node set '{}': {} label{} of its GENERATE ranges name no node (skipped)",
+                                          path.string(), set_display_name.count(name) ? set_display_name[name] : name,
+                                          missing, missing == 1 ? "" : "s"));
     std::sort(nodes.begin(), nodes.end());
     nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
     mesh.node_sets[set_display_name.count(name) ? set_display_name[name] : name] = std::move(nodes);

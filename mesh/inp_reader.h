@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
 
 namespace shimmy::mesh {
 
@@ -24,10 +25,17 @@ struct InpDeck {
   std::optional<double> poisson_ratio;
   std::optional<double> density;
   std::vector<InpBoundary> boundaries;
+  /// What the reader let through where the format's meaning is unambiguous, as CalculiX
+  /// and Abaqus read it, with file and line (the stage prints them as warnings).
+  std::vector<std::string> warnings;
 };
 
-/// Reads a deck. Unsupported element types, undefined node labels, malformed lines and
-/// unreadable includes are InputErrors with file and line.
+/// Reads a deck. Unsupported element types, undefined node labels, malformed lines,
+/// unreadable includes and constraints shimmy cannot express (*TIE, *EQUATION, *MPC,
+/// *RIGID BODY, *COUPLING, contact) are InputErrors with file and line. Tolerated, with a
+/// warning each: an empty or missing coordinate field (0), element lines that list more
+/// labels than the type has (the first ones, as CalculiX does), GENERATE ranges over
+/// labels that name no node, and lines before the first keyword.
 [[nodiscard]] InpDeck read_inp(const std::filesystem::path& path);
 
 }  // namespace shimmy::mesh

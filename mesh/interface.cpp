@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <map>
 
 namespace shimmy::mesh {
@@ -71,12 +72,30 @@ Eigen::Matrix<double, 3, 6> rigid_map(const Vector3& r) {
   return g;
 }
 
+namespace {
+/// The mesh's node set of this name; as in the decks, case does not matter (an exact match
+/// first, then the one set whose name differs only in case).
+const std::vector<Index>* find_node_set(const VolumeMesh& mesh, const std::string& name) {
+  if (const auto it = mesh.node_sets.find(name); it != mesh.node_sets.end()) return &it->second;
+  auto folded = [](std::string s) {
+    for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return s;
+  };
+  const std::vector<Index>* found = nullptr;
+  for (const auto& [n, set] : mesh.node_sets)
+    if (folded(n) == folded(name)) {
+      if (found) return nullptr;  // ambiguous: two sets differ only in case
+      found = &set;
+    }
+  return found;
+}
+}  // namespace
+
 std::vector<Index> select_nodes(const VolumeMesh& mesh, const std::vector<bool>& boundary, const Selection& sel) {
   std::vector<Index> out;
   if (sel.kind == SelectionKind::node_set) {
-    const auto it = mesh.node_sets.find(sel.node_set);
-    if (it == mesh.node_sets.end()) return out;
-    return it->second;
+    const auto* set = find_node_set(mesh, sel.node_set);
+    return set ? *set : out;
   }
   const Vector3 axis = sel.axis.normalized();
   for (Index i = 0; i < mesh.n_nodes(); ++i) {
@@ -111,7 +130,7 @@ std::vector<Interface> build_interfaces(const VolumeMesh& mesh, const std::vecto
       throw input_error("{}: interface '{}' has no boundary DOFs (expected a subset of ux, uy, uz, rx, ry, rz)",
                         spec.where, spec.name);
     }
-    if (spec.selection.kind == SelectionKind::node_set && mesh.node_sets.count(spec.selection.node_set) == 0) {
+    if (spec.selection.kind == SelectionKind::node_set && find_node_set(mesh, spec.selection.node_set) == nullptr) {
       std::vector<std::string> names;
       for (const auto& [name, set] : mesh.node_sets) names.push_back(name);
       throw input_error("{}: interface '{}': node set '{}' is not in {} (its node sets: {})", spec.where, spec.name,

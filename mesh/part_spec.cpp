@@ -158,6 +158,14 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
         throw input_error("{}: expected 14 (exact) or 4 (as CalculiX)", m.where("tet10_mass_points"));
       }
       spec.assembly.tet10_mass_degree = mass_points == 14 ? 5 : 2;
+      // C3D20R decks: the mass of the reduced-integration hexahedron with 3x3x3 points
+      // (positive definite) or, to reproduce CalculiX to its digits, its 2x2x2.
+      const auto hex_points = m.integer_or("c3d20r_mass_points", 27, 8, 27);
+      if (hex_points != 8 && hex_points != 27) {
+        throw input_error("{}: expected 27 (3x3x3, positive definite) or 8 (2x2x2, as CalculiX)",
+                          m.where("c3d20r_mass_points"));
+      }
+      spec.assembly.hex20r_mass_points = hex_points == 27 ? 3 : 2;
       m.finish();
     }
   }
@@ -183,9 +191,10 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
   o << fmt::format("[material]\nname = \"{}\"\nE = {:.10g}\nnu = {:.10g}\nrho = {:.10g}\n", spec.material.name,
                    spec.material.youngs_modulus, spec.material.poisson_ratio, spec.material.density);
   o << fmt::format("[mesh]\nelement = \"{}\"\nsize_m = {:.10g}\nmin_size_m = {:.10g}\nremesh_surface = {}\n"
-                   "feature_angle = {}\ncurved = {}\ntet10_mass_points = {}\n",
+                   "feature_angle = {}\ncurved = {}\ntet10_mass_points = {}\nc3d20r_mass_points = {}\n",
                    element_name(spec.element), spec.meshing.size, spec.meshing.min_size, spec.meshing.remesh_surface,
-                   spec.meshing.feature_angle, spec.meshing.curved, spec.assembly.tet10_mass_degree == 5 ? 14 : 4);
+                   spec.meshing.feature_angle, spec.meshing.curved, spec.assembly.tet10_mass_degree == 5 ? 14 : 4,
+                   spec.assembly.hex20r_mass_points == 3 ? 27 : 8);
   for (const auto& itf : spec.interfaces) {
     std::vector<std::string> dofs;
     for (int c = 0; c < 6; ++c) {

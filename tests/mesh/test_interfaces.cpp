@@ -201,6 +201,15 @@ TEST(Interfaces, NamedNodeSetSelectsExactlyItsNodes) {
   s.selection.node_set = "ROOT";
   const auto itfs = build_interfaces(m, {s});
   EXPECT_EQ(itfs[0].nodes, m.node_sets["ROOT"]);
+  // Deck set names are case-insensitive: "root" is ROOT...
+  s.selection.node_set = "root";
+  EXPECT_EQ(build_interfaces(m, {s})[0].nodes, m.node_sets["ROOT"]);
+  // ...unless two sets differ only in case: then only the exact name selects.
+  m.node_sets["Root"] = test::nodes_on_plane(m, 0, k_len);
+  EXPECT_THROW((void)build_interfaces(m, {s}), InputError);
+  s.selection.node_set = "Root";
+  EXPECT_EQ(build_interfaces(m, {s})[0].nodes, m.node_sets["Root"]);
+  m.node_sets.erase("Root");
   s.selection.node_set = "TIP";
   try {
     (void)build_interfaces(m, {s});

@@ -9,6 +9,7 @@
 #include "tests/support/calculix.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gmsh.h>
 #include <gtest/gtest.h>
 
@@ -209,6 +210,62 @@ TEST(InpReader, ElementTypesSetsAndGenerate) {
     o << "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=S4\n1, 1, 1, 1, 1\n";
   }
   EXPECT_THROW((void)read_inp(dir / "shell.inp"), InputError);
+}
+
+TEST(InpReader, AsTolerantAsCalculixWhereTheMeaningIsClearWithAWarningEach) {
+  const auto dir = test::fresh_directory("inp-lenient");
+  {
+    std::ofstream o(dir / "lenient.inp");
+    // A stray line before the first keyword; an empty and an omitted coordinate; a C3D8
+    // line with the 20 labels of a C3D20 (ccx uses the first 8); GENERATE over a gap.
+    o << "written by some pre-processor\n*NODE\n"
+         "1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1, 0\n4, 0, 1\n5, 0, , 1\n6, 1, 0, 1\n7, 1, 1, 1\n8, 0, 1, 1\n"
+         "10, 5, 5, 5\n"
+         "*ELEMENT, TYPE=C3D8\n1, 1, 2, 3, 4, 5, 6, 7, 8, 10, 10, 10, 10, 10, 10, 10, 10, 10, 10, 10, 10\n"
+         "*NSET, NSET=Base, GENERATE\n1, 12, 1\n";
+  }
+  const InpDeck deck = read_inp(dir / "lenient.inp");
+  EXPECT_EQ(deck.mesh.n_elements(), 1);
+  const auto& block = deck.mesh.blocks.at(0);
+  for (int a = 0; a < 8; ++a) EXPECT_EQ(deck.mesh.node_ids[static_cast<std::size_t>(block.connectivity(a, 0))], a + 1);
+  // Node 4 (z omitted) and node 5 (y empty) read with 0 there.
+  EXPECT_EQ(deck.mesh.nodes(2, 3), 0.0);
+  EXPECT_EQ(deck.mesh.nodes(1, 4), 0.0);
+  EXPECT_EQ(deck.mesh.nodes(2, 4), 1.0);
+  EXPECT_EQ(deck.mesh.node_sets.at("Base").size(), 9u);  // 1..12 over the labels that exist
+  const std::string all = fmt::format("{}", fmt::join(deck.warnings, "\n"));
+  ASSERT_EQ(deck.warnings.size(), 4u) << all;
+  EXPECT_NE(all.find("lenient.inp:1: 1 line before the first keyword ignored"), std::string::npos) << all;
+  EXPECT_NE(all.find("lenient.inp:6: 2 empty or missing node coordinates read as 0"), std::string::npos) << all;
+  EXPECT_NE(all.find("lenient.inp:13: 1 element line listed more node labels"), std::string::npos) << all;
+  EXPECT_NE(all.find("node set 'Base': 3 labels of its GENERATE ranges name no node"), std::string::npos) << all;
+  // A plain set naming a node that does not exist is still an error.
+  {
+    std::ofstream o(dir / "missing.inp");
+    o << "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 0, 1, 0\n4, 0, 0, 1\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n"
+         "*NSET, NSET=S\n1, 9\n";
+  }
+  EXPECT_THROW((void)read_inp(dir / "missing.inp"), InputError);
+}
+
+TEST(InpReader, ConstraintsShimmyCannotExpressAreRefusedNotDropped) {
+  const auto dir = test::fresh_directory("inp-tie");
+  for (const char* keyword : {"*TIE, NAME=T1", "*EQUATION", "*RIGID BODY, NSET=S, REF NODE=1", "*MPC",
+                              "*CONTACT PAIR, INTERACTION=I"}) {
+    SCOPED_TRACE(keyword);
+    {
+      std::ofstream o(dir / "tied.inp");
+      o << "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 0, 1, 0\n4, 0, 0, 1\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n"
+        << keyword << "\nS1, S2\n";
+    }
+    try {
+      (void)read_inp(dir / "tied.inp");
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("tied.inp:8:"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("cannot express"), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -86,6 +86,18 @@ TEST_F(MeshStage, UnknownKeyNamesFileLineAndKey) {
   expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nsise = 3.0"), {"part.toml:14: unknown key 'mesh.sise'"});
 }
 
+TEST_F(MeshStage, AMisspeltRequiredKeyIsNamedWithTheKeyItMeant) {
+  expect_failure(replace(good_part(), "size = 8.0", "sise = 8.0"),
+                 {"part.toml:13: unknown key 'mesh.sise': did you mean 'mesh.size'?"});
+}
+
+TEST_F(MeshStage, MassRuleKeysTakeOnlyTheirRules) {
+  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nc3d20r_mass_points = 10"),
+                 {"key 'mesh.c3d20r_mass_points'", "expected 27 (3x3x3, positive definite) or 8"});
+  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\ntet10_mass_points = 5"),
+                 {"key 'mesh.tet10_mass_points'", "expected 14 (exact) or 4"});
+}
+
 TEST_F(MeshStage, NanAndOutOfRangeParameters) {
   expect_failure(replace(good_part(), "nu = 0.226", "nu = nan"), {"part.toml:9: key 'material.nu': expected a finite number"});
   expect_failure(replace(good_part(), "nu = 0.226", "nu = 0.5"), {"key 'material.nu'", "out of range"});
