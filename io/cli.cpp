@@ -45,6 +45,13 @@ void add_common_options(CLI::App& app, CommonOptions& options, const std::string
   app.footer("Examples:\n" + examples);
 }
 
+void set_log_prefix(const std::string& prefix) {
+  std::string escaped;
+  for (char c : prefix) escaped += c == '%' ? std::string("%%") : std::string(1, c);
+  spdlog::set_pattern(escaped + ": %v");
+  Progress::set_prefix(prefix);
+}
+
 int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body) {
   tune_malloc_for_large_arrays(argv);
   try {

@@ -23,6 +23,10 @@ struct CommonOptions {
 void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program,
                         const std::string& examples);
 
+/// Starts every later log line with "prefix: " (the part a stage works on), so that the
+/// lines of parts run side by side (`make -j2`) say whose they are.
+void set_log_prefix(const std::string& prefix);
+
 /// Parses argv and runs `body`; maps exceptions to exit codes and prints messages as
 /// "program: error: ...". Sets the log level and progress display from `options`.
 int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body);

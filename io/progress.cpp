@@ -13,12 +13,14 @@
 namespace shimmy::io {
 namespace {
 std::atomic<bool> g_progress_enabled{true};
+std::string g_progress_prefix;  // the part a stage works on (set_progress_prefix), set before any thread
 constexpr std::chrono::milliseconds k_delay{1500};
 constexpr std::chrono::milliseconds k_tty_interval{100};
 constexpr std::chrono::seconds k_log_interval{5};
 }  // namespace
 
 void Progress::set_enabled(bool enabled) { g_progress_enabled = enabled; }
+void Progress::set_prefix(std::string prefix) { g_progress_prefix = std::move(prefix); }
 
 Progress::Progress(std::string label, std::uint64_t total, bool enabled)
     : m_label(std::move(label)),
@@ -53,8 +55,11 @@ void Progress::draw(std::uint64_t done, bool final_line) {
                        std::string(static_cast<std::size_t>(k_width - filled), '.'), 100.0 * fraction, done, m_total,
                        elapsed);
   } else {
-    line = fmt::format("{:<28} {} done {:.1f}s", m_label, done, elapsed);
+    // No known total: the time so far is what the reader can use (a bare count of
+    // internal work units is not).
+    line = fmt::format("{:<28} {} {:.1f} s", m_label, final_line ? "done in" : "running,", elapsed);
   }
+  if (!g_progress_prefix.empty()) line = g_progress_prefix + ": " + line;
   if (m_tty) {
     std::fputs(("\r" + line + (final_line ? "\n" : "")).c_str(), stderr);
   } else {

@@ -25,6 +25,8 @@ class Progress {
 
   /// Globally enables or disables progress (the stages' --quiet).
   static void set_enabled(bool enabled);
+  /// Starts every progress line with "prefix: " (io::set_log_prefix sets both).
+  static void set_prefix(std::string prefix);
 
  private:
   void draw(std::uint64_t done, bool final_line);

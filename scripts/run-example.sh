@@ -14,7 +14,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
 cmake --preset release
-cmake --build --preset release
+# The four stages only: the benchmarks are not needed for the example.
+cmake --build --preset release --target shimmy-mesh shimmy-reduce shimmy-assemble shimmy-analyse
 OUT="${OUT:-out}"
 
 BIN=build/release/stages

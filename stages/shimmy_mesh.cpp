@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
     const std::filesystem::path out = output.empty() ? std::filesystem::path(spec.name + ".fe.h5") : std::filesystem::path(output);
     io::check_output_path(out, "-o");  // before meshing, not after
     spdlog::info("shimmy-mesh: part '{}' from {} -> {}", spec.name, spec.geometry.string(), out.string());
+    io::set_log_prefix(spec.name);
 
     // 3. Mesh and assemble.
     const mesh::FeModel model = mesh::build_fe_model(spec, common.verbose >= 2);

@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
     if (!check.empty()) reference = reduce::read_frequency_table(check);
     spdlog::info("shimmy-reduce: part '{}' ({} DOFs, {} boundary DOFs) -> {}", model.part_name, model.mesh.n_dofs(),
                  model.coupling.boundary.size(), out.string());
+    io::set_log_prefix(model.part_name);
 
     // 3-4. Reduction and invariants.
     options.progress = !common.quiet;
