@@ -46,8 +46,22 @@ struct Line {
   std::size_t number;
 };
 
-/// Reads all lines, expanding *INCLUDE, dropping comments (**) and blank lines.
-void read_lines(const std::filesystem::path& path, std::vector<Line>& out, int depth) {
+/// Whether `inner` lies in the folder `root` (both made absolute and normal, symbolic links
+/// resolved where they exist).
+bool inside(const std::filesystem::path& root, const std::filesystem::path& inner) {
+  std::error_code ec;
+  const auto r = std::filesystem::weakly_canonical(root, ec);
+  const auto i = std::filesystem::weakly_canonical(inner, ec);
+  const auto rel = i.lexically_relative(r);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
+/// Reads all lines, expanding *INCLUDE, dropping comments (**) and blank lines. Included
+/// files must lie in the top deck's folder or below it (`root`): a deck cannot make the
+/// reader open, or echo, a file elsewhere. A line with control characters is not a deck's:
+/// refused without echoing it.
+void read_lines(const std::filesystem::path& path, std::vector<Line>& out, int depth,
+                const std::filesystem::path& root) {
   if (depth > 10) throw input_error("{}: *INCLUDE nested more than 10 deep", path.string());
   std::ifstream in(path);
   if (!in) throw input_error("{}: cannot open Abaqus/CalculiX input file", path.string());
@@ -56,6 +70,10 @@ void read_lines(const std::filesystem::path& path, std::vector<Line>& out, int d
   while (std::getline(in, raw)) {
     ++number;
     if (!raw.empty() && raw.back() == '\r') raw.pop_back();
+    for (char c : raw)
+      if (static_cast<unsigned char>(c) < 0x20 && c != '\t')
+        throw input_error("{}:{}: not a text line of an Abaqus/CalculiX deck (control characters)", path.string(),
+                          number);
     if (raw.rfind("**", 0) == 0) continue;
     std::string text = trim(raw);
     if (text.empty()) continue;
@@ -64,7 +82,11 @@ void read_lines(const std::filesystem::path& path, std::vector<Line>& out, int d
       if (pos == std::string::npos) throw input_error("{}:{}: *INCLUDE without INPUT=", path.string(), number);
       std::filesystem::path inc = trim(text.substr(pos + 6));
       if (inc.is_relative()) inc = path.parent_path() / inc;
-      read_lines(inc, out, depth + 1);
+      if (!inside(root, inc))
+        throw input_error("{}:{}: *INCLUDE, INPUT={}: outside the deck's folder {} (included files must lie beside "
+                          "the deck or below it)",
+                          path.string(), number, trim(text.substr(pos + 6)), root.string());
+      read_lines(inc, out, depth + 1, root);
       continue;
     }
     out.push_back({std::move(text), path.string(), number});
@@ -121,7 +143,7 @@ Index parse_index(const std::string& s, const Line& line) {
 
 InpDeck read_inp(const std::filesystem::path& path) {
   std::vector<Line> lines;
-  read_lines(path, lines, 0);
+  read_lines(path, lines, 0, path.has_parent_path() ? path.parent_path() : std::filesystem::path("."));
 
   InpDeck deck;
   deck.mesh.source = path.string();

@@ -248,6 +248,42 @@ TEST(InpReader, AsTolerantAsCalculixWhereTheMeaningIsClearWithAWarningEach) {
   EXPECT_THROW((void)read_inp(dir / "missing.inp"), InputError);
 }
 
+TEST(InpReader, IncludesStayInTheDecksFolderAndNothingElseIsEchoed) {
+  const auto dir = test::fresh_directory("inp-include");
+  std::filesystem::create_directories(dir / "deck" / "mesh");
+  {
+    std::ofstream(dir / "deck" / "mesh" / "nodes.inp") << "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 0, 1, 0\n4, 0, 0, 1\n";
+    std::ofstream(dir / "deck" / "part.inp") << "*INCLUDE, INPUT=mesh/nodes.inp\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n";
+  }
+  EXPECT_EQ(read_inp(dir / "deck" / "part.inp").mesh.n_elements(), 1);  // below the deck: fine
+  std::ofstream(dir / "secret.txt") << "root:x:0:0:root:/root:/bin/bash\n";
+  for (const char* target : {"../secret.txt", "/etc/passwd"}) {
+    SCOPED_TRACE(target);
+    std::ofstream(dir / "deck" / "escape.inp") << "*INCLUDE, INPUT=" << target << "\n";
+    try {
+      (void)read_inp(dir / "deck" / "escape.inp");
+      ADD_FAILURE() << "followed the include";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("escape.inp:1: *INCLUDE, INPUT="), std::string::npos) << m;
+      EXPECT_NE(m.find("outside the deck's folder"), std::string::npos) << m;
+      EXPECT_EQ(m.find("root:"), std::string::npos) << "echoed the file: " << m;
+    }
+  }
+  // A binary file given as a deck: refused, its bytes not echoed.
+  {
+    std::ofstream o(dir / "deck" / "blob.inp", std::ios::binary);
+    o.write("*NODE\n1, 0\x01\x02SECRET\n", 20);
+  }
+  try {
+    (void)read_inp(dir / "deck" / "blob.inp");
+    ADD_FAILURE() << "accepted a binary line";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("blob.inp:2: not a text line"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("SECRET"), std::string::npos) << e.what();
+  }
+}
+
 TEST(InpReader, ConstraintsShimmyCannotExpressAreRefusedNotDropped) {
   const auto dir = test::fresh_directory("inp-tie");
   for (const char* keyword : {"*TIE, NAME=T1", "*EQUATION", "*RIGID BODY, NSET=S, REF NODE=1", "*MPC",
