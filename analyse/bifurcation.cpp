@@ -26,6 +26,26 @@ const char* label(PointType type) {
   return "??";
 }
 
+const char* describe(StopReason reason) {
+  switch (reason) {
+    case StopReason::none: return "not stopped";
+    case StopReason::parameter_bound: return "parameter bound";
+    case StopReason::maximum_points: return "maximum number of points";
+    case StopReason::step_below_minimum: return "step size below the minimum";
+    case StopReason::user_event: return "user event";
+    case StopReason::bogdanov_takens: return "Bogdanov-Takens point";
+    case StopReason::bogdanov_takens_unlocated: return "Hopf frequency vanished; Bogdanov-Takens point not located";
+  }
+  return "not stopped";
+}
+
+StopReason stop_reason_from(std::string_view words) {
+  for (StopReason r : {StopReason::parameter_bound, StopReason::maximum_points, StopReason::step_below_minimum,
+                       StopReason::user_event, StopReason::bogdanov_takens, StopReason::bogdanov_takens_unlocated})
+    if (words == describe(r)) return r;
+  return StopReason::none;
+}
+
 const char* describe(PointType type) {
   switch (type) {
     case PointType::hopf: return "Hopf";
@@ -234,12 +254,12 @@ class EquilibriumDriver {
     record(current);
     for (;;) {
       if (static_cast<int>(branch_.u.size()) >= options_.continuation.max_points) {
-        branch_.stop_reason = "maximum number of points";
+        branch_.stop_reason = StopReason::maximum_points;
         break;
       }
       auto next = cont_.step(current.point);
       if (!next) {
-        branch_.stop_reason = "step size below the minimum";
+        branch_.stop_reason = StopReason::step_below_minimum;
         break;
       }
       Sample s = sample(std::move(*next));
@@ -255,11 +275,11 @@ class EquilibriumDriver {
       if (options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
       current = std::move(s);
       if (leaving) {
-        branch_.stop_reason = "parameter bound";
+        branch_.stop_reason = StopReason::parameter_bound;
         break;
       }
       if (options_.stop && options_.stop(current.point.x.head(n_), parameters(current.point.x))) {
-        branch_.stop_reason = "user event";
+        branch_.stop_reason = StopReason::user_event;
         break;
       }
     }
@@ -899,12 +919,12 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
   bool stop = false;
   while (!stop) {
     if (static_cast<int>(br.u.size()) >= options.continuation.max_points) {
-      br.stop_reason = "maximum number of points";
+      br.stop_reason = StopReason::maximum_points;
       break;
     }
     auto next = cont.step(current);
     if (!next) {
-      br.stop_reason = "step size below the minimum";
+      br.stop_reason = StopReason::step_below_minimum;
       break;
     }
     // Land exactly on the bound the step crossed.
@@ -936,12 +956,12 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
         // through the last Hopf point, where w^T B v changes sign smoothly.
         if (tc.omega * tn.omega < 0 || std::abs(tn.omega) < 1e-6 * std::abs(tc.omega)) {
           stop = true;
-          br.stop_reason = "Bogdanov-Takens point";
+          br.stop_reason = StopReason::bogdanov_takens;
           if (auto bt = bogdanov_takens_near(system, problem, current, first, second, h, options)) {
             bt->index = static_cast<int>(br.u.size()) - 1;
             br.special.push_back(std::move(*bt));
           } else {
-            br.stop_reason = "Hopf frequency vanished; Bogdanov-Takens point not located";
+            br.stop_reason = StopReason::bogdanov_takens_unlocated;
           }
           break;
         }
@@ -987,7 +1007,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     record(*next, tn);
     if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
     if (leaving) {
-      br.stop_reason = "parameter bound";
+      br.stop_reason = StopReason::parameter_bound;
       break;
     }
     current = std::move(*next);

@@ -18,12 +18,28 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <string_view>
 
 namespace shimmy::analyse {
 
 enum class PointType { hopf, fold, branch_point, bogdanov_takens, bautin, zero_hopf, cusp_or_unclassified };
 [[nodiscard]] const char* label(PointType type);     // "HB", "LP", "BP", "BT", "GH", "ZH", "??"
 [[nodiscard]] const char* describe(PointType type);  // "Hopf", "fold", ...
+
+/// Why a branch or curve ended.
+enum class StopReason {
+  none,                    // still running, or not continued
+  parameter_bound,         // landed on a bound of a free parameter
+  maximum_points,          // ContinuationOptions::max_points reached
+  step_below_minimum,      // the step fell below its minimum (a fold of the curve, a failure)
+  user_event,              // BranchOptions::stop returned true
+  bogdanov_takens,         // a Hopf curve's frequency vanished at a located BT point
+  bogdanov_takens_unlocated  // the frequency vanished; the BT point could not be located
+};
+/// The words for it ("parameter bound", ...): what logs and branch files say.
+[[nodiscard]] const char* describe(StopReason reason);
+/// The reason these words describe; StopReason::none for words no reason has.
+[[nodiscard]] StopReason stop_reason_from(std::string_view words);
 
 /// A located special point.
 struct SpecialPoint {
@@ -74,7 +90,7 @@ struct Branch {
   int discarded_events = 0;
   /// Curves: requested points (CurveOptions::second_values) that Newton could not locate.
   int unlocated_requests = 0;
-  std::string stop_reason;
+  StopReason stop_reason = StopReason::none;
   double seconds = 0.0;
   int eigen_solves = 0;
 };

@@ -34,7 +34,7 @@ void write_one(io::h5::Group& g, const Branch& b) {
   std::vector<std::string> free;
   for (int k : b.free_parameters) free.push_back(b.parameter_names[k]);
   g.set_attribute("free_parameters", free);
-  g.set_attribute("stop_reason", b.stop_reason);
+  g.set_attribute("stop_reason", std::string(describe(b.stop_reason)));
   g.set_attribute("seconds", b.seconds);
   g.write_strings("parameter_names", b.parameter_names);
   g.write_matrix("u", rows_of(b.u, n), "(n_points, n_states)", "state at each point");
@@ -181,7 +181,7 @@ Branch read_branch(const std::filesystem::path& path, const std::string& name) {
   Branch b;
   b.kind = g.string_attribute("kind");
   b.parameter_names = g.read_strings("parameter_names");
-  b.stop_reason = g.string_attribute("stop_reason");
+  b.stop_reason = stop_reason_from(g.string_attribute("stop_reason"));
   const Matrix u = g.read_matrix("u"), p = g.read_matrix("p");
   for (Eigen::Index i = 0; i < u.rows(); ++i) {
     b.u.push_back(u.row(i).transpose());

@@ -524,7 +524,7 @@ int main(int argc, char** argv) {
     progress.finish();
     spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points",
                  branch.u.size(), o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
-                 branch.stop_reason, branch.special.size());
+                 analyse::describe(branch.stop_reason), branch.special.size());
     log_special(branch);
 
     std::vector<analyse::Branch> curves;
@@ -592,7 +592,7 @@ int main(int argc, char** argv) {
         const analyse::Branch& cb = curves[i];
         spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
                      analyse::describe(want), o.parameter, jobs[i].start->p[k], jobs[i].direction, cb.u.size(),
-                     cb.stop_reason, cb.special.size(), cb.seconds);
+                     analyse::describe(cb.stop_reason), cb.special.size(), cb.seconds);
         log_special(cb);
         if (cb.unlocated_requests > 0)
           spdlog::warn("  {} of the --at-second points on this curve could not be located (Newton failed there)",

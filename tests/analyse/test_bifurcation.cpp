@@ -75,7 +75,7 @@ TEST(AbModel, HopfPointsAndFoldsInDMatchClosedForm) {
     o.continuation.max_points = 2000;
     o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.97; };
     const Branch br = continue_equilibria(system, vec({0, 0}), vec({0.0, b, 3.0}), 0, o);
-    EXPECT_EQ(br.stop_reason, "user event");
+    EXPECT_EQ(br.stop_reason, StopReason::user_event);
     // Hopf references.
     const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
     std::vector<double> hopf_d;
@@ -157,11 +157,11 @@ TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
     EXPECT_NEAR(curve.p[i][0], ab_d(x1, b), 1e-9);
   }
   const auto bt = of_type(curve, PointType::bogdanov_takens);
-  ASSERT_EQ(bt.size(), 1u) << curve.stop_reason;
+  ASSERT_EQ(bt.size(), 1u) << describe(curve.stop_reason);
   EXPECT_NEAR(bt[0]->p[1], 64.0 / 3.0, 1e-7);
   EXPECT_NEAR(bt[0]->p[0], std::exp(-4.0 / 3.0) / 3.0, 1e-9);
   EXPECT_NEAR(bt[0]->u[0], 0.25, 1e-7);
-  EXPECT_EQ(curve.stop_reason, "Bogdanov-Takens point");
+  EXPECT_EQ(curve.stop_reason, StopReason::bogdanov_takens);
 }
 
 TEST(AbModel, HopfCurveGetsExactPointsAtRequestedValuesOfTheSecondParameter) {
@@ -221,7 +221,7 @@ TEST(AbModel, FoldCurveSatisfiesTheFoldConditionAndMeetsBogdanovTakens) {
     EXPECT_NEAR(b * x1 * x1 - b * x1 + 4, 0.0, 1e-8) << "point " << i;
   }
   const auto bt = of_type(curve, PointType::bogdanov_takens);
-  ASSERT_EQ(bt.size(), 1u) << curve.stop_reason << " last B " << curve.p.back()[1];
+  ASSERT_EQ(bt.size(), 1u) << describe(curve.stop_reason) << " last B " << curve.p.back()[1];
   EXPECT_NEAR(bt[0]->p[1], 64.0 / 3.0, 1e-7);
   EXPECT_NEAR(bt[0]->u[0], 0.25, 1e-7);
 }
@@ -281,7 +281,7 @@ TEST(AbModel, BautinPointOnTheHopfCurveMatchesHandDerivedLyapunovCoefficient) {
   co.continuation.direction = +1;  // D grows, B falls towards the turning point
   const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
   const auto gh = of_type(curve, PointType::bautin);
-  ASSERT_EQ(gh.size(), 1u) << curve.stop_reason;
+  ASSERT_EQ(gh.size(), 1u) << describe(curve.stop_reason);
   EXPECT_NEAR(gh[0]->p[1], b_gh, 1e-8);
   EXPECT_NEAR(gh[0]->p[0], ab_d(gh[0]->u[0], gh[0]->p[1]), 1e-10);
   EXPECT_TRUE(of_type(curve, PointType::zero_hopf).empty());
@@ -322,7 +322,7 @@ TEST(HopfCurves, ZeroHopfPointWhereARealEigenvalueCrossesZero) {
   }
   for (const Vector& p : curve.p) EXPECT_NEAR(p[0], 0.0, 1e-10);
   const auto zh = of_type(curve, PointType::zero_hopf);
-  ASSERT_EQ(zh.size(), 1u) << curve.stop_reason << ", last p2 = " << curve.p.back()[1];
+  ASSERT_EQ(zh.size(), 1u) << describe(curve.stop_reason) << ", last p2 = " << curve.p.back()[1];
   EXPECT_NEAR(zh[0]->p[1], 0.0, 1e-9);
 }
 
@@ -355,7 +355,7 @@ TEST(Lorenz, HopfCurveInRhoSigmaFollowsTheClosedForm) {
     EXPECT_NEAR(curve.p[i][0], sg * (sg + b + 3.0) / (sg - b - 1.0), 1e-8 * curve.p[i][0]);
     EXPECT_NEAR(curve.omega[i], std::sqrt(b * (sg + curve.p[i][0])), 1e-8);
   }
-  EXPECT_EQ(curve.stop_reason, "parameter bound");
+  EXPECT_EQ(curve.stop_reason, StopReason::parameter_bound);
 }
 
 // --- Lorenz ------------------------------------------------------------------------------------
@@ -372,7 +372,7 @@ TEST(Lorenz, PitchforkAtOneThenSubcriticalHopfOnTheBranchedSolution) {
   ASSERT_EQ(bp.size(), 1u);
   EXPECT_NEAR(bp[0]->p[0], 1.0, 1e-9);
   EXPECT_TRUE(of_type(trivial, PointType::hopf).empty());
-  EXPECT_EQ(trivial.stop_reason, "parameter bound");
+  EXPECT_EQ(trivial.stop_reason, StopReason::parameter_bound);
   EXPECT_NEAR(trivial.p.back()[0], 3.0, 1e-12);
 
   // Switch to the bifurcating branch (x = y = +-sqrt(b (rho - 1)), z = rho - 1).
@@ -385,7 +385,7 @@ TEST(Lorenz, PitchforkAtOneThenSubcriticalHopfOnTheBranchedSolution) {
   o2.start_direction = start.direction;
   const Branch c = continue_equilibria(system, start.u, start.p, 0, o2);
   EXPECT_GT(std::abs(c.u[1][0]), 0.04);
-  EXPECT_EQ(c.stop_reason, "parameter bound");
+  EXPECT_EQ(c.stop_reason, StopReason::parameter_bound);
   for (std::size_t i = 0; i < c.u.size(); ++i) {
     const double rho = c.p[i][0];
     EXPECT_NEAR(c.u[i][2], rho - 1.0, 1e-8);
@@ -429,7 +429,7 @@ void check_brusselator(int cells, EigenMethod method, double max_step) {
   o.continuation.initial_step = max_step;
   o.lyapunov = false;
   const Branch br = continue_equilibria(system, u, p, 0, o);
-  EXPECT_EQ(br.stop_reason, "parameter bound");
+  EXPECT_EQ(br.stop_reason, StopReason::parameter_bound);
   const auto ref = brusselator_hopf_references(cells, 4.5, 12.0);
   ASSERT_GE(ref.size(), 8u);
   const auto hb = of_type(br, PointType::hopf);

@@ -102,7 +102,7 @@ TEST_P(BadlyScaled, EveryHopfPointIsLocatedAndNeutralModesMakeNone) {
   o.continuation.initial_step = 0.79;
   o.continuation.max_step = 7.9;
   const Branch br = continue_equilibria(system, Vector::Zero(8), Vector::Constant(1, 1.0), 0, o);
-  EXPECT_EQ(br.stop_reason, "parameter bound");
+  EXPECT_EQ(br.stop_reason, StopReason::parameter_bound);
   EXPECT_NEAR(br.p.back()[0], 80.0, 1e-10);
   // Only the two Hopf points: the conservative pairs never count as crossings.
   ASSERT_EQ(br.special.size(), 2u);
@@ -184,7 +184,7 @@ TEST(BadlyScaled, HopfCurveInSpeedAndAParameterCoversItsRange) {
     co.second_min = -1e4;
     co.second_max = 1e4;
     const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
-    EXPECT_EQ(curve.stop_reason, "parameter bound");
+    EXPECT_EQ(curve.stop_reason, StopReason::parameter_bound);
     const double end = curve.p.back()[1];
     EXPECT_NEAR(std::abs(end), 1e4, 1e-6) << "direction " << direction;
     // Steps are fractions of the range: tens of points, not thousands.

@@ -81,7 +81,7 @@ TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingEls
   const analyse::Branch dense = branch(analyse::EigenMethod::dense);
   const analyse::Branch sparse = branch(analyse::EigenMethod::sparse);
   for (const analyse::Branch* b : {&dense, &sparse}) {
-    EXPECT_EQ(b->stop_reason, "parameter bound");
+    EXPECT_EQ(b->stop_reason, analyse::StopReason::parameter_bound);
     EXPECT_NEAR(b->p.back()[v], 80.0, 1e-9);
     // Stable at the start: the undamped elastic modes are not counted as unstable.
     EXPECT_EQ(b->unstable.front(), 0);
@@ -132,7 +132,7 @@ TEST_F(SimpleGear, HopfCurveInSpeedAndLoadCoversTheWholeLoadRange) {
       co.second_min = 4000.0;   // Fz / 20 kN from 0.2
       co.second_max = 24000.0;  // to 1.2
       const analyse::Branch curve = analyse::continue_hopf_curve(*system, sp, v, fz, co);
-      EXPECT_EQ(curve.stop_reason, "parameter bound");
+      EXPECT_EQ(curve.stop_reason, analyse::StopReason::parameter_bound);
       EXPECT_LT(curve.u.size(), 300u);  // steps adapt to the curve: tens of points
       reached[direction > 0 ? 0 : 1] = curve.p.back()[fz];
       // Every fifth point: a pair of the linearisation sits on the axis at the curve's omega.
