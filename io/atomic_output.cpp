@@ -3,11 +3,68 @@
 #include "io/error.h"
 
 #include <fmt/format.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
+#include <cstring>
+#include <mutex>
 #include <system_error>
 
 namespace shimmy::io {
+namespace {
+
+// The temporary files being written, for the SIGINT/SIGTERM/SIGHUP handler to remove: a
+// fixed table of C strings (the handler may only call async-signal-safe functions).
+constexpr int k_slots = 64;
+constexpr std::size_t k_path_max = 4096;
+char g_temporaries[k_slots][k_path_max];
+std::atomic<bool> g_claimed[k_slots];  // the slot belongs to a writer
+std::atomic<bool> g_in_use[k_slots];   // its name is complete: the handler may remove it
+std::once_flag g_handlers_installed;
+
+extern "C" void remove_temporaries_and_die(int sig) {
+  for (int k = 0; k < k_slots; ++k)
+    if (g_in_use[k].load()) ::unlink(g_temporaries[k]);
+  ::raise(sig);  // SA_RESETHAND: the default action now ends the process with this signal
+}
+
+void install_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = remove_temporaries_and_die;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    // Leave a signal alone that someone chose to ignore (nohup) or handles already.
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_DFL) ::sigaction(sig, &sa, nullptr);
+  }
+}
+
+/// A slot holding `path` for the handler, or -1 (no free slot, or a path too long: the
+/// file is then only removed on the normal error paths).
+int register_temporary(const std::filesystem::path& path) {
+  std::call_once(g_handlers_installed, install_handlers);
+  const std::string text = path.string();
+  if (text.size() + 1 > k_path_max) return -1;
+  for (int k = 0; k < k_slots; ++k) {
+    bool expected = false;
+    if (!g_claimed[k].compare_exchange_strong(expected, true)) continue;
+    std::memcpy(g_temporaries[k], text.c_str(), text.size() + 1);
+    g_in_use[k] = true;
+    return k;
+  }
+  return -1;
+}
+
+void unregister_temporary(int slot) {
+  if (slot < 0) return;
+  g_in_use[slot] = false;
+  g_claimed[slot] = false;
+}
+
+}  // namespace
 
 void check_output_path(const std::filesystem::path& path, std::string_view option) {
   const std::string named = option.empty() ? path.string() : fmt::format("{} {}", option, path.string());
@@ -25,9 +82,11 @@ AtomicOutput::AtomicOutput(std::filesystem::path final_path) : m_final(std::move
   const auto dir = m_final.has_parent_path() ? m_final.parent_path() : std::filesystem::path(".");
   // fmt rather than "." + string: GCC 12's -Wrestrict misfires on that at -O3 (PR 105329).
   m_temp = dir / fmt::format(".{}.tmp-{}", m_final.filename().string(), ::getpid());
+  m_slot = register_temporary(m_temp);
 }
 
 AtomicOutput::~AtomicOutput() {
+  unregister_temporary(m_slot);
   if (!m_committed) {
     std::error_code ec;
     std::filesystem::remove(m_temp, ec);  // best effort: never throw from a destructor
@@ -37,6 +96,10 @@ AtomicOutput::~AtomicOutput() {
 void AtomicOutput::commit() {
   std::error_code ec;
   std::filesystem::rename(m_temp, m_final, ec);
+  if (!ec) {
+    unregister_temporary(m_slot);
+    m_slot = -1;
+  }
   if (ec) {
     throw input_error("{}: cannot move the finished output into place: {}", m_final.string(), ec.message());
   }

@@ -12,7 +12,9 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
 /// An output file that appears only when complete: the writer fills `temp_path()`, then
 /// `commit()` renames it onto `final_path()` (atomic on POSIX within one file system).
 /// If the object is destroyed without commit (an exception, a failed stage), the
-/// temporary file is removed, so a failed or interrupted stage leaves no half file.
+/// temporary file is removed, so a failed or interrupted stage leaves no half file; on
+/// SIGINT, SIGTERM or SIGHUP a handler removes every temporary file being written before
+/// the process ends with that signal.
 class AtomicOutput {
  public:
   explicit AtomicOutput(std::filesystem::path final_path);
@@ -30,6 +32,7 @@ class AtomicOutput {
   std::filesystem::path m_final;
   std::filesystem::path m_temp;
   bool m_committed = false;
+  int m_slot = -1;  // in the signal handler's table of temporaries
 };
 
 }  // namespace shimmy::io

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <csignal>
 #include <fstream>
 
 namespace shimmy::io {
@@ -102,6 +103,21 @@ TEST(AtomicOutput, NothingIsLeftWhenTheWriterFails) {
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "result.h5"));
   EXPECT_THROW(AtomicOutput(dir / "missing-dir" / "x.h5"), InputError);
+}
+
+TEST(AtomicOutput, AnInterruptRemovesTheTemporaryFileBeingWritten) {
+  for (int sig : {SIGINT, SIGTERM}) {
+    SCOPED_TRACE(sig);
+    const auto dir = test::fresh_directory("atomic-signal");
+    EXPECT_EXIT(
+        {
+          AtomicOutput out(dir / "result.h5");
+          { std::ofstream(out.temp_path()) << "half written"; }
+          std::raise(sig);
+        },
+        ::testing::KilledBySignal(sig), "");
+    EXPECT_TRUE(std::filesystem::is_empty(dir)) << "debris left after signal " << sig;
+  }
 }
 
 TEST(Sha256, KnownDigests) {
