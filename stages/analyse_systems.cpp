@@ -121,6 +121,16 @@ std::string LoadedSystem::motion_label(int i) const {
   return n;
 }
 
+int LoadedSystem::euler_scalar_of(int i) const {
+  const std::string& n = state_names.at(i);
+  const auto dot = n.rfind('.');
+  if (dot == std::string::npos) return -1;
+  const std::string what = n.substr(dot + 1);
+  if (what != "e1" && what != "e2" && what != "e3") return -1;
+  const auto it = std::find(state_names.begin(), state_names.end(), n.substr(0, dot) + ".e0");
+  return it == state_names.end() ? -1 : static_cast<int>(it - state_names.begin());
+}
+
 void apply_settings(const analyse::System& system, Vector& p, const std::vector<std::string>& settings) {
   std::vector<int> seen;
   for (const std::string& s : settings) {

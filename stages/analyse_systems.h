@@ -33,6 +33,9 @@ struct LoadedSystem {
       check_point;
   /// A readable name of state i's motion ("fork rotation about z" for fork.e3).
   [[nodiscard]] std::string motion_label(int i) const;
+  /// For an Euler parameter e1, e2 or e3 of a body: the state of its e0 (so that
+  /// 2 atan2(e_k, e0) is the rotation about that axis); -1 for any other state.
+  [[nodiscard]] int euler_scalar_of(int i) const;
   analyse::Vector u0;   // starting guess for the equilibrium
   analyse::Vector p0;   // default parameter values
   std::string description;

@@ -471,9 +471,16 @@ int main(int argc, char** argv) {
                    s.values[0].imag(), ls.state_names[signal],
                    analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
       const std::filesystem::path csv = dir / "simulate.csv";
+      // An Euler parameter is written as the rotation it stands for, in degrees (what an
+      // engineer reads off a yaw trace); simulate.h5 keeps the states themselves.
+      const int e0 = ls.euler_scalar_of(signal);
       write_text_atomically(csv, [&](std::ostream& f) {
-        f << "t," << ls.state_names[signal] << "\n";
-        for (std::size_t i = 0; i < run.t.size(); ++i) f << fmt::format("{:.9g},{:.12g}\n", run.t[i], run.u[i][signal]);
+        f << "t," << (e0 >= 0 ? ls.motion_label(signal) + " [deg]" : ls.state_names[signal]) << "\n";
+        for (std::size_t i = 0; i < run.t.size(); ++i) {
+          const double value =
+              e0 >= 0 ? 2.0 * std::atan2(run.u[i][signal], run.u[i][e0]) * 180.0 / M_PI : run.u[i][signal];
+          f << fmt::format("{:.9g},{:.12g}\n", run.t[i], value);
+        }
         f << fmt::format("# {} growth={:.6g} amplitude={:.6g} frequency_hz={:.6g}\n", analyse::describe(cl.behaviour),
                          cl.growth, cl.amplitude, cl.frequency_hz);
       });

@@ -60,7 +60,16 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   const StageRun s = analyse("simulate --system model.h5 --set V=2 --t-end 4 -o . -q");
   ASSERT_EQ(s.code, 0) << s.err;
   std::ifstream csv(dir / "simulate.csv");
-  std::string line, last;
+  std::string line, last, header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "t,fork rotation about z [deg]");  // the yaw angle, not its Euler parameter
+  double t0 = 0, yaw0 = 0;
+  ASSERT_TRUE(std::getline(csv, line));
+  ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf", &t0, &yaw0), 2) << line;
+  // The caster rolls straight: the perturbation of 1e-6 (on e3 ~ sin(psi/2)) is a yaw of
+  // the order of 2e-6 rad = 1e-4 degrees, not 1e-6.
+  EXPECT_GT(std::abs(yaw0), 1e-5) << line;
+  EXPECT_LT(std::abs(yaw0), 1e-3) << line;
   while (std::getline(csv, line)) last = line;
   EXPECT_EQ(last.rfind("# decaying", 0), 0u) << last;
   const StageRun e = analyse("equilibrium --system model.h5 -o . -q");
