@@ -32,9 +32,9 @@ step "map: Hopf curves in (V, Fz)" "$OUT/map/hopf-curve.h5"
 # The same curves on one thread, in this run: the baseline of the threads' speed-up.
 t0=$(date +%s.%N)
 mkdir -p "$OUT/map1"
-"$BIN/shimmy-analyse" hopf-curve --system "$OUT/model.h5" --set V=1 --parameter V --to 80 --second Fz \
-  --second-range 4000:24000 --at-second 4000,6000,8000,10000,12000,14000,16000,18000,20000,22000,24000 \
-  -j 1 -o "$OUT/map1" -q
+curves=$(make -s -C data/nose_gear --eval 'print-map-curves: ; @echo $(MAP_CURVES)' print-map-curves)
+# shellcheck disable=SC2086  # the Makefile's arguments, split as make splits them
+"$BIN/shimmy-analyse" hopf-curve --system "$OUT/model.h5" $curves -j 1 -o "$OUT/map1" -q
 t1=$(date +%s.%N)
 T[one]=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
 printf '%-34s %8.2f s (%.2f x the threads)\n' "map: the same on one thread" "${T[one]}" \

@@ -28,6 +28,9 @@ comma := ,
 empty :=
 space := $(empty) $(empty)
 AT_SLICES = $(subst $(space),$(comma),$(strip $(FZ_SLICES)))
+# The map's Hopf curves (shimmy-analyse hopf-curve, after --system): one home, which the
+# benchmark reads too (make --eval) for its one-thread baseline.
+MAP_CURVES = --set V=1 --parameter V --to 80 --second Fz --second-range 4000:24000 --at-second $(AT_SLICES)
 
 ANALYSE := $(SHIMMY_BIN)/shimmy-analyse
 # The gear in the air with the stroke locked at 5 in (model.toml's header says why).
@@ -112,8 +115,7 @@ branch: $(OUT)/branch/continue.h5
 define MAP_RULES
 $(1)/hopf-curve.h5: $(2) $$(ANALYSE)
 	mkdir -p $$(@D)
-	$$(ANALYSE) hopf-curve --system $$< --set V=1 --parameter V --to 80 --second Fz --second-range 4000:24000 \
-	  --at-second $$(AT_SLICES) -o $$(@D) -q
+	$$(ANALYSE) hopf-curve --system $$< $$(MAP_CURVES) -o $$(@D) -q
 $(1)/slices.csv: $(2) $$(ANALYSE) gear_plots.py gear_common.py
 	mkdir -p $$(@D)/slices
 	for fz in $$(FZ_SLICES); do mkdir -p $$(@D)/slices/Fz$$$$fz && \
