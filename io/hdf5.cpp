@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <limits>
 #include <numeric>
 
@@ -44,18 +45,36 @@ Handle untimed(hid_t plist_class) {
   return p;
 }
 
-Handle vlen_string_type() {
+/// Fixed-length UTF-8 strings of `size` bytes, zero-padded (numpy's 'S'). shimmy writes no
+/// variable-length strings: their text lives in HDF5's global heap, which has no checksum,
+/// and a damaged heap entry makes HDF5's reader copy past its buffers. Fixed-length text
+/// sits in checksummed object headers (attributes, small datasets) or checksummed chunks.
+Handle fixed_string_type(std::size_t size) {
   Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
-  check(H5Tset_size(type.id(), H5T_VARIABLE), "H5Tset_size failed");
+  check(H5Tset_size(type.id(), std::max<std::size_t>(size, 1)), "H5Tset_size failed");
+  check(H5Tset_strpad(type.id(), H5T_STR_NULLPAD), "H5Tset_strpad failed");
   check(H5Tset_cset(type.id(), H5T_CSET_UTF8), "H5Tset_cset failed");
   return type;
+}
+
+/// The values packed into one buffer of `size` bytes each, zero-padded.
+std::vector<char> packed_strings(const std::vector<std::string>& values, std::size_t size) {
+  std::vector<char> buffer(values.size() * size, '\0');
+  for (std::size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), buffer.begin() + i * size);
+  return buffer;
+}
+
+std::size_t longest(const std::vector<std::string>& values) {
+  std::size_t n = 1;
+  for (const auto& v : values) n = std::max(n, v.size());
+  return n;
 }
 
 std::uint64_t product(const std::vector<std::uint64_t>& dims) {
   return std::accumulate(dims.begin(), dims.end(), std::uint64_t{1}, std::multiplies<>());
 }
 
-/// Reads strings (fixed or variable length) from an attribute or dataset.
+/// Reads fixed-length strings from an attribute or dataset (variable-length ones are refused).
 template <typename ReadFn>
 std::vector<std::string> read_string_array(hid_t file_type, hid_t space, ReadFn&& read, const std::string& where) {
   const hssize_t n_points = H5Sget_simple_extent_npoints(space);
@@ -66,24 +85,25 @@ std::vector<std::string> read_string_array(hid_t file_type, hid_t space, ReadFn&
   if (n == 0) return out;
   if (H5Tget_class(file_type) != H5T_STRING) throw input_error("{}: expected a string, found another type", where);
   if (H5Tis_variable_str(file_type) > 0) {
-    Handle mem = vlen_string_type();
-    std::vector<char*> raw(n, nullptr);
-    check(read(mem.id(), raw.data()), where + ": cannot read strings");
-    for (char* s : raw) out.emplace_back(s != nullptr ? s : "");
-    Handle mem_space = checked(H5Scopy(space), H5Sclose, "H5Scopy failed");
-    H5Dvlen_reclaim(mem.id(), mem_space.id(), H5P_DEFAULT, raw.data());
-  } else {
-    const std::size_t size = H5Tget_size(file_type);
-    Handle mem = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
-    check(H5Tset_size(mem.id(), size), "H5Tset_size failed");
-    std::vector<char> raw(n * size);
-    check(read(mem.id(), raw.data()), where + ": cannot read strings");
-    for (std::size_t i = 0; i < n; ++i) {
-      const char* s = raw.data() + i * size;
-      std::size_t len = 0;
-      while (len < size && s[len] != '\0') ++len;
-      out.emplace_back(s, len);
-    }
+    // Not read at all: the text is in the global heap, which no checksum covers, and a
+    // damaged heap entry makes HDF5's own reader overrun its buffers.
+    throw input_error("{}: a variable-length string; shimmy files hold fixed-length strings only (written by "
+                      "another program, or edited with h5py: write it with numpy.bytes_)", where);
+  }
+  // Null-padded in memory: every byte of a string as long as the type is kept.
+  const std::size_t size = H5Tget_size(file_type);
+  Handle mem = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
+  check(H5Tset_size(mem.id(), size), "H5Tset_size failed");
+  check(H5Tset_strpad(mem.id(), H5T_STR_NULLPAD), "H5Tset_strpad failed");
+  const H5T_cset_t cset = H5Tget_cset(file_type);  // HDF5 converts no text between ASCII and UTF-8
+  if (cset != H5T_CSET_ERROR) check(H5Tset_cset(mem.id(), cset), "H5Tset_cset failed");
+  std::vector<char> raw(n * size);
+  check(read(mem.id(), raw.data()), where + ": cannot read strings");
+  for (std::size_t i = 0; i < n; ++i) {
+    const char* s = raw.data() + i * size;
+    std::size_t len = 0;
+    while (len < size && s[len] != '\0') ++len;
+    out.emplace_back(s, len);
   }
   return out;
 }
@@ -102,6 +122,39 @@ hid_t native_type() {
   }
 }
 
+/// Data up to this size sits in the dataset's object header (compact layout), which the
+/// file format's metadata checksum covers; larger data is chunked with its own checksum.
+constexpr std::uint64_t k_compact_bytes = 8 * 1024;
+/// About 1 MiB per chunk: few chunk records, and one chunk fits HDF5's default chunk cache.
+constexpr std::uint64_t k_chunk_bytes = 1024 * 1024;
+
+/// The creation property list of a dataset of `dims` with elements of `element_bytes`:
+/// - rank 0, empty or small: compact (the object header's checksum covers the values);
+/// - otherwise chunked along the first dimension, with HDF5's Fletcher-32 checksum filter,
+///   so that damaged data is an error on read, not a silently different number;
+/// - integer data (CSC indices, connectivity, DOF maps) is also shuffled and deflated: it
+///   shrinks to 2-15 % at about 400 MB/s. Floating-point data is not: measured on the nose
+///   gear's matrices, deflate left 80-90 % of a stiffness matrix at 40 MB/s.
+Handle dataset_creation(const std::vector<std::uint64_t>& dims, std::uint64_t element_bytes, bool compress) {
+  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  const std::uint64_t n = product(dims);
+  if (dims.empty() || n == 0 || n * element_bytes <= k_compact_bytes) {
+    check(H5Pset_layout(dcpl.id(), H5D_COMPACT), "cannot set HDF5 compact layout");
+    return dcpl;
+  }
+  std::vector<hsize_t> chunk(dims.begin(), dims.end());
+  const std::uint64_t row_bytes = n / dims[0] * element_bytes;
+  chunk[0] = std::clamp<std::uint64_t>(k_chunk_bytes / std::max<std::uint64_t>(row_bytes, 1), 1, dims[0]);
+  check(H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data()), "cannot set HDF5 chunks");
+  if (compress && H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0) {
+    check(H5Pset_shuffle(dcpl.id()), "cannot set the HDF5 shuffle filter");
+    check(H5Pset_deflate(dcpl.id(), 1), "cannot set the HDF5 deflate filter");
+  }
+  // Last, so that the checksum is of the stored bytes and is verified before inflating.
+  check(H5Pset_fletcher32(dcpl.id()), "cannot set the HDF5 Fletcher-32 filter");
+  return dcpl;
+}
+
 template <typename T>
 void write_array(Group& group, const std::string& name, std::span<const T> data, const std::vector<std::uint64_t>& dims,
                  std::string_view shape_doc, std::string_view description) {
@@ -109,7 +162,7 @@ void write_array(Group& group, const std::string& name, std::span<const T> data,
     throw std::logic_error(fmt::format("{}: {} values do not fill the shape", group.where(name), data.size()));
   }
   Handle space = simple_space(dims);
-  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle dcpl = dataset_creation(dims, sizeof(T), std::is_integral_v<T>);
   Handle dset = checked(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, dcpl.id(),
                                    H5P_DEFAULT),
                         H5Dclose, group.where(name) + ": cannot create dataset");
@@ -147,7 +200,7 @@ template <typename T>
 void read_array_into(hid_t dset, const std::string& where, T* out, std::uint64_t n) {
   if (n > 0) {
     check(H5Dread(dset, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out),
-          where + ": cannot read dataset (truncated file?)");
+          where + ": cannot read dataset (damaged or truncated file: a checksum or read failed)");
   }
 }
 
@@ -214,13 +267,12 @@ std::vector<std::string> Group::children() const {
 
 void Group::set_attribute(const std::string& name, std::string_view value) {
   replace_attribute(id(), name);
-  Handle type = vlen_string_type();
+  Handle type = fixed_string_type(value.size());
   Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
   Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                         where() + ": cannot create attribute " + name);
-  const std::string copy(value);
-  const char* ptr = copy.c_str();
-  check(H5Awrite(attr.id(), type.id(), &ptr), where() + ": cannot write attribute " + name);
+  const std::vector<char> buffer = packed_strings({std::string(value)}, std::max<std::size_t>(value.size(), 1));
+  check(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, double value) {
@@ -241,14 +293,13 @@ void Group::set_attribute(const std::string& name, std::int64_t value) {
 
 void Group::set_attribute(const std::string& name, const std::vector<std::string>& values) {
   replace_attribute(id(), name);
-  Handle type = vlen_string_type();
+  const std::size_t size = longest(values);
+  Handle type = fixed_string_type(size);
   Handle space = simple_space({values.size()});
   Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                         where() + ": cannot create attribute " + name);
-  std::vector<const char*> ptrs;
-  ptrs.reserve(values.size());
-  for (const auto& v : values) ptrs.push_back(v.c_str());
-  if (!ptrs.empty()) check(H5Awrite(attr.id(), type.id(), ptrs.data()), where() + ": cannot write attribute " + name);
+  const std::vector<char> buffer = packed_strings(values, size);
+  if (!values.empty()) check(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, std::span<const double> values) {
@@ -269,18 +320,6 @@ void Group::set_attribute(const std::string& name, std::span<const std::int64_t>
   if (!values.empty()) {
     check(H5Awrite(attr.id(), H5T_NATIVE_INT64, values.data()), where() + ": cannot write attribute " + name);
   }
-}
-
-void Group::set_fixed_string_attribute(const std::string& name, std::string_view value) {
-  replace_attribute(id(), name);
-  Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy failed");
-  check(H5Tset_size(type.id(), std::max<std::size_t>(value.size(), 1)), "H5Tset_size failed");
-  Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                        where() + ": cannot create attribute " + name);
-  std::string copy(value);
-  if (copy.empty()) copy.push_back('\0');
-  check(H5Awrite(attr.id(), type.id(), copy.data()), where() + ": cannot write attribute " + name);
 }
 
 bool Group::has_attribute(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
@@ -351,15 +390,15 @@ void Group::write(const std::string& name, std::span<const std::uint8_t> data, c
 
 void Group::write_strings(const std::string& name, const std::vector<std::string>& values,
                           std::string_view description) {
-  Handle type = vlen_string_type();
+  const std::size_t size = longest(values);
+  Handle type = fixed_string_type(size);
   Handle space = simple_space({values.size()});
-  Handle dcpl = untimed(H5P_DATASET_CREATE);
+  Handle dcpl = dataset_creation({values.size()}, size, true);
   Handle dset = checked(H5Dcreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                         H5Dclose, where(name) + ": cannot create dataset");
-  std::vector<const char*> ptrs;
-  for (const auto& v : values) ptrs.push_back(v.c_str());
-  if (!ptrs.empty()) {
-    check(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), where(name) + ": cannot write");
+  const std::vector<char> buffer = packed_strings(values, size);
+  if (!values.empty()) {
+    check(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where(name) + ": cannot write");
   }
   if (!description.empty()) {
     Group as_object(std::move(dset), m_file, where(name));
@@ -496,7 +535,12 @@ SparseMatrix Group::read_csc(const std::string& name) const {
 File File::create(const std::filesystem::path& path) {
   silence_hdf5_errors();
   Handle fcpl = untimed(H5P_FILE_CREATE);  // the root group's times
-  Handle f = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), H5P_DEFAULT), H5Fclose,
+  // The HDF5 1.10 file format: its metadata (superblock, object headers, indices) carries
+  // checksums, and chunked datasets get compact chunk indices. Fixed, not "latest", so that
+  // a newer library writes the same bytes.
+  Handle fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create an HDF5 property list");
+  check(H5Pset_libver_bounds(fapl.id(), H5F_LIBVER_V110, H5F_LIBVER_V110), "cannot set the HDF5 file format");
+  Handle f = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()), H5Fclose,
                      fmt::format("{}: cannot create HDF5 file", path.string()));
   return File(std::move(f), path);
 }

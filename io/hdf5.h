@@ -81,8 +81,6 @@ class Group {
   void set_attribute(const std::string& name, const std::vector<std::string>& values);
   void set_attribute(const std::string& name, std::span<const double> values);
   void set_attribute(const std::string& name, std::span<const std::int64_t> values);
-  /// A fixed-length (not variable-length) ASCII string, for readers that need one (VTK).
-  void set_fixed_string_attribute(const std::string& name, std::string_view value);
   [[nodiscard]] bool has_attribute(const std::string& name) const;
   [[nodiscard]] std::string string_attribute(const std::string& name) const;
   [[nodiscard]] std::vector<std::string> strings_attribute(const std::string& name) const;

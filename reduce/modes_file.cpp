@@ -16,7 +16,7 @@ void write_vtkhdf(const std::filesystem::path& path, const mesh::FeModel& model,
     io::h5::Group vtk = root.create_group("VTKHDF");
     const std::int64_t version[2] = {1, 0};
     vtk.set_attribute("Version", std::span<const std::int64_t>(version, 2));
-    vtk.set_fixed_string_attribute("Type", "UnstructuredGrid");
+    vtk.set_attribute("Type", std::string_view("UnstructuredGrid"));
     const auto n_points = static_cast<std::uint64_t>(model.mesh.n_nodes());
     std::vector<std::uint8_t> types;
     std::vector<std::int64_t> offsets{0};

@@ -12,6 +12,8 @@ packages=(
   libassimp-dev libgmsh-dev
   # I/O, configuration, CLI, logging
   libhdf5-dev libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libssl-dev
+  # inspecting the outputs from the shell (h5dump, h5ls)
+  hdf5-tools
   # tests: framework, reference solver, reference tables, h5py/scipy reader check
   libgtest-dev libgmock-dev calculix-ccx calculix-ccx-test python3 python3-h5py python3-scipy python3-numpy python3-vtk9
   # pictures (bifurcation diagrams, eigenvalue traces)

@@ -11,7 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <csignal>
+#include <cmath>
 #include <fstream>
+#include <iterator>
 
 namespace shimmy::io {
 namespace {
@@ -87,6 +89,125 @@ TEST(Hdf5, ForeignNewerWrongSchemaAndTruncatedFilesAreRefusedByName) {
   EXPECT_NE(truncated.find("truncated.h5"), std::string::npos) << truncated;
 }
 
+/// A file with each kind of dataset big enough to be chunked (doubles, integers, a sparse
+/// matrix) beside small compact ones and attributes.
+void write_large_sample(const std::filesystem::path& path) {
+  h5::File f = h5::File::create(path);
+  {
+    h5::Group root = f.root();
+    write_provenance(root, {"shimmy.test", 1, "test_io", {}, "a = 1\n"});
+    std::vector<double> x(20000);
+    std::vector<std::int64_t> k(20000);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i] = std::sin(0.37 * static_cast<double>(i)) * 1e5;
+      k[i] = static_cast<std::int64_t>(i * 7 % 1013);
+    }
+    root.write("x", std::span<const double>(x), {x.size()}, "(n,)", "doubles");
+    root.write("k", std::span<const std::int64_t>(k), {k.size()}, "(n,)", "integers");
+    std::vector<Triplet> t;
+    for (int j = 0; j < 2000; ++j) {
+      t.emplace_back(j, j, 4.0 + j);
+      t.emplace_back((j + 17) % 2000, j, -1.0 / (1 + j));
+    }
+    SparseMatrix a(2000, 2000);
+    a.setFromTriplets(t.begin(), t.end());
+    root.write_csc("A", a, "sparse");
+    Matrix m(2, 3);
+    m << 1, 2, 3, 4, 5, 6;
+    root.write_matrix("m", m, "(2, 3)");
+    root.set_attribute("scale", 2.5);
+    std::vector<std::string> names(2000);
+    for (std::size_t i = 0; i < names.size(); ++i) names[i] = fmt::format("state_{}", i);
+    root.write_strings("names", names, "more than a compact dataset holds");
+  }
+  f.close();
+}
+
+/// Everything numeric in a write_large_sample file, read through the readers the stages use.
+std::vector<double> read_large_sample(const std::filesystem::path& path) {
+  const h5::File f = h5::File::open(path);
+  const h5::Group root = f.root();
+  check_schema(root, "shimmy.test", 1);
+  std::vector<double> all = root.read_doubles("x");
+  for (const auto v : root.read_ints("k")) all.push_back(static_cast<double>(v));
+  const SparseMatrix a = root.read_csc("A");
+  for (Index j = 0; j < a.outerSize(); ++j) {
+    for (SparseMatrix::InnerIterator it(a, j); it; ++it) {
+      all.insert(all.end(), {static_cast<double>(it.row()), static_cast<double>(it.col()), it.value()});
+    }
+  }
+  const Matrix m = root.read_matrix("m", 2, 3);
+  all.insert(all.end(), m.data(), m.data() + m.size());
+  all.push_back(root.double_attribute("scale"));
+  all.push_back(static_cast<double>(root.read_strings("names").size()));
+  return all;
+}
+
+TEST(Hdf5, DamagedBytesAreRefusedOrChangeNoNumber) {
+  // Fletcher-32 on chunked data, values of small datasets in checksummed object headers,
+  // and the 1.10 format's metadata checksums: a flipped byte anywhere in the file either
+  // makes the read fail, or falls where no value is stored (free space, string text in
+  // the global heap). It never changes a number silently.
+  const auto dir = test::fresh_directory("h5-damage");
+  write_large_sample(dir / "good.h5");
+  const std::vector<double> reference = read_large_sample(dir / "good.h5");
+  std::string bytes;
+  {
+    std::ifstream in(dir / "good.h5", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  ASSERT_GT(bytes.size(), 100000u);
+  int refused = 0;
+  int tried = 0;
+  const std::size_t stride = bytes.size() / 1500 + 1;
+  for (std::size_t pos = 0; pos < bytes.size(); pos += stride) {
+    std::string damaged = bytes;
+    damaged[pos] = static_cast<char>(damaged[pos] ^ 0x5a);
+    { std::ofstream(dir / "bad.h5", std::ios::binary) << damaged; }
+    ++tried;
+    try {
+      const std::vector<double> values = read_large_sample(dir / "bad.h5");
+      ASSERT_EQ(values, reference) << "a flipped byte at offset " << pos << " of " << bytes.size()
+                                   << " changed a value without an error";
+    } catch (const InputError& e) {
+      ++refused;
+      EXPECT_NE(std::string(e.what()).find("bad.h5"), std::string::npos) << e.what();
+    }
+  }
+  // Most of the file is checksummed data: nearly every flip must be noticed.
+  EXPECT_GT(refused, tried * 8 / 10) << refused << " of " << tried << " flips refused";
+}
+
+TEST(Hdf5, VariableLengthStringsFromOtherWritersAreRefusedUnread) {
+  // h5py's default for `f.attrs["schema"] = "shimmy.test"`: a variable-length string, whose
+  // text sits in the unchecksummed global heap. Refused by name, never read.
+  const auto dir = test::fresh_directory("h5-vlen");
+  write_sample(dir / "a.h5");
+  {
+    const hid_t f = H5Fopen((dir / "a.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    H5Adelete(f, "schema");
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, H5T_VARIABLE);
+    const hid_t space = H5Screate(H5S_SCALAR);
+    const hid_t attr = H5Acreate2(f, "schema", type, space, H5P_DEFAULT, H5P_DEFAULT);
+    const char* value = "shimmy.test";
+    EXPECT_GE(H5Awrite(attr, type, &value), 0);
+    H5Aclose(attr);
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Fclose(f);
+  }
+  const h5::File f = h5::File::open(dir / "a.h5");
+  try {
+    check_schema(f.root(), "shimmy.test", 1);
+    ADD_FAILURE() << "a variable-length string was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("a.h5:/ attribute 'schema': a variable-length string"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(AtomicOutput, NothingIsLeftWhenTheWriterFails) {
   const auto dir = test::fresh_directory("atomic");
   try {
@@ -139,8 +260,9 @@ TEST(Hdf5, CscGroupsReadBackWithH5pyAndScipy) {
       "a = sp.csc_matrix((g['data'][:], g['indices'][:], g['indptr'][:]), shape=tuple(g['shape'][:]))\n"
       "ref = np.array([[4, 0, -1], [0, 3.5, 0], [-1, 0, 5], [0, 2, 0]])\n"
       "assert np.array_equal(a.toarray(), ref), a.toarray()\n"
-      "assert f['m'][1, 0] == 4 and f['m'].attrs['order'] == 'C'\n"
-      "assert f.attrs['schema'] == 'shimmy.test'\n",
+      "assert f['m'][1, 0] == 4 and f['m'].attrs['order'].decode() == 'C'\n"
+      "assert f.attrs['schema'].decode() == 'shimmy.test'\n"
+      "assert [s.decode() for s in f['names'][:]] == ['alpha', 'beta']\n",
       (dir / "a.h5").string());
   { std::ofstream(dir / "check.py") << script; }
   EXPECT_EQ(test::run(python + " " + (dir / "check.py").string()), 0);

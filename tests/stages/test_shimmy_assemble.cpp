@@ -116,6 +116,30 @@ TEST_F(AssembleStage, PicturesNameTheirAxesWithTheModelsUnits) {
   const auto first = curves.find("\"Hopf curve\"");
   EXPECT_NE(first, std::string::npos) << curves;
   EXPECT_EQ(curves.find("\"Hopf curve\"", first + 1), std::string::npos) << curves;
+  for (const char* needle : {"\"stable side\"", "\"unstable side\""})
+    EXPECT_NE(curves.find(needle), std::string::npos) << needle << " in " << curves;
+  // The shaded sides are the stability of the equilibrium there: points on both sides of
+  // the curve (which here leaves through the V bounds, and whose four halves trace one
+  // curve twice), each against an equilibrium computed at that point.
+  const std::vector<std::pair<double, double>> points = {{10, 5}, {10, 50}, {2, 2}, {30, 30}, {39, 10}, {3, 20}};
+  std::string probes;
+  for (const auto& [v, c] : points) probes += fmt::format(" --stable-at {},{}", v, c);
+  const std::string cmd = fmt::format("cd '{}' && {} '{}/scripts/shimmy_plot.py' hopf-curve.h5{} > sides.txt",
+                                      dir.string(), SHIMMY_SYSTEM_PYTHON, SHIMMY_SOURCE_DIR, probes);
+  ASSERT_EQ(test::run(cmd), 0) << cmd;
+  std::ifstream sides(dir / "sides.txt");
+  std::string line;
+  int unstable_seen = 0;
+  for (const auto& [v, c] : points) {
+    ASSERT_TRUE(std::getline(sides, line));
+    const StageRun e = analyse(fmt::format("equilibrium --system model.h5 --set V={} --set c_yaw={} -o .", v, c));
+    ASSERT_EQ(e.code, 0) << e.err;
+    const bool unstable = e.err.find(", 0 unstable") == std::string::npos && e.out.find(", 0 unstable") == std::string::npos;
+    unstable_seen += unstable ? 1 : 0;
+    EXPECT_EQ(line, fmt::format("V={} c_yaw={}: {}", v, c, unstable ? "unstable" : "stable")) << e.out << e.err;
+  }
+  EXPECT_GT(unstable_seen, 0);
+  EXPECT_LT(unstable_seen, static_cast<int>(points.size()));
 }
 
 TEST_F(AssembleStage, AnEquilibriumOutsideTheModelsDataStopsWithWhereAndNoOutput) {

@@ -82,8 +82,12 @@ assert grid.GetNumberOfCells() > 0 and grid.GetCellType(0) == 24, grid.GetCellTy
 pd = grid.GetPointData()
 assert pd.GetNumberOfArrays() == psi.shape[1], pd.GetNumberOfArrays()
 assert np.allclose(vtk_to_numpy(grid.GetPoints().GetData()), nodes)
-for k in range(psi.shape[1]):
-    a = vtk_to_numpy(pd.GetArray(k))
+# By name (mode_01_..., in frequency order): readers list a group's arrays in the file's
+# storage order, which is not the order of the names.
+names = sorted(pd.GetArrayName(k) for k in range(pd.GetNumberOfArrays()))
+for k, name in enumerate(names):
+    assert name.startswith(f"mode_{k + 1:02d}_"), name
+    a = vtk_to_numpy(pd.GetArray(name))
     assert np.allclose(a.reshape(-1), psi[:, k]), k
 print("ok")
 )");
