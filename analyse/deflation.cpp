@@ -1,8 +1,9 @@
 #include "analyse/deflation.h"
 
+#include "analyse/dense_svd.h"
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 
 #include <cmath>
 #include <vector>
@@ -93,12 +94,12 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   Matrix fixed = Matrix::Zero(m, ny), basis = Matrix::Identity(m, m);
   const double j22_max = j22.size() > 0 ? j22.cwiseAbs().maxCoeff() : 0.0;
   if (j22_max > 1e-14 * jscale) {
-    Eigen::BDCSVD<Matrix> svd22(j22, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const int r = rank_of(svd22.singularValues(), 1e-10);
+    const Svd svd22 = full_svd(j22, true, true);
+    const int r = rank_of(svd22.singular_values, 1e-10);
     if (r == 0 || r >= m) return std::nullopt;
-    const Matrix u1 = svd22.matrixU().leftCols(r), u2 = svd22.matrixU().rightCols(m - r);
-    const Matrix v1 = svd22.matrixV().leftCols(r), v2 = svd22.matrixV().rightCols(m - r);
-    const Vector s1 = svd22.singularValues().head(r);
+    const Matrix u1 = svd22.u.leftCols(r), u2 = svd22.u.rightCols(m - r);
+    const Matrix v1 = svd22.v.leftCols(r), v2 = svd22.v.rightCols(m - r);
+    const Vector s1 = svd22.singular_values.head(r);
     fixed = -v1 * (s1.cwiseInverse().asDiagonal() * (u1.transpose() * c));
     basis = v2;
     a += e * fixed;
@@ -109,9 +110,9 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
 
   // Level 1: C E reaches the multipliers of the index-2 rows; the rest (U2) constrain y.
   const Matrix ce = c * e;
-  Eigen::BDCSVD<Matrix> svd_ce(ce, Eigen::ComputeFullU);
-  const int k = rank_of(svd_ce.singularValues(), 1e-10);
-  const Matrix u1 = svd_ce.matrixU().leftCols(k), u2 = svd_ce.matrixU().rightCols(m - k);
+  const Svd svd_ce = full_svd(ce, true, false);
+  const int k = rank_of(svd_ce.singular_values, 1e-10);
+  const Matrix u1 = svd_ce.u.leftCols(k), u2 = svd_ce.u.rightCols(m - k);
   const Matrix c2 = u2.transpose() * c * a;
 
   // The multipliers: [U1^T C E; C2 E] a = -[U1^T C A; C2 A] y.
@@ -131,10 +132,10 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     const double s = g.row(i).norm();
     if (s > 0) g.row(i) /= s;
   }
-  Eigen::BDCSVD<Matrix> svd_g(g, Eigen::ComputeFullV);
-  const int rg = rank_of(svd_g.singularValues(), 1e-10);
+  const Svd svd_g = full_svd(g, false, true);
+  const int rg = rank_of(svd_g.singular_values, 1e-10);
   if (rg != 2 * m - k) return std::nullopt;
-  const Matrix y = svd_g.matrixV().rightCols(ny - rg);
+  const Matrix y = svd_g.v.rightCols(ny - rg);
 
   Matrix reduced = y.transpose() * (a + e * lambda) * y;
   const Vector d = balance(reduced);

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numeric>
 
@@ -144,7 +145,10 @@ Handle dataset_creation(const std::vector<std::uint64_t>& dims, std::uint64_t el
   }
   std::vector<hsize_t> chunk(dims.begin(), dims.end());
   const std::uint64_t row_bytes = n / dims[0] * element_bytes;
-  chunk[0] = std::clamp<std::uint64_t>(k_chunk_bytes / std::max<std::uint64_t>(row_bytes, 1), 1, dims[0]);
+  // Equal chunks: HDF5 stores a partial last chunk (and checksums it) at the full size.
+  const std::uint64_t rows_per_chunk = std::clamp<std::uint64_t>(k_chunk_bytes / std::max<std::uint64_t>(row_bytes, 1), 1, dims[0]);
+  const std::uint64_t n_chunks = (dims[0] + rows_per_chunk - 1) / rows_per_chunk;
+  chunk[0] = (dims[0] + n_chunks - 1) / n_chunks;
   check(H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data()), "cannot set HDF5 chunks");
   if (compress && H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0) {
     check(H5Pset_shuffle(dcpl.id()), "cannot set the HDF5 shuffle filter");
@@ -528,6 +532,19 @@ SparseMatrix Group::read_csc(const std::string& name) const {
   const auto* r = a.innerIndexPtr();
   for (std::uint64_t k = 0; k < nnz; ++k) {
     if (r[k] < 0 || r[k] >= shape[0]) throw input_error("{}: row index {} outside 0..{}", g.where(), r[k], shape[0] - 1);
+  }
+  // Sparse algorithms assume each column's rows ascend, once each.
+  for (Index j = 0; j < n_cols; ++j) {
+    for (auto k = p[j] + 1; k < p[j + 1]; ++k) {
+      if (r[k] <= r[k - 1]) {
+        throw input_error("{}: column {} lists row {} after row {}: expected ascending rows, each once", g.where(), j, r[k],
+                          r[k - 1]);
+      }
+    }
+  }
+  const double* v = a.valuePtr();
+  for (std::uint64_t k = 0; k < nnz; ++k) {
+    if (!std::isfinite(v[k])) throw input_error("{}: value {} of 'data' is {}: expected finite numbers", g.where(), k, v[k]);
   }
   return a;
 }

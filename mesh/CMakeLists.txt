@@ -9,6 +9,7 @@ add_library(shimmy_mesh
   inp_writer.cpp
   interface.cpp
   mass_properties.cpp
+  msh_check.cpp
   part_spec.cpp
   quadrature.cpp
   shape_functions.cpp

@@ -9,19 +9,50 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace shimmy::mesh {
 namespace {
 
 const char* coupling_name(Coupling c) { return c == Coupling::rbe3 ? "rbe3" : "rbe2"; }
 
-/// K or M of an fe.h5 file, checked to be n_dofs x n_dofs.
+/// Symmetry of a CSC matrix with ascending rows (read_csc checks those): every stored
+/// a_ij against a_ji, to `rtol` of the largest entry; also non-negative diagonals.
+void check_symmetric(const SparseMatrix& a, const std::string& where, double rtol) {
+  const double largest = a.nonZeros() > 0 ? Eigen::Map<const Vector>(a.valuePtr(), a.nonZeros()).cwiseAbs().maxCoeff() : 0.0;
+  const auto* p = a.outerIndexPtr();
+  const auto* r = a.innerIndexPtr();
+  const double* v = a.valuePtr();
+  for (Index j = 0; j < a.cols(); ++j) {
+    for (auto k = p[j]; k < p[j + 1]; ++k) {
+      const Index i = r[k];
+      if (i == j) {
+        if (v[k] < 0.0) throw input_error("{}: diagonal entry {} is {}: expected >= 0", where, j, v[k]);
+        continue;
+      }
+      const auto* begin = r + p[i];
+      const auto* end = r + p[i + 1];
+      const auto* hit = std::lower_bound(begin, end, static_cast<int>(j));
+      const double mirror = (hit != end && *hit == j) ? v[hit - r] : 0.0;
+      if (std::abs(v[k] - mirror) > rtol * largest) {
+        throw input_error("{}: not symmetric: entry ({}, {}) = {:.17g} but ({}, {}) = {:.17g} (expected equal to {:.0e} "
+                          "of the largest entry, {:.6g})",
+                          where, i, j, v[k], j, i, mirror, rtol, largest);
+      }
+    }
+  }
+}
+
+/// K or M of an fe.h5 file, checked to be n_dofs x n_dofs and symmetric.
 SparseMatrix read_fe_matrix(const io::h5::Group& root, const char* name, const std::filesystem::path& path, Index n_dofs) {
   SparseMatrix a = root.read_csc(name);
   if (a.rows() != n_dofs || a.cols() != n_dofs) {
     throw input_error("{}: {} must be {} x {} (3 DOFs per node), found {} x {}", path.string(), name, n_dofs, n_dofs,
                       a.rows(), a.cols());
   }
+  // shimmy-mesh assembles both triangles from symmetric element matrices: any asymmetry
+  // beyond round-off is damage, and the reduction (which reads one triangle) would hide it.
+  check_symmetric(a, fmt::format("{}:/{}", path.string(), name), 1e-10);
   return a;
 }
 

@@ -2,6 +2,7 @@
 
 #include "io/error.h"
 #include "mesh/gmsh_session.h"
+#include "mesh/msh_check.h"
 
 #include <gmsh.h>
 
@@ -80,6 +81,7 @@ VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& 
 VolumeMesh read_msh(const std::filesystem::path& path, bool verbose) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such volume mesh file", path.string());
+  check_msh_structure(path);  // Gmsh's reader trusts the file's counts and node references
   GmshSession session(verbose);
   try {
     gmsh::open(path.string());

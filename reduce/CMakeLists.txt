@@ -6,7 +6,8 @@ add_library(shimmy_reduce
   frequency_table.cpp
   invariants.cpp
   modes_file.cpp
-  sparse_cholesky.cpp)
+  sparse_cholesky.cpp
+  spectra_lanczos.cpp)
 add_library(shimmy::reduce ALIAS shimmy_reduce)
 target_link_libraries(shimmy_reduce
   PUBLIC shimmy::mesh

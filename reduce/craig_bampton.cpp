@@ -6,10 +6,9 @@
 #include "mesh/mass_properties.h"
 #include "reduce/block_lanczos.h"
 #include "reduce/sparse_cholesky.h"
+#include "reduce/spectra_lanczos.h"
 
 #include <Eigen/Dense>
-#include <Spectra/MatOp/SparseSymMatProd.h>
-#include <Spectra/SymGEigsShiftSolver.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
@@ -25,36 +24,18 @@ namespace {
 
 using Sparse = SparseMatrix;
 
-/// y = (A - sigma B)^-1 x through a factor the caller owns (Spectra's op concept).
-class FactorOp {
- public:
-  using Scalar = double;
-  FactorOp(Index n, std::function<void(const double*, double*)> solve) : m_n(n), m_solve(std::move(solve)) {}
-  [[nodiscard]] Eigen::Index rows() const { return m_n; }
-  [[nodiscard]] Eigen::Index cols() const { return m_n; }
-  void set_shift(double) {}  // the factor already includes the shift
-  void perform_op(const double* x, double* y) const { m_solve(x, y); }
+/// Below this fraction of the part's eigenvalue scale, an eigenvalue is zero (rigid motion).
+constexpr double k_rigid_eigenvalue = 1e-8;
 
- private:
-  Index m_n;
-  std::function<void(const double*, double*)> m_solve;
-};
-
-/// Lowest n eigenpairs of (A, B) near `sigma`, given (A - sigma B)^-1 as `op`.
-std::pair<Vector, Matrix> lowest_pairs(FactorOp& op, const Sparse& b, Index n, double sigma, const char* what) {
-  Spectra::SparseSymMatProd<double, Eigen::Lower, Eigen::ColMajor, int> bop(b);
-  const Index size = op.rows();
-  const Index ncv = std::min<Index>(size, std::max<Index>(2 * n + 1, 24));
-  Spectra::SymGEigsShiftSolver<FactorOp, decltype(bop), Spectra::GEigsMode::ShiftInvert> eigs(op, bop, n, ncv, sigma);
-  // Deterministic start vector: runs repeat bit for bit.
-  Vector start = Vector::Ones(size);
-  for (Index i = 0; i < size; ++i) start[i] += 0.5 * std::sin(0.37 * static_cast<double>(i));
-  eigs.init(start.data());
-  const Index converged = eigs.compute(Spectra::SortRule::LargestMagn, 2000, 1e-12, Spectra::SortRule::SmallestAlge);
-  if (eigs.info() != Spectra::CompInfo::Successful) {
-    throw numerical_error("{}: the shift-invert Lanczos solver converged {} of {} eigenpairs", what, converged, n);
+/// The part's eigenvalue scale, max_i K_ii(i,i) / M_ii(i,i) [1/s^2]: about the highest
+/// element frequency squared, and independent of the units the part is given in.
+double eigenvalue_scale(const Vector& k_diagonal, const Sparse& m) {
+  const Vector m_diagonal = m.diagonal();
+  double scale = 0.0;
+  for (Index i = 0; i < k_diagonal.size(); ++i) {
+    if (m_diagonal[i] > 0.0) scale = std::max(scale, k_diagonal[i] / m_diagonal[i]);
   }
-  return {eigs.eigenvalues(), eigs.eigenvectors()};
+  return std::max(scale, std::numeric_limits<double>::min());
 }
 
 /// Rows of the six rigid-body motions (about the origin) in the independent DOFs u_hat.
@@ -405,6 +386,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     const Index dof = coupling.free_fe_dofs[static_cast<std::size_t>(d)];
     return fmt::format("node {} (u{})", model.mesh.node_label(dof / 3), "xyz"[dof % 3]);
   };
+  // The part's own eigenvalue scale (max_i K_ii / M_ii, about the highest element
+  // frequency squared): what "zero" means for a rigid-body eigenvalue, whatever the units
+  // or the size of the part. Its diagonal now, before the factor takes K_ii over.
+  const Vector k_ii_diagonal = blocks.k_ii.diagonal();
   std::optional<SparseCholesky> factor;
   try {
     factor.emplace(std::move(blocks.k_ii), group);
@@ -470,13 +455,13 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
                     eig.basis_size);
     } else {
       // Spectra's single-vector shift-invert Lanczos on the same factor (the cross-check).
-      FactorOp spectra_op(n_i, [&](const double* x, double* y) {
+      const auto spectra_op = [&](const double* x, double* y) {
         Eigen::Map<Vector>(y, n_i) = op.solve(Eigen::Map<const Vector>(x, n_i));
-      });
+      };
       Index n = options.n_fixed_modes > 0 ? options.n_fixed_modes : 8;
       while (true) {
         n = std::min<Index>(n, n_i - 1);
-        auto [values, vectors] = lowest_pairs(spectra_op, m_ii, n, sigma, "fixed-interface modes");
+        auto [values, vectors] = spectra_lowest_pairs(n_i, spectra_op, m_ii, n, sigma, "fixed-interface modes");
         fixed_omega2 = values;
         fixed_phi = vectors;
         if (options.n_fixed_modes > 0) break;
@@ -545,19 +530,31 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   r_cb.topRows(n_b) = r_b;
   const Matrix g = r_cb.transpose() * out.m_cb * r_cb;
   const Eigen::LDLT<Matrix> g_inv(g);
-  const double lambda_scale = std::max(std::abs(lambda[lambda.size() - 1]), 1e-300);
+  // Rigid: (nearly) all of the vector in the span of the rigid motions, and an eigenvalue
+  // that is round-off against the part's own scale. Not against the set's largest
+  // eigenvalue: a set of rigid vectors only (one full interface, no fixed-interface modes)
+  // has no elastic scale of its own, and its round-off would pass for an elastic mode.
+  const double zero = k_rigid_eigenvalue * eigenvalue_scale(k_ii_diagonal, m_ii);
   std::vector<Index> elastic;
   std::vector<Index> rigid;
   Vector projection(n_cb);
   for (Index k = 0; k < n_cb; ++k) {
     const Vector rhs = r_cb.transpose() * (out.m_cb * xi_all.col(k));
     projection[k] = rhs.dot(g_inv.solve(rhs));
-    const bool is_rigid = projection[k] > 0.99 && lambda[k] < 1e-8 * lambda_scale;
+    const bool is_rigid = projection[k] > 0.99 && std::abs(lambda[k]) < zero;
     (is_rigid ? rigid : elastic).push_back(k);
   }
+  // The boundary holds the part (step 2), so its constraint modes span the six rigid
+  // motions: any other count is a failed reduction, not a remark.
   if (rigid.size() != 6) {
-    spdlog::warn("{}: {} rigid-body vectors identified in the reduced set (expected 6 for a free part)",
-                 model.mesh.source, rigid.size());
+    std::string found;
+    for (Index k = 0; k < std::min<Index>(n_cb, 8); ++k) {
+      found += fmt::format("{}w^2 = {:.3g} 1/s^2 (rigid share {:.3f})", k == 0 ? "" : ", ", lambda[k], projection[k]);
+    }
+    throw numerical_error(
+        "{}: {} rigid-body vectors identified in the reduced set of part '{}', expected the 6 its constraint modes "
+        "span (zero here means |w^2| < {:.3g} 1/s^2, 1e-8 of the part's element scale); lowest: {}",
+        model.mesh.source, rigid.size(), model.part_name, zero, found);
   }
   out.xi.resize(n_cb, static_cast<Index>(elastic.size()));
   out.omega2.resize(static_cast<Index>(elastic.size()));
@@ -603,7 +600,12 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     if (model.matrices.stiffness.rows() != n_fe || model.matrices.mass.rows() != n_fe) {
       throw std::invalid_argument("reduce::craig_bampton: the full free-free solve needs the model's K and M");
     }
-    const double free_sigma = -std::pow(2.0 * std::numbers::pi, 2);
+    // The shift on the part's own scale (a fixed -(2 pi 1 Hz)^2 against eigenvalues of
+    // 1e10 left K + s M singular to round-off, and ghost values came through): a quarter of
+    // the first elastic eigenvalue of the reduced set, which bounds the full one from
+    // above, or without one 1e-6 of the element scale.
+    const double scale = eigenvalue_scale(k_ii_diagonal, m_ii);
+    const double free_sigma = -0.25 * (out.omega2.size() > 0 ? out.omega2[0] : 1e-6 * scale);
     std::vector<Index> node_of(static_cast<std::size_t>(n_fe));
     for (Index d = 0; d < n_fe; ++d) node_of[static_cast<std::size_t>(d)] = d / 3;
     const Sparse m_lower = model.matrices.mass.triangularView<Eigen::Lower>();
@@ -619,6 +621,14 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     const BlockLanczosResult eig = block_lanczos(
         n_fe, [&](const Matrix& x) { return free_factor->solve(x); },
         [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6, lanczos);
+    // Exactly six rigid values below "zero", on the same scale as the reduced set's.
+    const double free_zero = k_rigid_eigenvalue * scale;
+    const auto n_zero = (eig.values.array().abs() < free_zero).count();
+    if (n_zero != 6 || eig.values.size() < options.n_free_free + 6) {
+      throw numerical_error("{}: the full free-free solve of part '{}' found {} rigid-body eigenvalues (|w^2| < {:.3g} "
+                            "1/s^2), expected 6; lowest w^2 = {:.4g}",
+                            model.mesh.source, model.part_name, n_zero, free_zero, fmt::join(eig.values.head(std::min<Index>(eig.values.size(), 8)), ", "));
+    }
     out.free_free_hz = eig.values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   }
   if (options.n_free_free > 0) steps.lap("full free-free");

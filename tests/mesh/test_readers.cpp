@@ -4,6 +4,7 @@
 #include "mesh/assembly.h"
 #include "mesh/gmsh_session.h"
 #include "mesh/inp_reader.h"
+#include "mesh/msh_check.h"
 #include "mesh/surface.h"
 #include "mesh/tet_mesher.h"
 #include "tests/support/calculix.h"
@@ -178,6 +179,121 @@ TEST(MshReader, Version2And4GiveTheSameMeshAndPhysicalGroups) {
   const FeMatrices a = assemble(v2, Material{}, {.progress = false});
   const FeMatrices b = assemble(v4, Material{}, {.progress = false});
   EXPECT_NEAR(a.stiffness.norm(), b.stiffness.norm(), 1e-9 * a.stiffness.norm());
+}
+
+/// The lines of a text file, and the file written back from them.
+std::vector<std::string> read_lines(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+void write_lines(const std::filesystem::path& path, const std::vector<std::string>& lines) {
+  std::ofstream out(path);
+  for (const auto& l : lines) out << l << '\n';
+}
+
+/// Index of the line after `section` (its header line).
+std::size_t after(const std::vector<std::string>& lines, const std::string& section) {
+  return static_cast<std::size_t>(std::find(lines.begin(), lines.end(), section) - lines.begin()) + 1;
+}
+
+/// The header's field `k` changed by `delta`.
+std::string bumped(const std::string& header, std::size_t k, long delta) {
+  std::istringstream in(header);
+  std::vector<long> f;
+  for (long v; in >> v;) f.push_back(v);
+  f[k] += delta;
+  std::string out;
+  for (std::size_t i = 0; i < f.size(); ++i) out += (i ? " " : "") + std::to_string(f[i]);
+  return out;
+}
+
+TEST(MshReader, DamagedStructureIsRefusedByLineBeforeGmshReadsIt) {
+  // Gmsh's reader trusts counts and node references: a $Nodes count one too small or an
+  // element naming a missing node crashed it, and an $Elements count one too small dropped
+  // the last element silently (5 % of the mass gone, exit code 0).
+  const auto dir = test::fresh_directory("msh-damage");
+  {
+    GmshSession session;
+    gmsh::model::add("box");
+    gmsh::model::occ::addBox(0, 0, 0, k_a, k_b, k_c);
+    gmsh::model::occ::synchronize();
+    gmsh::option::setNumber("Mesh.MeshSizeMax", 0.08);
+    gmsh::option::setNumber("Mesh.ElementOrder", 2);
+    gmsh::model::mesh::generate(3);
+    for (const double version : {2.2, 4.0, 4.1}) {
+      gmsh::option::setNumber("Mesh.MshFileVersion", version);
+      gmsh::write((dir / fmt::format("v{}.msh", version)).string());
+    }
+    gmsh::option::setNumber("Mesh.Binary", 1);
+    gmsh::write((dir / "binary.msh").string());
+  }
+  for (const char* version : {"2.2", "4", "4.1"}) {
+    SCOPED_TRACE(version);
+    const auto good = dir / fmt::format("v{}.msh", version);
+    const std::vector<std::string> lines = read_lines(good);
+    EXPECT_NO_THROW(check_msh_structure(good));
+    const bool v2 = std::string(version) == "2.2";
+    // The count fields: v2 has one; v4 headers start with the number of entity blocks.
+    const std::size_t count_field = v2 ? 0 : 1;
+    std::vector<std::pair<std::string, std::vector<std::string>>> damages;
+    {
+      auto l = lines;
+      const auto h = after(l, "$Nodes");
+      l[h] = bumped(l[h], count_field, -1);
+      damages.emplace_back("nodes count -1", l);
+    }
+    {
+      auto l = lines;
+      const auto h = after(l, "$Elements");
+      l[h] = bumped(l[h], count_field, -1);
+      damages.emplace_back("elements count -1", l);
+    }
+    {
+      auto l = lines;
+      const auto h = after(l, "$Elements");
+      l[h] = bumped(l[h], count_field, +1);
+      damages.emplace_back("elements count +1", l);
+    }
+    {
+      auto l = lines;  // the last element line names a node that does not exist
+      const auto end = static_cast<std::size_t>(std::find(l.begin(), l.end(), "$EndElements") - l.begin());
+      auto& e = l[end - 1];
+      while (!e.empty() && e.back() == ' ') e.pop_back();
+      e = e.substr(0, e.rfind(' ')) + " 987654";
+      damages.emplace_back("missing node", l);
+    }
+    {
+      auto l = lines;  // truncated inside $Elements
+      l.resize(after(l, "$Elements") + 3);
+      damages.emplace_back("truncated", l);
+    }
+    {
+      auto l = lines;  // a coordinate that is not a number
+      const auto end = static_cast<std::size_t>(std::find(l.begin(), l.end(), "$EndNodes") - l.begin());
+      l[end - 1] = v2 ? "5 0.1 nan 0.2" : "0.1 nan 0.2";
+      damages.emplace_back("nan", l);
+    }
+    for (const auto& [what, damaged] : damages) {
+      SCOPED_TRACE(what);
+      const auto path = dir / "bad.msh";
+      write_lines(path, damaged);
+      try {
+        (void)read_msh(path);
+        ADD_FAILURE() << "accepted";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("bad.msh:"), std::string::npos) << e.what();
+      }
+    }
+  }
+  try {
+    (void)read_msh(dir / "binary.msh");
+    ADD_FAILURE() << "a binary file was passed to Gmsh unchecked";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("save it as ASCII"), std::string::npos) << e.what();
+  }
 }
 
 TEST(InpReader, ElementTypesSetsAndGenerate) {

@@ -197,6 +197,58 @@ TEST(CraigBampton, FreeFreeFrequenciesConvergeFromAboveWithFixedInterfaceModes) 
   for (std::size_t k = 0; k < 4; ++k) EXPECT_NEAR(with_full.free_free_hz[static_cast<Index>(k)] / exact[k], 1.0, 1e-8);
 }
 
+/// The free steel block (20-node hexahedra, 4 x 4 x 80, 0.05 x 0.05 x 1 m) scaled by
+/// `scale` in length, with one RBE2 interface of all six DOFs at x = 0.
+mesh::FeModel block_model(double scale, ElementType type = ElementType::hex20, std::array<int, 3> cells = {80, 4, 4}) {
+  mesh::FeModel m;
+  m.part_name = "block";
+  m.mesh = test::box_mesh(type, scale * Vector3(1.0, 0.05, 0.05), cells);
+  m.material = mesh::Material{"steel", 2.1e11, 0.3, 7850};
+  m.matrices = mesh::assemble(m.mesh, m.material, {.progress = false});
+  mesh::InterfaceSpec end = face("end", 0.0, Coupling::rbe2);
+  end.master = Vector3(0.0, 0.025, 0.025) * scale;
+  end.selection.box_min = Vector3(-1e-9 * scale, -scale, -scale);
+  end.selection.box_max = Vector3(1e-9 * scale, scale, scale);
+  m.interfaces = mesh::build_interfaces(m.mesh, {end});
+  m.coupling = mesh::build_coupling(m.mesh, m.interfaces);
+  m.mass = mesh::mass_properties(m.mesh.nodes, m.matrices.mass);
+  return m;
+}
+
+TEST(CraigBampton, OneFullInterfaceWithoutModesIsTheSixRigidMotionsAndNoElasticMode) {
+  // Six constraint modes of one interface that holds all six DOFs are the six rigid motions:
+  // the set has no elastic mode. Their eigenvalues are round-off (of either sign, 1e-5 to
+  // 1e-4 1/s^2 here), which the set's own largest eigenvalue cannot tell from stiffness.
+  const auto model = block_model(1.0);
+  const ModeSet modes = craig_bampton(model, {.n_fixed_modes = 0, .progress = false});
+  EXPECT_EQ(modes.n_modes(), 0) << "elastic " << modes.omega2.transpose();
+  ASSERT_EQ(modes.rigid_omega2.size(), 6);
+  for (Index k = 0; k < 6; ++k) EXPECT_GT(modes.rigid_projection[k], 0.999);
+}
+
+TEST(CraigBampton, FrequenciesDoNotDependOnThePartsSizeOrUnits) {
+  // Lengths times s, same material: every eigenvalue scales as 1/s^2 exactly, so the
+  // frequencies at s = 1e-3 (a 1 mm part, 1e5-1e6 Hz: the scale of a deck in mm-t-s) are
+  // 1000 times those at s = 1. Both the reduced set and the full free-free solve, whose
+  // rigid values must not leak into the table at either scale.
+  const auto big = block_model(1.0, ElementType::tet10, {24, 2, 2});
+  const auto small = block_model(1e-3, ElementType::tet10, {24, 2, 2});
+  const ReduceOptions options{.n_fixed_modes = 8, .n_free_free = 4, .progress = false};
+  const ModeSet a = craig_bampton(big, options);
+  const ModeSet b = craig_bampton(small, options);
+  ASSERT_EQ(a.n_modes(), b.n_modes());
+  ASSERT_EQ(a.free_free_hz.size(), 4);
+  ASSERT_EQ(b.free_free_hz.size(), 4);
+  const Vector fa = a.frequencies_hz(), fb = b.frequencies_hz();
+  for (Index k = 0; k < fa.size(); ++k) EXPECT_NEAR(fb[k] / (1e3 * fa[k]), 1.0, 1e-9) << "reduced mode " << k;
+  for (Index k = 0; k < 4; ++k) {
+    EXPECT_NEAR(b.free_free_hz[k] / (1e3 * a.free_free_hz[k]), 1.0, 1e-9) << "free-free mode " << k;
+    // The free-free values bound the reduced set's from below (the full model is stiffer-free).
+    EXPECT_LE(a.free_free_hz[k], fa[k] * (1 + 1e-9)) << k;
+  }
+  EXPECT_GT(a.free_free_hz[0], 10.0);  // an elastic mode, not a leaked rigid value
+}
+
 TEST(Invariants, EqualDirectNodalSums) {
   const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe2)});
   const ModeSet modes = craig_bampton(model, {.progress = false});

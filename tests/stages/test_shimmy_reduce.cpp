@@ -131,6 +131,13 @@ TEST_F(ReduceStage, DamagedIndexDataInFeFilesIsRefusedNamingTheDataset) {
       {"b = f['coupling/boundary'][()]; b[1] = b[0]; del f['coupling/boundary']; f['coupling/boundary'] = b",
        {"/coupling/boundary", "twice"}},
       {"x = f['nodes'][()]; x[3, 1] = float('nan'); del f['nodes']; f['nodes'] = x", {"/nodes", "NaN"}},
+      // Values: an off-diagonal entry of K changed on one side only, a NaN in M, and a
+      // column whose rows are out of order (which Eigen's sparse code would misread).
+      {"d = f['K/data'][()]; i = f['K/indices'][()]; p = f['K/indptr'][()]; k = p[0] + (1 if i[p[0]] == 0 else 0); "
+       "d[k] = 1.5 * d[k] + 1.0; f['K/data'][...] = d",
+       {"/K", "not symmetric"}},
+      {"d = f['M/data'][()]; d[7] = float('nan'); f['M/data'][...] = d", {"/M", "expected finite"}},
+      {"i = f['K/indices'][()]; i[0], i[1] = i[1], i[0]; f['K/indices'][...] = i", {"/K", "expected ascending rows"}},
   };
   for (const auto& [code, needles] : damages) {
     SCOPED_TRACE(code);

@@ -1,0 +1,48 @@
+#include "reduce/spectra_lanczos.h"
+
+#include "io/error.h"
+
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <Spectra/SymGEigsShiftSolver.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace shimmy::reduce {
+namespace {
+
+/// y = (A - sigma B)^-1 x through the caller's factor (Spectra's op concept).
+class FactorOp {
+ public:
+  using Scalar = double;
+  FactorOp(Index n, const std::function<void(const double*, double*)>& solve) : m_n(n), m_solve(solve) {}
+  [[nodiscard]] Eigen::Index rows() const { return m_n; }
+  [[nodiscard]] Eigen::Index cols() const { return m_n; }
+  void set_shift(double) {}  // the factor already includes the shift
+  void perform_op(const double* x, double* y) const { m_solve(x, y); }
+
+ private:
+  Index m_n;
+  const std::function<void(const double*, double*)>& m_solve;
+};
+
+}  // namespace
+
+std::pair<Vector, Matrix> spectra_lowest_pairs(Index size, const std::function<void(const double*, double*)>& solve,
+                                               const SparseMatrix& b, Index n, double sigma, const char* what) {
+  FactorOp op(size, solve);
+  Spectra::SparseSymMatProd<double, Eigen::Lower, Eigen::ColMajor, int> bop(b);
+  const Index ncv = std::min<Index>(size, std::max<Index>(2 * n + 1, 24));
+  Spectra::SymGEigsShiftSolver<FactorOp, decltype(bop), Spectra::GEigsMode::ShiftInvert> eigs(op, bop, n, ncv, sigma);
+  // Deterministic start vector: runs repeat bit for bit.
+  Vector start = Vector::Ones(size);
+  for (Index i = 0; i < size; ++i) start[i] += 0.5 * std::sin(0.37 * static_cast<double>(i));
+  eigs.init(start.data());
+  const Index converged = eigs.compute(Spectra::SortRule::LargestMagn, 2000, 1e-12, Spectra::SortRule::SmallestAlge);
+  if (eigs.info() != Spectra::CompInfo::Successful) {
+    throw numerical_error("{}: the shift-invert Lanczos solver converged {} of {} eigenpairs", what, converged, n);
+  }
+  return {eigs.eigenvalues(), eigs.eigenvectors()};
+}
+
+}  // namespace shimmy::reduce
