@@ -145,9 +145,15 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
   if (options.max_order > 0) check(IDASetMaxOrd(mem, options.max_order), "IDASetMaxOrd");
   check(IDASetStopTime(mem, options.t_end), "IDASetStopTime");
   Trajectory run;
-  run.t.push_back(0.0);
-  run.u.push_back(u0);
-  const int outputs = static_cast<int>(std::ceil(options.t_end / options.output_interval - 1e-9));
+  auto output = [&](double t, const Vector& u) {
+    if (options.on_output) options.on_output(t, u);
+    if (options.keep_states) {
+      run.t.push_back(t);
+      run.u.push_back(u);
+    }
+  };
+  output(0.0, u0);
+  const auto outputs = static_cast<int>(output_count(options) - 1);
   for (int k = 1; k <= outputs; ++k) {
     const double tout = std::min(options.t_end, k * options.output_interval);
     realtype tret = 0;
@@ -156,8 +162,7 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
       cleanup();
       throw numerical_error("simulate: IDA failed at t = {:.6g} (flag {}) after {} outputs", tret, flag, k - 1);
     }
-    run.t.push_back(tret);
-    run.u.push_back(view(y, n));
+    output(tret, view(y, n));
     if (options.progress) options.progress(tret);
   }
   long v = 0;
@@ -182,38 +187,51 @@ const char* describe(Behaviour b) {
   return "marginal";
 }
 
-Classification classify(const Trajectory& run, int component, double reference) {
-  Classification c;
-  const std::size_t m = run.t.size();
-  if (m < 10) return c;
-  auto peak = [&](std::size_t a, std::size_t b) {
-    double v = 0;
-    for (std::size_t i = a; i < b; ++i) v = std::max(v, std::abs(run.u[i][component] - reference));
-    return v;
-  };
-  const std::size_t w = m / 5;
-  const double first = peak(0, w), fourth = peak(3 * w, 4 * w), last = peak(m - w, m);
-  c.amplitude = last;
-  c.growth = first > 0 ? last / first : 1.0;
-  int crossings = 0;
-  double t_first = NAN, t_last = NAN;
-  for (std::size_t i = m - w + 1; i < m; ++i) {
-    const double a = run.u[i - 1][component] - reference, b = run.u[i][component] - reference;
-    if ((a < 0) != (b < 0)) {
-      const double tc = run.t[i - 1] + (run.t[i] - run.t[i - 1]) * a / (a - b);
-      if (std::isnan(t_first)) t_first = tc;
-      t_last = tc;
-      ++crossings;
+std::size_t output_count(const SimulationOptions& options) {
+  return 1 + static_cast<std::size_t>(std::ceil(options.t_end / options.output_interval - 1e-9));
+}
+
+StreamingClassifier::StreamingClassifier(std::size_t n_samples, double reference)
+    : m_samples(n_samples), m_reference(reference), m_window(n_samples / 5) {}
+
+void StreamingClassifier::add(double t, double value) {
+  const std::size_t i = m_seen++;
+  const double s = value - m_reference;
+  const double a = std::abs(s);
+  if (i < m_window) m_first = std::max(m_first, a);
+  if (i >= 3 * m_window && i < 4 * m_window) m_fourth = std::max(m_fourth, a);
+  if (i >= m_samples - m_window) {
+    m_last = std::max(m_last, a);
+    if (i > m_samples - m_window && (m_previous < 0) != (s < 0)) {
+      const double tc = m_previous_t + (t - m_previous_t) * m_previous / (m_previous - s);
+      if (std::isnan(m_t_first)) m_t_first = tc;
+      m_t_last = tc;
+      ++m_crossings;
     }
   }
-  if (crossings >= 3) c.frequency_hz = 0.5 * (crossings - 1) / (t_last - t_first);
+  m_previous_t = t;
+  m_previous = s;
+}
+
+Classification StreamingClassifier::result() const {
+  Classification c;
+  if (m_samples < 10 || m_seen != m_samples) return c;
+  c.amplitude = m_last;
+  c.growth = m_first > 0 ? m_last / m_first : 1.0;
+  if (m_crossings >= 3) c.frequency_hz = 0.5 * (m_crossings - 1) / (m_t_last - m_t_first);
   if (c.growth < 0.8)
     c.behaviour = Behaviour::decaying;
   else if (c.growth > 1.25)
-    c.behaviour = std::abs(last - fourth) < 0.05 * last ? Behaviour::limit_cycle : Behaviour::growing;
+    c.behaviour = std::abs(m_last - m_fourth) < 0.05 * m_last ? Behaviour::limit_cycle : Behaviour::growing;
   else
     c.behaviour = Behaviour::marginal;
   return c;
+}
+
+Classification classify(const Trajectory& run, int component, double reference) {
+  StreamingClassifier c(run.t.size(), reference);
+  for (std::size_t i = 0; i < run.t.size(); ++i) c.add(run.t[i], run.u[i][component]);
+  return c.result();
 }
 
 }  // namespace shimmy::analyse

@@ -10,6 +10,8 @@
 
 #include "analyse/system.h"
 
+#include <cmath>
+#include <cstddef>
 #include <functional>
 #include <string>
 
@@ -28,7 +30,14 @@ struct SimulationOptions {
   /// over them, damping them numerically.
   int max_order = 0;
   std::function<void(double)> progress;  // called with t at every output
+  /// Called with (t, u) at t = 0 and at every output; with `keep_states` false the
+  /// trajectory then stores nothing but the counts, so that memory does not grow with t_end.
+  std::function<void(double, const Vector&)> on_output;
+  bool keep_states = true;
 };
+
+/// The number of outputs of a run, t = 0 included: what `on_output` will be called with.
+[[nodiscard]] std::size_t output_count(const SimulationOptions& options);
 
 struct Trajectory {
   std::vector<double> t;
@@ -63,5 +72,25 @@ struct Classification {
 
 /// Classifies the deviation s(t) = u_k(t) - reference (one component).
 [[nodiscard]] Classification classify(const Trajectory& run, int component, double reference);
+
+/// The same classification from samples given one at a time, of a run whose sample count
+/// is known in advance (output_count): peaks of the first, fourth and last fifths and the
+/// zero crossings of the last, in constant memory.
+class StreamingClassifier {
+ public:
+  StreamingClassifier(std::size_t n_samples, double reference);
+  void add(double t, double value);
+  [[nodiscard]] Classification result() const;
+
+ private:
+  std::size_t m_samples;
+  double m_reference;
+  std::size_t m_window;
+  std::size_t m_seen = 0;
+  double m_first = 0.0, m_fourth = 0.0, m_last = 0.0;
+  int m_crossings = 0;
+  double m_t_first = NAN, m_t_last = NAN;
+  double m_previous_t = 0.0, m_previous = 0.0;
+};
 
 }  // namespace shimmy::analyse

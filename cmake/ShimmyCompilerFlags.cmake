@@ -25,6 +25,16 @@ if(SHIMMY_SANITIZE)
   target_link_options(shimmy_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(SHIMMY_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "shimmy: SHIMMY_FUZZ needs clang (libFuzzer): use the preset 'fuzz'")
+  endif()
+  # Coverage for libFuzzer and the sanitizers in all of shimmy's code; the programs link
+  # libFuzzer's driver (fuzz/CMakeLists.txt).
+  target_compile_options(shimmy_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  target_link_options(shimmy_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <numeric>
 
@@ -223,6 +225,29 @@ Handle open_attribute(hid_t object, const std::string& name, const std::string& 
 
 void replace_attribute(hid_t object, const std::string& name) {
   if (H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());
+}
+
+/// shimmy writes the HDF5 1.10 format (superblock version 3), whose metadata HDF5 verifies
+/// by checksum before parsing it. Files in the original format (superblock 0 or 1) carry
+/// no checksums, and HDF5 1.10's parser of that metadata can be crashed by damaged bytes:
+/// they are refused before HDF5 opens them.
+void check_superblock_version(const std::filesystem::path& path) {
+  static constexpr unsigned char k_signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  std::ifstream in(path, std::ios::binary);
+  // The superblock sits at 0, 512, 1024, 2048, ... (after a user block).
+  for (std::uint64_t offset = 0; in; offset = offset == 0 ? 512 : 2 * offset) {
+    in.seekg(static_cast<std::streamoff>(offset));
+    unsigned char head[9] = {};
+    if (!in.read(reinterpret_cast<char*>(head), sizeof head)) break;
+    if (!std::equal(std::begin(k_signature), std::end(k_signature), head)) continue;
+    if (head[8] < 2) {
+      throw input_error("{}: an HDF5 file in the format before 1.8 (superblock version {}), which carries no "
+                        "checksums: not written by this shimmy; rerun the stage that writes it",
+                        path.string(), static_cast<int>(head[8]));
+    }
+    return;
+  }
+  throw input_error("{}: no HDF5 superblock found (foreign or truncated?)", path.string());
 }
 
 }  // namespace
@@ -569,6 +594,7 @@ File File::open(const std::filesystem::path& path) {
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw input_error("{}: not an HDF5 file (foreign or truncated; expected a shimmy HDF5 output)", path.string());
   }
+  check_superblock_version(path);
   Handle f = checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
                      fmt::format("{}: cannot open HDF5 file (truncated or damaged?)", path.string()));
   return File(std::move(f), path);

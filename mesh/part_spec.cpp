@@ -153,6 +153,7 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
       spec.meshing.remesh_surface = m.boolean_or("remesh_surface", true);
       spec.meshing.feature_angle = m.number_or("feature_angle", 40.0, 0.0, 180.0);
       spec.meshing.curved = m.boolean_or("curved", false);
+      spec.meshing.max_elements = m.integer_or("max_elements", spec.meshing.max_elements, 1, 2'000'000'000);
       const auto mass_points = m.integer_or("tet10_mass_points", 14, 4, 14);
       if (mass_points != 4 && mass_points != 14) {
         throw input_error("{}: expected 14 (exact) or 4 (as CalculiX)", m.where("tet10_mass_points"));

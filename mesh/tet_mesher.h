@@ -6,6 +6,8 @@
 #include "mesh/surface.h"
 #include "mesh/volume_mesh.h"
 
+#include <cstdint>
+
 namespace shimmy::mesh {
 
 struct TetMeshOptions {
@@ -17,7 +19,15 @@ struct TetMeshOptions {
   bool curved = false;           ///< place mid-edge nodes on the geometry (true) or straight (false)
   bool verbose = false;          ///< Gmsh log on the terminal
   int threads = 1;
+  /// Refuse a size whose estimated element count (enclosed volume over the volume of a
+  /// regular tetrahedron of that edge) exceeds this, before Gmsh starts: a size in mm read
+  /// as m, or a typo, would otherwise mesh until memory runs out (Gmsh's allocation failure
+  /// inside its OpenMP region ends the process). Part files raise it with mesh.max_elements.
+  std::int64_t max_elements = 2'000'000;
 };
+
+/// The number of tetrahedra of edge `size` that fill `volume` (regular ones: V / (h^3 / 6 sqrt 2)).
+[[nodiscard]] double estimated_tetrahedra(double volume, double size);
 
 /// Meshes the closed surface. Throws InputError naming the surface when Gmsh fails
 /// (self-intersecting or too coarse a surface), with Gmsh's message.

@@ -59,6 +59,7 @@ struct SimulateOptions {
   int max_order = 0;
   std::string signal;
   double rtol = 1e-7;
+  long samples = 20000;  // most samples written (every k-th output beyond): memory and files stay bounded
 };
 
 struct ContinueOptions {
@@ -150,6 +151,8 @@ void validate(const SimulateOptions& s) {
   require_in("--amplitude", s.amplitude, 1e-300, 1e300);
   require_in("--min-frequency", s.min_frequency, 0.0, 1e12);
   require_in("--rtol", s.rtol, 1e-14, 1e-2);
+  if (s.samples < 10 || s.samples > 10'000'000)
+    throw input_error("--samples {}: expected an integer in [10, 1e7]", s.samples);
 }
 
 analyse::EigenOptions eigen_options(const Common& c) {
@@ -317,6 +320,9 @@ int main(int argc, char** argv) {
                   "Perturb the rightmost mode of at least this frequency [Hz] (default 0: the rightmost)");
   sim->add_option("--signal", so.signal, "State whose history is classified (default: the mode's largest)");
   sim->add_option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)")->check(CLI::PositiveNumber);
+  sim->add_option("--samples", so.samples,
+                  "Most samples written to simulate.csv and simulate.h5: beyond it, every k-th output (the "
+                  "classification still sees every output; default 20000)");
   CLI::App* fold = app.add_subcommand("fold-curve", "Folds in one parameter, then their curves in two");
   add_system_options(fold, c);
   add_continue_options(fold, o, true);
@@ -462,9 +468,30 @@ int main(int argc, char** argv) {
       sim_options.max_order = so.max_order;
       io::Progress progress("simulation", 1000);
       sim_options.progress = [&](double t) { progress.update(static_cast<std::uint64_t>(1000 * t / so.t_end)); };
-      const analyse::Trajectory run = analyse::simulate(integ, u0, up0, p, sim_options);
+      // Every output goes to the classifier; every k-th is kept for the files, so that
+      // memory and files stay bounded however long the run (--samples).
+      const std::size_t n_outputs = analyse::output_count(sim_options);
+      const std::size_t stride = (n_outputs + static_cast<std::size_t>(so.samples) - 1) / static_cast<std::size_t>(so.samples);
+      analyse::StreamingClassifier classifier(n_outputs, u[signal]);
+      analyse::Trajectory kept;
+      std::size_t index = 0;
+      sim_options.keep_states = false;
+      sim_options.on_output = [&](double t, const Vector& x) {
+        classifier.add(t, x[signal]);
+        if (index++ % stride == 0 || index == n_outputs) {
+          kept.t.push_back(t);
+          kept.u.push_back(x);
+        }
+      };
+      if (stride > 1) {
+        spdlog::info("{} outputs: every {}th written ({} samples, --samples {})", n_outputs, stride,
+                     (n_outputs + stride - 1) / stride, so.samples);
+      }
+      analyse::Trajectory run = analyse::simulate(integ, u0, up0, p, sim_options);
+      run.t = std::move(kept.t);
+      run.u = std::move(kept.u);
       progress.finish();
-      const analyse::Classification cl = analyse::classify(run, signal, u[signal]);
+      const analyse::Classification cl = classifier.result();
       spdlog::info("simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
                    "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
                    run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(),
@@ -487,8 +514,8 @@ int main(int argc, char** argv) {
       // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
       const std::filesystem::path h5 = dir / "simulate.h5";
       io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
-        io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\n", so.t_end,
-                                                                  so.dt, so.amplitude));
+        io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\nsamples = {}\n",
+                                                                  so.t_end, so.dt, so.amplitude, so.samples));
         pv.schema = "shimmy.simulation";
         io::write_provenance(root, pv);
         analyse::Matrix hist(run.t.size(), integ.dimension());

@@ -48,6 +48,9 @@ shimmy_add_test(test_stages stages/test_shimmy_mesh.cpp stages/test_shimmy_reduc
   stages/test_shimmy_assemble.cpp)
 target_link_libraries(test_stages PRIVATE shimmy::reduce shimmy::analyse)
 add_dependencies(test_stages shimmy-mesh shimmy-reduce shimmy-analyse shimmy-assemble)
+shimmy_add_test(test_fuzz fuzz/test_fuzz_smoke.cpp)
+target_link_libraries(test_fuzz PRIVATE shimmy_fuzz_harnesses)
+add_dependencies(test_fuzz shimmy-mesh shimmy-reduce shimmy-assemble)
 
 # The example gear end to end through the make DAG: mesh and reduce every part and check
 # the eigenfrequency tables against the committed references (data/nose_gear/reference).

@@ -208,6 +208,25 @@ TEST(Hdf5, VariableLengthStringsFromOtherWritersAreRefusedUnread) {
   }
 }
 
+TEST(Hdf5, FilesInTheFormatWithoutChecksumsAreRefusedBeforeHdf5ParsesThem) {
+  // HDF5's default (earliest) format: superblock 0, object headers and B-trees without
+  // checksums, whose damaged bytes HDF5 1.10's parser can crash on.
+  const auto dir = test::fresh_directory("h5-old-format");
+  const hid_t f = H5Fcreate((dir / "old.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  H5Fclose(f);
+  try {
+    (void)h5::File::open(dir / "old.h5");
+    ADD_FAILURE() << "opened";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("old.h5: an HDF5 file in the format before 1.8 (superblock version 0)"),
+              std::string::npos)
+        << e.what();
+  }
+  write_sample(dir / "ours.h5");
+  EXPECT_NO_THROW((void)h5::File::open(dir / "ours.h5"));
+}
+
 TEST(AtomicOutput, NothingIsLeftWhenTheWriterFails) {
   const auto dir = test::fresh_directory("atomic");
   try {

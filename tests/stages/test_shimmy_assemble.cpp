@@ -70,8 +70,27 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   // the order of 2e-6 rad = 1e-4 degrees, not 1e-6.
   EXPECT_GT(std::abs(yaw0), 1e-5) << line;
   EXPECT_LT(std::abs(yaw0), 1e-3) << line;
-  while (std::getline(csv, line)) last = line;
+  int rows = 1;
+  while (std::getline(csv, line)) {
+    last = line;
+    ++rows;
+  }
   EXPECT_EQ(last.rfind("# decaying", 0), 0u) << last;
+  // --samples bounds what is kept and written (every k-th output); the classification still
+  // sees every output, so its verdict and figures are the same to the digit.
+  ASSERT_EQ(analyse("simulate --system model.h5 --set V=2 --t-end 4 -o . -q --samples 40").code, 0);
+  std::ifstream few(dir / "simulate.csv");
+  std::getline(few, header);
+  int few_rows = 0;
+  std::string few_last;
+  while (std::getline(few, line)) {
+    few_last = line;
+    ++few_rows;
+  }
+  EXPECT_GT(rows, 200);
+  EXPECT_LE(few_rows, 40 + 2);  // the samples, the last output and the verdict line
+  EXPECT_GE(few_rows, 20);
+  EXPECT_EQ(few_last, last);
   const StageRun e = analyse("equilibrium --system model.h5 -o . -q");
   ASSERT_EQ(e.code, 0) << e.err;
   std::ifstream modes(dir / "equilibrium_modes.csv");

@@ -105,6 +105,17 @@ TEST_F(MeshStage, NanAndOutOfRangeParameters) {
   expect_failure(replace(good_part(), "unit = \"mm\"", "unit = \"furlong\""), {"unknown length unit 'furlong'"});
 }
 
+TEST_F(MeshStage, AMeshSizeThatWouldExhaustMemoryIsRefusedBeforeMeshing) {
+  // 1e-6 mm over the 100 x 20 x 20 mm box: about 3e20 tetrahedra. Gmsh allocated until
+  // std::bad_alloc inside its OpenMP region ended the process (SIGABRT).
+  expect_failure(replace(good_part(), "size = 8.0", "size = 1e-6"),
+                 {"box.stl", "about 3.39e+23 tetrahedra", "limit of 2000000 (mesh.max_elements)"});
+  // The limit is the part file's: 1 mm (about 3.4e5 tetrahedra) under a limit of 1e5.
+  expect_failure(replace(good_part(), "size = 8.0", "size = 1.0\nmax_elements = 100000"),
+                 {"about 3.39e+05 tetrahedra", "limit of 100000"});
+  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nmax_elements = 0"), {"key 'mesh.max_elements'"});
+}
+
 TEST_F(MeshStage, MissingUnreadableAndOpenGeometry) {
   expect_failure(good_part("nothere.stl"), {"part.toml:3: key 'geometry.file'", "does not exist"});
   write(dir / "junk.stl", "garbage\x01\x02\x03 not a mesh");
