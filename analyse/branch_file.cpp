@@ -125,7 +125,14 @@ void write_one(io::h5::Group& g, const Branch& b) {
 
 void write_branch_file(const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
                        io::Provenance provenance, const BranchLabels& labels) {
-  io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
+  io::OutputSet outputs;
+  write_branch_file(outputs, path, branches, std::move(provenance), labels);
+  outputs.commit();
+}
+
+void write_branch_file(io::OutputSet& outputs, const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
+                       io::Provenance provenance, const BranchLabels& labels) {
+  io::h5::write_file(outputs.add(path), [&](io::h5::Group& root) {
     provenance.schema = kSchema;
     provenance.schema_version = kVersion;
     io::write_provenance(root, provenance);
@@ -143,10 +150,14 @@ void write_branch_file(const std::filesystem::path& path, const std::vector<Name
 }
 
 void write_special_points_csv(const std::filesystem::path& path, const std::vector<NamedBranch>& branches) {
-  io::AtomicOutput out(path);
-  {
-    std::ofstream f(out.temp_path());
-    if (!f) throw input_error("{}: cannot write", path.string());
+  io::OutputSet outputs;
+  write_special_points_csv(outputs, path, branches);
+  outputs.commit();
+}
+
+void write_special_points_csv(io::OutputSet& outputs, const std::filesystem::path& path,
+                              const std::vector<NamedBranch>& branches) {
+  io::write_text_file(outputs.add(path), [&](std::ostream& f) {
     std::vector<std::string> names = branches.empty() ? std::vector<std::string>{} : branches[0].branch->parameter_names;
     f << "branch,label,type";
     for (const auto& n : names) f << ',' << n;
@@ -166,9 +177,7 @@ void write_special_points_csv(const std::filesystem::path& path, const std::vect
           << (s.located ? 1 : 0) << ',' << fmt::format("{:.12g}", s.bracket_lo) << ','
           << fmt::format("{:.12g}", s.bracket_hi) << ",\"" << s.note << "\"\n";
       }
-    if (!f) throw input_error("{}: write failed", path.string());
-  }
-  out.commit();
+  });
 }
 
 Branch read_branch(const std::filesystem::path& path, const std::string& name) {

@@ -4,6 +4,7 @@
 /// points, and a CSV summary of the special points.
 
 #include "analyse/bifurcation.h"
+#include "io/atomic_output.h"
 #include "io/provenance.h"
 
 #include <filesystem>
@@ -27,6 +28,11 @@ void write_branch_file(const std::filesystem::path& path, const std::vector<Name
 /// One row per special point: branch, label, type, every parameter, omega, frequency_hz,
 /// l1, criticality, located, note.
 void write_special_points_csv(const std::filesystem::path& path, const std::vector<NamedBranch>& branches);
+/// Both, into a set the caller commits with its other outputs (they appear together).
+void write_branch_file(io::OutputSet& outputs, const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
+                       io::Provenance provenance, const BranchLabels& labels = {});
+void write_special_points_csv(io::OutputSet& outputs, const std::filesystem::path& path,
+                              const std::vector<NamedBranch>& branches);
 
 /// Reads back one branch (u, p, eigenvalues, unstable, special points' type/u/p/omega/l1).
 [[nodiscard]] Branch read_branch(const std::filesystem::path& path, const std::string& name);

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstring>
+#include <fstream>
 #include <mutex>
 #include <system_error>
 
@@ -101,9 +102,32 @@ void AtomicOutput::commit() {
     m_slot = -1;
   }
   if (ec) {
-    throw input_error("{}: cannot move the finished output into place: {}", m_final.string(), ec.message());
+    throw OutputError(fmt::format("{}: cannot move the finished output into place: {}", m_final.string(), ec.message()));
   }
   m_committed = true;
+}
+
+const std::filesystem::path& OutputSet::add(const std::filesystem::path& final_path) {
+  m_outputs.push_back(std::make_unique<AtomicOutput>(final_path));
+  return m_outputs.back()->temp_path();
+}
+
+void OutputSet::commit() {
+  for (auto& o : m_outputs) o->commit();
+}
+
+void write_text_file(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
+  std::ofstream f(path);
+  if (!f) throw OutputError(fmt::format("{}: cannot open for writing", path.string()));
+  write(f);
+  f.close();
+  if (!f) throw OutputError(fmt::format("{}: writing failed (disk full?)", path.string()));
+}
+
+void write_text_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
+  AtomicOutput out(path);
+  write_text_file(out.temp_path(), write);
+  out.commit();
 }
 
 }  // namespace shimmy::io

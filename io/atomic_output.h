@@ -1,6 +1,10 @@
 #pragma once
 #include <filesystem>
+#include <functional>
+#include <memory>
+#include <ostream>
 #include <string_view>
+#include <vector>
 
 namespace shimmy::io {
 
@@ -34,5 +38,27 @@ class AtomicOutput {
   bool m_committed = false;
   int m_slot = -1;  // in the signal handler's table of temporaries
 };
+
+/// Several output files that appear together: each is written to its own temporary file,
+/// and commit() renames them into place only when every one is complete. An error or a
+/// signal before commit leaves none of them (and the previous set, if any, whole); the
+/// renames follow each other within microseconds.
+class OutputSet {
+ public:
+  /// Registers `final_path` (checked like AtomicOutput's) and returns the temporary path
+  /// to write it to.
+  const std::filesystem::path& add(const std::filesystem::path& final_path);
+  void commit();
+
+ private:
+  std::vector<std::unique_ptr<AtomicOutput>> m_outputs;
+};
+
+/// Writes a text file through `write`, checking the stream: a full disk or a failed write
+/// is an OutputError naming `path`, not a silent short file.
+void write_text_file(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
+
+/// write_text_file through an AtomicOutput: the file appears only when complete.
+void write_text_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
 }  // namespace shimmy::io

@@ -33,6 +33,17 @@ void check(herr_t status, const std::string& what) {
   if (status < 0) throw InputError(what);
 }
 
+/// The write side: a failure to create or write an object (a full disk, no permission) is
+/// an OutputError, not bad input.
+Handle created(hid_t id, Handle::Closer closer, const std::string& what) {
+  if (id < 0) throw OutputError(what);
+  return Handle(id, closer);
+}
+
+void written(herr_t status, const std::string& what) {
+  if (status < 0) throw OutputError(what);
+}
+
 Handle simple_space(const std::vector<std::uint64_t>& dims) {
   std::vector<hsize_t> hdims(dims.begin(), dims.end());
   if (hdims.empty()) return checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
@@ -169,11 +180,11 @@ void write_array(Group& group, const std::string& name, std::span<const T> data,
   }
   Handle space = simple_space(dims);
   Handle dcpl = dataset_creation(dims, sizeof(T), std::is_integral_v<T>);
-  Handle dset = checked(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, dcpl.id(),
+  Handle dset = created(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, dcpl.id(),
                                    H5P_DEFAULT),
                         H5Dclose, group.where(name) + ": cannot create dataset");
   if (!data.empty()) {
-    check(H5Dwrite(dset.id(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+    written(H5Dwrite(dset.id(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
           group.where(name) + ": cannot write dataset");
   }
   Group as_object(std::move(dset), group.file_name(), group.where(name));
@@ -264,7 +275,7 @@ std::string Group::where(std::string_view child) const {
 
 Group Group::create_group(const std::string& name) {
   Handle gcpl = untimed(H5P_GROUP_CREATE);
-  Handle g = checked(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, gcpl.id(), H5P_DEFAULT), H5Gclose,
+  Handle g = created(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, gcpl.id(), H5P_DEFAULT), H5Gclose,
                      where(name) + ": cannot create group");
   return Group(std::move(g), m_file, where(name).substr(m_file.size() + 1));
 }
@@ -298,26 +309,26 @@ void Group::set_attribute(const std::string& name, std::string_view value) {
   replace_attribute(id(), name);
   Handle type = fixed_string_type(value.size());
   Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+  Handle attr = created(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                         where() + ": cannot create attribute " + name);
   const std::vector<char> buffer = packed_strings({std::string(value)}, std::max<std::size_t>(value.size(), 1));
-  check(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
+  written(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, double value) {
   replace_attribute(id(), name);
   Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+  Handle attr = created(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT, H5P_DEFAULT),
                         H5Aclose, where() + ": cannot create attribute " + name);
-  check(H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, &value), where() + ": cannot write attribute " + name);
+  written(H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, &value), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, std::int64_t value) {
   replace_attribute(id(), name);
   Handle space = checked(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate failed");
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+  Handle attr = created(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.id(), H5P_DEFAULT, H5P_DEFAULT),
                         H5Aclose, where() + ": cannot create attribute " + name);
-  check(H5Awrite(attr.id(), H5T_NATIVE_INT64, &value), where() + ": cannot write attribute " + name);
+  written(H5Awrite(attr.id(), H5T_NATIVE_INT64, &value), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, const std::vector<std::string>& values) {
@@ -325,29 +336,29 @@ void Group::set_attribute(const std::string& name, const std::vector<std::string
   const std::size_t size = longest(values);
   Handle type = fixed_string_type(size);
   Handle space = simple_space({values.size()});
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
+  Handle attr = created(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                         where() + ": cannot create attribute " + name);
   const std::vector<char> buffer = packed_strings(values, size);
-  if (!values.empty()) check(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
+  if (!values.empty()) written(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, std::span<const double> values) {
   replace_attribute(id(), name);
   Handle space = simple_space({values.size()});
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+  Handle attr = created(H5Acreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT, H5P_DEFAULT),
                         H5Aclose, where() + ": cannot create attribute " + name);
   if (!values.empty()) {
-    check(H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, values.data()), where() + ": cannot write attribute " + name);
+    written(H5Awrite(attr.id(), H5T_NATIVE_DOUBLE, values.data()), where() + ": cannot write attribute " + name);
   }
 }
 
 void Group::set_attribute(const std::string& name, std::span<const std::int64_t> values) {
   replace_attribute(id(), name);
   Handle space = simple_space({values.size()});
-  Handle attr = checked(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.id(), H5P_DEFAULT, H5P_DEFAULT),
+  Handle attr = created(H5Acreate2(id(), name.c_str(), H5T_NATIVE_INT64, space.id(), H5P_DEFAULT, H5P_DEFAULT),
                         H5Aclose, where() + ": cannot create attribute " + name);
   if (!values.empty()) {
-    check(H5Awrite(attr.id(), H5T_NATIVE_INT64, values.data()), where() + ": cannot write attribute " + name);
+    written(H5Awrite(attr.id(), H5T_NATIVE_INT64, values.data()), where() + ": cannot write attribute " + name);
   }
 }
 
@@ -423,11 +434,11 @@ void Group::write_strings(const std::string& name, const std::vector<std::string
   Handle type = fixed_string_type(size);
   Handle space = simple_space({values.size()});
   Handle dcpl = dataset_creation({values.size()}, size, true);
-  Handle dset = checked(H5Dcreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
+  Handle dset = created(H5Dcreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
                         H5Dclose, where(name) + ": cannot create dataset");
   const std::vector<char> buffer = packed_strings(values, size);
   if (!values.empty()) {
-    check(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where(name) + ": cannot write");
+    written(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where(name) + ": cannot write");
   }
   if (!description.empty()) {
     Group as_object(std::move(dset), m_file, where(name));
@@ -582,7 +593,7 @@ File File::create(const std::filesystem::path& path) {
   // a newer library writes the same bytes.
   Handle fapl = checked(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create an HDF5 property list");
   check(H5Pset_libver_bounds(fapl.id(), H5F_LIBVER_V110, H5F_LIBVER_V110), "cannot set the HDF5 file format");
-  Handle f = checked(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()), H5Fclose,
+  Handle f = created(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.id(), fapl.id()), H5Fclose,
                      fmt::format("{}: cannot create HDF5 file", path.string()));
   return File(std::move(f), path);
 }
@@ -608,20 +619,22 @@ Group File::root() const {
 
 void File::close() {
   if (!m_handle.valid()) return;
-  check(H5Fflush(m_handle.id(), H5F_SCOPE_GLOBAL), m_path.string() + ": cannot flush HDF5 file");
-  check(H5Fclose(m_handle.release()), m_path.string() + ": cannot close HDF5 file");
+  written(H5Fflush(m_handle.id(), H5F_SCOPE_GLOBAL), m_path.string() + ": cannot flush HDF5 file (disk full?)");
+  written(H5Fclose(m_handle.release()), m_path.string() + ": cannot close HDF5 file (disk full?)");
+}
+
+void write_file(const std::filesystem::path& path, const std::function<void(Group& root)>& fill) {
+  File file = File::create(path);
+  {
+    Group root = file.root();
+    fill(root);
+  }
+  file.close();
 }
 
 void write_file_atomically(const std::filesystem::path& path, const std::function<void(Group& root)>& fill) {
   AtomicOutput output(path);
-  {
-    File file = File::create(output.temp_path());
-    {
-      Group root = file.root();
-      fill(root);
-    }
-    file.close();
-  }
+  write_file(output.temp_path(), fill);
   output.commit();
 }
 

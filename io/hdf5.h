@@ -151,5 +151,7 @@ class File {
 /// closed and renamed onto `path` only when `fill` returns (io/atomic_output.h). On an
 /// exception nothing is left behind and an existing `path` is untouched.
 void write_file_atomically(const std::filesystem::path& path, const std::function<void(Group& root)>& fill);
+/// The same, written straight to `path` (a temporary path of an io::OutputSet).
+void write_file(const std::filesystem::path& path, const std::function<void(Group& root)>& fill);
 
 }  // namespace shimmy::io::h5

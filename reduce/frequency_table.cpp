@@ -1,5 +1,6 @@
 #include "reduce/frequency_table.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 
 #include <fmt/format.h>
@@ -11,15 +12,10 @@
 namespace shimmy::reduce {
 
 void write_frequency_table(const std::filesystem::path& path, const FrequencyTable& table) {
-  const auto tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw input_error("{}: cannot write the frequency table", path.string());
+  io::write_text_file(path, [&](std::ostream& out) {
     out << "set,mode,frequency_hz\n";
     for (const auto& r : table) out << fmt::format("{},{},{:.12g}\n", r.set, r.mode, r.frequency_hz);
-    if (!out) throw input_error("{}: write error", path.string());
-  }
-  std::filesystem::rename(tmp, path);
+  });
 }
 
 FrequencyTable read_frequency_table(const std::filesystem::path& path) {

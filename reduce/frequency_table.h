@@ -16,6 +16,7 @@ struct FrequencyRow {
 
 using FrequencyTable = std::vector<FrequencyRow>;
 
+/// Writes the table as CSV to `path` (a checked write; the caller makes it atomic).
 void write_frequency_table(const std::filesystem::path& path, const FrequencyTable& table);
 /// Throws InputError with file and line for malformed rows.
 [[nodiscard]] FrequencyTable read_frequency_table(const std::filesystem::path& path);

@@ -1,5 +1,7 @@
 #include "reduce/modes_file.h"
 
+#include "io/atomic_output.h"
+
 #include "io/error.h"
 
 #include <fmt/format.h>
@@ -12,7 +14,7 @@ namespace {
 /// ParaView view of the mode shapes: a VTKHDF 1.0 unstructured grid (ParaView >= 5.10,
 /// VTK >= 9.1 read it natively), one point-data vector per mode.
 void write_vtkhdf(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes) {
-  io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
+  io::h5::write_file(path, [&](io::h5::Group& root) {
     io::h5::Group vtk = root.create_group("VTKHDF");
     const std::int64_t version[2] = {1, 0};
     vtk.set_attribute("Version", std::span<const std::int64_t>(version, 2));
@@ -79,10 +81,10 @@ FrequencyTable frequency_table(const ModeSet& modes) {
   return t;
 }
 
-void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,
-                      const Invariants& inv, const io::Provenance& provenance, bool view) {
+void write_modes_file(io::OutputSet& outputs, const std::filesystem::path& path, const mesh::FeModel& model,
+                      const ModeSet& modes, const Invariants& inv, const io::Provenance& provenance, bool view) {
   const Index n_m = modes.n_modes();
-  io::h5::write_file_atomically(path, [&](io::h5::Group& root) {
+  io::h5::write_file(outputs.add(path), [&](io::h5::Group& root) {
     write_provenance(root, provenance);
     root.set_attribute("part", std::string_view(model.part_name));
     root.set_attribute("n_modes", static_cast<std::int64_t>(n_m));
@@ -175,8 +177,15 @@ void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& mo
   if (view) {
     std::filesystem::path vtkhdf = path;
     vtkhdf.replace_extension(".vtkhdf");
-    write_vtkhdf(vtkhdf, model, modes);
+    write_vtkhdf(outputs.add(vtkhdf), model, modes);
   }
+}
+
+void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,
+                      const Invariants& inv, const io::Provenance& provenance, bool view) {
+  io::OutputSet outputs;
+  write_modes_file(outputs, path, model, modes, inv, provenance, view);
+  outputs.commit();
 }
 
 namespace {

@@ -2,6 +2,7 @@
 /// \file The `modes.h5` file of a reduced part (schema in docs/schema.md) and its ParaView
 /// view (`<part>.modes.vtkhdf` beside it: the mesh with one vector field per mode).
 
+#include "io/atomic_output.h"
 #include "io/provenance.h"
 #include "mesh/fe_model.h"
 #include "reduce/craig_bampton.h"
@@ -21,9 +22,13 @@ inline constexpr std::int64_t k_modes_schema_version = 1;
 /// The frequency tables of a mode set: fixed_interface, reduced_free_free, full_free_free.
 [[nodiscard]] FrequencyTable frequency_table(const ModeSet& modes);
 
-/// Writes modes.h5 atomically; with `view`, also the VTKHDF view `<stem>.vtkhdf` next to it.
+/// Writes modes.h5 and, with `view`, the VTKHDF view `<stem>.vtkhdf` next to it, as one
+/// set: both appear, or neither.
 void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,
                       const Invariants& invariants, const io::Provenance& provenance, bool view);
+/// The same, into a set the caller commits with its other outputs (shimmy-reduce's table).
+void write_modes_file(io::OutputSet& outputs, const std::filesystem::path& path, const mesh::FeModel& model,
+                      const ModeSet& modes, const Invariants& invariants, const io::Provenance& provenance, bool view);
 
 /// What the multibody stage reads back.
 struct ModesFile {

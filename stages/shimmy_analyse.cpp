@@ -190,15 +190,6 @@ std::filesystem::path prepare_output_dir(const std::string& dir) {
 
 /// A text output written beside and renamed when complete; a failed write is an
 /// OutputError naming the file, and leaves nothing behind.
-void write_text_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
-  io::AtomicOutput out(path);
-  std::ofstream f(out.temp_path());
-  write(f);
-  f.close();
-  if (!f) throw OutputError(fmt::format("{}: writing failed", path.string()));
-  out.commit();
-}
-
 io::Provenance provenance(const Common& c, const std::string& subcommand, const std::string& extra) {
   io::Provenance pv;
   pv.program = "shimmy-analyse";
@@ -362,7 +353,8 @@ int main(int argc, char** argv) {
                    s.complete ? "" : " (nearest the shift)", s.unstable);
       spdlog::info("  {:>4} {:>14} {:>14} {:>14} {:>10}  {}", "mode", "Re", "Im", "f [Hz]", "zeta", "dominant state");
       const auto diff = analyse::differential_components(system, u, p);
-      write_text_atomically(csv, [&](std::ostream& f) {
+      io::OutputSet outputs;  // the two tables and equilibrium.h5 appear together
+      io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
         f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
         int mode = 0;  // numbered as the reader counts them: a pair is one mode
         for (int k = 0; k < s.values.size(); ++k) {
@@ -390,13 +382,13 @@ int main(int argc, char** argv) {
           }
         }
       });
-      write_text_atomically(dir / "equilibrium_state.csv", [&](std::ostream& fs) {
+      io::write_text_file(outputs.add(dir / "equilibrium_state.csv"), [&](std::ostream& fs) {
         fs << "index,name,value\n";
         for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{},{:.15g}\n", i, ls.state_names[i], u[i]);
       });
       // The state and the modes with their shapes, for scripts (schema shimmy.equilibrium).
       const std::filesystem::path h5 = dir / "equilibrium.h5";
-      io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
+      io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
         io::Provenance pv = provenance(c, "equilibrium", "");
         pv.schema = "shimmy.equilibrium";
         io::write_provenance(root, pv);
@@ -410,6 +402,7 @@ int main(int argc, char** argv) {
         root.write_matrix("vectors_real", s.vectors.real(), "(n_states, n_modes)", "mode shapes, real parts");
         root.write_matrix("vectors_imag", s.vectors.imag(), "(n_states, n_modes)", "mode shapes, imaginary parts");
       });
+      outputs.commit();
       spdlog::info("wrote {}, {} and {}", csv.string(), (dir / "equilibrium_state.csv").string(), h5.string());
       return;
     }
@@ -501,7 +494,8 @@ int main(int argc, char** argv) {
       // An Euler parameter is written as the rotation it stands for, in degrees (what an
       // engineer reads off a yaw trace); simulate.h5 keeps the states themselves.
       const int e0 = ls.euler_scalar_of(signal);
-      write_text_atomically(csv, [&](std::ostream& f) {
+      io::OutputSet outputs;  // simulate.csv and simulate.h5 appear together
+      io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
         f << "t," << (e0 >= 0 ? ls.motion_label(signal) + " [deg]" : ls.state_names[signal]) << "\n";
         for (std::size_t i = 0; i < run.t.size(); ++i) {
           const double value =
@@ -513,7 +507,7 @@ int main(int argc, char** argv) {
       });
       // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
       const std::filesystem::path h5 = dir / "simulate.h5";
-      io::h5::write_file_atomically(h5, [&](io::h5::Group& root) {
+      io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
         io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\nsamples = {}\n",
                                                                   so.t_end, so.dt, so.amplitude, so.samples));
         pv.schema = "shimmy.simulation";
@@ -531,6 +525,7 @@ int main(int argc, char** argv) {
         root.set_attribute("amplitude", cl.amplitude);
         root.set_attribute("frequency_hz", cl.frequency_hz);
       });
+      outputs.commit();
       spdlog::info("wrote {} and {}", csv.string(), h5.string());
       if (c.plot) {
         const std::string cmd = fmt::format("'{}' '{}' --history '{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, csv.string());
@@ -648,15 +643,17 @@ int main(int argc, char** argv) {
                              fmt::join(o.at_second, ", "));
     analyse::BranchLabels labels{ls.state_names, ls.parameter_units};
     if (labels.parameter_units.size() != system.parameter_names().size()) labels.parameter_units.clear();
-    analyse::write_branch_file(h5, named, provenance(c, sub, options), labels);
-    analyse::write_special_points_csv(csv, named);
+    io::OutputSet outputs;  // the branch file and its tables appear together
+    analyse::write_branch_file(outputs, h5, named, provenance(c, sub, options), labels);
+    analyse::write_special_points_csv(outputs, csv, named);
     if (sub == "continue") {
+      outputs.commit();
       spdlog::info("wrote {} and {}", h5.string(), csv.string());
     } else {
       // The boundary itself as a table: every curve point in the two parameters.
       const std::filesystem::path points = dir / (sub + "_points.csv");
       const std::vector<std::string>& pn = system.parameter_names();
-      write_text_atomically(points, [&](std::ostream& f) {
+      io::write_text_file(outputs.add(points), [&](std::ostream& f) {
         f << fmt::format("curve,point,{},{},omega,frequency_hz,l1\n", pn[k], pn[k2]);
         for (std::size_t i = 0; i < curves.size(); ++i)
           for (std::size_t j = 0; j < curves[i].p.size(); ++j) {
@@ -666,6 +663,7 @@ int main(int argc, char** argv) {
                              curves[i].p[j][k], curves[i].p[j][k2], w, w / (2 * M_PI), l1);
           }
       });
+      outputs.commit();
       spdlog::info("wrote {}, {} and {}", h5.string(), csv.string(), points.string());
     }
     // 6. Pictures.

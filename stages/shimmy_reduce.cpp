@@ -118,7 +118,6 @@ int main(int argc, char** argv) {
     // 5. Tables.
     const reduce::FrequencyTable frequencies = reduce::frequency_table(modes);
     for (const auto& row : frequencies) spdlog::info("  {:<18} {:3d} {:12.4f} Hz", row.set, row.mode, row.frequency_hz);
-    if (!table.empty()) reduce::write_frequency_table(table, frequencies);
     if (reference) {
       const auto problems = reduce::compare_frequency_tables(frequencies, *reference, rtol);
       if (!problems.empty()) {
@@ -139,7 +138,12 @@ int main(int argc, char** argv) {
                                      options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free,
                                      options.modal_damping,
                                      options.eigensolver == reduce::Eigensolver::spectra ? "spectra" : "block");
-    reduce::write_modes_file(out, model, modes, invariants, provenance, !no_view);
+    // One set: modes.h5, its view and the table appear together or not at all (an
+    // interrupt or a failure leaves the previous set whole, never a mix).
+    io::OutputSet outputs;
+    if (!table.empty()) reduce::write_frequency_table(outputs.add(table), frequencies);
+    reduce::write_modes_file(outputs, out, model, modes, invariants, provenance, !no_view);
+    outputs.commit();
     steps.lap("write modes.h5 and its view");
     spdlog::info("wrote {}", out.string());
   });

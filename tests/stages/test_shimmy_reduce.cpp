@@ -48,7 +48,11 @@ TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
   auto perturbed = table;
   perturbed[4].frequency_hz *= 1.001;
   reduce::write_frequency_table(dir / "perturbed.csv", perturbed);
-  expect_failure("bar.fe.h5 --modes 3 --check perturbed.csv --rtol 1e-6", {"drifted", "reduced_free_free mode 2"});
+  expect_failure("bar.fe.h5 --modes 3 --check perturbed.csv --rtol 1e-6 --table drift.csv",
+                 {"drifted", "reduced_free_free mode 2"});
+  // modes.h5, its view and the table are one set: a failed run writes none of them.
+  EXPECT_FALSE(std::filesystem::exists(dir / "drift.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.modes.vtkhdf"));
   // A reference with modes the run does not produce.
   auto more = table;
   more.push_back({"fixed_interface", 9, 1.0e5});
