@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 namespace shimmy::mesh {
 namespace {
@@ -27,6 +28,10 @@ class Stopwatch {
   std::chrono::steady_clock::time_point m_last = std::chrono::steady_clock::now();
 };
 
+}  // namespace
+
+namespace {
+constexpr double k_max_coordinate = 1e4;  // [m]
 }  // namespace
 
 VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
@@ -55,6 +60,18 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
     }
   }
   remove_unreferenced_nodes(mesh);
+  // Coordinates an element can be computed from: finite, and below 1e4 m (a part of a
+  // landing gear; a size in the wrong unit, or a damaged deck, gives 1e308 and a mass of
+  // inf or NaN kg otherwise).
+  for (Index i = 0; i < mesh.n_nodes(); ++i) {
+    const double largest = mesh.nodes.col(i).cwiseAbs().maxCoeff();
+    if (!(largest <= k_max_coordinate)) {
+      throw input_error("{}: node {} is at ({:.6g}, {:.6g}, {:.6g}) m: expected finite coordinates below {:g} m (check "
+                        "the geometry's unit)",
+                        spec.geometry.string(), mesh.node_label(i), mesh.nodes(0, i), mesh.nodes(1, i), mesh.nodes(2, i),
+                        k_max_coordinate);
+    }
+  }
   return mesh;
 }
 
@@ -71,6 +88,11 @@ FeModel build_fe_model(const PartSpec& spec, bool verbose) {
   model.interfaces = build_interfaces(model.mesh, spec.interfaces);
   model.coupling = build_coupling(model.mesh, model.interfaces);
   model.mass = mass_properties(model.mesh.nodes, model.matrices.mass);
+  if (!(std::isfinite(model.mass.mass) && model.mass.mass > 0.0)) {
+    throw input_error("{}: the part's mass comes out as {} kg: expected a positive finite mass (check the mesh and "
+                      "the material)",
+                      spec.geometry.string(), model.mass.mass);
+  }
   model.quality = element_quality(model.mesh);
   return model;
 }

@@ -148,6 +148,7 @@ InpDeck read_inp(const std::filesystem::path& path) {
   InpDeck deck;
   deck.mesh.source = path.string();
   std::unordered_map<Index, Index> node_index;  // label -> position
+  std::unordered_map<Index, std::size_t> element_line;  // element label -> line that defined it
   std::vector<Vector3> coords;
   struct PendingElements {
     ElementType type;
@@ -248,6 +249,11 @@ InpDeck read_inp(const std::filesystem::path& path) {
                             it->second, n);
         }
         if (static_cast<int>(current.size()) == n + 1) {
+          // A label given twice would count the element twice (its mass and stiffness).
+          if (const auto [first, fresh_label] = element_line.emplace(current[0], start->number); !fresh_label) {
+            throw input_error("{}:{}: element {} defined twice (first on line {})", start->file, start->number,
+                              current[0], first->second);
+          }
           block.ids.push_back(current[0]);
           block.labels.insert(block.labels.end(), current.begin() + 1, current.end());
           block.where.push_back(start);

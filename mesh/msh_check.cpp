@@ -114,6 +114,15 @@ void entry(Lines& lines, std::string_view section, std::int64_t declared) {
   }
 }
 
+/// A node tag read among the coordinates (formats 2.2 and 4.0): a positive integer, and
+/// one a double holds exactly (converting a larger value to an integer is undefined).
+std::int64_t node_tag(Lines& lines, double value) {
+  if (!(value >= 1 && value <= 9007199254740992.0) || value != std::floor(value)) {
+    lines.fail("node tag {} is not a positive integer", value);
+  }
+  return static_cast<std::int64_t>(value);
+}
+
 struct Nodes {
   std::vector<std::int64_t> tags;
 };
@@ -132,8 +141,7 @@ Nodes read_nodes(Lines& lines, int major, int minor) {
       entry(lines, "Nodes", n);
       const auto f = lines.numbers<double>("node line (tag x y z)");
       if (f.size() != 4) lines.fail("node line: expected tag x y z, found {} fields", f.size());
-      nodes.tags.push_back(static_cast<std::int64_t>(f[0]));
-      if (f[0] != std::floor(f[0]) || f[0] < 1) lines.fail("node tag {} is not a positive integer", f[0]);
+      nodes.tags.push_back(node_tag(lines, f[0]));
     }
     expect_end(lines, "Nodes", n);
     return nodes;
@@ -159,7 +167,7 @@ Nodes read_nodes(Lines& lines, int major, int minor) {
         entry(lines, "Nodes", n_total);
         const auto f = lines.numbers<double>("node line (tag x y z)");
         if (f.size() != 4 + n_param) lines.fail("node line: expected {} fields, found {}", 4 + n_param, f.size());
-        nodes.tags.push_back(static_cast<std::int64_t>(f[0]));
+        nodes.tags.push_back(node_tag(lines, f[0]));
       }
     } else {
       for (std::int64_t k = 0; k < n; ++k) {

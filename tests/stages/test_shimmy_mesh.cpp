@@ -138,6 +138,22 @@ TEST_F(MeshStage, InvertedElementInAVolumeMesh) {
   expect_failure(part, {"inverted.inp", "element 7", "inverted"});
 }
 
+TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
+  // Accepted before with exit code 0: a node at 1e308 (mass "nan kg" in a written fe.h5),
+  // and an element label given twice (the element's mass and stiffness counted twice).
+  const std::string nodes = "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 0, 1, 0\n4, 0, 0, 1\n5, 1, 1, 1\n";
+  std::string part = replace(good_part("deck.inp"), "[mesh]\nsize = 8.0\n", "");
+  part = part.substr(0, part.find("[interfaces.root]"));
+  write(dir / "deck.inp", nodes + "6, 1e308, 1e308, 1e308\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 6\n");
+  expect_failure(part, {"deck.inp", "node 6", "expected finite coordinates below 10000 m"});
+  write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n*ELEMENT, TYPE=C3D4\n1, 2, 3, 4, 5\n");
+  expect_failure(part, {"deck.inp:10", "element 1 defined twice (first on line 8)"});
+  // Unchanged without the damage.
+  write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n");
+  write(dir / "part.toml", part);
+  EXPECT_EQ(run_mesh(dir, "part.toml -o deck.fe.h5 -q").code, 0);
+}
+
 TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
   expect_failure(replace(good_part(), "radius = 15.0", "radius = 0.001"),
                  {"part.toml:24: [interfaces.tip]", "interface 'tip'", "matches no"});
