@@ -15,16 +15,14 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace shimmy::fuzz {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 const std::filesystem::path& scratch_directory() {
   // Never destroyed: the exit handler that removes the folder runs after static destructors.
@@ -60,9 +58,12 @@ void use_volume_mesh(mesh::VolumeMesh mesh) {
 
 const std::vector<TargetInfo>& targets() {
   static const std::vector<TargetInfo> all = {
-      {Target::part_file, "part_file", ".toml"}, {Target::model_file, "model_file", ".toml"},
-      {Target::inp, "inp", ".inp"},              {Target::msh, "msh", ".msh"},
-      {Target::fe_h5, "fe_h5", ".fe.h5"},        {Target::modes_h5, "modes_h5", ".modes.h5"},
+      {Target::part_file, "part_file", ".toml"},
+      {Target::model_file, "model_file", ".toml"},
+      {Target::inp, "inp", ".inp"},
+      {Target::msh, "msh", ".msh"},
+      {Target::fe_h5, "fe_h5", ".fe.h5"},
+      {Target::modes_h5, "modes_h5", ".modes.h5"},
       {Target::model_h5, "model_h5", ".h5"},
   };
   return all;

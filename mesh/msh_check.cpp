@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstdio>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <string_view>
@@ -17,8 +17,8 @@ namespace {
 
 /// Nodes per Gmsh element type (the `elementType` numbers of the MSH format); 0: unknown.
 int nodes_of_type(std::int64_t type) {
-  static constexpr int k_nodes[] = {0,  2,  3,  4,  4,  8,  6,  5,  3,  6,  9,  10, 27, 18, 14, 1,
-                                    8,  20, 15, 13, 9,  10, 12, 15, 15, 21, 4,  5,  6,  20, 35, 56};
+  static constexpr int k_nodes[] = {0, 2,  3,  4,  4, 8,  6,  5,  3,  6,  9, 10, 27, 18, 14, 1,
+                                    8, 20, 15, 13, 9, 10, 12, 15, 15, 21, 4, 5,  6,  20, 35, 56};
   if (type >= 0 && type < static_cast<std::int64_t>(std::size(k_nodes))) return k_nodes[type];
   if (type == 92) return 64;
   if (type == 93) return 125;
@@ -232,7 +232,8 @@ std::int64_t read_elements(Lines& lines, int major, int minor, const std::vector
     }
     seen += n;
   }
-  if (seen != n_total) lines.fail("the element blocks hold {} elements; the $Elements header declares {}", seen, n_total);
+  if (seen != n_total)
+    lines.fail("the element blocks hold {} elements; the $Elements header declares {}", seen, n_total);
   expect_end(lines, "Elements", n_total);
   return n_total;
 }
@@ -255,8 +256,9 @@ void check_msh_structure(const std::filesystem::path& path) {
     lines.fail("MSH format '{}': expected version 2.2, 4.0 or 4.1", format.substr(0, 40));
   }
   if (file_type != 0) {
-    lines.fail("a binary .msh file, which shimmy cannot check before Gmsh reads it: save it as ASCII "
-               "(Gmsh: File > Export, or -format msh41 with Mesh.Binary = 0)");
+    lines.fail(
+        "a binary .msh file, which shimmy cannot check before Gmsh reads it: save it as ASCII "
+        "(Gmsh: File > Export, or -format msh41 with Mesh.Binary = 0)");
   }
   if (lines.require("$EndMeshFormat") != "$EndMeshFormat") lines.fail("expected $EndMeshFormat");
   std::vector<std::int64_t> node_tags;
@@ -264,7 +266,8 @@ void check_msh_structure(const std::filesystem::path& path) {
   while (lines.next()) {
     const std::string name = lines.line();
     if (name.empty()) continue;
-    if (name[0] != '$' || name.rfind("$End", 0) == 0) lines.fail("expected a section ($Name), found '{}'", name.substr(0, 40));
+    if (name[0] != '$' || name.rfind("$End", 0) == 0)
+      lines.fail("expected a section ($Name), found '{}'", name.substr(0, 40));
     if (name == "$Nodes") {
       if (have_nodes) lines.fail("a second $Nodes section");
       node_tags = read_nodes(lines, major, minor).tags;

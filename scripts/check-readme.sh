@@ -6,8 +6,9 @@
 #   scripts/check-readme.sh BIN_DIR
 #
 # Not run here, and said so: ./scripts/* (run-tests.sh is what CI runs; run-example.sh
-# and install-deps.sh install and build) and cmake (configure, build, install: the build
-# this test runs in).
+# and install-deps.sh install and build; check-layers.sh is a test of its own), cmake
+# (configure, build, install: the build this test runs in) and ./fuzz/run.sh (a clang
+# build and long runs; the test suite runs its smoke run).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="$(realpath "${1:?usage: check-readme.sh BIN_DIR}")"
@@ -29,7 +30,7 @@ ran=0 skipped=0
 for c in "${commands[@]}"; do
   trimmed="${c#"${c%%[![:space:]]*}"}"
   [[ -z "$trimmed" || "$trimmed" == \#* ]] && continue
-  if [[ "$trimmed" == ./scripts/* || "$trimmed" == cmake* ]]; then
+  if [[ "$trimmed" == ./scripts/* || "$trimmed" == cmake* || "$trimmed" == *./fuzz/run.sh* ]]; then
     echo "check-readme: skipped (CI runs it): ${trimmed%%#*}"
     skipped=$((skipped + 1))
     continue

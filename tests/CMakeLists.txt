@@ -52,6 +52,9 @@ shimmy_add_test(test_fuzz fuzz/test_fuzz_smoke.cpp)
 target_link_libraries(test_fuzz PRIVATE shimmy_fuzz_harnesses)
 add_dependencies(test_fuzz shimmy-mesh shimmy-reduce shimmy-assemble)
 
+# The layering of the stage libraries over the include graph (and that a violation is caught).
+add_test(NAME Layers.IncludesPointDownTheStack COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layers.sh" --self-test)
+
 # The example gear end to end through the make DAG: mesh and reduce every part and check
 # the eigenfrequency tables against the committed references (data/nose_gear/reference).
 add_test(NAME ExampleGear.FrequencyTablesMatchReference

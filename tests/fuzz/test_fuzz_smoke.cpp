@@ -16,8 +16,8 @@
 #include <gmsh.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <unistd.h>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -74,6 +74,7 @@ const std::map<Target, std::vector<Bytes>>& seeds() {
     // A bar through the mesh and reduce stages, and its mode set where model files look.
     test::write(dir / "box.stl", test::k_box_stl);
     std::string part = test::good_part();
+    part.replace(part.find("size = 8.0"), 10, "size = 20.0");  // a coarse bar: seeds of tens of kB
     test::write(dir / "bar.toml", part.substr(0, part.find("[interfaces.tip]")));
     EXPECT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "bar.toml -o bar.fe.h5 -q").code, 0);
     EXPECT_EQ(test::run_stage(SHIMMY_REDUCE_EXE, dir, "bar.fe.h5 -o bar.modes.h5 --modes 2 --no-view -q").code, 0);
@@ -89,8 +90,9 @@ const std::map<Target, std::vector<Bytes>>& seeds() {
     s[Target::model_file].push_back(bytes_of(k_flexible_model));
     test::write(dir / "flexible.toml", k_flexible_model);
     EXPECT_EQ(test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "flexible.toml -o flexible.h5 -q").code, 0);
-    EXPECT_EQ(test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, (src / "data/caster/model.toml").string() + " -o caster.h5 -q").code,
-              0);
+    EXPECT_EQ(
+        test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, (src / "data/caster/model.toml").string() + " -o caster.h5 -q").code,
+        0);
     s[Target::model_h5].push_back(slurp(dir / "flexible.h5"));
     s[Target::model_h5].push_back(slurp(dir / "caster.h5"));
     // Abaqus decks of quadratic tetrahedra and hexahedra, with a node set.
@@ -121,7 +123,8 @@ const std::map<Target, std::vector<Bytes>>& seeds() {
         std::filesystem::create_directories(d);
         for (std::size_t k = 0; k < s[t.target].size(); ++k) {
           std::ofstream(d / fmt::format("seed_{}{}", k, t.extension), std::ios::binary)
-              .write(reinterpret_cast<const char*>(s[t.target][k].data()), static_cast<std::streamsize>(s[t.target][k].size()));
+              .write(reinterpret_cast<const char*>(s[t.target][k].data()),
+                     static_cast<std::streamsize>(s[t.target][k].size()));
         }
       }
     }
@@ -138,17 +141,29 @@ Bytes mutate(Bytes b, std::mt19937_64& rng) {
   for (int e = 0; e < n_edits && !b.empty(); ++e) {
     const std::size_t at = pick(b.size());
     switch (rng() % 9) {
-      case 0: b[at] ^= static_cast<std::uint8_t>(1u << (rng() % 8)); break;
-      case 1: b[at] = static_cast<std::uint8_t>(rng()); break;
-      case 2: b.erase(b.begin() + static_cast<long>(at), b.begin() + static_cast<long>(std::min(b.size(), at + 1 + pick(16)))); break;
-      case 3: for (std::size_t k = pick(8) + 1; k > 0; --k) b.insert(b.begin() + static_cast<long>(at), static_cast<std::uint8_t>(rng())); break;
+      case 0:
+        b[at] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+        break;
+      case 1:
+        b[at] = static_cast<std::uint8_t>(rng());
+        break;
+      case 2:
+        b.erase(b.begin() + static_cast<long>(at),
+                b.begin() + static_cast<long>(std::min(b.size(), at + 1 + pick(16))));
+        break;
+      case 3:
+        for (std::size_t k = pick(8) + 1; k > 0; --k)
+          b.insert(b.begin() + static_cast<long>(at), static_cast<std::uint8_t>(rng()));
+        break;
       case 4: {
         const std::size_t len = std::min(b.size() - at, 1 + pick(64));
         const Bytes piece(b.begin() + static_cast<long>(at), b.begin() + static_cast<long>(at + len));
         b.insert(b.begin() + static_cast<long>(pick(b.size())), piece.begin(), piece.end());
         break;
       }
-      case 5: b.resize(at); break;
+      case 5:
+        b.resize(at);
+        break;
       case 6: {  // a number made hostile: the digits at `at` replaced
         std::size_t i = at;
         while (i < b.size() && !(b[i] >= '0' && b[i] <= '9')) ++i;
@@ -190,11 +205,13 @@ TEST_P(FuzzSmoke, SeedsAreReadAndMutationsNeverCrashOrEscape) {
   const auto dir = test::fresh_directory(fmt::format("fuzz-smoke-{}", t.name));
   const auto last = dir / fmt::format("last_input{}", t.extension);
   auto run = [&](const Bytes& b) {
-    std::ofstream(last, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+    std::ofstream(last, std::ios::binary)
+        .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
     try {
       return run_one(t.target, b);
     } catch (const std::exception& e) {
-      ADD_FAILURE() << t.name << ": " << typeid(e).name() << " escaped: " << e.what() << " (input kept as " << last << ")";
+      ADD_FAILURE() << t.name << ": " << typeid(e).name() << " escaped: " << e.what() << " (input kept as " << last
+                    << ")";
     }
     return false;
   };
@@ -215,8 +232,8 @@ TEST_P(FuzzSmoke, SeedsAreReadAndMutationsNeverCrashOrEscape) {
   }
   RecordProperty("refused", refused);
   RecordProperty("accepted", accepted);
-  std::printf("fuzz smoke %s: %d mutations, %d refused, %d read\n", std::string(t.name).c_str(), refused + accepted, refused,
-              accepted);
+  std::printf("fuzz smoke %s: %d mutations, %d refused, %d read\n", std::string(t.name).c_str(), refused + accepted,
+              refused, accepted);
 }
 
 INSTANTIATE_TEST_SUITE_P(Readers, FuzzSmoke, ::testing::ValuesIn(targets()),
