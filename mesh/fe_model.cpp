@@ -59,6 +59,20 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
       break;
     }
   }
+  // A collapsed element (a hexahedron with two corners on one node, used as a wedge) has a
+  // mapping that is singular on the collapsed edge and a quality of 0: refused, named.
+  for (const auto& block : mesh.blocks) {
+    for (Index e = 0; e < block.size(); ++e) {
+      std::vector<Index> nodes(block.connectivity.col(e).begin(), block.connectivity.col(e).end());
+      std::sort(nodes.begin(), nodes.end());
+      if (const auto twice = std::adjacent_find(nodes.begin(), nodes.end()); twice != nodes.end()) {
+        throw input_error("{}: element {} ({}) lists node {} twice: a collapsed element (singular mapping, quality "
+                          "0); mesh the region with proper elements",
+                          spec.geometry.string(), block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)],
+                          element_name(block.type), mesh.node_label(*twice));
+      }
+    }
+  }
   remove_unreferenced_nodes(mesh);
   // Coordinates an element can be computed from: finite, and below 1e4 m (a part of a
   // landing gear; a size in the wrong unit, or a damaged deck, gives 1e308 and a mass of

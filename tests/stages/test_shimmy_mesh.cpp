@@ -148,6 +148,9 @@ TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
   expect_failure(part, {"deck.inp", "node 6", "expected finite coordinates below 10000 m"});
   write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n*ELEMENT, TYPE=C3D4\n1, 2, 3, 4, 5\n");
   expect_failure(part, {"deck.inp:10", "element 1 defined twice (first on line 8)"});
+  // A hexahedron collapsed into a wedge (corners 3 = 4 and 7 = 8): quality 0, refused.
+  write(dir / "deck.inp", nodes + "6, 1, 0, 1\n7, 1, 1, 1\n*ELEMENT, TYPE=C3D8\n9, 1, 2, 3, 3, 4, 6, 7, 7\n");
+  expect_failure(part, {"deck.inp", "element 9 (hex8) lists node 3 twice", "collapsed"});
   // Unchanged without the damage.
   write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n");
   write(dir / "part.toml", part);
