@@ -10,6 +10,7 @@
 #include <fstream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace shimmy::mesh {
@@ -123,6 +124,14 @@ std::int64_t node_tag(Lines& lines, double value) {
   return static_cast<std::int64_t>(value);
 }
 
+/// A format-4 section header: (entity blocks, entries); 4.1 adds the minimum and maximum tag.
+std::pair<std::int64_t, std::int64_t> v4_header(Lines& lines, int minor, std::string_view section) {
+  const auto h = lines.numbers<std::int64_t>(fmt::format("${} header", section));
+  const std::size_t fields = minor == 0 ? 2 : 4;
+  if (h.size() != fields) lines.fail("${} header: expected {} integers", section, fields);
+  return {count(lines, h[0], "entity block count"), count(lines, h[1], "entry count")};
+}
+
 struct Nodes {
   std::vector<std::int64_t> tags;
 };
@@ -146,10 +155,7 @@ Nodes read_nodes(Lines& lines, int major, int minor) {
     expect_end(lines, "Nodes", n);
     return nodes;
   }
-  const auto h = lines.numbers<std::int64_t>("$Nodes header");
-  if (h.size() != (minor == 0 ? 2u : 4u)) lines.fail("$Nodes header: expected {} integers", minor == 0 ? 2 : 4);
-  const std::int64_t n_blocks = count(lines, h[0], "entity block count");
-  const std::int64_t n_total = count(lines, h[1], "node count");
+  const auto [n_blocks, n_total] = v4_header(lines, minor, "Nodes");
   std::int64_t seen = 0;
   for (std::int64_t b = 0; b < n_blocks; ++b) {
     entry(lines, "Nodes", n_total);
@@ -215,10 +221,7 @@ std::int64_t read_elements(Lines& lines, int major, int minor, const std::vector
     expect_end(lines, "Elements", n);
     return n;
   }
-  const auto h = lines.numbers<std::int64_t>("$Elements header");
-  if (h.size() != (minor == 0 ? 2u : 4u)) lines.fail("$Elements header: expected {} integers", minor == 0 ? 2 : 4);
-  const std::int64_t n_blocks = count(lines, h[0], "entity block count");
-  const std::int64_t n_total = count(lines, h[1], "element count");
+  const auto [n_blocks, n_total] = v4_header(lines, minor, "Elements");
   std::int64_t seen = 0;
   for (std::int64_t b = 0; b < n_blocks; ++b) {
     entry(lines, "Elements", n_total);

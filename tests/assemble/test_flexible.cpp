@@ -42,21 +42,7 @@ class FlexibleBar : public ::testing::Test {
   std::filesystem::path dir;
 };
 
-const char* kClamped = R"(
-name = "clamped bar"
-[bodies.bar]
-modes = "bar.modes.h5"
-[markers.wall]
-body = "ground"
-position = [0.0, 0.01, 0.01]
-[markers.root]
-body = "bar"
-interface = "root"
-[joints.clamp]
-type = "fixed"
-i = "wall"
-j = "root"
-)";
+const char* const kClamped = test::k_clamped_bar_model;
 
 TEST_F(FlexibleBar, ClampedAtTheRootGivesTheFixedInterfaceFrequencies) {
   const reduce::ModesFile mf = reduce::read_modes_file(dir / "bar.modes.h5");

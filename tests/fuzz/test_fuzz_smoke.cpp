@@ -43,21 +43,6 @@ std::string with_scratch_geometry(std::string text) {
   return text.replace(at, end - at, "file = \"part.stl\"");
 }
 
-const char* k_flexible_model = R"(
-name = "clamped bar"
-[bodies.bar]
-modes = "bar.modes.h5"
-[markers.wall]
-body = "ground"
-position = [0.0, 0.01, 0.01]
-[markers.root]
-body = "bar"
-interface = "root"
-[joints.clamp]
-type = "fixed"
-i = "wall"
-j = "root"
-)";
 
 /// Valid inputs of every target, made once (meshing and reducing a small bar).
 const std::map<Target, std::vector<Bytes>>& seeds() {
@@ -87,8 +72,8 @@ const std::map<Target, std::vector<Bytes>>& seeds() {
       std::ifstream in(src / m);
       s[Target::model_file].push_back(Bytes(std::istreambuf_iterator<char>(in), {}));
     }
-    s[Target::model_file].push_back(bytes_of(k_flexible_model));
-    test::write(dir / "flexible.toml", k_flexible_model);
+    s[Target::model_file].push_back(bytes_of(test::k_clamped_bar_model));
+    test::write(dir / "flexible.toml", test::k_clamped_bar_model);
     EXPECT_EQ(test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "flexible.toml -o flexible.h5 -q").code, 0);
     EXPECT_EQ(
         test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, (src / "data/caster/model.toml").string() + " -o caster.h5 -q").code,

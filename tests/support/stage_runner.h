@@ -33,6 +33,24 @@ inline StageRun run_stage(const char* exe, const std::filesystem::path& dir, con
 
 inline void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
+/// A model of one flexible body, the bar of good_part() reduced to "bar.modes.h5" with its
+/// root interface only, clamped to the ground there.
+inline const char* k_clamped_bar_model = R"(
+name = "clamped bar"
+[bodies.bar]
+modes = "bar.modes.h5"
+[markers.wall]
+body = "ground"
+position = [0.0, 0.01, 0.01]
+[markers.root]
+body = "bar"
+interface = "root"
+[joints.clamp]
+type = "fixed"
+i = "wall"
+j = "root"
+)";;
+
 inline const char* k_box_stl =
     "solid box\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 0\n   vertex 100 20 0\n  endloop\n endfacet\n"
