@@ -6,6 +6,7 @@ add_library(shimmy_analyse
   branch_file.cpp
   continuation.cpp
   deflation.cpp
+  derivative_check.cpp
   dense_svd.cpp
   linear_algebra.cpp
   simulation.cpp

@@ -2,6 +2,7 @@
 // second derivatives that minimally augmented systems use, and the multilinear forms of
 // normal forms. Colouring of a sparse pattern must reproduce the dense Jacobian exactly.
 #include "analyse/demos.h"
+#include "analyse/derivative_check.h"
 #include "analyse/system.h"
 
 #include <gtest/gtest.h>
@@ -19,44 +20,15 @@ Vector random_vector(int n, unsigned seed, double scale = 1.0) {
   return v;
 }
 
-/// Central differences of F with respect to u and p.
-void fd_jacobian(const System& s, const Vector& u, const Vector& p, Matrix& fu, Matrix& fp) {
-  const int n = s.dimension();
-  fu.resize(n, n);
-  fp.resize(n, p.size());
-  Vector fa, fb;
-  for (int j = 0; j < n; ++j) {
-    const double h = 1e-6 * (1.0 + std::abs(u[j]));
-    Vector a = u, b = u;
-    a[j] += h;
-    b[j] -= h;
-    s.residual(a, p, fa);
-    s.residual(b, p, fb);
-    fu.col(j) = (fa - fb) / (2 * h);
-  }
-  for (int k = 0; k < p.size(); ++k) {
-    const double h = 1e-6 * (1.0 + std::abs(p[k]));
-    Vector a = p, b = p;
-    a[k] += h;
-    b[k] -= h;
-    s.residual(u, a, fa);
-    s.residual(u, b, fb);
-    fp.col(k) = (fa - fb) / (2 * h);
-  }
-}
-
-double rel(const Matrix& a, const Matrix& b) { return (a - b).norm() / std::max(1.0, b.norm()); }
-
 template <typename Model>
 void check_model(const Model& model, const Vector& u, const Vector& p) {
   AutoDiffSystem<Model> s(model);
   const int n = s.dimension();
-  SparseMatrix fu;
-  Matrix fp, fu_fd, fp_fd;
-  s.jacobian(u, p, fu, &fp);
-  fd_jacobian(s, u, p, fu_fd, fp_fd);
-  EXPECT_LT(rel(Matrix(fu), fu_fd), 1e-8);
-  EXPECT_LT(rel(fp, fp_fd), 1e-8);
+  // F_u and F_p against central differences of the residual, entry by entry on the scale
+  // of each row.
+  const JacobianCheck jc = check_jacobian(s, u, p, {.tolerance = 1e-8});
+  EXPECT_TRUE(jc.fu.ok) << "F_u " << jc.fu.describe();
+  EXPECT_TRUE(jc.fp.ok) << "F_p " << jc.fp.describe();
 
   // d(F_u x)/du and d(F_u x)/dp against differences of the exact Jacobian.
   const Vector x1 = random_vector(n, 11), x2 = random_vector(n, 12);
@@ -64,29 +36,17 @@ void check_model(const Model& model, const Vector& u, const Vector& p) {
   s.second_derivatives(u, p, x1, x2, h);
   for (int k = 0; k < 2; ++k) {
     const Vector& x = k == 0 ? x1 : x2;
-    Matrix hu(n, n), hp(n, p.size());
-    for (int j = 0; j < n; ++j) {
-      const double e = 1e-6;
-      Vector a = u, b = u;
-      a[j] += e;
-      b[j] -= e;
-      SparseMatrix ja, jb;
-      s.jacobian(a, p, ja, nullptr);
-      s.jacobian(b, p, jb, nullptr);
-      hu.col(j) = (ja * x - jb * x) / (2 * e);
-    }
-    for (int m = 0; m < p.size(); ++m) {
-      const double e = 1e-6;
-      Vector a = p, b = p;
-      a[m] += e;
-      b[m] -= e;
-      SparseMatrix ja, jb;
-      s.jacobian(u, a, ja, nullptr);
-      s.jacobian(u, b, jb, nullptr);
-      hp.col(m) = (ja * x - jb * x) / (2 * e);
-    }
-    EXPECT_LT(rel(Matrix(h.hf_u[k]), hu), 1e-7) << "lane " << k;
-    EXPECT_LT(rel(h.hf_p[k], hp), 1e-7) << "lane " << k;
+    auto fu_times_x = [&](const Vector& uu, const Vector& pp) {
+      SparseMatrix j;
+      s.jacobian(uu, pp, j, nullptr);
+      return Vector(j * x);
+    };
+    const DerivativeCheck hu = check_derivatives([&](const Vector& uu) { return fu_times_x(uu, p); }, u,
+                                                 Matrix(h.hf_u[k]), {.tolerance = 1e-7});
+    const DerivativeCheck hp =
+        check_derivatives([&](const Vector& pp) { return fu_times_x(u, pp); }, p, h.hf_p[k], {.tolerance = 1e-7});
+    EXPECT_TRUE(hu.ok) << "lane " << k << ": d(F_u x)/du " << hu.describe();
+    EXPECT_TRUE(hp.ok) << "lane " << k << ": d(F_u x)/dp " << hp.describe();
   }
 
   // Bilinear form: B(x, y) = d/dt F_u(u + t y) x; symmetric.
@@ -104,6 +64,29 @@ void check_model(const Model& model, const Vector& u, const Vector& p) {
   const Vector c = s.trilinear(u, p, x1, y, z);
   EXPECT_LT((c - cfd).norm() / std::max(1.0, cfd.norm()), 1e-6);
   EXPECT_LT((c - s.trilinear(u, p, z, x1, y)).norm(), 1e-11 * std::max(1.0, c.norm()));
+}
+
+TEST(DerivativeCheck, AWrongEntryInASmallRowIsFoundWhereAWholeMatrixNormWouldMissIt) {
+  // Rows of the scales of a gear's residual: an angle row (1e-4) and a force row (1e5).
+  auto f = [](const Vector& x) {
+    return Vector{{1e-4 * std::sin(x[0]) * x[1], 1e5 * (x[0] * x[0] + std::exp(0.1 * x[1]))}};
+  };
+  const Vector x{{0.3, 2.0}};
+  Matrix j{{1e-4 * std::cos(x[0]) * x[1], 1e-4 * std::sin(x[0])},
+           {1e5 * 2 * x[0], 1e5 * 0.1 * std::exp(0.1 * x[1])}};
+  const DerivativeCheck good = check_derivatives(f, x, j);
+  EXPECT_TRUE(good.ok) << good.describe();
+  EXPECT_LT(good.max_error, 1e-8);
+  j(0, 1) *= 1.01;  // 1 % wrong, 1e-6 in absolute terms: nothing against the force row
+  // A tolerance on the whole matrix (1e-8, what the hand-written checks used) would pass it.
+  EXPECT_LT((j - good.numeric_jacobian).norm() / j.norm(), 1e-8);
+  const DerivativeCheck bad = check_derivatives(f, x, j);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(bad.row, 0);
+  EXPECT_EQ(bad.col, 1);
+  // 1 % of entry (0, 1) against its row's scale, entry (0, 0).
+  EXPECT_NEAR(bad.max_error, 0.01 * std::sin(x[0]) / (std::cos(x[0]) * x[1]), 1e-6) << bad.describe();
+  EXPECT_NE(bad.describe().find("entry (0, 1)"), std::string::npos) << bad.describe();
 }
 
 TEST(AutoDiff, JacobiansAndMultilinearFormsMatchFiniteDifferences) {

@@ -5,6 +5,7 @@
 // the assembled model must reproduce. Bad model files give file:line messages.
 #include "analyse/bifurcation.h"
 #include "analyse/deflation.h"
+#include "analyse/derivative_check.h"
 #include "assemble/budget.h"
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
@@ -107,28 +108,9 @@ TEST(Multibody, ExactJacobianAndMassMatchFiniteDifferences) {
   // A general state: yawed, moving, with multipliers and tire forces.
   for (int i = 0; i < n; ++i) u[i] += 0.05 * std::sin(1.7 * i + 0.3);
   const Vector p = as_vector(s.model().model().parameter_values());
-  analyse::SparseMatrix j;
-  analyse::Matrix fp;
-  s.jacobian(u, p, j, &fp);
-  analyse::Matrix fd(n, n);
-  Vector a, b;
-  for (int k = 0; k < n; ++k) {
-    Vector up = u, um = u;
-    up[k] += 1e-6;
-    um[k] -= 1e-6;
-    s.residual(up, p, a);
-    s.residual(um, p, b);
-    fd.col(k) = (a - b) / 2e-6;
-  }
-  EXPECT_LT((analyse::Matrix(j) - fd).norm() / fd.norm(), 1e-8);
-  for (int k = 0; k < p.size(); ++k) {
-    Vector pp = p, pm = p;
-    pp[k] += 1e-6 * (1 + std::abs(p[k]));
-    pm[k] -= 1e-6 * (1 + std::abs(p[k]));
-    s.residual(u, pp, a);
-    s.residual(u, pm, b);
-    EXPECT_LT((fp.col(k) - (a - b) / (pp[k] - pm[k])).norm(), 1e-6 * (1 + fp.col(k).norm())) << "parameter " << k;
-  }
+  const analyse::JacobianCheck jc = analyse::check_jacobian(s, u, p, {.tolerance = 1e-7});
+  EXPECT_TRUE(jc.fu.ok) << "F_u " << jc.fu.describe();
+  EXPECT_TRUE(jc.fp.ok) << "F_p " << jc.fp.describe();
 }
 
 /// The multibody model without its sparsity declaration: the dense AD reference.
