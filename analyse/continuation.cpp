@@ -1,5 +1,6 @@
 #include "analyse/continuation.h"
 
+#include "io/check.h"
 #include "io/error.h"
 
 #include <cmath>
@@ -73,7 +74,7 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   for (int it = 0; it < options.max_iterations; ++it) {
     problem.jacobian(x, jac);
     const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
-    if (a.rows() != a.cols()) throw std::logic_error("newton: the problem is not square");
+    SHIMMY_CHECK(a.rows() == a.cols(), "newton: the problem is {} x {}, not square", a.rows(), a.cols());
     // The row scales of this Jacobian also judge the residual after the update (they
     // change little within one step), so convergence costs no extra Jacobian.
     const Vector scales = row_scales(a, x);
@@ -168,13 +169,13 @@ Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, 
 Continuation::Continuation(Problem& problem, ContinuationOptions options, int parameter_component)
     : problem_(problem), options_(std::move(options)), component_(parameter_component), h_(options_.initial_step) {
   if (problem.unknowns() != problem.equations() + 1)
-    throw std::logic_error("continuation: a curve problem needs one more unknown than equations");
+    SHIMMY_FAIL("continuation: a curve problem needs one more unknown than equations");
   d_ = Vector::Ones(problem.unknowns());
   if (options_.scale.size() == problem.unknowns()) {
     for (int j = 0; j < d_.size(); ++j)
       if (std::isfinite(options_.scale[j]) && options_.scale[j] > 0.0) d_[j] = options_.scale[j];
   } else if (options_.scale.size() != 0) {
-    throw std::logic_error("continuation: the scale has the wrong size");
+    SHIMMY_FAIL("continuation: the scale has the wrong size");
   }
 }
 

@@ -1,5 +1,7 @@
 #include "analyse/derivative_check.h"
 
+#include "io/check.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -27,9 +29,8 @@ DerivativeCheck check_derivatives(const std::function<Vector(const Vector&)>& f,
     a[j] += h;
     b[j] -= h;
     const Vector fa = f(a), fb = f(b);
-    if (fa.size() != analytic.rows() || fb.size() != analytic.rows()) {
-      throw std::logic_error("check_derivatives: f's size differs from the analytic Jacobian's rows");
-    }
+    SHIMMY_CHECK(fa.size() == analytic.rows() && fb.size() == analytic.rows(),
+                 "check_derivatives: f has {} values, the analytic Jacobian {} rows", fa.size(), analytic.rows());
     out.numeric_jacobian.col(j) = (fa - fb) / (a[j] - b[j]);
   }
   for (Index i = 0; i < analytic.rows(); ++i) {

@@ -1,5 +1,6 @@
 #include "analyse/system.h"
 
+#include "io/check.h"
 #include "io/error.h"
 
 #include <fmt/ranges.h>
@@ -20,7 +21,7 @@ Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries) {
   t.reserve(entries.size() + std::size_t(n));
   for (const auto& [i, j] : entries) {
     if (i < 0 || i >= n || j < 0 || j >= n)
-      throw std::invalid_argument(fmt::format("sparsity entry ({}, {}) outside a {} x {} system", i, j, n, n));
+      SHIMMY_FAIL("sparsity entry ({}, {}) outside a {} x {} system", i, j, n, n);
     t.emplace_back(i, j, 1.0);
   }
   // The diagonal is always stored: shifted matrices J - s B and bordered systems need it.

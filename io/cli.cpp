@@ -1,5 +1,6 @@
 #include "io/cli.h"
 
+#include "io/check.h"
 #include "io/error.h"
 #include "io/memory.h"
 #include "io/progress.h"
@@ -86,6 +87,9 @@ int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, cons
     std::fprintf(stderr, "%s: numerical failure: %s\n", name.c_str(), e.what());
   } catch (const OutputError& e) {
     std::fprintf(stderr, "%s: error writing output: %s\n", name.c_str(), e.what());
+  } catch (const InternalError& e) {
+    std::fprintf(stderr, "%s: internal error (a bug in shimmy; please report it with this line): %s\n", name.c_str(),
+                 e.what());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "%s: error: out of memory\n", name.c_str());
   } catch (const std::exception& e) {

@@ -1,6 +1,7 @@
 #include "io/hdf5.h"
 
 #include "io/atomic_output.h"
+#include "io/check.h"
 #include "io/error.h"
 
 #include <fmt/format.h>
@@ -176,7 +177,7 @@ template <typename T>
 void write_array(Group& group, const std::string& name, std::span<const T> data, const std::vector<std::uint64_t>& dims,
                  std::string_view shape_doc, std::string_view description) {
   if (product(dims) != data.size()) {
-    throw std::logic_error(fmt::format("{}: {} values do not fill the shape", group.where(name), data.size()));
+    SHIMMY_FAIL("{}: {} values do not fill the shape", group.where(name), data.size());
   }
   Handle space = simple_space(dims);
   Handle dcpl = dataset_creation(dims, sizeof(T), std::is_integral_v<T>);

@@ -1,5 +1,6 @@
 #include "mesh/gmsh_session.h"
 
+#include "io/check.h"
 #include "io/error.h"
 #include "mesh/shape_functions.h"
 
@@ -28,7 +29,7 @@ std::vector<int> gmsh_permutation(int gmsh_type, ElementType type) {
   std::vector<double> local;
   gmsh::model::mesh::getElementProperties(gmsh_type, name, dim, order, n_nodes, local, n_primary);
   const int n = n_element_nodes(type);
-  if (n_nodes != n) throw std::logic_error("gmsh element node count mismatch");
+  SHIMMY_CHECK(n_nodes == n, "Gmsh element node count {} differs from {}", n_nodes, n);
   std::vector<int> perm(static_cast<std::size_t>(n), -1);
   for (int a = 0; a < n; ++a) {
     const Eigen::Vector3d ref = reference_node(type, a);
@@ -36,7 +37,7 @@ std::vector<int> gmsh_permutation(int gmsh_type, ElementType type) {
       const Eigen::Vector3d gref(local[3 * g], local[3 * g + 1], local[3 * g + 2]);
       if ((gref - ref).norm() < 1e-9) perm[static_cast<std::size_t>(a)] = g;
     }
-    if (perm[static_cast<std::size_t>(a)] < 0) throw std::logic_error("gmsh reference node not matched");
+    SHIMMY_CHECK(perm[static_cast<std::size_t>(a)] >= 0, "Gmsh reference node {} not matched", a);
   }
   return perm;
 }
@@ -46,7 +47,7 @@ std::vector<int> gmsh_permutation(int gmsh_type, ElementType type) {
 GmshSession::GmshSession(bool verbose) {
   if (g_sessions.fetch_add(1) != 0) {
     g_sessions.fetch_sub(1);
-    throw std::logic_error("only one GmshSession may be open at a time");
+    SHIMMY_FAIL("only one GmshSession may be open at a time");
   }
   gmsh::initialize(0, nullptr, false);
   gmsh::option::setNumber("General.Terminal", verbose ? 1 : 0);

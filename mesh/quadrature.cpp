@@ -1,5 +1,7 @@
 #include "mesh/quadrature.h"
 
+#include "io/check.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -43,7 +45,7 @@ QuadratureRule make_tet_rule(int degree) {
     add_tet_orbit_6(rule, 0.0455037041256496494, 0.007091003462846911);
     rule.degree = 5;
   } else {
-    throw std::invalid_argument("tet_rule: degree above 5 not available");
+    SHIMMY_FAIL("tet_rule: degree {} above 5 not available", degree);
   }
   return rule;
 }
@@ -63,7 +65,7 @@ QuadratureRule make_hex_rule(int n) {
     x = {-g, 0.0, g};
     w = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
   } else {
-    throw std::invalid_argument("hex_gauss_rule: n must be 1, 2 or 3");
+    SHIMMY_FAIL("hex_gauss_rule: n = {} must be 1, 2 or 3", n);
   }
   QuadratureRule rule;
   for (std::size_t k = 0; k < x.size(); ++k) {
@@ -87,7 +89,7 @@ const QuadratureRule& tet_rule(int degree) {
   if (degree <= 1) return r1;
   if (degree == 2) return r2;
   if (degree <= 5) return r5;
-  throw std::invalid_argument("tet_rule: degree above 5 not available");
+  SHIMMY_FAIL("tet_rule: degree {} above 5 not available", degree);
 }
 
 const QuadratureRule& hex_gauss_rule(int n) {
@@ -98,7 +100,7 @@ const QuadratureRule& hex_gauss_rule(int n) {
     case 1: return r1;
     case 2: return r2;
     case 3: return r3;
-    default: throw std::invalid_argument("hex_gauss_rule: n must be 1, 2 or 3");
+    default: SHIMMY_FAIL("hex_gauss_rule: n = {} must be 1, 2 or 3", n);
   }
 }
 

@@ -1,5 +1,6 @@
 #include "reduce/craig_bampton.h"
 
+#include "io/check.h"
 #include "io/error.h"
 #include "io/memory.h"
 #include "io/progress.h"
@@ -88,7 +89,7 @@ PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which)
   const bool want_m = which != PartitionBlocks::stiffness;
   if ((want_k && model.matrices.stiffness.rows() != model.mesh.n_dofs()) ||
       (want_m && model.matrices.mass.rows() != model.mesh.n_dofs())) {
-    throw std::invalid_argument("reduce::partition: the model's K or M is not loaded");
+    SHIMMY_FAIL("reduce::partition: the model's K or M is not loaded");
   }
   // 1. The internal / boundary blocks of K_hat = T^T K T (and M_ii) without forming K_hat:
   //    FE DOFs that are independent map to one internal DOF each (in increasing order), so
@@ -326,16 +327,16 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   const Sparse& m_ib = blocks.m_ib;
   const Matrix& m_bb = blocks.m_bb;
   if (static_cast<Index>(internal.size()) != n_i || blocks.k_ii.rows() != n_i || k_bb.rows() != n_b) {
-    throw std::invalid_argument("reduce::craig_bampton: the blocks do not belong to this model");
+    SHIMMY_FAIL("reduce::craig_bampton: the blocks do not belong to this model");
   }
   // The M blocks, when they came later (m_ii, m_ib and m_bb are references into `blocks`).
   auto load_mass = [&] {
     if (blocks.m_bb.rows() == n_b) return;
-    if (!mass_blocks) throw std::invalid_argument("reduce::craig_bampton: no M blocks and no way to get them");
+    SHIMMY_CHECK(mass_blocks, "reduce::craig_bampton: no M blocks and no way to get them");
     io::release_free_memory();  // the solves' work space, before M is read
     PartitionedMatrices m = mass_blocks();
     if (m.m_ii.rows() != n_i || m.m_bb.rows() != n_b) {
-      throw std::invalid_argument("reduce::craig_bampton: the M blocks do not belong to this model");
+      SHIMMY_FAIL("reduce::craig_bampton: the M blocks do not belong to this model");
     }
     blocks.m_ii.swap(m.m_ii);
     blocks.m_ib.swap(m.m_ib);
@@ -598,7 +599,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   // 8. Optional full FE free-free solution, for comparison tables.
   if (options.n_free_free > 0) {
     if (model.matrices.stiffness.rows() != n_fe || model.matrices.mass.rows() != n_fe) {
-      throw std::invalid_argument("reduce::craig_bampton: the full free-free solve needs the model's K and M");
+      SHIMMY_FAIL("reduce::craig_bampton: the full free-free solve needs the model's K and M");
     }
     // The shift on the part's own scale (a fixed -(2 pi 1 Hz)^2 against eigenvalues of
     // 1e10 left K + s M singular to round-off, and ghost values came through): a quarter of

@@ -1,5 +1,6 @@
 #include "reduce/sparse_cholesky.h"
 
+#include "io/check.h"
 #include "io/memory.h"
 #include "io/progress.h"
 #include "reduce/blas.h"
@@ -410,14 +411,14 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
 SparseCholesky::~SparseCholesky() = default;
 
 Matrix SparseCholesky::solve_lower(const Matrix& b) const {
-  if (!m_impl->compact.holds_values()) throw std::logic_error("SparseCholesky::solve_lower: only for the supernodal LL^T factor");
+  SHIMMY_CHECK(m_impl->compact.holds_values(), "SparseCholesky::solve_lower: only for the supernodal LL^T factor");
   auto pb = to_factor_order<RowMatrix>(b, m_impl->perm);
   m_impl->compact.forward(pb);
   return pb;
 }
 
 Matrix SparseCholesky::solve_upper(const Matrix& y) const {
-  if (!m_impl->compact.holds_values()) throw std::logic_error("SparseCholesky::solve_upper: only for the supernodal LL^T factor");
+  SHIMMY_CHECK(m_impl->compact.holds_values(), "SparseCholesky::solve_upper: only for the supernodal LL^T factor");
   RowMatrix py = y;
   m_impl->compact.backward(py);
   return from_factor_order(py, m_impl->perm);

@@ -1,6 +1,7 @@
 // Craig-Bampton reduction: exact Schur complement, orthogonality, rigid-body removal,
 // convergence from above, momentum-free elastic modes, invariants against nodal sums, and
 // CalculiX references (clamped-face frequencies and the stiffness ccx stores).
+#include "io/check.h"
 #include "io/error.h"
 #include "mesh/assembly.h"
 #include "mesh/fe_model.h"
@@ -138,7 +139,7 @@ TEST(CraigBampton, MassBlocksGivenAfterTheFactorGiveTheSameModeSet) {
     EXPECT_LT((later.omega2 - whole.omega2).norm(), 1e-14 * whole.omega2.norm()) << shift;
   }
   EXPECT_THROW((void)craig_bampton(model, partition(model, PartitionBlocks::stiffness), {.progress = false}),
-               std::invalid_argument);
+               InternalError);
 }
 
 TEST(CraigBampton, GuyanStiffnessIsTheExactSchurComplement) {
