@@ -131,7 +131,7 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
   if (!e.bordered) {
     const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
     if (!e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
-      throw numerical_error("Hopf system: the bordered matrix is singular (borders lost the null space)");
+      throw Singular("Hopf system: the bordered matrix is singular (borders lost the null space)", "Hopf bordered matrix");
     CVector rhs = CVector::Zero(n_ + 1);
     rhs[n_] = 1.0;
     const CVector vg = e.lu.solve(rhs);
@@ -245,7 +245,7 @@ const FoldProblem::Evaluation& FoldProblem::evaluate(const Vector& x, bool adjoi
     auto e = std::make_unique<Evaluation>();
     e->evaluate(system_, x, parameters(x));
     if (!e->lu.factor(bordered<double>(e->fu, b_, c_), sparse_))
-      throw numerical_error("fold system: the bordered matrix is singular");
+      throw Singular("fold system: the bordered matrix is singular", "fold bordered matrix");
     Vector rhs = Vector::Zero(n_ + 1);
     rhs[n_] = 1.0;
     e->vg = e->lu.solve(rhs);

@@ -713,7 +713,8 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   const CVector h11c = h11.cast<Complex>();
   LuSolver<Complex> lc;
   const CSparse a2 = Complex(0.0, 2.0 * omega) * bc - fu.cast<Complex>();
-  if (!lc.factor(a2, sparse)) throw numerical_error("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)");
+  if (!lc.factor(a2, sparse))
+    throw Singular("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)", "2 i w B - F_u");
   const CVector h20 = lc.solve(b_qq);
   CVector cubic = complex_trilinear(system, u, p, q, q, qb) + 2.0 * complex_bilinear(system, u, p, q, h11c) +
                   complex_bilinear(system, u, p, qb, h20);
@@ -728,7 +729,7 @@ double first_lyapunov(const System& system, const Vector& u, const Vector& p, do
   SparseMatrix fu;
   system.jacobian(u, p, fu, nullptr);
   LuSolver<double> lu;
-  if (!lu.factor(fu, sparse)) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
+  if (!lu.factor(fu, sparse)) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
   return first_lyapunov_with(system, u, p, omega, v, w, fu, system.mass(u, p), lu, sparse);
 }
 
@@ -871,7 +872,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
       const bool regular = lu.factor(fu, sparse);
       t.det_sign = lu.sign_log_determinant().first;
       try {
-        if (!regular) throw numerical_error("Lyapunov coefficient: F_u is singular at the Hopf point");
+        if (!regular) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
         t.l1 = first_lyapunov_with(system, u, p, std::abs(t.omega), t.omega >= 0 ? v : CVector(v.conjugate()),
                                    t.omega >= 0 ? w : CVector(w.conjugate()), fu, b, lu, sparse);
       } catch (const NumericalError&) {

@@ -205,9 +205,10 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
     }
   }
   if (!r.converged)
-    throw numerical_error("continuation: Newton did not converge at the starting point (scaled residual {:.3g} "
-                          "after {} iterations)",
-                          r.scaled_residual, r.iterations);
+    throw NoConvergence(fmt::format("continuation: Newton did not converge at the starting point (scaled residual "
+                                    "{:.3g} after {} iterations)",
+                                    r.scaled_residual, r.iterations),
+                        r.iterations, r.scaled_residual);
   problem_.accept(x);
   CurvePoint p;
   p.tangent = curve_tangent(problem_, x, direction ? &axis : nullptr, component_, options_.direction, &d_);

@@ -191,7 +191,7 @@ class PencilShiftInvert {
     SparseMatrix a = j_ - sigma * b_;
     a.makeCompressed();
     if (!lu_.factor(a, true))
-      throw numerical_error("stability: J - {} B is singular; choose another eigenvalue shift", sigma);
+      throw Singular(fmt::format("stability: J - {} B is singular; choose another eigenvalue shift", sigma), "J - sigma B");
   }
   void perform_op(const double* x, double* y) const {
     const Eigen::Map<const Vector> xin(x, j_.rows());

@@ -424,10 +424,11 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
       factor.reset();
       try {
         factor.emplace(std::move(shifted_matrix), group, Factorization::ldlt);  // may be indefinite: L D L^T
-      } catch (const NotPositiveDefinite&) {
-        throw numerical_error("{}: K_ii - sigma M_ii is singular at the shift {} Hz (a fixed-interface frequency); "
-                              "move --shift a little",
-                              model.mesh.source, options.shift_hz);
+      } catch (const NotPositiveDefinite& e) {
+        throw Singular(fmt::format("{}: K_ii - sigma M_ii is singular at the shift {} Hz (a fixed-interface "
+                                   "frequency); move --shift a little",
+                                   model.mesh.source, options.shift_hz),
+                       "K_ii - sigma M_ii", static_cast<long>(e.column));
       }
     }
     const SparseCholesky& op = *factor;

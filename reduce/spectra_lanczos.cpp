@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace shimmy::reduce {
 namespace {
@@ -40,7 +41,8 @@ std::pair<Vector, Matrix> spectra_lowest_pairs(Index size, const std::function<v
   eigs.init(start.data());
   const Index converged = eigs.compute(Spectra::SortRule::LargestMagn, 2000, 1e-12, Spectra::SortRule::SmallestAlge);
   if (eigs.info() != Spectra::CompInfo::Successful) {
-    throw numerical_error("{}: the shift-invert Lanczos solver converged {} of {} eigenpairs", what, converged, n);
+    throw NoConvergence(fmt::format("{}: the shift-invert Lanczos solver converged {} of {} eigenpairs", what, converged, n),
+                        static_cast<int>(converged), std::numeric_limits<double>::quiet_NaN());
   }
   return {eigs.eigenvalues(), eigs.eigenvectors()};
 }

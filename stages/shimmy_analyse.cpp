@@ -213,8 +213,10 @@ void plot(const Common& c, const std::filesystem::path& h5) {
 Vector equilibrium(const analyse::System& system, Vector u, const Vector& p, const analyse::EigenOptions& eo) {
   const auto r = analyse::solve_equilibrium(system, u, p, {.max_iterations = 50}, analyse::use_sparse(system, eo));
   if (!r.converged)
-    throw numerical_error("no equilibrium found from the starting guess (Newton residual {:.3g} after {} iterations)",
-                          r.residual_norm, r.iterations);
+    throw NoConvergence(fmt::format("no equilibrium found from the starting guess (Newton residual {:.3g} after {} "
+                                    "iterations)",
+                                    r.residual_norm, r.iterations),
+                        r.iterations, r.residual_norm);
   return u;
 }
 

@@ -5,7 +5,9 @@
 #include "analyse/bifurcation.h"
 #include "analyse/augmented.h"
 #include "analyse/demos.h"
+#include "io/error.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -64,6 +66,25 @@ double amplitude_ratio(const System& s, const SpecialPoint& h, double a0, int pe
 //   Bogdanov-Takens (both):   x1 = 1/4, B = 64/3.
 
 double ab_d(double x1, double b) { return x1 * std::exp(-b * x1 / 4.0) / (1.0 - x1); }
+
+TEST(AbModel, AStartNewtonCannotReachSaysHowFarItGot) {
+  // A start far from the equilibria with two Newton iterations allowed: the failure is a
+  // NoConvergence that carries its iterations and scaled residual, for the caller to act on.
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  EquilibriumProblem problem(system, vec({0.0, 14.0, 3.0}), {0}, false);
+  ContinuationOptions o;
+  o.newton.max_iterations = 2;
+  o.newton.damping = false;
+  Continuation c(problem, o, 2);
+  try {
+    (void)c.start(vec({0.9, 0.5, 0.1}));
+    ADD_FAILURE() << "started";
+  } catch (const NoConvergence& e) {
+    EXPECT_EQ(e.iterations, 2) << e.what();
+    EXPECT_GT(e.residual, o.newton.residual_tolerance) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fmt::format("after {} iterations", e.iterations)), std::string::npos) << e.what();
+  }
+}
 
 TEST(AbModel, HopfPointsAndFoldsInDMatchClosedForm) {
   AutoDiffSystem<demos::AB> system(demos::AB{});
