@@ -44,6 +44,7 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
                    surface.n_triangles(), report.signed_volume);
       TetMeshOptions options = spec.meshing;
       options.verbose = verbose;
+      options.enclosed_volume = report.signed_volume;  // checked above: the estimate needs no second pass
       mesh = tetrahedralize(surface, options);
       break;
     }

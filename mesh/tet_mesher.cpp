@@ -62,19 +62,24 @@ double estimated_tetrahedra(double volume, double size) {
   return std::abs(volume) / (size * size * size / (6.0 * std::numbers::sqrt2));
 }
 
-VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& options) {
-  if (!(options.size > 0.0) || !std::isfinite(options.size)) {
-    throw input_error("{}: mesh size must be a positive length, got {}", surface.source, options.size);
-  }
-  if (options.order != 1 && options.order != 2) throw input_error("{}: element order must be 1 or 2", surface.source);
-  const double volume = check_surface(surface).signed_volume;
+void check_element_estimate(const std::string& source, double volume, const TetMeshOptions& options) {
   const double estimate = estimated_tetrahedra(volume, options.size);
   if (estimate > static_cast<double>(options.max_elements)) {
     throw input_error(
         "{}: mesh size {:.4g} m would fill the enclosed volume {:.4g} m^3 with about {:.3g} tetrahedra, above the "
         "limit of {} (mesh.max_elements): check the size and the geometry's unit, or raise mesh.max_elements",
-        surface.source, options.size, volume, estimate, options.max_elements);
+        source, options.size, volume, estimate, options.max_elements);
   }
+}
+
+VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& options) {
+  if (!(options.size > 0.0) || !std::isfinite(options.size)) {
+    throw input_error("{}: mesh size must be a positive length, got {}", surface.source, options.size);
+  }
+  if (options.order != 1 && options.order != 2) throw input_error("{}: element order must be 1 or 2", surface.source);
+  check_element_estimate(surface.source, options.enclosed_volume > 0.0 ? options.enclosed_volume
+                                                                      : check_surface(surface).signed_volume,
+                         options);
   GmshSession session(options.verbose);
   try {
     generate_volume(surface, options);

@@ -7,6 +7,7 @@
 #include "mesh/volume_mesh.h"
 
 #include <cstdint>
+#include <string>
 
 namespace shimmy::mesh {
 
@@ -24,10 +25,15 @@ struct TetMeshOptions {
   /// as m, or a typo, would otherwise mesh until memory runs out (Gmsh's allocation failure
   /// inside its OpenMP region ends the process). Part files raise it with mesh.max_elements.
   std::int64_t max_elements = 2'000'000;
+  /// The surface's enclosed volume when the caller has it (its surface check), so that the
+  /// estimate does not walk the surface again; 0: computed here.
+  double enclosed_volume = 0.0;
 };
 
 /// The number of tetrahedra of edge `size` that fill `volume` (regular ones: V / (h^3 / 6 sqrt 2)).
 [[nodiscard]] double estimated_tetrahedra(double volume, double size);
+/// InputError naming `source` when that estimate for `volume` exceeds options.max_elements.
+void check_element_estimate(const std::string& source, double volume, const TetMeshOptions& options);
 
 /// Meshes the closed surface. Throws InputError naming the surface when Gmsh fails
 /// (self-intersecting or too coarse a surface), with Gmsh's message.
