@@ -33,7 +33,8 @@ DerivativeCheck check_derivatives(const std::function<Vector(const Vector&)>& f,
                  "check_derivatives: f has {} values, the analytic Jacobian {} rows", fa.size(), analytic.rows());
     out.numeric_jacobian.col(j) = (fa - fb) / (a[j] - b[j]);
   }
-  for (Index i = 0; i < analytic.rows(); ++i) {
+  // No variables (a model without parameters): nothing to check, and nothing wrong.
+  for (Index i = 0; i < analytic.rows() && m > 0; ++i) {
     const double scale =
         std::max({analytic.row(i).cwiseAbs().maxCoeff(), out.numeric_jacobian.row(i).cwiseAbs().maxCoeff(),
                   std::numeric_limits<double>::min()});

@@ -3,6 +3,7 @@
 add_library(shimmy_assemble
   budget.cpp
   model.cpp
+  curve.cpp
   model_file.cpp
   model_h5.cpp
   multibody.cpp)

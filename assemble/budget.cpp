@@ -1,5 +1,7 @@
 #include "assemble/budget.h"
 
+#include "assemble/joints/registry.h"
+
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <fmt/format.h>
@@ -42,7 +44,7 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
     const int r = rank_of(phi_v.topRows(row + k));
     if (r - rank < k)
       b.redundant.push_back(fmt::format("joint '{}' ({}, {}): {} of its {} equations depend on earlier joints",
-                                        j.name, name_of(j.type), j.source, k - (r - rank), k));
+                                        j.name, joint_kind_name(j.kind), j.source, k - (r - rank), k));
     rank = r;
     row += k;
   }

@@ -3,6 +3,9 @@
 /// and tires, with every numeric value either a constant or bound to a named parameter.
 /// `model_file.h` reads it from model.toml; `multibody.h` turns it into equations.
 
+#include "assemble/curve.h"
+#include "assemble/tires/registry.h"
+#include "assemble/value.h"
 #include "io/eigen_types.h"
 
 #include <array>
@@ -11,27 +14,6 @@
 #include <vector>
 
 namespace shimmy::assemble {
-
-/// A number in the model: a constant, or the value of parameter `parameter` (scaled).
-struct Value {
-  double constant = 0.0;
-  int parameter = -1;  // index into Model::parameters, -1 for a constant
-  double scale = 1.0;  // value = scale * p[parameter]
-
-  [[nodiscard]] static Value of(double v) { return Value{v, -1, 1.0}; }
-  template <typename T, typename P>
-  [[nodiscard]] T eval(const P& p) const {
-    if (parameter < 0) return T(constant);
-    return scale * p[parameter];
-  }
-};
-using Value3 = std::array<Value, 3>;
-
-struct Parameter {
-  std::string name;
-  double value = 0.0;
-  std::string unit;
-};
 
 /// What a flexible body needs from its modes.h5 (reduce/invariants.h for the definitions),
 /// restricted to the kept modes: invariants about the FE origin, modal stiffness, and the
@@ -73,35 +55,25 @@ struct Marker {
   std::string source;
 };
 
-enum class JointType { fixed, revolute, cylindrical, translational, spherical, universal, driver, point_on_curve };
-
+/// A joint between markers i and j; what it constrains is its kind's (joints/registry.h).
 struct Joint {
   std::string name;
-  JointType type = JointType::revolute;
+  int kind = -1;  // index into JointKinds
   int marker_i = -1, marker_j = -1;
-  /// point_on_curve: marker j's origin stays on the segment from marker i to marker i2
-  /// (both on one body, deforming with it), at the extra coordinate s (0 at i, 1 at i2).
-  int marker_i2 = -1;
-  Value value;  // driver: prescribed distance of marker j's origin along marker i's z
+  int marker_i2 = -1;  // a second marker on body i, for the kinds that need one (point_on_curve)
+  Value value;         // a kind's prescribed value (driver: the distance along z_i)
   std::string source;
   /// Number of scalar constraint equations.
   [[nodiscard]] int equations() const;
+  /// Number of coordinates of its own (point_on_curve: the position s along its segment).
+  [[nodiscard]] int coordinates() const;
 };
 
-/// A curve y(x) through points, as a natural cubic spline (C2) with linear extrapolation.
-struct Curve {
-  std::vector<double> x, y;
-  std::vector<double> second;  // spline second derivatives at the knots
-  [[nodiscard]] bool empty() const { return x.empty(); }
-};
-/// Fits the natural spline; x must be strictly increasing with at least 2 points.
-void fit(Curve& curve);
-
-enum class ForceType { translational, rotational, applied };
-
+/// A force element between markers i and j (or at marker i); its law is its kind's
+/// (forces/registry.h).
 struct ForceElement {
   std::string name;
-  ForceType type = ForceType::translational;
+  int kind = -1;  // index into ForceKinds
   int marker_i = -1, marker_j = -1;
   Value stiffness, damping, preload, free_value;  // linear part: k (x - x0) + c x' + preload
   Curve spring, damper;                          // tabulated: force(deflection), force(velocity)
@@ -110,9 +82,10 @@ struct ForceElement {
   std::string source;
 };
 
-/// Point-contact tire (REFERENCE.md section 4) at a marker whose x axis is the rolling
-/// direction and y axis the wheel axle, on a runway z = 0 moving at `speed` along
-/// `runway_direction`.
+/// A tire (REFERENCE.md section 4) at a marker whose x axis is the rolling direction and y
+/// axis the wheel axle, on a runway z = runway_height moving at `speed` along
+/// `runway_direction`. What slips and what relaxes is its model's (tires/registry.h); the
+/// lateral-force law, the relaxation and the normal load are common.
 struct Tire {
   std::string name;
   int marker = -1;
@@ -122,15 +95,11 @@ struct Tire {
   Value pneumatic_trail;      // r_p [m]
   Value speed;                // V [m/s]
   bool prescribed_load = true;
-  Value load;                          // prescribed F_n [N]
+  Value load;                              // prescribed F_n [N]
   Value radial_stiffness, radial_damping;  // otherwise: F_n = k pen + c pen'
   Vector3 runway_direction = Vector3::UnitX();
-  Value runway_height = Value::of(0.0);  // the runway is the plane z = runway_height
-  /// "relaxation" (section 4: the slip of the contact point, relaxed) or "string" (the
-  /// straight-tangent approximation of the von Schlippe stretched string: the slip of the
-  /// leading contact point, a = contact_half_length ahead, is what relaxes).
-  bool string_model = false;
-  Value contact_half_length;
+  Value runway_height = Value::of(0.0);
+  TireModel model;
   std::string source;
 };
 
@@ -148,7 +117,5 @@ struct Model {
   [[nodiscard]] std::vector<std::string> parameter_names() const;
   [[nodiscard]] std::vector<double> parameter_values() const;
 };
-
-[[nodiscard]] const char* name_of(JointType type);
 
 }  // namespace shimmy::assemble

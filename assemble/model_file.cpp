@@ -1,5 +1,10 @@
 #include "assemble/model_file.h"
 
+#include "assemble/element_reader.h"
+#include "assemble/forces/registry.h"
+#include "assemble/joints/registry.h"
+#include "assemble/tires/registry.h"
+
 #include "io/error.h"
 #include "io/provenance.h"
 #include "io/toml_reader.h"
@@ -14,7 +19,7 @@ namespace {
 
 /// Units a parameter may declare, and the unit every model key expects.
 const std::vector<std::string> kUnits = {"1", "m", "m/s", "s", "kg", "kg m^2", "N", "N m", "N/m", "N s/m",
-                                         "N m/rad", "N m s/rad", "N/rad", "rad", "m/s^2"};
+                                         "N m/rad", "N m s/rad", "N m^2/rad", "N/rad", "rad", "m/s^2"};
 
 /// The kept modes (0-based) of a full set.
 std::shared_ptr<FlexibleData> subset(const FlexibleData& all, const std::vector<int>& keep) {
@@ -50,6 +55,31 @@ std::shared_ptr<FlexibleData> subset(const FlexibleData& all, const std::vector<
     for (int b = 0; b < m; ++b) d->j2.push_back(all.j2[keep[a] * n + keep[b]]);
   return d;
 }
+
+template <typename K>
+std::vector<std::string> kind_names() {
+  return {K::names.begin(), K::names.end()};
+}
+
+class Reader;
+
+/// An element kind's view of its table (element_reader.h).
+class KeysOf final : public ElementReader {
+ public:
+  KeysOf(Reader& reader, io::TomlTable& table) : reader_(reader), table_(table) {}
+  [[nodiscard]] bool has(const std::string& key) const override { return table_.has(key); }
+  [[nodiscard]] std::string where(const std::string& key) const override { return table_.where(key); }
+  int marker(const std::string& key) override;
+  [[nodiscard]] int body_of(int marker) const override;
+  Value value(const std::string& key, const std::string& unit, double lo, double hi) override;
+  Value value_or(const std::string& key, double fallback, const std::string& unit, double lo, double hi) override;
+  Value3 value3_or_zero(const std::string& key, const std::string& unit) override;
+  Curve curve(const std::string& key) override;
+
+ private:
+  Reader& reader_;
+  io::TomlTable& table_;
+};
 
 class Reader {
  public:
@@ -224,23 +254,14 @@ class Reader {
     Joint j;
     j.name = name;
     j.source = t.where();
-    const std::string type = t.choice(
-        "type", {"fixed", "revolute", "cylindrical", "translational", "spherical", "universal", "driver",
-                 "point_on_curve"});
-    const std::map<std::string, JointType> types = {
-        {"fixed", JointType::fixed},         {"revolute", JointType::revolute},
-        {"cylindrical", JointType::cylindrical}, {"translational", JointType::translational},
-        {"spherical", JointType::spherical}, {"universal", JointType::universal},
-        {"driver", JointType::driver}, {"point_on_curve", JointType::point_on_curve}};
-    j.type = types.at(type);
+    j.kind = JointKinds::index(t.choice("type", kind_names<JointKinds>()));
     j.marker_i = marker_index(t, "i");
     j.marker_j = marker_index(t, "j");
-    if (j.type == JointType::driver) j.value = value(t, "distance", "m", -1e300, 1e300);
-    if (j.type == JointType::point_on_curve) {
-      j.marker_i2 = marker_index(t, "i2");
-      if (model_.markers[j.marker_i2].body != model_.markers[j.marker_i].body)
-        throw input_error("{}: the curve's two markers i and i2 must be on the same body", t.where("i2"));
-    }
+    KeysOf keys(*this, t);
+    JointKinds::visit(j.kind, [&](auto kind) {
+      using Kind = typename decltype(kind)::type;
+      if constexpr (requires { Kind::read(keys, j); }) Kind::read(keys, j);
+    });
     if (model_.markers[j.marker_i].body == model_.markers[j.marker_j].body)
       throw input_error("{}: both markers are on the same body", t.where("j"));
     t.finish();
@@ -267,26 +288,10 @@ class Reader {
     ForceElement f;
     f.name = name;
     f.source = t.where();
-    const std::string type = t.choice("type", {"translational", "rotational", "applied"});
-    f.type = type == "translational" ? ForceType::translational
-             : type == "rotational"  ? ForceType::rotational
-                                     : ForceType::applied;
+    f.kind = ForceKinds::index(t.choice("type", kind_names<ForceKinds>()));
     f.marker_i = marker_index(t, "i");
-    if (f.type == ForceType::applied) {
-      f.force = value3_or_zero(t, "force", "N");
-      f.torque = value3_or_zero(t, "torque", "N m");
-    } else {
-      f.marker_j = marker_index(t, "j");
-      const bool rot = f.type == ForceType::rotational;
-      f.stiffness = value_or(t, "stiffness", 0.0, rot ? "N m/rad" : "N/m", 0.0, 1e300);
-      f.damping = value_or(t, "damping", 0.0, rot ? "N m s/rad" : "N s/m", 0.0, 1e300);
-      f.preload = value_or(t, "preload", 0.0, rot ? "N m" : "N", -1e300, 1e300);
-      f.free_value = value_or(t, rot ? "free_angle" : "free_length", 0.0, rot ? "rad" : "m", -1e300, 1e300);
-      if (t.has("spring_curve")) f.spring = curve(t, "spring_curve");
-      if (t.has("damper_curve")) f.damper = curve(t, "damper_curve");
-      f.spring_scale = value_or(t, "spring_scale", 1.0, "1", 0.0, 1e300);
-      f.damper_scale = value_or(t, "damper_scale", 1.0, "1", 0.0, 1e300);
-    }
+    KeysOf keys(*this, t);
+    ForceKinds::visit(f.kind, [&](auto kind) { decltype(kind)::type::read(keys, f); });
     t.finish();
     model_.forces.push_back(std::move(f));
   }
@@ -311,8 +316,9 @@ class Reader {
       ty.radial_damping = value_or(t, "radial_damping", 0.0, "N s/m", 0.0, 1e300);
     }
     ty.runway_height = value_or(t, "runway_height", 0.0, "m", -1e300, 1e300);
-    ty.string_model = t.choice("model", {"relaxation", "string"}, std::string("relaxation")) == "string";
-    ty.contact_half_length = ty.string_model ? value(t, "contact_half_length", "m", 0.0, 1e300) : Value::of(0.0);
+    KeysOf keys(*this, t);
+    ty.model = read_tire_model(TireModels::index(t.choice("model", kind_names<TireModels>(), std::string("relaxation"))),
+                               keys);
     if (t.has("runway_direction")) {
       ty.runway_direction = t.vector3("runway_direction");
       if (std::abs(ty.runway_direction.z()) > 1e-12 || ty.runway_direction.norm() == 0)
@@ -323,6 +329,7 @@ class Reader {
     model_.tires.push_back(std::move(ty));
   }
 
+  friend class KeysOf;
   const toml::table& root_;
   std::string file_;
   ModesLoader loader_;
@@ -358,6 +365,19 @@ class Reader {
     }
   }
 };
+
+int KeysOf::marker(const std::string& key) { return reader_.marker_index(table_, key); }
+int KeysOf::body_of(int marker) const { return reader_.model_.markers[marker].body; }
+Value KeysOf::value(const std::string& key, const std::string& unit, double lo, double hi) {
+  return reader_.value(table_, key, unit, lo, hi);
+}
+Value KeysOf::value_or(const std::string& key, double fallback, const std::string& unit, double lo, double hi) {
+  return reader_.value_or(table_, key, fallback, unit, lo, hi);
+}
+Value3 KeysOf::value3_or_zero(const std::string& key, const std::string& unit) {
+  return reader_.value3_or_zero(table_, key, unit);
+}
+Curve KeysOf::curve(const std::string& key) { return reader_.curve(table_, key); }
 
 }  // namespace
 

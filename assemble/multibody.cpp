@@ -15,7 +15,7 @@ Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
   layout_.tires = static_cast<int>(model_.tires.size());
   for (const Joint& j : model_.joints) {
     layout_.joint_equations += j.equations();
-    if (j.type == JointType::point_on_curve) ++layout_.curve_coordinates;
+    layout_.curve_coordinates += j.coordinates();
   }
 
   for (const Body& b : model_.bodies) layout_.modes.push_back(b.flexible ? b.flexible->modes() : 0);
@@ -23,26 +23,16 @@ Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
 }
 
 Multibody::PointReport Multibody::check_point(std::span<const double> u, std::span<const double> p) const {
-  using namespace mb;
   PointReport r;
-  std::vector<Frame<double>> fr(layout_.bodies + 1);
-  fr[0] = frame<double>(u, -1);
-  for (int b = 0; b < layout_.bodies; ++b) fr[b + 1] = frame<double>(u, b);
-  auto position = [&](const Point<double>& pt) { return add(fr[pt.body + 1].r, mul(fr[pt.body + 1].a, pt.s)); };
-  for (const ForceElement& fe : model_.forces) {
-    if (fe.spring.empty()) continue;
-    const Point<double> pi = point<double>(fe.marker_i, p, fr), pj = point<double>(fe.marker_j, p, fr);
-    const V3<double> rest{};
-    const double x = stretch<double>(fe, p, fr, pi, pj, position(pi), rest, position(pj), rest).x;
-    if (x < fe.spring.x.front() || x > fe.spring.x.back())
-      r.errors.push_back(fmt::format("{}: force element '{}': the deflection {:.6g} is outside its spring curve "
-                                     "[{:.6g}, {:.6g}] at this equilibrium",
-                                     fe.source, fe.name, x, fe.spring.x.front(), fe.spring.x.back()));
-  }
+  const Configuration<double> cfg(model_, layout_, u, p);
+  for (const ForceElement& fe : model_.forces)
+    ForceKinds::visit(fe.kind, [&](auto kind) {
+      using Kind = typename decltype(kind)::type;
+      if constexpr (requires { Kind::check(cfg, fe, r.errors); }) Kind::check(cfg, fe, r.errors);
+    });
   for (const Tire& ty : model_.tires) {
     if (ty.prescribed_load) continue;
-    const Point<double> pt = point<double>(ty.marker, p, fr);
-    const double clearance = position(pt)[2] - ty.runway_height.eval<double>(p);
+    const double clearance = cfg.position(cfg.point(ty.marker))[2] - ty.runway_height.eval<double>(p);
     if (clearance >= 0)
       r.warnings.push_back(fmt::format("{}: tire '{}' does not reach its runway at this equilibrium (its contact "
                                        "point is {:.4g} m above it): it carries no load",
@@ -70,23 +60,18 @@ std::vector<double> Multibody::initial_state() const {
     u[q + 5] = e.y();
     u[q + 6] = e.z();
   }
-  // Curve coordinates: the projection of each point on its segment.
+  // The joints' own coordinates at the initial pose (a point-on-curve's projection).
   {
-    std::vector<Frame<double>> fr(layout_.bodies + 1);
-    fr[0] = frame<double>(std::span<const double>(u), -1);
-    for (int b = 0; b < layout_.bodies; ++b) fr[b + 1] = frame<double>(std::span<const double>(u), b);
     const auto p = model_.parameter_values();
+    const Configuration<double> cfg(model_, layout_, std::span<const double>(u), std::span<const double>(p));
     int k = 0;
     for (const Joint& j : model_.joints) {
-      if (j.type != JointType::point_on_curve) continue;
-      auto at = [&](int m) {
-        const Point<double> pt = point<double>(m, std::span<const double>(p), fr);
-        const Frame<double>& f = fr[pt.body + 1];
-        const V3<double> g = mb::add(f.r, mb::mul(f.a, pt.s));
-        return Vector3(g[0], g[1], g[2]);
-      };
-      const Vector3 a = at(j.marker_i), b = at(j.marker_i2), c = at(j.marker_j);
-      u[layout_.curve(k++)] = (c - a).dot(b - a) / (b - a).squaredNorm();
+      JointKinds::visit(j.kind, [&](auto kind) {
+        using Kind = typename decltype(kind)::type;
+        if constexpr (joints::coordinates_of<Kind>() > 0)
+          Kind::initial_coordinates(cfg, j, std::span<double>(u).subspan(layout_.curve(k), Kind::coordinates));
+      });
+      k += j.coordinates();
     }
   }
   // Multipliers that balance the applied forces at rest (least squares): with lambda = 0
@@ -130,9 +115,9 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
     std::vector<int> s;
     body_states(model_.markers[j.marker_i].body, s);
     body_states(model_.markers[j.marker_j].body, s);
-    if (j.type == JointType::point_on_curve) {
+    for (int c = 0; c < j.coordinates(); ++c, ++curve) {
       if (layout_.stabilized) s.push_back(layout_.curve_rate(curve));
-      s.push_back(layout_.curve(curve++));
+      s.push_back(layout_.curve(curve));
     }
     for (int k = 0; k < j.equations(); ++k) {
       s.push_back(layout_.lambda(row + k));
@@ -183,9 +168,10 @@ std::vector<std::string> Multibody::state_names() const {
   {
     int k = 0;
     for (const Joint& j : model_.joints)
-      if (j.type == JointType::point_on_curve) {
-        if (layout_.stabilized) n[layout_.curve_rate(k)] = j.name + ".s_rate";
-        n[layout_.curve(k++)] = j.name + ".s";
+      for (int c = 0; c < j.coordinates(); ++c, ++k) {
+        const std::string suffix = j.coordinates() == 1 ? "" : std::to_string(c + 1);
+        if (layout_.stabilized) n[layout_.curve_rate(k)] = j.name + ".s" + suffix + "_rate";
+        n[layout_.curve(k)] = j.name + ".s" + suffix;
       }
   }
   if (layout_.stabilized) {
@@ -196,6 +182,26 @@ std::vector<std::string> Multibody::state_names() const {
   return n;
 }
 
+std::vector<std::string> Multibody::motion_labels() const {
+  std::vector<std::string> labels(layout_.size());
+  for (int b = 0; b < layout_.bodies; ++b) {
+    const std::string& name = model_.bodies[b].name;
+    const int q = layout_.q(b);
+    for (int k = 0; k < 3; ++k) {
+      labels[q + k] = name + " translation along " + "xyz"[k];
+      labels[q + 4 + k] = name + " rotation about " + "xyz"[k];
+    }
+  }
+  return labels;
+}
+
+std::vector<int> Multibody::euler_scalars() const {
+  std::vector<int> e0(layout_.size(), -1);
+  for (int b = 0; b < layout_.bodies; ++b)
+    for (int k = 4; k < 7; ++k) e0[layout_.q(b) + k] = layout_.q(b) + 3;
+  return e0;
+}
+
 void Multibody::constraint_jacobian(std::span<const double> u, std::span<const double> p, Matrix& phi_v) const {
   // The reactions of unit multipliers are the rows of -Phi_v; the curve coordinates add
   // columns dPhi/ds = -(P_b - P_a) for their joint's three equations.
@@ -203,15 +209,13 @@ void Multibody::constraint_jacobian(std::span<const double> u, std::span<const d
   int cols = 0;
   for (int b = 0; b < nb; ++b) cols += layout_.velocities(b);
   phi_v.setZero(m, cols + layout_.curve_coordinates);
-  std::vector<Frame<double>> fr(nb + 1);
-  fr[0] = frame<double>(u, -1);
-  for (int b = 0; b < nb; ++b) fr[b + 1] = frame<double>(u, b);
+  const Configuration<double> cfg(model_, layout_, u, p);
   const auto cs = u.subspan(layout_.curve(0), layout_.curve_coordinates);
   std::vector<double> phi(m), unit(m, 0.0), rows(layout_.curve_coordinates);
   for (int k = 0; k < m; ++k) {
     unit[k] = 1.0;
-    std::vector<Load<double>> loads = zero_loads<double>();
-    constraints_with<double>(p, fr, loads, std::span<double>(phi), true, std::span<const double>(unit), cs,
+    Loads<double> loads = cfg.zero_loads();
+    constraints_with<double>(cfg, loads, std::span<double>(phi), true, std::span<const double>(unit), cs,
                              std::span<double>(rows));
     unit[k] = 0.0;
     int col = 0;

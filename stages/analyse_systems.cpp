@@ -87,9 +87,8 @@ LoadedSystem load_system(const std::string& spec) {
                                 mb.layout().bodies, mb.finite_eigenvalue_count());
     s.state_names = mb.state_names();
     for (const auto& prm : mb.model().parameters) s.parameter_units.push_back(prm.unit);
-    s.motion_states.assign(mb.dimension(), false);
-    for (int b = 0; b < mb.layout().bodies; ++b)
-      for (int k : {0, 1, 2, 4, 5, 6}) s.motion_states[mb.layout().q(b) + k] = true;
+    s.motion_labels = mb.motion_labels();
+    s.euler_scalars = mb.euler_scalars();
     assemble::Multibody stabilized(mb.model(), /*stabilized=*/true);
     for (int c = 0; c < stabilized.layout().curve_coordinates; ++c)
       s.simulation_rates.emplace_back(stabilized.layout().curve(c), stabilized.layout().curve_rate(c));
@@ -107,28 +106,6 @@ LoadedSystem load_system(const std::string& spec) {
   if (s.state_names.empty())
     for (int i = 0; i < s.system->dimension(); ++i) s.state_names.push_back(fmt::format("u{}", i));
   return s;
-}
-
-std::string LoadedSystem::motion_label(int i) const {
-  const std::string& n = state_names.at(i);
-  const auto dot = n.rfind('.');
-  if (dot == std::string::npos) return n;
-  const std::string body = n.substr(0, dot), what = n.substr(dot + 1);
-  if (what == "e1") return body + " rotation about x";
-  if (what == "e2") return body + " rotation about y";
-  if (what == "e3") return body + " rotation about z";
-  if (what.rfind("r_", 0) == 0) return body + " translation along " + what.substr(2);
-  return n;
-}
-
-int LoadedSystem::euler_scalar_of(int i) const {
-  const std::string& n = state_names.at(i);
-  const auto dot = n.rfind('.');
-  if (dot == std::string::npos) return -1;
-  const std::string what = n.substr(dot + 1);
-  if (what != "e1" && what != "e2" && what != "e3") return -1;
-  const auto it = std::find(state_names.begin(), state_names.end(), n.substr(0, dot) + ".e0");
-  return it == state_names.end() ? -1 : static_cast<int>(it - state_names.begin());
 }
 
 void apply_settings(const analyse::System& system, Vector& p, const std::vector<std::string>& settings) {

@@ -20,9 +20,11 @@ struct LoadedSystem {
   std::vector<std::string> state_names;
   /// Units of the parameters (model.h5: as declared; demos: empty).
   std::vector<std::string> parameter_units;
-  /// States that may name a mode's dominant motion (multibody: positions and rotations;
-  /// otherwise all differential states). Empty: all.
-  std::vector<bool> motion_states;
+  /// What each state moves (multibody: Multibody::motion_labels, empty for the states that
+  /// are not a body's motion). Empty: every state is a motion, named by its state name.
+  std::vector<std::string> motion_labels;
+  /// Multibody: Multibody::euler_scalars. Empty: no state is an Euler parameter.
+  std::vector<int> euler_scalars;
   /// Multibody models: (state, state of its rate) pairs that the simulation system adds
   /// (a point-on-curve coordinate s and its rate w_s in the GGL form), to start consistently.
   std::vector<std::pair<int, int>> simulation_rates;
@@ -31,11 +33,15 @@ struct LoadedSystem {
   std::function<void(const Vector& u, const Vector& p, std::vector<std::string>& errors,
                      std::vector<std::string>& warnings)>
       check_point;
-  /// A readable name of state i's motion ("fork rotation about z" for fork.e3).
-  [[nodiscard]] std::string motion_label(int i) const;
+  /// Whether state i may name a mode's dominant motion.
+  [[nodiscard]] bool is_motion(int i) const { return motion_labels.empty() || !motion_labels.at(i).empty(); }
+  /// A readable name of state i's motion ("fork rotation about z" for fork.e3), or its name.
+  [[nodiscard]] std::string motion_label(int i) const {
+    return motion_labels.empty() || motion_labels.at(i).empty() ? state_names.at(i) : motion_labels[i];
+  }
   /// For an Euler parameter e1, e2 or e3 of a body: the state of its e0 (so that
   /// 2 atan2(e_k, e0) is the rotation about that axis); -1 for any other state.
-  [[nodiscard]] int euler_scalar_of(int i) const;
+  [[nodiscard]] int euler_scalar_of(int i) const { return euler_scalars.empty() ? -1 : euler_scalars.at(i); }
   analyse::Vector u0;   // starting guess for the equilibrium
   analyse::Vector p0;   // default parameter values
   std::string description;

@@ -371,7 +371,7 @@ int main(int argc, char** argv) {
           // The dominant motion: the differential state with the largest mode component.
           int dom = -1;
           for (int i = 0; i < u.size(); ++i)
-            if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
+            if (diff[i] && ls.is_motion(i) &&
                 (dom < 0 || std::abs(s.vectors(i, k)) > std::abs(s.vectors(dom, k))))
               dom = i;
           const std::string label = dom < 0 ? std::string("-") : ls.motion_label(dom);
@@ -428,7 +428,7 @@ int main(int argc, char** argv) {
       analyse::CVector q = s.vectors.col(mode);
       int signal = -1;
       for (int i = 0; i < u.size(); ++i)
-        if (diff[i] && (ls.motion_states.empty() || ls.motion_states[i]) &&
+        if (diff[i] && ls.is_motion(i) &&
             (signal < 0 || std::abs(q[i]) > std::abs(q[signal])))
           signal = i;
       if (signal < 0) signal = 0;

@@ -83,7 +83,7 @@ shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_bifurcation.cp
                 analyse/test_linear_algebra.cpp)
 target_link_libraries(test_analyse PRIVATE shimmy::analyse)
 shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp assemble/test_flexible.cpp
-  assemble/test_gear_stability.cpp)
+  assemble/test_gear_stability.cpp assemble/test_element_kinds.cpp)
 add_dependencies(test_assemble shimmy-mesh shimmy-reduce shimmy-assemble shimmy-analyse)
 target_link_libraries(test_assemble PRIVATE shimmy::assemble shimmy::analyse)
 

@@ -12,6 +12,8 @@
 #include "reduce/modes_file.h"
 #include "tests/support/stage_runner.h"
 
+#include "tests/support/multibody.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,7 +24,7 @@ namespace {
 using analyse::AutoDiffSystem;
 using analyse::Vector;
 
-Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
+using test::as_vector;
 
 /// One bar, meshed and reduced for each test (ctest runs the tests of this file as
 /// separate processes in parallel, so each gets its own directory).

@@ -10,6 +10,7 @@
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
 #include "io/error.h"
+#include "tests/support/multibody.h"
 
 #include <gtest/gtest.h>
 
@@ -25,25 +26,16 @@ namespace {
 using analyse::AutoDiffSystem;
 using analyse::Vector;
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::as_vector;
+using test::Caster;
+using test::read_text;
 
 std::string test_data(const std::string& name) { return read_text(std::string(SHIMMY_TEST_DATA) + "/" + name); }
 
-const std::string kCaster = read_text(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
-
-Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
+const std::string kCaster = test::caster_text();
 
 analyse::Spectrum spectrum(const analyse::System& s, const Vector& u, const Vector& p) {
-  analyse::SparseMatrix j;
-  s.jacobian(u, p, j, nullptr);
-  analyse::EigenOptions eo;
-  eo.method = analyse::EigenMethod::dense;
-  return analyse::pencil_spectrum(j, s.mass(u, p), s.identity_mass(), s.finite_eigenvalue_count(), eo);
+  return test::dense_spectrum(s, u, p);
 }
 
 // --- compound pendulum ---------------------------------------------------------------------------
@@ -328,23 +320,7 @@ TEST(CasteringWheel, TireOffTheRunwayCarriesNoForceAndNoSpuriousStiffness) {
 }
 
 // --- castering wheel ---------------------------------------------------------------------------------
-// Yaw psi about the pivot, inertia I, yaw spring k and damper c; the tire at trail e behind
-// the pivot with cornering stiffness C and relaxation length sigma, runway speed V:
-//   psi' = w,  I w' = -k psi - c w + e Y,  sigma Y' = -C (e w + V psi) - V Y.
-// Characteristic polynomial s^3 + a2 s^2 + a1 s + a0 with
-//   a2 = c/I + V/sigma,  a1 = (k + (c V + C e^2)/sigma)/I,  a0 = (k + C e) V/(I sigma).
-// Routh-Hurwitz: stable iff a2 a1 > a0, whose boundary is the quadratic
-//   (c/sigma^2) V^2 + (c^2/(I sigma) + C e^2/sigma^2 - C e/sigma) V + (c/I)(k + C e^2/sigma) = 0.
-struct Caster {
-  double inertia = 1.0, c = 20.0, k = 0.0, e = 0.1, C = 2e4, sigma = 0.5;
-  [[nodiscard]] std::pair<double, double> hopf_speeds() const {
-    const double a = c / (sigma * sigma), b = c * c / (inertia * sigma) + C * e * e / (sigma * sigma) - C * e / sigma,
-                 cc = c / inertia * (k + C * e * e / sigma);
-    const double disc = std::sqrt(b * b - 4 * a * cc);
-    return {(-b - disc) / (2 * a), (-b + disc) / (2 * a)};
-  }
-  [[nodiscard]] double omega_squared(double v) const { return (k + (c * v + C * e * e) / sigma) / inertia; }
-};
+// The closed form (Routh-Hurwitz) is in tests/support/multibody.h.
 
 /// The equilibrium branch of a caster model in V (parameter 0) from 1 m/s up to v_max.
 analyse::Branch speed_branch(AutoDiffSystem<Multibody>& s, double v_max) {
@@ -371,18 +347,7 @@ TEST(CasteringWheel, LinearModesMatchTheClosedFormModel) {
     Vector u = as_vector(s.model().initial_state());
     ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
     const analyse::Spectrum sp = spectrum(s, u, p);
-    Eigen::Matrix3d a;
-    a << 0, 1, 0, -ref.k / ref.inertia, -ref.c / ref.inertia, ref.e / ref.inertia, -ref.C * v / ref.sigma,
-        -ref.C * ref.e / ref.sigma, -v / ref.sigma;
-    Eigen::VectorXcd expected(4);
-    expected.head(3) = Eigen::EigenSolver<Eigen::Matrix3d>(a).eigenvalues();
-    expected[3] = -v / ref.sigma;  // the decoupled aligning-moment lag (r_p = 0)
-    ASSERT_EQ(sp.values.size(), 4);
-    for (int k = 0; k < 4; ++k) {
-      double best = INFINITY;
-      for (int m = 0; m < 4; ++m) best = std::min(best, std::abs(sp.values[k] - expected[m]));
-      EXPECT_LT(best, 1e-8 * (1 + std::abs(sp.values[k]))) << "V = " << v << ": " << sp.values[k];
-    }
+    test::expect_each_near_one_of(sp, ref.eigenvalues(v), 1e-8, fmt::format("V = {}", v));
   }
 }
 

@@ -6,6 +6,8 @@
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
 
+#include "tests/support/multibody.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -20,7 +22,7 @@ namespace {
 using analyse::AutoDiffSystem;
 using analyse::Vector;
 
-Vector as_vector(const std::vector<double>& v) { return Eigen::Map<const Vector>(v.data(), v.size()); }
+using test::as_vector;
 
 TEST(Simulation, FreeRigidBodyConservesMomentumAndEnergy) {
   const std::string text = R"(
@@ -165,12 +167,7 @@ TEST(Simulation, PistonSlidesOnItsPointOnCurveBearings) {
   }
 }
 
-std::string caster_text() {
-  std::ifstream in(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::caster_text;
 
 analyse::Classification caster_run(double speed, double* hopf_frequency = nullptr) {
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(caster_text(), "caster.toml")));

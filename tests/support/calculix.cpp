@@ -1,5 +1,7 @@
 #include "tests/support/calculix.h"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -32,8 +34,30 @@ std::vector<double> read_ccx_frequencies(const std::filesystem::path& dat) {
   return out;
 }
 
+namespace {
+/// This process's folders: ctest runs test processes side by side, and two of them that
+/// asked for the same name must not share (or delete) one folder. Removed at exit unless
+/// SHIMMY_KEEP_TEST_FILES is set.
+std::filesystem::path process_root() {
+  static const std::filesystem::path root = [] {
+    const auto r = std::filesystem::temp_directory_path() / ("shimmy-test-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(r);
+    std::filesystem::create_directories(r);
+    if (!std::getenv("SHIMMY_KEEP_TEST_FILES"))
+      std::atexit([] {
+        std::error_code ignored;
+        std::filesystem::remove_all(std::filesystem::temp_directory_path() /
+                                        ("shimmy-test-" + std::to_string(::getpid())),
+                                    ignored);
+      });
+    return r;
+  }();
+  return root;
+}
+}  // namespace
+
 std::filesystem::path fresh_directory(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("shimmy-test-" + name);
+  const auto dir = process_root() / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

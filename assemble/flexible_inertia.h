@@ -1,0 +1,59 @@
+#pragma once
+/// \file The inertia of a flexible body at its modal coordinates eta (and their rates), from
+/// the invariants of its mode set (reduce/invariants.h; REFERENCE.md section 2):
+///   S(eta) = S + S_psi eta,   J(eta) = J + sum_k J1_k eta_k + sum_kl J2_kl eta_k eta_l,
+///   I_psi(eta) = I_psi + sum_k G_k eta_k,
+/// and the rates S_psi eta' and J' that the quadratic-velocity terms need. One routine for
+/// the equations of motion and for the mass matrix, so that the two cannot disagree.
+
+#include "assemble/kinematics.h"
+#include "assemble/model.h"
+
+#include <vector>
+
+namespace shimmy::assemble {
+
+template <typename T>
+struct FlexibleInertia {
+  V3<T> s;                   // S(eta), the first moment
+  M3<T> j;                   // J(eta)
+  std::vector<V3<T>> i_psi;  // columns of I_psi(eta)
+  V3<T> s_rate{};            // S_psi eta' (with rates)
+  M3<T> j_rate{};            // J' (with rates)
+};
+
+/// The inertia at eta; with `eta_dot`, also its rates.
+template <typename T>
+FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta,
+                                    const std::vector<T>* eta_dot = nullptr) {
+  const int nm = fx.modes();
+  FlexibleInertia<T> in;
+  in.s = mb::lift<T>(fx.first_moment);
+  for (int r = 0; r < 3; ++r) in.j[r] = mb::lift<T>(Vector3(fx.inertia.row(r).transpose()));
+  in.i_psi.resize(nm);
+  for (int k = 0; k < nm; ++k)
+    for (int c = 0; c < 3; ++c) in.i_psi[k][c] = T(fx.i_psi(c, k));
+  mb::add_modal(in.s, fx.s_psi, 0, eta);
+  if (eta_dot) mb::add_modal(in.s_rate, fx.s_psi, 0, *eta_dot);
+  for (int k = 0; k < nm; ++k) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        in.j[r][c] = in.j[r][c] + fx.j1[k](r, c) * eta[k];
+        if (eta_dot) in.j_rate[r][c] = in.j_rate[r][c] + fx.j1[k](r, c) * (*eta_dot)[k];
+      }
+    for (int l = 0; l < nm; ++l) {
+      const Matrix3& j2 = fx.j2[k * nm + l];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+          in.j[r][c] = in.j[r][c] + j2(r, c) * eta[k] * eta[l];
+          if (eta_dot)
+            in.j_rate[r][c] = in.j_rate[r][c] + j2(r, c) * ((*eta_dot)[k] * eta[l] + eta[k] * (*eta_dot)[l]);
+        }
+    }
+    for (int l = 0; l < nm; ++l)
+      for (int c = 0; c < 3; ++c) in.i_psi[l][c] = in.i_psi[l][c] + fx.g[k](c, l) * eta[k];
+  }
+  return in;
+}
+
+}  // namespace shimmy::assemble
