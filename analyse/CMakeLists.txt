@@ -3,6 +3,10 @@
 add_library(shimmy_analyse
   augmented.cpp
   bifurcation.cpp
+  curves.cpp
+  detection.cpp
+  equilibrium_branch.cpp
+  location.cpp
   branch_file.cpp
   continuation.cpp
   deflation.cpp

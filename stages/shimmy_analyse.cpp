@@ -10,8 +10,10 @@
 // Each writes <out>/<subcommand>.h5 (schema shimmy.branch, see docs/schema.md) and
 // <out>/<subcommand>_special_points.csv; --plot adds PNG pictures next to them.
 //
-// Steps: 1. options; 2. the system and its parameters; 3. the equilibrium; 4. the run;
-// 5. files; 6. pictures.
+// One function per subcommand (run_equilibrium, run_simulate, run_continuation), each in
+// numbered steps after the shared ones of set_up: 1. the output folder; 2. the system and
+// its parameters; 3. the equilibrium; then the subcommand's work, its files (every set of
+// files written together, or none) and its pictures.
 
 #include "analyse/bifurcation.h"
 #include "analyse/branch_file.h"
@@ -188,8 +190,8 @@ std::filesystem::path prepare_output_dir(const std::string& dir) {
   return p;
 }
 
-/// A text output written beside and renamed when complete; a failed write is an
-/// OutputError naming the file, and leaves nothing behind.
+/// What every output file records of the run: the program, the system file's hash, the
+/// subcommand's options.
 io::Provenance provenance(const Common& c, const std::string& subcommand, const std::string& extra) {
   io::Provenance pv;
   pv.program = "shimmy-analyse";
@@ -200,13 +202,15 @@ io::Provenance provenance(const Common& c, const std::string& subcommand, const 
   return pv;
 }
 
-void plot(const Common& c, const std::filesystem::path& h5) {
+/// --plot: the plot script on `file` (a branch file, or `--history` and a simulation table).
+void plot(const Common& c, const std::filesystem::path& file, const std::string& mode = "") {
   if (!c.plot) return;
-  const std::string cmd = fmt::format("'{}' '{}' '{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, h5.string());
+  const std::string cmd = fmt::format("'{}' '{}' {}'{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT,
+                                      mode.empty() ? "" : mode + " ", file.string());
   spdlog::info("plotting: {}", cmd);
   if (std::system(cmd.c_str()) != 0)
     throw input_error("plotting {} failed (it needs /usr/bin/python3 with python3-matplotlib and python3-h5py)",
-                      h5.string());
+                      file.string());
 }
 
 /// The equilibrium at the given parameters, from the system's starting guess.
@@ -274,6 +278,396 @@ analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o,
   return bo;
 }
 
+/// Steps 1-3 of every subcommand: the output folder, the system with its parameters set,
+/// and its equilibrium, checked against the model's data.
+struct Setup {
+  std::filesystem::path dir;
+  stages::LoadedSystem ls;
+  Vector p;
+  analyse::EigenOptions eo;
+  Vector u;
+  [[nodiscard]] const analyse::System& system() const { return *ls.system; }
+};
+
+Setup set_up(const Common& c) {
+  Setup st;
+  // 1. The output folder, before any work.
+  st.dir = prepare_output_dir(c.output_dir);
+  // 2. The system and its parameters.
+  st.ls = stages::load_system(c.system);
+  const analyse::System& system = *st.ls.system;
+  st.p = st.ls.p0;
+  stages::apply_settings(system, st.p, c.settings);
+  st.eo = eigen_options(c);
+  spdlog::info("shimmy-analyse: {} ({} states; parameters {})", st.ls.description, system.dimension(),
+               fmt::join(system.parameter_names(), ", "));
+  // 3. The equilibrium.
+  st.u = equilibrium(system, st.ls.u0, st.p, st.eo);
+  if (st.ls.check_point) {  // an equilibrium outside the model's data is not the model's
+    std::vector<std::string> errors, warnings;
+    st.ls.check_point(st.u, st.p, errors, warnings);
+    for (const auto& w : warnings) spdlog::warn("{}", w);
+    if (!errors.empty()) throw input_error("{}", fmt::join(errors, "\n"));
+  }
+  return st;
+}
+
+/// The equilibrium's finite eigenvalues with their mode shapes.
+analyse::Spectrum modes(const Setup& st) {
+  const analyse::System& system = st.system();
+  analyse::SparseMatrix j;
+  system.jacobian(st.u, st.p, j, nullptr);
+  analyse::EigenOptions e2 = st.eo;
+  e2.vectors = true;
+  if (!analyse::use_sparse(system, st.eo)) e2.method = analyse::EigenMethod::dense;
+  return analyse::pencil_spectrum(j, system.mass(st.u, st.p), system.identity_mass(), system.finite_eigenvalue_count(),
+                                  e2);
+}
+
+/// The motion that dominates mode shape q: the differential state with the largest
+/// component among those that are a motion (not a multiplier, a force); -1 when none is.
+int dominant_motion(const Setup& st, const std::vector<bool>& differential, const analyse::CVector& q) {
+  int dom = -1;
+  for (int i = 0; i < st.u.size(); ++i)
+    if (differential[i] && st.ls.is_motion(i) && (dom < 0 || std::abs(q[i]) > std::abs(q[dom]))) dom = i;
+  return dom;
+}
+
+/// `equilibrium`: the steady state and its linear modes, as two tables and equilibrium.h5.
+void run_equilibrium(const Common& c, const Setup& st) {
+  const analyse::System& system = st.system();
+  const Vector& u = st.u;
+  // 4. The modes.
+  const analyse::Spectrum s = modes(st);
+  spdlog::info("equilibrium: |u| = {:.6g}; {} finite eigenvalues{}, {} unstable", u.norm(), s.values.size(),
+               s.complete ? "" : " (nearest the shift)", s.unstable);
+  spdlog::info("  {:>4} {:>14} {:>14} {:>14} {:>10}  {}", "mode", "Re", "Im", "f [Hz]", "zeta", "dominant state");
+  const auto diff = analyse::differential_components(system, u, st.p);
+  // 5. Files: the two tables and equilibrium.h5 appear together.
+  io::OutputSet outputs;
+  const std::filesystem::path csv = st.dir / "equilibrium_modes.csv";
+  io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
+    f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
+    int mode = 0;  // numbered as the reader counts them: a pair is one mode
+    for (int k = 0; k < s.values.size(); ++k) {
+      const auto l = s.values[k];
+      if (l.imag() < 0) continue;  // one line per pair
+      ++mode;
+      // A real eigenvalue is a mode without a frequency or a damping ratio: its rate
+      // alone says how fast it decays or grows.
+      const bool oscillatory = l.imag() > 0;
+      const double mag = std::abs(l);
+      const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
+      const int dom = dominant_motion(st, diff, s.vectors.col(k));
+      const std::string label = dom < 0 ? std::string("-") : st.ls.motion_label(dom);
+      if (oscillatory) {
+        f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", mode, l.real(), l.imag(), fhz, zeta, label);
+        spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", mode, l.real(), l.imag(), fhz, zeta, label);
+      } else {
+        f << fmt::format("{},{:.12g},0,,,{}\n", mode, l.real(), label);
+        spdlog::info("  {:4d} {:14.6g} {:>14} {:>14} {:>10}  {} (real mode)", mode, l.real(), "0", "-", "-", label);
+      }
+    }
+  });
+  io::write_text_file(outputs.add(st.dir / "equilibrium_state.csv"), [&](std::ostream& fs) {
+    fs << "index,name,value\n";
+    for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{},{:.15g}\n", i, st.ls.state_names[i], u[i]);
+  });
+  // The state and the modes with their shapes, for scripts (schema shimmy.equilibrium).
+  const std::filesystem::path h5 = st.dir / "equilibrium.h5";
+  io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
+    io::Provenance pv = provenance(c, "equilibrium", "");
+    pv.schema = "shimmy.equilibrium";
+    io::write_provenance(root, pv);
+    root.write_strings("state_names", st.ls.state_names);
+    root.write_strings("parameter_names", system.parameter_names());
+    root.write_vector("parameters", st.p, "(n_parameters,)");
+    root.write_vector("state", u, "(n_states,)", "the equilibrium");
+    analyse::Matrix values(s.values.size(), 2);
+    for (int k = 0; k < s.values.size(); ++k) values.row(k) << s.values[k].real(), s.values[k].imag();
+    root.write_matrix("eigenvalues", values, "(n_modes, 2)", "real and imaginary parts [1/s]");
+    root.write_matrix("vectors_real", s.vectors.real(), "(n_states, n_modes)", "mode shapes, real parts");
+    root.write_matrix("vectors_imag", s.vectors.imag(), "(n_states, n_modes)", "mode shapes, imaginary parts");
+  });
+  outputs.commit();
+  spdlog::info("wrote {}, {} and {}", csv.string(), (st.dir / "equilibrium_state.csv").string(), h5.string());
+}
+
+/// `simulate`: a time simulation from the equilibrium perturbed along a mode, classified,
+/// as simulate.csv (the signal) and simulate.h5 (every state).
+void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
+  const analyse::System& system = st.system();
+  const stages::LoadedSystem& ls = st.ls;
+  const Vector& u = st.u;
+  const Vector& p = st.p;
+  const analyse::System& integ = ls.simulation_system ? *ls.simulation_system : system;
+  if (!ls.simulation_system && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
+    throw input_error("--system {}: an index-3 system without a stabilised form cannot be integrated; "
+                      "use a model.h5 (GGL form) or an ODE demo",
+                      c.system);
+  // 4. The mode to perturb along: the rightmost of at least --min-frequency (the spectrum
+  // is sorted), scaled so that its largest motion is --amplitude.
+  const analyse::Spectrum s = modes(st);
+  if (s.values.size() == 0) throw numerical_error("simulate: the equilibrium has no finite eigenvalue to perturb");
+  const auto diff = analyse::differential_components(system, u, p);
+  int mode = -1;
+  for (int k = 0; k < s.values.size() && mode < 0; ++k)
+    if (std::abs(s.values[k].imag()) / (2 * M_PI) >= so.min_frequency) mode = k;
+  if (mode < 0)
+    throw input_error("--min-frequency {}: no mode of the equilibrium has that frequency or more", so.min_frequency);
+  analyse::CVector q = s.vectors.col(mode);
+  int signal = std::max(0, dominant_motion(st, diff, q));
+  const double motion = std::abs(q[signal]);
+  q /= motion > 0 ? motion : q.cwiseAbs().maxCoeff();
+  if (!so.signal.empty()) {
+    const auto it = std::find(ls.state_names.begin(), ls.state_names.end(), so.signal);
+    if (it == ls.state_names.end()) throw input_error("--signal {}: no such state", so.signal);
+    signal = static_cast<int>(it - ls.state_names.begin());
+  }
+  Vector u0 = Vector::Zero(integ.dimension()), up0 = Vector::Zero(integ.dimension());
+  u0.head(u.size()) = u + so.amplitude * q.real();
+  up0.head(u.size()) = so.amplitude * (s.values[mode] * q).real();
+  for (const auto& [state, rate] : ls.simulation_rates) u0[rate] = up0[state];  // s' = w_s
+  if (so.dt == 0.0) {
+    // Enough samples to see the perturbed mode's cycles (and classify them).
+    const double f = std::abs(s.values[mode].imag()) / (2 * M_PI);
+    so.dt = std::min({0.01, f > 0 ? 1.0 / (20.0 * f) : 0.01, so.t_end / 10.0});
+    spdlog::info("output every {:.4g} s ({})", so.dt,
+                 f > 0 ? fmt::format("20 samples per period of the perturbed mode, {:.4g} Hz", f)
+                       : std::string("the perturbed mode is real"));
+  }
+  // 5. The run. Every output goes to the classifier; every k-th is kept for the files, so
+  // that memory and files stay bounded however long the run (--samples).
+  analyse::SimulationOptions sim_options;
+  sim_options.t_end = so.t_end;
+  sim_options.output_interval = so.dt;
+  sim_options.rtol = so.rtol;
+  sim_options.max_order = so.max_order;
+  io::Progress progress("simulation", 1000);
+  sim_options.progress = [&](double t) { progress.update(static_cast<std::uint64_t>(1000 * t / so.t_end)); };
+  const std::size_t n_outputs = analyse::output_count(sim_options);
+  const std::size_t stride =
+      (n_outputs + static_cast<std::size_t>(so.samples) - 1) / static_cast<std::size_t>(so.samples);
+  analyse::StreamingClassifier classifier(n_outputs, u[signal]);
+  analyse::Trajectory kept;
+  std::size_t index = 0;
+  sim_options.keep_states = false;
+  sim_options.on_output = [&](double t, const Vector& x) {
+    classifier.add(t, x[signal]);
+    if (index++ % stride == 0 || index == n_outputs) {
+      kept.t.push_back(t);
+      kept.u.push_back(x);
+    }
+  };
+  if (stride > 1) {
+    spdlog::info("{} outputs: every {}th written ({} samples, --samples {})", n_outputs, stride,
+                 (n_outputs + stride - 1) / stride, so.samples);
+  }
+  analyse::Trajectory run = analyse::simulate(integ, u0, up0, p, sim_options);
+  run.t = std::move(kept.t);
+  run.u = std::move(kept.u);
+  progress.finish();
+  const analyse::Classification cl = classifier.result();
+  spdlog::info("simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
+               "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
+               run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(),
+               s.values[0].imag(), ls.state_names[signal], analyse::describe(cl.behaviour), cl.growth, cl.amplitude,
+               cl.frequency_hz);
+  // 6. Files: simulate.csv and simulate.h5 appear together. An Euler parameter is written
+  // as the rotation it stands for, in degrees (what an engineer reads off a yaw trace);
+  // simulate.h5 keeps the states themselves.
+  const std::filesystem::path csv = st.dir / "simulate.csv";
+  const int e0 = ls.euler_scalar_of(signal);
+  io::OutputSet outputs;
+  io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
+    f << "t," << (e0 >= 0 ? ls.motion_label(signal) + " [deg]" : ls.state_names[signal]) << "\n";
+    for (std::size_t i = 0; i < run.t.size(); ++i) {
+      const double value =
+          e0 >= 0 ? 2.0 * std::atan2(run.u[i][signal], run.u[i][e0]) * 180.0 / M_PI : run.u[i][signal];
+      f << fmt::format("{:.9g},{:.12g}\n", run.t[i], value);
+    }
+    f << fmt::format("# {} growth={:.6g} amplitude={:.6g} frequency_hz={:.6g}\n", analyse::describe(cl.behaviour),
+                     cl.growth, cl.amplitude, cl.frequency_hz);
+  });
+  // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
+  const std::filesystem::path h5 = st.dir / "simulate.h5";
+  io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
+    io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\nsamples = {}\n",
+                                                              so.t_end, so.dt, so.amplitude, so.samples));
+    pv.schema = "shimmy.simulation";
+    io::write_provenance(root, pv);
+    analyse::Matrix hist(run.t.size(), integ.dimension());
+    for (std::size_t i = 0; i < run.t.size(); ++i) hist.row(i) = run.u[i].transpose();
+    root.write_vector("t", Eigen::Map<const Vector>(run.t.data(), run.t.size()), "(n_t,)", "time [s]");
+    root.write_matrix("u", hist, "(n_t, n_states)", "state history");
+    std::vector<std::string> names = ls.state_names;
+    for (int i = static_cast<int>(names.size()); i < integ.dimension(); ++i) names.push_back(fmt::format("aux{}", i));
+    root.write_strings("state_names", names);
+    root.set_attribute("signal", ls.state_names[signal]);
+    root.set_attribute("behaviour", std::string(analyse::describe(cl.behaviour)));
+    root.set_attribute("growth", cl.growth);
+    root.set_attribute("amplitude", cl.amplitude);
+    root.set_attribute("frequency_hz", cl.frequency_hz);
+  });
+  outputs.commit();
+  spdlog::info("wrote {} and {}", csv.string(), h5.string());
+  // 7. Pictures.
+  plot(c, csv, "--history");
+}
+
+/// The second parameter of a curve run: its index and range, checked before any work.
+struct SecondParameter {
+  int index = -1;
+  double lo = NAN, hi = NAN;
+};
+
+SecondParameter second_parameter(const analyse::System& system, const ContinueOptions& o, int first) {
+  SecondParameter s;
+  s.index = system.parameter_index(o.second);
+  if (s.index == first) throw input_error("--second {}: must differ from --parameter", o.second);
+  std::tie(s.lo, s.hi) = parse_range(o.second_range);
+  for (double v : o.at_second)
+    if (!std::isfinite(v) || v < s.lo || v > s.hi)
+      throw input_error("--at-second {}: expected finite values inside --second-range {}", v, o.second_range);
+  return s;
+}
+
+/// The Hopf or fold curves in (first, second) from every located point of `want` on the
+/// branch, in both directions: independent jobs, continued side by side and reported in
+/// this order whatever the number of threads.
+std::vector<analyse::Branch> continue_curves(const analyse::System& system, const analyse::Branch& branch,
+                                             analyse::PointType want, int k, const SecondParameter& second,
+                                             const ContinueOptions& o, const analyse::BranchOptions& bo,
+                                             const analyse::EigenOptions& eo) {
+  struct CurveJob {
+    const analyse::SpecialPoint* start;
+    int direction;
+  };
+  std::vector<CurveJob> jobs;
+  for (const auto& sp : branch.special)
+    if (sp.type == want && sp.located)
+      for (int direction : {+1, -1}) jobs.push_back({&sp, direction});
+  std::vector<analyse::Branch> curves(jobs.size());
+  const int threads = analyse::thread_count(o.jobs, static_cast<int>(jobs.size()));
+  if (!jobs.empty())
+    spdlog::info("continuing {} {} curves on {} thread{}", jobs.size(), analyse::describe(want), threads,
+                 threads == 1 ? "" : "s");
+  auto options_for = [&](int direction) {
+    analyse::CurveOptions co;
+    co.continuation = bo.continuation;
+    // Curve steps are fractions of the parameters' ranges (CurveOptions).
+    const double range = bo.continuation.parameter_max - bo.continuation.parameter_min;
+    const analyse::ContinuationOptions defaults = analyse::curve_steps();
+    co.continuation.initial_step = o.step > 0 ? o.step / range : defaults.initial_step;
+    co.continuation.max_step = o.max_step > 0 ? o.max_step / range : defaults.max_step;
+    co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
+    co.continuation.direction = direction;
+    // The curves stay in the first parameter's range of the one-parameter run.
+    co.continuation.parameter_min = bo.continuation.parameter_min;
+    co.continuation.parameter_max = bo.continuation.parameter_max;
+    co.second_min = second.lo;
+    co.second_max = second.hi;
+    co.second_values = o.at_second;
+    co.eigen = eo;
+    return co;
+  };
+  // On several threads the longest curves go first (estimated along their start
+  // tangents), so that a long one does not start last; the results are the same.
+  std::vector<int> order(jobs.size());
+  std::iota(order.begin(), order.end(), 0);
+  if (threads > 1 && static_cast<int>(jobs.size()) > threads) {
+    std::vector<double> reach(jobs.size(), 0.0);
+    analyse::parallel_for(static_cast<int>(jobs.size()) / 2, threads, [&](int pt) {
+      try {
+        const auto r = analyse::curve_reach(system, *jobs[2 * pt].start, k, second.index, options_for(+1));
+        reach[2 * pt] = r.first;
+        reach[2 * pt + 1] = r.second;
+      } catch (const NumericalError&) {
+        // No estimate: the curve itself will say what fails.
+      }
+    });
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return reach[a] > reach[b]; });
+  }
+  analyse::parallel_for(static_cast<int>(jobs.size()), threads, [&](int slot) {
+    const int i = order[slot];
+    const analyse::SpecialPoint& sp = *jobs[i].start;
+    const analyse::CurveOptions co = options_for(jobs[i].direction);
+    curves[i] = want == analyse::PointType::hopf ? analyse::continue_hopf_curve(system, sp, k, second.index, co)
+                                                 : analyse::continue_fold_curve(system, sp, k, second.index, co);
+  });
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    const analyse::Branch& cb = curves[i];
+    spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
+                 analyse::describe(want), o.parameter, jobs[i].start->p[k], jobs[i].direction, cb.u.size(),
+                 analyse::describe(cb.stop_reason), cb.special.size(), cb.seconds);
+    log_special(cb);
+    if (cb.unlocated_requests > 0)
+      spdlog::warn("  {} of the --at-second points on this curve could not be located (Newton failed there)",
+                   cb.unlocated_requests);
+  }
+  if (curves.empty()) spdlog::warn("no located {} point on the branch: no curves to continue", analyse::describe(want));
+  return curves;
+}
+
+/// `continue`, `hopf-curve`, `fold-curve`: the branch of equilibria in one parameter (and
+/// the curves of its Hopf points or folds in two), as <sub>.h5 with its tables.
+void run_continuation(const Common& c, const ContinueOptions& o, const std::string& sub, const Setup& st) {
+  const analyse::System& system = st.system();
+  const int k = system.parameter_index(o.parameter);
+  const bool curves_wanted = sub != "continue";
+  const SecondParameter second = curves_wanted ? second_parameter(system, o, k) : SecondParameter{};
+  // 4. The branch.
+  io::Progress progress(fmt::format("continuation in {}", o.parameter), 1000);
+  const analyse::BranchOptions bo = branch_options(c, o, st.p[k], progress);
+  analyse::Branch branch = analyse::continue_equilibria(system, st.u, st.p, k, bo);
+  progress.finish();
+  spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points",
+               branch.u.size(), o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
+               analyse::describe(branch.stop_reason), branch.special.size());
+  log_special(branch);
+  // 5. The curves.
+  const analyse::PointType want = sub == "hopf-curve" ? analyse::PointType::hopf : analyse::PointType::fold;
+  const std::vector<analyse::Branch> curves =
+      curves_wanted ? continue_curves(system, branch, want, k, second, o, bo, st.eo) : std::vector<analyse::Branch>{};
+  // 6. Files: the branch file and its tables appear together.
+  std::vector<analyse::NamedBranch> named{{"equilibria", &branch}};
+  for (std::size_t i = 0; i < curves.size(); ++i)
+    named.push_back({fmt::format("{}_{}", want == analyse::PointType::hopf ? "hopf" : "fold", i + 1), &curves[i]});
+  const std::filesystem::path h5 = st.dir / (sub + ".h5");
+  const std::filesystem::path csv = st.dir / (sub + "_special_points.csv");
+  std::string options = fmt::format("parameter = \"{}\"\nto = {}\n", o.parameter, o.to);
+  if (curves_wanted)
+    options += fmt::format("second = \"{}\"\nsecond_range = \"{}\"\nat_second = [{}]\n", o.second, o.second_range,
+                           fmt::join(o.at_second, ", "));
+  analyse::BranchLabels labels{st.ls.state_names, st.ls.parameter_units};
+  if (labels.parameter_units.size() != system.parameter_names().size()) labels.parameter_units.clear();
+  io::OutputSet outputs;
+  analyse::write_branch_file(outputs, h5, named, provenance(c, sub, options), labels);
+  analyse::write_special_points_csv(outputs, csv, named);
+  if (!curves_wanted) {
+    outputs.commit();
+    spdlog::info("wrote {} and {}", h5.string(), csv.string());
+  } else {
+    // The boundary itself as a table: every curve point in the two parameters.
+    const std::filesystem::path points = st.dir / (sub + "_points.csv");
+    const std::vector<std::string>& pn = system.parameter_names();
+    io::write_text_file(outputs.add(points), [&](std::ostream& f) {
+      f << fmt::format("curve,point,{},{},omega,frequency_hz,l1\n", pn[k], pn[second.index]);
+      for (std::size_t i = 0; i < curves.size(); ++i)
+        for (std::size_t j = 0; j < curves[i].p.size(); ++j) {
+          const double w = j < curves[i].omega.size() ? curves[i].omega[j] : std::numeric_limits<double>::quiet_NaN();
+          const double l1 = j < curves[i].l1.size() ? curves[i].l1[j] : std::numeric_limits<double>::quiet_NaN();
+          f << fmt::format("{},{},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g}\n", named[i + 1].name, j, curves[i].p[j][k],
+                           curves[i].p[j][second.index], w, w / (2 * M_PI), l1);
+        }
+    });
+    outputs.commit();
+    spdlog::info("wrote {}, {} and {}", h5.string(), csv.string(), points.string());
+  }
+  // 7. Pictures.
+  plot(c, h5);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -321,354 +715,13 @@ int main(int argc, char** argv) {
   add_continue_options(fold, o, true);
 
   return io::run_stage(app, common, argc, argv, [&] {
-    // 0. Options that need no system, checked before any work.
+    // Options that need no system, checked before any work; then the subcommand.
     if (app.got_subcommand(sim)) validate(so);
     if (app.got_subcommand(cont) || app.got_subcommand(hopf) || app.got_subcommand(fold)) validate(o);
-    // 1-2. The system and its parameters.
-    const std::filesystem::path dir = prepare_output_dir(c.output_dir);
-    stages::LoadedSystem ls = stages::load_system(c.system);
-    const analyse::System& system = *ls.system;
-    Vector p = ls.p0;
-    stages::apply_settings(system, p, c.settings);
-    const analyse::EigenOptions eo = eigen_options(c);
-    spdlog::info("shimmy-analyse: {} ({} states; parameters {})", ls.description, system.dimension(),
-                 fmt::join(system.parameter_names(), ", "));
-    // 3. The equilibrium.
-    const Vector u = equilibrium(system, ls.u0, p, eo);
-    if (ls.check_point) {  // an equilibrium outside the model's data is not the model's
-      std::vector<std::string> errors, warnings;
-      ls.check_point(u, p, errors, warnings);
-      for (const auto& w : warnings) spdlog::warn("{}", w);
-      if (!errors.empty()) throw input_error("{}", fmt::join(errors, "\n"));
-    }
-
-    if (app.got_subcommand(eq)) {
-      analyse::SparseMatrix j;
-      system.jacobian(u, p, j, nullptr);
-      analyse::EigenOptions e2 = eo;
-      if (!analyse::use_sparse(system, eo)) e2.method = analyse::EigenMethod::dense;
-      e2.vectors = true;
-      const analyse::Spectrum s =
-          analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
-      const std::filesystem::path csv = dir / "equilibrium_modes.csv";
-      spdlog::info("equilibrium: |u| = {:.6g}; {} finite eigenvalues{}, {} unstable", u.norm(), s.values.size(),
-                   s.complete ? "" : " (nearest the shift)", s.unstable);
-      spdlog::info("  {:>4} {:>14} {:>14} {:>14} {:>10}  {}", "mode", "Re", "Im", "f [Hz]", "zeta", "dominant state");
-      const auto diff = analyse::differential_components(system, u, p);
-      io::OutputSet outputs;  // the two tables and equilibrium.h5 appear together
-      io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
-        f << "mode,real,imag,frequency_hz,damping_ratio,dominant_state\n";
-        int mode = 0;  // numbered as the reader counts them: a pair is one mode
-        for (int k = 0; k < s.values.size(); ++k) {
-          const auto l = s.values[k];
-          if (l.imag() < 0) continue;  // one line per pair
-          ++mode;
-          // A real eigenvalue is a mode without a frequency or a damping ratio: its rate
-          // alone says how fast it decays or grows.
-          const bool oscillatory = l.imag() > 0;
-          const double mag = std::abs(l);
-          const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
-          // The dominant motion: the differential state with the largest mode component.
-          int dom = -1;
-          for (int i = 0; i < u.size(); ++i)
-            if (diff[i] && ls.is_motion(i) &&
-                (dom < 0 || std::abs(s.vectors(i, k)) > std::abs(s.vectors(dom, k))))
-              dom = i;
-          const std::string label = dom < 0 ? std::string("-") : ls.motion_label(dom);
-          if (oscillatory) {
-            f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", mode, l.real(), l.imag(), fhz, zeta, label);
-            spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", mode, l.real(), l.imag(), fhz, zeta, label);
-          } else {
-            f << fmt::format("{},{:.12g},0,,,{}\n", mode, l.real(), label);
-            spdlog::info("  {:4d} {:14.6g} {:>14} {:>14} {:>10}  {} (real mode)", mode, l.real(), "0", "-", "-", label);
-          }
-        }
-      });
-      io::write_text_file(outputs.add(dir / "equilibrium_state.csv"), [&](std::ostream& fs) {
-        fs << "index,name,value\n";
-        for (int i = 0; i < u.size(); ++i) fs << fmt::format("{},{},{:.15g}\n", i, ls.state_names[i], u[i]);
-      });
-      // The state and the modes with their shapes, for scripts (schema shimmy.equilibrium).
-      const std::filesystem::path h5 = dir / "equilibrium.h5";
-      io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
-        io::Provenance pv = provenance(c, "equilibrium", "");
-        pv.schema = "shimmy.equilibrium";
-        io::write_provenance(root, pv);
-        root.write_strings("state_names", ls.state_names);
-        root.write_strings("parameter_names", system.parameter_names());
-        root.write_vector("parameters", p, "(n_parameters,)");
-        root.write_vector("state", u, "(n_states,)", "the equilibrium");
-        analyse::Matrix values(s.values.size(), 2);
-        for (int k = 0; k < s.values.size(); ++k) values.row(k) << s.values[k].real(), s.values[k].imag();
-        root.write_matrix("eigenvalues", values, "(n_modes, 2)", "real and imaginary parts [1/s]");
-        root.write_matrix("vectors_real", s.vectors.real(), "(n_states, n_modes)", "mode shapes, real parts");
-        root.write_matrix("vectors_imag", s.vectors.imag(), "(n_states, n_modes)", "mode shapes, imaginary parts");
-      });
-      outputs.commit();
-      spdlog::info("wrote {}, {} and {}", csv.string(), (dir / "equilibrium_state.csv").string(), h5.string());
-      return;
-    }
-
-    if (app.got_subcommand(sim)) {
-      const analyse::System& integ = ls.simulation_system ? *ls.simulation_system : system;
-      analyse::SparseMatrix j;
-      system.jacobian(u, p, j, nullptr);
-      analyse::EigenOptions e2 = eo;
-      e2.vectors = true;
-      if (!analyse::use_sparse(system, eo)) e2.method = analyse::EigenMethod::dense;
-      const analyse::Spectrum s =
-          analyse::pencil_spectrum(j, system.mass(u, p), system.identity_mass(), system.finite_eigenvalue_count(), e2);
-      if (s.values.size() == 0) throw numerical_error("simulate: the equilibrium has no finite eigenvalue to perturb");
-      const auto diff = analyse::differential_components(system, u, p);
-      int mode = -1;  // the rightmost of at least --min-frequency (the spectrum is sorted)
-      for (int k = 0; k < s.values.size() && mode < 0; ++k)
-        if (std::abs(s.values[k].imag()) / (2 * M_PI) >= so.min_frequency) mode = k;
-      if (mode < 0)
-        throw input_error("--min-frequency {}: no mode of the equilibrium has that frequency or more", so.min_frequency);
-      analyse::CVector q = s.vectors.col(mode);
-      int signal = -1;
-      for (int i = 0; i < u.size(); ++i)
-        if (diff[i] && ls.is_motion(i) &&
-            (signal < 0 || std::abs(q[i]) > std::abs(q[signal])))
-          signal = i;
-      if (signal < 0) signal = 0;
-      // The mode scaled so that its largest motion (not a multiplier, a force) is `amplitude`.
-      const double motion = std::abs(q[signal]);
-      q /= motion > 0 ? motion : q.cwiseAbs().maxCoeff();
-      if (!so.signal.empty()) {
-        const auto it = std::find(ls.state_names.begin(), ls.state_names.end(), so.signal);
-        if (it == ls.state_names.end()) throw input_error("--signal {}: no such state", so.signal);
-        signal = static_cast<int>(it - ls.state_names.begin());
-      }
-      Vector u0 = Vector::Zero(integ.dimension()), up0 = Vector::Zero(integ.dimension());
-      u0.head(u.size()) = u + so.amplitude * q.real();
-      up0.head(u.size()) = so.amplitude * (s.values[mode] * q).real();
-      for (const auto& [state, rate] : ls.simulation_rates) u0[rate] = up0[state];  // s' = w_s
-      if (!ls.simulation_system && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
-        throw input_error("--system {}: an index-3 system without a stabilised form cannot be integrated; "
-                          "use a model.h5 (GGL form) or an ODE demo",
-                          c.system);
-      if (so.dt == 0.0) {
-        // Enough samples to see the perturbed mode's cycles (and classify them).
-        const double f = std::abs(s.values[mode].imag()) / (2 * M_PI);
-        so.dt = std::min({0.01, f > 0 ? 1.0 / (20.0 * f) : 0.01, so.t_end / 10.0});
-        spdlog::info("output every {:.4g} s ({})", so.dt,
-                     f > 0 ? fmt::format("20 samples per period of the perturbed mode, {:.4g} Hz", f)
-                           : std::string("the perturbed mode is real"));
-      }
-      analyse::SimulationOptions sim_options;
-      sim_options.t_end = so.t_end;
-      sim_options.output_interval = so.dt;
-      sim_options.rtol = so.rtol;
-      sim_options.max_order = so.max_order;
-      io::Progress progress("simulation", 1000);
-      sim_options.progress = [&](double t) { progress.update(static_cast<std::uint64_t>(1000 * t / so.t_end)); };
-      // Every output goes to the classifier; every k-th is kept for the files, so that
-      // memory and files stay bounded however long the run (--samples).
-      const std::size_t n_outputs = analyse::output_count(sim_options);
-      const std::size_t stride = (n_outputs + static_cast<std::size_t>(so.samples) - 1) / static_cast<std::size_t>(so.samples);
-      analyse::StreamingClassifier classifier(n_outputs, u[signal]);
-      analyse::Trajectory kept;
-      std::size_t index = 0;
-      sim_options.keep_states = false;
-      sim_options.on_output = [&](double t, const Vector& x) {
-        classifier.add(t, x[signal]);
-        if (index++ % stride == 0 || index == n_outputs) {
-          kept.t.push_back(t);
-          kept.u.push_back(x);
-        }
-      };
-      if (stride > 1) {
-        spdlog::info("{} outputs: every {}th written ({} samples, --samples {})", n_outputs, stride,
-                     (n_outputs + stride - 1) / stride, so.samples);
-      }
-      analyse::Trajectory run = analyse::simulate(integ, u0, up0, p, sim_options);
-      run.t = std::move(kept.t);
-      run.u = std::move(kept.u);
-      progress.finish();
-      const analyse::Classification cl = classifier.result();
-      spdlog::info("simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
-                   "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
-                   run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(),
-                   s.values[0].imag(), ls.state_names[signal],
-                   analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
-      const std::filesystem::path csv = dir / "simulate.csv";
-      // An Euler parameter is written as the rotation it stands for, in degrees (what an
-      // engineer reads off a yaw trace); simulate.h5 keeps the states themselves.
-      const int e0 = ls.euler_scalar_of(signal);
-      io::OutputSet outputs;  // simulate.csv and simulate.h5 appear together
-      io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
-        f << "t," << (e0 >= 0 ? ls.motion_label(signal) + " [deg]" : ls.state_names[signal]) << "\n";
-        for (std::size_t i = 0; i < run.t.size(); ++i) {
-          const double value =
-              e0 >= 0 ? 2.0 * std::atan2(run.u[i][signal], run.u[i][e0]) * 180.0 / M_PI : run.u[i][signal];
-          f << fmt::format("{:.9g},{:.12g}\n", run.t[i], value);
-        }
-        f << fmt::format("# {} growth={:.6g} amplitude={:.6g} frequency_hz={:.6g}\n", analyse::describe(cl.behaviour),
-                         cl.growth, cl.amplitude, cl.frequency_hz);
-      });
-      // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
-      const std::filesystem::path h5 = dir / "simulate.h5";
-      io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
-        io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\nsamples = {}\n",
-                                                                  so.t_end, so.dt, so.amplitude, so.samples));
-        pv.schema = "shimmy.simulation";
-        io::write_provenance(root, pv);
-        analyse::Matrix hist(run.t.size(), integ.dimension());
-        for (std::size_t i = 0; i < run.t.size(); ++i) hist.row(i) = run.u[i].transpose();
-        root.write_vector("t", Eigen::Map<const Vector>(run.t.data(), run.t.size()), "(n_t,)", "time [s]");
-        root.write_matrix("u", hist, "(n_t, n_states)", "state history");
-        std::vector<std::string> names = ls.state_names;
-        for (int i = static_cast<int>(names.size()); i < integ.dimension(); ++i) names.push_back(fmt::format("aux{}", i));
-        root.write_strings("state_names", names);
-        root.set_attribute("signal", ls.state_names[signal]);
-        root.set_attribute("behaviour", std::string(analyse::describe(cl.behaviour)));
-        root.set_attribute("growth", cl.growth);
-        root.set_attribute("amplitude", cl.amplitude);
-        root.set_attribute("frequency_hz", cl.frequency_hz);
-      });
-      outputs.commit();
-      spdlog::info("wrote {} and {}", csv.string(), h5.string());
-      if (c.plot) {
-        const std::string cmd = fmt::format("'{}' '{}' --history '{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, csv.string());
-        if (std::system(cmd.c_str()) != 0) throw input_error("plotting {} failed", csv.string());
-      }
-      return;
-    }
-
-    // 4. Continuation (the curves' options checked before any work).
-    const int k = system.parameter_index(o.parameter);
-    const std::string sub = app.got_subcommand(cont) ? "continue" : app.got_subcommand(hopf) ? "hopf-curve" : "fold-curve";
-    int k2 = -1;
-    double lo = NAN, hi = NAN;
-    if (sub != "continue") {
-      k2 = system.parameter_index(o.second);
-      if (k2 == k) throw input_error("--second {}: must differ from --parameter", o.second);
-      std::tie(lo, hi) = parse_range(o.second_range);
-      for (double v : o.at_second)
-        if (!std::isfinite(v) || v < lo || v > hi)
-          throw input_error("--at-second {}: expected finite values inside --second-range {}", v, o.second_range);
-    }
-    io::Progress progress(fmt::format("continuation in {}", o.parameter), 1000);
-    const analyse::BranchOptions bo = branch_options(c, o, p[k], progress);
-    analyse::Branch branch = analyse::continue_equilibria(system, u, p, k, bo);
-    progress.finish();
-    spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points",
-                 branch.u.size(), o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
-                 analyse::describe(branch.stop_reason), branch.special.size());
-    log_special(branch);
-
-    std::vector<analyse::Branch> curves;
-    if (sub != "continue") {
-      const analyse::PointType want = sub == "hopf-curve" ? analyse::PointType::hopf : analyse::PointType::fold;
-      // Every located point in both directions: independent jobs, continued side by side
-      // and reported in this order whatever the number of threads.
-      struct CurveJob {
-        const analyse::SpecialPoint* start;
-        int direction;
-      };
-      std::vector<CurveJob> jobs;
-      for (const auto& sp : branch.special)
-        if (sp.type == want && sp.located)
-          for (int direction : {+1, -1}) jobs.push_back({&sp, direction});
-      curves.resize(jobs.size());
-      const int threads = analyse::thread_count(o.jobs, static_cast<int>(jobs.size()));
-      if (!jobs.empty())
-        spdlog::info("continuing {} {} curves on {} thread{}", jobs.size(), analyse::describe(want), threads,
-                     threads == 1 ? "" : "s");
-      auto options_for = [&](int direction) {
-        analyse::CurveOptions co;
-        co.continuation = bo.continuation;
-        // Curve steps are fractions of the parameters' ranges (CurveOptions).
-        const double range = bo.continuation.parameter_max - bo.continuation.parameter_min;
-        const analyse::ContinuationOptions defaults = analyse::curve_steps();
-        co.continuation.initial_step = o.step > 0 ? o.step / range : defaults.initial_step;
-        co.continuation.max_step = o.max_step > 0 ? o.max_step / range : defaults.max_step;
-        co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
-        co.continuation.direction = direction;
-        // The curves stay in the first parameter's range of the one-parameter run.
-        co.continuation.parameter_min = bo.continuation.parameter_min;
-        co.continuation.parameter_max = bo.continuation.parameter_max;
-        co.second_min = lo;
-        co.second_max = hi;
-        co.second_values = o.at_second;
-        co.eigen = eo;
-        return co;
-      };
-      // On several threads the longest curves go first (estimated along their start
-      // tangents), so that a long one does not start last; the results are the same.
-      std::vector<int> order(jobs.size());
-      std::iota(order.begin(), order.end(), 0);
-      if (threads > 1 && static_cast<int>(jobs.size()) > threads) {
-        std::vector<double> reach(jobs.size(), 0.0);
-        analyse::parallel_for(static_cast<int>(jobs.size()) / 2, threads, [&](int pt) {
-          try {
-            const auto r = analyse::curve_reach(system, *jobs[2 * pt].start, k, k2, options_for(+1));
-            reach[2 * pt] = r.first;
-            reach[2 * pt + 1] = r.second;
-          } catch (const NumericalError&) {
-            // No estimate: the curve itself will say what fails.
-          }
-        });
-        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return reach[a] > reach[b]; });
-      }
-      analyse::parallel_for(static_cast<int>(jobs.size()), threads, [&](int slot) {
-        const int i = order[slot];
-        const analyse::SpecialPoint& sp = *jobs[i].start;
-        const analyse::CurveOptions co = options_for(jobs[i].direction);
-        curves[i] = want == analyse::PointType::hopf ? analyse::continue_hopf_curve(system, sp, k, k2, co)
-                                                     : analyse::continue_fold_curve(system, sp, k, k2, co);
-      });
-      for (std::size_t i = 0; i < jobs.size(); ++i) {
-        const analyse::Branch& cb = curves[i];
-        spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
-                     analyse::describe(want), o.parameter, jobs[i].start->p[k], jobs[i].direction, cb.u.size(),
-                     analyse::describe(cb.stop_reason), cb.special.size(), cb.seconds);
-        log_special(cb);
-        if (cb.unlocated_requests > 0)
-          spdlog::warn("  {} of the --at-second points on this curve could not be located (Newton failed there)",
-                       cb.unlocated_requests);
-      }
-      if (curves.empty())
-        spdlog::warn("no located {} point on the branch: no curves to continue", analyse::describe(want));
-    }
-
-    // 5. Files.
-    std::vector<analyse::NamedBranch> named{{"equilibria", &branch}};
-    for (std::size_t i = 0; i < curves.size(); ++i)
-      named.push_back({fmt::format("{}_{}", sub == "hopf-curve" ? "hopf" : "fold", i + 1), &curves[i]});
-    const std::filesystem::path h5 = dir / (sub + ".h5");
-    const std::filesystem::path csv = dir / (sub + "_special_points.csv");
-    std::string options = fmt::format("parameter = \"{}\"\nto = {}\n", o.parameter, o.to);
-    if (sub != "continue")
-      options += fmt::format("second = \"{}\"\nsecond_range = \"{}\"\nat_second = [{}]\n", o.second, o.second_range,
-                             fmt::join(o.at_second, ", "));
-    analyse::BranchLabels labels{ls.state_names, ls.parameter_units};
-    if (labels.parameter_units.size() != system.parameter_names().size()) labels.parameter_units.clear();
-    io::OutputSet outputs;  // the branch file and its tables appear together
-    analyse::write_branch_file(outputs, h5, named, provenance(c, sub, options), labels);
-    analyse::write_special_points_csv(outputs, csv, named);
-    if (sub == "continue") {
-      outputs.commit();
-      spdlog::info("wrote {} and {}", h5.string(), csv.string());
-    } else {
-      // The boundary itself as a table: every curve point in the two parameters.
-      const std::filesystem::path points = dir / (sub + "_points.csv");
-      const std::vector<std::string>& pn = system.parameter_names();
-      io::write_text_file(outputs.add(points), [&](std::ostream& f) {
-        f << fmt::format("curve,point,{},{},omega,frequency_hz,l1\n", pn[k], pn[k2]);
-        for (std::size_t i = 0; i < curves.size(); ++i)
-          for (std::size_t j = 0; j < curves[i].p.size(); ++j) {
-            const double w = j < curves[i].omega.size() ? curves[i].omega[j] : std::numeric_limits<double>::quiet_NaN();
-            const double l1 = j < curves[i].l1.size() ? curves[i].l1[j] : std::numeric_limits<double>::quiet_NaN();
-            f << fmt::format("{},{},{:.12g},{:.12g},{:.12g},{:.12g},{:.6g}\n", named[i + 1].name, j,
-                             curves[i].p[j][k], curves[i].p[j][k2], w, w / (2 * M_PI), l1);
-          }
-      });
-      outputs.commit();
-      spdlog::info("wrote {}, {} and {}", h5.string(), csv.string(), points.string());
-    }
-    // 6. Pictures.
-    plot(c, h5);
+    const Setup st = set_up(c);
+    if (app.got_subcommand(eq)) return run_equilibrium(c, st);
+    if (app.got_subcommand(sim)) return run_simulate(c, so, st);
+    run_continuation(c, o, app.got_subcommand(cont) ? "continue" : app.got_subcommand(hopf) ? "hopf-curve" : "fold-curve",
+                     st);
   });
 }

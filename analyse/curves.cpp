@@ -1,0 +1,341 @@
+// Two-parameter curves of Hopf points and folds, with Bogdanov-Takens detection on Hopf
+// curves, exact points at requested second-parameter values, and their reach estimate.
+#include "analyse/bifurcation.h"
+
+#include "analyse/augmented.h"
+#include "analyse/detection.h"
+#include "io/error.h"
+
+#include <algorithm>
+#include <memory>
+
+namespace shimmy::analyse {
+
+using namespace detail;
+
+namespace {
+
+/// Bogdanov-Takens near a Hopf-curve point whose frequency is going to zero: follow the
+/// fold curve through (u, p) a short way in both directions and locate w^T B v = 0.
+std::optional<SpecialPoint> bogdanov_takens_near(const System& system, HopfProblem& hopf, const CurvePoint& near,
+                                                 int first, int second, double h, const CurveOptions& options) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  const Vector p = hopf.parameters(near.x);
+  const auto [v, w] = hopf.null_vectors(near.x);
+  const Vector c = v.real().norm() > v.imag().norm() ? Vector(v.real().normalized()) : Vector(v.imag().normalized());
+  const Vector b = w.real().norm() > w.imag().norm() ? Vector(w.real().normalized()) : Vector(w.imag().normalized());
+  FoldProblem fold(system, p, {first, second}, b, c, sparse);
+  Vector x(n + 2);
+  x << near.x.head(n), p[first], p[second];
+  auto psi = [&](const CurvePoint& q) {
+    auto [vg, wh] = fold.null_vectors(q.x);
+    const Vector vv = vg.head(n).normalized(), ww = wh.head(n).normalized();
+    return ww.dot(system.mass(q.x.head(n), fold.parameters(q.x)) * vv);
+  };
+  ContinuationOptions co = options.continuation;
+  co.initial_step = co.max_step = std::max(h, 1e-6);
+  co.parameter_min = -INFINITY;
+  co.parameter_max = INFINITY;
+  for (int direction : {+1, -1}) {
+    co.direction = direction;
+    Continuation cont(fold, co, n);
+    CurvePoint a;
+    try {
+      a = cont.start(x);
+    } catch (const NumericalError&) {
+      return std::nullopt;
+    }
+    double fa = psi(a);
+    for (int k = 0; k < 8; ++k) {
+      auto bnext = cont.step(a);
+      if (!bnext) break;
+      const double fb = psi(*bnext);
+      if (fa * fb <= 0) {
+        auto at = locate_zero(cont, a, fa, fb, bnext->step, psi, options.locate.tolerance);
+        if (!at) return std::nullopt;
+        SpecialPoint sp;
+        sp.type = PointType::bogdanov_takens;
+        sp.u = at->x.head(n);
+        sp.p = fold.parameters(at->x);
+        sp.omega = 0.0;
+        sp.located = true;
+        sp.note = "located on the fold curve through the end of the Hopf curve (w^T B v = 0)";
+        return sp;
+      }
+      a = std::move(*bnext);
+      fa = fb;
+    }
+  }
+  return std::nullopt;
+}
+
+/// The continuation options of a curve through x: each parameter weighs by its requested
+/// range, so that a step moves a fraction of the ranges whatever their units (V in m/s
+/// beside Fz in N), and the states together by their root-mean-square relative change
+/// (otherwise a gear's 50 constraint forces, all scaling with the load, would make the
+/// arclength sqrt(50) times the parameters' and the steps that much shorter in (V, Fz)).
+ContinuationOptions curve_continuation(const Vector& x, int n, const CurveOptions& options, bool hopf) {
+  auto range_of = [](double lo, double hi, double at) {
+    return std::isfinite(lo) && std::isfinite(hi) && hi > lo ? hi - lo : std::max(std::abs(at), 1.0);
+  };
+  std::vector<double> fixed = {
+      range_of(options.continuation.parameter_min, options.continuation.parameter_max, x[n]),
+      range_of(options.second_min, options.second_max, x[n + 1])};
+  if (hopf) fixed.push_back(std::max(std::abs(x[x.size() - 1]), 1.0));
+  ContinuationOptions steps = with_scale(options.continuation, x, fixed);
+  if (options.continuation.scale.size() != x.size()) steps.scale.head(n) *= std::sqrt(double(n));
+  return steps;
+}
+
+/// The two-parameter Hopf problem through a located Hopf point, with its borders from the
+/// point's null vectors, and its unknowns (u, p_first, p_second, w).
+std::pair<std::unique_ptr<HopfProblem>, Vector> hopf_curve_problem(const System& system, const SpecialPoint& hopf,
+                                                                   int first, int second, bool sparse) {
+  if (hopf.type != PointType::hopf || !hopf.located)
+    throw input_error("Hopf curve: the starting point is not a located Hopf point");
+  const int n = system.dimension();
+  HopfProblem start(system, hopf.p, {first}, hopf.mode, hopf.mode, sparse);
+  Vector x1(n + 2);
+  x1 << hopf.u, hopf.p[first], hopf.omega;
+  auto [v, w] = start.null_vectors(x1);
+  auto hp = std::make_unique<HopfProblem>(system, hopf.p, std::vector<int>{first, second}, w.normalized(),
+                                          v.normalized(), sparse);
+  Vector x(n + 3);
+  x << hopf.u, hopf.p[first], hopf.p[second], hopf.omega;
+  return {std::move(hp), std::move(x)};
+}
+
+/// The two-parameter fold problem through a located fold, and its unknowns (u, p_first, p_second).
+std::pair<std::unique_ptr<FoldProblem>, Vector> fold_curve_problem(const System& system, const SpecialPoint& fold,
+                                                                   int first, int second, bool sparse) {
+  if (fold.type != PointType::fold || !fold.located)
+    throw input_error("fold curve: the starting point is not a located fold");
+  const int n = system.dimension();
+  const Vector v = fold.mode.real().normalized();
+  auto fp = std::make_unique<FoldProblem>(system, fold.p, std::vector<int>{first, second}, v, v, sparse);
+  Vector x(n + 2);
+  x << fold.u, fold.p[first], fold.p[second];
+  fp->accept(x);
+  return {std::move(fp), std::move(x)};
+}
+
+template <typename ProblemT>
+Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, int second, const CurveOptions& options,
+                 const char* kind) {
+  constexpr bool hopf = std::is_same_v<ProblemT, HopfProblem>;
+  const auto t0 = Clock::now();
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  Branch br;
+  br.kind = kind;
+  br.parameter_names = system.parameter_names();
+  br.free_parameters = {first, second};
+  Continuation cont(problem, curve_continuation(x, n, options, hopf), n);
+  struct Tests {
+    double omega = 0.0, l1 = NAN;
+    int det_sign = 0;
+    double bt = 0.0;  // fold curves: w^T B v
+  };
+  auto tests_at = [&](const CurvePoint& c) {
+    Tests t;
+    const Vector u = c.x.head(n), p = problem.parameters(c.x);
+    if constexpr (std::is_same_v<ProblemT, HopfProblem>) {
+      t.omega = problem.omega(c.x);
+      auto [v, w] = problem.null_vectors(c.x);
+      // F_u and B as the Hopf system evaluated them; one factorisation of F_u gives both
+      // the sign of det F_u (zero-Hopf) and l1.
+      const auto [fu, b] = problem.linearisation(c.x);
+      LuSolver<double> lu;
+      const bool regular = lu.factor(fu, sparse);
+      t.det_sign = lu.sign_log_determinant().first;
+      try {
+        if (!regular) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
+        t.l1 = first_lyapunov_with(system, u, p, std::abs(t.omega), t.omega >= 0 ? v : CVector(v.conjugate()),
+                                   t.omega >= 0 ? w : CVector(w.conjugate()), fu, b, lu, sparse);
+      } catch (const NumericalError&) {
+        t.l1 = NAN;
+      }
+    } else {
+      auto [vg, wh] = problem.null_vectors(c.x);
+      const Vector v = vg.head(n).normalized(), w = wh.head(n).normalized();
+      t.bt = w.dot(system.mass(u, p) * v);
+    }
+    return t;
+  };
+  auto record = [&](const CurvePoint& c, const Tests& t) {
+    br.u.push_back(c.x.head(n));
+    br.p.push_back(problem.parameters(c.x));
+    if (hopf) {
+      br.omega.push_back(std::abs(t.omega));
+      br.l1.push_back(t.l1);
+    }
+    br.step.push_back(c.step);
+    br.newton_iterations.push_back(c.newton_iterations);
+    br.unstable.push_back(-1);
+  };
+  auto special = [&](PointType type, const CurvePoint& c, const std::string& note) {
+    const Vector pc = problem.parameters(c.x);
+    if (pc[first] < options.continuation.parameter_min || pc[first] > options.continuation.parameter_max ||
+        pc[second] < options.second_min || pc[second] > options.second_max)
+      return;  // found in the step that left the range
+    SpecialPoint sp;
+    sp.type = type;
+    sp.index = static_cast<int>(br.u.size()) - 1;
+    sp.u = c.x.head(n);
+    sp.p = problem.parameters(c.x);
+    sp.located = true;
+    sp.note = note;
+    if constexpr (hopf) {
+      sp.omega = std::abs(problem.omega(c.x));
+      sp.l1 = tests_at(c).l1;
+    }
+    br.special.push_back(std::move(sp));
+  };
+  CurvePoint current = cont.start(std::move(x));
+  Tests tc = tests_at(current);
+  record(current, tc);
+  bool stop = false;
+  while (!stop) {
+    if (static_cast<int>(br.u.size()) >= options.continuation.max_points) {
+      br.stop_reason = StopReason::maximum_points;
+      break;
+    }
+    auto next = cont.step(current);
+    if (!next) {
+      br.stop_reason = StopReason::step_below_minimum;
+      break;
+    }
+    // Land exactly on the bound the step crossed.
+    bool leaving = false;
+    {
+      const Vector pn = problem.parameters(next->x);
+      struct Bound {
+        int component;
+        double value;
+      };
+      std::optional<Bound> crossed;
+      if (pn[first] > options.continuation.parameter_max) crossed = Bound{n, options.continuation.parameter_max};
+      else if (pn[first] < options.continuation.parameter_min) crossed = Bound{n, options.continuation.parameter_min};
+      else if (pn[second] > options.second_max) crossed = Bound{n + 1, options.second_max};
+      else if (pn[second] < options.second_min) crossed = Bound{n + 1, options.second_min};
+      if (crossed) {
+        leaving = true;
+        if (auto at = land_on_bound(cont, current, *next, crossed->component, crossed->value)) next = std::move(at);
+      }
+    }
+    Tests tn = tests_at(*next);
+    const double h = next->step;
+    const double tol = options.locate.tolerance;
+    if (options.detect) {
+      if constexpr (hopf) {
+        // Approaching Bogdanov-Takens the frequency goes to zero. There the Hopf system has
+        // a branch point (it meets the w = 0 solutions of the fold curve), so the curve
+        // may cross to w < 0 or land on w = 0: either way, locate BT on the fold curve
+        // through the last Hopf point, where w^T B v changes sign smoothly.
+        if (tc.omega * tn.omega < 0 || std::abs(tn.omega) < 1e-6 * std::abs(tc.omega)) {
+          stop = true;
+          br.stop_reason = StopReason::bogdanov_takens;
+          if (auto bt = bogdanov_takens_near(system, problem, current, first, second, h, options)) {
+            bt->index = static_cast<int>(br.u.size()) - 1;
+            br.special.push_back(std::move(*bt));
+          } else {
+            br.stop_reason = StopReason::bogdanov_takens_unlocated;
+          }
+          break;
+        }
+        if (!stop && std::isfinite(tc.l1) && std::isfinite(tn.l1) && tc.l1 * tn.l1 < 0) {
+          auto at = locate_zero(cont, current, tc.l1, tn.l1, h, [&](const CurvePoint& c) { return tests_at(c).l1; },
+                                tol);
+          if (at) special(PointType::bautin, *at, "the first Lyapunov coefficient vanishes");
+        }
+        if (!stop && tc.det_sign != tn.det_sign && tc.det_sign != 0 && tn.det_sign != 0) {
+          // A real eigenvalue crosses zero while the pair stays on the axis; bisect on the sign.
+          const auto at = bisect_sign(
+              cont, current, h, tc.det_sign,
+              [&](const CurvePoint& q) { return jacobian_det_sign(system, q.x.head(n), problem.parameters(q.x), sparse); },
+              tol);
+          if (at) special(PointType::zero_hopf, *at, "a real eigenvalue crosses zero on the Hopf curve");
+        }
+      } else {
+        if (tc.bt * tn.bt < 0) {
+          auto at = locate_zero(cont, current, tc.bt, tn.bt, h, [&](const CurvePoint& c) { return tests_at(c).bt; },
+                                tol);
+          if (at) special(PointType::bogdanov_takens, *at, "w^T B v vanishes on the fold curve");
+        }
+      }
+    }
+    if (stop) break;
+    const Vector pn = problem.parameters(next->x);
+    // Requested values of the second parameter passed in this step, nearest first.
+    if (!options.second_values.empty()) {
+      const double a = problem.parameters(current.x)[second], b = pn[second];
+      std::vector<double> passed;
+      for (double v : options.second_values)
+        if ((v - a) * (v - b) < 0) passed.push_back(v);
+      std::sort(passed.begin(), passed.end(), [a](double l, double r) { return std::abs(l - a) < std::abs(r - a); });
+      for (double v : passed) {
+        auto at = cont.point_where(current, n + 1, v, /*tangent=*/false);
+        if (at && cont.distance(at->x, current.x) <= 1.5 * h) {
+          record(*at, tests_at(*at));
+        } else {
+          ++br.unlocated_requests;
+        }
+      }
+    }
+    record(*next, tn);
+    if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
+    if (leaving) {
+      br.stop_reason = StopReason::parameter_bound;
+      break;
+    }
+    current = std::move(*next);
+    tc = tn;
+  }
+  br.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return br;
+}
+
+}  // namespace
+
+Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
+                           const CurveOptions& options) {
+  auto [problem, x] = hopf_curve_problem(system, hopf, first, second, use_sparse(system, options.eigen));
+  return run_curve(system, *problem, std::move(x), first, second, options, "hopf_curve");
+}
+
+Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
+                           const CurveOptions& options) {
+  auto [problem, x] = fold_curve_problem(system, fold, first, second, use_sparse(system, options.eigen));
+  return run_curve(system, *problem, std::move(x), first, second, options, "fold_curve");
+}
+
+std::pair<double, double> curve_reach(const System& system, const SpecialPoint& start, int first, int second,
+                                      const CurveOptions& options) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  auto reach = [&](auto& problem, const Vector& x, bool hopf) {
+    const ContinuationOptions co = curve_continuation(x, n, options, hopf);
+    const Vector t = curve_tangent(problem, x, nullptr, n, +1, &co.scale);  // |t / d| = 1
+    const double lo[2] = {options.continuation.parameter_min, options.second_min};
+    const double hi[2] = {options.continuation.parameter_max, options.second_max};
+    std::pair<double, double> r{INFINITY, INFINITY};
+    for (int sigma : {+1, -1}) {
+      double& out = sigma > 0 ? r.first : r.second;
+      for (int k = 0; k < 2; ++k) {
+        const double rate = sigma * t[n + k];
+        if (rate > 0 && std::isfinite(hi[k])) out = std::min(out, (hi[k] - x[n + k]) / rate);
+        if (rate < 0 && std::isfinite(lo[k])) out = std::min(out, (lo[k] - x[n + k]) / rate);
+      }
+    }
+    return r;
+  };
+  if (start.type == PointType::hopf) {
+    auto [problem, x] = hopf_curve_problem(system, start, first, second, sparse);
+    return reach(*problem, x, true);
+  }
+  auto [problem, x] = fold_curve_problem(system, start, first, second, sparse);
+  return reach(*problem, x, false);
+}
+
+}  // namespace shimmy::analyse

@@ -1,0 +1,411 @@
+// One-parameter branches of equilibria: the continuation driver that detects folds, Hopf
+// points and branch points between steps and hands them to location.cpp, and the branch
+// switch at a branch point.
+#include "analyse/bifurcation.h"
+
+#include "analyse/augmented.h"
+#include "analyse/detection.h"
+#include "io/error.h"
+
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <memory>
+
+namespace shimmy::analyse {
+
+using namespace detail;
+
+namespace {
+
+/// Point-wise data an equilibrium branch tracks to detect events between steps.
+struct Sample {
+  CurvePoint point;
+  Spectrum spectrum;
+  int det_sign = 0;  // augmented Jacobian
+};
+
+class EquilibriumDriver {
+ public:
+  /// Steps are in the continued parameter's units (its scale is 1), the states' scales
+  /// their starting magnitudes.
+  EquilibriumDriver(const System& system, const Vector& u0, const Vector& p, int parameter,
+                    const BranchOptions& options)
+      : system_(system),
+        options_(options),
+        parameter_(parameter),
+        n_(system.dimension()),
+        sparse_(use_sparse(system, options.eigen)),
+        problem_(system, p, {parameter}, sparse_),
+        cont_(problem_, with_scale(options.continuation, start_point(u0, p[parameter]), {1.0}), n_),
+        p_(p) {}
+
+  static Vector start_point(const Vector& u0, double parameter) {
+    Vector x(u0.size() + 1);
+    x << u0, parameter;
+    return x;
+  }
+
+  Branch run(const Vector& u0) {
+    const auto t0 = Clock::now();
+    branch_.kind = "equilibrium";
+    branch_.parameter_names = system_.parameter_names();
+    branch_.free_parameters = {parameter_};
+    for (const auto& m : options_.monitors) branch_.monitor_names.push_back(m.name);
+    Vector x(n_ + 1);
+    x.head(n_) = u0;
+    x[n_] = p_[parameter_];
+    Sample current = sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr));
+    record(current);
+    for (;;) {
+      if (static_cast<int>(branch_.u.size()) >= options_.continuation.max_points) {
+        branch_.stop_reason = StopReason::maximum_points;
+        break;
+      }
+      auto next = cont_.step(current.point);
+      if (!next) {
+        branch_.stop_reason = StopReason::step_below_minimum;
+        break;
+      }
+      Sample s = sample(std::move(*next));
+      bool leaving = cont_.out_of_bounds(s.point.x);
+      if (leaving) {
+        // Land exactly on the bound.
+        const double bound = s.point.x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
+                                                                                  : options_.continuation.parameter_min;
+        if (auto clipped = land_on_bound(cont_, current.point, s.point, n_, bound)) s = sample(std::move(*clipped));
+      }
+      detect(current, s, 0);
+      record(s);
+      if (options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
+      current = std::move(s);
+      if (leaving) {
+        branch_.stop_reason = StopReason::parameter_bound;
+        break;
+      }
+      if (options_.stop && options_.stop(current.point.x.head(n_), parameters(current.point.x))) {
+        branch_.stop_reason = StopReason::user_event;
+        break;
+      }
+    }
+    branch_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    return std::move(branch_);
+  }
+
+ private:
+  Vector parameters(const Vector& x) const { return with_free(p_, {parameter_}, x.data() + n_); }
+
+  Spectrum spectrum_at(const Vector& x, bool vectors) {
+    SparseMatrix fu;
+    const Vector u = x.head(n_), p = parameters(x);
+    system_.jacobian(u, p, fu, nullptr);
+    EigenOptions eo = options_.eigen;
+    eo.vectors = vectors;
+    if (sparse_ && eo.method == EigenMethod::automatic) eo.method = EigenMethod::sparse;
+    if (!sparse_) eo.method = EigenMethod::dense;
+    ++branch_.eigen_solves;
+    return pencil_spectrum(fu, system_.mass(u, p), system_.identity_mass(), system_.finite_eigenvalue_count(), eo);
+  }
+
+  Sample sample(CurvePoint point) {
+    Sample s;
+    s.spectrum = spectrum_at(point.x, options_.store_critical_modes);
+    s.det_sign = options_.detect_branch_points ? augmented_det_sign(problem_, point.x, point.tangent) : 0;
+    s.point = std::move(point);
+    return s;
+  }
+
+  void record(const Sample& s) {
+    const Vector u = s.point.x.head(n_), p = parameters(s.point.x);
+    branch_.u.push_back(u);
+    branch_.p.push_back(p);
+    if (options_.store_eigenvalues) branch_.eigenvalues.push_back(s.spectrum.values);
+    if (options_.store_critical_modes) {
+      CVector mode = CVector::Zero(n_);
+      if (s.spectrum.vectors.cols() > 0) mode = s.spectrum.vectors.col(0).normalized();
+      branch_.critical_modes.push_back(mode);
+    }
+    branch_.unstable.push_back(s.spectrum.unstable);
+    branch_.step.push_back(s.point.step);
+    branch_.newton_iterations.push_back(s.point.newton_iterations);
+    std::vector<double> m;
+    for (const auto& mon : options_.monitors) m.push_back(mon.function(u, p));
+    branch_.monitors.push_back(std::move(m));
+  }
+
+  /// Classifies what happened between a and b; bisects until each piece holds one event.
+  void detect(const Sample& a, const Sample& b, int depth) {
+    // The counts leave out the neutral band (EigenOptions::neutral_tolerance).
+    const int delta = b.spectrum.unstable - a.spectrum.unstable;
+    const int delta_complex = b.spectrum.unstable_complex - a.spectrum.unstable_complex;
+    const bool fold = options_.detect_fold && a.point.tangent[n_] * b.point.tangent[n_] < 0;
+    const bool bp = options_.detect_branch_points && a.det_sign != b.det_sign && a.det_sign != 0 && b.det_sign != 0;
+    if (delta == 0 && !fold && !bp) return;
+    const bool single_real = std::abs(delta) == 1 && (fold != bp) && delta_complex == 0;
+    const bool single_hopf = std::abs(delta) == 2 && std::abs(delta_complex) == 2 && !fold && !bp;
+    const bool real_without_count = (fold != bp) && delta == 0;  // e.g. an incomplete sparse spectrum
+    if (single_real || real_without_count) {
+      if (fold) record_fold(a, b);
+      if (bp) record_branch_point(a, b);
+      return;
+    }
+    const auto pair = single_hopf && options_.detect_hopf ? crossing(a, b) : std::nullopt;
+    const bool separated = pair && same_pair_crossed(a, *pair);
+    if (single_hopf && (!options_.detect_hopf || separated || depth >= options_.bisection_depth)) {
+      if (!options_.detect_hopf) return;
+      if (!pair && (!a.spectrum.complete || !b.spectrum.complete)) {
+        // Bisected to the end and still no pair crossing the axis in the computed part of
+        // the spectrum: the count changed at its edge (an eigenvalue entered or left the
+        // disk around the shift), which is not a bifurcation.
+        ++branch_.discarded_events;
+        return;
+      }
+      record_hopf(a, b, pair);
+      return;
+    }
+    if (depth < options_.bisection_depth) {
+      const double h = cont_.distance(b.point.x, a.point.x);
+      auto mid = cont_.point_at(a.point, 0.5 * h);
+      if (mid) {
+        Sample m = sample(std::move(*mid));
+        detect(a, m, depth + 1);
+        detect(m, b, depth + 1);
+        return;
+      }
+    }
+    SpecialPoint sp;
+    sp.type = PointType::cusp_or_unclassified;
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    sp.u = b.point.x.head(n_);
+    sp.p = parameters(b.point.x);
+    sp.bracket_lo = std::min(a.point.x[n_], b.point.x[n_]);
+    sp.bracket_hi = std::max(a.point.x[n_], b.point.x[n_]);
+    sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate",
+                          delta, delta_complex);
+    branch_.special.push_back(std::move(sp));
+  }
+
+  /// The eigenvalue (Im > 0) that crossed between a and b: on different sides of the axis
+  /// at the two ends (the neutral band counting as a side of its own, so that a neutral
+  /// pair at both ends never qualifies), within both ends' computed disks, and the best
+  /// matched such pair (the smallest move relative to its size, at most 1/4).
+  std::optional<std::pair<Complex, Complex>> crossing(const Sample& a, const Sample& b) const {
+    constexpr double all = std::numeric_limits<double>::infinity();
+    // The disk's edge holds the farthest computed eigenvalue: it counts as inside.
+    const double radius = (1.0 + 1e-9) * std::min(a.spectrum.complete ? all : a.spectrum.radius,
+                                                  b.spectrum.complete ? all : b.spectrum.radius);
+    const Complex centre = options_.eigen.shift;
+    const double nt = options_.eigen.neutral_tolerance;
+    auto side = [&](const Spectrum& s, Complex l) { return is_neutral(s, l, nt) ? 0 : l.real() > 0 ? 1 : -1; };
+    std::optional<std::pair<Complex, Complex>> best;
+    double best_move = 0.25;
+    for (const Complex& la : a.spectrum.values) {
+      if (la.imag() <= 0 || std::abs(la - centre) > radius) continue;
+      for (const Complex& lb : b.spectrum.values) {
+        if (lb.imag() <= 0 || std::abs(lb - centre) > radius) continue;
+        if (side(a.spectrum, la) == side(b.spectrum, lb)) continue;
+        const double move = std::abs(la - lb) / std::max(std::abs(la), std::abs(lb));
+        if (move <= best_move) {
+          best_move = move;
+          best = std::make_pair(la, lb);
+        }
+      }
+    }
+    return best;
+  }
+
+  /// The crossing pair moved less than half its distance to the other pairs at a: then
+  /// Newton from either end converges to this crossing and not to a neighbouring one.
+  static bool same_pair_crossed(const Sample& a, const std::pair<Complex, Complex>& pair) {
+    const auto [la, lb] = pair;
+    double gap = INFINITY;
+    for (const Complex& l : a.spectrum.values)
+      if (l != la && l.imag() > 0) gap = std::min(gap, std::abs(l - la));
+    return std::abs(la - lb) < 0.5 * gap;
+  }
+
+  void record_hopf(const Sample& a, const Sample& b, const std::optional<std::pair<Complex, Complex>>& c) {
+    // Start from the end where the crossing pair is nearer the axis (without a matched
+    // pair, the complex eigenvalue nearest the axis).
+    std::optional<int> k;
+    const Sample* s = &a;
+    Spectrum with_vectors;
+    if (c) {
+      const bool use_b = std::abs(c->second.real()) < std::abs(c->first.real());
+      s = use_b ? &b : &a;
+      const Complex target = use_b ? c->second : c->first;
+      with_vectors = spectrum_at(s->point.x, true);
+      for (int i = 0; i < with_vectors.values.size(); ++i)
+        if (!k || std::abs(with_vectors.values[i] - target) < std::abs(with_vectors.values[*k] - target)) k = i;
+    } else {
+      const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
+      const bool use_b =
+          kb && (!ka || std::abs(b.spectrum.values[*kb].real()) < std::abs(a.spectrum.values[*ka].real()));
+      s = use_b ? &b : &a;
+      with_vectors = spectrum_at(s->point.x, true);
+      k = critical_complex(with_vectors);
+    }
+    SpecialPoint sp;
+    if (k) {
+      try {
+        sp = locate_hopf(system_, s->point.x.head(n_), parameters(s->point.x), parameter_, with_vectors.values[*k],
+                         with_vectors.vectors.col(*k), options_.locate, options_.eigen);
+      } catch (const NumericalError& e) {
+        sp.note = e.what();
+      }
+    }
+    const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
+    if (sp.located) {
+      // A point is located only inside the step that detected it (and inside the range):
+      // Newton may converge to another Hopf point of the same branch, far away.
+      confirm_in_step(sp, lo, hi, "Hopf");
+    }
+    sp.bracket_lo = lo;
+    sp.bracket_hi = hi;
+    if (!sp.located) {
+      sp.type = PointType::hopf;
+      sp.u = s->point.x.head(n_);
+      sp.p = parameters(s->point.x);
+      if (k) sp.omega = with_vectors.values[*k].imag();
+      sp.l1 = NAN;
+      if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";
+    } else {
+      if (options_.lyapunov) {
+        try {
+          HopfProblem hp(system_, sp.p, {parameter_}, sp.mode, sp.mode, sparse_);
+          Vector x(n_ + 2);
+          x << sp.u, sp.p[parameter_], sp.omega;
+          auto [v, w] = hp.null_vectors(x);
+          // Borders from the located mode make the null vectors exact.
+          sp.l1 = first_lyapunov(system_, sp.u, sp.p, sp.omega, v, w, sparse_);
+        } catch (const NumericalError& e) {
+          sp.note += std::string(sp.note.empty() ? "" : "; ") + "no Lyapunov coefficient: " + e.what();
+        }
+      }
+    }
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    branch_.special.push_back(std::move(sp));
+  }
+
+  /// A point is located only inside the step that detected it and inside the requested
+  /// range: Newton may converge to another point of the same kind, far away. The margin
+  /// (2 % of the step) covers the neutral band, in which the count does not change.
+  void confirm_in_step(SpecialPoint& sp, double lo, double hi, const char* what) const {
+    const double tol = 0.02 * (hi - lo) + 1e-9 * (std::abs(lo) + std::abs(hi)) + 1e-300;
+    const double at = sp.p[parameter_];
+    const auto& co = options_.continuation;
+    if (!(at >= lo - tol && at <= hi + tol) || at < co.parameter_min || at > co.parameter_max) {
+      sp.located = false;
+      sp.note = fmt::format("Newton on the {} system converged to {} = {:.10g}, outside the detecting step "
+                            "[{:.10g}, {:.10g}]",
+                            what, system_.parameter_names()[parameter_], at, lo, hi);
+    }
+  }
+
+  void record_fold(const Sample& a, const Sample& b) {
+    const Sample& s = std::abs(a.point.tangent[n_]) < std::abs(b.point.tangent[n_]) ? a : b;
+    SpecialPoint sp;
+    try {
+      sp = locate_fold(system_, s.point.x.head(n_), parameters(s.point.x), parameter_, s.point.tangent.head(n_),
+                       options_.locate, options_.eigen);
+    } catch (const NumericalError& e) {
+      sp.note = e.what();
+    }
+    // The fold's parameter lies beyond both ends of its step (it is the extremum): judge
+    // the located point by its distance from them instead.
+    const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
+    if (sp.located) {
+      Vector x(n_ + 1);
+      x << sp.u, sp.p[parameter_];
+      const double h = cont_.distance(a.point.x, b.point.x);
+      const auto& co = options_.continuation;
+      if (cont_.distance(x, a.point.x) > 1.5 * h || cont_.distance(x, b.point.x) > 1.5 * h ||
+          sp.p[parameter_] < co.parameter_min || sp.p[parameter_] > co.parameter_max) {
+        sp.located = false;
+        sp.note = fmt::format("Newton on the fold system converged to {} = {:.10g}, away from the detecting step "
+                              "[{:.10g}, {:.10g}]",
+                              system_.parameter_names()[parameter_], sp.p[parameter_], lo, hi);
+      }
+    }
+    sp.bracket_lo = lo;
+    sp.bracket_hi = hi;
+    if (!sp.located) {
+      sp.type = PointType::fold;
+      sp.u = s.point.x.head(n_);
+      sp.p = parameters(s.point.x);
+      if (sp.note.empty()) sp.note = "detected; Newton on the fold system did not converge";
+    }
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    branch_.special.push_back(std::move(sp));
+  }
+
+  void record_branch_point(const Sample& a, const Sample& b) {
+    const double h = cont_.distance(b.point.x, a.point.x);
+    auto test = [&](const CurvePoint& q) { return augmented_det_sign(problem_, q.x, q.tangent); };
+    // The sign alone brackets; bisect on it to the locate tolerance in arclength.
+    const auto at = bisect_sign(cont_, a.point, h, a.det_sign, test, options_.locate.tolerance);
+    SpecialPoint sp;
+    sp.type = PointType::branch_point;
+    sp.index = static_cast<int>(branch_.u.size()) - 1;
+    const CurvePoint& q = at ? *at : b.point;
+    sp.u = q.x.head(n_);
+    sp.p = parameters(q.x);
+    sp.mode = q.tangent.cast<Complex>();  // the branch's own tangent, for branch switching
+    sp.located = at.has_value();
+    branch_.special.push_back(std::move(sp));
+  }
+
+  const System& system_;
+  const BranchOptions& options_;
+  int parameter_;
+  int n_;
+  bool sparse_;
+  EquilibriumProblem problem_;
+  Continuation cont_;
+  Vector p_;
+  Branch branch_;
+};
+
+}  // namespace
+
+NewtonResult solve_equilibrium(const System& system, Vector& u, const Vector& p, const NewtonOptions& options,
+                               bool sparse) {
+  EquilibriumProblem problem(system, p, {}, sparse);
+  return newton(problem, u, options);
+}
+
+Branch continue_equilibria(const System& system, const Vector& u0, const Vector& p, int parameter,
+                           const BranchOptions& options) {
+  if (parameter < 0 || parameter >= system.parameter_count())
+    throw input_error("continuation: parameter index {} out of range (the system has {} parameters)", parameter,
+                      system.parameter_count());
+  if (u0.size() != system.dimension())
+    throw input_error("continuation: the starting state has {} entries, the system {}", u0.size(),
+                      system.dimension());
+  EquilibriumDriver driver(system, u0, p, parameter, options);
+  return driver.run(u0);
+}
+
+BranchStart switch_branch(const System& system, const SpecialPoint& bp, int parameter, const Vector& tangent_here,
+                          double distance) {
+  const int n = system.dimension();
+  EquilibriumProblem problem(system, bp.p, {parameter}, false);
+  Vector x(n + 1);
+  x << bp.u, bp.p[parameter];
+  SparseMatrix jac;
+  problem.jacobian(x, jac);
+  // The kernel of the n x (n+1) Jacobian is two-dimensional at a branch point: take the
+  // right singular vectors of the two smallest singular values, and the direction in their
+  // span orthogonal to the branch we came along.
+  Eigen::JacobiSVD<Matrix> svd(Matrix(jac), Eigen::ComputeFullV);
+  const Matrix& v = svd.matrixV();
+  Vector k1 = v.col(n), k2 = v.col(n - 1);
+  Vector t = tangent_here.normalized();
+  Vector other = k1 - k1.dot(t) * t;
+  if (other.norm() < 0.5) other = k2 - k2.dot(t) * t;
+  other.normalize();
+  const Vector y = x + distance * other;
+  return {y.head(n), with_free(bp.p, {parameter}, y.data() + n), other};
+}
+
+}  // namespace shimmy::analyse

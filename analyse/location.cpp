@@ -1,0 +1,185 @@
+// Location of Hopf points and folds by their minimally augmented systems (augmented.h),
+// and the first Lyapunov coefficient of a Hopf point (with the terms of a state-dependent
+// mass matrix).
+#include "analyse/bifurcation.h"
+
+#include "analyse/augmented.h"
+#include "analyse/detection.h"
+#include "io/error.h"
+
+#include <cmath>
+
+namespace shimmy::analyse {
+
+using namespace detail;
+
+namespace {
+
+/// A real bilinear form f(x, y) applied to complex arguments, by parts.
+template <typename F>
+CVector complexified(F f, const CVector& x, const CVector& y) {
+  const Vector xr = x.real(), xi = x.imag(), yr = y.real(), yi = y.imag();
+  CVector r(x.size());
+  r.real() = f(xr, yr) - f(xi, yi);
+  r.imag() = f(xr, yi) + f(xi, yr);
+  return r;
+}
+
+/// A real trilinear form f(x, y, z) applied to complex arguments: 8 real evaluations.
+template <typename F>
+CVector complexified(F f, const CVector& x, const CVector& y, const CVector& z) {
+  const Vector xs[2] = {x.real(), x.imag()}, ys[2] = {y.real(), y.imag()}, zs[2] = {z.real(), z.imag()};
+  CVector r = CVector::Zero(x.size());
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < 2; ++c) {
+        Complex factor = 1.0;
+        for (int k = 0; k < a + b + c; ++k) factor *= Complex(0.0, 1.0);
+        r += factor * f(xs[a], ys[b], zs[c]).template cast<Complex>();
+      }
+  return r;
+}
+
+CVector complex_bilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y) {
+  return complexified([&](const Vector& a, const Vector& b) { return s.bilinear(u, p, a, b); }, x, y);
+}
+
+CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y,
+                          const CVector& z) {
+  return complexified([&](const Vector& a, const Vector& b, const Vector& c) { return s.trilinear(u, p, a, b, c); },
+                      x, y, z);
+}
+
+}  // namespace
+
+SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p, int parameter, Complex lambda,
+                         const CVector& q, const NewtonOptions& options, const EigenOptions& eigen) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, eigen);
+  // Left vector by one inverse-iteration step with the approximate eigenvalue.
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  const SparseMatrix b = system.mass(u, p);
+  const CSparse a = fu.cast<Complex>() - lambda * b.cast<Complex>();
+  const CSparse ah = a.adjoint();
+  LuSolver<Complex> lu;
+  CVector w;
+  if (lu.factor(ah, sparse)) w = lu.solve(CVector(b.cast<Complex>().adjoint() * q));
+  if (w.size() == 0 || !w.allFinite() || w.norm() == 0) w = q;
+  HopfProblem hp(system, p, {parameter}, w.normalized(), q.normalized(), sparse);
+  Vector x(n + 2);
+  x << u, p[parameter], std::abs(lambda.imag());
+  const NewtonResult r = newton(hp, x, options);
+  SpecialPoint sp;
+  sp.type = PointType::hopf;
+  sp.newton_iterations = r.iterations;
+  sp.newton_updates = r.update_norms;
+  sp.scaled_residual = r.scaled_residual;
+  if (!r.converged) {
+    sp.note = fmt::format("Newton on the Hopf system did not converge ({} iterations, scaled residual {:.3g}, "
+                          "last scaled update {:.3g})",
+                          r.iterations, r.scaled_residual, r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
+    return sp;
+  }
+  sp.located = true;
+  sp.u = x.head(n);
+  sp.p = hp.parameters(x);
+  sp.omega = hp.omega(x);
+  if (sp.omega < 0) sp.omega = -sp.omega;
+  auto [v, wl] = hp.null_vectors(x);
+  sp.mode = v.normalized();
+  if (hp.omega(x) < 0) sp.mode = sp.mode.conjugate().eval();
+  return sp;
+}
+
+SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p, int parameter, const Vector& v,
+                         const NewtonOptions& options, const EigenOptions& eigen) {
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, eigen);
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  Vector c = v.norm() > 0 ? Vector(v.normalized()) : Vector(Vector::Ones(n).normalized());
+  LuSolver<double> lu;
+  Vector b;
+  const SparseMatrix ft = fu.transpose();
+  if (lu.factor(ft, sparse)) b = lu.solve(c);
+  if (b.size() == 0 || !b.allFinite() || b.norm() == 0) b = c;
+  FoldProblem fp(system, p, {parameter}, b.normalized(), c, sparse);
+  Vector x(n + 1);
+  x << u, p[parameter];
+  const NewtonResult r = newton(fp, x, options);
+  SpecialPoint sp;
+  sp.type = PointType::fold;
+  sp.newton_iterations = r.iterations;
+  sp.newton_updates = r.update_norms;
+  sp.scaled_residual = r.scaled_residual;
+  if (!r.converged) {
+    sp.note = fmt::format("Newton on the fold system did not converge ({} iterations, scaled residual {:.3g}, "
+                          "last scaled update {:.3g})",
+                          r.iterations, r.scaled_residual, r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
+    return sp;
+  }
+  sp.located = true;
+  sp.u = x.head(n);
+  sp.p = fp.parameters(x);
+  sp.mode = fp.null_vectors(x).first.head(n).normalized().cast<Complex>();
+  return sp;
+}
+namespace detail {
+
+double first_lyapunov_with(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
+                           const CVector& w, const SparseMatrix& fu, const SparseMatrix& b, const LuSolver<double>& lu,
+                           bool sparse) {
+  const CSparse bc = b.cast<Complex>();
+  const CVector q = v / v.norm();
+  const Complex alpha = w.dot(bc * q);  // w^H B q
+  if (std::abs(alpha) == 0.0) throw numerical_error("Lyapunov coefficient: the left and right modes are B-orthogonal");
+  const CVector pl = w / std::conj(alpha);  // pl^H B q = 1
+  const CVector qb = q.conjugate();
+  const Complex iw(0.0, omega);
+  // With B(u0 + x) = B0 + B1[x] + B2[x, x] / 2, the terms B1[x] x' and B2[x, x] x' / 2 of
+  // B(u) u' enter the normal form through the centre manifold's velocities
+  // (x' = i w z q - i w zb qb + i w w20 z^2 - i w w02 zb^2 + ...): the quadratic forms become
+  //   B~(q, q)  = F2(q, q)  - 2 i w B1[q] q,
+  //   B~(q, qb) = F2(q, qb) + i w (B1[q] qb - B1[qb] q),
+  // and the cubic coefficient gains
+  //   - 2 i w B1[qb] w20 + i w B1[w20] qb - 2 i w B1[w11] q + i w B2[q, q] qb - 2 i w B2[q, qb] q.
+  // Constant B: all of these vanish and the classical formula remains.
+  const auto b1 = [&](const CVector& x, const CVector& z) {  // B1[x] z
+    return complexified([&](const Vector& a, const Vector& c) { return system.mass_derivative(u, p, a, c); }, x, z);
+  };
+  const auto b2 = [&](const CVector& x, const CVector& y, const CVector& z) {  // B2[x, y] z
+    return complexified(
+        [&](const Vector& a, const Vector& y2, const Vector& c) { return system.mass_second_derivative(u, p, a, y2, c); },
+        x, y, z);
+  };
+  CVector b_qqb = complex_bilinear(system, u, p, q, qb);
+  CVector b_qq = complex_bilinear(system, u, p, q, q);
+  b_qqb += iw * (b1(q, qb) - b1(qb, q));
+  b_qq -= 2.0 * iw * b1(q, q);
+  const Vector h11 = -lu.solve(Vector(b_qqb.real()));  // B~(q, qb) is real
+  const CVector h11c = h11.cast<Complex>();
+  LuSolver<Complex> lc;
+  const CSparse a2 = Complex(0.0, 2.0 * omega) * bc - fu.cast<Complex>();
+  if (!lc.factor(a2, sparse))
+    throw Singular("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)", "2 i w B - F_u");
+  const CVector h20 = lc.solve(b_qq);
+  CVector cubic = complex_trilinear(system, u, p, q, q, qb) + 2.0 * complex_bilinear(system, u, p, q, h11c) +
+                  complex_bilinear(system, u, p, qb, h20);
+  cubic += iw * (-2.0 * b1(qb, h20) + b1(h20, qb) - 2.0 * b1(h11c, q) + b2(q, q, qb) - 2.0 * b2(q, qb, q));
+  const Complex value = pl.dot(cubic);
+  return value.real() / (2.0 * omega);
+}
+
+}  // namespace detail
+
+double first_lyapunov(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
+                      const CVector& w, bool sparse) {
+  SparseMatrix fu;
+  system.jacobian(u, p, fu, nullptr);
+  LuSolver<double> lu;
+  if (!lu.factor(fu, sparse)) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
+  return first_lyapunov_with(system, u, p, omega, v, w, fu, system.mass(u, p), lu, sparse);
+}
+
+}  // namespace shimmy::analyse
