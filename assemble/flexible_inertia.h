@@ -25,35 +25,47 @@ struct FlexibleInertia {
 /// The inertia at eta; with `eta_dot`, also its rates.
 template <typename T>
 FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta,
-                                    const std::vector<T>* eta_dot = nullptr) {
+                                    const std::vector<T>* eta_dot = nullptr);
+
+namespace detail {
+// Accumulated in locals, which the compiler knows alias neither the invariants nor the
+// coordinates (the result's storage is the caller's), in one pass over the invariants
+// for the inertia and its rates.
+template <bool Rates, typename T>
+FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta, const std::vector<T>& ed) {
   const int nm = fx.modes();
-  FlexibleInertia<T> in;
-  in.s = mb::lift<T>(fx.first_moment);
-  for (int r = 0; r < 3; ++r) in.j[r] = mb::lift<T>(Vector3(fx.inertia.row(r).transpose()));
-  in.i_psi.resize(nm);
+  V3<T> s = mb::lift<T>(fx.first_moment), s_rate{};
+  M3<T> j, j_rate{};
+  for (int r = 0; r < 3; ++r) j[r] = mb::lift<T>(Vector3(fx.inertia.row(r).transpose()));
+  std::vector<V3<T>> i_psi(nm);
   for (int k = 0; k < nm; ++k)
-    for (int c = 0; c < 3; ++c) in.i_psi[k][c] = T(fx.i_psi(c, k));
-  mb::add_modal(in.s, fx.s_psi, 0, eta);
-  if (eta_dot) mb::add_modal(in.s_rate, fx.s_psi, 0, *eta_dot);
+    for (int c = 0; c < 3; ++c) i_psi[k][c] = T(fx.i_psi(c, k));
+  mb::add_modal(s, fx.s_psi, 0, eta);
+  if constexpr (Rates) mb::add_modal(s_rate, fx.s_psi, 0, ed);
   for (int k = 0; k < nm; ++k) {
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) {
-        in.j[r][c] = in.j[r][c] + fx.j1[k](r, c) * eta[k];
-        if (eta_dot) in.j_rate[r][c] = in.j_rate[r][c] + fx.j1[k](r, c) * (*eta_dot)[k];
+        j[r][c] = j[r][c] + fx.j1[k](r, c) * eta[k];
+        if constexpr (Rates) j_rate[r][c] = j_rate[r][c] + fx.j1[k](r, c) * ed[k];
       }
     for (int l = 0; l < nm; ++l) {
       const Matrix3& j2 = fx.j2[k * nm + l];
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
-          in.j[r][c] = in.j[r][c] + j2(r, c) * eta[k] * eta[l];
-          if (eta_dot)
-            in.j_rate[r][c] = in.j_rate[r][c] + j2(r, c) * ((*eta_dot)[k] * eta[l] + eta[k] * (*eta_dot)[l]);
+          j[r][c] = j[r][c] + j2(r, c) * eta[k] * eta[l];
+          if constexpr (Rates) j_rate[r][c] = j_rate[r][c] + j2(r, c) * (ed[k] * eta[l] + eta[k] * ed[l]);
         }
     }
     for (int l = 0; l < nm; ++l)
-      for (int c = 0; c < 3; ++c) in.i_psi[l][c] = in.i_psi[l][c] + fx.g[k](c, l) * eta[k];
+      for (int c = 0; c < 3; ++c) i_psi[l][c] = i_psi[l][c] + fx.g[k](c, l) * eta[k];
   }
-  return in;
+  return {s, j, std::move(i_psi), s_rate, j_rate};
+}
+}  // namespace detail
+
+template <typename T>
+FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta, const std::vector<T>* eta_dot) {
+  return eta_dot ? detail::flexible_inertia<true>(fx, eta, *eta_dot) : detail::flexible_inertia<false>(fx, eta, eta);
 }
 
 }  // namespace shimmy::assemble

@@ -26,19 +26,29 @@ double plain(const T& x) {
 }
 
 template <typename T>
-V3<T> add(const V3<T>& a, const V3<T>& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+V3<T> add(const V3<T>& a, const V3<T>& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
 template <typename T>
-V3<T> sub(const V3<T>& a, const V3<T>& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V3<T> sub(const V3<T>& a, const V3<T>& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
 template <typename T, typename S>
-V3<T> scale(const S& s, const V3<T>& a) { return {s * a[0], s * a[1], s * a[2]}; }
+V3<T> scale(const S& s, const V3<T>& a) {
+  return {s * a[0], s * a[1], s * a[2]};
+}
 template <typename T>
-T dot(const V3<T>& a, const V3<T>& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+T dot(const V3<T>& a, const V3<T>& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 template <typename T>
 V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 template <typename T>
-V3<T> mul(const M3<T>& m, const V3<T>& a) { return {dot(m[0], a), dot(m[1], a), dot(m[2], a)}; }
+V3<T> mul(const M3<T>& m, const V3<T>& a) {
+  return {dot(m[0], a), dot(m[1], a), dot(m[2], a)};
+}
 template <typename T>
 V3<T> mul_t(const M3<T>& m, const V3<T>& a) {
   V3<T> r;
@@ -46,7 +56,9 @@ V3<T> mul_t(const M3<T>& m, const V3<T>& a) {
   return r;
 }
 template <typename T>
-V3<T> lift(const Vector3& v) { return {T(v[0]), T(v[1]), T(v[2])}; }
+V3<T> lift(const Vector3& v) {
+  return {T(v[0]), T(v[1]), T(v[2])};
+}
 
 /// Rotation matrix of Euler parameters (e0, e1, e2, e3): A = (2 e0^2 - 1) I + 2 (e e^T + e0 [e]x).
 template <typename T>
@@ -70,8 +82,11 @@ T smooth_abs(const T& x, double eps) {
 /// mode shapes at a master) times modal coordinates or rates.
 template <typename T>
 void add_modal(V3<T>& acc, const Matrix& m, int row, const std::vector<T>& x) {
-  for (int c = 0; c < 3; ++c)
-    for (std::size_t k = 0; k < x.size(); ++k) acc[c] = acc[c] + m(row + c, static_cast<Eigen::Index>(k)) * x[k];
+  for (int c = 0; c < 3; ++c) {
+    T sum = acc[c];  // a local: the compiler need not assume that acc aliases x or m
+    for (std::size_t k = 0; k < x.size(); ++k) sum = sum + m(row + c, static_cast<Eigen::Index>(k)) * x[k];
+    acc[c] = sum;
+  }
 }
 
 /// q_k += sum_c m(row + c, k) w_c: the modal forces of a body-axes vector w through the same
