@@ -37,7 +37,8 @@ if(GIT_FOUND AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/.git")
 endif()
 configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_version.h" @ONLY)
 
-# Stage libraries. Dependencies point one way: stages -> analyse -> assemble -> reduce -> mesh -> io.
+# Stage libraries. Dependencies point one way: stages -> assemble -> reduce -> mesh -> io and
+# stages -> analyse -> io (the engine knows no landing gear; scripts/check-layers.sh checks it).
 add_subdirectory(io)
 add_subdirectory(mesh)
 add_subdirectory(reduce)

@@ -80,9 +80,7 @@ Vector with_free(const Vector& p, const std::vector<int>& free, const double* va
 EquilibriumProblem::EquilibriumProblem(const System& system, Vector p, std::vector<int> free, bool sparse)
     : system_(system), p_(std::move(p)), free_(std::move(free)), n_(system.dimension()), sparse_(sparse) {}
 
-void EquilibriumProblem::residual(const Vector& x, Vector& r) {
-  system_.residual(x.head(n_), parameters(x), r);
-}
+void EquilibriumProblem::residual(const Vector& x, Vector& r) { system_.residual(x.head(n_), parameters(x), r); }
 
 void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   SparseMatrix fu;
@@ -131,7 +129,8 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
   if (!e.bordered) {
     const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
     if (!e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
-      throw Singular("Hopf system: the bordered matrix is singular (borders lost the null space)", "Hopf bordered matrix");
+      throw Singular("Hopf system: the bordered matrix is singular (borders lost the null space)",
+                     "Hopf bordered matrix");
     CVector rhs = CVector::Zero(n_ + 1);
     rhs[n_] = 1.0;
     const CVector vg = e.lu.solve(rhs);
@@ -178,10 +177,10 @@ void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
     }
     return std::pair<Vector, Vector>(gr, gi);
   };
-  auto [gur, gui] = rows_of(h.hf_u[0], h.hf_u[1], h.mass_varies ? &h.hb_u[0] : nullptr,
-                            h.mass_varies ? &h.hb_u[1] : nullptr);
-  auto [gpr, gpi] = rows_of(h.hf_p[0], h.hf_p[1], h.mass_varies ? &h.hb_p[0] : nullptr,
-                            h.mass_varies ? &h.hb_p[1] : nullptr);
+  auto [gur, gui] =
+      rows_of(h.hf_u[0], h.hf_u[1], h.mass_varies ? &h.hb_u[0] : nullptr, h.mass_varies ? &h.hb_u[1] : nullptr);
+  auto [gpr, gpi] =
+      rows_of(h.hf_p[0], h.hf_p[1], h.mass_varies ? &h.hb_p[0] : nullptr, h.mass_varies ? &h.hb_p[1] : nullptr);
   // g_w = -w^H (-i B) v = i w^H B v
   const CVector bv = e.b.cast<Complex>() * e.v;
   const Complex gw = Complex(0.0, 1.0) * e.w.dot(bv);  // dot conjugates the first argument
@@ -223,9 +222,9 @@ std::pair<const SparseMatrix&, const SparseMatrix&> HopfProblem::linearisation(c
 // --- fold ----------------------------------------------------------------------------------
 
 struct FoldProblem::Evaluation : PointEvaluation {
-  LuSolver<double> lu;  // factors of [F_u, b; c^T, 0]
-  Vector vg, wh;        // [v; g] and [w; h]
-  bool adjoint = false; // wh computed
+  LuSolver<double> lu;   // factors of [F_u, b; c^T, 0]
+  Vector vg, wh;         // [v; g] and [w; h]
+  bool adjoint = false;  // wh computed
 };
 
 FoldProblem::FoldProblem(const System& system, Vector p, std::vector<int> free, Vector b, Vector c, bool sparse)
@@ -255,7 +254,8 @@ const FoldProblem::Evaluation& FoldProblem::evaluate(const Vector& x, bool adjoi
     Vector rhs = Vector::Zero(n_ + 1);
     rhs[n_] = 1.0;
     last_->wh = last_->lu.solve_adjoint(rhs);  // [F_u^T, c; b^T, 0] [w; h] = e_{n+1}
-    if (!last_->wh.allFinite()) throw numerical_error("fold system: the adjoint bordered system has no finite solution");
+    if (!last_->wh.allFinite())
+      throw numerical_error("fold system: the adjoint bordered system has no finite solution");
     last_->adjoint = true;
   }
   return *last_;

@@ -28,12 +28,12 @@ enum class PointType { hopf, fold, branch_point, bogdanov_takens, bautin, zero_h
 
 /// Why a branch or curve ended.
 enum class StopReason {
-  none,                    // still running, or not continued
-  parameter_bound,         // landed on a bound of a free parameter
-  maximum_points,          // ContinuationOptions::max_points reached
-  step_below_minimum,      // the step fell below its minimum (a fold of the curve, a failure)
-  user_event,              // BranchOptions::stop returned true
-  bogdanov_takens,         // a Hopf curve's frequency vanished at a located BT point
+  none,                      // still running, or not continued
+  parameter_bound,           // landed on a bound of a free parameter
+  maximum_points,            // ContinuationOptions::max_points reached
+  step_below_minimum,        // the step fell below its minimum (a fold of the curve, a failure)
+  user_event,                // BranchOptions::stop returned true
+  bogdanov_takens,           // a Hopf curve's frequency vanished at a located BT point
   bogdanov_takens_unlocated  // the frequency vanished; the BT point could not be located
 };
 /// The words for it ("parameter bound", ...): what logs and branch files say.
@@ -44,21 +44,21 @@ enum class StopReason {
 /// A located special point.
 struct SpecialPoint {
   PointType type = PointType::hopf;
-  int index = 0;           // index of the branch point just before it
+  int index = 0;  // index of the branch point just before it
   Vector u;
-  Vector p;                // full parameter vector
+  Vector p;                                                 // full parameter vector
   double omega = std::numeric_limits<double>::quiet_NaN();  // Hopf: angular frequency
   double l1 = std::numeric_limits<double>::quiet_NaN();     // Hopf: first Lyapunov coefficient
   int newton_iterations = 0;
   std::vector<double> newton_updates;  // scaled |dx| per Newton iteration of the refinement
   double scaled_residual = std::numeric_limits<double>::quiet_NaN();  // of the refinement's last iterate
-  bool located = false;    // refined on the augmented system (false: detected only)
+  bool located = false;  // refined on the augmented system (false: detected only)
   /// The detecting step: the continued parameter lies in [bracket_lo, bracket_hi]. An
   /// unlocated point is known only by this bracket (its u and p are those of the nearer
   /// end of the step, not a location).
   double bracket_lo = std::numeric_limits<double>::quiet_NaN();
   double bracket_hi = std::numeric_limits<double>::quiet_NaN();
-  CVector mode;            // critical eigenvector (Hopf: q with F_u q = i w B q)
+  CVector mode;  // critical eigenvector (Hopf: q with F_u q = i w B q)
   std::string note;
 };
 
@@ -70,9 +70,9 @@ struct Monitor {
 
 /// A continued branch: equilibria in one parameter, or a Hopf / fold curve in two.
 struct Branch {
-  std::string kind;                     // "equilibrium", "hopf_curve", "fold_curve"
+  std::string kind;  // "equilibrium", "hopf_curve", "fold_curve"
   std::vector<std::string> parameter_names;
-  std::vector<int> free_parameters;     // indices into the parameter vector
+  std::vector<int> free_parameters;  // indices into the parameter vector
   std::vector<Vector> u;
   std::vector<Vector> p;                // full parameter vector per point
   std::vector<double> omega;            // Hopf curves
@@ -166,14 +166,14 @@ struct BranchStart {
 struct CurveOptions {
   ContinuationOptions continuation = curve_steps();
   // bounds apply to the first free parameter
-  double second_min = -INFINITY;     // bounds of the second free parameter
+  double second_min = -INFINITY;  // bounds of the second free parameter
   double second_max = INFINITY;
   /// Values of the second parameter at which the curve also gets a point located exactly
   /// (one Newton solve on that hyperplane each time a step passes one): the curve's own
   /// value there, to compare with a one-parameter run at that value, not an interpolation.
   std::vector<double> second_values;
   EigenOptions eigen;
-  bool detect = true;                // BT, GH, ZH on Hopf curves; BT on fold curves
+  bool detect = true;  // BT, GH, ZH on Hopf curves; BT on fold curves
   NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
   std::function<void(int, double, double)> progress;
 };

@@ -44,7 +44,8 @@ void write_one(io::h5::Group& g, const Branch& b) {
           "number of finite eigenvalues with positive real part (-1: not computed)");
   std::vector<std::uint8_t> stable;
   for (int k : b.unstable) stable.push_back(k == 0 ? 1 : 0);
-  g.write("stable", std::span<const std::uint8_t>(stable), {stable.size()}, "(n_points,)", "1 if asymptotically stable");
+  g.write("stable", std::span<const std::uint8_t>(stable), {stable.size()}, "(n_points,)",
+          "1 if asymptotically stable");
   g.write_vector("step", Eigen::Map<const Vector>(b.step.data(), b.step.size()), "(n_points,)", "arclength step");
   if (!b.omega.empty()) {
     g.write_vector("omega", Eigen::Map<const Vector>(b.omega.data(), b.omega.size()), "(n_points,)",
@@ -130,8 +131,9 @@ void write_branch_file(const std::filesystem::path& path, const std::vector<Name
   outputs.commit();
 }
 
-void write_branch_file(io::OutputSet& outputs, const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
-                       io::Provenance provenance, const BranchLabels& labels) {
+void write_branch_file(io::OutputSet& outputs, const std::filesystem::path& path,
+                       const std::vector<NamedBranch>& branches, io::Provenance provenance,
+                       const BranchLabels& labels) {
   io::h5::write_file(outputs.add(path), [&](io::h5::Group& root) {
     provenance.schema = kSchema;
     provenance.schema_version = kVersion;
@@ -158,7 +160,8 @@ void write_special_points_csv(const std::filesystem::path& path, const std::vect
 void write_special_points_csv(io::OutputSet& outputs, const std::filesystem::path& path,
                               const std::vector<NamedBranch>& branches) {
   io::write_text_file(outputs.add(path), [&](std::ostream& f) {
-    std::vector<std::string> names = branches.empty() ? std::vector<std::string>{} : branches[0].branch->parameter_names;
+    std::vector<std::string> names =
+        branches.empty() ? std::vector<std::string>{} : branches[0].branch->parameter_names;
     f << "branch,label,type";
     for (const auto& n : names) f << ',' << n;
     f << ",omega,frequency_hz,l1,criticality,located,bracket_lo,bracket_hi,note\n";
@@ -173,9 +176,9 @@ void write_special_points_csv(io::OutputSet& outputs, const std::filesystem::pat
         }
         f << ',' << fmt::format("{:.12g}", s.omega) << ',' << fmt::format("{:.12g}", s.omega / (2 * M_PI)) << ','
           << fmt::format("{:.6g}", s.l1) << ','
-          << (std::isnan(s.l1) ? "" : (s.l1 < 0 ? "supercritical" : "subcritical")) << ','
-          << (s.located ? 1 : 0) << ',' << fmt::format("{:.12g}", s.bracket_lo) << ','
-          << fmt::format("{:.12g}", s.bracket_hi) << ",\"" << s.note << "\"\n";
+          << (std::isnan(s.l1) ? "" : (s.l1 < 0 ? "supercritical" : "subcritical")) << ',' << (s.located ? 1 : 0) << ','
+          << fmt::format("{:.12g}", s.bracket_lo) << ',' << fmt::format("{:.12g}", s.bracket_hi) << ",\"" << s.note
+          << "\"\n";
       }
   });
 }

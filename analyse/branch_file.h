@@ -29,8 +29,9 @@ void write_branch_file(const std::filesystem::path& path, const std::vector<Name
 /// l1, criticality, located, note.
 void write_special_points_csv(const std::filesystem::path& path, const std::vector<NamedBranch>& branches);
 /// Both, into a set the caller commits with its other outputs (they appear together).
-void write_branch_file(io::OutputSet& outputs, const std::filesystem::path& path, const std::vector<NamedBranch>& branches,
-                       io::Provenance provenance, const BranchLabels& labels = {});
+void write_branch_file(io::OutputSet& outputs, const std::filesystem::path& path,
+                       const std::vector<NamedBranch>& branches, io::Provenance provenance,
+                       const BranchLabels& labels = {});
 void write_special_points_csv(io::OutputSet& outputs, const std::filesystem::path& path,
                               const std::vector<NamedBranch>& branches);
 

@@ -154,8 +154,9 @@ Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, 
     tangent.resize(0);
   }
   if (tangent.size() == 0)
-    throw numerical_error("continuation: the Jacobian has no one-dimensional kernel here (a singular point of the "
-                          "curve, or a parameter the equations do not depend on)");
+    throw numerical_error(
+        "continuation: the Jacobian has no one-dimensional kernel here (a singular point of the "
+        "curve, or a parameter the equations do not depend on)");
   tangent.normalize();
   if (previous) {
     if (tangent.dot(orient) < 0) tangent = -tangent;

@@ -34,17 +34,17 @@ class Problem {
 ///   terms, not to 1e-10 N, which round-off cannot reach.
 struct NewtonOptions {
   int max_iterations = 12;
-  double tolerance = 1e-10;           // scaled update
-  double residual_tolerance = 1e-9;   // scaled residual
-  bool damping = true;                // halve the step while the scaled residual grows
+  double tolerance = 1e-10;          // scaled update
+  double residual_tolerance = 1e-9;  // scaled residual
+  bool damping = true;               // halve the step while the scaled residual grows
 };
 
 struct NewtonResult {
   bool converged = false;
   int iterations = 0;
-  double residual_norm = 0.0;         // |r| (2-norm, unscaled) at the last iterate
-  double scaled_residual = 0.0;       // max_i |r_i| / s_i at the last iterate
-  std::vector<double> update_norms;   // scaled update per iteration, for convergence-rate checks
+  double residual_norm = 0.0;        // |r| (2-norm, unscaled) at the last iterate
+  double scaled_residual = 0.0;      // max_i |r_i| / s_i at the last iterate
+  std::vector<double> update_norms;  // scaled update per iteration, for convergence-rate checks
 };
 
 /// Row scales s_i = sum_j |A_ij| (|x_j| + 1) of a Jacobian A at x: the size of the terms
@@ -88,8 +88,8 @@ struct ContinuationOptions {
 /// A point on a curve with its unit tangent.
 struct CurvePoint {
   Vector x;
-  Vector tangent;      // unit in the scaled unknowns: |t / d| = 1
-  double step = 0.0;   // scaled arclength from the previous point
+  Vector tangent;     // unit in the scaled unknowns: |t / d| = 1
+  double step = 0.0;  // scaled arclength from the previous point
   int newton_iterations = 0;
 };
 

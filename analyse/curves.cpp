@@ -79,9 +79,8 @@ ContinuationOptions curve_continuation(const Vector& x, int n, const CurveOption
   auto range_of = [](double lo, double hi, double at) {
     return std::isfinite(lo) && std::isfinite(hi) && hi > lo ? hi - lo : std::max(std::abs(at), 1.0);
   };
-  std::vector<double> fixed = {
-      range_of(options.continuation.parameter_min, options.continuation.parameter_max, x[n]),
-      range_of(options.second_min, options.second_max, x[n + 1])};
+  std::vector<double> fixed = {range_of(options.continuation.parameter_min, options.continuation.parameter_max, x[n]),
+                               range_of(options.second_min, options.second_max, x[n + 1])};
   if (hopf) fixed.push_back(std::max(std::abs(x[x.size() - 1]), 1.0));
   ContinuationOptions steps = with_scale(options.continuation, x, fixed);
   if (options.continuation.scale.size() != x.size()) steps.scale.head(n) *= std::sqrt(double(n));
@@ -215,10 +214,14 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
         double value;
       };
       std::optional<Bound> crossed;
-      if (pn[first] > options.continuation.parameter_max) crossed = Bound{n, options.continuation.parameter_max};
-      else if (pn[first] < options.continuation.parameter_min) crossed = Bound{n, options.continuation.parameter_min};
-      else if (pn[second] > options.second_max) crossed = Bound{n + 1, options.second_max};
-      else if (pn[second] < options.second_min) crossed = Bound{n + 1, options.second_min};
+      if (pn[first] > options.continuation.parameter_max)
+        crossed = Bound{n, options.continuation.parameter_max};
+      else if (pn[first] < options.continuation.parameter_min)
+        crossed = Bound{n, options.continuation.parameter_min};
+      else if (pn[second] > options.second_max)
+        crossed = Bound{n + 1, options.second_max};
+      else if (pn[second] < options.second_min)
+        crossed = Bound{n + 1, options.second_min};
       if (crossed) {
         leaving = true;
         if (auto at = land_on_bound(cont, current, *next, crossed->component, crossed->value)) next = std::move(at);
@@ -245,22 +248,24 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
           break;
         }
         if (!stop && std::isfinite(tc.l1) && std::isfinite(tn.l1) && tc.l1 * tn.l1 < 0) {
-          auto at = locate_zero(cont, current, tc.l1, tn.l1, h, [&](const CurvePoint& c) { return tests_at(c).l1; },
-                                tol);
+          auto at = locate_zero(
+              cont, current, tc.l1, tn.l1, h, [&](const CurvePoint& c) { return tests_at(c).l1; }, tol);
           if (at) special(PointType::bautin, *at, "the first Lyapunov coefficient vanishes");
         }
         if (!stop && tc.det_sign != tn.det_sign && tc.det_sign != 0 && tn.det_sign != 0) {
           // A real eigenvalue crosses zero while the pair stays on the axis; bisect on the sign.
           const auto at = bisect_sign(
               cont, current, h, tc.det_sign,
-              [&](const CurvePoint& q) { return jacobian_det_sign(system, q.x.head(n), problem.parameters(q.x), sparse); },
+              [&](const CurvePoint& q) {
+                return jacobian_det_sign(system, q.x.head(n), problem.parameters(q.x), sparse);
+              },
               tol);
           if (at) special(PointType::zero_hopf, *at, "a real eigenvalue crosses zero on the Hopf curve");
         }
       } else {
         if (tc.bt * tn.bt < 0) {
-          auto at = locate_zero(cont, current, tc.bt, tn.bt, h, [&](const CurvePoint& c) { return tests_at(c).bt; },
-                                tol);
+          auto at = locate_zero(
+              cont, current, tc.bt, tn.bt, h, [&](const CurvePoint& c) { return tests_at(c).bt; }, tol);
           if (at) special(PointType::bogdanov_takens, *at, "w^T B v vanishes on the fold curve");
         }
       }

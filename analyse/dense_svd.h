@@ -1,7 +1,7 @@
 #pragma once
 /// \file The singular value decomposition of a dense matrix (Eigen's divide-and-conquer
-/// BDCSVD), in a unit of its own: its templates are the costliest to compile in the tree
-/// (50 s at -O3), and the code that needs an SVD should not pay for them again.
+/// BDCSVD), in a unit of its own: its templates are the costliest to compile in the tree,
+/// and the code that needs an SVD should not pay for them again.
 
 #include "io/eigen_types.h"
 

@@ -25,8 +25,8 @@ struct Dual {
   constexpr Dual() = default;
   constexpr Dual(double value) : v(value) {}  // NOLINT(google-explicit-constructor): constants mix freely
   template <typename U>
-    requires(!std::is_same_v<U, double> && std::is_convertible_v<U, T>)
-  constexpr Dual(const U& value) : v(value) {}  // NOLINT(google-explicit-constructor)
+  requires(!std::is_same_v<U, double> && std::is_convertible_v<U, T>) constexpr Dual(const U& value)
+      : v(value) {}  // NOLINT(google-explicit-constructor)
 
   Dual& operator+=(const Dual& o) {
     v += o.v;
@@ -74,13 +74,21 @@ Dual<T, N> chain(const Dual<T, N>& x, const T& f, const T& df) {
 
 // Arithmetic. Mixed operands are promoted through the converting constructors.
 template <typename T, int N>
-Dual<T, N> operator+(Dual<T, N> a, const Dual<T, N>& b) { return a += b; }
+Dual<T, N> operator+(Dual<T, N> a, const Dual<T, N>& b) {
+  return a += b;
+}
 template <typename T, int N>
-Dual<T, N> operator-(Dual<T, N> a, const Dual<T, N>& b) { return a -= b; }
+Dual<T, N> operator-(Dual<T, N> a, const Dual<T, N>& b) {
+  return a -= b;
+}
 template <typename T, int N>
-Dual<T, N> operator*(Dual<T, N> a, const Dual<T, N>& b) { return a *= b; }
+Dual<T, N> operator*(Dual<T, N> a, const Dual<T, N>& b) {
+  return a *= b;
+}
 template <typename T, int N>
-Dual<T, N> operator/(Dual<T, N> a, const Dual<T, N>& b) { return a /= b; }
+Dual<T, N> operator/(Dual<T, N> a, const Dual<T, N>& b) {
+  return a /= b;
+}
 template <typename T, int N>
 Dual<T, N> operator-(Dual<T, N> a) {
   a.v = -a.v;
@@ -88,13 +96,19 @@ Dual<T, N> operator-(Dual<T, N> a) {
   return a;
 }
 template <typename T, int N>
-Dual<T, N> operator+(const Dual<T, N>& a) { return a; }
+Dual<T, N> operator+(const Dual<T, N>& a) {
+  return a;
+}
 
-#define SHIMMY_DUAL_MIXED(op)                                                               \
-  template <typename T, int N>                                                              \
-  Dual<T, N> operator op(const Dual<T, N>& a, double b) { return a op Dual<T, N>(b); }      \
-  template <typename T, int N>                                                              \
-  Dual<T, N> operator op(double a, const Dual<T, N>& b) { return Dual<T, N>(a) op b; }
+#define SHIMMY_DUAL_MIXED(op)                             \
+  template <typename T, int N>                            \
+  Dual<T, N> operator op(const Dual<T, N>& a, double b) { \
+    return a op Dual<T, N>(b);                            \
+  }                                                       \
+  template <typename T, int N>                            \
+  Dual<T, N> operator op(double a, const Dual<T, N>& b) { \
+    return Dual<T, N>(a) op b;                            \
+  }
 SHIMMY_DUAL_MIXED(+)
 SHIMMY_DUAL_MIXED(-)
 SHIMMY_DUAL_MIXED(*)
@@ -103,17 +117,29 @@ SHIMMY_DUAL_MIXED(/)
 
 // Comparisons act on the value (branches in residuals pick a smooth piece).
 template <typename T, int N>
-bool operator<(const Dual<T, N>& a, const Dual<T, N>& b) { return value_of(a) < value_of(b); }
+bool operator<(const Dual<T, N>& a, const Dual<T, N>& b) {
+  return value_of(a) < value_of(b);
+}
 template <typename T, int N>
-bool operator>(const Dual<T, N>& a, const Dual<T, N>& b) { return value_of(a) > value_of(b); }
+bool operator>(const Dual<T, N>& a, const Dual<T, N>& b) {
+  return value_of(a) > value_of(b);
+}
 template <typename T, int N>
-bool operator<(const Dual<T, N>& a, double b) { return value_of(a) < b; }
+bool operator<(const Dual<T, N>& a, double b) {
+  return value_of(a) < b;
+}
 template <typename T, int N>
-bool operator>(const Dual<T, N>& a, double b) { return value_of(a) > b; }
+bool operator>(const Dual<T, N>& a, double b) {
+  return value_of(a) > b;
+}
 template <typename T, int N>
-bool operator<(double a, const Dual<T, N>& b) { return a < value_of(b); }
+bool operator<(double a, const Dual<T, N>& b) {
+  return a < value_of(b);
+}
 template <typename T, int N>
-bool operator>(double a, const Dual<T, N>& b) { return a > value_of(b); }
+bool operator>(double a, const Dual<T, N>& b) {
+  return a > value_of(b);
+}
 
 // Elementary functions.
 template <typename T, int N>

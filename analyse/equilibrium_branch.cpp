@@ -55,7 +55,8 @@ class EquilibriumDriver {
     Vector x(n_ + 1);
     x.head(n_) = u0;
     x[n_] = p_[parameter_];
-    Sample current = sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr));
+    Sample current =
+        sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr));
     record(current);
     for (;;) {
       if (static_cast<int>(branch_.u.size()) >= options_.continuation.max_points) {
@@ -72,7 +73,7 @@ class EquilibriumDriver {
       if (leaving) {
         // Land exactly on the bound.
         const double bound = s.point.x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
-                                                                                  : options_.continuation.parameter_min;
+                                                                                 : options_.continuation.parameter_min;
         if (auto clipped = land_on_bound(cont_, current.point, s.point, n_, bound)) s = sample(std::move(*clipped));
       }
       detect(current, s, 0);
@@ -180,8 +181,8 @@ class EquilibriumDriver {
     sp.p = parameters(b.point.x);
     sp.bracket_lo = std::min(a.point.x[n_], b.point.x[n_]);
     sp.bracket_hi = std::max(a.point.x[n_], b.point.x[n_]);
-    sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate",
-                          delta, delta_complex);
+    sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate", delta,
+                          delta_complex);
     branch_.special.push_back(std::move(sp));
   }
 
@@ -296,9 +297,10 @@ class EquilibriumDriver {
     const auto& co = options_.continuation;
     if (!(at >= lo - tol && at <= hi + tol) || at < co.parameter_min || at > co.parameter_max) {
       sp.located = false;
-      sp.note = fmt::format("Newton on the {} system converged to {} = {:.10g}, outside the detecting step "
-                            "[{:.10g}, {:.10g}]",
-                            what, system_.parameter_names()[parameter_], at, lo, hi);
+      sp.note = fmt::format(
+          "Newton on the {} system converged to {} = {:.10g}, outside the detecting step "
+          "[{:.10g}, {:.10g}]",
+          what, system_.parameter_names()[parameter_], at, lo, hi);
     }
   }
 
@@ -322,9 +324,10 @@ class EquilibriumDriver {
       if (cont_.distance(x, a.point.x) > 1.5 * h || cont_.distance(x, b.point.x) > 1.5 * h ||
           sp.p[parameter_] < co.parameter_min || sp.p[parameter_] > co.parameter_max) {
         sp.located = false;
-        sp.note = fmt::format("Newton on the fold system converged to {} = {:.10g}, away from the detecting step "
-                              "[{:.10g}, {:.10g}]",
-                              system_.parameter_names()[parameter_], sp.p[parameter_], lo, hi);
+        sp.note = fmt::format(
+            "Newton on the fold system converged to {} = {:.10g}, away from the detecting step "
+            "[{:.10g}, {:.10g}]",
+            system_.parameter_names()[parameter_], sp.p[parameter_], lo, hi);
       }
     }
     sp.bracket_lo = lo;
@@ -380,8 +383,7 @@ Branch continue_equilibria(const System& system, const Vector& u0, const Vector&
     throw input_error("continuation: parameter index {} out of range (the system has {} parameters)", parameter,
                       system.parameter_count());
   if (u0.size() != system.dimension())
-    throw input_error("continuation: the starting state has {} entries, the system {}", u0.size(),
-                      system.dimension());
+    throw input_error("continuation: the starting state has {} entries, the system {}", u0.size(), system.dimension());
   EquilibriumDriver driver(system, u0, p, parameter, options);
   return driver.run(u0);
 }

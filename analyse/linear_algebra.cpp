@@ -9,9 +9,9 @@
 #include "analyse/deflation.h"
 #include "io/error.h"
 
+#include <Spectra/GenEigsRealShiftSolver.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/UmfPackSupport>
-#include <Spectra/GenEigsRealShiftSolver.h>
 
 #include <cmath>
 #include <limits>
@@ -42,10 +42,9 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
   /// real A), from the factors of A.
   [[nodiscard]] bool solve_adjoint(const Eigen::Matrix<Scalar, -1, 1>& b, Eigen::Matrix<Scalar, -1, 1>& x) const {
     x.resize(b.size());
-    const int status = Eigen::umfpack_solve(UMFPACK_At, this->mp_matrix.outerIndexPtr(),
-                                            this->mp_matrix.innerIndexPtr(), this->mp_matrix.valuePtr(), x.data(),
-                                            b.data(), this->m_numeric, this->m_control.data(),
-                                            this->m_umfpackInfo.data());
+    const int status = Eigen::umfpack_solve(
+        UMFPACK_At, this->mp_matrix.outerIndexPtr(), this->mp_matrix.innerIndexPtr(), this->mp_matrix.valuePtr(),
+        x.data(), b.data(), this->m_numeric, this->m_control.data(), this->m_umfpackInfo.data());
     return status == UMFPACK_OK;
   }
 };
@@ -54,7 +53,9 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
 
 namespace {
 /// The power of two nearest 1/m (1 for a zero or non-finite m): scaling by it is exact.
-double inverse_power_of_two(double m) { return m > 0.0 && std::isfinite(m) ? std::exp2(-std::round(std::log2(m))) : 1.0; }
+double inverse_power_of_two(double m) {
+  return m > 0.0 && std::isfinite(m) ? std::exp2(-std::round(std::log2(m))) : 1.0;
+}
 }  // namespace
 
 template <typename Scalar>
@@ -191,7 +192,8 @@ class PencilShiftInvert {
     SparseMatrix a = j_ - sigma * b_;
     a.makeCompressed();
     if (!lu_.factor(a, true))
-      throw Singular(fmt::format("stability: J - {} B is singular; choose another eigenvalue shift", sigma), "J - sigma B");
+      throw Singular(fmt::format("stability: J - {} B is singular; choose another eigenvalue shift", sigma),
+                     "J - sigma B");
   }
   void perform_op(const double* x, double* y) const {
     const Eigen::Map<const Vector> xin(x, j_.rows());
@@ -365,7 +367,6 @@ Spectrum sparse_spectrum(const SparseMatrix& j, const SparseMatrix& b, int finit
 bool is_neutral(const Spectrum& s, Complex lambda, double neutral_tolerance) {
   return std::abs(lambda.real()) <= std::max(neutral_tolerance * std::abs(lambda), s.neutral_band);
 }
-
 
 Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
                          const EigenOptions& options) {

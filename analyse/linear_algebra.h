@@ -72,13 +72,13 @@ struct EigenOptions {
 /// Finite eigenvalues of the pencil (J, B), sorted by decreasing real part.
 struct Spectrum {
   CVector values;
-  CMatrix vectors;          // columns match `values` when requested
-  int unstable = 0;         // Re(lambda) above the neutral band (EigenOptions::neutral_tolerance)
-  int unstable_complex = 0; // of which Im(lambda) != 0 (each of a pair counted)
-  int neutral = 0;          // |Re(lambda)| within the neutral band
+  CMatrix vectors;            // columns match `values` when requested
+  int unstable = 0;           // Re(lambda) above the neutral band (EigenOptions::neutral_tolerance)
+  int unstable_complex = 0;   // of which Im(lambda) != 0 (each of a pair counted)
+  int neutral = 0;            // |Re(lambda)| within the neutral band
   double neutral_band = 0.0;  // neutral_tolerance * 1e-4 rho: the band's floor
-  bool complete = true;     // false when only the eigenvalues nearest the shift are known
-  double radius = 0.0;      // sparse: all eigenvalues within this distance of the shift are in `values`
+  bool complete = true;       // false when only the eigenvalues nearest the shift are known
+  double radius = 0.0;        // sparse: all eigenvalues within this distance of the shift are in `values`
 };
 
 /// Whether lambda is neutral in spectrum s (see EigenOptions::neutral_tolerance).

@@ -46,8 +46,8 @@ CVector complex_bilinear(const System& s, const Vector& u, const Vector& p, cons
 
 CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y,
                           const CVector& z) {
-  return complexified([&](const Vector& a, const Vector& b, const Vector& c) { return s.trilinear(u, p, a, b, c); },
-                      x, y, z);
+  return complexified([&](const Vector& a, const Vector& b, const Vector& c) { return s.trilinear(u, p, a, b, c); }, x,
+                      y, z);
 }
 
 }  // namespace
@@ -76,9 +76,11 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
   sp.newton_updates = r.update_norms;
   sp.scaled_residual = r.scaled_residual;
   if (!r.converged) {
-    sp.note = fmt::format("Newton on the Hopf system did not converge ({} iterations, scaled residual {:.3g}, "
-                          "last scaled update {:.3g})",
-                          r.iterations, r.scaled_residual, r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
+    sp.note = fmt::format(
+        "Newton on the Hopf system did not converge ({} iterations, scaled residual {:.3g}, "
+        "last scaled update {:.3g})",
+        r.iterations, r.scaled_residual,
+        r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
     return sp;
   }
   sp.located = true;
@@ -114,9 +116,11 @@ SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p,
   sp.newton_updates = r.update_norms;
   sp.scaled_residual = r.scaled_residual;
   if (!r.converged) {
-    sp.note = fmt::format("Newton on the fold system did not converge ({} iterations, scaled residual {:.3g}, "
-                          "last scaled update {:.3g})",
-                          r.iterations, r.scaled_residual, r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
+    sp.note = fmt::format(
+        "Newton on the fold system did not converge ({} iterations, scaled residual {:.3g}, "
+        "last scaled update {:.3g})",
+        r.iterations, r.scaled_residual,
+        r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
     return sp;
   }
   sp.located = true;
@@ -149,9 +153,9 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
     return complexified([&](const Vector& a, const Vector& c) { return system.mass_derivative(u, p, a, c); }, x, z);
   };
   const auto b2 = [&](const CVector& x, const CVector& y, const CVector& z) {  // B2[x, y] z
-    return complexified(
-        [&](const Vector& a, const Vector& y2, const Vector& c) { return system.mass_second_derivative(u, p, a, y2, c); },
-        x, y, z);
+    return complexified([&](const Vector& a, const Vector& y2,
+                            const Vector& c) { return system.mass_second_derivative(u, p, a, y2, c); },
+                        x, y, z);
   };
   CVector b_qqb = complex_bilinear(system, u, p, q, qb);
   CVector b_qq = complex_bilinear(system, u, p, q, q);

@@ -36,8 +36,8 @@ int residual(realtype /*t*/, N_Vector y, N_Vector yp, N_Vector rr, void* data) {
 }
 
 /// J = d r/du + cj d r/du' = d(B u')/du - F_u + cj B.
-int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*/, SUNMatrix jac, void* data,
-             N_Vector, N_Vector, N_Vector) {
+int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*/, SUNMatrix jac, void* data, N_Vector,
+             N_Vector, N_Vector) {
   auto& c = *static_cast<Context*>(data);
   const Vector u = view(y, c.n), up = view(yp, c.n);
   SparseMatrix fu;
@@ -179,10 +179,14 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
 
 const char* describe(Behaviour b) {
   switch (b) {
-    case Behaviour::decaying: return "decaying";
-    case Behaviour::growing: return "growing";
-    case Behaviour::limit_cycle: return "limit cycle";
-    case Behaviour::marginal: return "marginal";
+    case Behaviour::decaying:
+      return "decaying";
+    case Behaviour::growing:
+      return "growing";
+    case Behaviour::limit_cycle:
+      return "limit cycle";
+    case Behaviour::marginal:
+      return "marginal";
   }
   return "marginal";
 }
@@ -192,37 +196,37 @@ std::size_t output_count(const SimulationOptions& options) {
 }
 
 StreamingClassifier::StreamingClassifier(std::size_t n_samples, double reference)
-    : m_samples(n_samples), m_reference(reference), m_window(n_samples / 5) {}
+    : samples_(n_samples), reference_(reference), window_(n_samples / 5) {}
 
 void StreamingClassifier::add(double t, double value) {
-  const std::size_t i = m_seen++;
-  const double s = value - m_reference;
+  const std::size_t i = seen_++;
+  const double s = value - reference_;
   const double a = std::abs(s);
-  if (i < m_window) m_first = std::max(m_first, a);
-  if (i >= 3 * m_window && i < 4 * m_window) m_fourth = std::max(m_fourth, a);
-  if (i >= m_samples - m_window) {
-    m_last = std::max(m_last, a);
-    if (i > m_samples - m_window && (m_previous < 0) != (s < 0)) {
-      const double tc = m_previous_t + (t - m_previous_t) * m_previous / (m_previous - s);
-      if (std::isnan(m_t_first)) m_t_first = tc;
-      m_t_last = tc;
-      ++m_crossings;
+  if (i < window_) first_ = std::max(first_, a);
+  if (i >= 3 * window_ && i < 4 * window_) fourth_ = std::max(fourth_, a);
+  if (i >= samples_ - window_) {
+    last_ = std::max(last_, a);
+    if (i > samples_ - window_ && (previous_ < 0) != (s < 0)) {
+      const double tc = previous_t_ + (t - previous_t_) * previous_ / (previous_ - s);
+      if (std::isnan(t_first_)) t_first_ = tc;
+      t_last_ = tc;
+      ++crossings_;
     }
   }
-  m_previous_t = t;
-  m_previous = s;
+  previous_t_ = t;
+  previous_ = s;
 }
 
 Classification StreamingClassifier::result() const {
   Classification c;
-  if (m_samples < 10 || m_seen != m_samples) return c;
-  c.amplitude = m_last;
-  c.growth = m_first > 0 ? m_last / m_first : 1.0;
-  if (m_crossings >= 3) c.frequency_hz = 0.5 * (m_crossings - 1) / (m_t_last - m_t_first);
+  if (samples_ < 10 || seen_ != samples_) return c;
+  c.amplitude = last_;
+  c.growth = first_ > 0 ? last_ / first_ : 1.0;
+  if (crossings_ >= 3) c.frequency_hz = 0.5 * (crossings_ - 1) / (t_last_ - t_first_);
   if (c.growth < 0.8)
     c.behaviour = Behaviour::decaying;
   else if (c.growth > 1.25)
-    c.behaviour = std::abs(m_last - m_fourth) < 0.05 * m_last ? Behaviour::limit_cycle : Behaviour::growing;
+    c.behaviour = std::abs(last_ - fourth_) < 0.05 * last_ ? Behaviour::limit_cycle : Behaviour::growing;
   else
     c.behaviour = Behaviour::marginal;
   return c;

@@ -23,7 +23,7 @@ struct SimulationOptions {
   double rtol = 1e-7;
   double atol = 1e-9;
   double algebraic_atol = 1.0;  // relative to 1 + |u0| for multipliers (not error-tested)
-  double max_step = 0.0;  // 0: IDA's choice
+  double max_step = 0.0;        // 0: IDA's choice
   long max_steps = 1000000;
   /// Highest BDF order (0: IDA's 5). Orders above 2 are not A-stable: lightly damped
   /// high-frequency modes (a flexible body's kHz modes) then force tiny steps; BDF2 steps
@@ -83,14 +83,14 @@ class StreamingClassifier {
   [[nodiscard]] Classification result() const;
 
  private:
-  std::size_t m_samples;
-  double m_reference;
-  std::size_t m_window;
-  std::size_t m_seen = 0;
-  double m_first = 0.0, m_fourth = 0.0, m_last = 0.0;
-  int m_crossings = 0;
-  double m_t_first = NAN, m_t_last = NAN;
-  double m_previous_t = 0.0, m_previous = 0.0;
+  std::size_t samples_;
+  double reference_;
+  std::size_t window_;
+  std::size_t seen_ = 0;
+  double first_ = 0.0, fourth_ = 0.0, last_ = 0.0;
+  int crossings_ = 0;
+  double t_first_ = NAN, t_last_ = NAN;
+  double previous_t_ = 0.0, previous_ = 0.0;
 };
 
 }  // namespace shimmy::analyse

@@ -10,8 +10,7 @@ namespace shimmy::analyse {
 int System::parameter_index(const std::string& name) const {
   const auto& names = parameter_names();
   const auto it = std::find(names.begin(), names.end(), name);
-  if (it == names.end())
-    throw input_error("unknown parameter '{}': the system has {}", name, fmt::join(names, ", "));
+  if (it == names.end()) throw input_error("unknown parameter '{}': the system has {}", name, fmt::join(names, ", "));
   return static_cast<int>(it - names.begin());
 }
 
@@ -20,8 +19,7 @@ Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries) {
   std::vector<Eigen::Triplet<double, int>> t;
   t.reserve(entries.size() + std::size_t(n));
   for (const auto& [i, j] : entries) {
-    if (i < 0 || i >= n || j < 0 || j >= n)
-      SHIMMY_FAIL("sparsity entry ({}, {}) outside a {} x {} system", i, j, n, n);
+    if (i < 0 || i >= n || j < 0 || j >= n) SHIMMY_FAIL("sparsity entry ({}, {}) outside a {} x {} system", i, j, n, n);
     t.emplace_back(i, j, 1.0);
   }
   // The diagonal is always stored: shifted matrices J - s B and bordered systems need it.

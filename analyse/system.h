@@ -67,18 +67,16 @@ class System {
     Matrix hb_p[2];
     bool mass_varies = false;
   };
-  virtual void second_derivatives(const Vector& u, const Vector& p, const Vector& x1,
-                                  const Vector& x2, SecondDerivatives& out) const = 0;
+  virtual void second_derivatives(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
+                                  SecondDerivatives& out) const = 0;
   /// Symmetric bilinear form B(x, y) = d^2/ds dt F(u + s x + t y, p) and trilinear form
   /// C(x, y, z) of F, for normal forms.
-  [[nodiscard]] virtual Vector bilinear(const Vector& u, const Vector& p, const Vector& x,
-                                        const Vector& y) const = 0;
-  [[nodiscard]] virtual Vector trilinear(const Vector& u, const Vector& p, const Vector& x,
-                                         const Vector& y, const Vector& z) const = 0;
+  [[nodiscard]] virtual Vector bilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y) const = 0;
+  [[nodiscard]] virtual Vector trilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y,
+                                         const Vector& z) const = 0;
   /// d(B(u, p) z)/du (sparse, pattern of F_u): the mass term of a DAE integrator's Newton
   /// matrix. Empty (0 x 0) when B is constant (the default).
-  virtual void mass_jacobian(const Vector& /*u*/, const Vector& /*p*/, const Vector& /*z*/,
-                             SparseMatrix& out) const {
+  virtual void mass_jacobian(const Vector& /*u*/, const Vector& /*p*/, const Vector& /*z*/, SparseMatrix& out) const {
     out.resize(0, 0);
   }
   /// Directional derivatives of the mass pencil applied to z, for normal forms of systems
@@ -265,14 +263,12 @@ class AutoDiffSystem final : public System {
       }
       for (int k = 0; k < np; ++k) pd[k] = D(I(p[k]));
       model_.template rhs<D>(ud, pd, fd);
-      for (int k = 0; k < 2; ++k)
-        scatter_colors(c0, fd, out.hf_u[k], [k](const I& x) { return x.d[k]; });
+      for (int k = 0; k < 2; ++k) scatter_colors(c0, fd, out.hf_u[k], [k](const I& x) { return x.d[k]; });
       if constexpr (HasMass<Model>) {
         // u carries no inner seed for the mass pass: only z does.
         for (int i = 0; i < n_; ++i) ud[i].v = I(u[i]);
         mass_pass(ud, pd);
-        for (int k = 0; k < 2; ++k)
-          scatter_colors(c0, bd, out.hb_u[k], [k](const I& x) { return x.d[k]; });
+        for (int k = 0; k < 2; ++k) scatter_colors(c0, bd, out.hb_u[k], [k](const I& x) { return x.d[k]; });
       }
     }
     for (int k0 = 0; k0 < np; k0 += Chunk) {
@@ -295,8 +291,7 @@ class AutoDiffSystem final : public System {
     }
   }
 
-  [[nodiscard]] Vector bilinear(const Vector& u, const Vector& p, const Vector& x,
-                                const Vector& y) const override {
+  [[nodiscard]] Vector bilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y) const override {
     using D = Dual<Dual<double, 1>, 1>;
     std::vector<D> ud(n_), pd(p.size()), fd(n_);
     for (int i = 0; i < n_; ++i) {

@@ -47,8 +47,8 @@ void add_gravity(const Configuration<T>& cfg, Loads<T>& loads) {
 /// multipliers in the stabilised form, zero otherwise), normalisation, and the dynamics
 /// under the generalised load `load`.
 template <typename T>
-void body_equations(const Configuration<T>& cfg, int b, std::span<const T> u, const Load<T>& load,
-                    const Load<T>& ggl, std::span<T> f) {
+void body_equations(const Configuration<T>& cfg, int b, std::span<const T> u, const Load<T>& load, const Load<T>& ggl,
+                    std::span<T> f) {
   using namespace mb;
   const Layout& layout = cfg.layout();
   const int q = layout.q(b), v = layout.v(b), eu = layout.euler(b), nm = layout.modes[b];

@@ -2,9 +2,9 @@
 
 #include "assemble/joints/registry.h"
 
+#include <fmt/format.h>
 #include <Eigen/QR>
 #include <Eigen/SVD>
-#include <fmt/format.h>
 
 namespace shimmy::assemble {
 namespace {
@@ -43,8 +43,8 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
     const int k = j.equations();
     const int r = rank_of(phi_v.topRows(row + k));
     if (r - rank < k)
-      b.redundant.push_back(fmt::format("joint '{}' ({}, {}): {} of its {} equations depend on earlier joints",
-                                        j.name, joint_kind_name(j.kind), j.source, k - (r - rank), k));
+      b.redundant.push_back(fmt::format("joint '{}' ({}, {}): {} of its {} equations depend on earlier joints", j.name,
+                                        joint_kind_name(j.kind), j.source, k - (r - rank), k));
     rank = r;
     row += k;
   }
@@ -74,8 +74,8 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
     }
     const double part = kernel.middleRows(col_of[body], 6).norm();  // rigid motion of the body
     if (part > 1e-8)
-      b.free_motion.push_back(fmt::format("body '{}' moves in the model's {} free DOF(s)", m.bodies[body].name,
-                                          b.independent));
+      b.free_motion.push_back(
+          fmt::format("body '{}' moves in the model's {} free DOF(s)", m.bodies[body].name, b.independent));
   }
   return b;
 }

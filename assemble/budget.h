@@ -12,16 +12,16 @@ namespace shimmy::assemble {
 
 struct Budget {
   int bodies = 0;
-  int body_coordinates = 0;    // bodies x 7 (position, Euler parameters)
+  int body_coordinates = 0;  // bodies x 7 (position, Euler parameters)
   int modal_coordinates = 0;
   int extra_joint_coordinates = 0;
   int generalized = 0;
   int euler_constraints = 0;
   int joint_constraints = 0;
   int constraints = 0;
-  int rank = 0;                // rank of the joint constraint Jacobian
-  int independent = 0;         // generalized - Euler - rank
-  int states = 0;              // 2 x independent
+  int rank = 0;         // rank of the joint constraint Jacobian
+  int independent = 0;  // generalized - Euler - rank
+  int states = 0;       // 2 x independent
   int tire_states = 0;
   int independent_states = 0;
   std::vector<std::string> redundant;    // "joint 'x': 1 of 5 equations dependent on earlier joints"

@@ -31,7 +31,8 @@ struct Kinds {
     SHIMMY_ASSERT(kind >= 0 && kind < size, "element kind {} of {}", kind, size);
     [&]<std::size_t... I>(std::index_sequence<I...>) {
       (void)((kind == static_cast<int>(I) ? (f(std::type_identity<K>{}), true) : false) || ...);
-    }(std::index_sequence_for<K...>{});
+    }
+    (std::index_sequence_for<K...>{});
   }
 };
 

@@ -24,14 +24,14 @@ struct FlexibleData {
   double mass = 0.0;
   Vector3 first_moment = Vector3::Zero();
   Matrix3 inertia = Matrix3::Zero();
-  Matrix s_psi, i_psi, m_ee;     // 3 x m, 3 x m, m x m
-  std::vector<Matrix3> j1, j2;   // m, m * m (k * m + l)
-  std::vector<Matrix> g;         // m of 3 x m
-  Vector omega2;                 // modal stiffness (mass-normalised modes)
+  Matrix s_psi, i_psi, m_ee;    // 3 x m, 3 x m, m x m
+  std::vector<Matrix3> j1, j2;  // m, m * m (k * m + l)
+  std::vector<Matrix> g;        // m of 3 x m
+  Vector omega2;                // modal stiffness (mass-normalised modes)
   double damping_ratio = 0.0;
   std::vector<std::string> interfaces;
-  Points master_positions;       // 3 x n_interfaces, body (FE) coordinates
-  Matrix psi_masters;            // 6 n_interfaces x m
+  Points master_positions;  // 3 x n_interfaces, body (FE) coordinates
+  Matrix psi_masters;       // 6 n_interfaces x m
   [[nodiscard]] int modes() const { return static_cast<int>(omega2.size()); }
 };
 
@@ -39,18 +39,18 @@ struct Body {
   std::string name;
   std::shared_ptr<const FlexibleData> flexible;  // null for a rigid body
   Value mass;
-  Value3 inertia;  // principal moments about the centre of mass, body axes
-  Vector3 position = Vector3::Zero();      // initial centre of mass, global
+  Value3 inertia;                             // principal moments about the centre of mass, body axes
+  Vector3 position = Vector3::Zero();         // initial centre of mass, global
   Matrix3 orientation = Matrix3::Identity();  // initial body axes (columns) in global
-  std::string source;  // "file:line" of its table, for messages
+  std::string source;                         // "file:line" of its table, for messages
 };
 
 /// A frame fixed to a body (or to ground, body = -1): origin and axes in body coordinates.
 struct Marker {
   std::string name;
   int body = -1;
-  int interface = -1;        // flexible bodies: index of the interface master it sits on
-  Value3 position;           // body coordinates (relative to the centre of mass)
+  int interface = -1;                  // flexible bodies: index of the interface master it sits on
+  Value3 position;                     // body coordinates (relative to the centre of mass)
   Matrix3 axes = Matrix3::Identity();  // columns x, y, z in body coordinates
   std::string source;
 };
@@ -76,7 +76,7 @@ struct ForceElement {
   int kind = -1;  // index into ForceKinds
   int marker_i = -1, marker_j = -1;
   Value stiffness, damping, preload, free_value;  // linear part: k (x - x0) + c x' + preload
-  Curve spring, damper;                          // tabulated: force(deflection), force(velocity)
+  Curve spring, damper;                           // tabulated: force(deflection), force(velocity)
   Value spring_scale = Value::of(1.0), damper_scale = Value::of(1.0);
   Value3 force, torque;  // applied: global force at marker i's origin and global torque
   std::string source;

@@ -18,8 +18,8 @@ namespace shimmy::assemble {
 namespace {
 
 /// Units a parameter may declare, and the unit every model key expects.
-const std::vector<std::string> kUnits = {"1", "m", "m/s", "s", "kg", "kg m^2", "N", "N m", "N/m", "N s/m",
-                                         "N m/rad", "N m s/rad", "N m^2/rad", "N/rad", "rad", "m/s^2"};
+const std::vector<std::string> kUnits = {"1",   "m",     "m/s",     "s",         "kg",        "kg m^2", "N",   "N m",
+                                         "N/m", "N s/m", "N m/rad", "N m s/rad", "N m^2/rad", "N/rad",  "rad", "m/s^2"};
 
 /// The kept modes (0-based) of a full set.
 std::shared_ptr<FlexibleData> subset(const FlexibleData& all, const std::vector<int>& keep) {
@@ -125,12 +125,14 @@ class Reader {
     const std::string name = negated ? text.substr(1) : text;
     const auto it = index_.find(name);
     if (it == index_.end())
-      throw input_error("{}: '{}' is neither a number nor a declared parameter, with or without a minus sign "
-                        "(declared: {})",
-                        t.where(key), text, fmt::join(model_.parameter_names(), ", "));
+      throw input_error(
+          "{}: '{}' is neither a number nor a declared parameter, with or without a minus sign "
+          "(declared: {})",
+          t.where(key), text, fmt::join(model_.parameter_names(), ", "));
     const Parameter& p = model_.parameters[it->second];
     if (p.unit != unit)
-      throw input_error("{}: expects a value in {}, but parameter '{}' has unit '{}'", t.where(key), unit, name, p.unit);
+      throw input_error("{}: expects a value in {}, but parameter '{}' has unit '{}'", t.where(key), unit, name,
+                        p.unit);
     const double sign = negated ? -1.0 : 1.0;
     if (sign * p.value < lo || sign * p.value > hi)
       throw input_error("{}: '{}' = {} is outside [{}, {}]", t.where(key), text, sign * p.value, lo, hi);
@@ -301,7 +303,8 @@ class Reader {
     ty.name = name;
     ty.source = t.where();
     ty.marker = marker_index(t, "marker");
-    if (model_.markers[ty.marker].body < 0) throw input_error("{}: a tire's marker must be on a body", t.where("marker"));
+    if (model_.markers[ty.marker].body < 0)
+      throw input_error("{}: a tire's marker must be on a body", t.where("marker"));
     ty.cornering_stiffness = value(t, "cornering_stiffness", "N/rad", 1e-300, 1e300);
     ty.friction = value(t, "friction", "1", 1e-300, 10.0);
     ty.relaxation_length = value(t, "relaxation_length", "m", 1e-300, 1e300);
@@ -317,8 +320,8 @@ class Reader {
     }
     ty.runway_height = value_or(t, "runway_height", 0.0, "m", -1e300, 1e300);
     KeysOf keys(*this, t);
-    ty.model = read_tire_model(TireModels::index(t.choice("model", kind_names<TireModels>(), std::string("relaxation"))),
-                               keys);
+    ty.model = read_tire_model(
+        TireModels::index(t.choice("model", kind_names<TireModels>(), std::string("relaxation"))), keys);
     if (t.has("runway_direction")) {
       ty.runway_direction = t.vector3("runway_direction");
       if (std::abs(ty.runway_direction.z()) > 1e-12 || ty.runway_direction.norm() == 0)
@@ -351,7 +354,9 @@ class Reader {
       const toml::node& item = *tab->get(name);
       const auto* pt = item.as_table();
       io::TomlTable root(root_, file_, "");
-      if (!pt) throw input_error("{}: parameter '{}' must be {{ value = ..., unit = \"...\" }}", root.where("parameters"), name);
+      if (!pt)
+        throw input_error("{}: parameter '{}' must be {{ value = ..., unit = \"...\" }}", root.where("parameters"),
+                          name);
       io::TomlTable t(*pt, file_, "parameters." + name);
       Parameter p;
       p.name = name;

@@ -34,9 +34,10 @@ Multibody::PointReport Multibody::check_point(std::span<const double> u, std::sp
     if (ty.prescribed_load) continue;
     const double clearance = cfg.position(cfg.point(ty.marker))[2] - ty.runway_height.eval<double>(p);
     if (clearance >= 0)
-      r.warnings.push_back(fmt::format("{}: tire '{}' does not reach its runway at this equilibrium (its contact "
-                                       "point is {:.4g} m above it): it carries no load",
-                                       ty.source, ty.name, clearance));
+      r.warnings.push_back(
+          fmt::format("{}: tire '{}' does not reach its runway at this equilibrium (its contact "
+                      "point is {:.4g} m above it): it carries no load",
+                      ty.source, ty.name, clearance));
   }
   return r;
 }

@@ -91,17 +91,15 @@ class Multibody {
   Layout layout_;
 };
 
-
 // ---- implementation of the templates ----------------------------------------------------------
 
 template <typename T>
-void Multibody::constraints_with(const Configuration<T>& cfg, Loads<T>& loads, std::span<T> phi,
-                                 bool with_reactions, std::span<const T> multipliers,
-                                 std::span<const T> coordinates, std::span<T> coordinate_rows) const {
+void Multibody::constraints_with(const Configuration<T>& cfg, Loads<T>& loads, std::span<T> phi, bool with_reactions,
+                                 std::span<const T> multipliers, std::span<const T> coordinates,
+                                 std::span<T> coordinate_rows) const {
   int row = 0, coordinate = 0;
   for (const Joint& j : model_.joints) {
-    JointEquations<T> e(cfg, j, loads, phi, with_reactions, multipliers, coordinates, coordinate_rows, row,
-                        coordinate);
+    JointEquations<T> e(cfg, j, loads, phi, with_reactions, multipliers, coordinates, coordinate_rows, row, coordinate);
     JointKinds::visit(j.kind, [&](auto kind) { decltype(kind)::type::constrain(e); });
     SHIMMY_ASSERT(e.row == row + j.equations() && e.coordinate == coordinate + j.coordinates(),
                   "joint '{}' wrote {} equations and {} coordinates, declared {} and {}", j.name, e.row - row,
@@ -178,8 +176,8 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
   // Joint reactions and constraint equations.
   const int m = layout_.joint_equations, nc = layout_.curve_coordinates;
   const auto coordinates = u.subspan(layout_.curve(0), nc);
-  constraints_with<T>(cfg, loads, f.subspan(layout_.lambda(0), m), true, u.subspan(layout_.lambda(0), m),
-                      coordinates, f.subspan(layout_.curve(0), nc));
+  constraints_with<T>(cfg, loads, f.subspan(layout_.lambda(0), m), true, u.subspan(layout_.lambda(0), m), coordinates,
+                      f.subspan(layout_.curve(0), nc));
 
   // GGL stabilisation: reactions of nu correct the kinematics; Phi_v v + Phi_s s' = 0 row
   // by row. Curve coordinates get a (massless) rate w_s: s' = w_s + t . nu, t . lambda = 0.
@@ -214,8 +212,7 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
 }
 
 template <typename T>
-void Multibody::mass_times(std::span<const T> u, std::span<const T> p, std::span<const T> z,
-                           std::span<T> out) const {
+void Multibody::mass_times(std::span<const T> u, std::span<const T> p, std::span<const T> z, std::span<T> out) const {
   for (int i = 0; i < layout_.size(); ++i) out[i] = 0.0 * z[i];
   for (int b = 0; b < layout_.bodies; ++b) body_mass_times(model_, layout_, b, u, p, z, out);
   for (std::size_t t = 0; t < model_.tires.size(); ++t) {

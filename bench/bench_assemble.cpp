@@ -118,8 +118,8 @@ int main(int argc, char** argv) {
     sizes.clear();
     for (int i = 1; i < argc; ++i) sizes.push_back(std::atoi(argv[i]));
   }
-  fmt::print("{:>6} {:>7} {:>6} | {:>11} {:>11} {:>11} {:>8} | {:>10} {:>10}\n", "wheels", "states", "indep",
-             "F [us]", "AD F_u [us]", "FD F_u [us]", "FD/AD", "step [ms]", "AD err");
+  fmt::print("{:>6} {:>7} {:>6} | {:>11} {:>11} {:>11} {:>8} | {:>10} {:>10}\n", "wheels", "states", "indep", "F [us]",
+             "AD F_u [us]", "FD F_u [us]", "FD/AD", "step [ms]", "AD err");
   for (int signed_n : sizes) {
     const int n = std::abs(signed_n);
     assemble::Model model = assemble::read_model_text(wheels(n), "wheels");
@@ -157,12 +157,13 @@ int main(int argc, char** argv) {
     const analyse::Branch b = analyse::continue_equilibria(s, ue, p, 0, o);
     const double t_step = bench::seconds_since(t0) / std::max<std::size_t>(1, b.u.size() - 1);
     fmt::print("{:>6} {:7d} {:6d} | {:11.1f} {:11.1f} {:11.1f} {:8.1f} | {:10.2f} {:10.1e}\n",
-               signed_n < 0 ? fmt::format("{}f", n) : fmt::format("{}", n), s.dimension(),
-               s.finite_eigenvalue_count(), 1e6 * t_f, 1e6 * t_ad, 1e6 * t_fd, t_fd / t_ad, 1e3 * t_step, err);
+               signed_n < 0 ? fmt::format("{}f", n) : fmt::format("{}", n), s.dimension(), s.finite_eigenvalue_count(),
+               1e6 * t_f, 1e6 * t_ad, 1e6 * t_fd, t_fd / t_ad, 1e3 * t_step, err);
     std::fflush(stdout);
   }
-  fmt::print("\nNf: N wheels with flexible forks (4 modes each).\n"
-             "states: descriptor dimension; indep: independent states (finite eigenvalues).\n"
-             "FD: one-sided differences, n + 1 residuals. AD err: |J_AD - J_FD| / |J_FD| (the FD error).\n");
+  fmt::print(
+      "\nNf: N wheels with flexible forks (4 modes each).\n"
+      "states: descriptor dimension; indep: independent states (finite eigenvalues).\n"
+      "FD: one-sided differences, n + 1 residuals. AD err: |J_AD - J_FD| / |J_FD| (the FD error).\n");
   return 0;
 }

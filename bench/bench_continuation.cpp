@@ -144,9 +144,12 @@ int main(int argc, char** argv) {
   bool with_auto = true, small_steps = false;
   int max_cells = 400;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--no-auto")) with_auto = false;
-    else if (!std::strcmp(argv[i], "--small-steps")) small_steps = true;
-    else if (!std::strcmp(argv[i], "--max-cells") && i + 1 < argc) max_cells = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--no-auto"))
+      with_auto = false;
+    else if (!std::strcmp(argv[i], "--small-steps"))
+      small_steps = true;
+    else if (!std::strcmp(argv[i], "--max-cells") && i + 1 < argc)
+      max_cells = std::atoi(argv[++i]);
     else {
       fmt::print(stderr, "usage: bench_continuation [--no-auto] [--max-cells N] [--small-steps]\n");
       return 2;
@@ -185,11 +188,12 @@ int main(int argc, char** argv) {
         }
         return e;
       };
-      fmt::print("{:5d} {:6.2f} {:6d} | {:9.2f} {:5d} {:9d} | {:9.2f} {:5d} {:5d}/{:.0e} | {:9.2f} {:5d} {:5d}/{:.0e} | "
-                 "{:8.1f} {:8.1f}\n",
-                 2 * cells, dsmax, exact, a.ms_per_step, a.steps, auto_hb, d.ms_per_step, d.steps,
-                 static_cast<int>(d.hopf.size()), err(d), s.ms_per_step, s.steps, static_cast<int>(s.hopf.size()),
-                 err(s), a.ok ? a.ms_per_step / d.ms_per_step : double(NAN), a.ok ? a.ms_per_step / s.ms_per_step : double(NAN));
+      fmt::print(
+          "{:5d} {:6.2f} {:6d} | {:9.2f} {:5d} {:9d} | {:9.2f} {:5d} {:5d}/{:.0e} | {:9.2f} {:5d} {:5d}/{:.0e} | "
+          "{:8.1f} {:8.1f}\n",
+          2 * cells, dsmax, exact, a.ms_per_step, a.steps, auto_hb, d.ms_per_step, d.steps,
+          static_cast<int>(d.hopf.size()), err(d), s.ms_per_step, s.steps, static_cast<int>(s.hopf.size()), err(s),
+          a.ok ? a.ms_per_step / d.ms_per_step : double(NAN), a.ok ? a.ms_per_step / s.ms_per_step : double(NAN));
       std::fflush(stdout);
     }
   }

@@ -9,10 +9,10 @@
 //   bench_mesh                 all sizes, each in a fresh process
 //   bench_mesh --dofs 300000   one size
 
+#include "bench/bench_support.h"
 #include "io/provenance.h"
 #include "mesh/assembly.h"
 #include "mesh/fe_model.h"
-#include "bench/bench_support.h"
 #include "mesh/inp_reader.h"
 #include "mesh/inp_writer.h"
 #include "mesh/surface.h"
@@ -53,7 +53,8 @@ void write_deck(mesh::VolumeMesh m, const std::filesystem::path& path, const std
   m.node_sets = {{"FIX", root}};
   mesh::write_inp(m, path,
                   "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
-                  "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" + step);
+                  "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" +
+                      step);
 }
 
 int one_size(Index target_dofs) {
@@ -82,7 +83,8 @@ int one_size(Index target_dofs) {
   const mesh::InpDeck deck = mesh::read_inp(dir / "assemble.inp");
   const double t_read = seconds_since(t0);
   t0 = Clock::now();
-  const mesh::FeMatrices fe = mesh::assemble(deck.mesh, mesh::Material{"steel", 2e11, 0.3, 7860.0}, {.progress = false});
+  const mesh::FeMatrices fe =
+      mesh::assemble(deck.mesh, mesh::Material{"steel", 2e11, 0.3, 7860.0}, {.progress = false});
   const double t_assemble = seconds_since(t0);
   mesh::FeModel model;
   model.part_name = "block";
@@ -101,11 +103,13 @@ int one_size(Index target_dofs) {
   const ChildRun ccx_assemble = run_ccx(dir, "assemble");
 
   const double ours = t_read + t_assemble;
-  fmt::print("{:>8} {:>9} {:>8.2f} | {:>7.2f} {:>8.2f} {:>7.2f} {:>8.0f} | {:>8.2f} {:>9.2f} {:>8.0f} | {:>6.2f}x {:>6.2f}x\n",
-             deck.mesh.n_dofs(), fe.stiffness.nonZeros(), t_gmsh, t_read, t_assemble, t_write, std::max(rss, rss_before),
-             ccx_input.seconds, ccx_assemble.seconds, ccx_assemble.peak_mb, ccx_assemble.seconds / ours,
-             ccx_assemble.seconds / t_assemble);
-  if (ccx_input.status != 0 || ccx_assemble.status != 0) fmt::print("   (ccx exit status {} / {})\n", ccx_input.status, ccx_assemble.status);
+  fmt::print(
+      "{:>8} {:>9} {:>8.2f} | {:>7.2f} {:>8.2f} {:>7.2f} {:>8.0f} | {:>8.2f} {:>9.2f} {:>8.0f} | {:>6.2f}x {:>6.2f}x\n",
+      deck.mesh.n_dofs(), fe.stiffness.nonZeros(), t_gmsh, t_read, t_assemble, t_write, std::max(rss, rss_before),
+      ccx_input.seconds, ccx_assemble.seconds, ccx_assemble.peak_mb, ccx_assemble.seconds / ours,
+      ccx_assemble.seconds / t_assemble);
+  if (ccx_input.status != 0 || ccx_assemble.status != 0)
+    fmt::print("   (ccx exit status {} / {})\n", ccx_input.status, ccx_assemble.status);
   std::filesystem::remove_all(dir);
   return 0;
 }
@@ -115,8 +119,8 @@ int one_size(Index target_dofs) {
 int main(int argc, char** argv) {
   if (argc == 3 && std::string(argv[1]) == "--dofs") return one_size(std::atoll(argv[2]));
   fmt::print("shimmy-mesh benchmark: Tet10 block 0.05 x 0.05 x 1 m, single thread; times in s, memory in MB\n");
-  fmt::print("{:>8} {:>9} {:>8} | {:>7} {:>8} {:>7} {:>8} | {:>8} {:>9} {:>8} | {:>7} {:>7}\n", "DOFs", "nnz(K)", "gmsh",
-             "read", "assemble", "write", "peak", "ccx in", "ccx in+KM", "ccx peak", "ccx/ours", "ccx/asm");
+  fmt::print("{:>8} {:>9} {:>8} | {:>7} {:>8} {:>7} {:>8} | {:>8} {:>9} {:>8} | {:>7} {:>7}\n", "DOFs", "nnz(K)",
+             "gmsh", "read", "assemble", "write", "peak", "ccx in", "ccx in+KM", "ccx peak", "ccx/ours", "ccx/asm");
   std::fflush(stdout);
   for (Index dofs : {30000, 100000, 300000}) {
     const int status = std::system(fmt::format("'{}' --dofs {}", argv[0], dofs).c_str());

@@ -38,8 +38,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <functional>
+#include <regex>
 #include <sstream>
 
 namespace {
@@ -63,7 +63,8 @@ bench::ChildRun in_child(const std::function<void()>& work) {
   int status = 0;
   rusage u{};
   wait4(pid, &status, 0, &u);
-  return {bench::seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+  return {bench::seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0,
+          WIFEXITED(status) ? WEXITSTATUS(status) : -1};
 }
 
 /// Runs a program with arguments, stdout and stderr to `log`.
@@ -71,7 +72,8 @@ bench::ChildRun run_program(const std::vector<std::string>& args, const std::fil
   const auto t0 = Clock::now();
   const pid_t pid = fork();
   if (pid == 0) {
-    if (std::freopen(log.c_str(), "w", stdout) == nullptr || std::freopen(log.c_str(), "a", stderr) == nullptr) _exit(127);
+    if (std::freopen(log.c_str(), "w", stdout) == nullptr || std::freopen(log.c_str(), "a", stderr) == nullptr)
+      _exit(127);
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -81,7 +83,8 @@ bench::ChildRun run_program(const std::vector<std::string>& args, const std::fil
   int status = 0;
   rusage u{};
   wait4(pid, &status, 0, &u);
-  return {bench::seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+  return {bench::seconds_since(t0), static_cast<double>(u.ru_maxrss) / 1024.0,
+          WIFEXITED(status) ? WEXITSTATUS(status) : -1};
 }
 
 mesh::InterfaceSpec box_interface(const std::string& name, const Vector3& master, const Vector3& lo, const Vector3& hi,
@@ -124,9 +127,10 @@ void one_size(Index target_dofs, const Flags& flags) {
   model.matrices = mesh::assemble(model.mesh, model.material, {.progress = false});
   const double e = 1e-9;
   model.interfaces = mesh::build_interfaces(
-      model.mesh, {box_interface("root", {0, 0.025, 0.025}, {-e, -1, -1}, {e, 1, 1}, mesh::Coupling::rbe2),
-                   box_interface("tip", {1, 0.025, 0.025}, {1 - e, -1, -1}, {1 + e, 1, 1}, mesh::Coupling::rbe2),
-                   box_interface("mid", {0.5, 0.025, 0.05}, {0.47, -1, 0.05 - e}, {0.53, 1, 0.05 + e}, mesh::Coupling::rbe3)});
+      model.mesh,
+      {box_interface("root", {0, 0.025, 0.025}, {-e, -1, -1}, {e, 1, 1}, mesh::Coupling::rbe2),
+       box_interface("tip", {1, 0.025, 0.025}, {1 - e, -1, -1}, {1 + e, 1, 1}, mesh::Coupling::rbe2),
+       box_interface("mid", {0.5, 0.025, 0.05}, {0.47, -1, 0.05 - e}, {0.53, 1, 0.05 + e}, mesh::Coupling::rbe3)});
   model.coupling = mesh::build_coupling(model.mesh, model.interfaces);
   model.mass = mesh::mass_properties(model.mesh.nodes, model.matrices.mass);
   io::Provenance provenance;
@@ -153,18 +157,18 @@ void one_size(Index target_dofs, const Flags& flags) {
     const reduce::SparseCholesky llt(blocks.k_ii, group);
     const double seconds = bench::seconds_since(t0);
     std::ofstream(dir / "factor.txt") << seconds;
-    std::fprintf(stderr, "  factor alone: %.2f s (%.3g nonzeros in L, %.0f MB, %.3g flop)\n", seconds, llt.factor_nonzeros(),
-                 llt.factor_megabytes(), llt.factor_flops());
+    std::fprintf(stderr, "  factor alone: %.2f s (%.3g nonzeros in L, %.0f MB, %.3g flop)\n", seconds,
+                 llt.factor_nonzeros(), llt.factor_megabytes(), llt.factor_flops());
   });
   std::ifstream(dir / "factor.txt") >> factor_seconds;
 
   const std::string input = (dir / "block.fe.h5").string();
-  const bench::ChildRun ours = run_program({SHIMMY_REDUCE_EXE, input, "-o", (dir / "block.modes.h5").string(), "--modes", "10", "-vv"},
-                                           dir / "shimmy.log");
+  const bench::ChildRun ours = run_program(
+      {SHIMMY_REDUCE_EXE, input, "-o", (dir / "block.modes.h5").string(), "--modes", "10", "-vv"}, dir / "shimmy.log");
   bench::ChildRun spectra;
   if (flags.spectra) {
-    spectra = run_program({SHIMMY_REDUCE_EXE, input, "-o", (dir / "spectra.modes.h5").string(), "--modes", "10", "--eigensolver",
-                           "spectra", "--no-view", "-vv"},
+    spectra = run_program({SHIMMY_REDUCE_EXE, input, "-o", (dir / "spectra.modes.h5").string(), "--modes", "10",
+                           "--eigensolver", "spectra", "--no-view", "-vv"},
                           dir / "spectra.log");
   }
   bench::ChildRun ccx;
@@ -186,14 +190,18 @@ void one_size(Index target_dofs, const Flags& flags) {
     }
   }
 
-  auto cell = [](const bench::ChildRun& r, bool ran) { return ran ? fmt::format("{:>8.2f} {:>7.0f}", r.seconds, r.peak_mb) : fmt::format("{:>8} {:>7}", "-", "-"); };
-  fmt::print("{:>8} {:>4} | {} {:>7.2f} | {} | {} | {} | {:>8} {:>8} {:>8}\n", model.mesh.n_dofs(), model.coupling.boundary.size(),
-             cell(ours, true), reduce_seconds, cell(spectra, flags.spectra), fmt::format("{:>8.2f} {:>7.0f}", factor_seconds, factor.peak_mb),
-             cell(ccx, flags.ccx), flags.ccx ? fmt::format("{:.1f}x", ccx.seconds / ours.seconds) : "-",
+  auto cell = [](const bench::ChildRun& r, bool ran) {
+    return ran ? fmt::format("{:>8.2f} {:>7.0f}", r.seconds, r.peak_mb) : fmt::format("{:>8} {:>7}", "-", "-");
+  };
+  fmt::print("{:>8} {:>4} | {} {:>7.2f} | {} | {} | {} | {:>8} {:>8} {:>8}\n", model.mesh.n_dofs(),
+             model.coupling.boundary.size(), cell(ours, true), reduce_seconds, cell(spectra, flags.spectra),
+             fmt::format("{:>8.2f} {:>7.0f}", factor_seconds, factor.peak_mb), cell(ccx, flags.ccx),
+             flags.ccx ? fmt::format("{:.1f}x", ccx.seconds / ours.seconds) : "-",
              flags.spectra ? fmt::format("{:.2f}x", spectra.seconds / ours.seconds) : "-",
              fmt::format("{:.2f}x", ours.seconds / factor_seconds));
   std::fflush(stdout);
-  if (ours.status != 0 || factor.status != 0 || (flags.ccx && ccx.status != 0) || (flags.spectra && spectra.status != 0)) {
+  if (ours.status != 0 || factor.status != 0 || (flags.ccx && ccx.status != 0) ||
+      (flags.spectra && spectra.status != 0)) {
     fmt::print("   (exit status: shimmy {}, spectra {}, factor {}, ccx {}; logs in {})\n", ours.status, spectra.status,
                factor.status, ccx.status, dir.string());
     return;
@@ -224,13 +232,15 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  fmt::print("shimmy-reduce benchmark: Tet10 block, 3 interfaces (18 boundary DOFs), 10 fixed-interface modes\n"
-             "times in s (wall), memory in MB (peak resident of the process);\n"
-             "shimmy / spectra = the shimmy-reduce stage with the block / Spectra eigensolver (read, reduce, write);\n"
-             "reduce = the stage's steps but reading fe.h5 and writing modes.h5 (from its -vv log);\n"
-             "factor = one CHOLMOD factorisation of K_ii alone (its peak includes the mesh and forming K_ii)\n");
-  fmt::print("{:>8} {:>4} | {:>8} {:>7} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>8} {:>8}\n", "DOFs", "n_b",
-             "shimmy", "peak", "reduce", "spectra", "peak", "factor", "peak", "ccx", "peak", "ccx/ours", "spec/ours", "ours/LLT");
+  fmt::print(
+      "shimmy-reduce benchmark: Tet10 block, 3 interfaces (18 boundary DOFs), 10 fixed-interface modes\n"
+      "times in s (wall), memory in MB (peak resident of the process);\n"
+      "shimmy / spectra = the shimmy-reduce stage with the block / Spectra eigensolver (read, reduce, write);\n"
+      "reduce = the stage's steps but reading fe.h5 and writing modes.h5 (from its -vv log);\n"
+      "factor = one CHOLMOD factorisation of K_ii alone (its peak includes the mesh and forming K_ii)\n");
+  fmt::print("{:>8} {:>4} | {:>8} {:>7} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>7} | {:>8} {:>8} {:>8}\n", "DOFs",
+             "n_b", "shimmy", "peak", "reduce", "spectra", "peak", "factor", "peak", "ccx", "peak", "ccx/ours",
+             "spec/ours", "ours/LLT");
   std::fflush(stdout);
   for (Index n : sizes) one_size(n, flags);
   return 0;

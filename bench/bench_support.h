@@ -39,7 +39,8 @@ inline ChildRun run_ccx(const std::filesystem::path& dir, const std::string& job
   int status = 0;
   rusage usage{};
   wait4(pid, &status, 0, &usage);
-  return {seconds_since(t0), static_cast<double>(usage.ru_maxrss) / 1024.0, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+  return {seconds_since(t0), static_cast<double>(usage.ru_maxrss) / 1024.0,
+          WIFEXITED(status) ? WEXITSTATUS(status) : -1};
 }
 
 }  // namespace shimmy::bench

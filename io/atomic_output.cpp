@@ -78,42 +78,42 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
     throw input_error("{}: is a directory, expected an output file path", named);
 }
 
-AtomicOutput::AtomicOutput(std::filesystem::path final_path) : m_final(std::move(final_path)) {
-  check_output_path(m_final, "");
-  const auto dir = m_final.has_parent_path() ? m_final.parent_path() : std::filesystem::path(".");
+AtomicOutput::AtomicOutput(std::filesystem::path final_path) : final_(std::move(final_path)) {
+  check_output_path(final_, "");
+  const auto dir = final_.has_parent_path() ? final_.parent_path() : std::filesystem::path(".");
   // fmt rather than "." + string: GCC 12's -Wrestrict misfires on that at -O3 (PR 105329).
-  m_temp = dir / fmt::format(".{}.tmp-{}", m_final.filename().string(), ::getpid());
-  m_slot = register_temporary(m_temp);
+  temp_ = dir / fmt::format(".{}.tmp-{}", final_.filename().string(), ::getpid());
+  slot_ = register_temporary(temp_);
 }
 
 AtomicOutput::~AtomicOutput() {
-  unregister_temporary(m_slot);
-  if (!m_committed) {
+  unregister_temporary(slot_);
+  if (!committed_) {
     std::error_code ec;
-    std::filesystem::remove(m_temp, ec);  // best effort: never throw from a destructor
+    std::filesystem::remove(temp_, ec);  // best effort: never throw from a destructor
   }
 }
 
 void AtomicOutput::commit() {
   std::error_code ec;
-  std::filesystem::rename(m_temp, m_final, ec);
+  std::filesystem::rename(temp_, final_, ec);
   if (!ec) {
-    unregister_temporary(m_slot);
-    m_slot = -1;
+    unregister_temporary(slot_);
+    slot_ = -1;
   }
   if (ec) {
-    throw OutputError(fmt::format("{}: cannot move the finished output into place: {}", m_final.string(), ec.message()));
+    throw OutputError(fmt::format("{}: cannot move the finished output into place: {}", final_.string(), ec.message()));
   }
-  m_committed = true;
+  committed_ = true;
 }
 
 const std::filesystem::path& OutputSet::add(const std::filesystem::path& final_path) {
-  m_outputs.push_back(std::make_unique<AtomicOutput>(final_path));
-  return m_outputs.back()->temp_path();
+  outputs_.push_back(std::make_unique<AtomicOutput>(final_path));
+  return outputs_.back()->temp_path();
 }
 
 void OutputSet::commit() {
-  for (auto& o : m_outputs) o->commit();
+  for (auto& o : outputs_) o->commit();
 }
 
 void write_text_file(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {

@@ -26,17 +26,17 @@ class AtomicOutput {
   AtomicOutput& operator=(const AtomicOutput&) = delete;
   ~AtomicOutput();
 
-  [[nodiscard]] const std::filesystem::path& temp_path() const { return m_temp; }
-  [[nodiscard]] const std::filesystem::path& final_path() const { return m_final; }
+  [[nodiscard]] const std::filesystem::path& temp_path() const { return temp_; }
+  [[nodiscard]] const std::filesystem::path& final_path() const { return final_; }
 
   /// Renames the temporary file into place. Throws InputError if that fails.
   void commit();
 
  private:
-  std::filesystem::path m_final;
-  std::filesystem::path m_temp;
-  bool m_committed = false;
-  int m_slot = -1;  // in the signal handler's table of temporaries
+  std::filesystem::path final_;
+  std::filesystem::path temp_;
+  bool committed_ = false;
+  int slot_ = -1;  // in the signal handler's table of temporaries
 };
 
 /// Several output files that appear together: each is written to its own temporary file,
@@ -51,7 +51,7 @@ class OutputSet {
   void commit();
 
  private:
-  std::vector<std::unique_ptr<AtomicOutput>> m_outputs;
+  std::vector<std::unique_ptr<AtomicOutput>> outputs_;
 };
 
 /// Writes a text file through `write`, checking the stream: a full disk or a failed write

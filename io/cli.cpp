@@ -71,10 +71,10 @@ int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, cons
   auto logger = std::make_shared<spdlog::logger>(app.get_name(), std::make_shared<ResultsAndDiagnosticsSink>());
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%v");
-  spdlog::set_level(options.quiet ? spdlog::level::err
-                                  : (options.verbose >= 2 ? spdlog::level::debug
-                                                          : (options.verbose == 1 ? spdlog::level::info
-                                                                                  : spdlog::level::info)));
+  spdlog::set_level(options.quiet
+                        ? spdlog::level::err
+                        : (options.verbose >= 2 ? spdlog::level::debug
+                                                : (options.verbose == 1 ? spdlog::level::info : spdlog::level::info)));
   Progress::set_enabled(!options.quiet);
 
   const std::string name = app.get_name();

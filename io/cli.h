@@ -20,8 +20,7 @@ struct CommonOptions {
 };
 
 /// Adds --version, -q/--quiet and -v/--verbose to `app`, and sets the footer to `examples`.
-void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program,
-                        const std::string& examples);
+void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program, const std::string& examples);
 
 /// Starts every later log line with "prefix: " (the part a stage works on), so that the
 /// lines of parts run side by side (`make -j2`) say whose they are.

@@ -75,7 +75,8 @@ Handle fixed_string_type(std::size_t size) {
 /// The values packed into one buffer of `size` bytes each, zero-padded.
 std::vector<char> packed_strings(const std::vector<std::string>& values, std::size_t size) {
   std::vector<char> buffer(values.size() * size, '\0');
-  for (std::size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), buffer.begin() + i * size);
+  for (std::size_t i = 0; i < values.size(); ++i)
+    std::copy(values[i].begin(), values[i].end(), buffer.begin() + i * size);
   return buffer;
 }
 
@@ -102,8 +103,10 @@ std::vector<std::string> read_string_array(hid_t file_type, hid_t space, ReadFn&
   if (H5Tis_variable_str(file_type) > 0) {
     // Not read at all: the text is in the global heap, which no checksum covers, and a
     // damaged heap entry makes HDF5's own reader overrun its buffers.
-    throw input_error("{}: a variable-length string; shimmy files hold fixed-length strings only (written by "
-                      "another program, or edited with h5py: write it with numpy.bytes_)", where);
+    throw input_error(
+        "{}: a variable-length string; shimmy files hold fixed-length strings only (written by "
+        "another program, or edited with h5py: write it with numpy.bytes_)",
+        where);
   }
   // Null-padded in memory: every byte of a string as long as the type is kept.
   const std::size_t size = H5Tget_size(file_type);
@@ -160,7 +163,8 @@ Handle dataset_creation(const std::vector<std::uint64_t>& dims, std::uint64_t el
   std::vector<hsize_t> chunk(dims.begin(), dims.end());
   const std::uint64_t row_bytes = n / dims[0] * element_bytes;
   // Equal chunks: HDF5 stores a partial last chunk (and checksums it) at the full size.
-  const std::uint64_t rows_per_chunk = std::clamp<std::uint64_t>(k_chunk_bytes / std::max<std::uint64_t>(row_bytes, 1), 1, dims[0]);
+  const std::uint64_t rows_per_chunk =
+      std::clamp<std::uint64_t>(k_chunk_bytes / std::max<std::uint64_t>(row_bytes, 1), 1, dims[0]);
   const std::uint64_t n_chunks = (dims[0] + rows_per_chunk - 1) / rows_per_chunk;
   chunk[0] = (dims[0] + n_chunks - 1) / n_chunks;
   check(H5Pset_chunk(dcpl.id(), static_cast<int>(chunk.size()), chunk.data()), "cannot set HDF5 chunks");
@@ -181,12 +185,12 @@ void write_array(Group& group, const std::string& name, std::span<const T> data,
   }
   Handle space = simple_space(dims);
   Handle dcpl = dataset_creation(dims, sizeof(T), std::is_integral_v<T>);
-  Handle dset = created(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, dcpl.id(),
-                                   H5P_DEFAULT),
-                        H5Dclose, group.where(name) + ": cannot create dataset");
+  Handle dset =
+      created(H5Dcreate2(group.id(), name.c_str(), native_type<T>(), space.id(), H5P_DEFAULT, dcpl.id(), H5P_DEFAULT),
+              H5Dclose, group.where(name) + ": cannot create dataset");
   if (!data.empty()) {
     written(H5Dwrite(dset.id(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
-          group.where(name) + ": cannot write dataset");
+            group.where(name) + ": cannot write dataset");
   }
   Group as_object(std::move(dset), group.file_name(), group.where(name));
   // Attributes on a dataset use the same code path as on a group.
@@ -206,7 +210,8 @@ std::uint64_t array_size(hid_t dset, const std::string& where, std::vector<std::
   Handle type = checked(H5Dget_type(dset), H5Tclose, where + ": cannot read its type");
   const H5T_class_t cls = H5Tget_class(type.id());
   if (cls != H5T_INTEGER && cls != H5T_FLOAT) throw input_error("{}: expected a numeric dataset", where);
-  if (std::is_integral_v<T> && cls == H5T_FLOAT) throw input_error("{}: expected integers, found floating point", where);
+  if (std::is_integral_v<T> && cls == H5T_FLOAT)
+    throw input_error("{}: expected integers, found floating point", where);
   std::uint64_t n = 1;
   for (hsize_t d : dims) n *= d;
   if (dims_out != nullptr) dims_out->assign(dims.begin(), dims.end());
@@ -253,9 +258,10 @@ void check_superblock_version(const std::filesystem::path& path) {
     if (!in.read(reinterpret_cast<char*>(head), sizeof head)) break;
     if (!std::equal(std::begin(k_signature), std::end(k_signature), head)) continue;
     if (head[8] < 2) {
-      throw input_error("{}: an HDF5 file in the format before 1.8 (superblock version {}), which carries no "
-                        "checksums: not written by this shimmy; rerun the stage that writes it",
-                        path.string(), static_cast<int>(head[8]));
+      throw input_error(
+          "{}: an HDF5 file in the format before 1.8 (superblock version {}), which carries no "
+          "checksums: not written by this shimmy; rerun the stage that writes it",
+          path.string(), static_cast<int>(head[8]));
     }
     return;
   }
@@ -265,26 +271,26 @@ void check_superblock_version(const std::filesystem::path& path) {
 }  // namespace
 
 std::string Group::where(std::string_view child) const {
-  std::string path = m_path;
+  std::string path = path_;
   if (!child.empty()) {
     if (path.empty() || path.back() != '/') path += '/';
     path += child;
   }
   if (path.find(':') != std::string::npos) return path;  // already qualified (dataset views)
-  return m_file + ":" + path;
+  return file_ + ":" + path;
 }
 
 Group Group::create_group(const std::string& name) {
   Handle gcpl = untimed(H5P_GROUP_CREATE);
   Handle g = created(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, gcpl.id(), H5P_DEFAULT), H5Gclose,
                      where(name) + ": cannot create group");
-  return Group(std::move(g), m_file, where(name).substr(m_file.size() + 1));
+  return Group(std::move(g), file_, where(name).substr(file_.size() + 1));
 }
 
 Group Group::open_group(const std::string& name) const {
   if (!contains(name)) throw input_error("{}: group is missing", where(name));
   Handle g = checked(H5Gopen2(id(), name.c_str(), H5P_DEFAULT), H5Gclose, where(name) + ": is not a group");
-  return Group(std::move(g), m_file, where(name).substr(m_file.size() + 1));
+  return Group(std::move(g), file_, where(name).substr(file_.size() + 1));
 }
 
 bool Group::contains(const std::string& name) const {
@@ -340,7 +346,8 @@ void Group::set_attribute(const std::string& name, const std::vector<std::string
   Handle attr = created(H5Acreate2(id(), name.c_str(), type.id(), space.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                         where() + ": cannot create attribute " + name);
   const std::vector<char> buffer = packed_strings(values, size);
-  if (!values.empty()) written(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
+  if (!values.empty())
+    written(H5Awrite(attr.id(), type.id(), buffer.data()), where() + ": cannot write attribute " + name);
 }
 
 void Group::set_attribute(const std::string& name, std::span<const double> values) {
@@ -394,7 +401,8 @@ std::vector<double> Group::doubles_attribute(const std::string& name) const {
   Handle space = checked(H5Aget_space(attr.id()), H5Sclose, "H5Aget_space failed");
   const hssize_t n = H5Sget_simple_extent_npoints(space.id());
   std::vector<double> out(static_cast<std::size_t>(std::max<hssize_t>(n, 0)));
-  if (!out.empty()) check(H5Aread(attr.id(), H5T_NATIVE_DOUBLE, out.data()), where() + ": cannot read attribute " + name);
+  if (!out.empty())
+    check(H5Aread(attr.id(), H5T_NATIVE_DOUBLE, out.data()), where() + ": cannot read attribute " + name);
   return out;
 }
 
@@ -439,10 +447,11 @@ void Group::write_strings(const std::string& name, const std::vector<std::string
                         H5Dclose, where(name) + ": cannot create dataset");
   const std::vector<char> buffer = packed_strings(values, size);
   if (!values.empty()) {
-    written(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where(name) + ": cannot write");
+    written(H5Dwrite(dset.id(), type.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()),
+            where(name) + ": cannot write");
   }
   if (!description.empty()) {
-    Group as_object(std::move(dset), m_file, where(name));
+    Group as_object(std::move(dset), file_, where(name));
     as_object.set_attribute("description", description);
   }
 }
@@ -561,27 +570,30 @@ SparseMatrix Group::read_csc(const std::string& name) const {
   read_array_into(indptr.id(), g.where("indptr"), a.outerIndexPtr(), n_indptr);
   const auto* p = a.outerIndexPtr();
   if (p[0] != 0 || static_cast<std::uint64_t>(p[n_cols]) != nnz) {
-    throw input_error("{}: inconsistent CSC arrays (indptr runs from {} to {}, data {})", g.where(), p[0], p[n_cols], nnz);
+    throw input_error("{}: inconsistent CSC arrays (indptr runs from {} to {}, data {})", g.where(), p[0], p[n_cols],
+                      nnz);
   }
   for (Index j = 0; j < n_cols; ++j) {
     if (p[j + 1] < p[j]) throw input_error("{}: indptr is not non-decreasing", g.where());
   }
   const auto* r = a.innerIndexPtr();
   for (std::uint64_t k = 0; k < nnz; ++k) {
-    if (r[k] < 0 || r[k] >= shape[0]) throw input_error("{}: row index {} outside 0..{}", g.where(), r[k], shape[0] - 1);
+    if (r[k] < 0 || r[k] >= shape[0])
+      throw input_error("{}: row index {} outside 0..{}", g.where(), r[k], shape[0] - 1);
   }
   // Sparse algorithms assume each column's rows ascend, once each.
   for (Index j = 0; j < n_cols; ++j) {
     for (auto k = p[j] + 1; k < p[j + 1]; ++k) {
       if (r[k] <= r[k - 1]) {
-        throw input_error("{}: column {} lists row {} after row {}: expected ascending rows, each once", g.where(), j, r[k],
-                          r[k - 1]);
+        throw input_error("{}: column {} lists row {} after row {}: expected ascending rows, each once", g.where(), j,
+                          r[k], r[k - 1]);
       }
     }
   }
   const double* v = a.valuePtr();
   for (std::uint64_t k = 0; k < nnz; ++k) {
-    if (!std::isfinite(v[k])) throw input_error("{}: value {} of 'data' is {}: expected finite numbers", g.where(), k, v[k]);
+    if (!std::isfinite(v[k]))
+      throw input_error("{}: value {} of 'data' is {}: expected finite numbers", g.where(), k, v[k]);
   }
   return a;
 }
@@ -613,15 +625,15 @@ File File::open(const std::filesystem::path& path) {
 }
 
 Group File::root() const {
-  Handle g = checked(H5Gopen2(m_handle.id(), "/", H5P_DEFAULT), H5Gclose,
-                     fmt::format("{}: cannot open root group (truncated or damaged?)", m_path.string()));
-  return Group(std::move(g), m_path.string(), "/");
+  Handle g = checked(H5Gopen2(handle_.id(), "/", H5P_DEFAULT), H5Gclose,
+                     fmt::format("{}: cannot open root group (truncated or damaged?)", path_.string()));
+  return Group(std::move(g), path_.string(), "/");
 }
 
 void File::close() {
-  if (!m_handle.valid()) return;
-  written(H5Fflush(m_handle.id(), H5F_SCOPE_GLOBAL), m_path.string() + ": cannot flush HDF5 file (disk full?)");
-  written(H5Fclose(m_handle.release()), m_path.string() + ": cannot close HDF5 file (disk full?)");
+  if (!handle_.valid()) return;
+  written(H5Fflush(handle_.id(), H5F_SCOPE_GLOBAL), path_.string() + ": cannot flush HDF5 file (disk full?)");
+  written(H5Fclose(handle_.release()), path_.string() + ": cannot close HDF5 file (disk full?)");
 }
 
 void write_file(const std::filesystem::path& path, const std::function<void(Group& root)>& fill) {

@@ -24,7 +24,7 @@ class Handle {
  public:
   using Closer = herr_t (*)(hid_t);
   Handle() = default;
-  Handle(hid_t id, Closer closer) : m_id(id), m_closer(closer) {}
+  Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
   Handle(Handle&& other) noexcept { swap(other); }
@@ -35,37 +35,37 @@ class Handle {
   }
   ~Handle() { reset(); }
   void reset() {
-    if (m_id >= 0 && m_closer != nullptr) m_closer(m_id);
-    m_id = -1;
+    if (id_ >= 0 && closer_ != nullptr) closer_(id_);
+    id_ = -1;
   }
   /// Gives up ownership without closing; returns the identifier.
   [[nodiscard]] hid_t release() {
-    const hid_t id = m_id;
-    m_id = -1;
+    const hid_t id = id_;
+    id_ = -1;
     return id;
   }
-  [[nodiscard]] hid_t id() const { return m_id; }
-  [[nodiscard]] bool valid() const { return m_id >= 0; }
+  [[nodiscard]] hid_t id() const { return id_; }
+  [[nodiscard]] bool valid() const { return id_ >= 0; }
 
  private:
   void swap(Handle& other) noexcept {
-    std::swap(m_id, other.m_id);
-    std::swap(m_closer, other.m_closer);
+    std::swap(id_, other.id_);
+    std::swap(closer_, other.closer_);
   }
-  hid_t m_id = -1;
-  Closer m_closer = nullptr;
+  hid_t id_ = -1;
+  Closer closer_ = nullptr;
 };
 
 /// A group (or the root group) of an open file; `where()` names it in messages.
 class Group {
  public:
   Group(Handle handle, std::string file, std::string path)
-      : m_handle(std::move(handle)), m_file(std::move(file)), m_path(std::move(path)) {}
+      : handle_(std::move(handle)), file_(std::move(file)), path_(std::move(path)) {}
 
-  [[nodiscard]] hid_t id() const { return m_handle.id(); }
+  [[nodiscard]] hid_t id() const { return handle_.id(); }
   /// "file.h5:/group" for error messages.
   [[nodiscard]] std::string where(std::string_view child = {}) const;
-  [[nodiscard]] const std::string& file_name() const { return m_file; }
+  [[nodiscard]] const std::string& file_name() const { return file_; }
 
   [[nodiscard]] Group create_group(const std::string& name);
   [[nodiscard]] Group open_group(const std::string& name) const;
@@ -98,11 +98,14 @@ class Group {
              std::string_view shape_doc, std::string_view description = {});
   void write(const std::string& name, std::span<const std::uint8_t> data, const std::vector<std::uint64_t>& dims,
              std::string_view shape_doc, std::string_view description = {});
-  void write_strings(const std::string& name, const std::vector<std::string>& values, std::string_view description = {});
+  void write_strings(const std::string& name, const std::vector<std::string>& values,
+                     std::string_view description = {});
 
   /// Reads a whole dataset converted to double / int64; `dims` receives its shape.
-  [[nodiscard]] std::vector<double> read_doubles(const std::string& name, std::vector<std::uint64_t>* dims = nullptr) const;
-  [[nodiscard]] std::vector<std::int64_t> read_ints(const std::string& name, std::vector<std::uint64_t>* dims = nullptr) const;
+  [[nodiscard]] std::vector<double> read_doubles(const std::string& name,
+                                                 std::vector<std::uint64_t>* dims = nullptr) const;
+  [[nodiscard]] std::vector<std::int64_t> read_ints(const std::string& name,
+                                                    std::vector<std::uint64_t>* dims = nullptr) const;
   [[nodiscard]] std::vector<std::string> read_strings(const std::string& name) const;
 
   /// Dense matrix as a C-order (rows, cols) dataset.
@@ -122,9 +125,9 @@ class Group {
 
  private:
   [[nodiscard]] Handle open_dataset(const std::string& name) const;
-  Handle m_handle;
-  std::string m_file;
-  std::string m_path;
+  Handle handle_;
+  std::string file_;
+  std::string path_;
 };
 
 /// An HDF5 file opened for writing (truncating) or reading.
@@ -137,14 +140,14 @@ class File {
   [[nodiscard]] static File open(const std::filesystem::path& path);
 
   [[nodiscard]] Group root() const;
-  [[nodiscard]] const std::filesystem::path& path() const { return m_path; }
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
   /// Flushes and closes; errors on close (disk full) are reported, not swallowed.
   void close();
 
  private:
-  File(Handle handle, std::filesystem::path path) : m_handle(std::move(handle)), m_path(std::move(path)) {}
-  Handle m_handle;
-  std::filesystem::path m_path;
+  File(Handle handle, std::filesystem::path path) : handle_(std::move(handle)), path_(std::move(path)) {}
+  Handle handle_;
+  std::filesystem::path path_;
 };
 
 /// Writes `path` atomically: `fill` writes the root group of a temporary HDF5 file, which is

@@ -1,10 +1,9 @@
 #pragma once
 /// \file Memory hints for large arrays.
 ///
-/// On the virtual machines shimmy is measured on, a 4 KiB page fault costs about 10 us: the
-/// first touch of 2 GB of fresh memory takes 5.5 s, of which 2.9 s in the kernel, and 0.2 s
-/// with 2 MiB transparent huge pages (measured, docs/performance.md). A sparse factor of a
-/// 300k-DOF part is 1.7 GB, so huge pages are worth a fifth of its factorisation time.
+/// Page faults on first touch are a sizeable part of the time of a large reduction (a
+/// 300k-DOF part's factor is gigabytes); 2 MiB transparent huge pages take most of that
+/// away. The measurements are in docs/performance.md, "Memory".
 
 #include <cstddef>
 
@@ -23,7 +22,7 @@ void advise_huge_pages(void* data, std::size_t bytes);
 ///    makes every large allocation eligible;
 ///  - no mmap: with `glibc.malloc.mmap_max=0` large blocks come from the heap too, so memory
 ///    freed by one step is reused by the next instead of being unmapped and faulted in
-///    anew (290k-DOF reduction: 1-3 s less in 24-27 s, peak resident memory +1.6%).
+///    anew (measured in docs/performance.md, "Memory").
 /// glibc reads its tunables only at start-up, so the program re-executes itself once with
 /// them in GLIBC_TUNABLES. Call first in main, before any thread starts. Returns normally
 /// (and does nothing) when the tunables are set already, when SHIMMY_MALLOC_TUNING=0, or
@@ -33,8 +32,7 @@ void tune_malloc_for_large_arrays(char** argv);
 /// Gives the pages of freed heap blocks back to the kernel (glibc's malloc_trim). With
 /// mmap_max=0 a freed block stays resident until malloc reuses it, which it cannot for a
 /// larger allocation: call after releasing large arrays and before allocating one larger
-/// than any of them (290k-DOF reduction: 250 MiB less resident memory during the
-/// factorisation). A no-op without glibc.
+/// than any of them (docs/performance.md, "Memory"). A no-op without glibc.
 void release_free_memory();
 
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];

@@ -23,70 +23,70 @@ void Progress::set_enabled(bool enabled) { g_progress_enabled = enabled; }
 void Progress::set_prefix(std::string prefix) { g_progress_prefix = std::move(prefix); }
 
 Progress::Progress(std::string label, std::uint64_t total, bool enabled)
-    : m_label(std::move(label)),
-      m_total(total),
-      m_enabled(enabled && g_progress_enabled.load()),
-      m_tty(::isatty(STDERR_FILENO) != 0),
-      m_start(Clock::now()),
-      m_last_draw(m_start) {}
+    : label_(std::move(label)),
+      total_(total),
+      enabled_(enabled && g_progress_enabled.load()),
+      tty_(::isatty(STDERR_FILENO) != 0),
+      start_(Clock::now()),
+      last_draw_(start_) {}
 
 Progress::~Progress() { finish(); }
 
 void Progress::update(std::uint64_t done) {
-  m_done = done;
-  if (!m_enabled) return;
+  done_ = done;
+  if (!enabled_) return;
   const auto now = Clock::now();
-  if (now - m_start < k_delay) return;
-  const auto interval = m_tty ? std::chrono::duration_cast<Clock::duration>(k_tty_interval)
-                              : std::chrono::duration_cast<Clock::duration>(k_log_interval);
-  if (m_shown && now - m_last_draw < interval) return;
-  m_last_draw = now;
+  if (now - start_ < k_delay) return;
+  const auto interval = tty_ ? std::chrono::duration_cast<Clock::duration>(k_tty_interval)
+                             : std::chrono::duration_cast<Clock::duration>(k_log_interval);
+  if (shown_ && now - last_draw_ < interval) return;
+  last_draw_ = now;
   draw(done, false);
 }
 
 void Progress::draw(std::uint64_t done, bool final_line) {
-  const double elapsed = std::chrono::duration<double>(Clock::now() - m_start).count();
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
   std::string line;
-  if (m_total > 0) {
-    const double fraction = static_cast<double>(done) / static_cast<double>(m_total);
+  if (total_ > 0) {
+    const double fraction = static_cast<double>(done) / static_cast<double>(total_);
     constexpr int k_width = 30;
     const int filled = static_cast<int>(fraction * k_width + 0.5);
-    line = fmt::format("{:<28} [{}{}] {:5.1f}% {}/{} {:.1f}s", m_label, std::string(static_cast<std::size_t>(filled), '#'),
-                       std::string(static_cast<std::size_t>(k_width - filled), '.'), 100.0 * fraction, done, m_total,
-                       elapsed);
+    line = fmt::format(
+        "{:<28} [{}{}] {:5.1f}% {}/{} {:.1f}s", label_, std::string(static_cast<std::size_t>(filled), '#'),
+        std::string(static_cast<std::size_t>(k_width - filled), '.'), 100.0 * fraction, done, total_, elapsed);
   } else {
     // No known total: the time so far is what the reader can use (a bare count of
     // internal work units is not).
-    line = fmt::format("{:<28} {} {:.1f} s", m_label, final_line ? "done in" : "running,", elapsed);
+    line = fmt::format("{:<28} {} {:.1f} s", label_, final_line ? "done in" : "running,", elapsed);
   }
   if (!g_progress_prefix.empty()) line = g_progress_prefix + ": " + line;
-  if (m_tty) {
+  if (tty_) {
     std::fputs(("\r" + line + (final_line ? "\n" : "")).c_str(), stderr);
   } else {
     std::fputs((line + "\n").c_str(), stderr);
   }
   std::fflush(stderr);
-  m_shown = true;
+  shown_ = true;
 }
 
 void Progress::finish() {
-  if (m_finished) return;
-  m_finished = true;
-  if (m_enabled && m_shown) draw(m_total > 0 ? m_total : m_done, true);
+  if (finished_) return;
+  finished_ = true;
+  if (enabled_ && shown_) draw(total_ > 0 ? total_ : done_, true);
 }
 
-StepLog::StepLog(std::string prefix) : m_prefix(std::move(prefix)), m_last(std::chrono::steady_clock::now()) {}
+StepLog::StepLog(std::string prefix) : prefix_(std::move(prefix)), last_(std::chrono::steady_clock::now()) {}
 
-void StepLog::restart() { m_last = std::chrono::steady_clock::now(); }
+void StepLog::restart() { last_ = std::chrono::steady_clock::now(); }
 
 void StepLog::lap(std::string_view step) {
   const auto now = std::chrono::steady_clock::now();
   if (spdlog::should_log(spdlog::level::debug)) {
     const ResidentMemory memory = resident_memory();
-    spdlog::debug("  {}: {:<36} {:7.3f} s {:7.0f} MiB (peak {:.0f} MiB)", m_prefix, step,
-                  std::chrono::duration<double>(now - m_last).count(), memory.current_mib, memory.peak_mib);
+    spdlog::debug("  {}: {:<36} {:7.3f} s {:7.0f} MiB (peak {:.0f} MiB)", prefix_, step,
+                  std::chrono::duration<double>(now - last_).count(), memory.current_mib, memory.peak_mib);
   }
-  m_last = std::chrono::steady_clock::now();
+  last_ = std::chrono::steady_clock::now();
 }
 
 }  // namespace shimmy::io

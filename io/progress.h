@@ -31,15 +31,15 @@ class Progress {
  private:
   void draw(std::uint64_t done, bool final_line);
   using Clock = std::chrono::steady_clock;
-  std::string m_label;
-  std::uint64_t m_total;
-  bool m_enabled;
-  bool m_tty;
-  bool m_shown = false;
-  bool m_finished = false;
-  std::uint64_t m_done = 0;
-  Clock::time_point m_start;
-  Clock::time_point m_last_draw;
+  std::string label_;
+  std::uint64_t total_;
+  bool enabled_;
+  bool tty_;
+  bool shown_ = false;
+  bool finished_ = false;
+  std::uint64_t done_ = 0;
+  Clock::time_point start_;
+  Clock::time_point last_draw_;
 };
 
 /// Timing of the steps of a long computation, logged at debug level (-vv) as
@@ -52,8 +52,8 @@ class StepLog {
   void restart();  ///< the next lap starts now (time spent outside the steps is not counted)
 
  private:
-  std::string m_prefix;
-  std::chrono::steady_clock::time_point m_last;
+  std::string prefix_;
+  std::chrono::steady_clock::time_point last_;
 };
 
 }  // namespace shimmy::io

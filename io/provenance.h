@@ -23,11 +23,11 @@ struct InputFile {
 [[nodiscard]] InputFile hashed_input(const std::filesystem::path& path);
 
 struct Provenance {
-  std::string schema;             ///< e.g. "shimmy.fe"
+  std::string schema;  ///< e.g. "shimmy.fe"
   std::int64_t schema_version = 1;
-  std::string program;            ///< e.g. "shimmy-mesh"
+  std::string program;  ///< e.g. "shimmy-mesh"
   std::vector<InputFile> inputs;
-  std::string options;            ///< effective settings, TOML text
+  std::string options;  ///< effective settings, TOML text
   std::string units = "SI: m, kg, s, N, Pa, rad";
 };
 

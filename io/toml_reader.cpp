@@ -54,13 +54,20 @@ std::string nearest(const std::string& key, const Range& candidates) {
 
 std::string type_name(const toml::node& node) {
   switch (node.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    default: return "a date/time";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    default:
+      return "a date/time";
   }
 }
 
@@ -77,9 +84,10 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
     in.read(head, sizeof head);
     const std::string_view got(head, static_cast<std::size_t>(in.gcount()));
     if (got.substr(0, 8) == std::string_view("\x89HDF\r\n\x1a\n", 8))
-      throw input_error("{}: an HDF5 file, where a TOML text file was expected (HDF5 files are the stages' outputs: "
-                        "give them to the next stage)",
-                        path.string());
+      throw input_error(
+          "{}: an HDF5 file, where a TOML text file was expected (HDF5 files are the stages' outputs: "
+          "give them to the next stage)",
+          path.string());
     if (got.find('\0') != std::string_view::npos)
       throw input_error("{}: a binary file, where a TOML text file was expected", path.string());
   }
@@ -102,32 +110,30 @@ toml::table parse_toml_text(std::string_view text, const std::string& source) {
 }
 
 TomlTable::TomlTable(const toml::table& table, std::string file, std::string context)
-    : m_table(&table), m_file(std::move(file)), m_context(std::move(context)) {}
+    : table_(&table), file_(std::move(file)), context_(std::move(context)) {}
 
-std::string TomlTable::qualified(const std::string& key) const {
-  return m_context.empty() ? key : m_context + "." + key;
-}
+std::string TomlTable::qualified(const std::string& key) const { return context_.empty() ? key : context_ + "." + key; }
 
 std::string TomlTable::where(const std::string& key) const {
-  const toml::node* node = m_table->get(key);
-  const std::string line = node != nullptr ? line_of(*node) : line_of(*m_table);
-  return fmt::format("{}:{}: key '{}'", m_file, line, qualified(key));
+  const toml::node* node = table_->get(key);
+  const std::string line = node != nullptr ? line_of(*node) : line_of(*table_);
+  return fmt::format("{}:{}: key '{}'", file_, line, qualified(key));
 }
 
 std::string TomlTable::where() const {
-  return fmt::format("{}:{}: [{}]", m_file, line_of(*m_table), m_context.empty() ? "top level" : m_context);
+  return fmt::format("{}:{}: [{}]", file_, line_of(*table_), context_.empty() ? "top level" : context_);
 }
 
-bool TomlTable::has(const std::string& key) const { return m_table->contains(key); }
+bool TomlTable::has(const std::string& key) const { return table_->contains(key); }
 
 bool TomlTable::is_string(const std::string& key) const {
-  const toml::node* node = m_table->get(key);
+  const toml::node* node = table_->get(key);
   return node != nullptr && node->is_string();
 }
 
 const toml::node* TomlTable::get(const std::string& key) {
-  m_asked.insert(key);
-  return m_table->get(key);
+  asked_.insert(key);
+  return table_->get(key);
 }
 
 const toml::node& TomlTable::require(const std::string& key, const char* expected) {
@@ -136,10 +142,10 @@ const toml::node& TomlTable::require(const std::string& key, const char* expecte
     // A key the file has but nobody asked for, one or two letters from this one, is
     // the likelier mistake: say so.
     std::vector<std::string> present;
-    for (const auto& [k, n] : *m_table) present.emplace_back(k.str());
-    if (const std::string typo = nearest(key, present); !typo.empty() && m_asked.count(typo) == 0)
-      throw input_error("{}:{}: unknown key '{}': did you mean '{}'? (missing key '{}', expected {})", m_file,
-                        line_of(*m_table->get(typo)), qualified(typo), qualified(key), qualified(key), expected);
+    for (const auto& [k, n] : *table_) present.emplace_back(k.str());
+    if (const std::string typo = nearest(key, present); !typo.empty() && asked_.count(typo) == 0)
+      throw input_error("{}:{}: unknown key '{}': did you mean '{}'? (missing key '{}', expected {})", file_,
+                        line_of(*table_->get(typo)), qualified(typo), qualified(key), qualified(key), expected);
     throw input_error("{}: missing key '{}' (expected {})", where(), qualified(key), expected);
   }
   return *node;
@@ -158,7 +164,7 @@ double TomlTable::to_number(const toml::node& node, const std::string& key, doub
   if (value < lo || value > hi) {
     const auto fmt_bound = [](double b) {
       return std::abs(b) >= std::numeric_limits<double>::max() ? std::string(b < 0 ? "-inf" : "inf")
-                                                                : fmt::format("{:g}", b);
+                                                               : fmt::format("{:g}", b);
     };
     throw input_error("{}: value {:g} is out of range, expected {} .. {}", where(key), value, fmt_bound(lo),
                       fmt_bound(hi));
@@ -187,7 +193,7 @@ std::int64_t TomlTable::integer(const std::string& key, std::int64_t lo, std::in
 
 std::int64_t TomlTable::integer_or(const std::string& key, std::int64_t fallback, std::int64_t lo, std::int64_t hi) {
   if (!has(key)) {
-    m_asked.insert(key);
+    asked_.insert(key);
     return fallback;
   }
   return integer(key, lo, hi);
@@ -202,7 +208,7 @@ std::string TomlTable::string(const std::string& key) {
 
 std::string TomlTable::string_or(const std::string& key, const std::string& fallback) {
   if (!has(key)) {
-    m_asked.insert(key);
+    asked_.insert(key);
     return fallback;
   }
   return string(key);
@@ -279,12 +285,12 @@ TomlTable TomlTable::table(const std::string& key) {
   const toml::node& node = require(key, "a table");
   const auto* t = node.as_table();
   if (t == nullptr) throw input_error("{}: expected a table, found {}", where(key), type_name(node));
-  return TomlTable(*t, m_file, qualified(key));
+  return TomlTable(*t, file_, qualified(key));
 }
 
 std::optional<TomlTable> TomlTable::optional_table(const std::string& key) {
   if (!has(key)) {
-    m_asked.insert(key);
+    asked_.insert(key);
     return std::nullopt;
   }
   return table(key);
@@ -300,7 +306,7 @@ std::vector<TomlTable> TomlTable::tables(const std::string& key) {
   }
   std::size_t i = 0;
   for (const auto& item : *arr) {
-    out.emplace_back(*item.as_table(), m_file, fmt::format("{}[{}]", qualified(key), i++));
+    out.emplace_back(*item.as_table(), file_, fmt::format("{}[{}]", qualified(key), i++));
   }
   return out;
 }
@@ -308,33 +314,33 @@ std::vector<TomlTable> TomlTable::tables(const std::string& key) {
 std::vector<std::pair<std::string, TomlTable>> TomlTable::named_tables(const std::string& key) {
   std::vector<std::pair<std::string, TomlTable>> out;
   if (!has(key)) {
-    m_asked.insert(key);
+    asked_.insert(key);
     return out;
   }
   TomlTable parent = table(key);
-  for (const auto& [name, node] : *parent.m_table) {
+  for (const auto& [name, node] : *parent.table_) {
     const auto* t = node.as_table();
     if (t == nullptr) {
-      throw input_error("{}:{}: key '{}.{}' should be a table [{}.{}], found {}", m_file, line_of(node),
-                        qualified(key), name.str(), qualified(key), name.str(), type_name(node));
+      throw input_error("{}:{}: key '{}.{}' should be a table [{}.{}], found {}", file_, line_of(node), qualified(key),
+                        name.str(), qualified(key), name.str(), type_name(node));
     }
-    out.emplace_back(std::string(name.str()), TomlTable(*t, m_file, parent.qualified(std::string(name.str()))));
+    out.emplace_back(std::string(name.str()), TomlTable(*t, file_, parent.qualified(std::string(name.str()))));
   }
   // Ordered by position in the file so numbering is stable and matches what the user wrote.
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
-    return a.second.m_table->source().begin < b.second.m_table->source().begin;
+    return a.second.table_->source().begin < b.second.table_->source().begin;
   });
   return out;
 }
 
 void TomlTable::finish() const {
-  for (const auto& [key, node] : *m_table) {
+  for (const auto& [key, node] : *table_) {
     const std::string name(key.str());
-    if (m_asked.count(name) == 0) {
-      const std::string hint = nearest(name, m_asked);
-      throw input_error("{}:{}: unknown key '{}'{}; expected one of: {}", m_file, line_of(node), qualified(name),
+    if (asked_.count(name) == 0) {
+      const std::string hint = nearest(name, asked_);
+      throw input_error("{}:{}: unknown key '{}'{}; expected one of: {}", file_, line_of(node), qualified(name),
                         hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", qualified(hint)),
-                        m_asked.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(m_asked, ", ")));
+                        asked_.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(asked_, ", ")));
     }
   }
 }

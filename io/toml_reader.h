@@ -72,8 +72,8 @@ class TomlTable {
   [[nodiscard]] std::string where(const std::string& key) const;
   /// "file:line: [context]" for messages about the whole table.
   [[nodiscard]] std::string where() const;
-  [[nodiscard]] const std::string& file() const { return m_file; }
-  [[nodiscard]] const std::string& context() const { return m_context; }
+  [[nodiscard]] const std::string& file() const { return file_; }
+  [[nodiscard]] const std::string& context() const { return context_; }
 
  private:
   [[nodiscard]] const toml::node* get(const std::string& key);
@@ -81,10 +81,10 @@ class TomlTable {
   [[nodiscard]] double to_number(const toml::node& node, const std::string& key, double lo, double hi) const;
   [[nodiscard]] std::string qualified(const std::string& key) const;
 
-  const toml::table* m_table;
-  std::string m_file;
-  std::string m_context;
-  std::set<std::string> m_asked;
+  const toml::table* table_;
+  std::string file_;
+  std::string context_;
+  std::set<std::string> asked_;
 };
 
 }  // namespace shimmy::io

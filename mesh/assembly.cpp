@@ -46,8 +46,9 @@ NodeGraph build_node_graph(const VolumeMesh& mesh) {
   }
   // Global element index -> (block, local) lookup.
   auto element_nodes = [&](Index g, auto&& visit) {
-    std::size_t b = static_cast<std::size_t>(std::upper_bound(block_offset.begin(), block_offset.end(), g) -
-                                             block_offset.begin()) - 1;
+    std::size_t b =
+        static_cast<std::size_t>(std::upper_bound(block_offset.begin(), block_offset.end(), g) - block_offset.begin()) -
+        1;
     const auto& block = mesh.blocks[b];
     const Index e = g - block_offset[b];
     for (Index a = 0; a < block.connectivity.rows(); ++a) visit(block.connectivity(a, e));
@@ -113,11 +114,21 @@ void assemble_block(const VolumeMesh& mesh, const ElementBlock& block, const Mat
   const ShapeTable<Shape> k_table(detail::stiffness_rule(block.type));
   const QuadratureRule* mass_rule = nullptr;
   switch (block.type) {
-    case ElementType::tet4: mass_rule = &tet_rule(2); break;
-    case ElementType::tet10: mass_rule = &tet_rule(options.tet10_mass_degree); break;
-    case ElementType::hex8: mass_rule = &hex_gauss_rule(2); break;
-    case ElementType::hex20: mass_rule = &hex_gauss_rule(3); break;
-    case ElementType::hex20r: mass_rule = &hex_gauss_rule(options.hex20r_mass_points); break;
+    case ElementType::tet4:
+      mass_rule = &tet_rule(2);
+      break;
+    case ElementType::tet10:
+      mass_rule = &tet_rule(options.tet10_mass_degree);
+      break;
+    case ElementType::hex8:
+      mass_rule = &hex_gauss_rule(2);
+      break;
+    case ElementType::hex20:
+      mass_rule = &hex_gauss_rule(3);
+      break;
+    case ElementType::hex20r:
+      mass_rule = &hex_gauss_rule(options.hex20r_mass_points);
+      break;
   }
   const ShapeTable<Shape> m_table(*mass_rule);
   const double lambda = material.lambda();
@@ -126,7 +137,7 @@ void assemble_block(const VolumeMesh& mesh, const ElementBlock& block, const Mat
 
   Eigen::Matrix<double, 3 * n, 3 * n> ke;
   Eigen::Matrix<double, n, n> me;
-  Eigen::Matrix<Index, n, n> position;  // K value index of block (a, b), row 0 / col 0
+  Eigen::Matrix<Index, n, n> position;    // K value index of block (a, b), row 0 / col 0
   Eigen::Matrix<Index, n, n> m_position;  // M value index of (3a, 3b)
   Eigen::Matrix<double, n, 3> grad;
   double* k_values = k_global.valuePtr();
@@ -220,8 +231,8 @@ FeMatrices assemble(const VolumeMesh& mesh, const Material& material, const Asse
   Index done = 0;
   for (const auto& block : mesh.blocks) {
     detail::dispatch_shape(block.type, [&](auto shape) {
-      assemble_block<decltype(shape)>(mesh, block, material, options, graph, out.stiffness, out.mass,
-                                      out.lumped_mass, progress, done);
+      assemble_block<decltype(shape)>(mesh, block, material, options, graph, out.stiffness, out.mass, out.lumped_mass,
+                                      progress, done);
     });
   }
   progress.finish();

@@ -7,8 +7,8 @@
 #include "mesh/shape_functions.h"
 #include "mesh/volume_mesh.h"
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include <vector>
 
@@ -44,7 +44,8 @@ Eigen::Matrix<double, 3, N> gather_coordinates(const VolumeMesh& mesh, const Ele
   std::string nodes;
   for (Index a = 0; a < block.connectivity.rows(); ++a) {
     const Index node = block.connectivity(a, e);
-    nodes += fmt::format("{}{}", a ? " " : "", mesh.node_label(node));  // fmt: GCC 12 -Wrestrict misfires on "" + string
+    nodes +=
+        fmt::format("{}{}", a ? " " : "", mesh.node_label(node));  // fmt: GCC 12 -Wrestrict misfires on "" + string
   }
   throw input_error(
       "{}: element {} ({}) is inverted or degenerate: det J = {:.3e} at an integration point "
@@ -57,11 +58,15 @@ Eigen::Matrix<double, 3, N> gather_coordinates(const VolumeMesh& mesh, const Ele
 template <class F>
 decltype(auto) dispatch_shape(ElementType type, F&& f) {
   switch (type) {
-    case ElementType::tet4: return f(Tet4Shape{});
-    case ElementType::tet10: return f(Tet10Shape{});
-    case ElementType::hex8: return f(Hex8Shape{});
+    case ElementType::tet4:
+      return f(Tet4Shape{});
+    case ElementType::tet10:
+      return f(Tet10Shape{});
+    case ElementType::hex8:
+      return f(Hex8Shape{});
     case ElementType::hex20:
-    case ElementType::hex20r: return f(Hex20Shape{});
+    case ElementType::hex20r:
+      return f(Hex20Shape{});
   }
   return f(Tet4Shape{});
 }
@@ -70,11 +75,16 @@ decltype(auto) dispatch_shape(ElementType type, F&& f) {
 /// C3D4 1 point, C3D10 4 points, C3D8 2x2x2, C3D20 3x3x3, C3D20R 2x2x2).
 inline const QuadratureRule& stiffness_rule(ElementType type) {
   switch (type) {
-    case ElementType::tet4: return tet_rule(1);
-    case ElementType::tet10: return tet_rule(2);
-    case ElementType::hex8: return hex_gauss_rule(2);
-    case ElementType::hex20: return hex_gauss_rule(3);
-    case ElementType::hex20r: return hex_gauss_rule(2);
+    case ElementType::tet4:
+      return tet_rule(1);
+    case ElementType::tet10:
+      return tet_rule(2);
+    case ElementType::hex8:
+      return hex_gauss_rule(2);
+    case ElementType::hex20:
+      return hex_gauss_rule(3);
+    case ElementType::hex20r:
+      return hex_gauss_rule(2);
   }
   return tet_rule(1);
 }

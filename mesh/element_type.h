@@ -21,11 +21,15 @@ enum class ElementType : std::uint8_t {
 /// Nodes per element.
 [[nodiscard]] constexpr int n_element_nodes(ElementType type) {
   switch (type) {
-    case ElementType::tet4: return 4;
-    case ElementType::tet10: return 10;
-    case ElementType::hex8: return 8;
+    case ElementType::tet4:
+      return 4;
+    case ElementType::tet10:
+      return 10;
+    case ElementType::hex8:
+      return 8;
     case ElementType::hex20:
-    case ElementType::hex20r: return 20;
+    case ElementType::hex20r:
+      return 20;
   }
   return 0;
 }

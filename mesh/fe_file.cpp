@@ -19,7 +19,8 @@ const char* coupling_name(Coupling c) { return c == Coupling::rbe3 ? "rbe3" : "r
 /// Symmetry of a CSC matrix with ascending rows (read_csc checks those): every stored
 /// a_ij against a_ji, to `rtol` of the largest entry; also non-negative diagonals.
 void check_symmetric(const SparseMatrix& a, const std::string& where, double rtol) {
-  const double largest = a.nonZeros() > 0 ? Eigen::Map<const Vector>(a.valuePtr(), a.nonZeros()).cwiseAbs().maxCoeff() : 0.0;
+  const double largest =
+      a.nonZeros() > 0 ? Eigen::Map<const Vector>(a.valuePtr(), a.nonZeros()).cwiseAbs().maxCoeff() : 0.0;
   const auto* p = a.outerIndexPtr();
   const auto* r = a.innerIndexPtr();
   const double* v = a.valuePtr();
@@ -35,16 +36,18 @@ void check_symmetric(const SparseMatrix& a, const std::string& where, double rto
       const auto* hit = std::lower_bound(begin, end, static_cast<int>(j));
       const double mirror = (hit != end && *hit == j) ? v[hit - r] : 0.0;
       if (std::abs(v[k] - mirror) > rtol * largest) {
-        throw input_error("{}: not symmetric: entry ({}, {}) = {:.17g} but ({}, {}) = {:.17g} (expected equal to {:.0e} "
-                          "of the largest entry, {:.6g})",
-                          where, i, j, v[k], j, i, mirror, rtol, largest);
+        throw input_error(
+            "{}: not symmetric: entry ({}, {}) = {:.17g} but ({}, {}) = {:.17g} (expected equal to {:.0e} "
+            "of the largest entry, {:.6g})",
+            where, i, j, v[k], j, i, mirror, rtol, largest);
       }
     }
   }
 }
 
 /// K or M of an fe.h5 file, checked to be n_dofs x n_dofs and symmetric.
-SparseMatrix read_fe_matrix(const io::h5::Group& root, const char* name, const std::filesystem::path& path, Index n_dofs) {
+SparseMatrix read_fe_matrix(const io::h5::Group& root, const char* name, const std::filesystem::path& path,
+                            Index n_dofs) {
   SparseMatrix a = root.read_csc(name);
   if (a.rows() != n_dofs || a.cols() != n_dofs) {
     throw input_error("{}: {} must be {} x {} (3 DOFs per node), found {} x {}", path.string(), name, n_dofs, n_dofs,
@@ -84,9 +87,9 @@ std::string summary(const FeModel& model) {
     for (int c = 0; c < 6; ++c) {
       if (itf.spec.dofs[static_cast<std::size_t>(c)]) dofs.emplace_back(k_dof_names[static_cast<std::size_t>(c)]);
     }
-    s += fmt::format("interface '{}': {} on {} nodes, master ({:.6g}, {:.6g}, {:.6g}) m, boundary DOFs {}\n", itf.spec.name,
-                     coupling_name(itf.spec.coupling), itf.nodes.size(), itf.spec.master[0], itf.spec.master[1],
-                     itf.spec.master[2], fmt::join(dofs, " "));
+    s += fmt::format("interface '{}': {} on {} nodes, master ({:.6g}, {:.6g}, {:.6g}) m, boundary DOFs {}\n",
+                     itf.spec.name, coupling_name(itf.spec.coupling), itf.nodes.size(), itf.spec.master[0],
+                     itf.spec.master[1], itf.spec.master[2], fmt::join(dofs, " "));
   }
   s += fmt::format("boundary DOFs: {} of {} independent DOFs", model.coupling.boundary.size(),
                    model.coupling.n_independent());
@@ -143,13 +146,16 @@ void write_fe_file(const std::filesystem::path& path, const FeModel& model, io::
 
     io::h5::Group coupling = root.create_group("coupling");
     coupling.write_csc("T", model.coupling.T, "u = T u_hat: FE DOFs from the independent DOFs");
-    coupling.write("boundary", std::span<const std::int64_t>(model.coupling.boundary.data(), model.coupling.boundary.size()),
+    coupling.write("boundary",
+                   std::span<const std::int64_t>(model.coupling.boundary.data(), model.coupling.boundary.size()),
                    {model.coupling.boundary.size()}, "(n_boundary,)", "independent-DOF indices of the boundary DOFs");
     coupling.write_strings("boundary_labels", model.coupling.boundary_labels, "interface:dof of each boundary DOF");
-    coupling.write("master_offset",
-                   std::span<const std::int64_t>(model.coupling.master_offset.data(), model.coupling.master_offset.size()),
-                   {model.coupling.master_offset.size()}, "(n_interfaces,)",
-                   "first independent index of each interface's master DOFs (interface order as in /interfaces attribute 'order')");
+    coupling.write(
+        "master_offset",
+        std::span<const std::int64_t>(model.coupling.master_offset.data(), model.coupling.master_offset.size()),
+        {model.coupling.master_offset.size()}, "(n_interfaces,)",
+        "first independent index of each interface's master DOFs (interface order as in /interfaces attribute "
+        "'order')");
     std::vector<std::string> order;
     for (const auto& itf : model.interfaces) order.push_back(itf.spec.name);
     coupling.set_attribute("interface_order", order);
@@ -245,7 +251,8 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
     // rows of T), the masters' DOFs follow (mesh/interface.h): rebuild that list.
     const Index n_hat = model.coupling.T.cols();
     const Index n_free = model.coupling.master_offset.empty() ? n_hat : model.coupling.master_offset.front();
-    if (n_free < 0 || n_free > n_hat) throw input_error("{}: /coupling/master_offset {} out of range", path.string(), n_free);
+    if (n_free < 0 || n_free > n_hat)
+      throw input_error("{}: /coupling/master_offset {} out of range", path.string(), n_free);
     const Eigen::SparseMatrix<double, Eigen::RowMajor, int> rows = model.coupling.T;
     auto& free = model.coupling.free_fe_dofs;
     free.clear();
@@ -254,14 +261,14 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
       const int begin = rows.outerIndexPtr()[d], end = rows.outerIndexPtr()[d + 1];
       if (end - begin != 1 || rows.valuePtr()[begin] != 1.0 || rows.innerIndexPtr()[begin] >= n_free) continue;
       if (rows.innerIndexPtr()[begin] != static_cast<int>(free.size())) {
-        throw input_error("{}: /coupling/T: uncoupled FE DOF {} maps to independent DOF {}, expected {}", path.string(), d,
-                          rows.innerIndexPtr()[begin], free.size());
+        throw input_error("{}: /coupling/T: uncoupled FE DOF {} maps to independent DOF {}, expected {}", path.string(),
+                          d, rows.innerIndexPtr()[begin], free.size());
       }
       free.push_back(d);
     }
     if (static_cast<Index>(free.size()) != n_free) {
-      throw input_error("{}: /coupling/T has {} uncoupled FE DOFs, expected {} (master_offset)", path.string(), free.size(),
-                        n_free);
+      throw input_error("{}: /coupling/T has {} uncoupled FE DOFs, expected {} (master_offset)", path.string(),
+                        free.size(), n_free);
     }
   }
 
@@ -305,13 +312,15 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
   for (std::size_t k = 0; k < model.interfaces.size(); ++k) {
     const Index at = model.coupling.master_offset[k];
     const Index size = std::count(model.interfaces[k].spec.dofs.begin(), model.interfaces[k].spec.dofs.end(), true);
-    const Index lo = k == 0 ? 0 : model.coupling.master_offset[k - 1] +
-                                      std::count(model.interfaces[k - 1].spec.dofs.begin(),
-                                                 model.interfaces[k - 1].spec.dofs.end(), true);
+    const Index lo =
+        k == 0 ? 0
+               : model.coupling.master_offset[k - 1] + std::count(model.interfaces[k - 1].spec.dofs.begin(),
+                                                                  model.interfaces[k - 1].spec.dofs.end(), true);
     if (at < lo || at + size > model.coupling.T.cols())
-      throw input_error("{}: /coupling/master_offset[{}] = {}: interface '{}' needs {} DOFs from at least {} within "
-                        "the {} independent DOFs",
-                        path.string(), k, at, model.interfaces[k].spec.name, size, lo, model.coupling.T.cols());
+      throw input_error(
+          "{}: /coupling/master_offset[{}] = {}: interface '{}' needs {} DOFs from at least {} within "
+          "the {} independent DOFs",
+          path.string(), k, at, model.interfaces[k].spec.name, size, lo, model.coupling.T.cols());
   }
 
   const io::h5::Group mass = root.open_group("mass_properties");

@@ -19,13 +19,13 @@ class Stopwatch {
  public:
   double lap() {
     const auto now = std::chrono::steady_clock::now();
-    const double s = std::chrono::duration<double>(now - m_last).count();
-    m_last = now;
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
     return s;
   }
 
  private:
-  std::chrono::steady_clock::time_point m_last = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace
@@ -67,10 +67,11 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
       std::vector<Index> nodes(block.connectivity.col(e).begin(), block.connectivity.col(e).end());
       std::sort(nodes.begin(), nodes.end());
       if (const auto twice = std::adjacent_find(nodes.begin(), nodes.end()); twice != nodes.end()) {
-        throw input_error("{}: element {} ({}) lists node {} twice: a collapsed element (singular mapping, quality "
-                          "0); mesh the region with proper elements",
-                          spec.geometry.string(), block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)],
-                          element_name(block.type), mesh.node_label(*twice));
+        throw input_error(
+            "{}: element {} ({}) lists node {} twice: a collapsed element (singular mapping, quality "
+            "0); mesh the region with proper elements",
+            spec.geometry.string(), block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)],
+            element_name(block.type), mesh.node_label(*twice));
       }
     }
   }
@@ -81,10 +82,11 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
   for (Index i = 0; i < mesh.n_nodes(); ++i) {
     const double largest = mesh.nodes.col(i).cwiseAbs().maxCoeff();
     if (!(largest <= k_max_coordinate)) {
-      throw input_error("{}: node {} is at ({:.6g}, {:.6g}, {:.6g}) m: expected finite coordinates below {:g} m (check "
-                        "the geometry's unit)",
-                        spec.geometry.string(), mesh.node_label(i), mesh.nodes(0, i), mesh.nodes(1, i), mesh.nodes(2, i),
-                        k_max_coordinate);
+      throw input_error(
+          "{}: node {} is at ({:.6g}, {:.6g}, {:.6g}) m: expected finite coordinates below {:g} m (check "
+          "the geometry's unit)",
+          spec.geometry.string(), mesh.node_label(i), mesh.nodes(0, i), mesh.nodes(1, i), mesh.nodes(2, i),
+          k_max_coordinate);
     }
   }
   return mesh;
@@ -104,9 +106,10 @@ FeModel build_fe_model(const PartSpec& spec, bool verbose) {
   model.coupling = build_coupling(model.mesh, model.interfaces);
   model.mass = mass_properties(model.mesh.nodes, model.matrices.mass);
   if (!(std::isfinite(model.mass.mass) && model.mass.mass > 0.0)) {
-    throw input_error("{}: the part's mass comes out as {} kg: expected a positive finite mass (check the mesh and "
-                      "the material)",
-                      spec.geometry.string(), model.mass.mass);
+    throw input_error(
+        "{}: the part's mass comes out as {} kg: expected a positive finite mass (check the mesh and "
+        "the material)",
+        spec.geometry.string(), model.mass.mass);
   }
   model.quality = element_quality(model.mesh);
   return model;

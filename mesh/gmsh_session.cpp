@@ -97,18 +97,27 @@ VolumeMesh volume_mesh_from_gmsh_model(const std::string& source) {
   for (std::size_t t = 0; t < types.size(); ++t) {
     ElementType type{};
     switch (types[t]) {
-      case k_gmsh_tet4: type = ElementType::tet4; break;
-      case k_gmsh_tet10: type = ElementType::tet10; break;
-      case k_gmsh_hex8: type = ElementType::hex8; break;
-      case k_gmsh_hex20: type = ElementType::hex20; break;
+      case k_gmsh_tet4:
+        type = ElementType::tet4;
+        break;
+      case k_gmsh_tet10:
+        type = ElementType::tet10;
+        break;
+      case k_gmsh_hex8:
+        type = ElementType::hex8;
+        break;
+      case k_gmsh_hex20:
+        type = ElementType::hex20;
+        break;
       default: {
         std::string name;
         int dim = 0, order = 0, n_nodes = 0, n_primary = 0;
         std::vector<double> local;
         gmsh::model::mesh::getElementProperties(types[t], name, dim, order, n_nodes, local, n_primary);
-        throw input_error("{}: 3-D element type '{}' (Gmsh type {}) is not supported; expected 4-node or 10-node "
-                          "tetrahedra, 8-node or 20-node hexahedra",
-                          source, name, types[t]);
+        throw input_error(
+            "{}: 3-D element type '{}' (Gmsh type {}) is not supported; expected 4-node or 10-node "
+            "tetrahedra, 8-node or 20-node hexahedra",
+            source, name, types[t]);
       }
     }
     const auto perm = gmsh_permutation(types[t], type);

@@ -83,9 +83,10 @@ void read_lines(const std::filesystem::path& path, std::vector<Line>& out, int d
       std::filesystem::path inc = trim(text.substr(pos + 6));
       if (inc.is_relative()) inc = path.parent_path() / inc;
       if (!inside(root, inc))
-        throw input_error("{}:{}: *INCLUDE, INPUT={}: outside the deck's folder {} (included files must lie beside "
-                          "the deck or below it)",
-                          path.string(), number, trim(text.substr(pos + 6)), root.string());
+        throw input_error(
+            "{}:{}: *INCLUDE, INPUT={}: outside the deck's folder {} (included files must lie beside "
+            "the deck or below it)",
+            path.string(), number, trim(text.substr(pos + 6)), root.string());
       read_lines(inc, out, depth + 1, root);
       continue;
     }
@@ -147,7 +148,7 @@ InpDeck read_inp(const std::filesystem::path& path) {
 
   InpDeck deck;
   deck.mesh.source = path.string();
-  std::unordered_map<Index, Index> node_index;  // label -> position
+  std::unordered_map<Index, Index> node_index;          // label -> position
   std::unordered_map<Index, std::size_t> element_line;  // element label -> line that defined it
   std::vector<Vector3> coords;
   struct PendingElements {
@@ -159,7 +160,7 @@ InpDeck read_inp(const std::filesystem::path& path) {
   std::vector<PendingElements> pending;
   std::unordered_map<std::string, std::vector<Index>> node_sets_by_label;  // upper-case name -> labels
   std::unordered_map<std::string, std::string> set_display_name;
-  std::unordered_map<std::string, std::vector<Index>> element_sets;         // upper-case name -> element ids
+  std::unordered_map<std::string, std::vector<Index>> element_sets;  // upper-case name -> element ids
   struct PendingBoundary {
     std::string target;
     int first;
@@ -284,7 +285,8 @@ InpDeck read_inp(const std::filesystem::path& path) {
         auto f = split_commas(l.text);
         if (!f.empty() && f.back().empty()) f.pop_back();
         if (generate) {
-          if (f.size() < 2 || f.size() > 3) throw input_error("{}:{}: GENERATE needs 'first, last[, step]'", l.file, l.number);
+          if (f.size() < 2 || f.size() > 3)
+            throw input_error("{}:{}: GENERATE needs 'first, last[, step]'", l.file, l.number);
           const Index a = parse_index(f[0], l);
           const Index b = parse_index(f[1], l);
           const Index step = f.size() == 3 ? parse_index(f[2], l) : 1;
@@ -325,7 +327,8 @@ InpDeck read_inp(const std::filesystem::path& path) {
     } else if (key.name == "*BOUNDARY") {
       data_lines([&](const Line& l) {
         auto f = split_commas(l.text);
-        if (f.size() < 2) throw input_error("{}:{}: *BOUNDARY needs 'node or set, first dof[, last dof]'", l.file, l.number);
+        if (f.size() < 2)
+          throw input_error("{}:{}: *BOUNDARY needs 'node or set, first dof[, last dof]'", l.file, l.number);
         const int first = static_cast<int>(parse_index(f[1], l));
         const int last = f.size() >= 3 && !f[2].empty() ? static_cast<int>(parse_index(f[2], l)) : first;
         boundaries.push_back({f[0], first, last, &l});
@@ -334,10 +337,11 @@ InpDeck read_inp(const std::filesystem::path& path) {
                key.name == "*COUPLING" || key.name == "*KINEMATIC COUPLING" || key.name == "*DISTRIBUTING COUPLING" ||
                key.name == "*CONTACT PAIR" || key.name == "*SURFACE INTERACTION") {
       // Dropping these would change the part's physics without a word.
-      throw input_error("{}:{}: {} ties degrees of freedom together, which shimmy's parts cannot express: remove it "
-                        "from the deck (and model the interface in the part file's [interfaces]) or mesh the parts "
-                        "as one",
-                        kline.file, kline.number, key.name);
+      throw input_error(
+          "{}:{}: {} ties degrees of freedom together, which shimmy's parts cannot express: remove it "
+          "from the deck (and model the interface in the part file's [interfaces]) or mesh the parts "
+          "as one",
+          kline.file, kline.number, key.name);
     } else {
       data_lines([](const Line&) {});  // keyword not needed for the FE model: skipped
     }
@@ -347,10 +351,10 @@ InpDeck read_inp(const std::filesystem::path& path) {
                                         first_zero->file, first_zero->number, zero_coordinates,
                                         zero_coordinates == 1 ? "" : "s"));
   if (truncated_elements > 0)
-    deck.warnings.push_back(fmt::format("{}:{}: {} element line{} listed more node labels than the element type has: "
-                                        "the first ones used (as CalculiX does)",
-                                        first_truncated->file, first_truncated->number, truncated_elements,
-                                        truncated_elements == 1 ? "" : "s"));
+    deck.warnings.push_back(fmt::format(
+        "{}:{}: {} element line{} listed more node labels than the element type has: "
+        "the first ones used (as CalculiX does)",
+        first_truncated->file, first_truncated->number, truncated_elements, truncated_elements == 1 ? "" : "s"));
 
   // Nodes.
   VolumeMesh& mesh = deck.mesh;
@@ -361,14 +365,16 @@ InpDeck read_inp(const std::filesystem::path& path) {
 
   auto node_of = [&](Index label, const Line& l) {
     const auto it = node_index.find(label);
-    if (it == node_index.end()) throw input_error("{}:{}: node {} is not defined by any *NODE", l.file, l.number, label);
+    if (it == node_index.end())
+      throw input_error("{}:{}: node {} is not defined by any *NODE", l.file, l.number, label);
     return it->second;
   };
 
   // Element blocks, merged by type in file order.
   for (const auto& p : pending) {
     const int n = n_element_nodes(p.type);
-    auto block_it = std::find_if(mesh.blocks.begin(), mesh.blocks.end(), [&](const auto& b) { return b.type == p.type; });
+    auto block_it =
+        std::find_if(mesh.blocks.begin(), mesh.blocks.end(), [&](const auto& b) { return b.type == p.type; });
     if (block_it == mesh.blocks.end()) {
       mesh.blocks.push_back(ElementBlock{p.type, {}, {}});
       block_it = mesh.blocks.end() - 1;

@@ -10,11 +10,16 @@ namespace shimmy::mesh {
 namespace {
 const char* abaqus_name(ElementType type) {
   switch (type) {
-    case ElementType::tet4: return "C3D4";
-    case ElementType::tet10: return "C3D10";
-    case ElementType::hex8: return "C3D8";
-    case ElementType::hex20: return "C3D20";
-    case ElementType::hex20r: return "C3D20R";
+    case ElementType::tet4:
+      return "C3D4";
+    case ElementType::tet10:
+      return "C3D10";
+    case ElementType::hex8:
+      return "C3D8";
+    case ElementType::hex20:
+      return "C3D20";
+    case ElementType::hex20r:
+      return "C3D20R";
   }
   return "?";
 }

@@ -2,8 +2,8 @@
 
 #include "io/error.h"
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cctype>
@@ -14,10 +14,14 @@ namespace {
 
 const char* selection_name(SelectionKind kind) {
   switch (kind) {
-    case SelectionKind::sphere: return "sphere";
-    case SelectionKind::cylinder: return "cylinder";
-    case SelectionKind::box: return "box";
-    case SelectionKind::node_set: return "node_set";
+    case SelectionKind::sphere:
+      return "sphere";
+    case SelectionKind::cylinder:
+      return "cylinder";
+    case SelectionKind::box:
+      return "box";
+    case SelectionKind::node_set:
+      return "node_set";
   }
   return "?";
 }
@@ -103,7 +107,9 @@ std::vector<Index> select_nodes(const VolumeMesh& mesh, const std::vector<bool>&
     const Vector3 x = mesh.nodes.col(i);
     bool hit = false;
     switch (sel.kind) {
-      case SelectionKind::sphere: hit = (x - sel.center).norm() <= sel.radius; break;
+      case SelectionKind::sphere:
+        hit = (x - sel.center).norm() <= sel.radius;
+        break;
       case SelectionKind::cylinder: {
         const Vector3 d = x - sel.center;
         const double along = d.dot(axis);
@@ -111,8 +117,11 @@ std::vector<Index> select_nodes(const VolumeMesh& mesh, const std::vector<bool>&
         hit = std::abs(radial - sel.radius) <= sel.tolerance && along >= sel.axial_min && along <= sel.axial_max;
         break;
       }
-      case SelectionKind::box: hit = (x.array() >= sel.box_min.array()).all() && (x.array() <= sel.box_max.array()).all(); break;
-      case SelectionKind::node_set: break;
+      case SelectionKind::box:
+        hit = (x.array() >= sel.box_min.array()).all() && (x.array() <= sel.box_max.array()).all();
+        break;
+      case SelectionKind::node_set:
+        break;
     }
     if (hit) out.push_back(i);
   }
@@ -134,25 +143,27 @@ std::vector<Interface> build_interfaces(const VolumeMesh& mesh, const std::vecto
       std::vector<std::string> names;
       for (const auto& [name, set] : mesh.node_sets) names.push_back(name);
       throw input_error("{}: interface '{}': node set '{}' is not in {} (its node sets: {})", spec.where, spec.name,
-                        spec.selection.node_set, mesh.source, names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", ")));
+                        spec.selection.node_set, mesh.source,
+                        names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", ")));
     }
     itf.nodes = select_nodes(mesh, boundary, spec.selection);
     if (itf.nodes.empty()) {
-      throw input_error("{}: interface '{}': the {} selection matches no {}node of the mesh ({} nodes, bounding box "
-                        "({:.4g}, {:.4g}, {:.4g}) .. ({:.4g}, {:.4g}, {:.4g}) m)",
-                        spec.where, spec.name, selection_name(spec.selection.kind),
-                        spec.selection.surface_only && spec.selection.kind != SelectionKind::node_set ? "surface " : "",
-                        mesh.n_nodes(), mesh.nodes.row(0).minCoeff(), mesh.nodes.row(1).minCoeff(),
-                        mesh.nodes.row(2).minCoeff(), mesh.nodes.row(0).maxCoeff(), mesh.nodes.row(1).maxCoeff(),
-                        mesh.nodes.row(2).maxCoeff());
+      throw input_error(
+          "{}: interface '{}': the {} selection matches no {}node of the mesh ({} nodes, bounding box "
+          "({:.4g}, {:.4g}, {:.4g}) .. ({:.4g}, {:.4g}, {:.4g}) m)",
+          spec.where, spec.name, selection_name(spec.selection.kind),
+          spec.selection.surface_only && spec.selection.kind != SelectionKind::node_set ? "surface " : "",
+          mesh.n_nodes(), mesh.nodes.row(0).minCoeff(), mesh.nodes.row(1).minCoeff(), mesh.nodes.row(2).minCoeff(),
+          mesh.nodes.row(0).maxCoeff(), mesh.nodes.row(1).maxCoeff(), mesh.nodes.row(2).maxCoeff());
     }
     for (Index node : itf.nodes) {
       const auto [it, inserted] = owner.emplace(node, out.size());
       if (!inserted) {
-        throw input_error("{}: interface '{}' selects node {} at ({:.4g}, {:.4g}, {:.4g}), which interface '{}' "
-                          "already ties; interface patches must not overlap",
-                          spec.where, spec.name, mesh.node_label(node),
-                          mesh.nodes(0, node), mesh.nodes(1, node), mesh.nodes(2, node), out[it->second].spec.name);
+        throw input_error(
+            "{}: interface '{}' selects node {} at ({:.4g}, {:.4g}, {:.4g}), which interface '{}' "
+            "already ties; interface patches must not overlap",
+            spec.where, spec.name, mesh.node_label(node), mesh.nodes(0, node), mesh.nodes(1, node), mesh.nodes(2, node),
+            out[it->second].spec.name);
       }
     }
     check_carries_motion(mesh, itf);
@@ -181,9 +192,9 @@ CouplingTransform build_coupling(const VolumeMesh& mesh, const std::vector<Inter
   // 1. Mark dependent FE DOFs and, for RBE3, choose which slave DOFs become dependent.
   std::vector<bool> dependent(static_cast<std::size_t>(n_fe), false);
   struct Rbe3Elimination {
-    Eigen::MatrixXd weights;           // |c| x 3 n_s: u_m[c] = W u_s
-    std::vector<Index> slave_dofs;     // FE DOFs of u_s
-    std::vector<Index> dependent_cols; // columns of W chosen dependent
+    Eigen::MatrixXd weights;            // |c| x 3 n_s: u_m[c] = W u_s
+    std::vector<Index> slave_dofs;      // FE DOFs of u_s
+    std::vector<Index> dependent_cols;  // columns of W chosen dependent
   };
   std::vector<Rbe3Elimination> rbe3(interfaces.size());
   for (std::size_t k = 0; k < interfaces.size(); ++k) {

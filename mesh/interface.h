@@ -20,16 +20,16 @@ enum class SelectionKind { sphere, cylinder, box, node_set };
 /// Which FE nodes an interface ties to its master.
 struct Selection {
   SelectionKind kind = SelectionKind::sphere;
-  Vector3 center = Vector3::Zero();   ///< sphere centre, or a point on the cylinder axis
-  double radius = 0.0;                ///< sphere or cylinder radius [m]
-  Vector3 axis = Vector3::UnitZ();    ///< cylinder axis direction
-  double tolerance = 0.0;             ///< cylinder: |distance to axis - radius| <= tolerance [m]
-  double axial_min = -1e300;          ///< cylinder: range of the axial coordinate from `center` [m]
+  Vector3 center = Vector3::Zero();  ///< sphere centre, or a point on the cylinder axis
+  double radius = 0.0;               ///< sphere or cylinder radius [m]
+  Vector3 axis = Vector3::UnitZ();   ///< cylinder axis direction
+  double tolerance = 0.0;            ///< cylinder: |distance to axis - radius| <= tolerance [m]
+  double axial_min = -1e300;         ///< cylinder: range of the axial coordinate from `center` [m]
   double axial_max = 1e300;
   Vector3 box_min = Vector3::Zero();  ///< box corners [m]
   Vector3 box_max = Vector3::Zero();
-  std::string node_set;               ///< named set of the volume mesh
-  bool surface_only = true;           ///< geometric selections keep boundary-surface nodes only
+  std::string node_set;      ///< named set of the volume mesh
+  bool surface_only = true;  ///< geometric selections keep boundary-surface nodes only
 };
 
 /// DOF names in master order: translations ux, uy, uz, rotations rx, ry, rz.
@@ -37,11 +37,11 @@ inline constexpr std::array<const char*, 6> k_dof_names = {"ux", "uy", "uz", "rx
 
 struct InterfaceSpec {
   std::string name;
-  Vector3 master = Vector3::Zero();     ///< master node position [m]
-  std::array<bool, 6> dofs{};           ///< boundary DOFs of the master
+  Vector3 master = Vector3::Zero();  ///< master node position [m]
+  std::array<bool, 6> dofs{};        ///< boundary DOFs of the master
   Coupling coupling = Coupling::rbe2;
   Selection selection;
-  std::string where;                    ///< "file:line" of the definition, for messages
+  std::string where;  ///< "file:line" of the definition, for messages
   [[nodiscard]] int n_dofs() const;
 };
 
@@ -63,11 +63,11 @@ struct Interface {
 /// u = T u_hat. Independent DOFs: free FE DOFs in increasing order, then per interface its
 /// master DOFs (RBE2: all six, so the unchosen ones stay internal; RBE3: the chosen ones).
 struct CouplingTransform {
-  SparseMatrix T;                      ///< n_fe_dof x n_independent
-  std::vector<Index> boundary;         ///< independent-DOF indices of the boundary DOFs
+  SparseMatrix T;                            ///< n_fe_dof x n_independent
+  std::vector<Index> boundary;               ///< independent-DOF indices of the boundary DOFs
   std::vector<std::string> boundary_labels;  ///< "interface:ux", ... (boundary order)
-  std::vector<Index> master_offset;    ///< first independent index of each interface's master
-  std::vector<Index> free_fe_dofs;     ///< FE DOF of each of the first n_free independent DOFs
+  std::vector<Index> master_offset;          ///< first independent index of each interface's master
+  std::vector<Index> free_fe_dofs;           ///< FE DOF of each of the first n_free independent DOFs
   [[nodiscard]] Index n_independent() const { return T.cols(); }
 };
 

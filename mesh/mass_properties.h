@@ -8,9 +8,9 @@
 namespace shimmy::mesh {
 
 struct MassProperties {
-  double mass = 0.0;                       ///< [kg]
+  double mass = 0.0;                         ///< [kg]
   Vector3 center_of_mass = Vector3::Zero();  ///< [m]
-  Matrix3 inertia = Matrix3::Zero();       ///< about the centre of mass, in part axes [kg m^2]
+  Matrix3 inertia = Matrix3::Zero();         ///< about the centre of mass, in part axes [kg m^2]
   Eigen::Matrix<double, 6, 6> rigid_body_mass = Eigen::Matrix<double, 6, 6>::Zero();  ///< R^T M R about the origin
 };
 

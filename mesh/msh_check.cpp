@@ -29,33 +29,33 @@ int nodes_of_type(std::int64_t type) {
 /// Lines of one file with their numbers, split into numbers on demand.
 class Lines {
  public:
-  explicit Lines(const std::filesystem::path& path) : m_path(path), m_in(path) {
-    if (!m_in) throw input_error("{}: cannot open the volume mesh file", path.string());
+  explicit Lines(const std::filesystem::path& path) : path_(path), in_(path) {
+    if (!in_) throw input_error("{}: cannot open the volume mesh file", path.string());
   }
 
   /// The next line (without a trailing CR); false at the end of the file.
   bool next() {
-    if (!std::getline(m_in, m_line)) return false;
-    ++m_number;
-    if (!m_line.empty() && m_line.back() == '\r') m_line.pop_back();
+    if (!std::getline(in_, line_)) return false;
+    ++number_;
+    if (!line_.empty() && line_.back() == '\r') line_.pop_back();
     return true;
   }
 
   /// The next line, which must exist: `what` names what was expected there.
   const std::string& require(std::string_view what) {
-    if (!next()) throw input_error("{}: ends after line {}, expected {} (truncated?)", m_path.string(), m_number, what);
-    return m_line;
+    if (!next()) throw input_error("{}: ends after line {}, expected {} (truncated?)", path_.string(), number_, what);
+    return line_;
   }
 
-  [[nodiscard]] const std::string& line() const { return m_line; }
+  [[nodiscard]] const std::string& line() const { return line_; }
 
   /// The line's whitespace-separated fields as numbers of type T; refuses text and, for
   /// doubles, non-finite values.
   template <typename T>
   std::vector<T> numbers(std::string_view what) {
     std::vector<T> out;
-    const char* p = m_line.data();
-    const char* end = p + m_line.size();
+    const char* p = line_.data();
+    const char* end = p + line_.size();
     while (true) {
       while (p < end && (*p == ' ' || *p == '\t')) ++p;
       if (p == end) break;
@@ -75,14 +75,14 @@ class Lines {
 
   template <typename... Args>
   [[noreturn]] void fail(fmt::format_string<Args...> format, Args&&... args) const {
-    throw input_error("{}:{}: {}", m_path.string(), m_number, fmt::format(format, std::forward<Args>(args)...));
+    throw input_error("{}:{}: {}", path_.string(), number_, fmt::format(format, std::forward<Args>(args)...));
   }
 
  private:
-  std::filesystem::path m_path;
-  std::ifstream m_in;
-  std::string m_line;
-  long m_number = 0;
+  std::filesystem::path path_;
+  std::ifstream in_;
+  std::string line_;
+  long number_ = 0;
 };
 
 /// Counts must be non-negative and of a size a file can hold.

@@ -33,9 +33,10 @@ std::array<bool, 6> parse_dofs(io::TomlTable& t, const std::string& key) {
   for (const auto& n : names) {
     const auto it = std::find(k_dof_names.begin(), k_dof_names.end(), n);
     if (it == k_dof_names.end()) {
-      throw input_error("{}: unknown DOF '{}' (expected ux, uy, uz, rx, ry, rz, or \"all\", \"translations\", "
-                        "\"rotations\")",
-                        t.where(key), n);
+      throw input_error(
+          "{}: unknown DOF '{}' (expected ux, uy, uz, rx, ry, rz, or \"all\", \"translations\", "
+          "\"rotations\")",
+          t.where(key), n);
     }
     dofs[static_cast<std::size_t>(it - k_dof_names.begin())] = true;
   }
@@ -107,14 +108,17 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
     spec.geometry = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : path.parent_path() / file;
     spec.length_unit = g.string_or("unit", "m");
     const auto scale = length_unit_scale(spec.length_unit);
-    if (!scale) throw input_error("{}: unknown length unit '{}' (expected m, mm, cm, in or ft)", g.where("unit"), spec.length_unit);
+    if (!scale)
+      throw input_error("{}: unknown length unit '{}' (expected m, mm, cm, in or ft)", g.where("unit"),
+                        spec.length_unit);
     spec.length_scale = *scale;
     std::error_code ec;
     if (!std::filesystem::is_regular_file(spec.geometry, ec)) {
       throw input_error("{}: geometry file '{}' does not exist", g.where("file"), spec.geometry.string());
     }
     const std::string ext = lower_extension(spec.geometry);
-    spec.kind = ext == ".msh" ? GeometryKind::gmsh_volume : (ext == ".inp" ? GeometryKind::abaqus_volume : GeometryKind::surface);
+    spec.kind = ext == ".msh" ? GeometryKind::gmsh_volume
+                              : (ext == ".inp" ? GeometryKind::abaqus_volume : GeometryKind::surface);
     g.finish();
   }
 
@@ -146,8 +150,8 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
         spec.meshing.size = spec.length_scale * m.number("size", 0.0);
         if (!(spec.meshing.size > 0.0)) throw input_error("{}: size must be > 0", m.where("size"));
       } else if (m.has("size")) {
-        throw input_error("{}: 'size' applies to surface geometry only; '{}' is already a volume mesh",
-                          m.where("size"), spec.geometry.string());
+        throw input_error("{}: 'size' applies to surface geometry only; '{}' is already a volume mesh", m.where("size"),
+                          spec.geometry.string());
       }
       spec.meshing.min_size = spec.length_scale * m.number_or("min_size", 0.0, 0.0);
       spec.meshing.remesh_surface = m.boolean_or("remesh_surface", true);
@@ -178,7 +182,8 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
     itf.where = table.where();
     itf.master = spec.length_scale * table.vector3("master");
     itf.dofs = parse_dofs(table, "dofs");
-    itf.coupling = table.choice("coupling", {"rbe2", "rbe3"}, std::string("rbe2")) == "rbe3" ? Coupling::rbe3 : Coupling::rbe2;
+    itf.coupling =
+        table.choice("coupling", {"rbe2", "rbe3"}, std::string("rbe2")) == "rbe3" ? Coupling::rbe3 : Coupling::rbe2;
     itf.selection = parse_selection(table.table("select"), spec.length_scale);
     table.finish();
     spec.interfaces.push_back(std::move(itf));
@@ -191,15 +196,17 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
                    spec.length_unit);
   o << fmt::format("[material]\nname = \"{}\"\nE = {:.10g}\nnu = {:.10g}\nrho = {:.10g}\n", spec.material.name,
                    spec.material.youngs_modulus, spec.material.poisson_ratio, spec.material.density);
-  o << fmt::format("[mesh]\nelement = \"{}\"\nsize_m = {:.10g}\nmin_size_m = {:.10g}\nremesh_surface = {}\n"
-                   "feature_angle = {}\ncurved = {}\ntet10_mass_points = {}\nc3d20r_mass_points = {}\n",
-                   element_name(spec.element), spec.meshing.size, spec.meshing.min_size, spec.meshing.remesh_surface,
-                   spec.meshing.feature_angle, spec.meshing.curved, spec.assembly.tet10_mass_degree == 5 ? 14 : 4,
-                   spec.assembly.hex20r_mass_points == 3 ? 27 : 8);
+  o << fmt::format(
+      "[mesh]\nelement = \"{}\"\nsize_m = {:.10g}\nmin_size_m = {:.10g}\nremesh_surface = {}\n"
+      "feature_angle = {}\ncurved = {}\ntet10_mass_points = {}\nc3d20r_mass_points = {}\n",
+      element_name(spec.element), spec.meshing.size, spec.meshing.min_size, spec.meshing.remesh_surface,
+      spec.meshing.feature_angle, spec.meshing.curved, spec.assembly.tet10_mass_degree == 5 ? 14 : 4,
+      spec.assembly.hex20r_mass_points == 3 ? 27 : 8);
   for (const auto& itf : spec.interfaces) {
     std::vector<std::string> dofs;
     for (int c = 0; c < 6; ++c) {
-      if (itf.dofs[static_cast<std::size_t>(c)]) dofs.push_back(std::string("\"") + k_dof_names[static_cast<std::size_t>(c)] + "\"");
+      if (itf.dofs[static_cast<std::size_t>(c)])
+        dofs.push_back(std::string("\"") + k_dof_names[static_cast<std::size_t>(c)] + "\"");
     }
     o << fmt::format("[interfaces.{}]\nmaster_m = [{:.10g}, {:.10g}, {:.10g}]\ndofs = [{}]\ncoupling = \"{}\"\n",
                      itf.name, itf.master[0], itf.master[1], itf.master[2], fmt::join(dofs, ", "),

@@ -21,13 +21,13 @@ struct PartSpec {
   std::filesystem::path geometry;  ///< resolved relative to the part file
   GeometryKind kind = GeometryKind::surface;
   std::string length_unit = "m";
-  double length_scale = 1.0;       ///< file unit -> m
+  double length_scale = 1.0;  ///< file unit -> m
   Material material;
   ElementType element = ElementType::tet10;  ///< for surface geometry
-  TetMeshOptions meshing;          ///< sizes already in m
+  TetMeshOptions meshing;                    ///< sizes already in m
   AssemblyOptions assembly;
   std::vector<InterfaceSpec> interfaces;  ///< positions already in m
-  std::string effective_options;   ///< every setting after defaults, as TOML (for provenance)
+  std::string effective_options;          ///< every setting after defaults, as TOML (for provenance)
 };
 
 /// Reads and validates a part file. Unknown keys, wrong types, NaN or out-of-range values,

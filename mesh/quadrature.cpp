@@ -97,10 +97,14 @@ const QuadratureRule& hex_gauss_rule(int n) {
   static const QuadratureRule r2 = make_hex_rule(2);
   static const QuadratureRule r3 = make_hex_rule(3);
   switch (n) {
-    case 1: return r1;
-    case 2: return r2;
-    case 3: return r3;
-    default: SHIMMY_FAIL("hex_gauss_rule: n = {} must be 1, 2 or 3", n);
+    case 1:
+      return r1;
+    case 2:
+      return r2;
+    case 3:
+      return r3;
+    default:
+      SHIMMY_FAIL("hex_gauss_rule: n = {} must be 1, 2 or 3", n);
   }
 }
 

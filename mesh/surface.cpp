@@ -2,10 +2,10 @@
 
 #include "io/error.h"
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <fmt/format.h>
+#include <assimp/Importer.hpp>
 
 #include <algorithm>
 #include <array>
@@ -119,7 +119,8 @@ SurfaceReport check_surface(const TriangleSurface& surface) {
     if (areas[static_cast<std::size_t>(t)] <= 1e-12 * max_area) {
       if (report.first_problem.empty()) {
         const Vector3 a = v.col(surface.triangles(0, t));
-        report.first_problem = fmt::format("triangle {} has zero area (at {:.6g}, {:.6g}, {:.6g})", t, a[0], a[1], a[2]);
+        report.first_problem =
+            fmt::format("triangle {} has zero area (at {:.6g}, {:.6g}, {:.6g})", t, a[0], a[1], a[2]);
       }
       ++report.n_degenerate;
     }
@@ -129,8 +130,8 @@ SurfaceReport check_surface(const TriangleSurface& surface) {
   auto describe = [&](const Edge& e, const char* what) {
     const Vector3 a = v.col(e.lo);
     const Vector3 b = v.col(e.hi);
-    return fmt::format("edge from ({:.6g}, {:.6g}, {:.6g}) to ({:.6g}, {:.6g}, {:.6g}) {}", a[0], a[1], a[2], b[0], b[1],
-                       b[2], what);
+    return fmt::format("edge from ({:.6g}, {:.6g}, {:.6g}) to ({:.6g}, {:.6g}, {:.6g}) {}", a[0], a[1], a[2], b[0],
+                       b[1], b[2], what);
   };
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i + 1;
@@ -157,7 +158,8 @@ SurfaceReport check_surface(const TriangleSurface& surface) {
 TriangleSurface box_surface(const Vector3& size) {
   TriangleSurface s;
   s.vertices.resize(3, 8);
-  for (int i = 0; i < 8; ++i) s.vertices.col(i) = Vector3((i & 1) * size[0], ((i >> 1) & 1) * size[1], ((i >> 2) & 1) * size[2]);
+  for (int i = 0; i < 8; ++i)
+    s.vertices.col(i) = Vector3((i & 1) * size[0], ((i >> 1) & 1) * size[1], ((i >> 2) & 1) * size[2]);
   const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   s.triangles.resize(3, 12);
   for (int q = 0; q < 6; ++q) {

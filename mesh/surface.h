@@ -11,9 +11,9 @@
 namespace shimmy::mesh {
 
 struct TriangleSurface {
-  Points vertices;                                       ///< 3 x n_vertices [m]
-  Eigen::Matrix<Index, 3, Eigen::Dynamic> triangles;     ///< vertex indices, counter-clockwise seen from outside
-  std::string source;                                    ///< file, for messages
+  Points vertices;                                    ///< 3 x n_vertices [m]
+  Eigen::Matrix<Index, 3, Eigen::Dynamic> triangles;  ///< vertex indices, counter-clockwise seen from outside
+  std::string source;                                 ///< file, for messages
   [[nodiscard]] Index n_triangles() const { return triangles.cols(); }
 };
 
@@ -27,13 +27,13 @@ struct TriangleSurface {
 Index weld_vertices(TriangleSurface& surface, double tolerance);
 
 struct SurfaceReport {
-  Index n_boundary_edges = 0;      ///< edges with one triangle: holes
-  Index n_nonmanifold_edges = 0;   ///< edges with more than two triangles
-  Index n_misoriented_edges = 0;   ///< edges whose two triangles run the same way
-  Index n_degenerate = 0;          ///< triangles of (near) zero area
-  double signed_volume = 0.0;      ///< enclosed volume, > 0 when normals point outward [m^3]
-  double area = 0.0;               ///< [m^2]
-  std::string first_problem;       ///< description of the first offending edge or triangle
+  Index n_boundary_edges = 0;     ///< edges with one triangle: holes
+  Index n_nonmanifold_edges = 0;  ///< edges with more than two triangles
+  Index n_misoriented_edges = 0;  ///< edges whose two triangles run the same way
+  Index n_degenerate = 0;         ///< triangles of (near) zero area
+  double signed_volume = 0.0;     ///< enclosed volume, > 0 when normals point outward [m^3]
+  double area = 0.0;              ///< [m^2]
+  std::string first_problem;      ///< description of the first offending edge or triangle
   [[nodiscard]] bool closed() const {
     return n_boundary_edges == 0 && n_nonmanifold_edges == 0 && n_misoriented_edges == 0 && n_degenerate == 0;
   }

@@ -6,9 +6,9 @@
 
 #include <gmsh.h>
 
+#include <spdlog/spdlog.h>
 #include <cmath>
 #include <numbers>
-#include <spdlog/spdlog.h>
 
 namespace shimmy::mesh {
 namespace {
@@ -77,8 +77,8 @@ VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& 
     throw input_error("{}: mesh size must be a positive length, got {}", surface.source, options.size);
   }
   if (options.order != 1 && options.order != 2) throw input_error("{}: element order must be 1 or 2", surface.source);
-  check_element_estimate(surface.source, options.enclosed_volume > 0.0 ? options.enclosed_volume
-                                                                      : check_surface(surface).signed_volume,
+  check_element_estimate(surface.source,
+                         options.enclosed_volume > 0.0 ? options.enclosed_volume : check_surface(surface).signed_volume,
                          options);
   GmshSession session(options.verbose);
   try {
@@ -86,9 +86,10 @@ VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& 
   } catch (const InputError&) {
     throw;
   } catch (...) {
-    throw input_error("{}: Gmsh could not mesh the volume ({}). Check the surface for self-intersections, or try "
-                      "a smaller mesh size or remesh_surface = false",
-                      surface.source, gmsh_last_error());
+    throw input_error(
+        "{}: Gmsh could not mesh the volume ({}). Check the surface for self-intersections, or try "
+        "a smaller mesh size or remesh_surface = false",
+        surface.source, gmsh_last_error());
   }
   VolumeMesh mesh = volume_mesh_from_gmsh_model(surface.source);
   mesh.node_sets.clear();

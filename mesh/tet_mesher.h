@@ -12,13 +12,13 @@
 namespace shimmy::mesh {
 
 struct TetMeshOptions {
-  double size = 0.0;             ///< target element size [m] (> 0)
-  double min_size = 0.0;         ///< lower size bound [m] (0: none)
-  int order = 2;                 ///< 1: tet4, 2: tet10
-  bool remesh_surface = true;    ///< false: keep the input triangles as the boundary mesh
-  double feature_angle = 40.0;   ///< [deg] dihedral angle kept as a sharp edge when remeshing
-  bool curved = false;           ///< place mid-edge nodes on the geometry (true) or straight (false)
-  bool verbose = false;          ///< Gmsh log on the terminal
+  double size = 0.0;            ///< target element size [m] (> 0)
+  double min_size = 0.0;        ///< lower size bound [m] (0: none)
+  int order = 2;                ///< 1: tet4, 2: tet10
+  bool remesh_surface = true;   ///< false: keep the input triangles as the boundary mesh
+  double feature_angle = 40.0;  ///< [deg] dihedral angle kept as a sharp edge when remeshing
+  bool curved = false;          ///< place mid-edge nodes on the geometry (true) or straight (false)
+  bool verbose = false;         ///< Gmsh log on the terminal
   int threads = 1;
   /// Refuse a size whose estimated element count (enclosed volume over the volume of a
   /// regular tetrahedron of that edge) exceeds this, before Gmsh starts: a size in mm read

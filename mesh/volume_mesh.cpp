@@ -9,9 +9,9 @@ namespace {
 
 // Faces in Abaqus numbering (0-based local nodes): corners first, then mid-edge nodes.
 constexpr int k_tet_faces[4][6] = {{0, 1, 2, 4, 5, 6}, {0, 3, 1, 7, 8, 4}, {1, 3, 2, 8, 9, 5}, {2, 3, 0, 9, 7, 6}};
-constexpr int k_hex_faces[6][8] = {{0, 1, 2, 3, 8, 9, 10, 11},     {4, 7, 6, 5, 15, 14, 13, 12},
-                                   {0, 4, 5, 1, 16, 12, 17, 8},    {1, 5, 6, 2, 17, 13, 18, 9},
-                                   {2, 6, 7, 3, 18, 14, 19, 10},   {3, 7, 4, 0, 19, 15, 16, 11}};
+constexpr int k_hex_faces[6][8] = {{0, 1, 2, 3, 8, 9, 10, 11},   {4, 7, 6, 5, 15, 14, 13, 12},
+                                   {0, 4, 5, 1, 16, 12, 17, 8},  {1, 5, 6, 2, 17, 13, 18, 9},
+                                   {2, 6, 7, 3, 18, 14, 19, 10}, {3, 7, 4, 0, 19, 15, 16, 11}};
 
 struct FaceRef {
   std::array<Index, 4> key;  // sorted corner nodes (-1 padding for triangles)
@@ -85,7 +85,8 @@ std::vector<bool> boundary_nodes(const VolumeMesh& mesh) {
       const auto& ref = faces[i];
       const auto& block = mesh.blocks[ref.block];
       const bool tet = is_tetrahedron(block.type);
-      const int n_face_nodes = tet ? (block.type == ElementType::tet10 ? 6 : 3) : (block.type == ElementType::hex8 ? 4 : 8);
+      const int n_face_nodes =
+          tet ? (block.type == ElementType::tet10 ? 6 : 3) : (block.type == ElementType::hex8 ? 4 : 8);
       const int* local = tet ? k_tet_faces[ref.face] : k_hex_faces[ref.face];
       for (int c = 0; c < n_face_nodes; ++c) on_boundary[block.connectivity(local[c], ref.element)] = true;
     }

@@ -26,7 +26,7 @@ struct VolumeMesh {
   std::vector<Index> node_ids;  ///< labels from the source file (n_nodes), for messages
   std::vector<ElementBlock> blocks;
   std::map<std::string, std::vector<Index>> node_sets;  ///< named sets, 0-based node indices
-  std::string source;           ///< file the mesh came from, for messages
+  std::string source;                                   ///< file the mesh came from, for messages
 
   [[nodiscard]] Index n_nodes() const { return nodes.cols(); }
   [[nodiscard]] Index n_elements() const;

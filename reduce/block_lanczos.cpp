@@ -40,7 +40,8 @@ Wanted wanted_pairs(const Vector& theta, double sigma, Index count, double max_e
   Wanted w;
   w.order.resize(static_cast<std::size_t>(theta.size()));
   std::iota(w.order.begin(), w.order.end(), Index{0});
-  std::stable_sort(w.order.begin(), w.order.end(), [&](Index a, Index b) { return std::abs(theta[a]) > std::abs(theta[b]); });
+  std::stable_sort(w.order.begin(), w.order.end(),
+                   [&](Index a, Index b) { return std::abs(theta[a]) > std::abs(theta[b]); });
   if (max_eigenvalue > 0.0) {
     Index below = 0;
     for (Index k : w.order) {
@@ -72,7 +73,8 @@ BlockLanczosResult finish(const Vector& theta, const std::vector<Index>& chosen,
 
 /// Small operators: the whole space at once, M S M x = theta M x with S = (K - sigma M)^-1.
 BlockLanczosResult dense(Index n, const std::function<Matrix(const Matrix&)>& solve,
-                         const std::function<Matrix(const Matrix&)>& apply_m, Index count, const BlockLanczosOptions& o) {
+                         const std::function<Matrix(const Matrix&)>& apply_m, Index count,
+                         const BlockLanczosOptions& o) {
   const Matrix m = apply_m ? apply_m(Matrix::Identity(n, n)) : Matrix::Identity(n, n);
   Matrix msm = m * solve(m);
   msm = 0.5 * (msm + msm.transpose()).eval();
@@ -130,7 +132,8 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
     Matrix c(p, w.cols());
     for (int pass = 0; pass < 2; ++pass) {
       for (std::size_t i = 0; i < q.size(); ++i) {
-        dgemm_("T", "N", &width, &cols, &rows, &one, b_image(i).data(), &rows, w.data(), &rows, &zero, c.data(), &width);
+        dgemm_("T", "N", &width, &cols, &rows, &one, b_image(i).data(), &rows, w.data(), &rows, &zero, c.data(),
+               &width);
         dgemm_("N", "N", &rows, &cols, &width, &minus_one, q[i].data(), &rows, c.data(), &width, &one, w.data(), &rows);
         if (col >= 0) h.block(static_cast<Index>(i) * p, col * p, p, p) += c;
       }

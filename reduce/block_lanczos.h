@@ -4,8 +4,8 @@
 ///
 /// Spectra's (and ARPACK's) Lanczos apply (K - sigma M)^-1 to one vector at a time. With a
 /// supernodal factor a solve is bound by reading the factor from memory, so a solve with p
-/// right-hand sides costs much less than p solves (290k DOFs: 0.18 s for one, 0.40 s for 8;
-/// docs/performance.md). The block method needs a few block solves where the
+/// right-hand sides costs much less than p solves (docs/performance.md, "Block solves and the block Lanczos").
+/// The block method needs a few block solves where the
 /// single-vector one needs dozens of single solves.
 ///
 /// Method (Grimes, Lewis and Simon, SIAM J. Matrix Anal. Appl. 15 (1994) 228-272, without
@@ -23,22 +23,21 @@ namespace shimmy::reduce {
 
 struct BlockLanczosOptions {
   /// p vectors per block. A supernodal solve costs little more for 8 right-hand sides than
-  /// for 1 (290k DOFs: 0.18 s for 1, 0.32 s for 4, 0.40 s for 8, 0.56 s for 12, 0.82 s for
-  /// 16); 8 converged in the fewest seconds (docs/performance.md).
+  /// for 1, and 8 converged in the fewest seconds (docs/performance.md, "Block solves and the block Lanczos").
   Index block_size = 8;
   /// Relative residual of a converged Ritz pair: the vectors' error is of this order (over
-  /// the relative gap), the eigenvalues' of its square. On the 290k-DOF block, 1e-8 costs
-  /// one block solve more than 1e-6.
+  /// the relative gap), the eigenvalues' of its square; 1e-8 costs about one block solve
+  /// more than 1e-6.
   double tolerance = 1e-8;
-  Index max_basis = 600;      ///< the basis may not grow beyond this many vectors
-  double sigma = 0.0;         ///< shift of the operator
+  Index max_basis = 600;  ///< the basis may not grow beyond this many vectors
+  double sigma = 0.0;     ///< shift of the operator
   /// > 0: instead of a count, every eigenvalue up to this value (plus the next one).
   double max_eigenvalue = 0.0;
 };
 
 struct BlockLanczosResult {
-  Vector values;     ///< ascending eigenvalues lambda
-  Matrix vectors;    ///< M-orthonormal eigenvectors, one per column
+  Vector values;   ///< ascending eigenvalues lambda
+  Matrix vectors;  ///< M-orthonormal eigenvectors, one per column
   Index block_solves = 0;
   Index basis_size = 0;
 };

@@ -9,16 +9,16 @@
 #include "reduce/sparse_cholesky.h"
 #include "reduce/spectra_lanczos.h"
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <Eigen/Dense>
 
 #include <functional>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
-#include <numbers>
 
 namespace shimmy::reduce {
 namespace {
@@ -76,9 +76,7 @@ std::string describe_motion(const Eigen::Matrix<double, 6, 1>& motion) {
 
 }  // namespace
 
-Vector ModeSet::frequencies_hz() const {
-  return omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
-}
+Vector ModeSet::frequencies_hz() const { return omega2.cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi); }
 
 PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which) {
   const auto& coupling = model.coupling;
@@ -116,7 +114,8 @@ PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which)
   }
   const Eigen::SparseMatrix<double, Eigen::RowMajor, int> t_rows = coupling.T;
   std::vector<bool> is_long(static_cast<std::size_t>(n_fe), false);
-  for (Index d = 0; d < n_fe; ++d) is_long[static_cast<std::size_t>(d)] = t_rows.outerIndexPtr()[d + 1] - t_rows.outerIndexPtr()[d] > 8;
+  for (Index d = 0; d < n_fe; ++d)
+    is_long[static_cast<std::size_t>(d)] = t_rows.outerIndexPtr()[d + 1] - t_rows.outerIndexPtr()[d] > 8;
   auto split = [&](const Sparse& a, Sparse& ii, Sparse& ib, Matrix& bb) {
     // Pass 1: the entries that touch a coupled DOF, expanded through the rows of T (a few,
     // near the interfaces), and the count of direct entries (uncoupled rows and columns,
@@ -155,7 +154,8 @@ PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which)
           continue;
         }
         for (decltype(t_rows)::InnerIterator tc(t_rows, c); tc; ++tc) {
-          for (decltype(t_rows)::InnerIterator tr(t_rows, r); tr; ++tr) emit(tr.col(), tc.col(), tr.value() * it.value() * tc.value());
+          for (decltype(t_rows)::InnerIterator tr(t_rows, r); tr; ++tr)
+            emit(tr.col(), tc.col(), tr.value() * it.value() * tc.value());
         }
       }
     }
@@ -190,7 +190,8 @@ PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which)
       for (Index k = 0; k < n_slot; ++k) {
         const Index hat = hat_of[static_cast<std::size_t>(k)];
         if (!boundary[static_cast<std::size_t>(hat)]) {
-          patch_pos[static_cast<std::size_t>(local[static_cast<std::size_t>(hat)])] = static_cast<int>(patch_rows.size());
+          patch_pos[static_cast<std::size_t>(local[static_cast<std::size_t>(hat)])] =
+              static_cast<int>(patch_rows.size());
           patch_rows.push_back(static_cast<int>(local[static_cast<std::size_t>(hat)]));
           patch_slot.push_back(k);
         }
@@ -209,7 +210,8 @@ PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which)
     });
     for (const Triplet& t : t_ii) ++count[static_cast<std::size_t>(t.col()) + 1];
     const auto n_patch = static_cast<Index>(patch_rows.size());
-    for (Index k = 0; k < n_patch; ++k) count[static_cast<std::size_t>(patch_rows[static_cast<std::size_t>(k)]) + 1] += static_cast<int>(n_patch - k);
+    for (Index k = 0; k < n_patch; ++k)
+      count[static_cast<std::size_t>(patch_rows[static_cast<std::size_t>(k)]) + 1] += static_cast<int>(n_patch - k);
     for (std::size_t j = 0; j < static_cast<std::size_t>(n_i); ++j) count[j + 1] += count[j];
 
     // Pass 2: K_ii written once, column by column, in its final storage: the direct entries
@@ -352,7 +354,8 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   for (Index k = 0; k < n_b; ++k) r_b.row(k) = r_hat.row(coupling.boundary[static_cast<std::size_t>(k)]);
   {
     Matrix scaled = r_b;
-    const double length = std::max(1e-9, (model.mesh.nodes.rowwise().maxCoeff() - model.mesh.nodes.rowwise().minCoeff()).norm());
+    const double length =
+        std::max(1e-9, (model.mesh.nodes.rowwise().maxCoeff() - model.mesh.nodes.rowwise().minCoeff()).norm());
     scaled.rightCols<3>() /= length;  // rotations and translations on one scale
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(scaled.transpose() * scaled);
     if (eig.eigenvalues()[0] <= 1e-12 * eig.eigenvalues()[5]) {
@@ -395,9 +398,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   try {
     factor.emplace(std::move(blocks.k_ii), group);
   } catch (const NotPositiveDefinite& e) {
-    throw numerical_error("{}: K_ii ({} x {}) of part '{}' is not positive definite, first at {}: a mechanism inside the "
-                          "part (an element or node not held by the rest)",
-                          model.mesh.source, n_i, n_i, model.part_name, name_column(e.column));
+    throw numerical_error(
+        "{}: K_ii ({} x {}) of part '{}' is not positive definite, first at {}: a mechanism inside the "
+        "part (an element or node not held by the rest)",
+        model.mesh.source, n_i, n_i, model.part_name, name_column(e.column));
   }
   steps.lap("CHOLMOD factor of K_ii");
   spdlog::debug("  reduce: factor of K_ii: {:.3g} nonzeros, {:.0f} MB, {:.3g} flop", factor->factor_nonzeros(),
@@ -436,7 +440,8 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     if (options.eigensolver == Eigensolver::block_lanczos) {
       BlockLanczosOptions lanczos;
       lanczos.sigma = sigma;
-      if (options.max_frequency_hz > 0.0) lanczos.max_eigenvalue = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
+      if (options.max_frequency_hz > 0.0)
+        lanczos.max_eigenvalue = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
       BlockLanczosResult eig;
       if (sigma == 0.0) {
         // K_ii = P^T L L^T P: the symmetric operator L^-1 P M P^T L^-T in the Euclidean inner
@@ -447,14 +452,16 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
             lanczos);
         eig.vectors = op.solve_upper(eig.vectors);
         const Matrix m_phi = apply_m(eig.vectors);
-        for (Index k = 0; k < eig.vectors.cols(); ++k) eig.vectors.col(k) /= std::sqrt(eig.vectors.col(k).dot(m_phi.col(k)));
+        for (Index k = 0; k < eig.vectors.cols(); ++k)
+          eig.vectors.col(k) /= std::sqrt(eig.vectors.col(k).dot(m_phi.col(k)));
       } else {
-        eig = block_lanczos(n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m, options.n_fixed_modes, lanczos);
+        eig = block_lanczos(
+            n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m, options.n_fixed_modes, lanczos);
       }
       fixed_omega2 = eig.values;
       fixed_phi = std::move(eig.vectors);
-      spdlog::debug("  reduce: block Lanczos: {} block solves of {} vectors, basis {}", eig.block_solves, lanczos.block_size,
-                    eig.basis_size);
+      spdlog::debug("  reduce: block Lanczos: {} block solves of {} vectors, basis {}", eig.block_solves,
+                    lanczos.block_size, eig.basis_size);
     } else {
       // Spectra's single-vector shift-invert Lanczos on the same factor (the cross-check).
       const auto spectra_op = [&](const double* x, double* y) {
@@ -591,7 +598,8 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     // RBE3: the weighted least-squares rigid fit of the patch gives all six master motions.
     const auto n_s = static_cast<Index>(itf.nodes.size());
     Matrix us(3 * n_s, out.n_modes());
-    for (Index s = 0; s < n_s; ++s) us.middleRows(3 * s, 3) = out.psi.middleRows(3 * itf.nodes[static_cast<std::size_t>(s)], 3);
+    for (Index s = 0; s < n_s; ++s)
+      us.middleRows(3 * s, 3) = out.psi.middleRows(3 * itf.nodes[static_cast<std::size_t>(s)], 3);
     out.psi_masters.middleRows(6 * static_cast<Index>(m), 6) = mesh::rbe3_fit(model.mesh, itf) * us;
   }
   progress.update(3);
@@ -613,7 +621,9 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     const Sparse m_lower = model.matrices.mass.triangularView<Eigen::Lower>();
     std::optional<SparseCholesky> free_factor;
     try {
-      free_factor.emplace(Sparse(Sparse(model.matrices.stiffness - free_sigma * model.matrices.mass).triangularView<Eigen::Lower>()), node_of);
+      free_factor.emplace(
+          Sparse(Sparse(model.matrices.stiffness - free_sigma * model.matrices.mass).triangularView<Eigen::Lower>()),
+          node_of);
     } catch (const NotPositiveDefinite&) {
       throw numerical_error("{}: K + s M could not be factored", model.mesh.source);
     }
@@ -622,14 +632,17 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     lanczos.block_size = 8;
     const BlockLanczosResult eig = block_lanczos(
         n_fe, [&](const Matrix& x) { return free_factor->solve(x); },
-        [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6, lanczos);
+        [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6,
+        lanczos);
     // Exactly six rigid values below "zero", on the same scale as the reduced set's.
     const double free_zero = k_rigid_eigenvalue * scale;
     const auto n_zero = (eig.values.array().abs() < free_zero).count();
     if (n_zero != 6 || eig.values.size() < options.n_free_free + 6) {
-      throw numerical_error("{}: the full free-free solve of part '{}' found {} rigid-body eigenvalues (|w^2| < {:.3g} "
-                            "1/s^2), expected 6; lowest w^2 = {:.4g}",
-                            model.mesh.source, model.part_name, n_zero, free_zero, fmt::join(eig.values.head(std::min<Index>(eig.values.size(), 8)), ", "));
+      throw numerical_error(
+          "{}: the full free-free solve of part '{}' found {} rigid-body eigenvalues (|w^2| < {:.3g} "
+          "1/s^2), expected 6; lowest w^2 = {:.4g}",
+          model.mesh.source, model.part_name, n_zero, free_zero,
+          fmt::join(eig.values.head(std::min<Index>(eig.values.size(), 8)), ", "));
     }
     out.free_free_hz = eig.values.tail(options.n_free_free).cwiseMax(0.0).cwiseSqrt() / (2.0 * std::numbers::pi);
   }

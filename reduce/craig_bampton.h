@@ -39,21 +39,21 @@ struct ReduceOptions {
 /// Everything the reduction produces for one part.
 struct ModeSet {
   Index n_boundary = 0;
-  Index n_fixed = 0;                ///< n_k kept
+  Index n_fixed = 0;  ///< n_k kept
   std::vector<std::string> boundary_labels;
-  Vector fixed_interface_hz;        ///< n_k fixed-interface frequencies [Hz]
-  Matrix k_cb;                      ///< (n_b + n_k)^2 reduced stiffness [SI]
-  Matrix m_cb;                      ///< (n_b + n_k)^2 reduced mass
-  Matrix xi;                        ///< (n_b + n_k) x n_m orthogonalised elastic vectors (M_CB-normalised)
-  Vector omega2;                    ///< n_m eigenvalues w^2 of the elastic vectors [rad^2/s^2]
-  Matrix rigid_xi;                  ///< removed rigid-body vectors
-  Vector rigid_omega2;              ///< their eigenvalues (round-off)
-  Vector rigid_projection;          ///< their M-projection on the six rigid motions (~1)
-  Matrix psi;                       ///< n_fe_dof x n_m: the mode set at every FE DOF
-  Matrix psi_masters;               ///< (6 n_interfaces) x n_m: master translations and rotations
-  Matrix psi_cb;                    ///< n_fe_dof x (n_b + n_k): Craig-Bampton shapes (constraint + fixed modes)
-  Vector free_free_hz;              ///< optional full FE free-free elastic frequencies [Hz]
-  Vector damping_ratio;             ///< n_m modal damping ratios
+  Vector fixed_interface_hz;  ///< n_k fixed-interface frequencies [Hz]
+  Matrix k_cb;                ///< (n_b + n_k)^2 reduced stiffness [SI]
+  Matrix m_cb;                ///< (n_b + n_k)^2 reduced mass
+  Matrix xi;                  ///< (n_b + n_k) x n_m orthogonalised elastic vectors (M_CB-normalised)
+  Vector omega2;              ///< n_m eigenvalues w^2 of the elastic vectors [rad^2/s^2]
+  Matrix rigid_xi;            ///< removed rigid-body vectors
+  Vector rigid_omega2;        ///< their eigenvalues (round-off)
+  Vector rigid_projection;    ///< their M-projection on the six rigid motions (~1)
+  Matrix psi;                 ///< n_fe_dof x n_m: the mode set at every FE DOF
+  Matrix psi_masters;         ///< (6 n_interfaces) x n_m: master translations and rotations
+  Matrix psi_cb;              ///< n_fe_dof x (n_b + n_k): Craig-Bampton shapes (constraint + fixed modes)
+  Vector free_free_hz;        ///< optional full FE free-free elastic frequencies [Hz]
+  Vector damping_ratio;       ///< n_m modal damping ratios
   [[nodiscard]] Index n_modes() const { return omega2.size(); }
   [[nodiscard]] Vector frequencies_hz() const;
 };
@@ -94,8 +94,9 @@ enum class PartitionBlocks {
 /// `blocks` may come without the M blocks (PartitionBlocks::stiffness): `mass_blocks()`
 /// then gives them (partition(..., PartitionBlocks::mass)) once K_ii is factored, or before
 /// that with a shift. M_ii is not needed by the factorisation, the memory peak of the
-/// reduction (290k DOFs: 50 MiB of its 1.99 GiB).
-[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, const ReduceOptions& options,
+/// reduction (docs/performance.md, "Memory of the stage").
+[[nodiscard]] ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks,
+                                    const ReduceOptions& options,
                                     const std::function<PartitionedMatrices()>& mass_blocks = {});
 
 }  // namespace shimmy::reduce

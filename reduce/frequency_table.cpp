@@ -42,10 +42,12 @@ FrequencyTable read_frequency_table(const std::filesystem::path& path) {
       row.mode = std::stoi(mode);
       row.frequency_hz = std::stod(value);
     } catch (const std::exception&) {
-      throw input_error("{}:{}: mode must be an integer and frequency_hz a number, found '{}'", path.string(), number, line);
+      throw input_error("{}:{}: mode must be an integer and frequency_hz a number, found '{}'", path.string(), number,
+                        line);
     }
     if (!std::isfinite(row.frequency_hz) || row.frequency_hz < 0.0 || row.mode < 1) {
-      throw input_error("{}:{}: expected mode >= 1 and a finite frequency >= 0, found '{}'", path.string(), number, line);
+      throw input_error("{}:{}: expected mode >= 1 and a finite frequency >= 0, found '{}'", path.string(), number,
+                        line);
     }
     table.push_back(row);
   }
@@ -67,9 +69,9 @@ std::vector<std::string> compare_frequency_tables(const FrequencyTable& actual, 
     }
     const double diff = std::abs(found->frequency_hz - ref.frequency_hz);
     if (diff > rtol * std::abs(ref.frequency_hz)) {
-      problems.push_back(fmt::format("{} mode {}: {:.6g} Hz, reference {:.6g} Hz (relative change {:.2e} > rtol {:.1e})",
-                                     ref.set, ref.mode, found->frequency_hz, ref.frequency_hz,
-                                     diff / std::max(std::abs(ref.frequency_hz), 1e-300), rtol));
+      problems.push_back(fmt::format(
+          "{} mode {}: {:.6g} Hz, reference {:.6g} Hz (relative change {:.2e} > rtol {:.1e})", ref.set, ref.mode,
+          found->frequency_hz, ref.frequency_hz, diff / std::max(std::abs(ref.frequency_hz), 1e-300), rtol));
     }
   }
   return problems;

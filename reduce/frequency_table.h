@@ -9,8 +9,8 @@
 namespace shimmy::reduce {
 
 struct FrequencyRow {
-  std::string set;   ///< fixed_interface, reduced_free_free, full_free_free
-  int mode = 0;      ///< 1-based within its set
+  std::string set;  ///< fixed_interface, reduced_free_free, full_free_free
+  int mode = 0;     ///< 1-based within its set
   double frequency_hz = 0.0;
 };
 

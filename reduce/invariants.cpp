@@ -38,7 +38,8 @@ Invariants inertia_invariants(const Points& nodes, const Vector& node_mass, cons
       inv.j1[static_cast<std::size_t>(k)] += m * (sx.transpose() * sk + sk.transpose() * sx);
       inv.g[static_cast<std::size_t>(k)].noalias() += m * sk * p;
       for (Index l = 0; l < n_m; ++l) {
-        inv.j2[static_cast<std::size_t>(k * n_m + l)].noalias() += m * sk.transpose() * skews[static_cast<std::size_t>(l)];
+        inv.j2[static_cast<std::size_t>(k * n_m + l)].noalias() +=
+            m * sk.transpose() * skews[static_cast<std::size_t>(l)];
       }
     }
   }
@@ -64,10 +65,13 @@ void put_rotation_field(const Eigen::Ref<const Vector>& w, Rows& x, Index col) {
 /// nodes' blocks (n x width), row r of mode k's 3 x width result is row k of
 ///   R_0 = P_1^T Y_2 - P_2^T Y_1,  R_1 = P_2^T Y_0 - P_0^T Y_2,  R_2 = P_0^T Y_1 - P_1^T Y_0:
 /// six matrix products instead of n_m loops over the nodes.
-std::array<Matrix, 3> rotation_field_transposes_times(const std::array<Matrix, 3>& p, const Rows& y, Index col, Index width) {
+std::array<Matrix, 3> rotation_field_transposes_times(const std::array<Matrix, 3>& p, const Rows& y, Index col,
+                                                      Index width) {
   const Index n = p[0].rows();
   using Strided = Eigen::Map<const Rows, 0, Eigen::OuterStride<>>;
-  auto y_r = [&](Index r) { return Strided(y.data() + r * y.cols() + col, n, width, Eigen::OuterStride<>(3 * y.cols())); };
+  auto y_r = [&](Index r) {
+    return Strided(y.data() + r * y.cols() + col, n, width, Eigen::OuterStride<>(3 * y.cols()));
+  };
   const Strided y0 = y_r(0), y1 = y_r(1), y2 = y_r(2);
   return {Matrix(p[1].transpose() * y2 - p[2].transpose() * y1), Matrix(p[2].transpose() * y0 - p[0].transpose() * y2),
           Matrix(p[0].transpose() * y1 - p[1].transpose() * y0)};

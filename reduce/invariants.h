@@ -26,12 +26,12 @@ struct Invariants {
   double mass = 0.0;
   Vector3 first_moment = Vector3::Zero();
   Matrix3 inertia = Matrix3::Zero();
-  Matrix s_psi;                  ///< 3 x n_m
-  Matrix i_psi;                  ///< 3 x n_m
-  Matrix m_ee;                   ///< n_m x n_m
-  std::vector<Matrix3> j1;       ///< n_m
-  std::vector<Matrix3> j2;       ///< n_m * n_m, index k * n_m + l
-  std::vector<Matrix> g;         ///< n_m of 3 x n_m
+  Matrix s_psi;             ///< 3 x n_m
+  Matrix i_psi;             ///< 3 x n_m
+  Matrix m_ee;              ///< n_m x n_m
+  std::vector<Matrix3> j1;  ///< n_m
+  std::vector<Matrix3> j2;  ///< n_m * n_m, index k * n_m + l
+  std::vector<Matrix> g;    ///< n_m of 3 x n_m
 };
 
 /// Skew matrix [a]x with [a]x b = a x b.

@@ -26,11 +26,19 @@ void write_vtkhdf(const std::filesystem::path& path, const mesh::FeModel& model,
     for (const auto& block : model.mesh.blocks) {
       std::uint8_t vtk_type = 0;
       switch (block.type) {
-        case mesh::ElementType::tet4: vtk_type = 10; break;    // VTK_TETRA
-        case mesh::ElementType::tet10: vtk_type = 24; break;   // VTK_QUADRATIC_TETRA
-        case mesh::ElementType::hex8: vtk_type = 12; break;    // VTK_HEXAHEDRON
+        case mesh::ElementType::tet4:
+          vtk_type = 10;
+          break;  // VTK_TETRA
+        case mesh::ElementType::tet10:
+          vtk_type = 24;
+          break;  // VTK_QUADRATIC_TETRA
+        case mesh::ElementType::hex8:
+          vtk_type = 12;
+          break;  // VTK_HEXAHEDRON
         case mesh::ElementType::hex20:
-        case mesh::ElementType::hex20r: vtk_type = 25; break;  // VTK_QUADRATIC_HEXAHEDRON
+        case mesh::ElementType::hex20r:
+          vtk_type = 25;
+          break;  // VTK_QUADRATIC_HEXAHEDRON
       }
       // VTK's node order equals Abaqus's for these four types.
       for (Index e = 0; e < block.size(); ++e) {
@@ -108,9 +116,10 @@ void write_modes_file(io::OutputSet& outputs, const std::filesystem::path& path,
     ms.write_vector("frequency_hz", modes.frequencies_hz(), "(n_modes,)", "free-free reduced frequencies [Hz]");
     ms.write_matrix("xi", modes.xi, "(n_b + n_k, n_modes)", "orthogonalised vectors Xi_fl in CB coordinates");
     ms.write_vector("modal_mass", Vector::Ones(n_m), "(n_modes,)", "mass-normalised: 1");
-    ms.write_vector("modal_stiffness", modes.omega2, "(n_modes,)", "diag(Psi^T K Psi) = omega^2 of the mass-normalised modes [1/s^2]");
-    ms.write_vector("modal_damping", modes.damping_ratio.size() == n_m ? modes.damping_ratio : Vector::Zero(n_m), "(n_modes,)",
-                    "modal damping ratios (--damping)");
+    ms.write_vector("modal_stiffness", modes.omega2, "(n_modes,)",
+                    "diag(Psi^T K Psi) = omega^2 of the mass-normalised modes [1/s^2]");
+    ms.write_vector("modal_damping", modes.damping_ratio.size() == n_m ? modes.damping_ratio : Vector::Zero(n_m),
+                    "(n_modes,)", "modal damping ratios (--damping)");
 
     io::h5::Group masters = root.create_group("masters");
     std::vector<std::string> names;
@@ -149,8 +158,8 @@ void write_modes_file(io::OutputSet& outputs, const std::filesystem::path& path,
       const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r = a;
       j2.insert(j2.end(), r.data(), r.data() + 9);
     }
-    iv.write("J2", std::span<const double>(j2), {static_cast<std::uint64_t>(n_m), static_cast<std::uint64_t>(n_m), 3, 3},
-             "(n_modes, n_modes, 3, 3)",
+    iv.write("J2", std::span<const double>(j2),
+             {static_cast<std::uint64_t>(n_m), static_cast<std::uint64_t>(n_m), 3, 3}, "(n_modes, n_modes, 3, 3)",
              "sum m_i [Psi_ik]x^T [Psi_il]x per mode pair (k, l): the inertia tensor's second-order change");
     std::vector<double> g;
     for (const auto& a : inv.g) {
@@ -222,9 +231,10 @@ void validate(const ModesFile& m, const std::filesystem::path& path, std::int64_
   const double top = n > 0 ? m.omega2.cwiseAbs().maxCoeff() : 0.0;
   for (Index k = 0; k < n; ++k)
     if (m.omega2[k] < -1e-9 * top)
-      throw input_error("{}: /modes/omega2[{}] = {} < 0: a negative modal stiffness is no elastic mode "
-                        "(expected omega^2 >= 0)",
-                        f, k, m.omega2[k]);
+      throw input_error(
+          "{}: /modes/omega2[{}] = {} < 0: a negative modal stiffness is no elastic mode "
+          "(expected omega^2 >= 0)",
+          f, k, m.omega2[k]);
   auto symmetric = [&](const Matrix& a, const char* what) {
     const double scale = a.cwiseAbs().maxCoeff();
     if ((a - a.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
@@ -249,7 +259,8 @@ ModesFile read_modes_file(const std::filesystem::path& path) {
   const Index n_m = out.omega2.size();
   const io::h5::Group masters = root.open_group("masters");
   out.interface_names = masters.read_strings("names");
-  out.master_positions = masters.read_matrix("positions", static_cast<Index>(out.interface_names.size()), 3).transpose();
+  out.master_positions =
+      masters.read_matrix("positions", static_cast<Index>(out.interface_names.size()), 3).transpose();
   out.psi_masters = masters.read_matrix("psi", 6 * static_cast<Index>(out.interface_names.size()), n_m);
   const io::h5::Group iv = root.open_group("invariants");
   out.invariants.mass = iv.double_attribute("mass");
@@ -279,7 +290,8 @@ ModesFile read_modes_file(const std::filesystem::path& path) {
   const auto numbers = tables.read_ints("mode");
   const Vector hz = tables.read_vector("frequency_hz", static_cast<Index>(sets.size()));
   if (numbers.size() != sets.size()) throw input_error("{}: /tables columns differ in length", path.string());
-  for (std::size_t r = 0; r < sets.size(); ++r) out.table.push_back({sets[r], static_cast<int>(numbers[r]), hz[static_cast<Index>(r)]});
+  for (std::size_t r = 0; r < sets.size(); ++r)
+    out.table.push_back({sets[r], static_cast<int>(numbers[r]), hz[static_cast<Index>(r)]});
   validate(out, path, root.has_attribute("n_modes") ? root.int_attribute("n_modes") : n_m);
   return out;
 }

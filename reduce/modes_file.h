@@ -36,8 +36,8 @@ struct ModesFile {
   Points nodes;
   Vector node_mass;
   std::vector<std::string> interface_names;
-  Points master_positions;       ///< 3 x n_interfaces
-  Matrix psi_masters;            ///< (6 n_interfaces) x n_m
+  Points master_positions;  ///< 3 x n_interfaces
+  Matrix psi_masters;       ///< (6 n_interfaces) x n_m
   Vector omega2;
   Invariants invariants;
   FrequencyTable table;

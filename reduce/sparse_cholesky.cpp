@@ -5,8 +5,8 @@
 #include "io/progress.h"
 #include "reduce/blas.h"
 
-#include <Eigen/CholmodSupport>
 #include <fmt/format.h>
+#include <Eigen/CholmodSupport>
 
 #include <algorithm>
 #include <cstdlib>
@@ -89,7 +89,8 @@ Graph group_graph(const SparseMatrix& lower, std::span<const Index> group, int n
 SparseMatrix permuted_lower(const SparseMatrix& lower, const std::vector<int>& perm) {
   const Index n = lower.rows();
   std::vector<int> position(static_cast<std::size_t>(n));
-  for (Index k = 0; k < n; ++k) position[static_cast<std::size_t>(perm[static_cast<std::size_t>(k)])] = static_cast<int>(k);
+  for (Index k = 0; k < n; ++k)
+    position[static_cast<std::size_t>(perm[static_cast<std::size_t>(k)])] = static_cast<int>(k);
   const auto nnz = static_cast<std::size_t>(lower.nonZeros());
   std::vector<int> row_start(static_cast<std::size_t>(n) + 1, 0);
   auto each = [&](auto&& f) {
@@ -145,53 +146,54 @@ class CompactFactor {
   CompactFactor() = default;
   CompactFactor(const CompactFactor&) = delete;
   CompactFactor& operator=(const CompactFactor&) = delete;
-  ~CompactFactor() { std::free(m_x); }
+  ~CompactFactor() { std::free(x_); }
 
   /// Takes over L's values (L keeps its structure, which this reads: do not free L first).
   void take(cholmod_factor& l) {
-    m_super = static_cast<const int*>(l.super);
-    m_pi = static_cast<const int*>(l.pi);
-    m_rows = static_cast<const int*>(l.s);
-    m_n_super = static_cast<int>(l.nsuper);
+    super_ = static_cast<const int*>(l.super);
+    pi_ = static_cast<const int*>(l.pi);
+    rows_ = static_cast<const int*>(l.s);
+    n_super_ = static_cast<int>(l.nsuper);
     const int* px = static_cast<const int*>(l.px);
     auto* x = static_cast<double*>(l.x);
-    m_start.resize(static_cast<std::size_t>(m_n_super) + 1);
+    start_.resize(static_cast<std::size_t>(n_super_) + 1);
     std::int64_t at = 0;
-    for (int s = 0; s < m_n_super; ++s) {
-      const int k = m_super[s + 1] - m_super[s];
-      const int m = m_pi[s + 1] - m_pi[s];
-      m_max_rows = std::max(m_max_rows, m);
-      m_start[static_cast<std::size_t>(s)] = at;
+    for (int s = 0; s < n_super_; ++s) {
+      const int k = super_[s + 1] - super_[s];
+      const int m = pi_[s + 1] - pi_[s];
+      max_rows_ = std::max(max_rows_, m);
+      start_[static_cast<std::size_t>(s)] = at;
       for (int j0 = 0; j0 < k; j0 += k_panel) {
         const int j1 = std::min(k, j0 + k_panel);
         for (int j = j0; j < j1; ++j) {
           // At or below its source, and ending below the next column's: memmove is safe.
-          std::memmove(x + at, x + px[s] + static_cast<std::int64_t>(j) * m + j0, sizeof(double) * static_cast<std::size_t>(m - j0));
+          std::memmove(x + at, x + px[s] + static_cast<std::int64_t>(j) * m + j0,
+                       sizeof(double) * static_cast<std::size_t>(m - j0));
           at += m - j0;
         }
       }
     }
-    m_start[static_cast<std::size_t>(m_n_super)] = at;
+    start_[static_cast<std::size_t>(n_super_)] = at;
     void* shrunk = std::realloc(x, sizeof(double) * static_cast<std::size_t>(std::max<std::int64_t>(at, 1)));
-    m_x = shrunk != nullptr ? static_cast<double*>(shrunk) : x;
+    x_ = shrunk != nullptr ? static_cast<double*>(shrunk) : x;
     l.x = nullptr;  // ours now; CHOLMOD frees only the structure
     l.xsize = 0;
-    m_values = at;
+    values_ = at;
   }
 
-  [[nodiscard]] bool holds_values() const { return m_x != nullptr; }
-  [[nodiscard]] double megabytes() const { return static_cast<double>(m_values) * 8.0 / (1024.0 * 1024.0); }
+  [[nodiscard]] bool holds_values() const { return x_ != nullptr; }
+  [[nodiscard]] double megabytes() const { return static_cast<double>(values_) * 8.0 / (1024.0 * 1024.0); }
 
   /// b := L^-1 b for the r right-hand sides stored by rows in b (factor order).
   void forward(RowMatrix& b) const {
     const int r = static_cast<int>(b.cols());
-    RowMatrix w(m_max_rows, r);
-    for (int s = 0; s < m_n_super; ++s) {
-      const int k = m_super[s + 1] - m_super[s];
-      const int m = m_pi[s + 1] - m_pi[s];
-      const int* rows = m_rows + m_pi[s];
+    RowMatrix w(max_rows_, r);
+    for (int s = 0; s < n_super_; ++s) {
+      const int k = super_[s + 1] - super_[s];
+      const int m = pi_[s + 1] - pi_[s];
+      const int* rows = rows_ + pi_[s];
       gather(s, b, w);
-      const double* l = m_x + m_start[static_cast<std::size_t>(s)];
+      const double* l = x_ + start_[static_cast<std::size_t>(s)];
       for (int j0 = 0; j0 < k; j0 += k_panel) {
         const int wd = std::min(k, j0 + k_panel) - j0;
         const int mp = m - j0;
@@ -208,7 +210,7 @@ class CompactFactor {
         }
         l += static_cast<std::ptrdiff_t>(mp) * wd;
       }
-      b.middleRows(m_super[s], k) = w.topRows(k);
+      b.middleRows(super_[s], k) = w.topRows(k);
       for (int i = k; i < m; ++i) b.row(rows[i]) = w.row(i);
     }
   }
@@ -216,14 +218,14 @@ class CompactFactor {
   /// b := L^-T b.
   void backward(RowMatrix& b) const {
     const int r = static_cast<int>(b.cols());
-    RowMatrix w(m_max_rows, r);
+    RowMatrix w(max_rows_, r);
     std::vector<const double*> panel;
-    for (int s = m_n_super - 1; s >= 0; --s) {
-      const int k = m_super[s + 1] - m_super[s];
-      const int m = m_pi[s + 1] - m_pi[s];
+    for (int s = n_super_ - 1; s >= 0; --s) {
+      const int k = super_[s + 1] - super_[s];
+      const int m = pi_[s + 1] - pi_[s];
       gather(s, b, w);
       panel.clear();
-      const double* l = m_x + m_start[static_cast<std::size_t>(s)];
+      const double* l = x_ + start_[static_cast<std::size_t>(s)];
       for (int j0 = 0; j0 < k; j0 += k_panel) {
         panel.push_back(l);
         l += static_cast<std::ptrdiff_t>(m - j0) * (std::min(k, j0 + k_panel) - j0);
@@ -245,30 +247,30 @@ class CompactFactor {
           dtrsm_("R", "L", "N", "N", &r, &wd, &k_one, lp, &mp, wp, &r);
         }
       }
-      b.middleRows(m_super[s], k) = w.topRows(k);
+      b.middleRows(super_[s], k) = w.topRows(k);
     }
   }
 
  private:
   /// w's first m rows := b's rows of supernode s (its k columns first, then the rows below).
   void gather(int s, const RowMatrix& b, RowMatrix& w) const {
-    const int k = m_super[s + 1] - m_super[s];
-    const int* rows = m_rows + m_pi[s];
-    w.topRows(k) = b.middleRows(m_super[s], k);
-    for (int i = k; i < m_pi[s + 1] - m_pi[s]; ++i) w.row(i) = b.row(rows[i]);
+    const int k = super_[s + 1] - super_[s];
+    const int* rows = rows_ + pi_[s];
+    w.topRows(k) = b.middleRows(super_[s], k);
+    for (int i = k; i < pi_[s + 1] - pi_[s]; ++i) w.row(i) = b.row(rows[i]);
   }
 
   static constexpr double k_one = 1.0;
   static constexpr double k_minus_one = -1.0;
   static constexpr int k_inc = 1;
-  const int* m_super = nullptr;
-  const int* m_pi = nullptr;
-  const int* m_rows = nullptr;
-  int m_n_super = 0;
-  int m_max_rows = 0;
-  std::vector<std::int64_t> m_start;
-  double* m_x = nullptr;
-  std::int64_t m_values = 0;
+  const int* super_ = nullptr;
+  const int* pi_ = nullptr;
+  const int* rows_ = nullptr;
+  int n_super_ = 0;
+  int max_rows_ = 0;
+  std::vector<std::int64_t> start_;
+  double* x_ = nullptr;
+  std::int64_t values_ = 0;
 };
 
 }  // namespace
@@ -297,21 +299,21 @@ struct SparseCholesky::Impl {
 };
 
 SparseCholesky::SparseCholesky(const SparseMatrix& lower, std::span<const Index> group, Factorization kind)
-    : m_impl(std::make_unique<Impl>()) {
+    : impl_(std::make_unique<Impl>()) {
   factorize(lower, nullptr, group, kind);
 }
 
 SparseCholesky::SparseCholesky(SparseMatrix&& lower, std::span<const Index> group, Factorization kind)
-    : m_impl(std::make_unique<Impl>()) {
+    : impl_(std::make_unique<Impl>()) {
   factorize(lower, &lower, group, kind);
 }
 
 void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release, std::span<const Index> group,
                                Factorization kind) {
   io::StepLog steps("factor");
-  auto& c = m_impl->common;
+  auto& c = impl_->common;
   const Index n = lower.rows();
-  m_impl->n = n;
+  impl_->n = n;
   cholmod_sparse a = Eigen::viewAsCholmod(const_cast<SparseMatrix&>(lower));  // read only
   a.stype = -1;  // the lower triangle of a symmetric matrix
 
@@ -349,12 +351,15 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
   std::vector<int> members(static_cast<std::size_t>(n));
   {
     std::vector<int> at(first.begin(), first.end() - 1);
-    for (Index k = 0; k < n; ++k) members[static_cast<std::size_t>(at[static_cast<std::size_t>(group[static_cast<std::size_t>(k)])]++)] = static_cast<int>(k);
+    for (Index k = 0; k < n; ++k)
+      members[static_cast<std::size_t>(at[static_cast<std::size_t>(group[static_cast<std::size_t>(k)])]++)] =
+          static_cast<int>(k);
   }
   std::vector<int> perm;
   perm.reserve(static_cast<std::size_t>(n));
   for (int gi : group_order) {
-    for (int k = first[static_cast<std::size_t>(gi)]; k < first[static_cast<std::size_t>(gi) + 1]; ++k) perm.push_back(members[static_cast<std::size_t>(k)]);
+    for (int k = first[static_cast<std::size_t>(gi)]; k < first[static_cast<std::size_t>(gi) + 1]; ++k)
+      perm.push_back(members[static_cast<std::size_t>(k)]);
   }
   steps.lap("METIS on the node graph");
 
@@ -368,13 +373,13 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
   c.supernodal = CHOLMOD_SIMPLICIAL;
   {
     cholmod_factor* order = cholmod_analyze_p(&a, perm.data(), nullptr, 0, &c);
-    if (order == nullptr) m_impl->check("symbolic analysis");
+    if (order == nullptr) impl_->check("symbolic analysis");
     const int* p = static_cast<const int*>(order->Perm);
-    m_impl->perm.assign(p, p + n);
+    impl_->perm.assign(p, p + n);
     cholmod_free_factor(&order, &c);
   }
   perm = {};
-  SparseMatrix permuted = permuted_lower(lower, m_impl->perm);
+  SparseMatrix permuted = permuted_lower(lower, impl_->perm);
   if (release != nullptr) SparseMatrix().swap(*release);  // swap: assignment would keep the storage
   steps.lap("postorder, permuted copy");
   cholmod_sparse s = Eigen::viewAsCholmod(permuted);
@@ -383,26 +388,27 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
   c.postorder = 0;
   c.supernodal = kind == Factorization::llt ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
   if (kind == Factorization::ldlt) c.final_ll = 0;
-  m_impl->factor = cholmod_analyze(&s, &c);
-  if (m_impl->factor == nullptr) m_impl->check("symbolic analysis");
-  m_impl->flops = c.fl;
-  m_impl->nonzeros = c.lnz;
+  impl_->factor = cholmod_analyze(&s, &c);
+  if (impl_->factor == nullptr) impl_->check("symbolic analysis");
+  impl_->flops = c.fl;
+  impl_->nonzeros = c.lnz;
   steps.lap("symbolic");
 
   // 3. Numerical factorisation. The factor is larger than any block freed so far (K, M and
   //    the caller's K_ii): their pages go back to the kernel first.
   io::release_free_memory();
-  cholmod_factorize(&s, m_impl->factor, &c);
-  if (c.status == CHOLMOD_NOT_POSDEF || (c.status >= CHOLMOD_OK && m_impl->factor->minor < m_impl->factor->n)) {
-    const auto minor = m_impl->factor->minor;
-    const int* p = static_cast<const int*>(m_impl->factor->Perm);  // identity unless CHOLMOD reordered
-    throw NotPositiveDefinite{minor < m_impl->factor->n ? static_cast<Index>(m_impl->perm[static_cast<std::size_t>(p[minor])]) : -1};
+  cholmod_factorize(&s, impl_->factor, &c);
+  if (c.status == CHOLMOD_NOT_POSDEF || (c.status >= CHOLMOD_OK && impl_->factor->minor < impl_->factor->n)) {
+    const auto minor = impl_->factor->minor;
+    const int* p = static_cast<const int*>(impl_->factor->Perm);  // identity unless CHOLMOD reordered
+    throw NotPositiveDefinite{
+        minor < impl_->factor->n ? static_cast<Index>(impl_->perm[static_cast<std::size_t>(p[minor])]) : -1};
   }
-  m_impl->check("numerical factorisation");
+  impl_->check("numerical factorisation");
   steps.lap("numeric");
-  if (m_impl->factor->is_super) {
+  if (impl_->factor->is_super) {
     const double before = factor_megabytes();
-    m_impl->compact.take(*m_impl->factor);
+    impl_->compact.take(*impl_->factor);
     io::release_free_memory();
     steps.lap(fmt::format("compact factor ({:.0f} -> {:.0f} MiB)", before, factor_megabytes()));
   }
@@ -411,31 +417,31 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
 SparseCholesky::~SparseCholesky() = default;
 
 Matrix SparseCholesky::solve_lower(const Matrix& b) const {
-  SHIMMY_CHECK(m_impl->compact.holds_values(), "SparseCholesky::solve_lower: only for the supernodal LL^T factor");
-  auto pb = to_factor_order<RowMatrix>(b, m_impl->perm);
-  m_impl->compact.forward(pb);
+  SHIMMY_CHECK(impl_->compact.holds_values(), "SparseCholesky::solve_lower: only for the supernodal LL^T factor");
+  auto pb = to_factor_order<RowMatrix>(b, impl_->perm);
+  impl_->compact.forward(pb);
   return pb;
 }
 
 Matrix SparseCholesky::solve_upper(const Matrix& y) const {
-  SHIMMY_CHECK(m_impl->compact.holds_values(), "SparseCholesky::solve_upper: only for the supernodal LL^T factor");
+  SHIMMY_CHECK(impl_->compact.holds_values(), "SparseCholesky::solve_upper: only for the supernodal LL^T factor");
   RowMatrix py = y;
-  m_impl->compact.backward(py);
-  return from_factor_order(py, m_impl->perm);
+  impl_->compact.backward(py);
+  return from_factor_order(py, impl_->perm);
 }
 
 Matrix SparseCholesky::solve(const Matrix& b) const {
-  const auto& perm = m_impl->perm;
-  if (m_impl->compact.holds_values()) {
+  const auto& perm = impl_->perm;
+  if (impl_->compact.holds_values()) {
     auto pb = to_factor_order<RowMatrix>(b, perm);
-    m_impl->compact.forward(pb);
-    m_impl->compact.backward(pb);
+    impl_->compact.forward(pb);
+    impl_->compact.backward(pb);
     return from_factor_order(pb, perm);
   }
-  auto& c = m_impl->common;
+  auto& c = impl_->common;
   Matrix pb = to_factor_order<Matrix>(b, perm);
   cholmod_dense rhs = Eigen::viewAsCholmod(pb);
-  cholmod_dense* x = cholmod_solve(CHOLMOD_A, m_impl->factor, &rhs, &c);
+  cholmod_dense* x = cholmod_solve(CHOLMOD_A, impl_->factor, &rhs, &c);
   if (x == nullptr) {
     if (c.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
     throw std::runtime_error("CHOLMOD: solve failed");
@@ -445,12 +451,12 @@ Matrix SparseCholesky::solve(const Matrix& b) const {
   return out;
 }
 
-Index SparseCholesky::rows() const { return m_impl->n; }
-double SparseCholesky::factor_flops() const { return m_impl->flops; }
-double SparseCholesky::factor_nonzeros() const { return m_impl->nonzeros; }
+Index SparseCholesky::rows() const { return impl_->n; }
+double SparseCholesky::factor_flops() const { return impl_->flops; }
+double SparseCholesky::factor_nonzeros() const { return impl_->nonzeros; }
 double SparseCholesky::factor_megabytes() const {
-  if (m_impl->compact.holds_values()) return m_impl->compact.megabytes();
-  return static_cast<double>(m_impl->factor->xsize) * 8.0 / (1024.0 * 1024.0);
+  if (impl_->compact.holds_values()) return impl_->compact.megabytes();
+  return static_cast<double>(impl_->factor->xsize) * 8.0 / (1024.0 * 1024.0);
 }
 
 }  // namespace shimmy::reduce

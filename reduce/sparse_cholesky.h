@@ -4,13 +4,13 @@
 ///
 /// The fill-reducing ordering is computed on the graph of DOF groups (the FE nodes: three
 /// DOFs each) rather than on the scalar graph: METIS then sees a graph nine times smaller,
-/// orders it several times faster, and gives the same fill (on a 290k-DOF Tet10 block:
-/// 1.83e8 nonzeros either way, 2.3 s less analysis). The factor answers block solves with
+/// orders it several times faster, and gives the same fill (docs/performance.md, "Ordering
+/// on the node graph"). The factor answers block solves with
 /// many right-hand sides at once, which cost little more than one: the supernodal
 /// triangular solves then read the factor once for all of them.
 ///
 /// The supernodal LL^T factor is kept without the upper triangles of its diagonal blocks,
-/// which CHOLMOD stores and never uses (290k DOFs: 1450 MiB instead of 1661), and solved by
+/// which CHOLMOD stores and never uses (a seventh of the factor), and solved by
 /// shimmy's own supernodal triangular solves (dtrsm and dgemm per panel of 32 columns, as
 /// CHOLMOD's; level-2 BLAS for one right-hand side), which can also apply L^-1 and L^-T
 /// alone.
@@ -29,9 +29,9 @@ struct NotPositiveDefinite {
 };
 
 enum class Factorization {
-  llt,  ///< supernodal L L^T: positive definite matrices (fast, BLAS-3)
-  ldlt, ///< simplicial L D L^T without pivoting: symmetric indefinite matrices whose
-        ///< leading minors are regular, e.g. K - sigma M with sigma inside the spectrum
+  llt,   ///< supernodal L L^T: positive definite matrices (fast, BLAS-3)
+  ldlt,  ///< simplicial L D L^T without pivoting: symmetric indefinite matrices whose
+         ///< leading minors are regular, e.g. K - sigma M with sigma inside the spectrum
 };
 
 class SparseCholesky {
@@ -56,14 +56,14 @@ class SparseCholesky {
   [[nodiscard]] Matrix solve_upper(const Matrix& y) const;
 
   [[nodiscard]] Index rows() const;
-  [[nodiscard]] double factor_nonzeros() const;  ///< nonzeros of L
-  [[nodiscard]] double factor_flops() const;     ///< floating-point operations of the factorisation
+  [[nodiscard]] double factor_nonzeros() const;   ///< nonzeros of L
+  [[nodiscard]] double factor_flops() const;      ///< floating-point operations of the factorisation
   [[nodiscard]] double factor_megabytes() const;  ///< storage of L [MiB], relaxed supernodes included
 
  private:
   void factorize(const SparseMatrix& lower, SparseMatrix* release, std::span<const Index> group, Factorization kind);
   struct Impl;
-  std::unique_ptr<Impl> m_impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace shimmy::reduce

@@ -16,15 +16,15 @@ namespace {
 class FactorOp {
  public:
   using Scalar = double;
-  FactorOp(Index n, const std::function<void(const double*, double*)>& solve) : m_n(n), m_solve(solve) {}
-  [[nodiscard]] Eigen::Index rows() const { return m_n; }
-  [[nodiscard]] Eigen::Index cols() const { return m_n; }
+  FactorOp(Index n, const std::function<void(const double*, double*)>& solve) : n_(n), solve_(solve) {}
+  [[nodiscard]] Eigen::Index rows() const { return n_; }
+  [[nodiscard]] Eigen::Index cols() const { return n_; }
   void set_shift(double) {}  // the factor already includes the shift
-  void perform_op(const double* x, double* y) const { m_solve(x, y); }
+  void perform_op(const double* x, double* y) const { solve_(x, y); }
 
  private:
-  Index m_n;
-  const std::function<void(const double*, double*)>& m_solve;
+  Index n_;
+  const std::function<void(const double*, double*)>& solve_;
 };
 
 }  // namespace
@@ -41,8 +41,9 @@ std::pair<Vector, Matrix> spectra_lowest_pairs(Index size, const std::function<v
   eigs.init(start.data());
   const Index converged = eigs.compute(Spectra::SortRule::LargestMagn, 2000, 1e-12, Spectra::SortRule::SmallestAlge);
   if (eigs.info() != Spectra::CompInfo::Successful) {
-    throw NoConvergence(fmt::format("{}: the shift-invert Lanczos solver converged {} of {} eigenpairs", what, converged, n),
-                        static_cast<int>(converged), std::numeric_limits<double>::quiet_NaN());
+    throw NoConvergence(
+        fmt::format("{}: the shift-invert Lanczos solver converged {} of {} eigenpairs", what, converged, n),
+        static_cast<int>(converged), std::numeric_limits<double>::quiet_NaN());
   }
   return {eigs.eigenvalues(), eigs.eigenvectors()};
 }

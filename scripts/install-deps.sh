@@ -18,8 +18,8 @@ packages=(
   libgtest-dev libgmock-dev calculix-ccx calculix-ccx-test python3 python3-h5py python3-scipy python3-numpy python3-vtk9
   # pictures (bifurcation diagrams, eigenvalue traces)
   python3-matplotlib
-  # fuzzing the readers (fuzz/run.sh: clang's libFuzzer)
-  clang libclang-rt-14-dev
+  # fuzzing the readers (fuzz/run.sh: clang's libFuzzer); the sources' format (.clang-format)
+  clang libclang-rt-14-dev clang-format
   # benchmarks: AUTO-07p (the field's reference continuation code) and its Fortran compiler
   libbenchmark-dev auto-07p gfortran
 )

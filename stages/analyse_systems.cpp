@@ -50,8 +50,8 @@ LoadedSystem load_system(const std::string& spec) {
     int cells = 50;
     if (spec.size() > 16) {
       const std::string n = spec.substr(16);
-      if (n.empty() || n[0] != ':' ||
-          std::from_chars(n.data() + 1, n.data() + n.size(), cells).ec != std::errc{} || cells < 2 || cells > 100000)
+      if (n.empty() || n[0] != ':' || std::from_chars(n.data() + 1, n.data() + n.size(), cells).ec != std::errc{} ||
+          cells < 2 || cells > 100000)
         throw input_error("--system {}: expected demo:brusselator:N with N an integer from 2 to 100000", spec);
     }
     s.system = std::make_unique<AutoDiffSystem<demos::Brusselator>>(demos::Brusselator{.cells = cells});
@@ -112,8 +112,7 @@ void apply_settings(const analyse::System& system, Vector& p, const std::vector<
   std::vector<int> seen;
   for (const std::string& s : settings) {
     const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw input_error("--set {}: expected NAME=VALUE", s);
+    if (eq == std::string::npos || eq == 0) throw input_error("--set {}: expected NAME=VALUE", s);
     const std::string name = s.substr(0, eq), value = s.substr(eq + 1);
     const int k = system.parameter_index(name);
     if (std::find(seen.begin(), seen.end(), k) != seen.end())

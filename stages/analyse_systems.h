@@ -42,8 +42,8 @@ struct LoadedSystem {
   /// For an Euler parameter e1, e2 or e3 of a body: the state of its e0 (so that
   /// 2 atan2(e_k, e0) is the rotation about that axis); -1 for any other state.
   [[nodiscard]] int euler_scalar_of(int i) const { return euler_scalars.empty() ? -1 : euler_scalars.at(i); }
-  analyse::Vector u0;   // starting guess for the equilibrium
-  analyse::Vector p0;   // default parameter values
+  analyse::Vector u0;  // starting guess for the equilibrium
+  analyse::Vector p0;  // default parameter values
   std::string description;
 };
 

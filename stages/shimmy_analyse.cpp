@@ -21,10 +21,10 @@
 #include "analyse/simulation.h"
 #include "io/atomic_output.h"
 #include "io/cli.h"
-#include "io/hdf5.h"
-#include "io/provenance.h"
 #include "io/error.h"
+#include "io/hdf5.h"
 #include "io/progress.h"
+#include "io/provenance.h"
 #include "stages/analyse_systems.h"
 
 #include <fmt/format.h>
@@ -34,11 +34,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <numeric>
 #include <tuple>
-#include <fstream>
 
 namespace {
 
@@ -73,7 +73,7 @@ struct ContinueOptions {
   bool modes = false;
   std::string second;
   std::string second_range;
-  int jobs = 0;  // curves: threads (0: one per hardware thread)
+  int jobs = 0;                   // curves: threads (0: one per hardware thread)
   std::vector<double> at_second;  // curves: values of the second parameter to locate exactly
 };
 
@@ -92,7 +92,8 @@ void add_continue_options(CLI::App* app, ContinueOptions& o, bool curve) {
   app->add_option("--parameter", o.parameter, "Parameter to continue in")->required();
   app->add_option("--to", o.to, "End value of the parameter")->required();
   app->add_option("--step", o.step, "Initial arclength step (default 1% of the range)")->check(CLI::PositiveNumber);
-  app->add_option("--max-step", o.max_step, "Largest arclength step (default 10% of the range)")->check(CLI::PositiveNumber);
+  app->add_option("--max-step", o.max_step, "Largest arclength step (default 10% of the range)")
+      ->check(CLI::PositiveNumber);
   app->add_option("--min-step", o.min_step, "Smallest arclength step (default 1e-8)")->check(CLI::PositiveNumber);
   app->add_option("--max-points", o.max_points, "Largest number of points per branch (default 1000)")
       ->check(CLI::Range(2, 1000000));
@@ -139,9 +140,10 @@ void validate_range(const std::string& parameter, double from, double to) {
   const double range = std::abs(to - from);
   if (range == 0.0) throw input_error("--to {}: equals the starting value of '{}'", to, parameter);
   if (range > 1e12 * std::max(1.0, std::abs(from)))
-    throw input_error("--to {}: the range from {} = {} is more than 1e12 times the starting value; expected a "
-                      "physical range",
-                      to, parameter, from);
+    throw input_error(
+        "--to {}: the range from {} = {} is more than 1e12 times the starting value; expected a "
+        "physical range",
+        to, parameter, from);
 }
 
 void validate(const SimulateOptions& s) {
@@ -159,7 +161,7 @@ void validate(const SimulateOptions& s) {
 
 analyse::EigenOptions eigen_options(const Common& c) {
   analyse::EigenOptions e;
-  e.method = c.eigen == "dense" ? analyse::EigenMethod::dense
+  e.method = c.eigen == "dense"    ? analyse::EigenMethod::dense
              : c.eigen == "sparse" ? analyse::EigenMethod::sparse
                                    : analyse::EigenMethod::automatic;
   return e;
@@ -185,8 +187,7 @@ std::pair<double, double> parse_range(const std::string& s) {
 
 std::filesystem::path prepare_output_dir(const std::string& dir) {
   const std::filesystem::path p(dir);
-  if (!std::filesystem::is_directory(p))
-    throw input_error("--output-dir {}: not a directory (create it first)", dir);
+  if (!std::filesystem::is_directory(p)) throw input_error("--output-dir {}: not a directory (create it first)", dir);
   return p;
 }
 
@@ -196,7 +197,8 @@ io::Provenance provenance(const Common& c, const std::string& subcommand, const 
   io::Provenance pv;
   pv.program = "shimmy-analyse";
   if (std::filesystem::exists(c.system)) pv.inputs.push_back(io::hashed_input(c.system));
-  std::string options = fmt::format("subcommand = \"{}\"\nsystem = \"{}\"\neigen = \"{}\"\n", subcommand, c.system, c.eigen);
+  std::string options =
+      fmt::format("subcommand = \"{}\"\nsystem = \"{}\"\neigen = \"{}\"\n", subcommand, c.system, c.eigen);
   for (const auto& s : c.settings) options += fmt::format("# set {}\n", s);
   pv.options = options + extra;
   return pv;
@@ -205,8 +207,8 @@ io::Provenance provenance(const Common& c, const std::string& subcommand, const 
 /// --plot: the plot script on `file` (a branch file, or `--history` and a simulation table).
 void plot(const Common& c, const std::filesystem::path& file, const std::string& mode = "") {
   if (!c.plot) return;
-  const std::string cmd = fmt::format("'{}' '{}' {}'{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT,
-                                      mode.empty() ? "" : mode + " ", file.string());
+  const std::string cmd =
+      fmt::format("'{}' '{}' {}'{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, mode.empty() ? "" : mode + " ", file.string());
   spdlog::info("plotting: {}", cmd);
   if (std::system(cmd.c_str()) != 0)
     throw input_error("plotting {} failed (it needs /usr/bin/python3 with python3-matplotlib and python3-h5py)",
@@ -238,7 +240,9 @@ void log_special(const analyse::Branch& b) {
     std::string extra;
     if (s.type == analyse::PointType::hopf)
       extra = fmt::format(", omega = {:.8g} rad/s ({:.6g} Hz), l1 = {:.4g} ({})", s.omega, s.omega / (2 * M_PI), s.l1,
-                          std::isnan(s.l1) ? "?" : s.l1 < 0 ? "supercritical" : "subcritical");
+                          std::isnan(s.l1) ? "?"
+                          : s.l1 < 0       ? "supercritical"
+                                           : "subcritical");
     if (s.located && s.newton_iterations > 0)
       extra += fmt::format("; located in {} Newton iterations, scaled residual {:.2g}", s.newton_iterations,
                            s.scaled_residual);
@@ -249,9 +253,10 @@ void log_special(const analyse::Branch& b) {
     spdlog::warn("{} special point(s) detected but not located: only their brackets are known (see the CSV)",
                  unlocated);
   if (b.discarded_events > 0)
-    spdlog::info("  {} eigenvalue-count change(s) at the edge of the computed (sparse) spectrum, with no pair "
-                 "crossing the axis: not bifurcations",
-                 b.discarded_events);
+    spdlog::info(
+        "  {} eigenvalue-count change(s) at the edge of the computed (sparse) spectrum, with no pair "
+        "crossing the axis: not bifurcations",
+        b.discarded_events);
 }
 
 analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o, double from, io::Progress& progress) {
@@ -402,9 +407,10 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   const Vector& p = st.p;
   const analyse::System& integ = ls.simulation_system ? *ls.simulation_system : system;
   if (!ls.simulation_system && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
-    throw input_error("--system {}: an index-3 system without a stabilised form cannot be integrated; "
-                      "use a model.h5 (GGL form) or an ODE demo",
-                      c.system);
+    throw input_error(
+        "--system {}: an index-3 system without a stabilised form cannot be integrated; "
+        "use a model.h5 (GGL form) or an ODE demo",
+        c.system);
   // 4. The mode to perturb along: the rightmost of at least --min-frequency (the spectrum
   // is sorted), scaled so that its largest motion is --amplitude.
   const analyse::Spectrum s = modes(st);
@@ -468,11 +474,11 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   run.u = std::move(kept.u);
   progress.finish();
   const analyse::Classification cl = classifier.result();
-  spdlog::info("simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
-               "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
-               run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(),
-               s.values[0].imag(), ls.state_names[signal], analyse::describe(cl.behaviour), cl.growth, cl.amplitude,
-               cl.frequency_hz);
+  spdlog::info(
+      "simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
+      "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
+      run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(), s.values[0].imag(),
+      ls.state_names[signal], analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
   // 6. Files: simulate.csv and simulate.h5 appear together. An Euler parameter is written
   // as the rotation it stands for, in degrees (what an engineer reads off a yaw trace);
   // simulate.h5 keeps the states themselves.
@@ -482,8 +488,7 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
     f << "t," << (e0 >= 0 ? ls.motion_label(signal) + " [deg]" : ls.state_names[signal]) << "\n";
     for (std::size_t i = 0; i < run.t.size(); ++i) {
-      const double value =
-          e0 >= 0 ? 2.0 * std::atan2(run.u[i][signal], run.u[i][e0]) * 180.0 / M_PI : run.u[i][signal];
+      const double value = e0 >= 0 ? 2.0 * std::atan2(run.u[i][signal], run.u[i][e0]) * 180.0 / M_PI : run.u[i][signal];
       f << fmt::format("{:.9g},{:.12g}\n", run.t[i], value);
     }
     f << fmt::format("# {} growth={:.6g} amplitude={:.6g} frequency_hz={:.6g}\n", analyse::describe(cl.behaviour),
@@ -492,8 +497,9 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   // The whole history, every state, in HDF5 (schema shimmy.simulation, docs/schema.md).
   const std::filesystem::path h5 = st.dir / "simulate.h5";
   io::h5::write_file(outputs.add(h5), [&](io::h5::Group& root) {
-    io::Provenance pv = provenance(c, "simulate", fmt::format("t_end = {}\ndt = {}\namplitude = {}\nsamples = {}\n",
-                                                              so.t_end, so.dt, so.amplitude, so.samples));
+    io::Provenance pv = provenance(
+        c, "simulate",
+        fmt::format("t_end = {}\ndt = {}\namplitude = {}\nsamples = {}\n", so.t_end, so.dt, so.amplitude, so.samples));
     pv.schema = "shimmy.simulation";
     io::write_provenance(root, pv);
     analyse::Matrix hist(run.t.size(), integ.dimension());
@@ -621,8 +627,8 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
   const analyse::BranchOptions bo = branch_options(c, o, st.p[k], progress);
   analyse::Branch branch = analyse::continue_equilibria(system, st.u, st.p, k, bo);
   progress.finish();
-  spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points",
-               branch.u.size(), o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
+  spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points", branch.u.size(),
+               o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
                analyse::describe(branch.stop_reason), branch.special.size());
   log_special(branch);
   // 5. The curves.
@@ -692,13 +698,16 @@ int main(int argc, char** argv) {
   add_system_options(hopf, c);
   add_continue_options(hopf, o, true);
   SimulateOptions so;
-  CLI::App* sim = app.add_subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
+  CLI::App* sim =
+      app.add_subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
   add_system_options(sim, c);
   sim->add_option("--t-end", so.t_end, "End time [s] (default 10)")->check(CLI::PositiveNumber);
   sim->add_option("--dt", so.dt,
                   "Output interval [s] (default: 20 samples per period of the perturbed mode, at most 0.01 s)")
       ->check(CLI::PositiveNumber);
-  sim->add_option("--amplitude", so.amplitude, "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is consistent with the joints to first order only)")
+  sim->add_option("--amplitude", so.amplitude,
+                  "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is "
+                  "consistent with the joints to first order only)")
       ->check(CLI::PositiveNumber);
   sim->add_option("--max-order", so.max_order,
                   "Highest BDF order, 1 to 5 (default 5; 2 steps over a flexible body's lightly damped kHz modes)")
@@ -721,7 +730,10 @@ int main(int argc, char** argv) {
     const Setup st = set_up(c);
     if (app.got_subcommand(eq)) return run_equilibrium(c, st);
     if (app.got_subcommand(sim)) return run_simulate(c, so, st);
-    run_continuation(c, o, app.got_subcommand(cont) ? "continue" : app.got_subcommand(hopf) ? "hopf-curve" : "fold-curve",
+    run_continuation(c, o,
+                     app.got_subcommand(cont)   ? "continue"
+                     : app.got_subcommand(hopf) ? "hopf-curve"
+                                                : "fold-curve",
                      st);
   });
 }

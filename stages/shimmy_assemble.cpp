@@ -30,8 +30,7 @@ int main(int argc, char** argv) {
   io::CommonOptions common;
   std::string input, output;
   bool allow_redundant = false;
-  io::add_common_options(app, common, "shimmy-assemble",
-                         "  shimmy-assemble data/caster/model.toml -o out/model.h5\n");
+  io::add_common_options(app, common, "shimmy-assemble", "  shimmy-assemble data/caster/model.toml -o out/model.h5\n");
   app.add_option("model", input, "Model file (model.toml)")->required();
   app.add_option("-o,--output", output, "Output model.h5 (default: model.h5)");
   app.add_flag("--allow-redundant", allow_redundant, "Write the model even with redundant constraints");
@@ -41,7 +40,8 @@ int main(int argc, char** argv) {
     std::ifstream in(input);
     std::stringstream text;
     text << in.rdbuf();
-    const std::filesystem::path out = output.empty() ? std::filesystem::path("model.h5") : std::filesystem::path(output);
+    const std::filesystem::path out =
+        output.empty() ? std::filesystem::path("model.h5") : std::filesystem::path(output);
     io::check_output_path(out, "-o");
     const assemble::Multibody mb(model);
     // 3. Budget and rank at the initial configuration.
@@ -49,8 +49,8 @@ int main(int argc, char** argv) {
     const auto p0 = model.parameter_values();
     const assemble::Budget budget = assemble::dof_budget(mb, u0, p0);
     spdlog::info("shimmy-assemble: model '{}' from {}: {} bodies, {} markers, {} joints, {} force elements, {} tires",
-                 model.name, input, model.bodies.size(), model.markers.size(), model.joints.size(),
-                 model.forces.size(), model.tires.size());
+                 model.name, input, model.bodies.size(), model.markers.size(), model.joints.size(), model.forces.size(),
+                 model.tires.size());
     for (const auto& b : model.bodies)
       if (b.flexible)
         spdlog::info("  flexible body '{}': {} modes from {} (mass {:.6g} kg, modal damping {})", b.name,
@@ -61,8 +61,8 @@ int main(int argc, char** argv) {
       std::string msg;
       for (const auto& r : budget.redundant) msg += "\n  " + r;
       if (!allow_redundant)
-        throw input_error("{}: redundant constraints (the rank of Phi_q is {} for {} equations):{}", input,
-                          budget.rank, budget.joint_constraints, msg);
+        throw input_error("{}: redundant constraints (the rank of Phi_q is {} for {} equations):{}", input, budget.rank,
+                          budget.joint_constraints, msg);
       spdlog::warn("redundant constraints:{}", msg);
     }
     // 4. Write.

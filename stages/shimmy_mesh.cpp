@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
   return io::run_stage(app, common, argc, argv, [&] {
     // 1-2. Options and part file.
     const mesh::PartSpec spec = mesh::read_part_spec(part_file);
-    const std::filesystem::path out = output.empty() ? std::filesystem::path(spec.name + ".fe.h5") : std::filesystem::path(output);
+    const std::filesystem::path out =
+        output.empty() ? std::filesystem::path(spec.name + ".fe.h5") : std::filesystem::path(output);
     io::check_output_path(out, "-o");  // before meshing, not after
     spdlog::info("shimmy-mesh: part '{}' from {} -> {}", spec.name, spec.geometry.string(), out.string());
     io::set_log_prefix(spec.name);

@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-frequency", options.max_frequency_hz, "Keep all fixed-interface modes below this [Hz]")
       ->check(CLI::PositiveNumber)
       ->excludes(modes_opt);
-  app.add_option("--shift", options.shift_hz, "Shift of the shift-invert solver [Hz] (default 0)")->check(CLI::NonNegativeNumber);
+  app.add_option("--shift", options.shift_hz, "Shift of the shift-invert solver [Hz] (default 0)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--free-free", options.n_free_free, "Also solve this many full FE free-free modes, for comparison")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--table", table, "Write the eigenfrequency tables to this CSV file");
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
     mesh::FeModel model = mesh::read_fe_file(
         input, options.n_free_free > 0 ? mesh::FeFileMatrices::stiffness_and_mass : mesh::FeFileMatrices::stiffness);
     steps.lap("read fe.h5");
-    const std::filesystem::path out = output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
+    const std::filesystem::path out =
+        output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
     // Every output path checked before the work, not after it.
     io::check_output_path(out, "-o");
     if (!table.empty()) io::check_output_path(table, "--table");
@@ -92,7 +94,8 @@ int main(int argc, char** argv) {
         steps.lap("K_ii, K_ib, K_bb, M_ii, M_ib, M_bb");
         return reduce::craig_bampton(model, std::move(blocks), options);
       }
-      reduce::PartitionedMatrices blocks = reduce::partition(model, reduce::PartitionBlocks::stiffness);  // gone with this scope
+      reduce::PartitionedMatrices blocks =
+          reduce::partition(model, reduce::PartitionBlocks::stiffness);  // gone with this scope
       steps.lap("K_ii, K_ib, K_bb");
       SparseMatrix().swap(model.matrices.stiffness);  // swap: assignment would keep the storage
       return reduce::craig_bampton(model, std::move(blocks), options, [&] {
@@ -108,12 +111,14 @@ int main(int argc, char** argv) {
       steps.lap("M again");
     }
     // From the consistent mass: the FE kinetic energy exactly (reduce/invariants.h).
-    const reduce::Invariants invariants = reduce::consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
+    const reduce::Invariants invariants =
+        reduce::consistent_invariants(model.matrices.mass, model.mesh.nodes, modes.psi);
     steps.lap("inertia invariants");
-    spdlog::info("Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
-                 "(|w^2| <= {:.2e}); {} elastic modes",
-                 modes.n_boundary, modes.n_fixed, modes.rigid_omega2.size(),
-                 modes.rigid_omega2.size() ? modes.rigid_omega2.cwiseAbs().maxCoeff() : 0.0, modes.n_modes());
+    spdlog::info(
+        "Craig-Bampton: {} constraint modes + {} fixed-interface modes; {} rigid-body vectors removed "
+        "(|w^2| <= {:.2e}); {} elastic modes",
+        modes.n_boundary, modes.n_fixed, modes.rigid_omega2.size(),
+        modes.rigid_omega2.size() ? modes.rigid_omega2.cwiseAbs().maxCoeff() : 0.0, modes.n_modes());
 
     // 5. Tables.
     const reduce::FrequencyTable frequencies = reduce::frequency_table(modes);
@@ -133,11 +138,11 @@ int main(int argc, char** argv) {
     provenance.schema_version = reduce::k_modes_schema_version;
     provenance.program = "shimmy-reduce";
     provenance.inputs = {io::hashed_input(input)};
-    provenance.options = fmt::format("n_fixed_modes = {}\nmax_frequency_hz = {}\nshift_hz = {}\nn_free_free = {}\n"
-                                     "modal_damping = {}\neigensolver = \"{}\"\n",
-                                     options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free,
-                                     options.modal_damping,
-                                     options.eigensolver == reduce::Eigensolver::spectra ? "spectra" : "block");
+    provenance.options = fmt::format(
+        "n_fixed_modes = {}\nmax_frequency_hz = {}\nshift_hz = {}\nn_free_free = {}\n"
+        "modal_damping = {}\neigensolver = \"{}\"\n",
+        options.n_fixed_modes, options.max_frequency_hz, options.shift_hz, options.n_free_free, options.modal_damping,
+        options.eigensolver == reduce::Eigensolver::spectra ? "spectra" : "block");
     // One set: modes.h5, its view and the table appear together or not at all (an
     // interrupt or a failure leaves the previous set whole, never a mix).
     io::OutputSet outputs;

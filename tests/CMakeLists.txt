@@ -54,6 +54,8 @@ add_dependencies(test_fuzz shimmy-mesh shimmy-reduce shimmy-assemble)
 
 # The layering of the stage libraries over the include graph (and that a violation is caught).
 add_test(NAME Layers.IncludesPointDownTheStack COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layers.sh" --self-test)
+# The sources follow .clang-format (scripts/check-format.sh names any that do not).
+add_test(NAME Style.SourcesFollowClangFormat COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-format.sh")
 
 # The example gear end to end through the make DAG: mesh and reduce every part and check
 # the eigenfrequency tables against the committed references (data/nose_gear/reference).

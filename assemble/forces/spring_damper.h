@@ -7,9 +7,9 @@
 /// damper's quadratic law) scaled by s_k, s_c. A positive F pulls the markers together
 /// (tension) or turns j back towards i.
 
-#include "assemble/element_reader.h"
 #include "assemble/configuration.h"
 #include "assemble/curve.h"
+#include "assemble/element_reader.h"
 
 #include <fmt/format.h>
 
@@ -91,9 +91,10 @@ struct SpringDamper {
     const V3<double> rest{};
     const double x = stretch<double>(cfg, fe, pi, pj, cfg.position(pi), rest, cfg.position(pj), rest).x;
     if (x < fe.spring.x.front() || x > fe.spring.x.back())
-      errors.push_back(fmt::format("{}: force element '{}': the deflection {:.6g} is outside its spring curve "
-                                   "[{:.6g}, {:.6g}] at this equilibrium",
-                                   fe.source, fe.name, x, fe.spring.x.front(), fe.spring.x.back()));
+      errors.push_back(
+          fmt::format("{}: force element '{}': the deflection {:.6g} is outside its spring curve "
+                      "[{:.6g}, {:.6g}] at this equilibrium",
+                      fe.source, fe.name, x, fe.spring.x.front(), fe.spring.x.back()));
   }
 };
 

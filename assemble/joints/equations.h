@@ -17,8 +17,8 @@ class JointEquations {
   /// Joint `joint`'s rows start at `row` of phi and multipliers; its own coordinates (if any)
   /// at `coordinate` of `coordinates` and `coordinate_rows`.
   JointEquations(const Configuration<T>& configuration, const Joint& of, Loads<T>& reactions, std::span<T> rows,
-                 bool wanted, std::span<const T> lambdas, std::span<const T> own, std::span<T> own_rows,
-                 int first_row, int first_coordinate)
+                 bool wanted, std::span<const T> lambdas, std::span<const T> own, std::span<T> own_rows, int first_row,
+                 int first_coordinate)
       : cfg(configuration),
         joint(of),
         loads(reactions),

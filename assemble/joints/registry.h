@@ -16,8 +16,8 @@
 
 namespace shimmy::assemble {
 
-using JointKinds = Kinds<joints::Fixed, joints::Revolute, joints::Cylindrical, joints::Translational,
-                         joints::Spherical, joints::Universal, joints::Driver, joints::PointOnCurve, joints::Planar>;
+using JointKinds = Kinds<joints::Fixed, joints::Revolute, joints::Cylindrical, joints::Translational, joints::Spherical,
+                         joints::Universal, joints::Driver, joints::PointOnCurve, joints::Planar>;
 
 namespace joints {
 template <typename K>

@@ -13,9 +13,7 @@ struct StraightTangentString {
   static constexpr std::string_view name = "string";
   Value contact_half_length;  // a [m]
 
-  static StraightTangentString read(ElementReader& r) {
-    return {r.value("contact_half_length", "m", 0.0, 1e300)};
-  }
+  static StraightTangentString read(ElementReader& r) { return {r.value("contact_half_length", "m", 0.0, 1e300)}; }
   template <typename T, typename P>
   void adjust_slip(TireContact<T>& c, const P& p) const {
     using namespace mb;

@@ -15,9 +15,7 @@ struct TreadWidth {
   static constexpr std::string_view name = "tread_width";
   Value coefficient;  // kappa [N m^2/rad]
 
-  static TreadWidth read(ElementReader& r) {
-    return {r.value("tread_width_coefficient", "N m^2/rad", 0.0, 1e300)};
-  }
+  static TreadWidth read(ElementReader& r) { return {r.value("tread_width_coefficient", "N m^2/rad", 0.0, 1e300)}; }
   template <typename T, typename P>
   void adjust_slip(TireContact<T>& /*c*/, const P& /*p*/) const {}
   /// The moment about the runway normal (+z), at |V_x| = vx_abs.

@@ -2,8 +2,8 @@
 // Brusselator chain (dense and sparse), and an index-3 constrained pendulum against its
 // minimal-coordinate form. Lyapunov coefficient signs are checked against time
 // integration at the Hopf point (the amplitude decays for l1 < 0 and grows for l1 > 0).
-#include "analyse/bifurcation.h"
 #include "analyse/augmented.h"
+#include "analyse/bifurcation.h"
 #include "analyse/demos.h"
 #include "io/error.h"
 
@@ -82,7 +82,8 @@ TEST(AbModel, AStartNewtonCannotReachSaysHowFarItGot) {
   } catch (const NoConvergence& e) {
     EXPECT_EQ(e.iterations, 2) << e.what();
     EXPECT_GT(e.residual, o.newton.residual_tolerance) << e.what();
-    EXPECT_NE(std::string(e.what()).find(fmt::format("after {} iterations", e.iterations)), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fmt::format("after {} iterations", e.iterations)), std::string::npos)
+        << e.what();
   }
 }
 
@@ -269,8 +270,8 @@ double ab_l1_reference(double b) {
     return dir.cast<C>() * (-e * (x[0] * y[1] + x[1] * y[0]) + (1 - x1) * e * x[1] * y[1]);
   };
   auto tri = [&](const V2& x, const V2& y, const V2& z) -> V2 {
-    return dir.cast<C>() * (-e * (x[0] * y[1] * z[1] + x[1] * y[0] * z[1] + x[1] * y[1] * z[0]) +
-                            (1 - x1) * e * x[1] * y[1] * z[1]);
+    return dir.cast<C>() *
+           (-e * (x[0] * y[1] * z[1] + x[1] * y[0] * z[1] + x[1] * y[1] * z[0]) + (1 - x1) * e * x[1] * y[1] * z[1]);
   };
   const V2 qb = q.conjugate();
   const V2 h11 = -j.cast<C>().inverse() * bil(q, qb);
@@ -298,7 +299,7 @@ TEST(AbModel, BautinPointOnTheHopfCurveMatchesHandDerivedLyapunovCoefficient) {
   co.continuation.max_step = 0.2;
   co.continuation.max_points = 1000;
   co.second_min = 5.0;
-  co.second_max = 60.0;  // the curve's l1 vanishes once more near B = 157, where D ~ 2e-14
+  co.second_max = 60.0;            // the curve's l1 vanishes once more near B = 157, where D ~ 2e-14
   co.continuation.direction = +1;  // D grows, B falls towards the turning point
   const Branch curve = continue_hopf_curve(system, *hb[0], 0, 1, co);
   const auto gh = of_type(curve, PointType::bautin);
@@ -582,16 +583,16 @@ TEST(AugmentedSystems, NewtonConvergesQuadratically) {
   eo.vectors = true;
   const Spectrum s = pencil_spectrum(j, system.mass(u, p), true, -1, eo);
   int k = s.values[0].imag() > 0 ? 0 : 1;
-  const SpecialPoint h = locate_hopf(system, u, p, 0, s.values[k] * 1.05, s.vectors.col(k), {.max_iterations = 20,
-                                     .tolerance = 1e-14, .residual_tolerance = 1e-14}, eo);
+  const SpecialPoint h = locate_hopf(system, u, p, 0, s.values[k] * 1.05, s.vectors.col(k),
+                                     {.max_iterations = 20, .tolerance = 1e-14, .residual_tolerance = 1e-14}, eo);
   ASSERT_TRUE(h.located) << h.note;
   EXPECT_NEAR(h.p[0], d, 1e-12);
   expect_quadratic(h.newton_updates);
   // Fold: from 2% off.
   const double xf = (b - std::sqrt(b * b - 16 * b)) / (2 * b);
-  const SpecialPoint f = locate_fold(system, vec({xf * 1.02, b * xf * 1.02 / 4}), vec({ab_d(xf, b) * 1.02, b, 3.0}),
-                                     0, vec({1.0, 1.0}), {.max_iterations = 20, .tolerance = 1e-14,
-                                     .residual_tolerance = 1e-14}, eo);
+  const SpecialPoint f =
+      locate_fold(system, vec({xf * 1.02, b * xf * 1.02 / 4}), vec({ab_d(xf, b) * 1.02, b, 3.0}), 0, vec({1.0, 1.0}),
+                  {.max_iterations = 20, .tolerance = 1e-14, .residual_tolerance = 1e-14}, eo);
   ASSERT_TRUE(f.located) << f.note;
   EXPECT_NEAR(f.u[0], xf, 1e-12);
   expect_quadratic(f.newton_updates);

@@ -193,7 +193,6 @@ TEST(BadlyScaled, HopfCurveInSpeedAndAParameterCoversItsRange) {
   }
 }
 
-
 // --- Lyapunov coefficient with a configuration-dependent mass ------------------------------
 
 /// An oscillator with a configuration-dependent inertia m(x) = m0 (1 + a x + b x^2) and a
@@ -235,9 +234,9 @@ TEST(Lyapunov, ConfigurationDependentMassGivesTheSameCoefficientAsTheExplicitFor
   // The mass pencil really varies with u in the descriptor form, and not in the other.
   const Vector u0 = Vector::Zero(2), p0 = Vector::Zero(1);
   EXPECT_GT(descriptor.mass_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 1)).norm(), 1.0);
-  EXPECT_GT(descriptor.mass_second_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 0), Vector::Unit(2, 1))
-                .norm(),
-            1.0);
+  EXPECT_GT(
+      descriptor.mass_second_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 0), Vector::Unit(2, 1)).norm(),
+      1.0);
   EXPECT_EQ(explicit_form.mass_derivative(u0, p0, Vector::Unit(2, 0), Vector::Unit(2, 1)).norm(), 0.0);
   double l1[2];
   int i = 0;

@@ -72,8 +72,7 @@ TEST(DerivativeCheck, AWrongEntryInASmallRowIsFoundWhereAWholeMatrixNormWouldMis
     return Vector{{1e-4 * std::sin(x[0]) * x[1], 1e5 * (x[0] * x[0] + std::exp(0.1 * x[1]))}};
   };
   const Vector x{{0.3, 2.0}};
-  Matrix j{{1e-4 * std::cos(x[0]) * x[1], 1e-4 * std::sin(x[0])},
-           {1e5 * 2 * x[0], 1e5 * 0.1 * std::exp(0.1 * x[1])}};
+  Matrix j{{1e-4 * std::cos(x[0]) * x[1], 1e-4 * std::sin(x[0])}, {1e5 * 2 * x[0], 1e5 * 0.1 * std::exp(0.1 * x[1])}};
   const DerivativeCheck good = check_derivatives(f, x, j);
   EXPECT_TRUE(good.ok) << good.describe();
   EXPECT_LT(good.max_error, 1e-8);

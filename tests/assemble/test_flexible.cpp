@@ -200,8 +200,10 @@ TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
   };
   for (const auto& [code, needle] : damages) {
     SCOPED_TRACE(code);
-    std::filesystem::copy_file(dir / "bar.modes.h5", dir / "good.modes.h5", std::filesystem::copy_options::overwrite_existing);
-    test::write(dir / "damage.py", fmt::format("import h5py\nf = h5py.File('bar.modes.h5', 'r+')\n{}\nf.close()\n", code));
+    std::filesystem::copy_file(dir / "bar.modes.h5", dir / "good.modes.h5",
+                               std::filesystem::copy_options::overwrite_existing);
+    test::write(dir / "damage.py",
+                fmt::format("import h5py\nf = h5py.File('bar.modes.h5', 'r+')\n{}\nf.close()\n", code));
     ASSERT_EQ(test::run(fmt::format("cd '{}' && {} damage.py", dir.string(), python)), 0);
     const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o damaged.h5");
     std::filesystem::rename(dir / "good.modes.h5", dir / "bar.modes.h5");

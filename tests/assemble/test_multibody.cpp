@@ -223,7 +223,8 @@ TEST(Multibody, FourBarHasOneDegreeOfFreedomAndARedundantJointIsNamed) {
 type = "revolute"
 i = "g2"
 j = "rocker_b"
-)", "four_bar.toml"));
+)",
+                                       "four_bar.toml"));
     const Budget b = dof_budget(mb, mb.initial_state(), {});
     ASSERT_EQ(b.redundant.size(), 1u);
     EXPECT_NE(b.redundant[0].find("extra_hinge"), std::string::npos) << b.redundant[0];
@@ -412,8 +413,9 @@ TEST(CasteringWheel, StretchedStringTireShiftsTheHopfSpeedsAsItsClosedFormSays) 
   const Caster ref;
   // a2 a1 = a0 with a2 = c/I + V/sigma, a1 = (k + (cV + C e (e-a))/sigma)/I, a0 = (k + C e) V/(I sigma):
   const double i = ref.inertia, sg = ref.sigma, c = ref.c, k = ref.k, e = ref.e, cc = ref.C;
-  const double qa = c / (i * i * sg * sg), qb = c * c / (i * i * sg) + cc * e * (e - a) / (i * i * sg * sg) -
-                                                (k + cc * e) / (i * sg) + k / (i * i * sg),
+  const double qa = c / (i * i * sg * sg),
+               qb = c * c / (i * i * sg) + cc * e * (e - a) / (i * i * sg * sg) - (k + cc * e) / (i * sg) +
+                    k / (i * i * sg),
                qc = c / (i * i) * (k + cc * e * (e - a) / sg);
   const double disc = std::sqrt(qb * qb - 4 * qa * qc);
   const double v1 = (-qb - disc) / (2 * qa), v2 = (-qb + disc) / (2 * qa);

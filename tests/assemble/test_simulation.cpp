@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 
 #include <fstream>
 #include <sstream>
@@ -148,8 +148,8 @@ TEST(Simulation, PistonSlidesOnItsPointOnCurveBearings) {
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "piston.toml"), /*stabilized=*/true));
   const Layout& l = s.model().layout();
   Vector u = as_vector(s.model().initial_state());
-  u[l.v(0) + 2] = 0.5;               // axial velocity
-  u[l.curve_rate(0)] = 0.5;          // the curve coordinates move with it (segment length 1)
+  u[l.v(0) + 2] = 0.5;       // axial velocity
+  u[l.curve_rate(0)] = 0.5;  // the curve coordinates move with it (segment length 1)
   u[l.curve_rate(1)] = 0.5;
   const Vector p(0);
   analyse::SimulationOptions o;
@@ -162,7 +162,7 @@ TEST(Simulation, PistonSlidesOnItsPointOnCurveBearings) {
   EXPECT_NEAR(c.amplitude, 0.5 / w, 1e-3 * 0.5 / w);
   EXPECT_EQ(c.behaviour, analyse::Behaviour::marginal);
   for (const Vector& x : run.u) {
-    EXPECT_NEAR(x[l.q(0)], 0.0, 1e-9);      // no lateral motion
+    EXPECT_NEAR(x[l.q(0)], 0.0, 1e-9);                      // no lateral motion
     EXPECT_NEAR(x[l.curve(1)] - x[l.curve(0)], 0.2, 1e-9);  // the bearings keep their spacing on the curve
   }
 }

@@ -43,7 +43,6 @@ std::string with_scratch_geometry(std::string text) {
   return text.replace(at, end - at, "file = \"part.stl\"");
 }
 
-
 /// Valid inputs of every target, made once (meshing and reducing a small bar).
 const std::map<Target, std::vector<Bytes>>& seeds() {
   static const std::map<Target, std::vector<Bytes>> all = [] {

@@ -10,8 +10,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <fstream>
 #include <iterator>
 
@@ -25,7 +25,8 @@ SparseMatrix sample_sparse() {
   return a;
 }
 
-void write_sample(const std::filesystem::path& path, std::int64_t version = 1, const std::string& schema = "shimmy.test") {
+void write_sample(const std::filesystem::path& path, std::int64_t version = 1,
+                  const std::string& schema = "shimmy.test") {
   h5::File f = h5::File::create(path);
   {
     h5::Group root = f.root();

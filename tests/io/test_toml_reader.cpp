@@ -78,29 +78,33 @@ TEST(TomlReader, AnHdf5OrBinaryFileIsNamedForWhatItIs) {
 }
 
 TEST(TomlReader, NanAndOutOfRangeNumbersAreRejected) {
-  EXPECT_NE(error_of("nu = nan\n", [](TomlTable& t) { (void)t.number("nu"); }).find("in.toml:1: key 'nu': expected a finite number"),
+  EXPECT_NE(error_of("nu = nan\n", [](TomlTable& t) { (void)t.number("nu"); })
+                .find("in.toml:1: key 'nu': expected a finite number"),
             std::string::npos);
   const std::string range = error_of("[material]\nnu = 0.7\n", [](TomlTable& t) {
     auto m = t.table("material");
     (void)m.number("nu", -1.0, 0.5);
     m.finish();
   });
-  EXPECT_NE(range.find("in.toml:2: key 'material.nu': value 0.7 is out of range, expected -1 .. 0.5"), std::string::npos)
+  EXPECT_NE(range.find("in.toml:2: key 'material.nu': value 0.7 is out of range, expected -1 .. 0.5"),
+            std::string::npos)
       << range;
-  EXPECT_NE(error_of("x = \"text\"\n", [](TomlTable& t) { (void)t.number("x"); }).find("expected a number, found a string"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("x = \"text\"\n", [](TomlTable& t) { (void)t.number("x"); }).find("expected a number, found a string"),
+      std::string::npos);
   EXPECT_NE(error_of("y = 1\n", [](TomlTable& t) { (void)t.number("x"); }).find("missing key 'x'"), std::string::npos);
   EXPECT_NE(error_of("y = [1, \n", [](TomlTable&) {}).find("TOML syntax error"), std::string::npos);
 }
 
 TEST(TomlReader, ValidInputPasses) {
-  EXPECT_EQ(error_of("a = 1\nb = [1, 2, 3]\n[t]\nc = \"x\"\n", [](TomlTable& t) {
-              EXPECT_EQ(t.number("a"), 1.0);
-              EXPECT_EQ(t.vector3("b")[2], 3.0);
-              auto sub = t.table("t");
-              EXPECT_EQ(sub.choice("c", {"x", "y"}), "x");
-              sub.finish();
-            }),
+  EXPECT_EQ(error_of("a = 1\nb = [1, 2, 3]\n[t]\nc = \"x\"\n",
+                     [](TomlTable& t) {
+                       EXPECT_EQ(t.number("a"), 1.0);
+                       EXPECT_EQ(t.vector3("b")[2], 3.0);
+                       auto sub = t.table("t");
+                       EXPECT_EQ(sub.choice("c", {"x", "y"}), "x");
+                       sub.finish();
+                     }),
             "");
 }
 

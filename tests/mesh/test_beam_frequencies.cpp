@@ -4,8 +4,8 @@
 #include "tests/support/box_mesh.h"
 #include "tests/support/modal.h"
 
-#include <unsupported/Eigen/MatrixFunctions>
 #include <gtest/gtest.h>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include <numbers>
 
@@ -63,7 +63,8 @@ struct Classified {
 };
 
 Classified clamped_block_frequencies(int n_section, int n_length) {
-  const VolumeMesh m = test::box_mesh(ElementType::tet10, Vector3(k_length, k_side, k_side), {n_length, n_section, n_section});
+  const VolumeMesh m =
+      test::box_mesh(ElementType::tet10, Vector3(k_length, k_side, k_side), {n_length, n_section, n_section});
   const FeMatrices fe = assemble(m, Material{"steel", k_e, k_nu, k_rho}, {.progress = false});
   std::vector<bool> keep(static_cast<std::size_t>(m.n_dofs()), true);
   for (Index node : test::nodes_on_plane(m, 0, 0.0)) {
@@ -123,8 +124,10 @@ TEST(BeamFrequencies, ClampedBlockConvergesToBeamTheory) {
     for (int pair = 0; pair < 2; ++pair) {
       const double f = fine.bending[static_cast<std::size_t>(2 * order + pair)];
       const double fc = coarse.bending[static_cast<std::size_t>(2 * order + pair)];
-      EXPECT_LT(rel(f, timoshenko[static_cast<std::size_t>(order)]), 0.01) << "bending order " << order + 1 << ": " << f;
-      EXPECT_LT(rel(f, timoshenko[static_cast<std::size_t>(order)]), rel(fc, timoshenko[static_cast<std::size_t>(order)]))
+      EXPECT_LT(rel(f, timoshenko[static_cast<std::size_t>(order)]), 0.01)
+          << "bending order " << order + 1 << ": " << f;
+      EXPECT_LT(rel(f, timoshenko[static_cast<std::size_t>(order)]),
+                rel(fc, timoshenko[static_cast<std::size_t>(order)]))
           << "no convergence under refinement";
       EXPECT_GT(f, 0.995 * timoshenko[static_cast<std::size_t>(order)]) << "a stiff FE model converges from above";
     }

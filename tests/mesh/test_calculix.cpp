@@ -21,7 +21,8 @@ std::vector<double> deck_frequencies(const InpDeck& deck, int n, const AssemblyO
   std::vector<bool> keep(static_cast<std::size_t>(deck.mesh.n_dofs()), true);
   for (const auto& b : deck.boundaries) {
     for (Index node : b.nodes) {
-      for (int d = b.first_dof; d <= b.last_dof && d <= 3; ++d) keep[static_cast<std::size_t>(3 * node + d - 1)] = false;
+      for (int d = b.first_dof; d <= b.last_dof && d <= 3; ++d)
+        keep[static_cast<std::size_t>(3 * node + d - 1)] = false;
     }
   }
   const test::Modes modes = test::lowest_modes(fe.stiffness, fe.mass, keep, n, 0.0);
@@ -38,7 +39,8 @@ InpDeck example_deck(const std::string& name) {
   return read_inp(inp);
 }
 
-void expect_reference(const std::string& name, ElementType type, double rtol, const AssemblyOptions& options = {.progress = false}) {
+void expect_reference(const std::string& name, ElementType type, double rtol,
+                      const AssemblyOptions& options = {.progress = false}) {
   const InpDeck deck = example_deck(name);
   ASSERT_EQ(deck.mesh.blocks.size(), 1u);
   EXPECT_EQ(deck.mesh.blocks[0].type, type);
@@ -47,8 +49,8 @@ void expect_reference(const std::string& name, ElementType type, double rtol, co
   ASSERT_EQ(reference.size(), 10u);
   const auto ours = deck_frequencies(deck, 10, options);
   for (std::size_t k = 0; k < reference.size(); ++k) {
-    EXPECT_NEAR(ours[k] / reference[k], 1.0, rtol) << name << " mode " << k + 1 << ": " << ours[k] << " vs "
-                                                   << reference[k];
+    EXPECT_NEAR(ours[k] / reference[k], 1.0, rtol)
+        << name << " mode " << k + 1 << ": " << ours[k] << " vs " << reference[k];
   }
 }
 
@@ -73,7 +75,8 @@ TEST(CalculixReference, Tet10BlockAgreesWithCcxRunHere) {
               "*BOUNDARY\nFIX, 1, 3\n*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n"
               "*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n*STEP\n*FREQUENCY\n8\n*END STEP\n");
   }
-  ASSERT_EQ(test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i block > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0)
+  ASSERT_EQ(
+      test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i block > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0)
       << "ccx failed, see " << (dir / "ccx.log");
   const auto reference = test::read_ccx_frequencies(dir / "block.dat");
   ASSERT_EQ(reference.size(), 8u);

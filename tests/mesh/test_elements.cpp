@@ -4,9 +4,9 @@
 #include "mesh/shape_functions.h"
 #include "tests/support/box_mesh.h"
 
+#include <gtest/gtest.h>
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
-#include <gtest/gtest.h>
 
 namespace shimmy::mesh {
 namespace {
@@ -97,7 +97,8 @@ TEST(PatchTest, ConstantStrainIsReproducedExactlyForEveryElementType) {
     ASSERT_EQ(solver.info(), Eigen::Success) << element_name(type);
     const Vector ui = solver.solve(rhs);
     double err = 0.0;
-    for (std::size_t k = 0; k < interior.size(); ++k) err = std::max(err, std::abs(ui[static_cast<Index>(k)] - exact[interior[k]]));
+    for (std::size_t k = 0; k < interior.size(); ++k)
+      err = std::max(err, std::abs(ui[static_cast<Index>(k)] - exact[interior[k]]));
     EXPECT_LT(err, 1e-12 * exact.cwiseAbs().maxCoeff() * 1e3) << element_name(type);
     // The stresses are constant: K u_exact vanishes at interior DOFs (no residual forces).
     const Vector f = fe.stiffness * exact;

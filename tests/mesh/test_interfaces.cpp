@@ -5,8 +5,8 @@
 #include "mesh/interface.h"
 #include "tests/support/box_mesh.h"
 
-#include <Eigen/SparseCholesky>
 #include <gtest/gtest.h>
+#include <Eigen/SparseCholesky>
 
 #include <random>
 
@@ -140,20 +140,23 @@ TEST(Interfaces, Rbe3CarriesTheLoadWithoutStiffening) {
   // (b) the same load spread as W^T F on the tip nodes of the uncoupled part.
   const CouplingTransform none = build_coupling(m, {});
   Vector f = Vector::Zero(m.n_dofs());
-  for (std::size_t s = 0; s < rbe3[0].nodes.size(); ++s) f[3 * rbe3[0].nodes[s] + 1] = load * rbe3[0].weights[static_cast<Index>(s)];
+  for (std::size_t s = 0; s < rbe3[0].nodes.size(); ++s)
+    f[3 * rbe3[0].nodes[s] + 1] = load * rbe3[0].weights[static_cast<Index>(s)];
   const Vector u_plain = solve_coupled(fe.stiffness, none, f, Vector::Zero(none.n_independent()), clamped);
   EXPECT_LT((u_rbe3 - u_plain).cwiseAbs().maxCoeff(), 1e-10 * u_plain.cwiseAbs().maxCoeff());
 
   // The master moves with the weighted mean of its patch (master at the patch centroid).
   Vector3 mean = Vector3::Zero();
-  for (std::size_t s = 0; s < rbe3[0].nodes.size(); ++s) mean += rbe3[0].weights[static_cast<Index>(s)] * u_rbe3.segment<3>(3 * rbe3[0].nodes[s]);
+  for (std::size_t s = 0; s < rbe3[0].nodes.size(); ++s)
+    mean += rbe3[0].weights[static_cast<Index>(s)] * u_rbe3.segment<3>(3 * rbe3[0].nodes[s]);
   // (c) a rigid RBE2 tip stiffens the beam: smaller deflection under the same load.
   const auto rbe2 = build_interfaces(m, {face_interface("tip", k_len, Coupling::rbe2, k_all)});
   const CouplingTransform c2 = build_coupling(m, rbe2);
   Vector f2 = Vector::Zero(c2.n_independent());
   f2[c2.master_offset[0] + 1] = load;
   std::vector<Index> fixed2;
-  for (Index d : clamped) fixed2.push_back(std::find(c2.free_fe_dofs.begin(), c2.free_fe_dofs.end(), d) - c2.free_fe_dofs.begin());
+  for (Index d : clamped)
+    fixed2.push_back(std::find(c2.free_fe_dofs.begin(), c2.free_fe_dofs.end(), d) - c2.free_fe_dofs.begin());
   const Vector u_rbe2 = solve_coupled(fe.stiffness, c2, Vector::Zero(m.n_dofs()), f2, fixed2);
   Vector3 mean2 = Vector3::Zero();
   for (Index node : rbe2[0].nodes) mean2 += u_rbe2.segment<3>(3 * node) / static_cast<double>(rbe2[0].nodes.size());
@@ -247,7 +250,8 @@ TEST(Interfaces, CylinderSelectionTakesTheBoreSurface) {
 TEST(Interfaces, OverlappingPatchesAreRejected) {
   const VolumeMesh m = beam();
   try {
-    (void)build_interfaces(m, {face_interface("a", 0.0, Coupling::rbe2, k_all), face_interface("b", 0.0, Coupling::rbe3, k_all)});
+    (void)build_interfaces(
+        m, {face_interface("a", 0.0, Coupling::rbe2, k_all), face_interface("b", 0.0, Coupling::rbe3, k_all)});
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("already ties"), std::string::npos) << e.what();

@@ -3,8 +3,8 @@
 #include "mesh/mass_properties.h"
 #include "tests/support/box_mesh.h"
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace shimmy::mesh {
 namespace {
@@ -12,7 +12,8 @@ namespace {
 TEST(MassProperties, RotatedOffsetBlockMatchesClosedForm) {
   const double a = 0.3, b = 0.2, c = 0.1, rho = 2700.0;
   const Eigen::Matrix3d rotation =
-      (Eigen::AngleAxisd(0.4, Vector3(1, 2, 3).normalized()) * Eigen::AngleAxisd(0.3, Vector3::UnitX())).toRotationMatrix();
+      (Eigen::AngleAxisd(0.4, Vector3(1, 2, 3).normalized()) * Eigen::AngleAxisd(0.3, Vector3::UnitX()))
+          .toRotationMatrix();
   const Vector3 offset(1.5, -0.7, 2.0);
   const double mass = rho * a * b * c;
   Matrix3 inertia_body = Matrix3::Zero();

@@ -11,7 +11,9 @@ namespace {
 double factorial(int n) { return n <= 1 ? 1.0 : n * factorial(n - 1); }
 
 // Exact integral of x^a y^b z^c over the unit tetrahedron: a! b! c! / (a + b + c + 3)!.
-double tet_monomial(int a, int b, int c) { return factorial(a) * factorial(b) * factorial(c) / factorial(a + b + c + 3); }
+double tet_monomial(int a, int b, int c) {
+  return factorial(a) * factorial(b) * factorial(c) / factorial(a + b + c + 3);
+}
 
 // Exact integral of x^a y^b z^c over [-1, 1]^3.
 double hex_monomial(int a, int b, int c) {

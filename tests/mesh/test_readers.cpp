@@ -57,16 +57,20 @@ void write_binary_stl(const TriangleSurface& s, const std::filesystem::path& p) 
 
 void write_obj(const TriangleSurface& s, const std::filesystem::path& p) {
   std::ofstream o(p);
-  for (Index v = 0; v < s.vertices.cols(); ++v) o << fmt::format("v {} {} {}\n", s.vertices(0, v), s.vertices(1, v), s.vertices(2, v));
-  for (Index t = 0; t < s.n_triangles(); ++t) o << fmt::format("f {} {} {}\n", s.triangles(0, t) + 1, s.triangles(1, t) + 1, s.triangles(2, t) + 1);
+  for (Index v = 0; v < s.vertices.cols(); ++v)
+    o << fmt::format("v {} {} {}\n", s.vertices(0, v), s.vertices(1, v), s.vertices(2, v));
+  for (Index t = 0; t < s.n_triangles(); ++t)
+    o << fmt::format("f {} {} {}\n", s.triangles(0, t) + 1, s.triangles(1, t) + 1, s.triangles(2, t) + 1);
 }
 
 void write_ply(const TriangleSurface& s, const std::filesystem::path& p) {
   std::ofstream o(p);
   o << "ply\nformat ascii 1.0\nelement vertex " << s.vertices.cols() << "\nproperty float x\nproperty float y\n"
     << "property float z\nelement face " << s.n_triangles() << "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (Index v = 0; v < s.vertices.cols(); ++v) o << fmt::format("{} {} {}\n", s.vertices(0, v), s.vertices(1, v), s.vertices(2, v));
-  for (Index t = 0; t < s.n_triangles(); ++t) o << fmt::format("3 {} {} {}\n", s.triangles(0, t), s.triangles(1, t), s.triangles(2, t));
+  for (Index v = 0; v < s.vertices.cols(); ++v)
+    o << fmt::format("{} {} {}\n", s.vertices(0, v), s.vertices(1, v), s.vertices(2, v));
+  for (Index t = 0; t < s.n_triangles(); ++t)
+    o << fmt::format("3 {} {} {}\n", s.triangles(0, t), s.triangles(1, t), s.triangles(2, t));
 }
 
 TEST(SurfaceImport, EveryFormatGivesTheSameClosedSolid) {
@@ -402,8 +406,8 @@ TEST(InpReader, IncludesStayInTheDecksFolderAndNothingElseIsEchoed) {
 
 TEST(InpReader, ConstraintsShimmyCannotExpressAreRefusedNotDropped) {
   const auto dir = test::fresh_directory("inp-tie");
-  for (const char* keyword : {"*TIE, NAME=T1", "*EQUATION", "*RIGID BODY, NSET=S, REF NODE=1", "*MPC",
-                              "*CONTACT PAIR, INTERACTION=I"}) {
+  for (const char* keyword :
+       {"*TIE, NAME=T1", "*EQUATION", "*RIGID BODY, NSET=S, REF NODE=1", "*MPC", "*CONTACT PAIR, INTERACTION=I"}) {
     SCOPED_TRACE(keyword);
     {
       std::ofstream o(dir / "tied.inp");

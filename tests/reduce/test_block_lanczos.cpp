@@ -7,8 +7,8 @@
 #include "reduce/block_lanczos.h"
 #include "reduce/sparse_cholesky.h"
 
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
@@ -85,8 +85,9 @@ struct Problem {
 BlockLanczosResult solve(const Problem& p, Index count, const BlockLanczosOptions& options = {}) {
   const SparseMatrix shifted = SparseMatrix(p.k_lower - options.sigma * p.m_lower);
   const SparseCholesky factor(shifted, {});
-  return block_lanczos(p.k_lower.rows(), [&](const Matrix& x) { return factor.solve(x); },
-                       [&](const Matrix& x) { return p.m(x); }, count, options);
+  return block_lanczos(
+      p.k_lower.rows(), [&](const Matrix& x) { return factor.solve(x); }, [&](const Matrix& x) { return p.m(x); },
+      count, options);
 }
 
 /// Residuals, M-orthonormality and ascending order of a result.
@@ -131,7 +132,8 @@ TEST(BlockLanczos, DoubleEigenvaluesOfTheSquareAreAllFound) {
   std::sort(exact.begin(), exact.end());
   const BlockLanczosResult r = solve(p, 10);
   ASSERT_EQ(r.values.size(), 10);
-  for (Index k = 0; k < 10; ++k) EXPECT_NEAR(r.values[k], exact[static_cast<std::size_t>(k)], 1e-10 * exact[static_cast<std::size_t>(k)]) << k;
+  for (Index k = 0; k < 10; ++k)
+    EXPECT_NEAR(r.values[k], exact[static_cast<std::size_t>(k)], 1e-10 * exact[static_cast<std::size_t>(k)]) << k;
   EXPECT_NEAR(r.values[1], r.values[2], 1e-10);  // the first double pair: both found
   expect_eigenpairs(p, r, 1e-5);
 }
@@ -171,7 +173,8 @@ TEST(BlockLanczos, EigenvalueBoundReturnsEveryEigenvalueBelowIt) {
   BlockLanczosOptions o;
   o.max_eigenvalue = 2e-3;
   // 4 sin^2(k pi / 2(n+1)) <= 2e-3  <=>  k <= 2(n+1)/pi asin(sqrt(5e-4))
-  const auto expected = static_cast<Index>(std::floor(2.0 * static_cast<double>(n + 1) / std::numbers::pi * std::asin(std::sqrt(5e-4))));
+  const auto expected =
+      static_cast<Index>(std::floor(2.0 * static_cast<double>(n + 1) / std::numbers::pi * std::asin(std::sqrt(5e-4))));
   const BlockLanczosResult r = solve(p, 0, o);
   EXPECT_EQ(r.values.size(), expected);
   EXPECT_LE(r.values.maxCoeff(), 2e-3);
@@ -219,8 +222,8 @@ TEST(BlockLanczos, EuclideanFormOfTheSymmetricOperatorGivesTheSameEigenpairs) {
   m.setFromTriplets(t.begin(), t.end());
   const Problem p{laplacian_1d(n), m};
   const SparseCholesky factor(p.k_lower, {});
-  const BlockLanczosResult y = block_lanczos(
-      n, [&](const Matrix& v) { return factor.solve_lower(p.m(factor.solve_upper(v))); }, {}, 10, {});
+  const BlockLanczosResult y =
+      block_lanczos(n, [&](const Matrix& v) { return factor.solve_lower(p.m(factor.solve_upper(v))); }, {}, 10, {});
   ASSERT_EQ(y.values.size(), 10);
   EXPECT_GT(y.block_solves, 1);
   EXPECT_LT((y.vectors.transpose() * y.vectors - Matrix::Identity(10, 10)).norm(), 1e-10);
@@ -248,7 +251,8 @@ TEST(SparseCholesky, CompactSupernodalFactorSolvesLikeTheMatrix) {
     // The two triangular halves: X = P^T L^-T L^-1 P B, and ||L^-1 P b||^2 = b^T A^-1 b.
     const Matrix y = f.solve_lower(b);
     EXPECT_LT((f.solve_upper(y) - x).norm(), 1e-13 * x.norm()) << n;
-    for (Index k = 0; k < 7; ++k) EXPECT_NEAR(y.col(k).squaredNorm(), b.col(k).dot(x.col(k)), 1e-12 * b.col(k).dot(x.col(k))) << n;
+    for (Index k = 0; k < 7; ++k)
+      EXPECT_NEAR(y.col(k).squaredNorm(), b.col(k).dot(x.col(k)), 1e-12 * b.col(k).dot(x.col(k))) << n;
     // One right-hand side as well as many.
     EXPECT_LT((f.solve(Matrix(b.col(3))) - x.col(3)).norm(), 1e-13 * x.col(3).norm()) << n;
     // The storage holds every nonzero of L, without the diagonal blocks' upper triangles:
@@ -262,7 +266,10 @@ TEST(SparseCholesky, CompactSupernodalFactorSolvesLikeTheMatrix) {
   // The triangular halves need the supernodal LL^T.
   const SparseCholesky ldlt(laplacian_1d(400), {}, Factorization::ldlt);
   EXPECT_THROW((void)ldlt.solve_lower(Matrix::Ones(400, 1)), std::logic_error);
-  EXPECT_LT((laplacian_1d(400).selfadjointView<Eigen::Lower>() * ldlt.solve(Matrix::Ones(400, 1)) - Matrix::Ones(400, 1)).norm(), 1e-10);
+  EXPECT_LT(
+      (laplacian_1d(400).selfadjointView<Eigen::Lower>() * ldlt.solve(Matrix::Ones(400, 1)) - Matrix::Ones(400, 1))
+          .norm(),
+      1e-10);
 }
 
 TEST(SparseCholesky, NodeGroupedOrderingSolvesAndNamesTheFailingColumn) {

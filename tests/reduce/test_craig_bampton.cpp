@@ -14,9 +14,9 @@
 #include "tests/support/calculix.h"
 #include "tests/support/modal.h"
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <filesystem>
@@ -47,7 +47,8 @@ mesh::InterfaceSpec face(const std::string& name, double x, Coupling coupling) {
   return s;
 }
 
-mesh::FeModel beam_model(const std::vector<mesh::InterfaceSpec>& specs, const mesh::AssemblyOptions& options = {.progress = false},
+mesh::FeModel beam_model(const std::vector<mesh::InterfaceSpec>& specs,
+                         const mesh::AssemblyOptions& options = {.progress = false},
                          std::array<int, 3> cells = {8, 2, 2}) {
   mesh::FeModel m;
   m.part_name = "beam";
@@ -172,7 +173,8 @@ TEST(CraigBampton, ModeSetIsOrthonormalAndRigidVectorsCarryNoStrainEnergy) {
   const Matrix momentum = r.transpose() * (model.matrices.mass * modes.psi);
   EXPECT_LT(momentum.cwiseAbs().maxCoeff(), 1e-8 * std::sqrt(model.mass.mass));
   // Fixed-interface modes ascend.
-  for (Index k = 1; k < modes.fixed_interface_hz.size(); ++k) EXPECT_LE(modes.fixed_interface_hz[k - 1], modes.fixed_interface_hz[k]);
+  for (Index k = 1; k < modes.fixed_interface_hz.size(); ++k)
+    EXPECT_LE(modes.fixed_interface_hz[k - 1], modes.fixed_interface_hz[k]);
 }
 
 TEST(CraigBampton, FreeFreeFrequenciesConvergeFromAboveWithFixedInterfaceModes) {
@@ -337,7 +339,8 @@ TEST(Invariants, ConsistentFormsEqualNodalSumsForALumpedMassAndTheBoxInertia) {
   inertia << yy + zz, -xy, -xz, -xy, xx + zz, -yz, -xz, -yz, xx + yy;
   inertia *= rho;
   EXPECT_NEAR(exact.mass, rho * a * b * c, 1e-12 * rho * a * b * c);
-  EXPECT_LT((exact.first_moment - rho * Vector3(a * a * b * c / 2, a * b * b * c / 2, a * b * c * c / 2)).norm(), 1e-12 * exact.mass);
+  EXPECT_LT((exact.first_moment - rho * Vector3(a * a * b * c / 2, a * b * b * c / 2, a * b * c * c / 2)).norm(),
+            1e-12 * exact.mass);
   EXPECT_LT((exact.inertia - inertia).norm(), 1e-12 * inertia.norm());
 }
 
@@ -353,7 +356,8 @@ TEST(CraigBampton, SingularKiiNamesTheFreeMotion) {
     EXPECT_NE(msg.find("rotation about the axis"), std::string::npos) << msg;
   }
   EXPECT_THROW((void)craig_bampton(beam_model({}), {.progress = false}), InputError);  // no boundary DOFs
-  EXPECT_THROW((void)craig_bampton(beam_model({face("root", 0.0, Coupling::rbe2)}), {.n_fixed_modes = 1000000, .progress = false}),
+  EXPECT_THROW((void)craig_bampton(beam_model({face("root", 0.0, Coupling::rbe2)}),
+                                   {.n_fixed_modes = 1000000, .progress = false}),
                InputError);
 }
 
@@ -413,14 +417,14 @@ TEST(CraigBampton, AShiftInsideTheSpectrumGivesTheModesNearestIt) {
   ASSERT_GT(f[4] - f[3], 1e-3 * f[4]);
   const double shift = 0.5 * (f[3] + f[4]) + 0.1 * (f[4] - f[3]);
   for (const Eigensolver solver : {Eigensolver::block_lanczos, Eigensolver::spectra}) {
-    const ModeSet near = craig_bampton(model, {.n_fixed_modes = 3, .shift_hz = shift, .eigensolver = solver, .progress = false});
+    const ModeSet near =
+        craig_bampton(model, {.n_fixed_modes = 3, .shift_hz = shift, .eigensolver = solver, .progress = false});
     ASSERT_EQ(near.fixed_interface_hz.size(), 3);
     const Vector& g = near.fixed_interface_hz;
     // The three nearest the shift in omega^2 (shift-invert), ascending.
     std::vector<double> expected(f.data(), f.data() + f.size());
-    std::sort(expected.begin(), expected.end(), [&](double a, double b) {
-      return std::abs(a * a - shift * shift) < std::abs(b * b - shift * shift);
-    });
+    std::sort(expected.begin(), expected.end(),
+              [&](double a, double b) { return std::abs(a * a - shift * shift) < std::abs(b * b - shift * shift); });
     expected.resize(3);
     std::sort(expected.begin(), expected.end());
     EXPECT_TRUE(std::find(expected.begin(), expected.end(), f[4]) != expected.end());
@@ -431,10 +435,12 @@ TEST(CraigBampton, AShiftInsideTheSpectrumGivesTheModesNearestIt) {
 TEST(CraigBampton, BlockLanczosAndSpectraGiveTheSameModeSet) {
   const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
   const ModeSet block = craig_bampton(model, {.n_fixed_modes = 8, .progress = false});
-  const ModeSet spectra = craig_bampton(model, {.n_fixed_modes = 8, .eigensolver = Eigensolver::spectra, .progress = false});
+  const ModeSet spectra =
+      craig_bampton(model, {.n_fixed_modes = 8, .eigensolver = Eigensolver::spectra, .progress = false});
   ASSERT_EQ(block.fixed_interface_hz.size(), 8);
   ASSERT_EQ(spectra.fixed_interface_hz.size(), 8);
-  for (Index k = 0; k < 8; ++k) EXPECT_NEAR(block.fixed_interface_hz[k], spectra.fixed_interface_hz[k], 1e-9 * spectra.fixed_interface_hz[k]) << k;
+  for (Index k = 0; k < 8; ++k)
+    EXPECT_NEAR(block.fixed_interface_hz[k], spectra.fixed_interface_hz[k], 1e-9 * spectra.fixed_interface_hz[k]) << k;
   ASSERT_EQ(block.n_modes(), spectra.n_modes());
   const Vector fb = block.frequencies_hz(), fs = spectra.frequencies_hz();
   for (Index k = 0; k < fb.size(); ++k) EXPECT_NEAR(fb[k], fs[k], 1e-9 * fs[k]) << k;
@@ -452,8 +458,10 @@ TEST(CraigBampton, BlockLanczosAndSpectraGiveTheSameModeSet) {
 void write_deck(const mesh::VolumeMesh& m, const std::filesystem::path& path, const std::string& extra) {
   mesh::VolumeMesh deck = m;
   deck.node_sets = {{"ROOT", test::nodes_on_plane(m, 0, 0.0)}};
-  mesh::write_inp(deck, path,
-                  "*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" + extra);
+  mesh::write_inp(
+      deck, path,
+      "*MATERIAL, NAME=STEEL\n*ELASTIC\n2.0e11, 0.3\n*DENSITY\n7860.\n*SOLID SECTION, ELSET=EALL, MATERIAL=STEEL\n" +
+          extra);
 }
 
 TEST(CalculixReference, FixedInterfaceFrequenciesEqualClampedFaceFrequencies) {
@@ -461,7 +469,9 @@ TEST(CalculixReference, FixedInterfaceFrequenciesEqualClampedFaceFrequencies) {
   const ModeSet modes = craig_bampton(model, {.n_fixed_modes = 6, .progress = false});
   const auto dir = test::fresh_directory("ccx-clamped");
   write_deck(model.mesh, dir / "clamped.inp", "*BOUNDARY\nROOT, 1, 3\n*STEP\n*FREQUENCY\n6\n*END STEP\n");
-  ASSERT_EQ(test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i clamped > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0);
+  ASSERT_EQ(
+      test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i clamped > ccx.log 2>&1", dir.string(), SHIMMY_CCX)),
+      0);
   const auto reference = test::read_ccx_frequencies(dir / "clamped.dat");
   ASSERT_EQ(reference.size(), 6u);
   for (std::size_t k = 0; k < 6; ++k) {
@@ -474,7 +484,8 @@ TEST(CalculixReference, GuyanStiffnessFromCcxMatrixStorageEqualsOurs) {
   const ModeSet modes = craig_bampton(model, {.progress = false});
   const auto dir = test::fresh_directory("ccx-matrixstorage");
   write_deck(model.mesh, dir / "free.inp", "*STEP\n*FREQUENCY, SOLVER=MATRIXSTORAGE\n*END STEP\n");
-  ASSERT_EQ(test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i free > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0);
+  ASSERT_EQ(
+      test::run(fmt::format("cd '{}' && OMP_NUM_THREADS=1 '{}' -i free > ccx.log 2>&1", dir.string(), SHIMMY_CCX)), 0);
   // .dof maps equation numbers to node.direction; .sti holds the upper triangle "row col value".
   std::vector<Index> dof_of_equation;
   {

@@ -81,8 +81,9 @@ TEST_F(AnalyseStage, HopfCurveSubcommandFindsBogdanovTakens) {
 }
 
 TEST_F(AnalyseStage, HopfCurvesDoNotDependOnTheNumberOfThreads) {
-  const std::string args = "hopf-curve --system demo:ab --set B=18 --parameter D --to 0.25 --second B --second-range "
-                           "10:25 -q -o ";
+  const std::string args =
+      "hopf-curve --system demo:ab --set B=18 --parameter D --to 0.25 --second B --second-range "
+      "10:25 -q -o ";
   std::filesystem::create_directories(dir / "one");
   std::filesystem::create_directories(dir / "two");
   ASSERT_EQ(analyse(args + "one -j 1").code, 0);
@@ -195,7 +196,8 @@ TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   expect_failure("continue --system missing.h5 --parameter D --to 1", {"missing.h5", "no such file"});
   test::write(dir / "foreign.h5", "not an HDF5 file at all");
   expect_failure("continue --system foreign.h5 --parameter D --to 1", {"foreign.h5"});
-  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9", {"--second-range 9"});
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9",
+                 {"--second-range 9"});
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second D --second-range 1:2", {"--second D"});
   expect_failure("continue --system demo:ab --parameter D --to 0", {"--to 0"});
   // Command-line misuse is exit code 2; a system must be named (it once defaulted to a demo).

@@ -123,13 +123,13 @@ TEST_F(AssembleStage, PicturesNameTheirAxesWithTheModelsUnits) {
     return s.str();
   };
   const std::string branch = labels("continue.h5");
-  for (const char* needle : {"\"xlabel\": \"V [m/s]\"", "\"ylabel\": \"rightmost Re(lambda) [1/s]\"",
-                             "\"ylabel\": \"its frequency [Hz]\"", "Eigenvalue traces: the 4 rightmost",
-                             "\"stable\"", "\"unstable\""})
+  for (const char* needle :
+       {"\"xlabel\": \"V [m/s]\"", "\"ylabel\": \"rightmost Re(lambda) [1/s]\"", "\"ylabel\": \"its frequency [Hz]\"",
+        "Eigenvalue traces: the 4 rightmost", "\"stable\"", "\"unstable\""})
     EXPECT_NE(branch.find(needle), std::string::npos) << needle << " in " << branch;
   const std::string curves = labels("hopf-curve.h5");
-  for (const char* needle : {"\"xlabel\": \"V [m/s]\"", "\"ylabel\": \"c_yaw [N m s/rad]\"",
-                             "\"title\": \"Hopf curves in (V, c_yaw)\""})
+  for (const char* needle :
+       {"\"xlabel\": \"V [m/s]\"", "\"ylabel\": \"c_yaw [N m s/rad]\"", "\"title\": \"Hopf curves in (V, c_yaw)\""})
     EXPECT_NE(curves.find(needle), std::string::npos) << needle << " in " << curves;
   // One legend entry for the boundary, however many curves (two Hopf points, two directions).
   const auto first = curves.find("\"Hopf curve\"");
@@ -153,7 +153,8 @@ TEST_F(AssembleStage, PicturesNameTheirAxesWithTheModelsUnits) {
     ASSERT_TRUE(std::getline(sides, line));
     const StageRun e = analyse(fmt::format("equilibrium --system model.h5 --set V={} --set c_yaw={} -o .", v, c));
     ASSERT_EQ(e.code, 0) << e.err;
-    const bool unstable = e.err.find(", 0 unstable") == std::string::npos && e.out.find(", 0 unstable") == std::string::npos;
+    const bool unstable =
+        e.err.find(", 0 unstable") == std::string::npos && e.out.find(", 0 unstable") == std::string::npos;
     unstable_seen += unstable ? 1 : 0;
     EXPECT_EQ(line, fmt::format("V={} c_yaw={}: {}", v, c, unstable ? "unstable" : "stable")) << e.out << e.err;
   }
@@ -166,8 +167,9 @@ TEST_F(AssembleStage, AnEquilibriumOutsideTheModelsDataStopsWithWhereAndNoOutput
   // equilibrium lies on the curve's extrapolation, which is not the model. shimmy-analyse
   // stops naming the force element and its table, exit code 1, no output file.
   std::string text = caster;
-  text += "\n[forces.centring]\ntype = \"rotational\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n"
-          "spring_curve = { x = [-0.01, 0.0, 0.01], y = [-10.0, 0.0, 10.0] }\npreload = 100.0\n";
+  text +=
+      "\n[forces.centring]\ntype = \"rotational\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n"
+      "spring_curve = { x = [-0.01, 0.0, 0.01], y = [-10.0, 0.0, 10.0] }\npreload = 100.0\n";
   test::write(dir / "model.toml", text);
   ASSERT_EQ(assemble("model.toml -o model.h5 -q").code, 0);
   std::filesystem::create_directory(dir / "out");
@@ -184,7 +186,8 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   expect_failure(replace(caster, "mass = 10.0", "mass = -1.0"), {"bad.toml:", "bodies.fork.mass"});
   expect_failure(replace(caster, "marker = \"contact\"", "marker = \"contakt\""),
                  {"bad.toml:", "tires.wheel.marker", "no marker 'contakt'"});
-  expect_failure(replace(caster, "damping = \"c_yaw\"", "damping = \"c_roll\""), {"forces.yaw_damper.damping", "c_roll"});
+  expect_failure(replace(caster, "damping = \"c_yaw\"", "damping = \"c_roll\""),
+                 {"forces.yaw_damper.damping", "c_roll"});
   expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
                  {"redundant constraints", "joint 'again'", "5 of its 5"});
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});

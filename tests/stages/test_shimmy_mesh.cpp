@@ -15,17 +15,20 @@
 namespace shimmy {
 namespace {
 
-using test::StageRun;
 using test::good_part;
 using test::k_box_stl;
+using test::StageRun;
 using test::write;
 
-StageRun run_mesh(const std::filesystem::path& dir, const std::string& args) { return test::run_stage(SHIMMY_MESH_EXE, dir, args); }
+StageRun run_mesh(const std::filesystem::path& dir, const std::string& args) {
+  return test::run_stage(SHIMMY_MESH_EXE, dir, args);
+}
 
 class MeshStage : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = test::fresh_directory(std::string("stage-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir =
+        test::fresh_directory(std::string("stage-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     write(dir / "box.stl", k_box_stl);
   }
   /// Runs on a part file with one substitution; expects failure with all `needles` in stderr.
@@ -36,7 +39,8 @@ class MeshStage : public ::testing::Test {
     for (const auto& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "result.fe.h5")) << "partial output left behind";
     for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-      EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << "temporary file left: " << entry.path();
+      EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos)
+          << "temporary file left: " << entry.path();
     }
   }
   static std::string replace(std::string s, const std::string& from, const std::string& to) {
@@ -83,7 +87,8 @@ TEST_F(MeshStage, CommandLineConventions) {
 }
 
 TEST_F(MeshStage, UnknownKeyNamesFileLineAndKey) {
-  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nsise = 3.0"), {"part.toml:14: unknown key 'mesh.sise'"});
+  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nsise = 3.0"),
+                 {"part.toml:14: unknown key 'mesh.sise'"});
 }
 
 TEST_F(MeshStage, AMisspeltRequiredKeyIsNamedWithTheKeyItMeant) {
@@ -99,7 +104,8 @@ TEST_F(MeshStage, MassRuleKeysTakeOnlyTheirRules) {
 }
 
 TEST_F(MeshStage, NanAndOutOfRangeParameters) {
-  expect_failure(replace(good_part(), "nu = 0.226", "nu = nan"), {"part.toml:9: key 'material.nu': expected a finite number"});
+  expect_failure(replace(good_part(), "nu = 0.226", "nu = nan"),
+                 {"part.toml:9: key 'material.nu': expected a finite number"});
   expect_failure(replace(good_part(), "nu = 0.226", "nu = 0.5"), {"key 'material.nu'", "out of range"});
   expect_failure(replace(good_part(), "E = 2.0e11", "E = -1.0"), {"part.toml:8: key 'material.E'", "out of range"});
   expect_failure(replace(good_part(), "unit = \"mm\"", "unit = \"furlong\""), {"unknown length unit 'furlong'"});
@@ -160,7 +166,8 @@ TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
 TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
   expect_failure(replace(good_part(), "radius = 15.0", "radius = 0.001"),
                  {"part.toml:24: [interfaces.tip]", "interface 'tip'", "matches no"});
-  expect_failure(replace(replace(good_part(), "center = [100.0, 10.0, 10.0]", "center = [100.0, 0.0, 0.0]"), "radius = 15.0", "radius = 0.5"),
+  expect_failure(replace(replace(good_part(), "center = [100.0, 10.0, 10.0]", "center = [100.0, 0.0, 0.0]"),
+                         "radius = 15.0", "radius = 0.5"),
                  {"interface 'tip'", "cannot carry"});
 }
 

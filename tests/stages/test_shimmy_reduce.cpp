@@ -13,7 +13,8 @@ using test::StageRun;
 class ReduceStage : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = test::fresh_directory(std::string("reduce-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir =
+        test::fresh_directory(std::string("reduce-") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     test::write(dir / "box.stl", test::k_box_stl);
     test::write(dir / "part.toml", test::good_part());
     ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "part.toml -o bar.fe.h5 -q").code, 0);
@@ -145,7 +146,8 @@ TEST_F(ReduceStage, DamagedIndexDataInFeFilesIsRefusedNamingTheDataset) {
   };
   for (const auto& [code, needles] : damages) {
     SCOPED_TRACE(code);
-    std::filesystem::copy_file(dir / "bar.fe.h5", dir / "damaged.fe.h5", std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::copy_file(dir / "bar.fe.h5", dir / "damaged.fe.h5",
+                               std::filesystem::copy_options::overwrite_existing);
     test::write(dir / "damage.py",
                 fmt::format("import h5py\nf = h5py.File('damaged.fe.h5', 'r+')\n{}\nf.close()\n", code));
     ASSERT_EQ(test::run(fmt::format("cd '{}' && {} damage.py", dir.string(), python)), 0);

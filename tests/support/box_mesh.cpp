@@ -44,9 +44,9 @@ mesh::VolumeMesh box_mesh(ElementType type, const Vector3& size, const std::arra
   for (int k = 0; k < n[2]; ++k) {
     for (int j = 0; j < n[1]; ++j) {
       for (int i = 0; i < n[0]; ++i) {
-        const std::array<Index, 8> c = {corner(i, j, k),         corner(i + 1, j, k),         corner(i + 1, j + 1, k),
-                                        corner(i, j + 1, k),     corner(i, j, k + 1),         corner(i + 1, j, k + 1),
-                                        corner(i + 1, j + 1, k + 1), corner(i, j + 1, k + 1)};
+        const std::array<Index, 8> c = {
+            corner(i, j, k),     corner(i + 1, j, k),     corner(i + 1, j + 1, k),     corner(i, j + 1, k),
+            corner(i, j, k + 1), corner(i + 1, j, k + 1), corner(i + 1, j + 1, k + 1), corner(i, j + 1, k + 1)};
         if (!mesh::is_tetrahedron(type)) {
           std::vector<Index> e(c.begin(), c.end());
           if (type != ElementType::hex8) {
@@ -70,7 +70,8 @@ mesh::VolumeMesh box_mesh(ElementType type, const Vector3& size, const std::arra
           std::vector<Index> e(v.begin(), v.end());
           if (type == ElementType::tet10) {
             static constexpr int edges[6][2] = {{0, 1}, {1, 2}, {2, 0}, {0, 3}, {1, 3}, {2, 3}};
-            for (const auto& ed : edges) e.push_back(midside(v[static_cast<std::size_t>(ed[0])], v[static_cast<std::size_t>(ed[1])]));
+            for (const auto& ed : edges)
+              e.push_back(midside(v[static_cast<std::size_t>(ed[0])], v[static_cast<std::size_t>(ed[1])]));
           }
           elements.push_back(std::move(e));
         }
@@ -86,7 +87,8 @@ mesh::VolumeMesh box_mesh(ElementType type, const Vector3& size, const std::arra
   const int per = mesh::n_element_nodes(type);
   block.connectivity.resize(per, static_cast<Index>(elements.size()));
   for (std::size_t e = 0; e < elements.size(); ++e) {
-    for (int a = 0; a < per; ++a) block.connectivity(a, static_cast<Index>(e)) = elements[e][static_cast<std::size_t>(a)];
+    for (int a = 0; a < per; ++a)
+      block.connectivity(a, static_cast<Index>(e)) = elements[e][static_cast<std::size_t>(a)];
     block.ids.push_back(static_cast<Index>(e + 1));
   }
   m.blocks.push_back(std::move(block));

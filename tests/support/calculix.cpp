@@ -46,9 +46,8 @@ std::filesystem::path process_root() {
     if (!std::getenv("SHIMMY_KEEP_TEST_FILES"))
       std::atexit([] {
         std::error_code ignored;
-        std::filesystem::remove_all(std::filesystem::temp_directory_path() /
-                                        ("shimmy-test-" + std::to_string(::getpid())),
-                                    ignored);
+        std::filesystem::remove_all(
+            std::filesystem::temp_directory_path() / ("shimmy-test-" + std::to_string(::getpid())), ignored);
       });
     return r;
   }();

@@ -4,9 +4,9 @@
 
 #include "io/eigen_types.h"
 
-#include <Eigen/SparseCholesky>
 #include <Spectra/MatOp/SparseSymMatProd.h>
 #include <Spectra/SymGEigsShiftSolver.h>
+#include <Eigen/SparseCholesky>
 
 #include <cmath>
 #include <numbers>
@@ -42,29 +42,29 @@ inline IntSparse restrict_to(const SparseMatrix& a, const std::vector<bool>& kee
 class ShiftInvertOp {
  public:
   using Scalar = double;
-  ShiftInvertOp(const IntSparse& k, const IntSparse& m) : m_k(k), m_m(m) {}
-  [[nodiscard]] Eigen::Index rows() const { return m_k.rows(); }
-  [[nodiscard]] Eigen::Index cols() const { return m_k.cols(); }
+  ShiftInvertOp(const IntSparse& k, const IntSparse& m) : k_(k), m_(m) {}
+  [[nodiscard]] Eigen::Index rows() const { return k_.rows(); }
+  [[nodiscard]] Eigen::Index cols() const { return k_.cols(); }
   void set_shift(double sigma) {
-    const IntSparse shifted = m_k - sigma * m_m;
-    m_solver.compute(shifted);
-    if (m_solver.info() != Eigen::Success) throw std::runtime_error("LDL^T of K - sigma M failed");
+    const IntSparse shifted = k_ - sigma * m_;
+    solver_.compute(shifted);
+    if (solver_.info() != Eigen::Success) throw std::runtime_error("LDL^T of K - sigma M failed");
   }
   void perform_op(const double* x_in, double* y_out) const {
     Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
     Eigen::Map<Eigen::VectorXd> y(y_out, rows());
-    y = m_solver.solve(x);
+    y = solver_.solve(x);
   }
 
  private:
-  const IntSparse& m_k;
-  const IntSparse& m_m;
-  Eigen::SimplicialLDLT<IntSparse> m_solver;
+  const IntSparse& k_;
+  const IntSparse& m_;
+  Eigen::SimplicialLDLT<IntSparse> solver_;
 };
 
 struct Modes {
-  Eigen::VectorXd eigenvalues;   ///< ascending, omega^2
-  Eigen::MatrixXd vectors;       ///< restricted DOFs, M-normalised
+  Eigen::VectorXd eigenvalues;  ///< ascending, omega^2
+  Eigen::MatrixXd vectors;      ///< restricted DOFs, M-normalised
   [[nodiscard]] double frequency_hz(Index i) const {
     return std::sqrt(std::max(eigenvalues[i], 0.0)) / (2.0 * std::numbers::pi);
   }

@@ -40,8 +40,7 @@ inline std::string read_text(const std::string& path) {
 inline std::string caster_text() { return read_text(std::string(SHIMMY_SOURCE_DIR) + "/data/caster/model.toml"); }
 
 /// The finite eigenvalues of the pencil (F_u, B) at (u, p), by the dense solver.
-inline analyse::Spectrum dense_spectrum(const analyse::System& s, const analyse::Vector& u,
-                                        const analyse::Vector& p) {
+inline analyse::Spectrum dense_spectrum(const analyse::System& s, const analyse::Vector& u, const analyse::Vector& p) {
   analyse::SparseMatrix j;
   s.jacobian(u, p, j, nullptr);
   analyse::EigenOptions eo;
@@ -77,7 +76,8 @@ inline void expect_each_near_one_of(const analyse::Spectrum& computed, const Eig
   ASSERT_EQ(computed.values.size(), expected.size()) << where;
   for (Eigen::Index k = 0; k < computed.values.size(); ++k) {
     double best = INFINITY;
-    for (Eigen::Index m = 0; m < expected.size(); ++m) best = std::min(best, std::abs(computed.values[k] - expected[m]));
+    for (Eigen::Index m = 0; m < expected.size(); ++m)
+      best = std::min(best, std::abs(computed.values[k] - expected[m]));
     EXPECT_LT(best, tolerance * (1 + std::abs(computed.values[k]))) << where << ": " << computed.values[k];
   }
 }

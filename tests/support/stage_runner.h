@@ -49,22 +49,29 @@ interface = "root"
 type = "fixed"
 i = "wall"
 j = "root"
-)";;
+)";
+;
 
 inline const char* k_box_stl =
     "solid box\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 0\n   vertex 100 20 0\n  endloop\n endfacet\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 20 0\n   vertex 100 0 0\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 0 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 20 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 0 20\n   vertex 100 20 20\n  endloop\n "
+    "endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 0 20\n   vertex 100 20 20\n   vertex 0 20 20\n  endloop\n "
+    "endfacet\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 0\n   vertex 100 0 20\n  endloop\n endfacet\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 100 0 20\n   vertex 0 0 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 0 20 20\n   vertex 100 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 100 20 20\n   vertex 100 20 0\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 0 20 20\n   vertex 100 20 20\n  endloop\n "
+    "endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 0 20 0\n   vertex 100 20 20\n   vertex 100 20 0\n  endloop\n "
+    "endfacet\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 0 20\n   vertex 0 20 20\n  endloop\n endfacet\n"
     " facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 0 20 20\n   vertex 0 20 0\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 0\n   vertex 100 20 20\n  endloop\n endfacet\n"
-    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 20\n   vertex 100 0 20\n  endloop\n endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 0\n   vertex 100 20 20\n  endloop\n "
+    "endfacet\n"
+    " facet normal 0 0 0\n  outer loop\n   vertex 100 0 0\n   vertex 100 20 20\n   vertex 100 0 20\n  endloop\n "
+    "endfacet\n"
     "endsolid box\n";
 
 inline std::string good_part(const std::string& geometry = "box.stl") {

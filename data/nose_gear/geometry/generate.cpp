@@ -50,8 +50,8 @@ void cylinder(shimmy::io::TomlTable t, const std::string& dir) {
   gmsh::vectorpair tube;
   std::vector<gmsh::vectorpair> map;
   gmsh::model::occ::cut({{3, outer}}, {{3, bore}}, tube, map);
-  const int lug = gmsh::model::occ::addBox(lug_min.x(), lug_min.y(), lug_min.z(), lug_size.x(), lug_size.y(),
-                                           lug_size.z());
+  const int lug =
+      gmsh::model::occ::addBox(lug_min.x(), lug_min.y(), lug_min.z(), lug_size.x(), lug_size.y(), lug_size.z());
   const int hole = cyl(hinge[0], lug_min.y() - 1, hinge[1], 0, lug_size.y() + 2, 0, rh, -1, kTwoPi);
   gmsh::vectorpair lug_cut;
   gmsh::model::occ::cut({{3, lug}}, {{3, hole}}, lug_cut, map);
@@ -83,11 +83,11 @@ void piston(shimmy::io::TomlTable t, const std::string& path, double axle_x) {
   gmsh::vectorpair tube;
   std::vector<gmsh::vectorpair> map;
   gmsh::model::occ::cut({{3, rod}}, {{3, inner}}, tube, map);
-  const int arm = gmsh::model::occ::addBox(arm_min.x() + axle_x, arm_min.y(), arm_min.z(), arm_size.x(),
-                                           arm_size.y(), arm_size.z());
+  const int arm = gmsh::model::occ::addBox(arm_min.x() + axle_x, arm_min.y(), arm_min.z(), arm_size.x(), arm_size.y(),
+                                           arm_size.z());
   const int stub = cyl(axle[0] + axle_x, axle_y[0], axle[1], 0, axle_y[1] - axle_y[0], 0, ra, -1, kTwoPi);
-  const int lug = gmsh::model::occ::addBox(lug_min.x(), lug_min.y(), lug_min.z(), lug_size.x(), lug_size.y(),
-                                           lug_size.z());
+  const int lug =
+      gmsh::model::occ::addBox(lug_min.x(), lug_min.y(), lug_min.z(), lug_size.x(), lug_size.y(), lug_size.z());
   gmsh::vectorpair fused;
   gmsh::model::occ::fuse(tube, {{3, arm}, {3, stub}, {3, lug}}, fused, map);
   gmsh::model::occ::synchronize();
