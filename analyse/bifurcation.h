@@ -116,6 +116,8 @@ struct BranchOptions {
   /// Initial direction in (u, parameter) space (n + 1 entries), e.g. from switch_branch;
   /// empty: along the parameter, in `continuation.direction`.
   Vector start_direction;
+  /// InputError naming the first field out of its range (continue_equilibria checks).
+  void validate() const;
 };
 
 /// Steady state for fixed parameters by damped Newton (dense or sparse LU).
@@ -176,6 +178,8 @@ struct CurveOptions {
   bool detect = true;  // BT, GH, ZH on Hopf curves; BT on fold curves
   NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
   std::function<void(int, double, double)> progress;
+  /// InputError naming the first field out of its range (the curve drivers check).
+  void validate() const;
 };
 
 /// Continues a Hopf point in two parameters (the point's own and `second`).

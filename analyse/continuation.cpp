@@ -62,8 +62,40 @@ double scaled_update(const Vector& dx, const Vector& x) {
 }
 }  // namespace
 
+namespace detail {
+void require_option(bool ok, const char* options, const char* field, double value, const char* expected) {
+  if (!ok) throw input_error("{} options: {} = {}: expected {}", options, field, value, expected);
+}
+}  // namespace detail
+
+void NewtonOptions::validate() const {
+  using detail::require_option;
+  require_option(max_iterations >= 1, "Newton", "max_iterations", max_iterations, "at least 1");
+  require_option(tolerance > 0 && std::isfinite(tolerance), "Newton", "tolerance", tolerance, "a positive number");
+  require_option(residual_tolerance > 0 && std::isfinite(residual_tolerance), "Newton", "residual_tolerance",
+                 residual_tolerance, "a positive number");
+}
+
+void ContinuationOptions::validate() const {
+  using detail::require_option;
+  const char* what = "continuation";
+  for (const auto& [name, v] :
+       {std::pair{"initial_step", initial_step}, {"min_step", min_step}, {"max_step", max_step}})
+    require_option(v > 0 && std::isfinite(v), what, name, v, "a positive number");
+  require_option(min_step <= max_step, what, "min_step", min_step, "at most max_step");
+  require_option(max_turn > 0 && max_turn <= M_PI, what, "max_turn", max_turn, "an angle in (0, pi] rad");
+  require_option(max_points >= 1, what, "max_points", max_points, "at least 1");
+  require_option(!std::isnan(parameter_min) && !std::isnan(parameter_max) && parameter_min <= parameter_max, what,
+                 "parameter_min", parameter_min, "a number at most parameter_max");
+  require_option(direction == 1 || direction == -1, what, "direction", direction, "+1 or -1");
+  require_option(fast_iterations >= 1 && fast_iterations <= slow_iterations, what, "fast_iterations", fast_iterations,
+                 "from 1 to slow_iterations");
+  newton.validate();
+}
+
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t, const Vector* x0,
                     LuSolver<double>* last_factors) {
+  options.validate();
   NewtonResult result;
   LuSolver<double> local;
   LuSolver<double>& lu = last_factors ? *last_factors : local;
@@ -169,6 +201,7 @@ Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, 
 
 Continuation::Continuation(Problem& problem, ContinuationOptions options, int parameter_component)
     : problem_(problem), options_(std::move(options)), component_(parameter_component), h_(options_.initial_step) {
+  options_.validate();
   if (problem.unknowns() != problem.equations() + 1)
     SHIMMY_FAIL("continuation: a curve problem needs one more unknown than equations");
   d_ = Vector::Ones(problem.unknowns());

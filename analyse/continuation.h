@@ -25,6 +25,11 @@ class Problem {
   virtual void accept(const Vector& /*x*/) {}
 };
 
+namespace detail {
+/// InputError "<options> options: <field> = <value>: expected <expected>" unless ok.
+void require_option(bool ok, const char* options, const char* field, double value, const char* expected);
+}  // namespace detail
+
 /// Newton's convergence tests are scaled, so that they hold on models whose unknowns span
 /// many orders of magnitude (rotations of 1e-4 rad beside multipliers of 1e5 N):
 /// - the update, component by component: max_j |dx_j| / (|x_j| + 1) <= tolerance;
@@ -37,6 +42,8 @@ struct NewtonOptions {
   double tolerance = 1e-10;          // scaled update
   double residual_tolerance = 1e-9;  // scaled residual
   bool damping = true;               // halve the step while the scaled residual grows
+  /// InputError naming the first field out of its range (newton() checks its options).
+  void validate() const;
 };
 
 struct NewtonResult {
@@ -83,6 +90,8 @@ struct ContinuationOptions {
   /// Newton iterations below which the step grows, above which it shrinks.
   int fast_iterations = 3;
   int slow_iterations = 6;
+  /// InputError naming the first field out of its range (Continuation checks its options).
+  void validate() const;
 };
 
 /// A point on a curve with its unit tangent.

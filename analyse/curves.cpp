@@ -303,14 +303,24 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
 
 }  // namespace
 
+void CurveOptions::validate() const {
+  continuation.validate();
+  locate.validate();
+  detail::require_option(!std::isnan(second_min) && !std::isnan(second_max) && second_min <= second_max, "curve",
+                         "second_min", second_min, "a number at most second_max");
+  for (double v : second_values) detail::require_option(std::isfinite(v), "curve", "second_values", v, "finite values");
+}
+
 Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
                            const CurveOptions& options) {
+  options.validate();
   auto [problem, x] = hopf_curve_problem(system, hopf, first, second, use_sparse(system, options.eigen));
   return run_curve(system, *problem, std::move(x), first, second, options, "hopf_curve");
 }
 
 Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
                            const CurveOptions& options) {
+  options.validate();
   auto [problem, x] = fold_curve_problem(system, fold, first, second, use_sparse(system, options.eigen));
   return run_curve(system, *problem, std::move(x), first, second, options, "fold_curve");
 }

@@ -377,8 +377,18 @@ NewtonResult solve_equilibrium(const System& system, Vector& u, const Vector& p,
   return newton(problem, u, options);
 }
 
+void BranchOptions::validate() const {
+  continuation.validate();
+  locate.validate();
+  detail::require_option(bisection_depth >= 1 && bisection_depth <= 60, "branch", "bisection_depth", bisection_depth,
+                         "from 1 to 60");
+  detail::require_option(start_direction.allFinite(), "branch", "start_direction", start_direction.size(),
+                         "finite entries");
+}
+
 Branch continue_equilibria(const System& system, const Vector& u0, const Vector& p, int parameter,
                            const BranchOptions& options) {
+  options.validate();
   if (parameter < 0 || parameter >= system.parameter_count())
     throw input_error("continuation: parameter index {} out of range (the system has {} parameters)", parameter,
                       system.parameter_count());

@@ -50,6 +50,25 @@ CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, con
                       y, z);
 }
 
+/// Newton on a minimally augmented system from x: the point it gives, with its iterations
+/// and residual, or unlocated with a note saying why.
+SpecialPoint newton_on(PointType type, Problem& problem, Vector& x, const NewtonOptions& options) {
+  const NewtonResult r = newton(problem, x, options);
+  SpecialPoint sp;
+  sp.type = type;
+  sp.newton_iterations = r.iterations;
+  sp.newton_updates = r.update_norms;
+  sp.scaled_residual = r.scaled_residual;
+  sp.located = r.converged;
+  if (!r.converged)
+    sp.note = fmt::format(
+        "Newton on the {} system did not converge ({} iterations, scaled residual {:.3g}, "
+        "last scaled update {:.3g})",
+        type == PointType::hopf ? "Hopf" : "fold", r.iterations, r.scaled_residual,
+        r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
+  return sp;
+}
+
 }  // namespace
 
 SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p, int parameter, Complex lambda,
@@ -69,21 +88,8 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
   HopfProblem hp(system, p, {parameter}, w.normalized(), q.normalized(), sparse);
   Vector x(n + 2);
   x << u, p[parameter], std::abs(lambda.imag());
-  const NewtonResult r = newton(hp, x, options);
-  SpecialPoint sp;
-  sp.type = PointType::hopf;
-  sp.newton_iterations = r.iterations;
-  sp.newton_updates = r.update_norms;
-  sp.scaled_residual = r.scaled_residual;
-  if (!r.converged) {
-    sp.note = fmt::format(
-        "Newton on the Hopf system did not converge ({} iterations, scaled residual {:.3g}, "
-        "last scaled update {:.3g})",
-        r.iterations, r.scaled_residual,
-        r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
-    return sp;
-  }
-  sp.located = true;
+  SpecialPoint sp = newton_on(PointType::hopf, hp, x, options);
+  if (!sp.located) return sp;
   sp.u = x.head(n);
   sp.p = hp.parameters(x);
   sp.omega = hp.omega(x);
@@ -109,21 +115,8 @@ SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p,
   FoldProblem fp(system, p, {parameter}, b.normalized(), c, sparse);
   Vector x(n + 1);
   x << u, p[parameter];
-  const NewtonResult r = newton(fp, x, options);
-  SpecialPoint sp;
-  sp.type = PointType::fold;
-  sp.newton_iterations = r.iterations;
-  sp.newton_updates = r.update_norms;
-  sp.scaled_residual = r.scaled_residual;
-  if (!r.converged) {
-    sp.note = fmt::format(
-        "Newton on the fold system did not converge ({} iterations, scaled residual {:.3g}, "
-        "last scaled update {:.3g})",
-        r.iterations, r.scaled_residual,
-        r.update_norms.empty() ? std::numeric_limits<double>::quiet_NaN() : r.update_norms.back());
-    return sp;
-  }
-  sp.located = true;
+  SpecialPoint sp = newton_on(PointType::fold, fp, x, options);
+  if (!sp.located) return sp;
   sp.u = x.head(n);
   sp.p = fp.parameters(x);
   sp.mode = fp.null_vectors(x).first.head(n).normalized().cast<Complex>();

@@ -1,5 +1,7 @@
 #include "analyse/simulation.h"
 
+#include "analyse/continuation.h"
+
 #include "io/error.h"
 
 #include <ida/ida.h>
@@ -92,8 +94,23 @@ Vector derivative_guess(const System& system, const Vector& u, const Vector& p) 
   return up;
 }
 
+void SimulationOptions::validate() const {
+  using detail::require_option;
+  const char* what = "simulation";
+  for (const auto& [name, v] : {std::pair{"t_end", t_end},
+                                {"output_interval", output_interval},
+                                {"rtol", rtol},
+                                {"atol", atol},
+                                {"algebraic_atol", algebraic_atol}})
+    require_option(v > 0 && std::isfinite(v), what, name, v, "a positive number");
+  require_option(max_step >= 0 && std::isfinite(max_step), what, "max_step", max_step, "0 (IDA's choice) or a step");
+  require_option(max_steps >= 1, what, "max_steps", static_cast<double>(max_steps), "at least 1");
+  require_option(max_order >= 0 && max_order <= 5, what, "max_order", max_order, "0 (IDA's 5) to 5");
+}
+
 Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, const Vector& p,
                     const SimulationOptions& options) {
+  options.validate();
   const int n = system.dimension();
   if (u0.size() != n || up0.size() != n) throw input_error("simulate: the initial state has the wrong size");
   if (!(options.t_end > 0) || !(options.output_interval > 0))

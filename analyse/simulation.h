@@ -34,6 +34,8 @@ struct SimulationOptions {
   /// trajectory then stores nothing but the counts, so that memory does not grow with t_end.
   std::function<void(double, const Vector&)> on_output;
   bool keep_states = true;
+  /// InputError naming the first field out of its range (simulate checks its options).
+  void validate() const;
 };
 
 /// The number of outputs of a run, t = 0 included: what `on_output` will be called with.
