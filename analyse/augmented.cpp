@@ -106,13 +106,7 @@ struct HopfProblem::Evaluation : PointEvaluation {
 };
 
 HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse)
-    : system_(system),
-      p_(std::move(p)),
-      free_(std::move(free)),
-      b_(std::move(b)),
-      c_(std::move(c)),
-      n_(system.dimension()),
-      sparse_(sparse) {}
+    : BorderedProblem(system, std::move(p), std::move(free), std::move(b), std::move(c), sparse) {}
 
 HopfProblem::~HopfProblem() = default;
 
@@ -228,13 +222,7 @@ struct FoldProblem::Evaluation : PointEvaluation {
 };
 
 FoldProblem::FoldProblem(const System& system, Vector p, std::vector<int> free, Vector b, Vector c, bool sparse)
-    : system_(system),
-      p_(std::move(p)),
-      free_(std::move(free)),
-      b_(std::move(b)),
-      c_(std::move(c)),
-      n_(system.dimension()),
-      sparse_(sparse) {}
+    : BorderedProblem(system, std::move(p), std::move(free), std::move(b), std::move(c), sparse) {}
 
 FoldProblem::~FoldProblem() = default;
 

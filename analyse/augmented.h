@@ -31,6 +31,36 @@ class EquilibriumProblem final : public Problem {
   bool sparse_;
 };
 
+/// What the minimally augmented Hopf and fold systems share: the system, the parameters
+/// with the free ones among them, and the borders b, c of their bordered matrix
+/// [A, b; c^H, 0] (complex for Hopf, real for folds).
+template <typename Border>
+class BorderedProblem : public Problem {
+ public:
+  BorderedProblem(const BorderedProblem&) = delete;
+  BorderedProblem& operator=(const BorderedProblem&) = delete;
+  [[nodiscard]] bool sparse() const override { return sparse_; }
+  [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
+
+ protected:
+  BorderedProblem(const System& system, Vector p, std::vector<int> free, Border b, Border c, bool sparse)
+      : system_(system),
+        p_(std::move(p)),
+        free_(std::move(free)),
+        b_(std::move(b)),
+        c_(std::move(c)),
+        n_(system.dimension()),
+        sparse_(sparse) {}
+  ~BorderedProblem() override = default;
+
+  const System& system_;
+  Vector p_;
+  std::vector<int> free_;
+  Border b_, c_;
+  int n_;
+  bool sparse_;
+};
+
 /// F(u, p) = 0, Re g = Im g = 0 with unknowns (u, p[free], w): Hopf points (one free
 /// parameter) and Hopf curves (two).
 ///
@@ -39,20 +69,16 @@ class EquilibriumProblem final : public Problem {
 /// the bordered matrix M), so that each Newton iteration factors M once, and the adjoint
 /// system M^H [w; h] = e reuses those factors. `accept` (new borders) keeps F and its
 /// derivatives and refactors only M.
-class HopfProblem final : public Problem {
+class HopfProblem final : public BorderedProblem<CVector> {
  public:
   HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse);
   ~HopfProblem() override;
-  HopfProblem(const HopfProblem&) = delete;
-  HopfProblem& operator=(const HopfProblem&) = delete;
   [[nodiscard]] int equations() const override { return n_ + 2; }
   [[nodiscard]] int unknowns() const override { return n_ + static_cast<int>(free_.size()) + 1; }
   void residual(const Vector& x, Vector& r) override;
   void jacobian(const Vector& x, SparseMatrix& jac) override;
-  [[nodiscard]] bool sparse() const override { return sparse_; }
   /// Refreshes the borders with the current null vectors (keeps M well conditioned).
   void accept(const Vector& x) override;
-  [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
   [[nodiscard]] double omega(const Vector& x) const { return x[x.size() - 1]; }
   /// Right and left null vectors of F_u - i w B at x (from the bordered solves).
   [[nodiscard]] std::pair<CVector, CVector> null_vectors(const Vector& x);
@@ -62,42 +88,26 @@ class HopfProblem final : public Problem {
  private:
   struct Evaluation;
   const Evaluation& evaluate(const Vector& x, bool adjoint);
-  const System& system_;
-  Vector p_;
-  std::vector<int> free_;
-  CVector b_, c_;
-  int n_;
-  bool sparse_;
   std::unique_ptr<Evaluation> last_;
 };
 
 /// F(u, p) = 0, g = 0 with unknowns (u, p[free]): fold points and fold curves. Keeps the
 /// last point's evaluation like HopfProblem.
-class FoldProblem final : public Problem {
+class FoldProblem final : public BorderedProblem<Vector> {
  public:
   FoldProblem(const System& system, Vector p, std::vector<int> free, Vector b, Vector c, bool sparse);
   ~FoldProblem() override;
-  FoldProblem(const FoldProblem&) = delete;
-  FoldProblem& operator=(const FoldProblem&) = delete;
   [[nodiscard]] int equations() const override { return n_ + 1; }
   [[nodiscard]] int unknowns() const override { return n_ + static_cast<int>(free_.size()); }
   void residual(const Vector& x, Vector& r) override;
   void jacobian(const Vector& x, SparseMatrix& jac) override;
-  [[nodiscard]] bool sparse() const override { return sparse_; }
   void accept(const Vector& x) override;
-  [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
   /// [v; g] and [w; h] of the bordered system and its transpose (n + 1 entries each).
   [[nodiscard]] std::pair<Vector, Vector> null_vectors(const Vector& x);
 
  private:
   struct Evaluation;
   const Evaluation& evaluate(const Vector& x, bool adjoint);
-  const System& system_;
-  Vector p_;
-  std::vector<int> free_;
-  Vector b_, c_;
-  int n_;
-  bool sparse_;
   std::unique_ptr<Evaluation> last_;
 };
 
