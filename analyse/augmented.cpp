@@ -156,25 +156,23 @@ void HopfProblem::residual(const Vector& x, Vector& r) {
 void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   const Evaluation& e = evaluate(x, true);
   const int nf = static_cast<int>(free_.size());
-  System::SecondDerivatives h;
-  system_.second_derivatives(e.u, e.p, e.v.real(), e.v.imag(), h);
   // dM/dz v = H_r + i H_i with H = d(F_u v)/dz - i w d(B v)/dz; g_z = -w^H H.
-  // With wbar = wr - i wi: H^T wbar = (Hr^T wr + Hi^T wi) + i (Hi^T wr - Hr^T wi).
-  const Vector wr = e.w.real(), wi = e.w.imag();
-  auto rows_of = [&](const auto& hr_f, const auto& hi_f, const auto* hr_b, const auto* hi_b) {
-    // Hr = Hf_r + w Hb_i, Hi = Hf_i - w Hb_r
-    Vector gr = -(hr_f.transpose() * wr + hi_f.transpose() * wi);
-    Vector gi = -(hi_f.transpose() * wr - hr_f.transpose() * wi);
-    if (hr_b) {
-      gr -= e.omega * (hi_b->transpose() * wr - hr_b->transpose() * wi);
-      gi -= -e.omega * (hr_b->transpose() * wr + hi_b->transpose() * wi);
+  // With wbar = wr - i wi: H^T wbar = (Hr^T wr + Hi^T wi) + i (Hi^T wr - Hr^T wi), and
+  // Hr = Hf_r + w Hb_i, Hi = Hf_i - w Hb_r. The rows h.fu[s][k] = Hf_k^T y_s (k: vr, vi;
+  // s: wr, wi) come from one reverse sweep.
+  System::SecondDerivativeRows h;
+  system_.second_derivative_rows(e.u, e.p, e.v.real(), e.v.imag(), e.w.real(), e.w.imag(), h);
+  auto rows_of = [&](const Vector(&f)[2][2], const Vector(&b)[2][2]) {
+    Vector gr = -(f[0][0] + f[1][1]);
+    Vector gi = -(f[0][1] - f[1][0]);
+    if (h.mass_varies) {
+      gr -= e.omega * (b[0][1] - b[1][0]);
+      gi += e.omega * (b[0][0] + b[1][1]);
     }
     return std::pair<Vector, Vector>(gr, gi);
   };
-  auto [gur, gui] =
-      rows_of(h.hf_u[0], h.hf_u[1], h.mass_varies ? &h.hb_u[0] : nullptr, h.mass_varies ? &h.hb_u[1] : nullptr);
-  auto [gpr, gpi] =
-      rows_of(h.hf_p[0], h.hf_p[1], h.mass_varies ? &h.hb_p[0] : nullptr, h.mass_varies ? &h.hb_p[1] : nullptr);
+  auto [gur, gui] = rows_of(h.fu, h.bu);
+  auto [gpr, gpi] = rows_of(h.fp, h.bp);
   // g_w = -w^H (-i B) v = i w^H B v
   const CVector bv = e.b.cast<Complex>() * e.v;
   const Complex gw = Complex(0.0, 1.0) * e.w.dot(bv);  // dot conjugates the first argument
@@ -264,10 +262,10 @@ void FoldProblem::residual(const Vector& x, Vector& r) {
 void FoldProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   const Evaluation& e = evaluate(x, true);
   const Vector v = e.vg.head(n_), w = e.wh.head(n_);
-  System::SecondDerivatives h;
-  system_.second_derivatives(e.u, e.p, v, Vector::Zero(n_), h);
-  const Vector gu = -(h.hf_u[0].transpose() * w);
-  const Vector gp = -(h.hf_p[0].transpose() * w);
+  System::SecondDerivativeRows h;
+  system_.second_derivative_rows(e.u, e.p, v, Vector::Zero(n_), w, Vector::Zero(n_), h);
+  const Vector gu = -h.fu[0][0];
+  const Vector gp = -h.fp[0][0];
   Triplets t;
   t.reserve(e.fu.nonZeros() + (n_ + 2) * (free_.size() + 1));
   add_equilibrium_rows(e.fu, e.fp, free_, t);

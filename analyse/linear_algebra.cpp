@@ -56,6 +56,11 @@ namespace {
 double inverse_power_of_two(double m) {
   return m > 0.0 && std::isfinite(m) ? std::exp2(-std::round(std::log2(m))) : 1.0;
 }
+/// A size of an entry for the equilibration: |x|, and max(|Re x|, |Im x|) for complex x
+/// (within sqrt 2 of the modulus, and without the hypot that made the complex scaling
+/// loops a tenth of a Hopf curve's time).
+double magnitude(double x) { return std::abs(x); }
+double magnitude(const Complex& x) { return std::max(std::abs(x.real()), std::abs(x.imag())); }
 }  // namespace
 
 template <typename Scalar>
@@ -95,12 +100,12 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
   Vector row_max = Vector::Zero(rows_), col_max = Vector::Zero(rows_);
   for (int k = 0; k < rows_; ++k)
     for (typename Sparse::InnerIterator it(a, k); it; ++it)
-      row_max[it.row()] = std::max(row_max[it.row()], std::abs(it.value()));
+      row_max[it.row()] = std::max(row_max[it.row()], magnitude(it.value()));
   impl_->row_scale.resize(rows_);
   for (int i = 0; i < rows_; ++i) impl_->row_scale[i] = inverse_power_of_two(row_max[i]);
   for (int k = 0; k < rows_; ++k)
     for (typename Sparse::InnerIterator it(a, k); it; ++it)
-      col_max[k] = std::max(col_max[k], std::abs(it.value()) * impl_->row_scale[it.row()]);
+      col_max[k] = std::max(col_max[k], magnitude(it.value()) * impl_->row_scale[it.row()]);
   impl_->col_scale.resize(rows_);
   for (int k = 0; k < rows_; ++k) impl_->col_scale[k] = inverse_power_of_two(col_max[k]);
   Mat d = Mat::Zero(rows_, rows_);

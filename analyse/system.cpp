@@ -14,6 +14,24 @@ int System::parameter_index(const std::string& name) const {
   return static_cast<int>(it - names.begin());
 }
 
+void System::second_derivative_rows(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
+                                    const Vector& y1, const Vector& y2, SecondDerivativeRows& out) const {
+  SecondDerivatives h;
+  second_derivatives(u, p, x1, x2, h);
+  out.mass_varies = h.mass_varies;
+  for (int s = 0; s < 2; ++s) {
+    const Vector& y = s == 0 ? y1 : y2;
+    for (int k = 0; k < 2; ++k) {
+      out.fu[s][k] = h.hf_u[k].transpose() * y;
+      out.fp[s][k] = h.hf_p[k].transpose() * y;
+      if (h.mass_varies) {
+        out.bu[s][k] = h.hb_u[k].transpose() * y;
+        out.bp[s][k] = h.hb_p[k].transpose() * y;
+      }
+    }
+  }
+}
+
 Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries) {
   Coloring c;
   std::vector<Eigen::Triplet<double, int>> t;

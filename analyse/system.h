@@ -10,6 +10,7 @@
 /// few residual evaluations. See docs/continuation.md for a complete example.
 
 #include "analyse/dual.h"
+#include "analyse/tape.h"
 #include "io/eigen_types.h"
 
 #include <Eigen/Dense>
@@ -69,6 +70,18 @@ class System {
   };
   virtual void second_derivatives(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
                                   SecondDerivatives& out) const = 0;
+  /// The same second derivatives contracted on the left with y_1, y_2: for s, k in {0, 1},
+  /// fu[s][k] = (d(F_u x_k)/du)^T y_s and fp[s][k] = (d(F_u x_k)/dp)^T y_s, and bu, bp the
+  /// same of B(u, p) x_k (left empty when B is constant). These are the rows of the
+  /// minimally augmented Newton matrices (g_u = -w^H d(M v)/du). The default contracts
+  /// `second_derivatives`; AutoDiffSystem gets them by one reverse sweep (tape.h) instead
+  /// of building the matrices.
+  struct SecondDerivativeRows {
+    Vector fu[2][2], fp[2][2], bu[2][2], bp[2][2];
+    bool mass_varies = false;
+  };
+  virtual void second_derivative_rows(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
+                                      const Vector& y1, const Vector& y2, SecondDerivativeRows& out) const;
   /// Symmetric bilinear form B(x, y) = d^2/ds dt F(u + s x + t y, p) and trilinear form
   /// C(x, y, z) of F, for normal forms.
   [[nodiscard]] virtual Vector bilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y) const = 0;
@@ -288,6 +301,60 @@ class AutoDiffSystem final : public System {
           for (int i = 0; i < n_; ++i)
             for (int m = 0; m < 2; ++m) out.hb_p[m](i, k) = bd[i].d[k - k0].d[m];
       }
+    }
+  }
+
+  void second_derivative_rows(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2, const Vector& y1,
+                              const Vector& y2, SecondDerivativeRows& out) const override {
+    // Forward over reverse: the inputs' two lanes carry x_1, x_2, the sweep's two seeds are
+    // y_1, y_2; input k's adjoint for seed s is d/du_k (y_s^T F) with lanes y_s^T d(F_u x)/du_k.
+    using I = Dual<double, 2>;
+    using R = Taped<I>;
+    using Seeds = std::vector<std::pair<int, std::array<I, 2>>>;
+    thread_local Tape<I> tape;
+    const int np = static_cast<int>(p.size());
+    std::vector<R> ud(n_), pd(np), fd(n_);
+    auto seeds_of = [&](const std::vector<R>& out_d) {
+      Seeds seeds;
+      seeds.reserve(n_);
+      for (int i = 0; i < n_; ++i)
+        if (out_d[i].index >= 0) seeds.push_back({out_d[i].index, {I(y1[i]), I(y2[i])}});
+      return seeds;
+    };
+    auto rows = [&](const auto& adjoints, Vector(&on_u)[2][2], Vector(&on_p)[2][2]) {
+      for (int s = 0; s < 2; ++s)
+        for (int k = 0; k < 2; ++k) {
+          on_u[s][k].resize(n_);
+          on_p[s][k].resize(np);
+          for (int j = 0; j < n_; ++j) on_u[s][k][j] = adjoints[j][s].d[k];
+          for (int j = 0; j < np; ++j) on_p[s][k][j] = adjoints[n_ + j][s].d[k];
+        }
+    };
+    {
+      TapeRecording<I> recording(tape);
+      for (int i = 0; i < n_; ++i) {
+        I v(u[i]);
+        v.d = {x1[i], x2[i]};
+        ud[i] = tape.input(v);
+      }
+      for (int k = 0; k < np; ++k) pd[k] = tape.input(I(p[k]));
+      model_.template rhs<R>(ud, pd, fd);
+      rows(tape.template sweep<2>(seeds_of(fd)), out.fu, out.fp);
+    }
+    out.mass_varies = HasMass<Model>;
+    if constexpr (HasMass<Model>) {
+      // B(u) x_k is linear in x: the lanes of z carry x_k, u and p only values.
+      TapeRecording<I> recording(tape);
+      std::vector<R> zd(n_), bd(n_);
+      for (int i = 0; i < n_; ++i) {
+        ud[i] = tape.input(I(u[i]));
+        I z(0.0);
+        z.d = {x1[i], x2[i]};
+        zd[i] = R(z);
+      }
+      for (int k = 0; k < np; ++k) pd[k] = tape.input(I(p[k]));
+      model_.template mass_times<R>(ud, pd, zd, bd);
+      rows(tape.template sweep<2>(seeds_of(bd)), out.bu, out.bp);
     }
   }
 

@@ -12,3 +12,6 @@ target_compile_definitions(bench_continuation PRIVATE SHIMMY_SOURCE_DIR="${PROJE
 add_executable(bench_assemble bench_assemble.cpp)
 target_link_libraries(bench_assemble PRIVATE shimmy::analyse shimmy::assemble shimmy::flags)
 target_include_directories(bench_assemble PRIVATE "${PROJECT_SOURCE_DIR}")
+add_executable(bench_derivatives bench_derivatives.cpp)
+target_link_libraries(bench_derivatives PRIVATE shimmy::analyse shimmy::assemble shimmy::flags)
+target_include_directories(bench_derivatives PRIVATE "${PROJECT_SOURCE_DIR}")

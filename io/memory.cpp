@@ -54,6 +54,12 @@ void release_free_memory() {
 #endif
 }
 
+void keep_freed_memory() {
+#if defined(__GLIBC__)
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
+}
+
 ResidentMemory resident_memory() {
   ResidentMemory out;
   std::ifstream status("/proc/self/status");

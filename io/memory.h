@@ -35,6 +35,14 @@ void tune_malloc_for_large_arrays(char** argv);
 /// than any of them (docs/performance.md, "Memory"). A no-op without glibc.
 void release_free_memory();
 
+/// Keeps the memory freed at the top of malloc's heaps instead of giving it back to the
+/// kernel (glibc's M_TRIM_THRESHOLD): for programs that free and allocate the same
+/// megabytes many times a second on several threads (shimmy-analyse's curves, each Newton
+/// step's dense factors and AD buffers), where every trim is faulted in again at the next
+/// allocation. Measured on the nose gear's map, two threads: 1.65 -> 1.50 s, kernel time
+/// 0.22 -> 0.08 s. Not for the reduction, whose peak it raised by 3 %. A no-op without glibc.
+void keep_freed_memory();
+
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];
 /// zeros where unavailable.
 struct ResidentMemory {

@@ -23,6 +23,7 @@
 #include "io/cli.h"
 #include "io/error.h"
 #include "io/hdf5.h"
+#include "io/memory.h"
 #include "io/progress.h"
 #include "io/provenance.h"
 #include "stages/analyse_systems.h"
@@ -677,6 +678,7 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
 }  // namespace
 
 int main(int argc, char** argv) {
+  io::keep_freed_memory();  // before any thread: curves free and allocate the same buffers
   CLI::App app{"shimmy-analyse: equilibria, stability, continuation and Hopf curves", "shimmy-analyse"};
   io::CommonOptions common;
   io::add_common_options(app, common, "shimmy-analyse",

@@ -49,6 +49,28 @@ void check_model(const Model& model, const Vector& u, const Vector& p) {
     EXPECT_TRUE(hp.ok) << "lane " << k << ": d(F_u x)/dp " << hp.describe();
   }
 
+  // The Newton rows y_s^T d(F_u x_k)/dz by one reverse sweep equal the contractions of
+  // the forward-mode second derivatives just checked (the System default), mass terms too.
+  const Vector y1 = random_vector(n, 15), y2 = random_vector(n, 16);
+  System::SecondDerivativeRows reverse, forward;
+  s.second_derivative_rows(u, p, x1, x2, y1, y2, reverse);
+  s.System::second_derivative_rows(u, p, x1, x2, y1, y2, forward);
+  ASSERT_EQ(reverse.mass_varies, forward.mass_varies);
+  auto expect_rows_equal = [](const Vector(&a)[2][2], const Vector(&b)[2][2], const char* what) {
+    for (int i = 0; i < 2; ++i)
+      for (int k = 0; k < 2; ++k) {
+        ASSERT_EQ(a[i][k].size(), b[i][k].size()) << what;
+        EXPECT_LE((a[i][k] - b[i][k]).lpNorm<Eigen::Infinity>(), 1e-12 * (1.0 + b[i][k].lpNorm<Eigen::Infinity>()))
+            << what << " seed " << i << " lane " << k;
+      }
+  };
+  expect_rows_equal(reverse.fu, forward.fu, "d(F_u x)/du");
+  expect_rows_equal(reverse.fp, forward.fp, "d(F_u x)/dp");
+  if (forward.mass_varies) {
+    expect_rows_equal(reverse.bu, forward.bu, "d(B x)/du");
+    expect_rows_equal(reverse.bp, forward.bp, "d(B x)/dp");
+  }
+
   // Bilinear form: B(x, y) = d/dt F_u(u + t y) x; symmetric.
   const Vector y = random_vector(n, 13), z = random_vector(n, 14);
   const double e = 1e-6;

@@ -156,6 +156,64 @@ TEST_F(FlexibleBar, MassJacobianOfASpinningVibratingBarMatchesFiniteDifferences)
   EXPECT_LT(worst, 1e-6 * scale);
 }
 
+TEST_F(FlexibleBar, NewtonRowsOfASpinningVibratingBarBySweepMatchForwardModeAndDifferences) {
+  // The rows y^T d(F_u x)/du and y^T d(B x)/du of the minimally augmented Newton matrices,
+  // by one reverse sweep, on a free flexible bar turned, spinning and deformed (every FFRF
+  // inertia term alive): equal to the nested forward-mode second derivatives contracted
+  // (to round-off), and to central differences of y^T F_u(u) x and y^T B(u) x.
+  const std::string text = "name = \"free bar\"\n[bodies.bar]\nmodes = \"bar.modes.h5\"\nposition = [0.1, 0.0, 0.0]\n";
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(text, "free.toml", file_modes_loader(dir))));
+  const Layout& l = s.model().layout();
+  const int n = s.dimension();
+  Vector u = as_vector(s.model().initial_state());
+  for (int i = 0; i < n; ++i) u[i] += 0.05 * std::sin(1.3 * i + 0.2);
+  const double e[4] = {0.9, 0.3, -0.2, 0.25};
+  const double en = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3]);
+  for (int k = 0; k < 4; ++k) u[l.q(0) + 3 + k] = e[k] / en;
+  for (int k = 0; k < l.modes[0]; ++k) u[l.eta(0) + k] = 1e-4 * (k + 1);
+  const Vector p(0);
+  Vector x1(n), x2(n), y1(n), y2(n);
+  for (int i = 0; i < n; ++i) {
+    x1[i] = std::sin(1.0 + i), x2[i] = std::cos(0.5 * i), y1[i] = std::cos(2.0 + 0.7 * i), y2[i] = std::sin(0.3 * i);
+  }
+  analyse::System::SecondDerivativeRows reverse, forward;
+  s.second_derivative_rows(u, p, x1, x2, y1, y2, reverse);
+  s.analyse::System::second_derivative_rows(u, p, x1, x2, y1, y2, forward);
+  ASSERT_TRUE(reverse.mass_varies);
+  for (int i = 0; i < 2; ++i)
+    for (int k = 0; k < 2; ++k) {
+      const double fs = forward.fu[i][k].cwiseAbs().maxCoeff(), bs = forward.bu[i][k].cwiseAbs().maxCoeff();
+      ASSERT_GT(fs, 0.0);
+      ASSERT_GT(bs, 0.0);
+      EXPECT_LT((reverse.fu[i][k] - forward.fu[i][k]).cwiseAbs().maxCoeff(), 1e-12 * fs) << i << k;
+      EXPECT_LT((reverse.bu[i][k] - forward.bu[i][k]).cwiseAbs().maxCoeff(), 1e-12 * bs) << i << k;
+    }
+  // The differences: F_u's modal-stiffness entries (1e10 here) change with the spin
+  // (centrifugal terms) and carry round-off of 1e-6, which a small step turns into the
+  // whole difference. F_u is linear in the velocities (the FFRF terms are quadratic in
+  // them): a step of 0.1 is exact there; the coordinates take 1e-4.
+  double worst_f = 0.0, worst_b = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const bool velocity = j >= l.v(0) && j < l.v(0) + l.velocities(0);
+    const double h = (velocity ? 0.1 : 1e-4) * (1.0 + std::abs(u[j]));
+    Vector up = u, um = u;
+    up[j] += h;
+    um[j] -= h;
+    analyse::SparseMatrix jp, jm;
+    s.jacobian(up, p, jp, nullptr);
+    s.jacobian(um, p, jm, nullptr);
+    // Differences of the matrices before the products: the modal stiffness (1e10 here,
+    // constant) cancels exactly instead of drowning the difference in round-off.
+    const analyse::SparseMatrix dj = jp - jm, db = s.mass(up, p) - s.mass(um, p);
+    const double fd_f = y1.dot(dj * x1) / (2 * h);
+    const double fd_b = y2.dot(db * x1) / (2 * h);
+    worst_f = std::max(worst_f, std::abs(fd_f - reverse.fu[0][0][j]));
+    worst_b = std::max(worst_b, std::abs(fd_b - reverse.bu[1][0][j]));
+  }
+  EXPECT_LT(worst_f, 1e-4 * reverse.fu[0][0].cwiseAbs().maxCoeff());
+  EXPECT_LT(worst_b, 1e-4 * reverse.bu[1][0].cwiseAbs().maxCoeff());
+}
+
 TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   test::write(dir / "clamped.toml", kClamped);
   const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o clamped.h5");
