@@ -33,7 +33,7 @@ int residual(realtype /*t*/, N_Vector y, N_Vector yp, N_Vector rr, void* data) {
   Vector f;
   c.system.residual(u, c.p, f);
   if (!f.allFinite()) return 1;  // recoverable: IDA retries with a smaller step
-  view_mut(rr, c.n) = c.system.mass(u, c.p) * up - f;
+  view_mut(rr, c.n) = c.system.mass_times(u, c.p, up) - f;
   return 0;
 }
 

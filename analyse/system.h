@@ -57,6 +57,11 @@ class System {
   virtual void jacobian(const Vector& u, const Vector& p, SparseMatrix& fu, Matrix* fp) const = 0;
   /// The mass matrix B(u, p).
   [[nodiscard]] virtual SparseMatrix mass(const Vector& u, const Vector& p) const = 0;
+  /// B(u, p) z without the matrix (a DAE integrator's residual B u' - F): the default
+  /// multiplies `mass`; AutoDiffSystem evaluates the model's product once.
+  [[nodiscard]] virtual Vector mass_times(const Vector& u, const Vector& p, const Vector& z) const {
+    return mass(u, p) * z;
+  }
   /// Derivatives of the directional derivatives F_u(u,p) x_k (k = 1, 2) with respect to u
   /// (sparse, pattern of F_u) and p (dense), and likewise of B(u,p) x_k when B is not
   /// constant (hb_* left empty otherwise). These give the exact Newton matrix of minimally
@@ -217,6 +222,16 @@ class AutoDiffSystem final : public System {
       b.prune(0.0);
     }
     return b;
+  }
+
+  [[nodiscard]] Vector mass_times(const Vector& u, const Vector& p, const Vector& z) const override {
+    if constexpr (!HasMass<Model>) {
+      return z;
+    } else {
+      Vector out(n_);
+      model_.template mass_times<double>(span(u), span(p), span(z), std::span<double>(out.data(), n_));
+      return out;
+    }
   }
 
   void mass_jacobian(const Vector& u, const Vector& p, const Vector& z, SparseMatrix& out) const override {

@@ -49,6 +49,10 @@ void check_model(const Model& model, const Vector& u, const Vector& p) {
     EXPECT_TRUE(hp.ok) << "lane " << k << ": d(F_u x)/dp " << hp.describe();
   }
 
+  // B z without the matrix equals the matrix times z.
+  const Vector bz = s.mass_times(u, p, x1), bz_matrix = s.mass(u, p) * x1;
+  EXPECT_LE((bz - bz_matrix).lpNorm<Eigen::Infinity>(), 1e-14 * (1.0 + bz_matrix.lpNorm<Eigen::Infinity>()));
+
   // The Newton rows y_s^T d(F_u x_k)/dz by one reverse sweep equal the contractions of
   // the forward-mode second derivatives just checked (the System default), mass terms too.
   const Vector y1 = random_vector(n, 15), y2 = random_vector(n, 16);

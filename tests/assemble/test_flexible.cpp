@@ -139,6 +139,8 @@ TEST_F(FlexibleBar, MassJacobianOfASpinningVibratingBarMatchesFiniteDifferences)
   const Vector p(0);
   Vector z = Vector::Zero(u.size());
   for (int i = 0; i < z.size(); ++i) z[i] = std::sin(1.0 + i);
+  const Vector bz = s.mass(u, p) * z;
+  EXPECT_LT((s.mass_times(u, p, z) - bz).cwiseAbs().maxCoeff(), 1e-14 * bz.cwiseAbs().maxCoeff());  // no matrix
   analyse::SparseMatrix bu;
   s.mass_jacobian(u, p, z, bu);
   ASSERT_EQ(bu.rows(), u.size());
