@@ -13,6 +13,7 @@ add_library(shimmy_analyse
   derivative_check.cpp
   dense_svd.cpp
   linear_algebra.cpp
+  lu_solver.cpp
   simulation.cpp
   system.cpp)
 add_library(shimmy::analyse ALIAS shimmy_analyse)

@@ -1,49 +1,15 @@
 #pragma once
-/// \file Square LU solves, dense (Eigen partial pivoting) or sparse (SuiteSparse UMFPACK),
-/// real or complex, behind one type, and the spectrum of the pencil (F_u, B): dense
-/// shift-invert Schur for small systems, Spectra shift-invert Arnoldi for large ones.
+/// \file The spectrum of the pencil (F_u, B): dense shift-invert Schur for small systems,
+/// Spectra shift-invert Arnoldi for large ones; and the LU solves (lu_solver.h) they and
+/// the rest of the engine use.
 
+#include "analyse/lu_solver.h"
 #include "analyse/system.h"
 
 #include <memory>
 #include <optional>
 
 namespace shimmy::analyse {
-
-/// LU factors of a square matrix; chooses dense or sparse storage at `factor` time.
-template <typename Scalar>
-class LuSolver {
- public:
-  using Sparse = Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>;
-  using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
-  using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
-
-  LuSolver();
-  ~LuSolver();
-  LuSolver(LuSolver&&) noexcept;
-  LuSolver& operator=(LuSolver&&) noexcept;
-
-  /// Factors `a`; returns false when it is numerically singular.
-  bool factor(const Sparse& a, bool sparse);
-  [[nodiscard]] Vec solve(const Vec& b) const;
-  [[nodiscard]] Mat solve(const Mat& b) const;
-  /// Solves A^H x = b (A^T x = b for real A) with the same factors: the adjoint systems of
-  /// bordered problems cost no second factorisation.
-  [[nodiscard]] Vec solve_adjoint(const Vec& b) const;
-  /// Sign (+1, -1, 0) and log|det| of the factored matrix.
-  [[nodiscard]] std::pair<int, double> sign_log_determinant() const;
-  /// Reciprocal condition estimate from the pivots (cheap, crude).
-  [[nodiscard]] double pivot_ratio() const;
-  [[nodiscard]] int rows() const { return rows_; }
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-  int rows_ = 0;
-};
-
-extern template class LuSolver<double>;
-extern template class LuSolver<Complex>;
 
 /// Which eigenvalue method to use for stability.
 enum class EigenMethod { automatic, dense, sparse };

@@ -76,11 +76,9 @@ int main(int argc, char** argv) {
   const double t_res = median_seconds(repeats, [&] { s.residual(u, p, f); });
   fmt::print("{:<52} {:9.3f} ms\n", "residual F", 1e3 * t_res);
   const double t8 = jacobian_seconds<8>(mb, u, p, repeats);
-  for (const auto& [chunk, t] : {std::pair{4, jacobian_seconds<4>(mb, u, p, repeats)},
-                                 {6, jacobian_seconds<6>(mb, u, p, repeats)},
-                                 {8, t8},
-                                 {12, jacobian_seconds<12>(mb, u, p, repeats)},
-                                 {16, jacobian_seconds<16>(mb, u, p, repeats)}})
+  // Three widths only: each is one more instantiation of the model's residual to compile.
+  for (const auto& [chunk, t] :
+       {std::pair{4, jacobian_seconds<4>(mb, u, p, repeats)}, {8, t8}, {12, jacobian_seconds<12>(mb, u, p, repeats)}})
     fmt::print("{:<52} {:9.3f} ms {:6.2f} x chunk 8, {:5.1f} residuals\n",
                fmt::format("F_u and F_p, forward mode, chunk {} ({} passes)", chunk, (s.colors() + chunk - 1) / chunk),
                1e3 * t, t / t8, t / t_res);

@@ -14,10 +14,12 @@ if(SHIMMY_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native SHIMMY_HAS_MARCH_NATIVE)
   if(SHIMMY_HAS_MARCH_NATIVE)
-    # GCC 12 reports false -Wmaybe-uninitialized and -Warray-bounds inside its own AVX-512
+    # GCC 12 reports false -Wmaybe-uninitialized, -Wuninitialized (the `__Y = __Y` of
+    # _mm512_undefined, in Eigen's vectorised log) and -Warray-bounds inside its own AVX-512
     # intrinsics as Eigen and std::vector inline them; the portable builds (tests, dev)
-    # keep both warnings.
-    target_compile_options(shimmy_flags INTERFACE -march=native -Wno-maybe-uninitialized -Wno-array-bounds)
+    # keep all three warnings.
+    target_compile_options(shimmy_flags INTERFACE -march=native -Wno-maybe-uninitialized -Wno-uninitialized
+                                                  -Wno-array-bounds)
   endif()
 endif()
 if(SHIMMY_SANITIZE)

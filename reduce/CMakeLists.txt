@@ -6,6 +6,7 @@ add_library(shimmy_reduce
   frequency_table.cpp
   invariants.cpp
   modes_file.cpp
+  partition.cpp
   sparse_cholesky.cpp
   spectra_lanczos.cpp)
 add_library(shimmy::reduce ALIAS shimmy_reduce)

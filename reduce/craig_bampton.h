@@ -13,6 +13,7 @@
 
 #include "io/eigen_types.h"
 #include "mesh/fe_model.h"
+#include "reduce/partition.h"
 
 #include <functional>
 #include <string>
@@ -57,28 +58,6 @@ struct ModeSet {
   [[nodiscard]] Index n_modes() const { return omega2.size(); }
   [[nodiscard]] Vector frequencies_hz() const;
 };
-
-/// The internal / boundary blocks of K_hat = T^T K T and M_hat = T^T M T, all that the
-/// reduction needs of the FE matrices (besides the optional full free-free solve).
-struct PartitionedMatrices {
-  std::vector<Index> internal;  ///< independent-DOF index of each internal DOF, increasing
-  SparseMatrix k_ii, m_ii;      ///< lower triangles, n_i x n_i
-  SparseMatrix k_ib, m_ib;      ///< n_i x n_b
-  Matrix k_bb, m_bb;            ///< n_b x n_b
-};
-
-enum class PartitionBlocks {
-  all,        ///< the K and the M blocks
-  stiffness,  ///< k_ii, k_ib, k_bb only
-  mass,       ///< m_ii, m_ib, m_bb only (with `internal`)
-};
-
-/// Partitions the model's K and/or M (which must be loaded) without forming K_hat.
-[[nodiscard]] PartitionedMatrices partition(const mesh::FeModel& model, PartitionBlocks which = PartitionBlocks::all);
-
-/// The FE node of every internal DOF (a group of its own for master DOFs): what
-/// SparseCholesky orders K_ii by.
-[[nodiscard]] std::vector<Index> node_groups(const mesh::FeModel& model, const std::vector<Index>& internal);
 
 /// Reduces a meshed part. Throws InputError for no boundary DOFs or n_k larger than the
 /// internal DOFs, and NumericalError when K_ii is singular: naming the free motion when the

@@ -1,0 +1,52 @@
+#pragma once
+/// \file Square LU solves, dense (Eigen partial pivoting on the row- and column-equilibrated
+/// matrix) or sparse (SuiteSparse UMFPACK), real or complex, behind one type.
+
+#include "analyse/system.h"
+
+#include <memory>
+#include <utility>
+
+namespace shimmy::analyse {
+
+namespace detail {
+/// The power of two nearest 1/m (1 for a zero or non-finite m): scaling by it is exact.
+[[nodiscard]] double inverse_power_of_two(double m);
+}  // namespace detail
+
+/// LU factors of a square matrix; chooses dense or sparse storage at `factor` time.
+template <typename Scalar>
+class LuSolver {
+ public:
+  using Sparse = Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>;
+  using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+  using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+
+  LuSolver();
+  ~LuSolver();
+  LuSolver(LuSolver&&) noexcept;
+  LuSolver& operator=(LuSolver&&) noexcept;
+
+  /// Factors `a`; returns false when it is numerically singular.
+  bool factor(const Sparse& a, bool sparse);
+  [[nodiscard]] Vec solve(const Vec& b) const;
+  [[nodiscard]] Mat solve(const Mat& b) const;
+  /// Solves A^H x = b (A^T x = b for real A) with the same factors: the adjoint systems of
+  /// bordered problems cost no second factorisation.
+  [[nodiscard]] Vec solve_adjoint(const Vec& b) const;
+  /// Sign (+1, -1, 0) and log|det| of the factored matrix.
+  [[nodiscard]] std::pair<int, double> sign_log_determinant() const;
+  /// Reciprocal condition estimate from the pivots (cheap, crude).
+  [[nodiscard]] double pivot_ratio() const;
+  [[nodiscard]] int rows() const { return rows_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int rows_ = 0;
+};
+
+extern template class LuSolver<double>;
+extern template class LuSolver<Complex>;
+
+}  // namespace shimmy::analyse
