@@ -11,7 +11,6 @@ add_library(shimmy_analyse
   continuation.cpp
   deflation.cpp
   derivative_check.cpp
-  dense_svd.cpp
   linear_algebra.cpp
   lu_solver.cpp
   simulation.cpp

@@ -1,8 +1,7 @@
 #include "analyse/deflation.h"
 
-#include "analyse/dense_svd.h"
+#include "io/dense.h"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include <cmath>
@@ -94,7 +93,7 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   Matrix fixed = Matrix::Zero(m, ny), basis = Matrix::Identity(m, m);
   const double j22_max = j22.size() > 0 ? j22.cwiseAbs().maxCoeff() : 0.0;
   if (j22_max > 1e-14 * jscale) {
-    const Svd svd22 = full_svd(j22, true, true);
+    const dense::Svd svd22 = dense::svd(j22, true, true);
     const int r = rank_of(svd22.singular_values, 1e-10);
     if (r == 0 || r >= m) return std::nullopt;
     const Matrix u1 = svd22.u.leftCols(r), u2 = svd22.u.rightCols(m - r);
@@ -110,7 +109,7 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
 
   // Level 1: C E reaches the multipliers of the index-2 rows; the rest (U2) constrain y.
   const Matrix ce = c * e;
-  const Svd svd_ce = full_svd(ce, true, false);
+  const dense::Svd svd_ce = dense::svd(ce, true, false);
   const int k = rank_of(svd_ce.singular_values, 1e-10);
   const Matrix u1 = svd_ce.u.leftCols(k), u2 = svd_ce.u.rightCols(m - k);
   const Matrix c2 = u2.transpose() * c * a;
@@ -132,20 +131,20 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     const double s = g.row(i).norm();
     if (s > 0) g.row(i) /= s;
   }
-  const Svd svd_g = full_svd(g, false, true);
+  const dense::Svd svd_g = dense::svd(g, false, true);
   const int rg = rank_of(svd_g.singular_values, 1e-10);
   if (rg != 2 * m - k) return std::nullopt;
   const Matrix y = svd_g.v.rightCols(ny - rg);
 
   Matrix reduced = y.transpose() * (a + e * lambda) * y;
   const Vector d = balance(reduced);
-  Eigen::EigenSolver<Matrix> es(reduced, vectors);
-  if (es.info() != Eigen::Success) return std::nullopt;
+  auto es = dense::eigen(reduced, vectors);
+  if (!es) return std::nullopt;
   DeflatedSpectrum out;
-  out.values = es.eigenvalues();
+  out.values = std::move(es->values);
   if (vectors) {
     // z = D z_balanced; y = Y z; multipliers Lambda y.
-    const CMatrix z = d.cast<Complex>().asDiagonal() * es.eigenvectors();
+    const CMatrix z = d.cast<Complex>().asDiagonal() * es->vectors;
     const CMatrix yy = y.cast<Complex>() * z;
     const CMatrix aa = (fixed + basis * lambda).cast<Complex>() * yy;
     out.vectors.resize(n, z.cols());

@@ -5,9 +5,8 @@
 
 #include "analyse/augmented.h"
 #include "analyse/detection.h"
+#include "io/dense.h"
 #include "io/error.h"
-
-#include <Eigen/SVD>
 
 #include <algorithm>
 #include <memory>
@@ -409,8 +408,7 @@ BranchStart switch_branch(const System& system, const SpecialPoint& bp, int para
   // The kernel of the n x (n+1) Jacobian is two-dimensional at a branch point: take the
   // right singular vectors of the two smallest singular values, and the direction in their
   // span orthogonal to the branch we came along.
-  Eigen::JacobiSVD<Matrix> svd(Matrix(jac), Eigen::ComputeFullV);
-  const Matrix& v = svd.matrixV();
+  const Matrix v = dense::svd(Matrix(jac), false, true).v;
   Vector k1 = v.col(n), k2 = v.col(n - 1);
   Vector t = tangent_here.normalized();
   Vector other = k1 - k1.dot(t) * t;

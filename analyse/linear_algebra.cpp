@@ -10,7 +10,9 @@
 #include "io/error.h"
 
 #include <Spectra/GenEigsRealShiftSolver.h>
-#include <Eigen/Eigenvalues>
+#include "io/dense.h"
+
+#include <Eigen/LU>
 
 #include <cmath>
 #include <limits>
@@ -79,10 +81,10 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
                         const EigenOptions& options) {
   Spectrum s;
   if (identity_mass) {
-    Eigen::EigenSolver<Matrix> es{Matrix(j), options.vectors};
-    if (es.info() != Eigen::Success) throw numerical_error("stability: the dense eigenvalue solver failed");
-    s.values = es.eigenvalues();
-    if (options.vectors) s.vectors = es.eigenvectors();
+    auto es = dense::eigen(Matrix(j), options.vectors);
+    if (!es) throw numerical_error("stability: the dense eigenvalue solver failed");
+    s.values = std::move(es->values);
+    if (options.vectors) s.vectors = std::move(es->vectors);
     finish(s, options.neutral_tolerance);
     return s;
   }
@@ -128,9 +130,9 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
     sigma = options.shift + 0.1234567 * std::pow(10.0, attempt) * (attempt % 2 == 0 ? -1.0 : 1.0);
   }
   const Matrix c = lu.solve(bd);
-  Eigen::EigenSolver<Matrix> es(c, options.vectors);
-  if (es.info() != Eigen::Success) throw numerical_error("stability: the dense eigenvalue solver failed");
-  const CVector nu = es.eigenvalues();
+  const auto es = dense::eigen(c, options.vectors);
+  if (!es) throw numerical_error("stability: the dense eigenvalue solver failed");
+  const CVector& nu = es->values;
   std::vector<int> keep(nu.size());
   std::iota(keep.begin(), keep.end(), 0);
   std::sort(keep.begin(), keep.end(), [&](int a, int b2) { return std::abs(nu[a]) > std::abs(nu[b2]); });
@@ -145,7 +147,7 @@ Spectrum dense_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool ident
   if (options.vectors) s.vectors.resize(j.rows(), count);
   for (int k = 0; k < count; ++k) {
     s.values[k] = sigma + 1.0 / nu[keep[k]];
-    if (options.vectors) s.vectors.col(k) = dc.cast<Complex>().cwiseProduct(es.eigenvectors().col(keep[k]));
+    if (options.vectors) s.vectors.col(k) = dc.cast<Complex>().cwiseProduct(es->vectors.col(keep[k]));
   }
   finish(s, options.neutral_tolerance);
   return s;

@@ -1,10 +1,10 @@
 #include "assemble/budget.h"
 
 #include "assemble/joints/registry.h"
+#include "io/dense.h"
 
 #include <fmt/format.h>
 #include <Eigen/QR>
-#include <Eigen/SVD>
 
 namespace shimmy::assemble {
 namespace {
@@ -62,8 +62,7 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
   if (phi_v.rows() == 0) {
     kernel = Matrix::Identity(cols, cols);
   } else {
-    Eigen::JacobiSVD<Matrix> svd(phi_v, Eigen::ComputeFullV);
-    kernel = svd.matrixV().rightCols(cols - rank);
+    kernel = dense::svd(phi_v, false, true).v.rightCols(cols - rank);
   }
   std::vector<int> col_of(l.bodies, 0);
   for (int body = 1; body < l.bodies; ++body) col_of[body] = col_of[body - 1] + l.velocities(body - 1);

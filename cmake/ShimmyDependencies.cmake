@@ -81,6 +81,9 @@ shimmy_plain_libraries(suitesparse SUITESPARSE cholmod.h libsuitesparse-dev WHAT
 # supernodal triangular solves call it too.
 find_package(BLAS QUIET)
 shimmy_require_found(BLAS_FOUND "BLAS" libblas-dev)
+# LAPACK: the dense decompositions of io/dense.cpp (the same alternatives: OpenBLAS).
+find_package(LAPACK QUIET)
+shimmy_require_found(LAPACK_FOUND "LAPACK" liblapack-dev)
 
 find_package(Threads REQUIRED)
 

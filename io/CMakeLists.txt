@@ -1,6 +1,8 @@
-# shimmy::io: HDF5 layer, provenance, atomic outputs, strict TOML reading, CLI and progress.
+# shimmy::io: HDF5 layer, provenance, atomic outputs, strict TOML reading, CLI and progress,
+# and the dense decompositions by LAPACK that every stage uses.
 add_library(shimmy_io
   atomic_output.cpp
+  dense.cpp
   memory.cpp
   cli.cpp
   hdf5.cpp
@@ -14,4 +16,4 @@ target_include_directories(shimmy_io PUBLIC
   "${PROJECT_BINARY_DIR}/generated")
 target_link_libraries(shimmy_io
   PUBLIC Eigen3::Eigen hdf5::hdf5 tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt spdlog::spdlog
-  PRIVATE OpenSSL::Crypto shimmy::flags)
+  PRIVATE OpenSSL::Crypto LAPACK::LAPACK shimmy::flags)

@@ -1,5 +1,6 @@
 #include "mesh/interface.h"
 
+#include "io/dense.h"
 #include "io/error.h"
 
 #include <fmt/format.h>
@@ -46,11 +47,14 @@ void check_carries_motion(const VolumeMesh& mesh, const Interface& itf) {
   double length = 1.0;
   const Eigen::MatrixXd g = scaled_rigid_matrix(mesh, itf, length);
   // Eigen-decomposition of G^T G (6 x 6): also valid for fewer than two nodes.
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(g.transpose() * g);
-  const auto& lambda = eig.eigenvalues();  // ascending
+  const auto eig = dense::symmetric_eigen(g.transpose() * g);
+  if (!eig)
+    throw numerical_error("{}: interface '{}': the 6 x 6 rigid-motion eigenproblem failed", itf.spec.where,
+                          itf.spec.name);
+  const auto& lambda = eig->values;  // ascending
   if (lambda[0] > 1e-16 * lambda[5]) return;
   // The eigenvector of the smallest eigenvalue is the motion the patch does not determine.
-  const Eigen::Matrix<double, 6, 1> motion = eig.eigenvectors().col(0);
+  const Eigen::Matrix<double, 6, 1> motion = eig->vectors.col(0);
   std::string what;
   if (motion.tail<3>().norm() > 0.5) {
     const Vector3 axis = motion.tail<3>().normalized();

@@ -1,5 +1,6 @@
 #include "reduce/block_lanczos.h"
 
+#include "io/dense.h"
 #include "io/error.h"
 #include "reduce/blas.h"
 
@@ -78,9 +79,9 @@ BlockLanczosResult dense(Index n, const std::function<Matrix(const Matrix&)>& so
   const Matrix m = apply_m ? apply_m(Matrix::Identity(n, n)) : Matrix::Identity(n, n);
   Matrix msm = m * solve(m);
   msm = 0.5 * (msm + msm.transpose()).eval();
-  Eigen::GeneralizedSelfAdjointEigenSolver<Matrix> eig(msm, 0.5 * (m + m.transpose()));
-  if (eig.info() != Eigen::Success) throw numerical_error("block Lanczos: the dense {} x {} eigenproblem failed", n, n);
-  const Vector& theta = eig.eigenvalues();
+  const auto eig = dense::generalized_symmetric_eigen(msm, 0.5 * (m + m.transpose()));
+  if (!eig) throw numerical_error("block Lanczos: the dense {} x {} eigenproblem failed", n, n);
+  const Vector& theta = eig->values;
   Wanted w = wanted_pairs(theta, o.sigma, count, o.max_eigenvalue);
   w.needed = std::min<Index>(w.needed, n);
   if (o.max_eigenvalue > 0.0 && w.needed <= n) {
@@ -91,7 +92,7 @@ BlockLanczosResult dense(Index n, const std::function<Matrix(const Matrix&)>& so
   }
   std::vector<Index> chosen(w.order.begin(), w.order.begin() + w.needed);
   Matrix vectors(n, w.needed);
-  for (Index k = 0; k < w.needed; ++k) vectors.col(k) = eig.eigenvectors().col(chosen[static_cast<std::size_t>(k)]);
+  for (Index k = 0; k < w.needed; ++k) vectors.col(k) = eig->vectors.col(chosen[static_cast<std::size_t>(k)]);
   BlockLanczosResult r = finish(theta, chosen, o.sigma, std::move(vectors));
   r.block_solves = 1;
   r.basis_size = n;
@@ -210,13 +211,14 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
     // Rayleigh-Ritz on the m-dimensional basis.
     Matrix hs = h.topLeftCorner(m, m);
     hs = 0.5 * (hs + hs.transpose()).eval();
-    Eigen::SelfAdjointEigenSolver<Matrix> eig(hs);
-    const Vector& theta = eig.eigenvalues();
+    const auto eig = dense::symmetric_eigen(hs);
+    if (!eig) throw numerical_error("block Lanczos: the {} x {} Rayleigh-Ritz eigenproblem failed", m, m);
+    const Vector& theta = eig->values;
     const Wanted wanted = wanted_pairs(theta, options.sigma, count, options.max_eigenvalue);
     bool converged = wanted.needed <= m;
     for (Index k = 0; converged && k < wanted.needed; ++k) {
       const Index i = wanted.order[static_cast<std::size_t>(k)];
-      const double residual = (r * eig.eigenvectors().col(i).tail(p)).norm();
+      const double residual = (r * eig->vectors.col(i).tail(p)).norm();
       converged = residual <= options.tolerance * std::abs(theta[i]);
     }
     q.push_back(std::move(w));
@@ -226,7 +228,7 @@ BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matri
       const Index keep = options.max_eigenvalue > 0.0 ? wanted.needed - 1 : wanted.needed;
       std::vector<Index> chosen(wanted.order.begin(), wanted.order.begin() + keep);
       Matrix s(m, keep);
-      for (Index k = 0; k < keep; ++k) s.col(k) = eig.eigenvectors().col(chosen[static_cast<std::size_t>(k)]);
+      for (Index k = 0; k < keep; ++k) s.col(k) = eig->vectors.col(chosen[static_cast<std::size_t>(k)]);
       Matrix y = Matrix::Zero(n, keep);
       for (Index b = 0; b <= j; ++b) y.noalias() += q[static_cast<std::size_t>(b)] * s.middleRows(b * p, p);
       const Index solves = result.block_solves;

@@ -1,6 +1,7 @@
 #include "reduce/craig_bampton.h"
 
 #include "io/check.h"
+#include "io/dense.h"
 #include "io/error.h"
 #include "io/memory.h"
 #include "io/progress.h"
@@ -131,9 +132,12 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     const double length =
         std::max(1e-9, (model.mesh.nodes.rowwise().maxCoeff() - model.mesh.nodes.rowwise().minCoeff()).norm());
     scaled.rightCols<3>() /= length;  // rotations and translations on one scale
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(scaled.transpose() * scaled);
-    if (eig.eigenvalues()[0] <= 1e-12 * eig.eigenvalues()[5]) {
-      Eigen::Matrix<double, 6, 1> motion = eig.eigenvectors().col(0);
+    const auto eig = dense::symmetric_eigen(scaled.transpose() * scaled);
+    if (!eig)
+      throw numerical_error("{}: the 6 x 6 rigid-motion eigenproblem of part '{}' failed", model.mesh.source,
+                            model.part_name);
+    if (eig->values[0] <= 1e-12 * eig->values[5]) {
+      Eigen::Matrix<double, 6, 1> motion = eig->vectors.col(0);
       motion.tail<3>() /= length;
       throw numerical_error(
           "{}: K_ii is singular: with the boundary DOFs of part '{}' held, the part is still free in a {}. Add "
@@ -305,10 +309,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
 
   steps.lap("Psi_CB, K_CB, M_CB");
   // 6. Orthogonalisation and removal of the rigid-body vectors.
-  Eigen::GeneralizedSelfAdjointEigenSolver<Matrix> gevp(out.k_cb, out.m_cb);
-  if (gevp.info() != Eigen::Success) throw numerical_error("{}: M_CB is not positive definite", model.mesh.source);
-  const Vector lambda = gevp.eigenvalues();
-  const Matrix xi_all = gevp.eigenvectors();  // M_CB-normalised
+  auto gevp = dense::generalized_symmetric_eigen(out.k_cb, out.m_cb);
+  if (!gevp) throw numerical_error("{}: M_CB is not positive definite", model.mesh.source);
+  const Vector lambda = std::move(gevp->values);
+  const Matrix xi_all = std::move(gevp->vectors);  // M_CB-normalised
   Matrix r_cb = Matrix::Zero(n_cb, 6);
   r_cb.topRows(n_b) = r_b;
   const Matrix g = r_cb.transpose() * out.m_cb * r_cb;
@@ -341,8 +345,17 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   }
   out.xi.resize(n_cb, static_cast<Index>(elastic.size()));
   out.omega2.resize(static_cast<Index>(elastic.size()));
+  // A mode's sign is arbitrary and LAPACK's choice is not: each elastic mode is signed so
+  // that its largest entry in the reduced basis is positive (the first of equal ones), and
+  // the same part gives the same modal coordinates on every machine.
+  const auto signed_mode = [&](Index k) -> Vector {
+    const auto col = xi_all.col(k);
+    Index at = 0;
+    col.cwiseAbs().maxCoeff(&at);
+    return col[at] < 0.0 ? Vector(-col) : Vector(col);
+  };
   for (std::size_t k = 0; k < elastic.size(); ++k) {
-    out.xi.col(static_cast<Index>(k)) = xi_all.col(elastic[k]);
+    out.xi.col(static_cast<Index>(k)) = signed_mode(elastic[k]);
     out.omega2[static_cast<Index>(k)] = lambda[elastic[k]];
   }
   out.rigid_xi.resize(n_cb, static_cast<Index>(rigid.size()));

@@ -7,7 +7,7 @@ packages=(
   # toolchain
   build-essential cmake ninja-build ccache pkg-config git
   # numerics
-  libeigen3-dev libspectra-dev libsuitesparse-dev libblas-dev libopenblas0-serial libsundials-dev
+  libeigen3-dev libspectra-dev libsuitesparse-dev libblas-dev liblapack-dev libopenblas0-serial libsundials-dev
   # geometry and meshing
   libassimp-dev libgmsh-dev
   # I/O, configuration, CLI, logging

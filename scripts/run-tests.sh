@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds the test preset and runs the whole test suite; then the
-# readers of outside files again under AddressSanitizer and UBSan (preset asan: the HDF5 and
-# TOML tests and the fuzz smoke run of every reader).
+# readers of outside files and the LAPACK wrappers again under AddressSanitizer and UBSan
+# (preset asan: the HDF5, TOML and dense-decomposition tests and the fuzz smoke run of every
+# reader).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -13,4 +14,4 @@ cmake --build --preset tests
 ctest --preset tests
 cmake --preset asan
 cmake --build --preset asan --target test_io test_fuzz
-ctest --preset asan -R 'TomlReader|Hdf5|FuzzSmoke'
+ctest --preset asan -R 'TomlReader|Hdf5|FuzzSmoke|Dense'

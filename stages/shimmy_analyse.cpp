@@ -424,8 +424,9 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
     throw input_error("--min-frequency {}: no mode of the equilibrium has that frequency or more", so.min_frequency);
   analyse::CVector q = s.vectors.col(mode);
   int signal = std::max(0, dominant_motion(st, diff, q));
+  // Phase and scale: the dominant motion real and positive, the solver's phase choice gone.
   const double motion = std::abs(q[signal]);
-  q /= motion > 0 ? motion : q.cwiseAbs().maxCoeff();
+  q *= motion > 0 ? std::conj(q[signal]) / (motion * motion) : 1.0 / q.cwiseAbs().maxCoeff();
   if (!so.signal.empty()) {
     const auto it = std::find(ls.state_names.begin(), ls.state_names.end(), so.signal);
     if (it == ls.state_names.end()) throw input_error("--signal {}: no such state", so.signal);

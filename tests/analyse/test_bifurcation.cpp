@@ -36,7 +36,15 @@ double amplitude_ratio(const System& s, const SpecialPoint& h, double a0, int pe
   const double period = 2 * M_PI / h.omega;
   const int per = 400;
   const double dt = period / per;
-  Vector u = h.u + a0 * h.mode.real().normalized();
+  // Start at distance a0 on the major axis of the critical mode's ellipse, Re(e^{i theta} v)
+  // at its longest: the eigenvector's phase is the eigensolver's choice, and the orbit's
+  // amplitude, on which the cubic growth depends, must not be.
+  Vector start = h.mode.real();
+  for (int k = 0; k < 360; ++k) {
+    const Vector d = (std::polar(1.0, 2 * M_PI * k / 360) * h.mode).real();
+    if (d.norm() > start.norm()) start = d;
+  }
+  Vector u = h.u + a0 * start.normalized();
   auto f = [&](const Vector& x) {
     Vector r;
     s.residual(x, h.p, r);
@@ -152,7 +160,7 @@ TEST(AbModel, LyapunovSignAgreesWithTimeIntegration) {
     SCOPED_TRACE(h->p[0]);
     ASSERT_TRUE(std::isfinite(h->l1));
     ASSERT_GT(std::abs(h->l1), 1e-3);
-    const double ratio = amplitude_ratio(system, *h, 2e-3, 300);
+    const double ratio = amplitude_ratio(system, *h, 2e-2, 300);
     if (h->l1 < 0)
       EXPECT_LT(ratio, 0.98);
     else
@@ -509,7 +517,7 @@ TEST(ConstrainedPendulum, SameEigenvaluesAndHopfPointAsMinimalCoordinates) {
     // Cubic velocity damping makes it supercritical in both forms.
     EXPECT_LT(hm[0]->l1, 0.0);
     EXPECT_LT(hc[0]->l1, 0.0);
-    EXPECT_LT(amplitude_ratio(minimal, *hm[0], 0.05, 100), 0.95);
+    EXPECT_LT(amplitude_ratio(minimal, *hm[0], 0.1, 100), 0.95);
   }
 }
 

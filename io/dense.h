@@ -1,0 +1,52 @@
+#pragma once
+/// \file The dense decompositions every stage needs, by LAPACK (Debian's alternatives point
+/// liblapack.so.3 at OpenBLAS): the general eigenproblem (dgeev), the symmetric and the
+/// symmetric-definite generalised ones (dsyevd, dsygvd) and the SVD (dgesdd). One home, and
+/// one compiled unit: Eigen's templated EigenSolver, SelfAdjointEigenSolver and SVDs cost
+/// 8 to 25 s of compilation in every unit that instantiated them.
+///
+/// All take column-major Eigen matrices and return Eigen objects. The calls are serialised:
+/// Debian's serial OpenBLAS has no locks, and two threads inside it share its buffers.
+
+#include "io/eigen_types.h"
+
+#include <complex>
+#include <optional>
+
+namespace shimmy::dense {
+
+using CVector = Eigen::VectorXcd;
+using CMatrix = Eigen::MatrixXcd;
+
+/// A = U diag(s) V^T with s descending; U (V) is empty unless asked for, and then square
+/// (the full bases: their trailing columns span the left (right) null space). Throws
+/// NumericalError when LAPACK does not converge.
+struct Svd {
+  Vector singular_values;
+  Matrix u;
+  Matrix v;
+};
+[[nodiscard]] Svd svd(const Matrix& a, bool want_u, bool want_v);
+
+/// The eigenvalues of a general square matrix, unordered, and when asked the right
+/// eigenvectors (unit 2-norm columns). Nothing when the QR algorithm fails.
+struct GeneralEigen {
+  CVector values;
+  CMatrix vectors;
+};
+[[nodiscard]] std::optional<GeneralEigen> eigen(const Matrix& a, bool vectors);
+
+/// A symmetric matrix's (lower triangle read) eigenvalues, ascending, and orthonormal
+/// eigenvectors when asked. Nothing when the algorithm fails.
+struct SymmetricEigen {
+  Vector values;
+  Matrix vectors;
+};
+[[nodiscard]] std::optional<SymmetricEigen> symmetric_eigen(const Matrix& a, bool vectors = true);
+
+/// A x = lambda B x for symmetric A and symmetric positive definite B (lower triangles
+/// read): eigenvalues ascending, eigenvectors B-orthonormal (X^T B X = I). Nothing when B
+/// is not positive definite or the algorithm fails.
+[[nodiscard]] std::optional<SymmetricEigen> generalized_symmetric_eigen(const Matrix& a, const Matrix& b);
+
+}  // namespace shimmy::dense

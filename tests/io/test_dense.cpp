@@ -1,0 +1,163 @@
+// The dense decompositions by LAPACK: residuals, orthogonality, ordering, closed-form
+// eigenvalues, refused inputs, and the same answers from two threads at once.
+#include "io/dense.h"
+#include "io/error.h"
+
+#include <gtest/gtest.h>
+
+#include <complex>
+#include <random>
+#include <thread>
+#include <vector>
+
+namespace shimmy::dense {
+namespace {
+
+Matrix random_matrix(Index rows, Index cols, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> d;
+  Matrix a(rows, cols);
+  for (Index j = 0; j < cols; ++j)
+    for (Index i = 0; i < rows; ++i) a(i, j) = d(gen);
+  return a;
+}
+
+TEST(DenseEigen, ClosedFormEigenvaluesAndResidualsOfRealAndComplexPairs) {
+  // A rotation-dilation block (eigenvalues -0.5 +- 3i), a real 2 and a real -7, hidden by a
+  // similarity transform.
+  Matrix d = Matrix::Zero(4, 4);
+  d.topLeftCorner(2, 2) << -0.5, 3.0, -3.0, -0.5;
+  d(2, 2) = 2.0;
+  d(3, 3) = -7.0;
+  const Matrix t = random_matrix(4, 4, 1) + 4.0 * Matrix::Identity(4, 4);
+  const Matrix a = t * d * t.inverse();
+  const auto e = eigen(a, true);
+  ASSERT_TRUE(e);
+  ASSERT_EQ(e->values.size(), 4);
+  std::vector<std::complex<double>> expected = {{-0.5, 3.0}, {-0.5, -3.0}, {2.0, 0.0}, {-7.0, 0.0}};
+  for (const auto& l : expected) {
+    double nearest = 1e300;
+    for (Index k = 0; k < 4; ++k) nearest = std::min(nearest, std::abs(e->values[k] - l));
+    EXPECT_LT(nearest, 1e-12 * 7.0) << l;
+  }
+  const CMatrix ac = a.cast<std::complex<double>>();
+  for (Index k = 0; k < 4; ++k) {
+    const CVector v = e->vectors.col(k);
+    EXPECT_NEAR(v.norm(), 1.0, 1e-14);
+    EXPECT_LT((ac * v - e->values[k] * v).norm(), 1e-13 * a.norm()) << k;
+  }
+  // Without vectors: the same eigenvalues, no vectors.
+  const auto values_only = eigen(a, false);
+  ASSERT_TRUE(values_only);
+  EXPECT_EQ(values_only->vectors.size(), 0);
+  EXPECT_LT((values_only->values - e->values).norm(), 1e-12);
+}
+
+TEST(DenseEigen, EmptyNonFiniteAndNonSquareInputs) {
+  const auto empty = eigen(Matrix(0, 0), true);
+  ASSERT_TRUE(empty);
+  EXPECT_EQ(empty->values.size(), 0);
+  Matrix a = Matrix::Identity(3, 3);
+  a(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(eigen(a, false));
+  EXPECT_FALSE(symmetric_eigen(a));
+  EXPECT_THROW((void)eigen(Matrix::Zero(2, 3), false), NumericalError);
+  EXPECT_THROW((void)svd(a, true, true), NumericalError);
+}
+
+TEST(DenseSymmetricEigen, AscendingOrthonormalAndReadsTheLowerTriangle) {
+  const Matrix r = random_matrix(12, 12, 2);
+  Matrix a = r + r.transpose();
+  const auto e = symmetric_eigen(a);
+  ASSERT_TRUE(e);
+  for (Index k = 1; k < 12; ++k) EXPECT_LE(e->values[k - 1], e->values[k]);
+  EXPECT_LT((e->vectors.transpose() * e->vectors - Matrix::Identity(12, 12)).norm(), 1e-13);
+  EXPECT_LT((a * e->vectors - e->vectors * e->values.asDiagonal()).norm(), 1e-13 * a.norm());
+  // The strict upper triangle is not read.
+  Matrix lower = a;
+  lower.triangularView<Eigen::StrictlyUpper>().setConstant(1e6);
+  const auto el = symmetric_eigen(lower, false);
+  ASSERT_TRUE(el);
+  EXPECT_EQ(el->vectors.size(), 0);
+  EXPECT_LT((el->values - e->values).norm(), 1e-12 * a.norm());
+}
+
+TEST(DenseGeneralizedEigen, SpringMassChainFrequenciesAndMassOrthonormalVectors) {
+  // n equal masses m on n springs k, fixed at one end and free at the other:
+  // omega_j^2 = 4 k/m sin^2((2j - 1) pi / (2 (2n + 1))).
+  const int n = 9;
+  const double k = 3.0e4, m = 2.5;
+  Matrix kk = Matrix::Zero(n, n), mm = m * Matrix::Identity(n, n);
+  for (int i = 0; i < n; ++i) {
+    kk(i, i) = i + 1 < n ? 2 * k : k;
+    if (i + 1 < n) kk(i, i + 1) = kk(i + 1, i) = -k;
+  }
+  const auto e = generalized_symmetric_eigen(kk, mm);
+  ASSERT_TRUE(e);
+  for (int j = 1; j <= n; ++j) {
+    const double s = std::sin((2 * j - 1) * M_PI / (2 * (2 * n + 1)));
+    EXPECT_NEAR(e->values[j - 1], 4 * k / m * s * s, 1e-12 * 4 * k / m) << j;
+  }
+  EXPECT_LT((e->vectors.transpose() * mm * e->vectors - Matrix::Identity(n, n)).norm(), 1e-12);
+  // A general SPD B too.
+  const Matrix r = random_matrix(n, n, 3);
+  const Matrix b = r * r.transpose() + Matrix::Identity(n, n);
+  const auto g = generalized_symmetric_eigen(kk, b);
+  ASSERT_TRUE(g);
+  EXPECT_LT((kk * g->vectors - b * g->vectors * g->values.asDiagonal()).norm(), 1e-11 * kk.norm());
+  EXPECT_LT((g->vectors.transpose() * b * g->vectors - Matrix::Identity(n, n)).norm(), 1e-11);
+  // B not positive definite: refused.
+  Matrix indefinite = Matrix::Identity(n, n);
+  indefinite(4, 4) = -1.0;
+  EXPECT_FALSE(generalized_symmetric_eigen(kk, indefinite));
+}
+
+TEST(DenseSvd, FactorsOrthogonalBasesAndNullSpacesOfWideTallAndRankDeficient) {
+  for (const auto& [rows, cols] : {std::pair{7, 11}, std::pair{11, 7}, std::pair{6, 6}}) {
+    SCOPED_TRACE(testing::Message() << rows << " x " << cols);
+    const Matrix a = random_matrix(rows, cols, 4);
+    const Svd s = svd(a, true, true);
+    const Index r = std::min(rows, cols);
+    ASSERT_EQ(s.singular_values.size(), r);
+    ASSERT_EQ(s.u.rows(), rows);
+    ASSERT_EQ(s.u.cols(), rows);
+    ASSERT_EQ(s.v.rows(), cols);
+    ASSERT_EQ(s.v.cols(), cols);
+    for (Index k = 1; k < r; ++k) EXPECT_GE(s.singular_values[k - 1], s.singular_values[k]);
+    EXPECT_LT((s.u.transpose() * s.u - Matrix::Identity(rows, rows)).norm(), 1e-13);
+    EXPECT_LT((s.v.transpose() * s.v - Matrix::Identity(cols, cols)).norm(), 1e-13);
+    Matrix sigma = Matrix::Zero(rows, cols);
+    sigma.diagonal().head(r) = s.singular_values;
+    EXPECT_LT((s.u * sigma * s.v.transpose() - a).norm(), 1e-13 * a.norm());
+    const Svd values = svd(a, false, false);
+    EXPECT_LT((values.singular_values - s.singular_values).norm(), 1e-12 * a.norm());
+    EXPECT_EQ(values.u.size() + values.v.size(), 0);
+  }
+  // Rank 3 of 5 columns: the trailing right singular vectors span the null space.
+  const Matrix a = random_matrix(8, 3, 5) * random_matrix(3, 5, 6);
+  const Svd s = svd(a, false, true);
+  EXPECT_EQ(s.u.size(), 0);
+  EXPECT_LT(s.singular_values[3], 1e-13 * s.singular_values[0]);
+  EXPECT_LT((a * s.v.rightCols(2)).norm(), 1e-13 * a.norm());
+}
+
+TEST(DenseConcurrency, TwoThreadsGetTheAnswersOfOne) {
+  // The calls are serialised (Debian's serial OpenBLAS has no locks): two threads at once
+  // give exactly what one thread gives.
+  std::vector<Matrix> inputs;
+  for (unsigned s = 0; s < 8; ++s) inputs.push_back(random_matrix(120, 120, 10 + s));
+  std::vector<CVector> serial;
+  for (const Matrix& a : inputs) serial.push_back(eigen(a, false)->values);
+  std::vector<CVector> parallel(inputs.size());
+  const auto work = [&](std::size_t first) {
+    for (int round = 0; round < 3; ++round)
+      for (std::size_t i = first; i < inputs.size(); i += 2) parallel[i] = eigen(inputs[i], false)->values;
+  };
+  std::thread t0(work, 0), t1(work, 1);
+  t0.join();
+  t1.join();
+  for (std::size_t i = 0; i < inputs.size(); ++i) EXPECT_EQ(parallel[i], serial[i]) << i;
+}
+
+}  // namespace
+}  // namespace shimmy::dense
