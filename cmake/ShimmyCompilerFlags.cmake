@@ -4,6 +4,12 @@ add_library(shimmy::flags ALIAS shimmy_flags)
 target_compile_options(shimmy_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
   -Woverloaded-virtual -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+# Unity builds (release and tests presets: batches of five units compiled as one, which
+# halves the compile time of Eigen's templates instantiated in unit after unit) include
+# .cpp files as if they were headers, where GCC warns of types with internal linkage.
+if(CMAKE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(shimmy_flags INTERFACE "$<$<BOOL:$<TARGET_PROPERTY:UNITY_BUILD>>:-Wno-subobject-linkage>")
+endif()
 if(SHIMMY_WARNINGS_AS_ERRORS)
   target_compile_options(shimmy_flags INTERFACE -Werror)
 endif()

@@ -27,8 +27,12 @@ target_compile_definitions(shimmy_test_support PUBLIC
   SHIMMY_ANALYSE_EXE="$<TARGET_FILE:shimmy-analyse>"
   SHIMMY_ASSEMBLE_EXE="$<TARGET_FILE:shimmy-assemble>")
 
+# The tests compile file by file (their anonymous-namespace helpers share names); the unity
+# build of the tests preset batches the libraries they test, as the release build does.
+set_target_properties(shimmy_test_support PROPERTIES UNITY_BUILD OFF)
 function(shimmy_add_test name)
   add_executable(${name} ${ARGN})
+  set_target_properties(${name} PROPERTIES UNITY_BUILD OFF)
   target_link_libraries(${name} PRIVATE shimmy_test_support shimmy::flags)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
