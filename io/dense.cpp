@@ -36,12 +36,10 @@ int to_int(Index n, const char* what) {
 /// The workspace size a query (lwork = -1) returned.
 int work_size(double query) { return std::max(1, static_cast<int>(query)); }
 
-bool all_finite(const Matrix& a) { return a.allFinite(); }
-
 }  // namespace
 
 Svd svd(const Matrix& a, bool want_u, bool want_v) {
-  if (!all_finite(a)) throw numerical_error("SVD: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
+  if (!a.allFinite()) throw numerical_error("SVD: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
   const int m = to_int(a.rows(), "SVD"), n = to_int(a.cols(), "SVD");
   Svd out;
   out.singular_values.resize(std::min(m, n));
@@ -92,7 +90,7 @@ Svd svd(const Matrix& a, bool want_u, bool want_v) {
 
 std::optional<GeneralEigen> eigen(const Matrix& a, bool vectors) {
   if (a.rows() != a.cols()) throw numerical_error("eigen: the matrix is {} x {}, not square", a.rows(), a.cols());
-  if (!all_finite(a)) return std::nullopt;
+  if (!a.allFinite()) return std::nullopt;
   const int n = to_int(a.rows(), "eigen");
   GeneralEigen out;
   if (n == 0) return out;
@@ -143,7 +141,7 @@ std::optional<SymmetricEigen> symmetric(const Matrix& a, const Matrix* b, bool v
   if (a.rows() != a.cols() || (b && (b->rows() != a.rows() || b->cols() != a.cols())))
     throw numerical_error("symmetric eigen: the matrices are {} x {} and {} x {}, not square and alike", a.rows(),
                           a.cols(), b ? b->rows() : a.rows(), b ? b->cols() : a.cols());
-  if (!all_finite(a) || (b && !all_finite(*b))) return std::nullopt;
+  if (!a.allFinite() || (b && !b->allFinite())) return std::nullopt;
   const int n = to_int(a.rows(), "symmetric eigen");
   SymmetricEigen out;
   out.values.resize(n);
