@@ -6,6 +6,8 @@
 #include "io/progress.h"
 #include "shimmy_version.h"
 
+#include <CLI/CLI.hpp>
+
 #include <fmt/format.h>
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
@@ -38,12 +40,82 @@ class ResultsAndDiagnosticsSink final : public spdlog::sinks::base_sink<std::mut
 
 }  // namespace
 
-void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program,
-                        const std::string& examples) {
-  app.set_version_flag("--version", fmt::format("{} {} (git {})", program, k_version, k_git_revision));
-  app.add_flag("-q,--quiet", options.quiet, "Print errors only; no progress display");
-  app.add_flag("-v,--verbose", options.verbose, "More detail (repeat for debug output)");
-  app.footer("Examples:\n" + examples);
+Option& Option::required() {
+  option_->required();
+  return *this;
+}
+Option& Option::positive() {
+  option_->check(CLI::PositiveNumber);
+  return *this;
+}
+Option& Option::non_negative() {
+  option_->check(CLI::NonNegativeNumber);
+  return *this;
+}
+Option& Option::in_range(double lo, double hi) {
+  option_->check(CLI::Range(lo, hi));
+  return *this;
+}
+Option& Option::existing_file() {
+  option_->check(CLI::ExistingFile);
+  return *this;
+}
+Option& Option::one_of(const std::vector<std::string>& values, bool ignore_case) {
+  if (ignore_case)
+    option_->transform(CLI::IsMember(values, CLI::ignore_case));
+  else
+    option_->check(CLI::IsMember(values));
+  return *this;
+}
+Option& Option::excludes(const Option& other) {
+  option_->excludes(other.option_);
+  return *this;
+}
+Option& Option::delimiter(char c) {
+  option_->delimiter(c);
+  return *this;
+}
+
+Option Command::option(const std::string& names, std::string& target, const std::string& help) {
+  return Option(app_->add_option(names, target, help));
+}
+Option Command::option(const std::string& names, double& target, const std::string& help) {
+  return Option(app_->add_option(names, target, help));
+}
+Option Command::option(const std::string& names, int& target, const std::string& help) {
+  return Option(app_->add_option(names, target, help));
+}
+Option Command::option(const std::string& names, long& target, const std::string& help) {
+  return Option(app_->add_option(names, target, help));
+}
+Option Command::option(const std::string& names, std::vector<std::string>& target, const std::string& help) {
+  return Option(app_->add_option(names, target, help));
+}
+Option Command::option(const std::string& names, std::vector<double>& target, const std::string& help) {
+  return Option(app_->add_option(names, target, help));
+}
+Option Command::flag(const std::string& names, bool& target, const std::string& help) {
+  return Option(app_->add_flag(names, target, help));
+}
+Command Command::subcommand(const std::string& name, const std::string& help) {
+  return Command(app_->add_subcommand(name, help));
+}
+bool Command::chosen() const { return app_->parsed(); }
+
+CommandLine::CommandLine(const std::string& description, const std::string& program, const std::string& examples)
+    : Command(nullptr), owned_(std::make_unique<CLI::App>(description, program)) {
+  app_ = owned_.get();
+  app_->set_version_flag("--version", fmt::format("{} {} (git {})", program, k_version, k_git_revision));
+  app_->add_flag("-q,--quiet", common_.quiet, "Print errors only; no progress display");
+  app_->add_flag("-v,--verbose", common_.verbose, "More detail (repeat for debug output)");
+  app_->footer("Examples:\n" + examples);
+}
+
+CommandLine::~CommandLine() = default;
+
+void CommandLine::require_subcommand() {
+  app_->require_subcommand(1);
+  app_->fallthrough();  // -q, -v after the subcommand too
 }
 
 void set_log_prefix(const std::string& prefix) {
@@ -53,7 +125,9 @@ void set_log_prefix(const std::string& prefix) {
   Progress::set_prefix(prefix);
 }
 
-int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body) {
+int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
+  CLI::App& app = *app_;
+  const CommonOptions& options = common_;
   tune_malloc_for_large_arrays(argv);
   try {
     app.parse(argc, argv);

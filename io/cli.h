@@ -2,11 +2,20 @@
 /// \file Command-line conventions shared by every stage: `--help` with examples,
 /// `--version`, `-q/--quiet`, `-v/--verbose`, and exit codes 0 (success), 1 (failure:
 /// bad input or a numerical failure, message on stderr), 2 (misuse of the command line).
-
-#include <CLI/CLI.hpp>
+///
+/// The options are defined through `Command` and `Option`, which keep CLI11 inside
+/// io/cli.cpp: CLI11 (header-only in Debian 12) costs about 13 s of compile time in every
+/// unit that includes it, and the four stage programs would each pay it.
 
 #include <functional>
+#include <memory>
 #include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+class Option;
+}  // namespace CLI
 
 namespace shimmy::io {
 
@@ -19,15 +28,70 @@ struct CommonOptions {
   int verbose = 0;
 };
 
-/// Adds --version, -q/--quiet and -v/--verbose to `app`, and sets the footer to `examples`.
-void add_common_options(CLI::App& app, CommonOptions& options, const std::string& program, const std::string& examples);
+/// One defined option; its checks run at parsing, where a violation is a usage error
+/// (exit code 2) naming the option.
+class Option {
+ public:
+  Option& required();
+  Option& positive();
+  Option& non_negative();
+  /// Inside [lo, hi].
+  Option& in_range(double lo, double hi);
+  Option& existing_file();
+  /// One of `values`; with `ignore_case`, any spelling, stored as the listed one.
+  Option& one_of(const std::vector<std::string>& values, bool ignore_case = false);
+  Option& excludes(const Option& other);
+  /// A list option given as one comma-separated value (V1,V2,...).
+  Option& delimiter(char c);
+
+ private:
+  friend class Command;
+  explicit Option(CLI::Option* option) : option_(option) {}
+  CLI::Option* option_;
+};
+
+/// A program's or a subcommand's options.
+class Command {
+ public:
+  Option option(const std::string& names, std::string& target, const std::string& help);
+  Option option(const std::string& names, double& target, const std::string& help);
+  Option option(const std::string& names, int& target, const std::string& help);
+  Option option(const std::string& names, long& target, const std::string& help);
+  Option option(const std::string& names, std::vector<std::string>& target, const std::string& help);
+  Option option(const std::string& names, std::vector<double>& target, const std::string& help);
+  Option flag(const std::string& names, bool& target, const std::string& help);
+  /// A subcommand with its own options.
+  Command subcommand(const std::string& name, const std::string& help);
+  /// Whether this subcommand was given (after parsing).
+  [[nodiscard]] bool chosen() const;
+
+ protected:
+  explicit Command(CLI::App* app) : app_(app) {}
+  CLI::App* app_;
+};
+
+/// A stage's command line: the common options, the examples of `--help`, and `run`.
+class CommandLine : public Command {
+ public:
+  CommandLine(const std::string& description, const std::string& program, const std::string& examples);
+  ~CommandLine();
+  CommandLine(const CommandLine&) = delete;
+  CommandLine& operator=(const CommandLine&) = delete;
+
+  /// Exactly one subcommand; the common options may follow it.
+  void require_subcommand();
+  [[nodiscard]] const CommonOptions& common() const { return common_; }
+  /// Parses argv and runs `body`; maps exceptions to exit codes and prints messages as
+  /// "program: error: ...". Sets the log level and progress display from the common options.
+  int run(int argc, char** argv, const std::function<void()>& body);
+
+ private:
+  std::unique_ptr<CLI::App> owned_;
+  CommonOptions common_;
+};
 
 /// Starts every later log line with "prefix: " (the part a stage works on), so that the
 /// lines of parts run side by side (`make -j2`) say whose they are.
 void set_log_prefix(const std::string& prefix);
-
-/// Parses argv and runs `body`; maps exceptions to exit codes and prints messages as
-/// "program: error: ...". Sets the log level and progress display from `options`.
-int run_stage(CLI::App& app, CommonOptions& options, int argc, char** argv, const std::function<void()>& body);
 
 }  // namespace shimmy::io

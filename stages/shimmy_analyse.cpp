@@ -78,39 +78,37 @@ struct ContinueOptions {
   std::vector<double> at_second;  // curves: values of the second parameter to locate exactly
 };
 
-void add_system_options(CLI::App* app, Common& c) {
-  app->add_option("--system", c.system,
-                  fmt::format("System: a model.h5 or one of {}", fmt::join(stages::demo_names(), ", ")))
-      ->required();
-  app->add_option("--set", c.settings, "Parameter value NAME=VALUE (repeatable)");
-  app->add_option("-o,--output-dir", c.output_dir, "Directory for the outputs (default .)");
-  app->add_option("--eigen", c.eigen, "Eigenvalue method: auto, dense or sparse (default auto)")
-      ->check(CLI::IsMember({"auto", "dense", "sparse"}));
-  app->add_flag("--plot", c.plot, "Also draw the bifurcation diagram and eigenvalue traces (PNG)");
+void add_system_options(io::Command app, Common& c) {
+  app.option("--system", c.system,
+             fmt::format("System: a model.h5 or one of {}", fmt::join(stages::demo_names(), ", ")))
+      .required();
+  app.option("--set", c.settings, "Parameter value NAME=VALUE (repeatable)");
+  app.option("-o,--output-dir", c.output_dir, "Directory for the outputs (default .)");
+  app.option("--eigen", c.eigen, "Eigenvalue method: auto, dense or sparse (default auto)")
+      .one_of({"auto", "dense", "sparse"});
+  app.flag("--plot", c.plot, "Also draw the bifurcation diagram and eigenvalue traces (PNG)");
 }
 
-void add_continue_options(CLI::App* app, ContinueOptions& o, bool curve) {
-  app->add_option("--parameter", o.parameter, "Parameter to continue in")->required();
-  app->add_option("--to", o.to, "End value of the parameter")->required();
-  app->add_option("--step", o.step, "Initial arclength step (default 1% of the range)")->check(CLI::PositiveNumber);
-  app->add_option("--max-step", o.max_step, "Largest arclength step (default 10% of the range)")
-      ->check(CLI::PositiveNumber);
-  app->add_option("--min-step", o.min_step, "Smallest arclength step (default 1e-8)")->check(CLI::PositiveNumber);
-  app->add_option("--max-points", o.max_points, "Largest number of points per branch (default 1000)")
-      ->check(CLI::Range(2, 1000000));
-  app->add_flag("--no-lyapunov", o.no_lyapunov, "Skip first Lyapunov coefficients at Hopf points");
-  app->add_flag("--modes", o.modes, "Store the critical eigenvector (rightmost eigenvalue) at every point");
+void add_continue_options(io::Command app, ContinueOptions& o, bool curve) {
+  app.option("--parameter", o.parameter, "Parameter to continue in").required();
+  app.option("--to", o.to, "End value of the parameter").required();
+  app.option("--step", o.step, "Initial arclength step (default 1% of the range)").positive();
+  app.option("--max-step", o.max_step, "Largest arclength step (default 10% of the range)").positive();
+  app.option("--min-step", o.min_step, "Smallest arclength step (default 1e-8)").positive();
+  app.option("--max-points", o.max_points, "Largest number of points per branch (default 1000)").in_range(2, 1000000);
+  app.flag("--no-lyapunov", o.no_lyapunov, "Skip first Lyapunov coefficients at Hopf points");
+  app.flag("--modes", o.modes, "Store the critical eigenvector (rightmost eigenvalue) at every point");
   if (curve) {
-    app->add_option("--second", o.second, "Second parameter of the curves")->required();
-    app->add_option("--second-range", o.second_range, "Range LO:HI of the second parameter")->required();
-    app->add_option("--at-second", o.at_second,
-                    "Values V1,V2,... of the second parameter at which every curve gets a point located exactly "
-                    "(to compare with one-parameter runs at those values)")
-        ->delimiter(',');
-    app->add_option("-j,--jobs", o.jobs,
-                    "Curves continued at once, one thread each (default: one per hardware thread; results do "
-                    "not depend on it)")
-        ->check(CLI::Range(1, 1024));
+    app.option("--second", o.second, "Second parameter of the curves").required();
+    app.option("--second-range", o.second_range, "Range LO:HI of the second parameter").required();
+    app.option("--at-second", o.at_second,
+               "Values V1,V2,... of the second parameter at which every curve gets a point located exactly "
+               "(to compare with one-parameter runs at those values)")
+        .delimiter(',');
+    app.option("-j,--jobs", o.jobs,
+               "Curves continued at once, one thread each (default: one per hardware thread; results do "
+               "not depend on it)")
+        .in_range(1, 1024);
   }
 }
 
@@ -477,10 +475,12 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   progress.finish();
   const analyse::Classification cl = classifier.result();
   spdlog::info(
-      "simulation: {} steps in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost {:.6g}{:+.6g}i); "
+      "simulation: {} steps ({} residuals, {} Jacobians) in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost "
+      "{:.6g}{:+.6g}i); "
       "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
-      run.steps, run.seconds, s.values[mode].real(), s.values[mode].imag(), s.values[0].real(), s.values[0].imag(),
-      ls.state_names[signal], analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
+      run.steps, run.residual_evaluations, run.jacobian_evaluations, run.seconds, s.values[mode].real(),
+      s.values[mode].imag(), s.values[0].real(), s.values[0].imag(), ls.state_names[signal],
+      analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
   // 6. Files: simulate.csv and simulate.h5 appear together. An Euler parameter is written
   // as the rotation it stands for, in degrees (what an engineer reads off a yaw trace);
   // simulate.h5 keeps the states themselves.
@@ -680,63 +680,57 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
 
 int main(int argc, char** argv) {
   io::keep_freed_memory();  // before any thread: curves free and allocate the same buffers
-  CLI::App app{"shimmy-analyse: equilibria, stability, continuation and Hopf curves", "shimmy-analyse"};
-  io::CommonOptions common;
-  io::add_common_options(app, common, "shimmy-analyse",
-                         "  shimmy-analyse equilibrium --system demo:lorenz --set rho=28 -o out\n"
-                         "  shimmy-analyse continue --system demo:ab --set B=14 --parameter D --to 0.4 -o out --plot\n"
-                         "  shimmy-analyse hopf-curve --system demo:ab --parameter D --to 0.2 --second B "
-                         "--second-range 10:30 -o out\n");
-  app.require_subcommand(1);
-  app.fallthrough();  // -q, -v after the subcommand too
+  io::CommandLine app("shimmy-analyse: equilibria, stability, continuation and Hopf curves", "shimmy-analyse",
+                      "  shimmy-analyse equilibrium --system demo:lorenz --set rho=28 -o out\n"
+                      "  shimmy-analyse continue --system demo:ab --set B=14 --parameter D --to 0.4 -o out --plot\n"
+                      "  shimmy-analyse hopf-curve --system demo:ab --parameter D --to 0.2 --second B "
+                      "--second-range 10:30 -o out\n");
+  app.require_subcommand();
   Common c;
   ContinueOptions o;
 
-  CLI::App* eq = app.add_subcommand("equilibrium", "Steady state and its linear modes (frequency, damping ratio)");
+  const io::Command eq = app.subcommand("equilibrium", "Steady state and its linear modes (frequency, damping ratio)");
   add_system_options(eq, c);
-  CLI::App* cont = app.add_subcommand("continue", "One-parameter continuation with Hopf/fold/branch-point detection");
+  const io::Command cont =
+      app.subcommand("continue", "One-parameter continuation with Hopf/fold/branch-point detection");
   add_system_options(cont, c);
   add_continue_options(cont, o, false);
-  CLI::App* hopf = app.add_subcommand("hopf-curve", "Hopf points in one parameter, then their curves in two");
+  const io::Command hopf = app.subcommand("hopf-curve", "Hopf points in one parameter, then their curves in two");
   add_system_options(hopf, c);
   add_continue_options(hopf, o, true);
   SimulateOptions so;
-  CLI::App* sim =
-      app.add_subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
+  io::Command sim =
+      app.subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
   add_system_options(sim, c);
-  sim->add_option("--t-end", so.t_end, "End time [s] (default 10)")->check(CLI::PositiveNumber);
-  sim->add_option("--dt", so.dt,
-                  "Output interval [s] (default: 20 samples per period of the perturbed mode, at most 0.01 s)")
-      ->check(CLI::PositiveNumber);
-  sim->add_option("--amplitude", so.amplitude,
-                  "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is "
-                  "consistent with the joints to first order only)")
-      ->check(CLI::PositiveNumber);
-  sim->add_option("--max-order", so.max_order,
-                  "Highest BDF order, 1 to 5 (default 5; 2 steps over a flexible body's lightly damped kHz modes)")
-      ->check(CLI::Range(1, 5));
-  sim->add_option("--min-frequency", so.min_frequency,
-                  "Perturb the rightmost mode of at least this frequency [Hz] (default 0: the rightmost)");
-  sim->add_option("--signal", so.signal, "State whose history is classified (default: the mode's largest)");
-  sim->add_option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)")->check(CLI::PositiveNumber);
-  sim->add_option("--samples", so.samples,
-                  "Most samples written to simulate.csv and simulate.h5: beyond it, every k-th output (the "
-                  "classification still sees every output; default 20000)");
-  CLI::App* fold = app.add_subcommand("fold-curve", "Folds in one parameter, then their curves in two");
+  sim.option("--t-end", so.t_end, "End time [s] (default 10)").positive();
+  sim.option("--dt", so.dt,
+             "Output interval [s] (default: 20 samples per period of the perturbed mode, at most 0.01 s)")
+      .positive();
+  sim.option("--amplitude", so.amplitude,
+             "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is "
+             "consistent with the joints to first order only)")
+      .positive();
+  sim.option("--max-order", so.max_order,
+             "Highest BDF order, 1 to 5 (default 5; 2 steps over a flexible body's lightly damped kHz modes)")
+      .in_range(1, 5);
+  sim.option("--min-frequency", so.min_frequency,
+             "Perturb the rightmost mode of at least this frequency [Hz] (default 0: the rightmost)");
+  sim.option("--signal", so.signal, "State whose history is classified (default: the mode's largest)");
+  sim.option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)").positive();
+  sim.option("--samples", so.samples,
+             "Most samples written to simulate.csv and simulate.h5: beyond it, every k-th output (the "
+             "classification still sees every output; default 20000)");
+  const io::Command fold = app.subcommand("fold-curve", "Folds in one parameter, then their curves in two");
   add_system_options(fold, c);
   add_continue_options(fold, o, true);
 
-  return io::run_stage(app, common, argc, argv, [&] {
+  return app.run(argc, argv, [&] {
     // Options that need no system, checked before any work; then the subcommand.
-    if (app.got_subcommand(sim)) validate(so);
-    if (app.got_subcommand(cont) || app.got_subcommand(hopf) || app.got_subcommand(fold)) validate(o);
+    if (sim.chosen()) validate(so);
+    if (cont.chosen() || hopf.chosen() || fold.chosen()) validate(o);
     const Setup st = set_up(c);
-    if (app.got_subcommand(eq)) return run_equilibrium(c, st);
-    if (app.got_subcommand(sim)) return run_simulate(c, so, st);
-    run_continuation(c, o,
-                     app.got_subcommand(cont)   ? "continue"
-                     : app.got_subcommand(hopf) ? "hopf-curve"
-                                                : "fold-curve",
-                     st);
+    if (eq.chosen()) return run_equilibrium(c, st);
+    if (sim.chosen()) return run_simulate(c, so, st);
+    run_continuation(c, o, cont.chosen() ? "continue" : hopf.chosen() ? "hopf-curve" : "fold-curve", st);
   });
 }

@@ -26,15 +26,14 @@
 
 int main(int argc, char** argv) {
   using namespace shimmy;
-  CLI::App app{"shimmy-assemble: check a multibody model and write model.h5", "shimmy-assemble"};
-  io::CommonOptions common;
+  io::CommandLine cli("shimmy-assemble: check a multibody model and write model.h5", "shimmy-assemble",
+                      "  shimmy-assemble data/caster/model.toml -o out/model.h5\n");
   std::string input, output;
   bool allow_redundant = false;
-  io::add_common_options(app, common, "shimmy-assemble", "  shimmy-assemble data/caster/model.toml -o out/model.h5\n");
-  app.add_option("model", input, "Model file (model.toml)")->required();
-  app.add_option("-o,--output", output, "Output model.h5 (default: model.h5)");
-  app.add_flag("--allow-redundant", allow_redundant, "Write the model even with redundant constraints");
-  return io::run_stage(app, common, argc, argv, [&] {
+  cli.option("model", input, "Model file (model.toml)").required();
+  cli.option("-o,--output", output, "Output model.h5 (default: model.h5)");
+  cli.flag("--allow-redundant", allow_redundant, "Write the model even with redundant constraints");
+  return cli.run(argc, argv, [&] {
     // 2. Read and check.
     const assemble::Model model = assemble::read_model_file(input);
     std::ifstream in(input);

@@ -24,17 +24,15 @@
 
 int main(int argc, char** argv) {
   using namespace shimmy;
-  CLI::App app{"shimmy-mesh: mesh a part and assemble its FE stiffness and mass matrices", "shimmy-mesh"};
-  io::CommonOptions common;
+  io::CommandLine cli("shimmy-mesh: mesh a part and assemble its FE stiffness and mass matrices", "shimmy-mesh",
+                      "  shimmy-mesh data/nose_gear/parts/upper_link.toml -o out/upper_link.fe.h5\n"
+                      "  shimmy-mesh part.toml -o part.fe.h5 -v\n");
   std::string part_file;
   std::string output;
-  io::add_common_options(app, common, "shimmy-mesh",
-                         "  shimmy-mesh data/nose_gear/parts/upper_link.toml -o out/upper_link.fe.h5\n"
-                         "  shimmy-mesh part.toml -o part.fe.h5 -v\n");
-  app.add_option("part", part_file, "Part file (TOML): geometry, material, mesh, interfaces")->required();
-  app.add_option("-o,--output", output, "Output fe.h5 file (default: <part name>.fe.h5)");
+  cli.option("part", part_file, "Part file (TOML): geometry, material, mesh, interfaces").required();
+  cli.option("-o,--output", output, "Output fe.h5 file (default: <part name>.fe.h5)");
 
-  return io::run_stage(app, common, argc, argv, [&] {
+  return cli.run(argc, argv, [&] {
     // 1-2. Options and part file.
     const mesh::PartSpec spec = mesh::read_part_spec(part_file);
     const std::filesystem::path out =
@@ -44,7 +42,7 @@ int main(int argc, char** argv) {
     io::set_log_prefix(spec.name);
 
     // 3. Mesh and assemble.
-    const mesh::FeModel model = mesh::build_fe_model(spec, common.verbose >= 2);
+    const mesh::FeModel model = mesh::build_fe_model(spec, cli.common().verbose >= 2);
 
     // 4. Summary.
     spdlog::info("{}", mesh::summary(model));

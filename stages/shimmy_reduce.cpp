@@ -28,44 +28,41 @@
 
 int main(int argc, char** argv) {
   using namespace shimmy;
-  CLI::App app{"shimmy-reduce: Craig-Bampton mode set of a meshed part", "shimmy-reduce"};
-  io::CommonOptions common;
+  io::CommandLine cli("shimmy-reduce: Craig-Bampton mode set of a meshed part", "shimmy-reduce",
+                      "  shimmy-reduce out/cylinder.fe.h5 -o out/cylinder.modes.h5\n"
+                      "  shimmy-reduce out/piston.fe.h5 -o out/piston.modes.h5 --modes 10 --free-free 12\n"
+                      "  shimmy-reduce out/link.fe.h5 -o out/link.modes.h5 --check ref/link.csv --rtol 1e-6\n");
   std::string input;
   std::string output;
   std::string table;
   std::string check;
+  std::string solver = "block";
   double rtol = 1e-6;
   bool no_view = false;
   reduce::ReduceOptions options;
-  io::add_common_options(app, common, "shimmy-reduce",
-                         "  shimmy-reduce out/cylinder.fe.h5 -o out/cylinder.modes.h5\n"
-                         "  shimmy-reduce out/piston.fe.h5 -o out/piston.modes.h5 --modes 10 --free-free 12\n"
-                         "  shimmy-reduce out/link.fe.h5 -o out/link.modes.h5 --check ref/link.csv --rtol 1e-6\n");
-  app.add_option("fe", input, "Meshed part (fe.h5 from shimmy-mesh)")->required();
-  app.add_option("-o,--output", output, "Output modes.h5 (default: <part>.modes.h5)");
-  auto* modes_opt = app.add_option("--modes", options.n_fixed_modes, "Fixed-interface normal modes n_k (default 0)")
-                        ->check(CLI::NonNegativeNumber);
-  app.add_option("--max-frequency", options.max_frequency_hz, "Keep all fixed-interface modes below this [Hz]")
-      ->check(CLI::PositiveNumber)
-      ->excludes(modes_opt);
-  app.add_option("--shift", options.shift_hz, "Shift of the shift-invert solver [Hz] (default 0)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--free-free", options.n_free_free, "Also solve this many full FE free-free modes, for comparison")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--table", table, "Write the eigenfrequency tables to this CSV file");
-  app.add_option("--check", check, "Compare with this reference CSV table; exit 1 on drift")->check(CLI::ExistingFile);
-  app.add_option("--rtol", rtol, "Relative tolerance of --check (default 1e-6)")->check(CLI::PositiveNumber);
-  app.add_option("--damping", options.modal_damping, "Modal damping ratio of every elastic mode (default 0)")
-      ->check(CLI::Range(0.0, 1.0));
-  const std::map<std::string, reduce::Eigensolver> solvers{{"block", reduce::Eigensolver::block_lanczos},
-                                                           {"spectra", reduce::Eigensolver::spectra}};
-  app.add_option("--eigensolver", options.eigensolver,
-                 "Fixed-interface mode solver: block (block shift-invert Lanczos, default) or spectra (Spectra's "
-                 "single-vector Lanczos, the cross-check)")
-      ->transform(CLI::CheckedTransformer(solvers, CLI::ignore_case));
-  app.add_flag("--no-view", no_view, "Do not write the ParaView (VTKHDF) view of the mode shapes");
+  cli.option("fe", input, "Meshed part (fe.h5 from shimmy-mesh)").required();
+  cli.option("-o,--output", output, "Output modes.h5 (default: <part>.modes.h5)");
+  const io::Option modes_option =
+      cli.option("--modes", options.n_fixed_modes, "Fixed-interface normal modes n_k (default 0)").non_negative();
+  cli.option("--max-frequency", options.max_frequency_hz, "Keep all fixed-interface modes below this [Hz]")
+      .positive()
+      .excludes(modes_option);
+  cli.option("--shift", options.shift_hz, "Shift of the shift-invert solver [Hz] (default 0)").non_negative();
+  cli.option("--free-free", options.n_free_free, "Also solve this many full FE free-free modes, for comparison")
+      .non_negative();
+  cli.option("--table", table, "Write the eigenfrequency tables to this CSV file");
+  cli.option("--check", check, "Compare with this reference CSV table; exit 1 on drift").existing_file();
+  cli.option("--rtol", rtol, "Relative tolerance of --check (default 1e-6)").positive();
+  cli.option("--damping", options.modal_damping, "Modal damping ratio of every elastic mode (default 0)")
+      .in_range(0.0, 1.0);
+  cli.option("--eigensolver", solver,
+             "Fixed-interface mode solver: block (block shift-invert Lanczos, default) or spectra (Spectra's "
+             "single-vector Lanczos, the cross-check)")
+      .one_of({"block", "spectra"}, /*ignore_case=*/true);
+  cli.flag("--no-view", no_view, "Do not write the ParaView (VTKHDF) view of the mode shapes");
 
-  return io::run_stage(app, common, argc, argv, [&] {
+  return cli.run(argc, argv, [&] {
+    options.eigensolver = solver == "spectra" ? reduce::Eigensolver::spectra : reduce::Eigensolver::block_lanczos;
     // 1-2. Options and the meshed part.
     io::StepLog steps("reduce");  // the same "reduce:" lines as reduce::craig_bampton
     // M only where the full free-free solve needs K and M whole: the reduction reads it
@@ -85,7 +82,7 @@ int main(int argc, char** argv) {
     io::set_log_prefix(model.part_name);
 
     // 3-4. Reduction and invariants.
-    options.progress = !common.quiet;
+    options.progress = !cli.common().quiet;
     // K leaves memory once partitioned, before the factorisation (the memory peak); M is
     // read for its blocks once K_ii is factored, and again for the invariants.
     const reduce::ModeSet modes = [&] {

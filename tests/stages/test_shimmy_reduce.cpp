@@ -1,5 +1,6 @@
 // shimmy-reduce end to end: modes.h5 and its view from a meshed part, --table / --check,
 // and bad inputs (foreign, truncated, no boundary DOFs, too many modes, bad reference).
+#include "io/hdf5.h"
 #include "reduce/modes_file.h"
 #include "tests/support/stage_runner.h"
 
@@ -117,6 +118,28 @@ TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
   expect_failure("free.fe.h5", {"no boundary DOFs"});
   expect_failure("bar.fe.h5 --modes 100000000", {"fixed-interface modes asked for", "internal DOFs"});
   EXPECT_EQ(reduce("bar.fe.h5 --modes -3").code, 2);
+}
+
+TEST_F(ReduceStage, OptionChecksAreUsageErrorsNamingTheOption) {
+  // Each check of the command line (io/cli.h) refuses at parsing, exit code 2, naming the
+  // option, with no output file; a choice is read in any case.
+  const std::pair<const char*, const char*> misuses[] = {{"--modes 3 --max-frequency 500", "excludes"},
+                                                         {"--max-frequency 0", "--max-frequency"},
+                                                         {"--rtol -1", "--rtol"},
+                                                         {"--damping 1.5", "--damping"},
+                                                         {"--check no_such.csv", "--check"},
+                                                         {"--eigensolver lanczos", "--eigensolver"},
+                                                         {"--shift -2", "--shift"}};
+  for (const auto& [args, needle] : misuses) {
+    const StageRun r = reduce(std::string("bar.fe.h5 -o out.modes.h5 -q ") + args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out.modes.h5")) << args;
+  }
+  const StageRun upper = reduce("bar.fe.h5 -o upper.modes.h5 --modes 2 --eigensolver SPECTRA -q");
+  ASSERT_EQ(upper.code, 0) << upper.err;
+  const std::string options = shimmy::io::h5::File::open(dir / "upper.modes.h5").root().string_attribute("options");
+  EXPECT_NE(options.find("eigensolver = \"spectra\""), std::string::npos) << options;
 }
 
 TEST_F(ReduceStage, DamagedIndexDataInFeFilesIsRefusedNamingTheDataset) {
