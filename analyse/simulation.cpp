@@ -6,12 +6,14 @@
 
 #include <ida/ida.h>
 #include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <vector>
 
 namespace shimmy::analyse {
 namespace {
@@ -21,6 +23,9 @@ struct Context {
   const Vector& p;
   int n;
   bool mass_varies;
+  /// Sparse Newton matrix (KLU): its solver, to be told when the pattern changes.
+  SUNLinearSolver klu = nullptr;
+  bool pattern_set = false;
 };
 
 Eigen::Map<const Vector> view(N_Vector v, int n) { return {N_VGetArrayPointer(v), n}; }
@@ -38,9 +43,7 @@ int residual(realtype /*t*/, N_Vector y, N_Vector yp, N_Vector rr, void* data) {
 }
 
 /// J = d r/du + cj d r/du' = d(B u')/du - F_u + cj B.
-int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*/, SUNMatrix jac, void* data, N_Vector,
-             N_Vector, N_Vector) {
-  auto& c = *static_cast<Context*>(data);
+SparseMatrix newton_matrix(const Context& c, realtype cj, N_Vector y, N_Vector yp) {
   const Vector u = view(y, c.n), up = view(yp, c.n);
   SparseMatrix fu;
   c.system.jacobian(u, c.p, fu, nullptr);
@@ -50,11 +53,32 @@ int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*
     c.system.mass_jacobian(u, c.p, up, bu);
     if (bu.size() > 0) j += bu;
   }
-  SUNMatZero(jac);
-  for (int col = 0; col < c.n; ++col) {
-    realtype* column = SUNDenseMatrix_Column(jac, col);
-    for (SparseMatrix::InnerIterator it(j, col); it; ++it) column[it.row()] = it.value();
+  j.makeCompressed();
+  return j;
+}
+
+/// The Newton matrix in compressed columns for KLU. Its pattern is that of F_u and B, the
+/// same at every call; should it change, KLU analyses the new one.
+int jacobian(realtype /*t*/, realtype cj, N_Vector y, N_Vector yp, N_Vector /*r*/, SUNMatrix jac, void* data, N_Vector,
+             N_Vector, N_Vector) {
+  auto& c = *static_cast<Context*>(data);
+  const SparseMatrix j = newton_matrix(c, cj, y, yp);
+  const auto nnz = static_cast<sunindextype>(j.nonZeros());
+  sunindextype* starts = SUNSparseMatrix_IndexPointers(jac);
+  sunindextype* rows = SUNSparseMatrix_IndexValues(jac);
+  const bool same = c.pattern_set && starts[c.n] == nnz &&
+                    std::equal(j.outerIndexPtr(), j.outerIndexPtr() + c.n + 1, starts) &&
+                    std::equal(j.innerIndexPtr(), j.innerIndexPtr() + nnz, rows);
+  if (!same) {
+    if (SUNSparseMatrix_NNZ(jac) < nnz && SUNSparseMatrix_Reallocate(jac, nnz) != 0) return -1;
+    starts = SUNSparseMatrix_IndexPointers(jac);
+    rows = SUNSparseMatrix_IndexValues(jac);
+    std::copy(j.outerIndexPtr(), j.outerIndexPtr() + c.n + 1, starts);
+    std::copy(j.innerIndexPtr(), j.innerIndexPtr() + nnz, rows);
+    if (c.pattern_set && SUNLinSol_KLUReInit(c.klu, jac, nnz, SUNKLU_REINIT_PARTIAL) != 0) return -1;
+    c.pattern_set = true;
   }
+  std::copy(j.valuePtr(), j.valuePtr() + nnz, SUNSparseMatrix_Data(jac));
   return 0;
 }
 
@@ -126,8 +150,11 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
   for (int i = 0; i < n; ++i) NV_Ith_S(id, i) = diff[i] ? 1.0 : 0.0;
   Context context{system, p, n, !system.identity_mass()};
   void* mem = IDACreate(raw);
-  SUNMatrix a = SUNDenseMatrix(n, n, raw);
-  SUNLinearSolver ls = SUNLinSol_Dense(y, a, raw);
+  // The Newton matrix by KLU's sparse LU: a flexible gear's Jacobian is a third full, and
+  // its solves (one per Newton iteration, about one per step) cost a fraction of dense ones.
+  SUNMatrix a = SUNSparseMatrix(n, n, std::max<sunindextype>(n, 1), CSC_MAT, raw);
+  SUNLinearSolver ls = a != nullptr ? SUNLinSol_KLU(y, a, raw) : nullptr;
+  context.klu = ls;  // KLU's defaults: rows scaled by their largest entry, threshold pivoting
   auto cleanup = [&] {
     IDAFree(&mem);
     SUNLinSolFree(ls);
@@ -142,6 +169,10 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
       throw numerical_error("simulate: {} failed (IDA flag {})", what, flag);
     }
   };
+  if (mem == nullptr || a == nullptr || ls == nullptr) {
+    cleanup();
+    throw numerical_error("simulate: IDA or its KLU linear solver could not be created");
+  }
   check(IDAInit(mem, residual, 0.0, y, yp), "IDAInit");
   // Algebraic components (multipliers) are out of the error test; give them a loose
   // absolute tolerance too, so that the corrector's convergence test (which does include

@@ -6,7 +6,7 @@
 /// The algebraic components (zero columns of B: Lagrange and Euler multipliers) are
 /// excluded from IDA's error test, the standard treatment of index-2 and index-3
 /// mechanical systems in BDF codes; positions and velocities are error-controlled. The
-/// Newton matrix is exact: dF/du from the AD Jacobian.
+/// Newton matrix is exact: dF/du from the AD Jacobian, factored by KLU (sparse LU).
 
 #include "analyse/system.h"
 

@@ -90,4 +90,4 @@ find_package(Threads REQUIRED)
 # SUNDIALS IDA (time integration of the descriptor systems): plain libraries, so that its
 # CMake package's optional components (PETSc, hypre, ...) are not required.
 shimmy_plain_libraries(sundials SHIMMY_SUNDIALS ida/ida.h libsundials-dev WHAT "SUNDIALS IDA"
-  LIBS sundials_ida sundials_nvecserial sundials_sunmatrixdense sundials_sunlinsoldense sundials_generic)
+  LIBS sundials_ida sundials_nvecserial sundials_sunmatrixsparse sundials_sunlinsolklu sundials_generic)
