@@ -39,11 +39,14 @@ configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_
 
 # Stage libraries. Dependencies point one way: stages -> assemble -> reduce -> mesh -> io and
 # stages -> analyse -> io (the engine knows no landing gear; scripts/check-layers.sh checks it).
+# The layers (DESIGN.md) are io < mesh < reduce < assemble, and analyse on io alone. They
+# are declared heaviest first because ninja starts compiling in the order of declaration:
+# a build that started with the light ones would end on the engine's heavy units alone.
 add_subdirectory(io)
-add_subdirectory(mesh)
-add_subdirectory(reduce)
-add_subdirectory(assemble)
 add_subdirectory(analyse)
+add_subdirectory(reduce)
+add_subdirectory(mesh)
+add_subdirectory(assemble)
 add_subdirectory(stages)
 add_subdirectory(data)
 

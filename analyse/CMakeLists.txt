@@ -1,22 +1,25 @@
 # shimmy::analyse: the continuation and bifurcation engine. Generic: it sees systems through
 # analyse/system.h and must not include anything from assemble/.
-# In the order of the unity build's batches of five (release and tests presets): the spectrum
-# and the deflation share their dense Eigen code; the LU solvers head the second batch.
+# In the order of the unity build's batches (four files each here; release and tests
+# presets), balanced by each file's compile time: ninja starts the last batch first, so the
+# heaviest units, the spectrum's and the deflation's dense Eigen code, are last here and
+# compile first, in batches of their own.
 add_library(shimmy_analyse
-  linear_algebra.cpp
-  deflation.cpp
-  detection.cpp
-  bifurcation.cpp
-  system.cpp
-  lu_solver.cpp
-  curves.cpp
-  continuation.cpp
-  derivative_check.cpp
-  augmented.cpp
-  branch_file.cpp
-  location.cpp
   simulation.cpp
-  equilibrium_branch.cpp)
+  continuation.cpp
+  branch_file.cpp
+  augmented.cpp
+  lu_solver.cpp
+  location.cpp
+  system.cpp
+  curves.cpp
+  deflation.cpp
+  equilibrium_branch.cpp
+  bifurcation.cpp
+  derivative_check.cpp
+  linear_algebra.cpp
+  detection.cpp)
+set_target_properties(shimmy_analyse PROPERTIES UNITY_BUILD_BATCH_SIZE 4)
 add_library(shimmy::analyse ALIAS shimmy_analyse)
 target_link_libraries(shimmy_analyse
   PUBLIC shimmy::io

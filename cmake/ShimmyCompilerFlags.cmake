@@ -28,6 +28,11 @@ if(SHIMMY_NATIVE)
                                                   -Wno-array-bounds)
   endif()
 endif()
+# Code where no run time goes (command lines, file formats, the demos): -O2 in the release
+# build, which compiles it in about 60 % of -O3's time (shimmy_analyse.cpp: 26 -> 17 s) and
+# leaves the engine, the model's residuals and the reduction at -O3 (where -O2 made the
+# nose gear's map 1.9 times slower).
+set(SHIMMY_LIGHT_OPTIMISATION "$<$<CONFIG:Release>:-O2>")
 if(SHIMMY_SANITIZE)
   target_compile_options(shimmy_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(shimmy_flags INTERFACE -fsanitize=address,undefined)

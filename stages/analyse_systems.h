@@ -55,4 +55,9 @@ void apply_settings(const analyse::System& system, analyse::Vector& p, const std
 
 [[nodiscard]] std::vector<std::string> demo_names();
 
+/// The two kinds, each in a unit of its own (their AD instantiations are what the program's
+/// compile time goes to): a demo by name (InputError for an unknown one), and a model.h5.
+[[nodiscard]] LoadedSystem load_demo(const std::string& spec);
+[[nodiscard]] LoadedSystem load_multibody(const std::string& path);
+
 }  // namespace shimmy::stages

@@ -1,0 +1,50 @@
+// A model.h5 from shimmy-assemble as the systems shimmy-analyse runs on: the multibody
+// model's AutoDiffSystem, and its GGL-stabilised form for time simulation. The model's
+// residual templates (assemble/multibody.h) are compiled here, in every AD number the
+// engine uses: the unit where a flexible gear's run time is decided.
+
+#include "assemble/model_h5.h"
+#include "assemble/multibody.h"
+#include "stages/analyse_systems.h"
+
+#include <fmt/format.h>
+
+#include <span>
+
+namespace shimmy::stages {
+
+using analyse::Vector;
+
+LoadedSystem load_multibody(const std::string& spec) {
+  using namespace analyse;
+  LoadedSystem s;
+  assemble::Model model = assemble::read_model_h5(spec);
+  const std::string name = model.name;
+  assemble::Multibody mb(std::move(model));
+  const auto u0 = mb.initial_state();
+  const auto p0 = mb.model().parameter_values();
+  s.u0 = Eigen::Map<const Vector>(u0.data(), u0.size());
+  s.p0 = Eigen::Map<const Vector>(p0.data(), p0.size());
+  s.description = fmt::format("multibody model '{}' from {} ({} bodies, {} finite eigenvalues)", name, spec,
+                              mb.layout().bodies, mb.finite_eigenvalue_count());
+  s.state_names = mb.state_names();
+  for (const auto& prm : mb.model().parameters) s.parameter_units.push_back(prm.unit);
+  s.motion_labels = mb.motion_labels();
+  s.euler_scalars = mb.euler_scalars();
+  assemble::Multibody stabilized(mb.model(), /*stabilized=*/true);
+  for (int c = 0; c < stabilized.layout().curve_coordinates; ++c)
+    s.simulation_rates.emplace_back(stabilized.layout().curve(c), stabilized.layout().curve_rate(c));
+  s.simulation_system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(stabilized));
+  auto system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
+  s.check_point = [model = &system->model()](const Vector& u, const Vector& p, std::vector<std::string>& errors,
+                                             std::vector<std::string>& warnings) {
+    auto r = model->check_point(std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
+                                std::span<const double>(p.data(), static_cast<std::size_t>(p.size())));
+    errors = std::move(r.errors);
+    warnings = std::move(r.warnings);
+  };
+  s.system = std::move(system);
+  return s;
+}
+
+}  // namespace shimmy::stages
