@@ -29,7 +29,10 @@ mkdir -p "$CASTER"
 "$BIN/shimmy-analyse" simulate --system "$CASTER/model.h5" --set V=10 --t-end 15 -o "$CASTER" --plot
 echo "run-example: castering-wheel stability map in $CASTER/hopf-curve_curves.png"
 
-# The four parts of the gear (the rake-15 variant's piston is `make rake15`'s), then its analyses.
-make -C data/nose_gear -j"$(nproc)" OUT="$OUT" airborne branch map
+# The four parts of the gear (the rake-15 variant's piston is `make rake15`'s), then its
+# analyses, the map first: make starts the map's chain (the parts' mode sets, the model, the
+# curves and the 30 simulations) before the airborne table's n_k = 10 mode sets, which fill
+# the gaps (67 s against 79 s the other way round).
+make -C data/nose_gear -j"$(nproc)" OUT="$OUT" map branch airborne
 echo "run-example: nose gear outputs in data/nose_gear/$OUT (airborne_modes.csv, branch/, map/)"
 echo "run-example: nose gear stability map in (V, Fz): data/nose_gear/$OUT/map/stability_map.png"
