@@ -2,6 +2,12 @@
 /// \file The small 3-vector algebra of the equations of motion, on any number type (double or
 /// the engine's AD numbers): vectors and matrices as arrays, the rotation matrix of Euler
 /// parameters, and a smooth |x|. Header-only: every function is instantiated for each AD type.
+///
+/// The vector operations are always inlined: GCC kept them as calls in the forward-mode
+/// Jacobian (a V3 of Dual<double, 8> is 27 doubles, returned through memory), where cross,
+/// dot, add and scale took 41 % of a nose-gear simulation's time. Inlined, a simulation's
+/// Jacobian costs about 0.7 of what it did, for 6 s more compile time of the unit that
+/// instantiates the model (stages/multibody_system.cpp: 18 -> 24 s).
 
 #include "io/eigen_types.h"
 
@@ -26,37 +32,37 @@ double plain(const T& x) {
 }
 
 template <typename T>
-V3<T> add(const V3<T>& a, const V3<T>& b) {
+[[gnu::always_inline]] inline V3<T> add(const V3<T>& a, const V3<T>& b) {
   return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
 }
 template <typename T>
-V3<T> sub(const V3<T>& a, const V3<T>& b) {
+[[gnu::always_inline]] inline V3<T> sub(const V3<T>& a, const V3<T>& b) {
   return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
 }
 template <typename T, typename S>
-V3<T> scale(const S& s, const V3<T>& a) {
+[[gnu::always_inline]] inline V3<T> scale(const S& s, const V3<T>& a) {
   return {s * a[0], s * a[1], s * a[2]};
 }
 template <typename T>
-T dot(const V3<T>& a, const V3<T>& b) {
+[[gnu::always_inline]] inline T dot(const V3<T>& a, const V3<T>& b) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 template <typename T>
-V3<T> cross(const V3<T>& a, const V3<T>& b) {
+[[gnu::always_inline]] inline V3<T> cross(const V3<T>& a, const V3<T>& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 template <typename T>
-V3<T> mul(const M3<T>& m, const V3<T>& a) {
+[[gnu::always_inline]] inline V3<T> mul(const M3<T>& m, const V3<T>& a) {
   return {dot(m[0], a), dot(m[1], a), dot(m[2], a)};
 }
 template <typename T>
-V3<T> mul_t(const M3<T>& m, const V3<T>& a) {
+[[gnu::always_inline]] inline V3<T> mul_t(const M3<T>& m, const V3<T>& a) {
   V3<T> r;
   for (int k = 0; k < 3; ++k) r[k] = m[0][k] * a[0] + m[1][k] * a[1] + m[2][k] * a[2];
   return r;
 }
 template <typename T>
-V3<T> lift(const Vector3& v) {
+[[gnu::always_inline]] inline V3<T> lift(const Vector3& v) {
   return {T(v[0]), T(v[1]), T(v[2])};
 }
 
