@@ -14,29 +14,18 @@ namespace shimmy::stages {
 
 using analyse::Vector;
 
-namespace {
-
-Vector vec(std::initializer_list<double> v) {
-  Vector r(v.size());
-  int i = 0;
-  for (double x : v) r[i++] = x;
-  return r;
-}
-
-}  // namespace
-
 LoadedSystem load_demo(const std::string& spec) {
   using namespace analyse;
   LoadedSystem s;
   if (spec == "demo:ab") {
     s.system = std::make_unique<AutoDiffSystem<demos::AB>>(demos::AB{});
-    s.u0 = vec({0, 0});
-    s.p0 = vec({0.0, 14.0, 3.0});
+    s.u0 = Vector{{0.0, 0.0}};
+    s.p0 = Vector{{0.0, 14.0, 3.0}};
     s.description = "AUTO-07p's ab model (2 states)";
   } else if (spec == "demo:lorenz") {
     s.system = std::make_unique<AutoDiffSystem<demos::Lorenz>>(demos::Lorenz{});
-    s.u0 = vec({0, 0, 0});
-    s.p0 = vec({0.5, 10.0, 8.0 / 3.0});
+    s.u0 = Vector{{0.0, 0.0, 0.0}};
+    s.p0 = Vector{{0.5, 10.0, 8.0 / 3.0}};
     s.description = "Lorenz system (3 states)";
   } else if (spec.rfind("demo:brusselator", 0) == 0) {
     int cells = 50;
@@ -54,13 +43,13 @@ LoadedSystem load_demo(const std::string& spec) {
     s.description = fmt::format("Brusselator chain of {} cells ({} states, sparse)", cells, 2 * cells);
   } else if (spec == "demo:pendulum") {
     s.system = std::make_unique<AutoDiffSystem<demos::PendulumMinimal>>(demos::PendulumMinimal{});
-    s.u0 = vec({0, 0});
-    s.p0 = vec({0.0, 2.0, 0.8, 9.81, 0.3, 0.5});
+    s.u0 = Vector{{0.0, 0.0}};
+    s.p0 = Vector{{0.0, 2.0, 0.8, 9.81, 0.3, 0.5}};
     s.description = "pendulum with cubic velocity damping, minimal coordinates (2 states)";
   } else if (spec == "demo:pendulum-dae") {
     s.system = std::make_unique<AutoDiffSystem<demos::PendulumCartesian>>(demos::PendulumCartesian{});
-    s.p0 = vec({0.0, 2.0, 0.8, 9.81, 0.3, 0.5});
-    s.u0 = vec({0.0, -0.8, 0.0, 0.0, 2.0 * 9.81 / (2 * 0.8)});
+    s.p0 = Vector{{0.0, 2.0, 0.8, 9.81, 0.3, 0.5}};
+    s.u0 = Vector{{0.0, -0.8, 0.0, 0.0, 2.0 * 9.81 / (2 * 0.8)}};
     s.description = "pendulum with cubic velocity damping, Cartesian index-3 DAE (5 states)";
   } else {
     throw input_error("--system {}: unknown demo; known: {}", spec, fmt::join(demo_names(), ", "));
