@@ -33,6 +33,11 @@ endif()
 # leaves the engine, the model's residuals and the reduction at -O3 (where -O2 made the
 # nose gear's map 1.9 times slower).
 set(SHIMMY_LIGHT_OPTIMISATION "$<$<CONFIG:Release>:-O2>")
+# Shared libraries are recorded only where an object uses them: the stages that read fe.h5
+# then start without Gmsh, OpenCASCADE and assimp (mesh/CMakeLists.txt).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" OR CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  target_link_options(shimmy_flags INTERFACE -Wl,--as-needed)
+endif()
 if(SHIMMY_SANITIZE)
   target_compile_options(shimmy_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(shimmy_flags INTERFACE -fsanitize=address,undefined)
