@@ -58,6 +58,12 @@ add_dependencies(test_fuzz shimmy-mesh shimmy-reduce shimmy-assemble)
 
 # The layering of the stage libraries over the include graph (and that a violation is caught).
 add_test(NAME Layers.IncludesPointDownTheStack COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-layers.sh" --self-test)
+# The stages that only read fe.h5 or model.h5 do not load the mesher's libraries (Gmsh with
+# OpenCASCADE, assimp: 0.3 s of start-up in every process), and shimmy-mesh does.
+add_test(NAME Linking.OnlyShimmyMeshLoadsTheMesher COMMAND sh -c
+  "for p in \"$1\" \"$2\" \"$3\"; do if ldd \"$p\" | grep -E 'libgmsh|libassimp'; then echo \"$p loads the mesher\"; exit 1; fi; done; ldd \"$4\" | grep -q libgmsh"
+  linking $<TARGET_FILE:shimmy-reduce> $<TARGET_FILE:shimmy-assemble> $<TARGET_FILE:shimmy-analyse>
+  $<TARGET_FILE:shimmy-mesh>)
 # The sources follow .clang-format (scripts/check-format.sh names any that do not).
 add_test(NAME Style.SourcesFollowClangFormat COMMAND "${PROJECT_SOURCE_DIR}/scripts/check-format.sh")
 
