@@ -13,7 +13,6 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <vector>
 
 namespace shimmy::analyse {
 namespace {
@@ -150,8 +149,8 @@ Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, c
   for (int i = 0; i < n; ++i) NV_Ith_S(id, i) = diff[i] ? 1.0 : 0.0;
   Context context{system, p, n, !system.identity_mass()};
   void* mem = IDACreate(raw);
-  // The Newton matrix by KLU's sparse LU: a flexible gear's Jacobian is a third full, and
-  // its solves (one per Newton iteration, about one per step) cost a fraction of dense ones.
+  // The Newton matrix by KLU's sparse LU: a flexible gear's Jacobian is 44 % full as declared,
+  // and its solves (one per Newton iteration, about one per step) cost a fraction of dense ones.
   SUNMatrix a = SUNSparseMatrix(n, n, std::max<sunindextype>(n, 1), CSC_MAT, raw);
   SUNLinearSolver ls = a != nullptr ? SUNLinSol_KLU(y, a, raw) : nullptr;
   context.klu = ls;  // KLU's defaults: rows scaled by their largest entry, threshold pivoting
