@@ -103,6 +103,7 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
   result.residual_norm = r.norm();
+  bool full_previous = false;  // the last iteration took the full Newton step
   for (int it = 0; it < options.max_iterations; ++it) {
     problem.jacobian(x, jac);
     const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
@@ -146,6 +147,19 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
       result.converged = true;
       return result;
     }
+    // With an exact Jacobian the updates shrink quadratically, u_{k+1} ~ u_k^3 / u_{k-1}^2:
+    // when the next update would be below the tolerance (and the last two full steps show
+    // that rate), this iterate already is within it, and the iteration that would only
+    // confirm it (one more residual and Jacobian) is not taken.
+    if (it >= 1 && lambda == 1.0 && full_previous && result.scaled_residual <= options.residual_tolerance) {
+      const double previous = result.update_norms[result.update_norms.size() - 2];
+      const double rate = update / previous;
+      if (rate <= 0.1 && update * rate * rate <= options.tolerance) {
+        result.converged = true;
+        return result;
+      }
+    }
+    full_previous = lambda == 1.0;
     // Round-off floor: the residual is met and the update was already tiny.
     if (result.scaled_residual <= options.residual_tolerance && update <= 1e-6) {
       result.converged = true;
@@ -251,8 +265,25 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
   return p;
 }
 
+namespace {
+/// dt/ds between two points a distance `s` apart (scaled arclength), from their tangents.
+Vector curvature_between(const CurvePoint& from, const Vector& tangent, double s) {
+  if (!(s > 0.0) || from.tangent.size() != tangent.size()) return {};
+  Vector k = (tangent - from.tangent) / s;
+  if (!k.allFinite()) return {};
+  return k;
+}
+}  // namespace
+
+Vector Continuation::predict(const CurvePoint& from, double s) const {
+  // The second-order term is an error of O(s^2) in the first-order predictor, which Newton
+  // would otherwise remove with an iteration more.
+  if (from.curvature.size() == from.x.size()) return from.x + s * from.tangent + (0.5 * s * s) * from.curvature;
+  return from.x + s * from.tangent;
+}
+
 std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double s) {
-  const Vector predicted = from.x + s * from.tangent;
+  const Vector predicted = predict(from, s);
   Vector x = predicted;
   // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
   const Vector row = arclength_row(from.tangent);
@@ -281,6 +312,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
       return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
     }
   }
+  p.curvature = curvature_between(from, p.tangent, distance(x, from.x));
   p.x = std::move(x);
   p.step = s;
   p.newton_iterations = r.iterations;
@@ -291,23 +323,40 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   const double rate = from.tangent[c];
   if (!(std::abs(rate) > 1e-12 * d_[c])) return std::nullopt;  // tangent to the hyperplane
   const double s = (value - from.x[c]) / rate;
-  Vector x = from.x + s * from.tangent;
+  Vector x = predict(from, s);
   x[c] = value;
   const Vector target = x;
   Vector axis = Vector::Zero(x.size());
   axis[c] = 1.0;
-  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target);
+  LuSolver<double> factors;
+  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target, &factors);
   if (!r.converged) return std::nullopt;
   x[c] = value;  // the hyperplane row keeps it to round-off of the solves: exactly on it
   CurvePoint p;
   if (tangent) {
-    try {
-      p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
-    } catch (const NumericalError&) {
-      return std::nullopt;
+    // As in point_at, from the corrector's last matrix [J; e_c^T]: y with J y = 0, y_c = 1
+    // is the tangent (the curve crosses the hyperplane, so t_c is not zero).
+    if (r.iterations > 0) {
+      Vector rhs = Vector::Zero(x.size());
+      rhs[x.size() - 1] = 1.0;
+      Vector y = factors.solve(rhs);
+      const double size = y.cwiseQuotient(d_).norm();
+      if (y.allFinite() && size > 0.0) {
+        y /= size;
+        if (y.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_)) < 0) y = -y;
+        p.tangent = std::move(y);
+      }
+    }
+    if (p.tangent.size() == 0) {
+      try {
+        p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
+      } catch (const NumericalError&) {
+        return std::nullopt;
+      }
     }
   }
   p.step = distance(x, from.x);
+  if (tangent) p.curvature = curvature_between(from, p.tangent, p.step);
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
   return p;

@@ -119,6 +119,35 @@ std::pair<std::unique_ptr<FoldProblem>, Vector> fold_curve_problem(const System&
   return {std::move(fp), std::move(x)};
 }
 
+/// The nearest hyperplane the next step would cross, predicted along the tangent of
+/// `from` with the stepper's current step: a requested value of the second parameter
+/// (component n + 1) or a bound of either parameter (components n and n + 1).
+struct Target {
+  int component;
+  double value;
+  bool bound;
+};
+std::optional<Target> target_ahead(const Continuation& cont, const CurvePoint& from, int n,
+                                   const CurveOptions& options) {
+  std::optional<Target> best;
+  double nearest = INFINITY;
+  auto consider = [&](int c, double value, bool bound) {
+    if (!std::isfinite(value)) return;
+    const double ahead = cont.current_step() * from.tangent[c];
+    const double fraction = (value - from.x[c]) / ahead;
+    if (fraction > 0.0 && fraction < 1.0 && fraction < nearest) {
+      nearest = fraction;
+      best = Target{c, value, bound};
+    }
+  };
+  consider(n, options.continuation.parameter_min, true);
+  consider(n, options.continuation.parameter_max, true);
+  consider(n + 1, options.second_min, true);
+  consider(n + 1, options.second_max, true);
+  for (double v : options.second_values) consider(n + 1, v, false);
+  return best;
+}
+
 template <typename ProblemT>
 Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, int second, const CurveOptions& options,
                  const char* kind) {
@@ -200,14 +229,26 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
       br.stop_reason = StopReason::maximum_points;
       break;
     }
-    auto next = cont.step(current);
+    // A step that would pass a requested value of the second parameter or a bound lands
+    // on it instead: one corrector on that hyperplane, where a step and then a located
+    // point take two.
+    std::optional<CurvePoint> next;
+    bool leaving = false;
+    if (auto target = target_ahead(cont, current, n, options)) {
+      auto at = cont.point_where(current, target->component, target->value);
+      if (at && cont.distance(at->x, current.x) <= 1.5 * cont.current_step()) {
+        problem.accept(at->x);
+        next = std::move(at);
+        leaving = target->bound;
+      }
+    }
+    if (!next) next = cont.step(current);
     if (!next) {
       br.stop_reason = StopReason::step_below_minimum;
       break;
     }
     // Land exactly on the bound the step crossed.
-    bool leaving = false;
-    {
+    if (!leaving) {
       const Vector pn = problem.parameters(next->x);
       struct Bound {
         int component;

@@ -1,0 +1,119 @@
+// Newton's method and the pseudo-arclength stepper (continuation.h) on problems whose
+// solutions are known in closed form: Newton's stopping rule on x^2 = 2, and the stepper's
+// second-order predictor and landing on hyperplanes on the unit circle.
+#include "analyse/continuation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace shimmy::analyse {
+namespace {
+
+/// x^2 - 2 = 0 (a point problem).
+class SquareRoot final : public Problem {
+ public:
+  [[nodiscard]] int equations() const override { return 1; }
+  [[nodiscard]] int unknowns() const override { return 1; }
+  void residual(const Vector& x, Vector& r) override {
+    ++residuals;
+    r = Vector::Constant(1, x[0] * x[0] - 2.0);
+  }
+  void jacobian(const Vector& x, SparseMatrix& jac) override {
+    jac.resize(1, 1);
+    jac.insert(0, 0) = 2.0 * x[0];
+    jac.makeCompressed();
+  }
+  [[nodiscard]] bool sparse() const override { return false; }
+  int residuals = 0;
+};
+
+/// x^2 + y^2 - 1 = 0 (a curve problem): the unit circle, arclength = angle.
+class UnitCircle final : public Problem {
+ public:
+  [[nodiscard]] int equations() const override { return 1; }
+  [[nodiscard]] int unknowns() const override { return 2; }
+  void residual(const Vector& x, Vector& r) override { r = Vector::Constant(1, x.squaredNorm() - 1.0); }
+  void jacobian(const Vector& x, SparseMatrix& jac) override {
+    jac.resize(1, 2);
+    jac.insert(0, 0) = 2.0 * x[0];
+    jac.insert(0, 1) = 2.0 * x[1];
+    jac.makeCompressed();
+  }
+  [[nodiscard]] bool sparse() const override { return false; }
+};
+
+TEST(Newton, StopsWhenTheQuadraticRateShowsTheNextUpdateBelowTheTolerance) {
+  // From 1.6 the scaled updates |dx| / (|x| + 1) are 7.2e-2, 4.4e-3, 1.7e-5 and then
+  // 2.4e-10. After the third, the rate (1.7e-5 / 4.4e-3) predicts the next one at 2.4e-10,
+  // under the tolerance 1e-8: the fourth iteration, which would only confirm it, is not
+  // taken, although the third update itself is far above the tolerance.
+  SquareRoot problem;
+  Vector x = Vector::Constant(1, 1.6);
+  const NewtonResult r = newton(problem, x, {.tolerance = 1e-8});
+  ASSERT_TRUE(r.converged);
+  EXPECT_EQ(r.iterations, 3);
+  EXPECT_EQ(problem.residuals, 4);  // the start and one per iteration
+  EXPECT_LT(std::abs(x[0] - std::sqrt(2.0)) / (std::sqrt(2.0) + 1.0), 1e-8);
+  ASSERT_EQ(r.update_norms.size(), 3u);
+  EXPECT_GT(r.update_norms.back(), 1e-6);
+  // With a tolerance the predicted update does not meet, Newton goes on.
+  SquareRoot strict;
+  Vector y = Vector::Constant(1, 1.6);
+  const NewtonResult s = newton(strict, y, {.tolerance = 1e-13});
+  ASSERT_TRUE(s.converged);
+  EXPECT_EQ(s.iterations, 4);
+  EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-15);
+}
+
+TEST(Continuation, SecondOrderPredictorFollowsTheCircleToThirdOrder) {
+  UnitCircle circle;
+  ContinuationOptions o;
+  o.initial_step = o.max_step = 0.2;
+  o.max_turn = 0.5;
+  Continuation cont(circle, o, 1);
+  Vector x0(2);
+  x0 << 1.0, 0.0;
+  CurvePoint a = cont.start(x0);
+  EXPECT_EQ(a.curvature.size(), 0);  // no previous point: first order
+  for (int k = 0; k < 10; ++k) {
+    auto b = cont.step(a);
+    ASSERT_TRUE(b);
+    EXPECT_NEAR(b->x.norm(), 1.0, 1e-10);
+    // dt/ds = -x on the unit circle; the estimate from two tangents a step h apart is
+    // exact at the middle of the chord, so off at a point by about h/2.
+    ASSERT_EQ(b->curvature.size(), 2);
+    EXPECT_LT((b->curvature + b->x).norm(), 0.6 * b->step);
+    a = std::move(*b);
+  }
+  // The predictor's distance from the circle: h^2/2 along the tangent alone, and about
+  // h^3/12 with the curvature estimate (h = 0.2: 2e-2 against 7e-4).
+  const double h = 0.2;
+  const double first = std::abs((a.x + h * a.tangent).norm() - 1.0);
+  const double second = std::abs(cont.predict(a, h).norm() - 1.0);
+  EXPECT_NEAR(first, h * h / 2, 1e-3);
+  EXPECT_LT(second, h * h * h / 6);
+  EXPECT_LT(second, first / 10);
+}
+
+TEST(Continuation, PointWhereLandsOnTheHyperplaneWithTheCurvesTangent) {
+  UnitCircle circle;
+  ContinuationOptions o;
+  o.initial_step = o.max_step = 0.1;
+  Continuation cont(circle, o, 1);
+  Vector x0(2);
+  x0 << 1.0, 0.0;
+  const CurvePoint a = cont.start(x0);
+  const auto at = cont.point_where(a, 1, 0.3);  // y = 0.3: x = sqrt(0.91)
+  ASSERT_TRUE(at);
+  EXPECT_EQ(at->x[1], 0.3);
+  EXPECT_NEAR(at->x[0], std::sqrt(0.91), 1e-12);
+  // The tangent from the corrector's factors: (-y, x), unit, oriented along a's.
+  ASSERT_EQ(at->tangent.size(), 2);
+  EXPECT_NEAR(at->tangent[0], -0.3, 1e-5);
+  EXPECT_NEAR(at->tangent[1], std::sqrt(0.91), 1e-5);
+  EXPECT_NEAR(at->step, std::hypot(1.0 - std::sqrt(0.91), 0.3), 1e-12);
+}
+
+}  // namespace
+}  // namespace shimmy::analyse
