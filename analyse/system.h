@@ -129,6 +129,11 @@ template <typename M>
 concept HasSparsity = requires(const M& m) {
   { m.sparsity() } -> std::convertible_to<std::vector<std::pair<int, int>>>;
 };
+/// The entries B(u, p) may have (without it, B is coloured like F_u).
+template <typename M>
+concept HasMassSparsity = requires(const M& m) {
+  { m.mass_sparsity() } -> std::convertible_to<std::vector<std::pair<int, int>>>;
+};
 template <typename M>
 concept HasFiniteCount = requires(const M& m) {
   { m.finite_eigenvalue_count() } -> std::convertible_to<int>;
@@ -162,6 +167,12 @@ class AutoDiffSystem final : public System {
         for (int i = 0; i < n_; ++i) entries.emplace_back(i, j);
     }
     coloring_ = color_columns(n_, entries);
+    // B z couples only the states of one body (its mass matrix), so B's own pattern takes
+    // far fewer colours than F_u's: 3 passes instead of 17 on the nose gear.
+    if constexpr (HasMass<Model> && HasMassSparsity<Model>)
+      mass_coloring_ = color_columns(n_, model_.mass_sparsity());
+    else
+      mass_coloring_ = coloring_;
   }
 
   [[nodiscard]] const Model& model() const { return model_; }
@@ -212,12 +223,14 @@ class AutoDiffSystem final : public System {
     } else {
       using D = Dual<double, Chunk>;
       std::vector<D> zd(n_), od(n_);
-      b = coloring_.pattern;
+      b = mass_coloring_.pattern;
       const Vector zero = Vector::Zero(n_);
-      for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
-        seed_colors<double>(zero, c0, zd);
-        model_.template mass_times<D>(lift<D>(u), lift<D>(p), zd, od);
-        scatter_colors(c0, od, b, [](const double& x) { return x; });
+      const std::vector<D> ud = lift<D>(u), pd = lift<D>(p);
+      for (int c0 = 0; c0 < mass_coloring_.colors; c0 += Chunk) {
+        seed_colors<double>(zero, c0, zd, mass_coloring_);
+        model_.template mass_times<D>(ud, pd, zd, od);
+        scatter_colors(
+            c0, od, b, [](const double& x) { return x; }, mass_coloring_);
       }
       b.prune(0.0);
     }
@@ -461,9 +474,13 @@ class AutoDiffSystem final : public System {
   }
   template <typename Inner, typename D>
   void seed_colors(const Vector& x, int c0, std::vector<D>& xd) const {
+    seed_colors<Inner>(x, c0, xd, coloring_);
+  }
+  template <typename Inner, typename D>
+  void seed_colors(const Vector& x, int c0, std::vector<D>& xd, const Coloring& coloring) const {
     for (int i = 0; i < n_; ++i) {
       xd[i] = D(x[i]);
-      const int lane = coloring_.color_of_column[i] - c0;
+      const int lane = coloring.color_of_column[i] - c0;
       if (lane >= 0 && lane < Chunk) xd[i].d[lane] = Inner(1.0);
     }
   }
@@ -471,8 +488,12 @@ class AutoDiffSystem final : public System {
   /// of that colour.
   template <typename D, typename Pick>
   void scatter_colors(int c0, const std::vector<D>& fd, SparseMatrix& m, Pick pick) const {
+    scatter_colors(c0, fd, m, pick, coloring_);
+  }
+  template <typename D, typename Pick>
+  void scatter_colors(int c0, const std::vector<D>& fd, SparseMatrix& m, Pick pick, const Coloring& coloring) const {
     for (int j = 0; j < n_; ++j) {
-      const int lane = coloring_.color_of_column[j] - c0;
+      const int lane = coloring.color_of_column[j] - c0;
       if (lane < 0 || lane >= Chunk) continue;
       for (SparseMatrix::InnerIterator it(m, j); it; ++it) it.valueRef() = pick(fd[it.row()].d[lane]);
     }
@@ -483,6 +504,7 @@ class AutoDiffSystem final : public System {
   std::vector<std::string> names_;
   bool sparse_ = false;
   Coloring coloring_;
+  Coloring mass_coloring_;  // of B's own pattern (z -> B z)
 };
 
 }  // namespace shimmy::analyse

@@ -145,6 +145,22 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
   return e;
 }
 
+std::vector<std::pair<int, int>> Multibody::mass_sparsity() const {
+  std::vector<std::pair<int, int>> e;
+  for (int b = 0; b < layout_.bodies; ++b) {
+    for (int k = 0; k < 7 + layout_.modes[b]; ++k) e.emplace_back(layout_.q(b) + k, layout_.q(b) + k);
+    for (int i = 0; i < layout_.velocities(b); ++i)
+      for (int j = 0; j < layout_.velocities(b); ++j) e.emplace_back(layout_.v(b) + i, layout_.v(b) + j);
+  }
+  for (int t = 0; t < layout_.tires; ++t) {
+    e.emplace_back(layout_.tire(t), layout_.tire(t));
+    e.emplace_back(layout_.tire(t) + 1, layout_.tire(t) + 1);
+  }
+  if (layout_.stabilized)
+    for (int c = 0; c < layout_.curve_coordinates; ++c) e.emplace_back(layout_.curve(c), layout_.curve(c));
+  return e;
+}
+
 std::vector<std::string> Multibody::state_names() const {
   std::vector<std::string> n(layout_.size());
   const char* qn[7] = {"r_x", "r_y", "r_z", "e0", "e1", "e2", "e3"};

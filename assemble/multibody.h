@@ -59,6 +59,10 @@ class Multibody {
   /// with its own (multipliers, relaxation states). With it the AD Jacobian is coloured
   /// and costs a few residual evaluations however many bodies the model has.
   [[nodiscard]] std::vector<std::pair<int, int>> sparsity() const;
+  /// The entries B may have: the identity on the positions, each body's mass matrix on its
+  /// velocities, the tires' relaxation lengths (and the identity on the joints'
+  /// coordinates in the stabilised form).
+  [[nodiscard]] std::vector<std::pair<int, int>> mass_sparsity() const;
   /// Name of every state ("fork.r_x", "fork.e0", "cyl.eta3", "steer.lambda2", "nose.Y", ...).
   [[nodiscard]] std::vector<std::string> state_names() const;
   /// What each state moves, for tables and plots: "fork translation along x" (r_x) or

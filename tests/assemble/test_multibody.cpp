@@ -200,6 +200,12 @@ TEST(Multibody, DeclaredSparsityGivesTheDenseJacobianExactly) {
     dense.jacobian(u, p, jd, nullptr);
     EXPECT_EQ((analyse::Matrix(js) - analyse::Matrix(jd)).cwiseAbs().maxCoeff(), 0.0);
     EXPECT_LT(sparse.colors(), u.size());  // two mechanisms side by side share colours
+    // B from its own (body-block) pattern against its columns B e_j, product by product.
+    const analyse::Matrix b(sparse.mass(u, p));
+    analyse::Matrix columns(u.size(), u.size());
+    for (int j = 0; j < u.size(); ++j) columns.col(j) = sparse.mass_times(u, p, Vector::Unit(u.size(), j));
+    EXPECT_LE((b - columns).cwiseAbs().maxCoeff(), 1e-15 * columns.cwiseAbs().maxCoeff());
+    EXPECT_GT(columns.cwiseAbs().maxCoeff(), 0.0);
   }
 }
 
