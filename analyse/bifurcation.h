@@ -113,6 +113,9 @@ struct BranchOptions {
   std::function<bool(const Vector& u, const Vector& p)> stop;
   /// Called after every accepted point with (point index, continued parameter value).
   std::function<void(int, double)> progress;
+  /// Called with every special point as it is recorded, on the branch's thread (the point
+  /// is final then: the branch keeps it as it is).
+  std::function<void(const SpecialPoint&)> located;
   /// Initial direction in (u, parameter) space (n + 1 entries), e.g. from switch_branch;
   /// empty: along the parameter, in `continuation.direction`.
   Vector start_direction;

@@ -182,7 +182,14 @@ class EquilibriumDriver {
     sp.bracket_hi = std::max(a.point.x[n_], b.point.x[n_]);
     sp.note = fmt::format("{} unstable eigenvalue(s) appeared ({} complex) that bisection could not separate", delta,
                           delta_complex);
+    add_special(std::move(sp));
+  }
+
+  /// Records a special point and hands it to the caller's `located` (curves can start from
+  /// it while the branch goes on).
+  void add_special(SpecialPoint sp) {
     branch_.special.push_back(std::move(sp));
+    if (options_.located) options_.located(branch_.special.back());
   }
 
   /// The eigenvalue (Im > 0) that crossed between a and b: on different sides of the axis
@@ -284,7 +291,7 @@ class EquilibriumDriver {
       }
     }
     sp.index = static_cast<int>(branch_.u.size()) - 1;
-    branch_.special.push_back(std::move(sp));
+    add_special(std::move(sp));
   }
 
   /// A point is located only inside the step that detected it and inside the requested
@@ -338,7 +345,7 @@ class EquilibriumDriver {
       if (sp.note.empty()) sp.note = "detected; Newton on the fold system did not converge";
     }
     sp.index = static_cast<int>(branch_.u.size()) - 1;
-    branch_.special.push_back(std::move(sp));
+    add_special(std::move(sp));
   }
 
   void record_branch_point(const Sample& a, const Sample& b) {
@@ -354,7 +361,7 @@ class EquilibriumDriver {
     sp.p = parameters(q.x);
     sp.mode = q.tangent.cast<Complex>();  // the branch's own tangent, for branch switching
     sp.located = at.has_value();
-    branch_.special.push_back(std::move(sp));
+    add_special(std::move(sp));
   }
 
   const System& system_;

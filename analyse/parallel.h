@@ -8,7 +8,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
 #include <exception>
+#include <functional>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -47,5 +50,102 @@ void parallel_for(int count, int threads, Job&& job) {
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
 }
+
+/// Jobs that arrive while the calling thread is busy with something else (the curves of
+/// each special point as the branch locates it): `threads - 1` workers start at once and
+/// take the submitted jobs, the one of largest priority first (the first submitted among
+/// equals); `finish` makes the calling thread a worker too until every job has run. Job i
+/// (in the order of submission) writes only its own results, so they do not depend on the
+/// number of threads. When jobs throw, `finish` rethrows the exception of the lowest index.
+class JobPool {
+ public:
+  explicit JobPool(int threads) {
+    if (threads > 1) Eigen::initParallel();
+    for (int k = 1; k < threads; ++k) workers_.emplace_back([this] { work(false); });
+  }
+  JobPool(const JobPool&) = delete;
+  JobPool& operator=(const JobPool&) = delete;
+  /// Without `finish` (the submitting work failed): the jobs not yet started are dropped,
+  /// the running ones finish.
+  ~JobPool() {
+    {
+      const std::scoped_lock lock(mutex_);
+      closed_ = true;
+      dropped_ = true;
+    }
+    ready_.notify_all();
+    for (auto& t : workers_)
+      if (t.joinable()) t.join();
+  }
+  /// Queues job number `size()` (the next index).
+  void submit(std::function<void()> job, double priority = 0.0) {
+    {
+      const std::scoped_lock lock(mutex_);
+      jobs_.push_back({std::move(job), priority, false});
+      errors_.emplace_back();
+    }
+    ready_.notify_one();
+  }
+  /// Runs the remaining jobs here as well, waits for all of them, and rethrows the first
+  /// failure (by index).
+  void finish() {
+    {
+      const std::scoped_lock lock(mutex_);
+      closed_ = true;
+    }
+    ready_.notify_all();
+    work(true);
+    for (auto& t : workers_) t.join();
+    workers_.clear();
+    for (const auto& e : errors_)
+      if (e) std::rethrow_exception(e);
+  }
+
+ private:
+  struct Job {
+    std::function<void()> run;
+    double priority;
+    bool taken;
+  };
+  void work(bool caller) {
+    for (;;) {
+      std::size_t i = 0;
+      std::function<void()> run;
+      {
+        std::unique_lock lock(mutex_);
+        auto pick = [&] {
+          if (dropped_) return false;
+          bool found = false;
+          for (std::size_t k = 0; k < jobs_.size(); ++k)
+            if (!jobs_[k].taken && (!found || jobs_[k].priority > jobs_[i].priority)) {
+              i = k;
+              found = true;
+            }
+          return found;
+        };
+        if (caller) {
+          if (!pick()) return;
+        } else {
+          ready_.wait(lock, [&] { return closed_ || pick(); });
+          if (!pick()) return;  // closed and nothing left
+        }
+        jobs_[i].taken = true;
+        run = std::move(jobs_[i].run);
+      }
+      try {
+        run();
+      } catch (...) {
+        const std::scoped_lock lock(mutex_);
+        errors_[i] = std::current_exception();
+      }
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  bool closed_ = false, dropped_ = false;
+  std::vector<Job> jobs_;
+  std::vector<std::exception_ptr> errors_;
+  std::vector<std::thread> workers_;
+};
 
 }  // namespace shimmy::analyse

@@ -38,7 +38,9 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numeric>
+#include <optional>
 #include <tuple>
 
 namespace {
@@ -541,81 +543,111 @@ SecondParameter second_parameter(const analyse::System& system, const ContinueOp
 }
 
 /// The Hopf or fold curves in (first, second) from every located point of `want` on the
-/// branch, in both directions: independent jobs, continued side by side and reported in
-/// this order whatever the number of threads.
-std::vector<analyse::Branch> continue_curves(const analyse::System& system, const analyse::Branch& branch,
-                                             analyse::PointType want, int k, const SecondParameter& second,
-                                             const ContinueOptions& o, const analyse::BranchOptions& bo,
-                                             const analyse::EigenOptions& eo) {
-  struct CurveJob {
-    const analyse::SpecialPoint* start;
-    int direction;
-  };
-  std::vector<CurveJob> jobs;
-  for (const auto& sp : branch.special)
-    if (sp.type == want && sp.located)
-      for (int direction : {+1, -1}) jobs.push_back({&sp, direction});
-  std::vector<analyse::Branch> curves(jobs.size());
-  const int threads = analyse::thread_count(o.jobs, static_cast<int>(jobs.size()));
-  if (!jobs.empty())
-    spdlog::info("continuing {} {} curves on {} thread{}", jobs.size(), analyse::describe(want), threads,
-                 threads == 1 ? "" : "s");
-  auto options_for = [&](int direction) {
-    analyse::CurveOptions co;
-    co.continuation = bo.continuation;
-    // Curve steps are fractions of the parameters' ranges (CurveOptions).
-    const double range = bo.continuation.parameter_max - bo.continuation.parameter_min;
-    const analyse::ContinuationOptions defaults = analyse::curve_steps();
-    co.continuation.initial_step = o.step > 0 ? o.step / range : defaults.initial_step;
-    co.continuation.max_step = o.max_step > 0 ? o.max_step / range : defaults.max_step;
-    co.continuation.min_step = std::min(o.min_step, 1e-3 * co.continuation.initial_step);
-    co.continuation.direction = direction;
-    // The curves stay in the first parameter's range of the one-parameter run.
-    co.continuation.parameter_min = bo.continuation.parameter_min;
-    co.continuation.parameter_max = bo.continuation.parameter_max;
-    co.second_min = second.lo;
-    co.second_max = second.hi;
-    co.second_values = o.at_second;
-    co.eigen = eo;
-    return co;
-  };
-  // On several threads the longest curves go first (estimated along their start
-  // tangents), so that a long one does not start last; the results are the same.
-  std::vector<int> order(jobs.size());
-  std::iota(order.begin(), order.end(), 0);
-  if (threads > 1 && static_cast<int>(jobs.size()) > threads) {
-    std::vector<double> reach(jobs.size(), 0.0);
-    analyse::parallel_for(static_cast<int>(jobs.size()) / 2, threads, [&](int pt) {
+/// branch, in both directions: independent jobs, each started as soon as the branch has
+/// located its point (so that the curves of the first Hopf point run while the branch goes
+/// on), and reported in the order of the points whatever the number of threads.
+class CurveJobs {
+ public:
+  CurveJobs(const analyse::System& system, analyse::PointType want, int k, const SecondParameter& second,
+            const ContinueOptions& o, const analyse::BranchOptions& bo, const analyse::EigenOptions& eo)
+      : system_(system),
+        want_(want),
+        k_(k),
+        second_(second),
+        o_(o),
+        bo_(bo),
+        eo_(eo),
+        threads_(analyse::thread_count(o.jobs, 1 << 20)),
+        pool_(threads_) {}
+
+  /// From the branch's thread: queues the two curves of a located point of the wanted type,
+  /// the longer first when several threads share them (estimated along the start tangents;
+  /// the results are the same).
+  void add(const analyse::SpecialPoint& sp) {
+    if (sp.type != want_ || !sp.located) return;
+    std::pair<double, double> reach{0.0, 0.0};
+    if (threads_ > 1) {
       try {
-        const auto r = analyse::curve_reach(system, *jobs[2 * pt].start, k, second.index, options_for(+1));
-        reach[2 * pt] = r.first;
-        reach[2 * pt + 1] = r.second;
+        reach = analyse::curve_reach(system_, sp, k_, second_.index, options_for(+1));
       } catch (const NumericalError&) {
         // No estimate: the curve itself will say what fails.
       }
-    });
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return reach[a] > reach[b]; });
+    }
+    for (int direction : {+1, -1}) {
+      starts_.push_back(sp.p[k_]);
+      directions_.push_back(direction);
+      curves_.push_back(std::make_unique<analyse::Branch>());
+      analyse::Branch* out = curves_.back().get();
+      pool_.submit(
+          [this, sp, direction, out] {
+            const analyse::CurveOptions co = options_for(direction);
+            *out = want_ == analyse::PointType::hopf ? analyse::continue_hopf_curve(system_, sp, k_, second_.index, co)
+                                                     : analyse::continue_fold_curve(system_, sp, k_, second_.index, co);
+          },
+          direction > 0 ? reach.first : reach.second);
+    }
   }
-  analyse::parallel_for(static_cast<int>(jobs.size()), threads, [&](int slot) {
-    const int i = order[slot];
-    const analyse::SpecialPoint& sp = *jobs[i].start;
-    const analyse::CurveOptions co = options_for(jobs[i].direction);
-    curves[i] = want == analyse::PointType::hopf ? analyse::continue_hopf_curve(system, sp, k, second.index, co)
-                                                 : analyse::continue_fold_curve(system, sp, k, second.index, co);
-  });
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const analyse::Branch& cb = curves[i];
-    spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
-                 analyse::describe(want), o.parameter, jobs[i].start->p[k], jobs[i].direction, cb.u.size(),
-                 analyse::describe(cb.stop_reason), cb.special.size(), cb.seconds);
-    log_special(cb);
-    if (cb.unlocated_requests > 0)
-      spdlog::warn("  {} of the --at-second points on this curve could not be located (Newton failed there)",
-                   cb.unlocated_requests);
+
+  /// After the branch: the remaining curves on every thread, then their summaries.
+  std::vector<analyse::Branch> finish() {
+    const std::size_t threads = std::min<std::size_t>(threads_, curves_.size());
+    if (!curves_.empty())
+      spdlog::info("continuing {} {} curves on {} thread{}", curves_.size(), analyse::describe(want_), threads,
+                   threads == 1 ? "" : "s");
+    pool_.finish();
+    std::vector<analyse::Branch> curves;
+    curves.reserve(curves_.size());
+    for (std::size_t i = 0; i < curves_.size(); ++i) {
+      const analyse::Branch& cb = *curves_[i];
+      spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
+                   analyse::describe(want_), o_.parameter, starts_[i], directions_[i], cb.u.size(),
+                   analyse::describe(cb.stop_reason), cb.special.size(), cb.seconds);
+      log_special(cb);
+      if (cb.unlocated_requests > 0)
+        spdlog::warn("  {} of the --at-second points on this curve could not be located (Newton failed there)",
+                     cb.unlocated_requests);
+      curves.push_back(std::move(*curves_[i]));
+    }
+    if (curves.empty())
+      spdlog::warn("no located {} point on the branch: no curves to continue", analyse::describe(want_));
+    return curves;
   }
-  if (curves.empty()) spdlog::warn("no located {} point on the branch: no curves to continue", analyse::describe(want));
-  return curves;
-}
+
+ private:
+  [[nodiscard]] analyse::CurveOptions options_for(int direction) const {
+    analyse::CurveOptions co;
+    co.continuation = bo_.continuation;
+    // Curve steps are fractions of the parameters' ranges (CurveOptions).
+    const double range = bo_.continuation.parameter_max - bo_.continuation.parameter_min;
+    const analyse::ContinuationOptions defaults = analyse::curve_steps();
+    co.continuation.initial_step = o_.step > 0 ? o_.step / range : defaults.initial_step;
+    co.continuation.max_step = o_.max_step > 0 ? o_.max_step / range : defaults.max_step;
+    co.continuation.min_step = std::min(o_.min_step, 1e-3 * co.continuation.initial_step);
+    co.continuation.direction = direction;
+    // The curves stay in the first parameter's range of the one-parameter run.
+    co.continuation.parameter_min = bo_.continuation.parameter_min;
+    co.continuation.parameter_max = bo_.continuation.parameter_max;
+    co.second_min = second_.lo;
+    co.second_max = second_.hi;
+    co.second_values = o_.at_second;
+    co.eigen = eo_;
+    return co;
+  }
+
+  const analyse::System& system_;
+  analyse::PointType want_;
+  int k_;
+  SecondParameter second_;
+  const ContinueOptions& o_;
+  analyse::BranchOptions bo_;  // a copy: the caller's carries the callback into this
+  analyse::EigenOptions eo_;
+  int threads_;
+  // Written by the branch's thread only; each job writes only its own Branch.
+  std::vector<double> starts_;
+  std::vector<int> directions_;
+  std::vector<std::unique_ptr<analyse::Branch>> curves_;
+  analyse::JobPool pool_;  // last: joined before the members its jobs use go
+};
 
 /// `continue`, `hopf-curve`, `fold-curve`: the branch of equilibria in one parameter (and
 /// the curves of its Hopf points or folds in two), as <sub>.h5 with its tables.
@@ -626,17 +658,21 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
   const SecondParameter second = curves_wanted ? second_parameter(system, o, k) : SecondParameter{};
   // 4. The branch.
   io::Progress progress(fmt::format("continuation in {}", o.parameter), 1000);
-  const analyse::BranchOptions bo = branch_options(c, o, st.p[k], progress);
+  analyse::BranchOptions bo = branch_options(c, o, st.p[k], progress);
+  // 5. The curves, each from its point as the branch locates it.
+  const analyse::PointType want = sub == "hopf-curve" ? analyse::PointType::hopf : analyse::PointType::fold;
+  std::optional<CurveJobs> jobs;
+  if (curves_wanted) {
+    jobs.emplace(system, want, k, second, o, bo, st.eo);
+    bo.located = [&jobs](const analyse::SpecialPoint& sp) { jobs->add(sp); };
+  }
   analyse::Branch branch = analyse::continue_equilibria(system, st.u, st.p, k, bo);
   progress.finish();
   spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points", branch.u.size(),
                o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
                analyse::describe(branch.stop_reason), branch.special.size());
   log_special(branch);
-  // 5. The curves.
-  const analyse::PointType want = sub == "hopf-curve" ? analyse::PointType::hopf : analyse::PointType::fold;
-  const std::vector<analyse::Branch> curves =
-      curves_wanted ? continue_curves(system, branch, want, k, second, o, bo, st.eo) : std::vector<analyse::Branch>{};
+  const std::vector<analyse::Branch> curves = jobs ? jobs->finish() : std::vector<analyse::Branch>{};
   // 6. Files: the branch file and its tables appear together.
   std::vector<analyse::NamedBranch> named{{"equilibria", &branch}};
   for (std::size_t i = 0; i < curves.size(); ++i)

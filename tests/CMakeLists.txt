@@ -92,7 +92,8 @@ set_tests_properties(ExampleGear.SimplifiedGearStabilityMap PROPERTIES TIMEOUT 9
                      DEPENDS ExampleGear.FrequencyTablesMatchReference)
 
 shimmy_add_test(test_analyse analyse/test_system.cpp analyse/test_tape.cpp analyse/test_continuation.cpp
-                analyse/test_bifurcation.cpp analyse/test_robust_detection.cpp analyse/test_linear_algebra.cpp analyse/test_options.cpp)
+                analyse/test_bifurcation.cpp analyse/test_robust_detection.cpp analyse/test_linear_algebra.cpp analyse/test_options.cpp
+                analyse/test_parallel.cpp)
 target_link_libraries(test_analyse PRIVATE shimmy::analyse)
 shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp assemble/test_flexible.cpp
   assemble/test_gear_stability.cpp assemble/test_element_kinds.cpp)
