@@ -44,12 +44,6 @@ CVector complex_bilinear(const System& s, const Vector& u, const Vector& p, cons
   return complexified([&](const Vector& a, const Vector& b) { return s.bilinear(u, p, a, b); }, x, y);
 }
 
-CVector complex_trilinear(const System& s, const Vector& u, const Vector& p, const CVector& x, const CVector& y,
-                          const CVector& z) {
-  return complexified([&](const Vector& a, const Vector& b, const Vector& c) { return s.trilinear(u, p, a, b, c); }, x,
-                      y, z);
-}
-
 /// Newton on a minimally augmented system from x: the point it gives, with its iterations
 /// and residual, or unlocated with a note saying why.
 SpecialPoint newton_on(PointType type, Problem& problem, Vector& x, const NewtonOptions& options) {
@@ -150,8 +144,15 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
                             const Vector& c) { return system.mass_second_derivative(u, p, a, y2, c); },
                         x, y, z);
   };
-  CVector b_qqb = complex_bilinear(system, u, p, q, qb);
-  CVector b_qq = complex_bilinear(system, u, p, q, q);
+  // F's multilinear forms are symmetric, so with q = a + i b the complex arguments take
+  // fewer real evaluations than by parts: B(q, qb) = B(a, a) + B(b, b) and
+  // B(q, q) = B(a, a) - B(b, b) + 2 i B(a, b) from three, C(q, q, qb) from four (below).
+  const Vector qa = q.real(), qi = q.imag();
+  const Vector baa = system.bilinear(u, p, qa, qa), bbb = system.bilinear(u, p, qi, qi);
+  CVector b_qqb = (baa + bbb).cast<Complex>();
+  CVector b_qq(q.size());
+  b_qq.real() = baa - bbb;
+  b_qq.imag() = 2.0 * system.bilinear(u, p, qa, qi);
   b_qqb += iw * (b1(q, qb) - b1(qb, q));
   b_qq -= 2.0 * iw * b1(q, q);
   const Vector h11 = -lu.solve(Vector(b_qqb.real()));  // B~(q, qb) is real
@@ -161,8 +162,14 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   if (!lc.factor(a2, sparse))
     throw Singular("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)", "2 i w B - F_u");
   const CVector h20 = lc.solve(b_qq);
-  CVector cubic = complex_trilinear(system, u, p, q, q, qb) + 2.0 * complex_bilinear(system, u, p, q, h11c) +
-                  complex_bilinear(system, u, p, qb, h20);
+  // C(q, q, qb) = C(a, a, a) + C(a, b, b) + i (C(a, a, b) + C(b, b, b)); B(q, h11) with h11
+  // real is B(a, h11) + i B(b, h11).
+  CVector cubic(q.size());
+  cubic.real() =
+      system.trilinear(u, p, qa, qa, qa) + system.trilinear(u, p, qa, qi, qi) + 2.0 * system.bilinear(u, p, qa, h11);
+  cubic.imag() =
+      system.trilinear(u, p, qa, qa, qi) + system.trilinear(u, p, qi, qi, qi) + 2.0 * system.bilinear(u, p, qi, h11);
+  cubic += complex_bilinear(system, u, p, qb, h20);
   cubic += iw * (-2.0 * b1(qb, h20) + b1(h20, qb) - 2.0 * b1(h11c, q) + b2(q, q, qb) - 2.0 * b2(q, qb, q));
   const Complex value = pl.dot(cubic);
   return value.real() / (2.0 * omega);
