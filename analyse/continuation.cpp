@@ -3,7 +3,9 @@
 #include "io/check.h"
 #include "io/error.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace shimmy::analyse {
 namespace {
@@ -103,7 +105,6 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
   result.residual_norm = r.norm();
-  bool full_previous = false;  // the last iteration took the full Newton step
   for (int it = 0; it < options.max_iterations; ++it) {
     problem.jacobian(x, jac);
     const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
@@ -147,21 +148,24 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
       result.converged = true;
       return result;
     }
-    // With an exact Jacobian the updates shrink quadratically, u_{k+1} ~ u_k^3 / u_{k-1}^2:
-    // when the next update would be below the tolerance (and the last two full steps show
-    // that rate), this iterate already is within it, and the iteration that would only
-    // confirm it (one more residual and Jacobian) is not taken.
-    if (it >= 1 && lambda == 1.0 && full_previous && result.scaled_residual <= options.residual_tolerance) {
-      const double previous = result.update_norms[result.update_norms.size() - 2];
-      const double rate = update / previous;
-      if (rate <= 0.1 && update * rate * rate <= options.tolerance) {
+    // The simplified Newton correction -J(x_k)^-1 r(x_{k+1}), from the factors at hand (one
+    // back-substitution), estimates the update Newton would take next, that is the error
+    // of x_{k+1} (Deuflhard's termination test). When it is below the tolerance, x_{k+1}
+    // is accepted without the iteration that would only confirm it (one more residual and
+    // Jacobian, each an F_u on a minimally augmented system).
+    double predicted = std::numeric_limits<double>::quiet_NaN();
+    if (result.scaled_residual <= options.residual_tolerance) {
+      const Vector next = lu.solve(Vector(-r));
+      if (next.allFinite()) predicted = scaled_update(next, x);
+      if (lambda == 1.0 && predicted <= options.tolerance) {
         result.converged = true;
         return result;
       }
     }
-    full_previous = lambda == 1.0;
-    // Round-off floor: the residual is met and the update was already tiny.
-    if (result.scaled_residual <= options.residual_tolerance && update <= 1e-6) {
+    // Round-off floor: the residual is met, the update was already tiny, and Newton no
+    // longer contracts (the next update would not be much smaller: round-off, not the
+    // iteration, sets it). While it still contracts, it goes on to the tolerance.
+    if (result.scaled_residual <= options.residual_tolerance && update <= 1e-6 && !(predicted < 0.5 * update)) {
       result.converged = true;
       return result;
     }
@@ -266,19 +270,33 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
 }
 
 namespace {
-/// dt/ds between two points a distance `s` apart (scaled arclength), from their tangents.
-Vector curvature_between(const CurvePoint& from, const Vector& tangent, double s) {
-  if (!(s > 0.0) || from.tangent.size() != tangent.size()) return {};
-  Vector k = (tangent - from.tangent) / s;
-  if (!k.allFinite()) return {};
-  return k;
+/// The Taylor coefficients c2, c3 at (x1, t1) of the Hermite cubic through (x0, t0) and
+/// (x1, t1) in the arclength: x(s1 + s) ~ x1 + s t1 + s^2 c2 + s^3 c3. `chord` is the scaled
+/// distance of the points, and `d` the scale (the tangents are unit in x / d). Empty when the
+/// points coincide.
+void hermite_extrapolation(const CurvePoint& from, const Vector& x1, const Vector& t1, double chord, const Vector& d,
+                           CurvePoint& out) {
+  out.c2.resize(0);
+  out.c3.resize(0);
+  if (!(chord > 0.0) || from.tangent.size() != t1.size()) return;
+  // The arclength from the chord and the angle between the tangents (a circular arc).
+  const double c = std::clamp(from.tangent.cwiseQuotient(d).dot(t1.cwiseQuotient(d)), -1.0, 1.0);
+  const double angle = std::acos(c);
+  const double h = chord * (1.0 + angle * angle / 24.0);
+  const Vector secant = (x1 - from.x) / h;
+  Vector c2 = (from.tangent + 2.0 * t1 - 3.0 * secant) / h;
+  Vector c3 = (from.tangent + t1 - 2.0 * secant) / (h * h);
+  if (!c2.allFinite() || !c3.allFinite()) return;
+  out.c2 = std::move(c2);
+  out.c3 = std::move(c3);
 }
 }  // namespace
 
 Vector Continuation::predict(const CurvePoint& from, double s) const {
-  // The second-order term is an error of O(s^2) in the first-order predictor, which Newton
-  // would otherwise remove with an iteration more.
-  if (from.curvature.size() == from.x.size()) return from.x + s * from.tangent + (0.5 * s * s) * from.curvature;
+  // The cubic through this point and the last: the first-order predictor's error of
+  // O(s^2) is an iteration of Newton more (two F_u on a minimally augmented system).
+  if (from.c2.size() == from.x.size() && from.c3.size() == from.x.size())
+    return from.x + s * from.tangent + (s * s) * from.c2 + (s * s * s) * from.c3;
   return from.x + s * from.tangent;
 }
 
@@ -312,7 +330,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
       return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
     }
   }
-  p.curvature = curvature_between(from, p.tangent, distance(x, from.x));
+  hermite_extrapolation(from, x, p.tangent, distance(x, from.x), d_, p);
   p.x = std::move(x);
   p.step = s;
   p.newton_iterations = r.iterations;
@@ -322,7 +340,22 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
 std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int c, double value, bool tangent) {
   const double rate = from.tangent[c];
   if (!(std::abs(rate) > 1e-12 * d_[c])) return std::nullopt;  // tangent to the hyperplane
-  const double s = (value - from.x[c]) / rate;
+  double s = (value - from.x[c]) / rate;
+  if (from.c2.size() == from.x.size() && from.c3.size() == from.x.size()) {
+    // Where the cubic predictor itself reaches the hyperplane: Newton on its component c,
+    // from the tangent's estimate (kept when it does not settle).
+    double t = s;
+    bool settled = false;
+    for (int k = 0; k < 8 && !settled; ++k) {
+      const double f = from.x[c] + t * (rate + t * (from.c2[c] + t * from.c3[c])) - value;
+      const double df = rate + t * (2.0 * from.c2[c] + 3.0 * t * from.c3[c]);
+      if (!(std::abs(df) > 0.5 * std::abs(rate))) break;  // the cubic turns: keep the tangent's
+      const double dt = f / df;
+      t -= dt;
+      settled = std::abs(dt) <= 1e-14 * (std::abs(t) + 1e-300);
+    }
+    if (settled && std::isfinite(t) && t * s > 0.0) s = t;
+  }
   Vector x = predict(from, s);
   x[c] = value;
   const Vector target = x;
@@ -356,7 +389,7 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
     }
   }
   p.step = distance(x, from.x);
-  if (tangent) p.curvature = curvature_between(from, p.tangent, p.step);
+  if (tangent) hermite_extrapolation(from, x, p.tangent, p.step, d_, p);
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
   return p;

@@ -100,9 +100,10 @@ struct CurvePoint {
   Vector tangent;     // unit in the scaled unknowns: |t / d| = 1
   double step = 0.0;  // scaled arclength from the previous point
   int newton_iterations = 0;
-  /// dt/ds estimated from the tangents here and at the point this one was stepped from
-  /// (empty at a curve's start): the steps from here predict along x + s t + s^2/2 dt/ds.
-  Vector curvature;
+  /// The Taylor coefficients here of the Hermite cubic through this point and the one it
+  /// was stepped from (empty at a curve's start): steps from here predict along
+  /// x + s t + s^2 c2 + s^3 c3.
+  Vector c2, c3;
 };
 
 /// Unit tangent of the curve at x (kernel of the m x (m+1) Jacobian), oriented along `previous`
@@ -131,8 +132,8 @@ class Continuation {
   /// is tangent to the hyperplane. Without `tangent` the point's tangent is left empty (a
   /// point only recorded, not stepped from: one Jacobian less).
   std::optional<CurvePoint> point_where(const CurvePoint& from, int c, double value, bool tangent = true);
-  /// The predictor from `from` at scaled arclength s: along the tangent, and with the
-  /// point's curvature when it has one.
+  /// The predictor from `from` at scaled arclength s: along the tangent, or along the cubic
+  /// through `from` and its predecessor when it has one.
   [[nodiscard]] Vector predict(const CurvePoint& from, double s) const;
   [[nodiscard]] double current_step() const { return h_; }
   [[nodiscard]] const ContinuationOptions& options() const { return options_; }

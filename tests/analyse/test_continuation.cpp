@@ -1,6 +1,6 @@
 // Newton's method and the pseudo-arclength stepper (continuation.h) on problems whose
 // solutions are known in closed form: Newton's stopping rule on x^2 = 2, and the stepper's
-// second-order predictor and landing on hyperplanes on the unit circle.
+// cubic predictor and landing on hyperplanes on the unit circle.
 #include "analyse/continuation.h"
 
 #include <gtest/gtest.h>
@@ -43,11 +43,11 @@ class UnitCircle final : public Problem {
   [[nodiscard]] bool sparse() const override { return false; }
 };
 
-TEST(Newton, StopsWhenTheQuadraticRateShowsTheNextUpdateBelowTheTolerance) {
+TEST(Newton, StopsWhenTheSimplifiedCorrectionIsBelowTheTolerance) {
   // From 1.6 the scaled updates |dx| / (|x| + 1) are 7.2e-2, 4.4e-3, 1.7e-5 and then
-  // 2.4e-10. After the third, the rate (1.7e-5 / 4.4e-3) predicts the next one at 2.4e-10,
-  // under the tolerance 1e-8: the fourth iteration, which would only confirm it, is not
-  // taken, although the third update itself is far above the tolerance.
+  // 2.4e-10. After the third, the simplified correction -J(x_2)^-1 r(x_3) estimates the
+  // fourth at 2.4e-10, under the tolerance 1e-8: the fourth iteration, which would only
+  // confirm it, is not taken, although the third update itself is far above the tolerance.
   SquareRoot problem;
   Vector x = Vector::Constant(1, 1.6);
   const NewtonResult r = newton(problem, x, {.tolerance = 1e-8});
@@ -66,7 +66,7 @@ TEST(Newton, StopsWhenTheQuadraticRateShowsTheNextUpdateBelowTheTolerance) {
   EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-15);
 }
 
-TEST(Continuation, SecondOrderPredictorFollowsTheCircleToThirdOrder) {
+TEST(Continuation, CubicPredictorFollowsTheCircleToFourthOrder) {
   UnitCircle circle;
   ContinuationOptions o;
   o.initial_step = o.max_step = 0.2;
@@ -75,25 +75,25 @@ TEST(Continuation, SecondOrderPredictorFollowsTheCircleToThirdOrder) {
   Vector x0(2);
   x0 << 1.0, 0.0;
   CurvePoint a = cont.start(x0);
-  EXPECT_EQ(a.curvature.size(), 0);  // no previous point: first order
+  EXPECT_EQ(a.c2.size(), 0);  // no previous point: first order
   for (int k = 0; k < 10; ++k) {
     auto b = cont.step(a);
     ASSERT_TRUE(b);
     EXPECT_NEAR(b->x.norm(), 1.0, 1e-10);
-    // dt/ds = -x on the unit circle; the estimate from two tangents a step h apart is
-    // exact at the middle of the chord, so off at a point by about h/2.
-    ASSERT_EQ(b->curvature.size(), 2);
-    EXPECT_LT((b->curvature + b->x).norm(), 0.6 * b->step);
+    // The Hermite cubic's second derivative at its end, 2 c2, against d^2x/ds^2 = -x on
+    // the unit circle (3.3e-3 off for h = 0.2).
+    ASSERT_EQ(b->c2.size(), 2);
+    EXPECT_LT((2.0 * b->c2 + b->x).norm(), 0.25 * b->step * b->step);
     a = std::move(*b);
   }
-  // The predictor's distance from the circle: h^2/2 along the tangent alone, and about
-  // h^3/12 with the curvature estimate (h = 0.2: 2e-2 against 7e-4).
+  // The predictor's distance from the circle one step on: h^2/2 along the tangent alone,
+  // 2.6e-4 along the cubic (h = 0.2: 2e-2 against h^4/4 = 4e-4).
   const double h = 0.2;
   const double first = std::abs((a.x + h * a.tangent).norm() - 1.0);
-  const double second = std::abs(cont.predict(a, h).norm() - 1.0);
+  const double cubic = std::abs(cont.predict(a, h).norm() - 1.0);
   EXPECT_NEAR(first, h * h / 2, 1e-3);
-  EXPECT_LT(second, h * h * h / 6);
-  EXPECT_LT(second, first / 10);
+  EXPECT_LT(cubic, h * h * h * h / 4);
+  EXPECT_LT(cubic, first / 50);
 }
 
 TEST(Continuation, PointWhereLandsOnTheHyperplaneWithTheCurvesTangent) {
