@@ -9,9 +9,12 @@
 #include <Eigen/LU>
 #include <Eigen/UmfPackSupport>
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <type_traits>
+#include <vector>
 
 namespace shimmy::analyse {
 
@@ -59,13 +62,89 @@ double magnitude(double x) { return std::abs(x); }
 double magnitude(const Complex& x) { return std::max(std::abs(x.real()), std::abs(x.imag())); }
 }  // namespace
 
+/// Dense LU with partial pivoting, right-looking and blocked (one matrix product per panel
+/// for the trailing update), pivots chosen by |Re z| + |Im z| as LAPACK's zgetrf chooses
+/// them. Eigen's PartialPivLU scores complex pivots by |z|: a hypot for every entry below
+/// the diagonal, 6 % of a map of the nose gear. P A = L U, P the row exchanges in order.
+class ComplexDenseLu {
+ public:
+  using Mat = Eigen::MatrixXcd;
+  using Vec = Eigen::VectorXcd;
+  void compute(Mat a) {
+    lu_ = std::move(a);
+    const int n = static_cast<int>(lu_.rows());
+    pivot_.assign(static_cast<std::size_t>(n), 0);
+    sign_ = 1;
+    constexpr int panel = 32;
+    for (int k0 = 0; k0 < n; k0 += panel) {
+      const int kb = std::min(panel, n - k0);
+      for (int k = k0; k < k0 + kb; ++k) {
+        int p = k;
+        double best = -1.0;
+        for (int i = k; i < n; ++i) {
+          const double score = std::abs(lu_(i, k).real()) + std::abs(lu_(i, k).imag());
+          if (score > best) {
+            best = score;
+            p = i;
+          }
+        }
+        pivot_[static_cast<std::size_t>(k)] = p;
+        if (p != k) {
+          lu_.row(k).swap(lu_.row(p));
+          sign_ = -sign_;
+        }
+        const Complex d = lu_(k, k);
+        if (d == Complex(0.0)) continue;  // singular: the zero pivot stays, pivot_ratio sees it
+        const int below = n - k - 1, rest = k0 + kb - k - 1;
+        lu_.col(k).tail(below) /= d;
+        if (rest > 0 && below > 0)
+          lu_.block(k + 1, k + 1, below, rest).noalias() -= lu_.col(k).tail(below) * lu_.row(k).segment(k + 1, rest);
+      }
+      const int right = n - k0 - kb;
+      if (right > 0) {
+        lu_.block(k0, k0, kb, kb).triangularView<Eigen::UnitLower>().solveInPlace(lu_.block(k0, k0 + kb, kb, right));
+        lu_.block(k0 + kb, k0 + kb, right, right).noalias() -=
+            lu_.block(k0 + kb, k0, right, kb) * lu_.block(k0, k0 + kb, kb, right);
+      }
+    }
+  }
+  template <typename B>
+  [[nodiscard]] B solve(B b) const {
+    for (std::size_t k = 0; k < pivot_.size(); ++k)
+      if (pivot_[k] != static_cast<int>(k)) b.row(static_cast<Eigen::Index>(k)).swap(b.row(pivot_[k]));
+    lu_.triangularView<Eigen::UnitLower>().solveInPlace(b);
+    lu_.triangularView<Eigen::Upper>().solveInPlace(b);
+    return b;
+  }
+  /// A^H y = b: A^H = U^H L^H P, so y = P^T L^-H U^-H b.
+  [[nodiscard]] Vec solve_adjoint(Vec b) const {
+    lu_.triangularView<Eigen::Upper>().adjoint().solveInPlace(b);
+    lu_.triangularView<Eigen::UnitLower>().adjoint().solveInPlace(b);
+    for (std::size_t k = pivot_.size(); k-- > 0;)
+      if (pivot_[k] != static_cast<int>(k)) std::swap(b[static_cast<Eigen::Index>(k)], b[pivot_[k]]);
+    return b;
+  }
+  [[nodiscard]] const Mat& matrixLU() const { return lu_; }
+  [[nodiscard]] int permutation_sign() const { return sign_; }
+
+ private:
+  Mat lu_;
+  std::vector<int> pivot_;
+  int sign_ = 1;
+};
+
+template <typename Scalar>
+using DenseFactors = std::conditional_t<std::is_same_v<Scalar, Complex>, ComplexDenseLu,
+                                        Eigen::PartialPivLU<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>>;
+
 template <typename Scalar>
 struct LuSolver<Scalar>::Impl {
   bool sparse = false;
   // Dense: the factors of Dr A Dc (rows, then columns equilibrated to unit largest entry in
   // powers of two), so that the singularity test compares pivots of like size on models
   // whose rows span many orders of magnitude.
-  Eigen::PartialPivLU<Mat> dense;
+  DenseFactors<Scalar> dense;
+  Mat scaled;  // Dr A Dc itself, for a step of iterative refinement
   Vector row_scale, col_scale;
   Umfpack<Scalar> umf;
   Sparse matrix;  // UMFPACK's solve reads the matrix arrays again: keep them alive
@@ -108,7 +187,8 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
   for (int k = 0; k < rows_; ++k)
     for (typename Sparse::InnerIterator it(a, k); it; ++it)
       d(it.row(), k) = it.value() * (impl_->row_scale[it.row()] * impl_->col_scale[k]);
-  impl_->dense.compute(d);
+  impl_->scaled = d;
+  impl_->dense.compute(std::move(d));
   return pivot_ratio() > 1e-15;
 }
 
@@ -117,7 +197,13 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve(const Vec& b) const {
   if (impl_->sparse) return impl_->umf.solve(b);
   const auto r = impl_->row_scale.template cast<Scalar>();
   const auto c = impl_->col_scale.template cast<Scalar>();
-  return c.cwiseProduct(impl_->dense.solve(Vec(r.cwiseProduct(b))));
+  const Vec rb = r.cwiseProduct(b);
+  Vec y = impl_->dense.solve(rb);
+  // One step of iterative refinement with the matrix itself (LAPACK's xGERFS): the Hopf
+  // system of the simplified gear stalled near 1e-8 on the dense factors alone, and converges
+  // quadratically to the sparse path's point (1e-15) with it.
+  y += impl_->dense.solve(Vec(rb - impl_->scaled * y));
+  return c.cwiseProduct(y);
 }
 
 template <typename Scalar>
@@ -125,7 +211,10 @@ typename LuSolver<Scalar>::Mat LuSolver<Scalar>::solve(const Mat& b) const {
   if (impl_->sparse) return impl_->umf.solve(b);
   const auto r = impl_->row_scale.template cast<Scalar>();
   const auto c = impl_->col_scale.template cast<Scalar>();
-  return c.asDiagonal() * impl_->dense.solve(Mat(r.asDiagonal() * b));
+  const Mat rb = r.asDiagonal() * b;
+  Mat y = impl_->dense.solve(rb);
+  y += impl_->dense.solve(Mat(rb - impl_->scaled * y));  // refinement, as for one right-hand side
+  return c.asDiagonal() * y;
 }
 
 template <typename Scalar>
@@ -139,7 +228,16 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve_adjoint(const Vec& b) con
   const auto r = impl_->row_scale.template cast<Scalar>();
   const auto c = impl_->col_scale.template cast<Scalar>();
   const Vec cb = c.cwiseProduct(b);
-  Vec y = impl_->dense.adjoint().solve(cb);  // assigned, not nested: Eigen evaluates adjoint solves by assignment
+  auto adjoint_solve = [&](const Vec& rhs) {
+    Vec y;
+    if constexpr (std::is_same_v<Scalar, Complex>)
+      y = impl_->dense.solve_adjoint(rhs);
+    else
+      y = impl_->dense.adjoint().solve(rhs);  // assigned, not nested: Eigen evaluates adjoint solves by assignment
+    return y;
+  };
+  Vec y = adjoint_solve(cb);
+  y += adjoint_solve(Vec(cb - impl_->scaled.adjoint() * y));  // refinement, as for solve
   return r.cwiseProduct(y);
 }
 
@@ -150,7 +248,10 @@ std::pair<int, double> LuSolver<Scalar>::sign_log_determinant() const {
   int sign = 1;
   double log_det = 0.0;
   // The permutation's sign times the product of U's diagonal.
-  sign = impl_->dense.permutationP().determinant();
+  if constexpr (std::is_same_v<Scalar, Complex>)
+    sign = impl_->dense.permutation_sign();
+  else
+    sign = impl_->dense.permutationP().determinant();
   for (int i = 0; i < lu.rows(); ++i) {
     const Scalar d = lu(i, i);
     const double m = std::abs(d);

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
 #include <atomic>
 #include <stdexcept>
 
@@ -62,6 +64,39 @@ TEST(LuSolver, AdjointSolveUsesTheSameFactorsDenseReal) { expect_adjoint_solve<d
 TEST(LuSolver, AdjointSolveUsesTheSameFactorsSparseReal) { expect_adjoint_solve<double>(true); }
 TEST(LuSolver, AdjointSolveUsesTheSameFactorsDenseComplex) { expect_adjoint_solve<Complex>(false); }
 TEST(LuSolver, AdjointSolveUsesTheSameFactorsSparseComplex) { expect_adjoint_solve<Complex>(true); }
+
+TEST(LuSolver, BlockedComplexDenseFactorsAgreeWithUmfpackAndTheDeterminant) {
+  // 100 x 100 (four panels of the blocked dense LU), dense, with entries that need row
+  // exchanges (a small diagonal), and rows spanning 8 orders of magnitude.
+  const int n = 100;
+  CMatrix m(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      m(i, j) = std::pow(10.0, 8.0 * i / (n - 1) - 4.0) *
+                Complex(std::sin(1.3 * i + 0.7 * j + 0.2), std::cos(0.9 * i - 1.1 * j + 0.5)) * (i == j ? 1e-3 : 1.0);
+  const Eigen::SparseMatrix<Complex, Eigen::ColMajor, int> a = m.sparseView();
+  LuSolver<Complex> dense, sparse;
+  ASSERT_TRUE(dense.factor(a, false));
+  ASSERT_TRUE(sparse.factor(a, true));
+  CVector b(n);
+  for (int i = 0; i < n; ++i) b[i] = Complex(1.0 + i % 3, -0.5 * (i % 5));
+  const CVector x = dense.solve(b), y = dense.solve_adjoint(b);
+  EXPECT_LE((m * x - b).norm(), 1e-12 * (m.norm() * x.norm() + b.norm()));
+  EXPECT_LE((m.adjoint() * y - b).norm(), 1e-12 * (m.norm() * y.norm() + b.norm()));
+  EXPECT_LE((x - sparse.solve(b)).norm(), 1e-9 * x.norm());
+  EXPECT_LE((y - sparse.solve_adjoint(b)).norm(), 1e-9 * y.norm());
+  // Several right-hand sides at once.
+  const CMatrix bb = CMatrix::Identity(n, 3);
+  EXPECT_LE((m * dense.solve(bb) - bb).norm(), 1e-10 * m.norm() * dense.solve(bb).norm());
+  // log |det| against Eigen's full-pivoting LU.
+  const double reference = std::log(std::abs(Eigen::FullPivLU<CMatrix>(m).determinant()));
+  EXPECT_NEAR(dense.sign_log_determinant().second, reference, 1e-9 * std::abs(reference));
+  // A singular matrix (a zero column: no pivot there) is refused.
+  CMatrix s = m;
+  s.col(57).setZero();
+  LuSolver<Complex> singular;
+  EXPECT_FALSE(singular.factor(Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>(s.sparseView()), false));
+}
 
 TEST(ParallelFor, EveryJobRunsOnceWhateverTheThreads) {
   for (int threads : {1, 2, 5}) {

@@ -104,8 +104,10 @@ TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingEls
   }
   ASSERT_EQ(dense.special.size(), sparse.special.size());
   for (std::size_t k = 0; k < dense.special.size(); ++k) {
-    EXPECT_NEAR(dense.special[k].p[v], sparse.special[k].p[v], 1e-8 * dense.special[k].p[v]);
-    EXPECT_NEAR(dense.special[k].omega, sparse.special[k].omega, 1e-8 * dense.special[k].omega);
+    // Both Newtons converge quadratically to the same point (the dense solves refined once:
+    // without it the dense one stalled 1e-8 away).
+    EXPECT_NEAR(dense.special[k].p[v], sparse.special[k].p[v], 1e-11 * dense.special[k].p[v]);
+    EXPECT_NEAR(dense.special[k].omega, sparse.special[k].omega, 1e-11 * dense.special[k].omega);
   }
   // Unstable between the two: the shimmy pair, nothing else.
   for (std::size_t i = 0; i < dense.p.size(); ++i) {
