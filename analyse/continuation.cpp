@@ -300,6 +300,25 @@ Vector Continuation::predict(const CurvePoint& from, double s) const {
   return from.x + s * from.tangent;
 }
 
+Vector Continuation::corrected_tangent(const LuSolver<double>& factors, int iterations, const Vector& x,
+                                       const Vector& previous) {
+  // From the corrector's last matrix [J; row^T] (J at the last iterate but one, within
+  // Newton's tolerance of x): its kernel direction y solves [J; row^T] y = e_last. A fresh
+  // Jacobian at x only when Newton took no step or y is unusable.
+  if (iterations > 0) {
+    Vector rhs = Vector::Zero(x.size());
+    rhs[x.size() - 1] = 1.0;
+    Vector y = factors.solve(rhs);
+    const double size = y.cwiseQuotient(d_).norm();
+    if (y.allFinite() && size > 0.0) {
+      y /= size;
+      if (y.cwiseQuotient(d_).dot(previous.cwiseQuotient(d_)) < 0) y = -y;
+      return y;
+    }
+  }
+  return curve_tangent(problem_, x, &previous, component_, options_.direction, &d_);
+}
+
 std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double s) {
   const Vector predicted = predict(from, s);
   Vector x = predicted;
@@ -309,26 +328,10 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted, &factors);
   if (!r.converged) return std::nullopt;
   CurvePoint p;
-  // The tangent from the corrector's last matrix [J; row^T] (J at the last iterate but
-  // one, within Newton's tolerance of x): its kernel direction y solves [J; row^T] y =
-  // e_last. A fresh Jacobian at x only when Newton took no step or y is unusable.
-  if (r.iterations > 0) {
-    Vector rhs = Vector::Zero(x.size());
-    rhs[x.size() - 1] = 1.0;
-    Vector y = factors.solve(rhs);
-    const double size = y.cwiseQuotient(d_).norm();
-    if (y.allFinite() && size > 0.0) {
-      y /= size;
-      if (y.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_)) < 0) y = -y;
-      p.tangent = std::move(y);
-    }
-  }
-  if (p.tangent.size() == 0) {
-    try {
-      p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
-    } catch (const NumericalError&) {
-      return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
-    }
+  try {
+    p.tangent = corrected_tangent(factors, r.iterations, x, from.tangent);
+  } catch (const NumericalError&) {
+    return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
   }
   hermite_extrapolation(from, x, p.tangent, distance(x, from.x), d_, p);
   p.x = std::move(x);
@@ -367,25 +370,12 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   x[c] = value;  // the hyperplane row keeps it to round-off of the solves: exactly on it
   CurvePoint p;
   if (tangent) {
-    // As in point_at, from the corrector's last matrix [J; e_c^T]: y with J y = 0, y_c = 1
-    // is the tangent (the curve crosses the hyperplane, so t_c is not zero).
-    if (r.iterations > 0) {
-      Vector rhs = Vector::Zero(x.size());
-      rhs[x.size() - 1] = 1.0;
-      Vector y = factors.solve(rhs);
-      const double size = y.cwiseQuotient(d_).norm();
-      if (y.allFinite() && size > 0.0) {
-        y /= size;
-        if (y.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_)) < 0) y = -y;
-        p.tangent = std::move(y);
-      }
-    }
-    if (p.tangent.size() == 0) {
-      try {
-        p.tangent = curve_tangent(problem_, x, &from.tangent, component_, options_.direction, &d_);
-      } catch (const NumericalError&) {
-        return std::nullopt;
-      }
+    // The corrector's last matrix is [J; e_c^T] here: y with J y = 0, y_c = 1 is the
+    // tangent (the curve crosses the hyperplane, so t_c is not zero).
+    try {
+      p.tangent = corrected_tangent(factors, r.iterations, x, from.tangent);
+    } catch (const NumericalError&) {
+      return std::nullopt;
     }
   }
   p.step = distance(x, from.x);

@@ -147,6 +147,11 @@ class Continuation {
   [[nodiscard]] const Vector& scale() const { return d_; }
 
  private:
+  /// The unit tangent at a corrected x, oriented along `previous`: from the factors of the
+  /// corrector's last matrix when it took a step, else from a fresh Jacobian (throws
+  /// NumericalError at a singular point of the curve).
+  Vector corrected_tangent(const LuSolver<double>& factors, int iterations, const Vector& x, const Vector& previous);
+
   Problem& problem_;
   ContinuationOptions options_;
   int component_;
