@@ -7,7 +7,6 @@
 #include <Eigen/Core>
 
 #include <algorithm>
-#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <functional>
@@ -21,34 +20,6 @@ namespace shimmy::analyse {
 [[nodiscard]] inline int thread_count(int requested, int jobs) {
   int t = requested > 0 ? requested : static_cast<int>(std::thread::hardware_concurrency());
   return std::max(1, std::min(t, jobs));
-}
-
-/// Calls job(i) once for every i in [0, count) on up to `threads` threads (the calling
-/// thread among them). When jobs throw, the exception of the lowest index is rethrown
-/// after all threads have finished; the other jobs still run to completion.
-template <typename Job>
-void parallel_for(int count, int threads, Job&& job) {
-  if (count <= 0) return;
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
-  std::atomic<int> next{0};
-  auto worker = [&] {
-    for (int i = next++; i < count; i = next++) {
-      try {
-        job(i);
-      } catch (...) {
-        errors[static_cast<std::size_t>(i)] = std::current_exception();
-      }
-    }
-  };
-  const int t = std::max(1, std::min(threads, count));
-  if (t > 1) Eigen::initParallel();  // Eigen's cache-size statics, before the threads
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<std::size_t>(t - 1));
-  for (int k = 1; k < t; ++k) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
-  for (const auto& e : errors)
-    if (e) std::rethrow_exception(e);
 }
 
 /// Jobs that arrive while the calling thread is busy with something else (the curves of
@@ -147,5 +118,17 @@ class JobPool {
   std::vector<std::exception_ptr> errors_;
   std::vector<std::thread> workers_;
 };
+
+/// Calls job(i) once for every i in [0, count) on up to `threads` threads (the calling
+/// thread among them): a JobPool of all the jobs at once. When jobs throw, the exception of
+/// the lowest index is rethrown after all threads have finished; the other jobs still run
+/// to completion.
+template <typename Job>
+void parallel_for(int count, int threads, Job&& job) {
+  if (count <= 0) return;
+  JobPool pool(std::max(1, std::min(threads, count)));
+  for (int i = 0; i < count; ++i) pool.submit([&job, i] { job(i); });
+  pool.finish();
+}
 
 }  // namespace shimmy::analyse
