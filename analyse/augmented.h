@@ -68,7 +68,8 @@ class BorderedProblem : public Problem {
 /// point; the problem keeps the last point's evaluation (F, F_u, F_p, B and the factors of
 /// the bordered matrix M), so that each Newton iteration factors M once, and the adjoint
 /// system M^H [w; h] = e reuses those factors. `accept` (new borders) keeps F and its
-/// derivatives and refactors only M.
+/// derivatives and refactors only M, and only when a residual or Jacobian at that point is
+/// asked for: its null vectors are those accept took the borders from.
 class HopfProblem final : public BorderedProblem<CVector> {
  public:
   HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse);
@@ -80,7 +81,8 @@ class HopfProblem final : public BorderedProblem<CVector> {
   /// Refreshes the borders with the current null vectors (keeps M well conditioned).
   void accept(const Vector& x) override;
   [[nodiscard]] double omega(const Vector& x) const { return x[x.size() - 1]; }
-  /// Right and left null vectors of F_u - i w B at x (from the bordered solves).
+  /// Right and left null vectors of F_u - i w B at x (from the bordered solves; after
+  /// `accept(x)`, the ones it took the new borders from).
   [[nodiscard]] std::pair<CVector, CVector> null_vectors(const Vector& x);
   /// F_u and B at x, as the last evaluation holds them (valid until the next call).
   [[nodiscard]] std::pair<const SparseMatrix&, const SparseMatrix&> linearisation(const Vector& x);

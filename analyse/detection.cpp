@@ -13,6 +13,10 @@ namespace shimmy::analyse::detail {
 int augmented_det_sign(Problem& problem, const Vector& x, const Vector& tangent) {
   SparseMatrix jac;
   problem.jacobian(x, jac);
+  return augmented_det_sign(jac, tangent, problem.sparse());
+}
+
+int augmented_det_sign(const SparseMatrix& jac, const Vector& tangent, bool sparse) {
   std::vector<Eigen::Triplet<double, int>> t;
   for (int j = 0; j < jac.cols(); ++j) {
     for (SparseMatrix::InnerIterator it(jac, j); it; ++it) t.emplace_back(it.row(), j, it.value());
@@ -21,7 +25,7 @@ int augmented_det_sign(Problem& problem, const Vector& x, const Vector& tangent)
   SparseMatrix a(jac.rows() + 1, jac.cols());
   a.setFromTriplets(t.begin(), t.end());
   LuSolver<double> lu;
-  lu.factor(a, problem.sparse());
+  lu.factor(a, sparse);
   return lu.sign_log_determinant().first;
 }
 

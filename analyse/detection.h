@@ -21,6 +21,8 @@ using CSparse = Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>;
 
 /// Sign of det of the Jacobian [F_u F_p] bordered with the tangent: changes at branch points.
 int augmented_det_sign(Problem& problem, const Vector& x, const Vector& tangent);
+/// The same from the m x (m+1) Jacobian `jac` at the point, evaluated already.
+int augmented_det_sign(const SparseMatrix& jac, const Vector& tangent, bool sparse);
 
 /// Sign of det F_u: changes at folds.
 int jacobian_det_sign(const System& system, const Vector& u, const Vector& p, bool sparse);

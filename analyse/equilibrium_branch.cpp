@@ -95,10 +95,8 @@ class EquilibriumDriver {
  private:
   Vector parameters(const Vector& x) const { return with_free(p_, {parameter_}, x.data() + n_); }
 
-  Spectrum spectrum_at(const Vector& x, bool vectors) {
-    SparseMatrix fu;
+  Spectrum spectrum_of(const SparseMatrix& fu, const Vector& x, bool vectors) {
     const Vector u = x.head(n_), p = parameters(x);
-    system_.jacobian(u, p, fu, nullptr);
     EigenOptions eo = options_.eigen;
     eo.vectors = vectors;
     if (sparse_ && eo.method == EigenMethod::automatic) eo.method = EigenMethod::sparse;
@@ -107,10 +105,25 @@ class EquilibriumDriver {
     return pencil_spectrum(fu, system_.mass(u, p), system_.identity_mass(), system_.finite_eigenvalue_count(), eo);
   }
 
+  Spectrum spectrum_at(const Vector& x, bool vectors) {
+    SparseMatrix fu;
+    system_.jacobian(x.head(n_), parameters(x), fu, nullptr);
+    return spectrum_of(fu, x, vectors);
+  }
+
   Sample sample(CurvePoint point) {
     Sample s;
-    s.spectrum = spectrum_at(point.x, options_.store_critical_modes);
-    s.det_sign = options_.detect_branch_points ? augmented_det_sign(problem_, point.x, point.tangent) : 0;
+    if (options_.detect_branch_points) {
+      // One Jacobian [F_u F_p] serves both the spectrum (its first n columns) and the
+      // branch-point test.
+      SparseMatrix jac;
+      problem_.jacobian(point.x, jac);
+      const SparseMatrix fu = jac.leftCols(n_);
+      s.spectrum = spectrum_of(fu, point.x, options_.store_critical_modes);
+      s.det_sign = augmented_det_sign(jac, point.tangent, problem_.sparse());
+    } else {
+      s.spectrum = spectrum_at(point.x, options_.store_critical_modes);
+    }
     s.point = std::move(point);
     return s;
   }

@@ -102,8 +102,9 @@ Command Command::subcommand(const std::string& name, const std::string& help) {
 }
 bool Command::chosen() const { return app_->parsed(); }
 
-CommandLine::CommandLine(const std::string& description, const std::string& program, const std::string& examples)
-    : Command(nullptr), owned_(std::make_unique<CLI::App>(description, program)) {
+CommandLine::CommandLine(const std::string& description, const std::string& program, const std::string& examples,
+                         MallocSetup malloc_setup)
+    : Command(nullptr), owned_(std::make_unique<CLI::App>(description, program)), malloc_setup_(malloc_setup) {
   app_ = owned_.get();
   app_->set_version_flag("--version", fmt::format("{} {} (git {})", program, k_version, k_git_revision));
   app_->add_flag("-q,--quiet", common_.quiet, "Print errors only; no progress display");
@@ -128,7 +129,10 @@ void set_log_prefix(const std::string& prefix) {
 int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
   CLI::App& app = *app_;
   const CommonOptions& options = common_;
-  tune_malloc_for_large_arrays(argv);
+  if (malloc_setup_ == MallocSetup::large_arrays)
+    tune_malloc_for_large_arrays(argv);
+  else
+    keep_freed_memory();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -70,10 +70,22 @@ class Command {
   CLI::App* app_;
 };
 
+/// How `CommandLine::run` sets malloc up before parsing (io/memory.h).
+enum class MallocSetup {
+  /// Huge pages and no mmap, by re-executing once with glibc's tunables
+  /// (`tune_malloc_for_large_arrays`): stages that hold arrays of hundreds of MB.
+  large_arrays,
+  /// No mmap and no trim, set in the process (`keep_freed_memory`): stages whose arrays
+  /// are megabytes, allocated and freed many times a second, where the re-execution would
+  /// be a sizeable part of a run.
+  in_process,
+};
+
 /// A stage's command line: the common options, the examples of `--help`, and `run`.
 class CommandLine : public Command {
  public:
-  CommandLine(const std::string& description, const std::string& program, const std::string& examples);
+  CommandLine(const std::string& description, const std::string& program, const std::string& examples,
+              MallocSetup malloc_setup = MallocSetup::large_arrays);
   ~CommandLine();
   CommandLine(const CommandLine&) = delete;
   CommandLine& operator=(const CommandLine&) = delete;
@@ -88,6 +100,7 @@ class CommandLine : public Command {
  private:
   std::unique_ptr<CLI::App> owned_;
   CommonOptions common_;
+  MallocSetup malloc_setup_;
 };
 
 /// Starts every later log line with "prefix: " (the part a stage works on), so that the

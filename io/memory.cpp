@@ -56,6 +56,9 @@ void release_free_memory() {
 
 void keep_freed_memory() {
 #if defined(__GLIBC__)
+  const char* opt_out = std::getenv("SHIMMY_MALLOC_TUNING");
+  if (opt_out != nullptr && std::string(opt_out) == "0") return;
+  mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
 #endif
 }

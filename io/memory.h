@@ -35,12 +35,21 @@ void tune_malloc_for_large_arrays(char** argv);
 /// than any of them (docs/performance.md, "Memory"). A no-op without glibc.
 void release_free_memory();
 
-/// Keeps the memory freed at the top of malloc's heaps instead of giving it back to the
-/// kernel (glibc's M_TRIM_THRESHOLD): for programs that free and allocate the same
-/// megabytes many times a second on several threads (shimmy-analyse's curves, each Newton
-/// step's dense factors and AD buffers), where every trim is faulted in again at the next
-/// allocation. Measured on the nose gear's map, two threads: 1.65 -> 1.50 s, kernel time
-/// 0.22 -> 0.08 s. Not for the reduction, whose peak it raised by 3 %. A no-op without glibc.
+/// Keeps freed memory in the process, set from inside it (glibc's mallopt; no
+/// re-execution): for programs that free and allocate the same megabytes many times a
+/// second on several threads (shimmy-analyse's curves, each Newton step's dense factors and
+/// AD buffers), where every block handed back to the kernel is faulted in again at the next
+/// allocation.
+///  - M_MMAP_MAX = 0: blocks of more than 128 KiB (a 206-state complex dense matrix is
+///    680 KB) come from the heap instead of a fresh mapping each time. On the nose gear's
+///    map, two threads: 1.6 -> 0.78 s, kernel time 0.65 -> 0.05 s.
+///  - M_TRIM_THRESHOLD = 1 GiB: the top of the heap is not trimmed either. On the same
+///    map: 1.65 -> 1.50 s, kernel time 0.22 -> 0.08 s. Not for the reduction, whose peak it
+///    raised by 3 %.
+/// The same as the tunable glibc.malloc.mmap_max=0 that `tune_malloc_for_large_arrays`
+/// sets, without its huge pages and without the re-execution (0.04 s per process).
+/// Call first in main, before any thread starts. Does nothing when SHIMMY_MALLOC_TUNING=0,
+/// or without glibc.
 void keep_freed_memory();
 
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];

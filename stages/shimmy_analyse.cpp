@@ -715,12 +715,12 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
 }  // namespace
 
 int main(int argc, char** argv) {
-  io::keep_freed_memory();  // before any thread: curves free and allocate the same buffers
   io::CommandLine app("shimmy-analyse: equilibria, stability, continuation and Hopf curves", "shimmy-analyse",
                       "  shimmy-analyse equilibrium --system demo:lorenz --set rho=28 -o out\n"
                       "  shimmy-analyse continue --system demo:ab --set B=14 --parameter D --to 0.4 -o out --plot\n"
                       "  shimmy-analyse hopf-curve --system demo:ab --parameter D --to 0.2 --second B "
-                      "--second-range 10:30 -o out\n");
+                      "--second-range 10:30 -o out\n",
+                      io::MallocSetup::in_process);  // curves free and allocate the same buffers
   app.require_subcommand();
   Common c;
   ContinueOptions o;

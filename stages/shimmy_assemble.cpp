@@ -27,7 +27,7 @@
 int main(int argc, char** argv) {
   using namespace shimmy;
   io::CommandLine cli("shimmy-assemble: check a multibody model and write model.h5", "shimmy-assemble",
-                      "  shimmy-assemble data/caster/model.toml -o out/model.h5\n");
+                      "  shimmy-assemble data/caster/model.toml -o out/model.h5\n", io::MallocSetup::in_process);
   std::string input, output;
   bool allow_redundant = false;
   cli.option("model", input, "Model file (model.toml)").required();
