@@ -114,7 +114,7 @@ HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, 
 
 HopfProblem::~HopfProblem() = default;
 
-const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoint) {
+HopfProblem::Evaluation& HopfProblem::evaluate_point(const Vector& x) {
   if (!holds(last_, x)) {
     last_.reset();
     auto e = std::make_unique<Evaluation>();
@@ -123,7 +123,11 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
     e->b = system_.mass(e->u, e->p);
     last_ = std::move(e);
   }
-  Evaluation& e = *last_;
+  return *last_;
+}
+
+const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoint) {
+  Evaluation& e = evaluate_point(x);
   if (!e.bordered) {
     const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
     if (!e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
@@ -218,7 +222,7 @@ void HopfProblem::accept(const Vector& x) {
 }
 
 std::pair<const SparseMatrix&, const SparseMatrix&> HopfProblem::linearisation(const Vector& x) {
-  const Evaluation& e = evaluate(x, false);
+  const Evaluation& e = evaluate_point(x);  // M's factors are not needed
   return {e.fu, e.b};
 }
 

@@ -89,6 +89,9 @@ class HopfProblem final : public BorderedProblem<CVector> {
 
  private:
   struct Evaluation;
+  /// F, F_u, F_p and B at x (kept from the last call at the same x).
+  Evaluation& evaluate_point(const Vector& x);
+  /// The same with M factored and its null vectors solved for (the adjoint one too when asked).
   const Evaluation& evaluate(const Vector& x, bool adjoint);
   std::unique_ptr<Evaluation> last_;
 };
