@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <type_traits>
+#include <utility>
 
 namespace shimmy::analyse {
 
@@ -28,6 +29,19 @@ struct Dual {
   requires(!std::is_same_v<U, double> && std::is_convertible_v<U, T>) constexpr Dual(const U& value)
       : v(value) {}  // NOLINT(google-explicit-constructor)
 
+  Dual& operator+=(double o) {
+    v += o;
+    return *this;
+  }
+  Dual& operator-=(double o) {
+    v -= o;
+    return *this;
+  }
+  Dual& operator*=(double o) {
+    v *= o;
+    for (auto& x : d) x *= o;
+    return *this;
+  }
   Dual& operator+=(const Dual& o) {
     v += o.v;
     for (int i = 0; i < N; ++i) d[i] += o.d[i];
@@ -100,20 +114,55 @@ Dual<T, N> operator+(const Dual<T, N>& a) {
   return a;
 }
 
-#define SHIMMY_DUAL_MIXED(op)                             \
-  template <typename T, int N>                            \
-  Dual<T, N> operator op(const Dual<T, N>& a, double b) { \
-    return a op Dual<T, N>(b);                            \
-  }                                                       \
-  template <typename T, int N>                            \
-  Dual<T, N> operator op(double a, const Dual<T, N>& b) { \
-    return Dual<T, N>(a) op b;                            \
-  }
-SHIMMY_DUAL_MIXED(+)
-SHIMMY_DUAL_MIXED(-)
-SHIMMY_DUAL_MIXED(*)
-SHIMMY_DUAL_MIXED(/)
-#undef SHIMMY_DUAL_MIXED
+// Mixed with a constant: the constant's lanes are zero, so only the lanes that are not
+// are computed (a product with a constant is N + 1 multiplications, not 2N + 1 and N
+// additions; the results are the same to the last bit, signed zeros aside).
+template <typename T, int N>
+Dual<T, N> operator+(Dual<T, N> a, double b) {
+  a.v += b;
+  return a;
+}
+template <typename T, int N>
+Dual<T, N> operator+(double a, Dual<T, N> b) {
+  b.v += a;
+  return b;
+}
+template <typename T, int N>
+Dual<T, N> operator-(Dual<T, N> a, double b) {
+  a.v -= b;
+  return a;
+}
+template <typename T, int N>
+Dual<T, N> operator-(double a, Dual<T, N> b) {
+  b.v = a - b.v;
+  for (auto& x : b.d) x = -x;
+  return b;
+}
+template <typename T, int N>
+Dual<T, N> operator*(Dual<T, N> a, double b) {
+  a.v *= b;
+  for (auto& x : a.d) x *= b;
+  return a;
+}
+template <typename T, int N>
+Dual<T, N> operator*(double a, Dual<T, N> b) {
+  return std::move(b) * a;
+}
+template <typename T, int N>
+Dual<T, N> operator/(Dual<T, N> a, double b) {
+  const double inv = 1.0 / b;
+  a.v *= inv;
+  for (auto& x : a.d) x *= inv;
+  return a;
+}
+template <typename T, int N>
+Dual<T, N> operator/(double a, const Dual<T, N>& b) {
+  const T inv = T(1.0) / b.v;
+  Dual<T, N> r;
+  r.v = a * inv;
+  for (int i = 0; i < N; ++i) r.d[i] = -(r.v * b.d[i]) * inv;
+  return r;
+}
 
 // Comparisons act on the value (branches in residuals pick a smooth piece).
 template <typename T, int N>

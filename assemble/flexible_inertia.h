@@ -50,10 +50,16 @@ FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>
       }
     for (int l = 0; l < nm; ++l) {
       const Matrix3& j2 = fx.j2[k * nm + l];
+      // The pair's products once, not once per entry of J2_kl: with dual numbers they are
+      // the costly operations (a product of two duals is 2N + 1 multiplications, one of a
+      // dual and a constant N + 1).
+      const T kl = eta[k] * eta[l];
+      T kl_rate{};
+      if constexpr (Rates) kl_rate = ed[k] * eta[l] + eta[k] * ed[l];
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
-          j[r][c] = j[r][c] + j2(r, c) * eta[k] * eta[l];
-          if constexpr (Rates) j_rate[r][c] = j_rate[r][c] + j2(r, c) * (ed[k] * eta[l] + eta[k] * ed[l]);
+          j[r][c] = j[r][c] + j2(r, c) * kl;
+          if constexpr (Rates) j_rate[r][c] = j_rate[r][c] + j2(r, c) * kl_rate;
         }
     }
     for (int l = 0; l < nm; ++l)
