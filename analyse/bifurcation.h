@@ -164,12 +164,14 @@ struct BranchStart {
 /// The largest step, a fifth of the ranges, is a cap rather than the control: where the
 /// curve bends, the turn angle between tangents (max_turn) and the corrector's iterations
 /// set the step, and the cubic predictor keeps a step of that size to one or two Newton
-/// iterations. On the nose gear's map (--at-second every tenth of the load range) the
-/// curves then step from one requested load to the next: 42 points instead of 74 with a
-/// cap of 0.05, the same points at the requested loads to 3e-11.
+/// iterations. The first step, a twentieth, is predicted along the tangent alone. On the
+/// nose gear's map (--at-second every tenth of the load range) the curves step from one
+/// requested load to the next where they are straight and follow the bend of the
+/// boundary at light loads: 39 points instead of 74 with steps of 0.02 to 0.05, the same
+/// points at the requested loads to 4e-11.
 [[nodiscard]] inline ContinuationOptions curve_steps() {
   ContinuationOptions o;
-  o.initial_step = 0.02;
+  o.initial_step = 0.05;
   o.max_step = 0.2;
   o.max_points = 2000;
   return o;

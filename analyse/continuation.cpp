@@ -300,6 +300,13 @@ Vector Continuation::predict(const CurvePoint& from, double s) const {
   return from.x + s * from.tangent;
 }
 
+double Continuation::predicted_turn(const CurvePoint& from, double s) const {
+  if (from.c2.size() != from.x.size() || from.c3.size() != from.x.size()) return 0.0;  // no cubic yet
+  const Vector t1 = (from.tangent + (2.0 * s) * from.c2 + (3.0 * s * s) * from.c3).cwiseQuotient(d_);
+  const double c = from.tangent.cwiseQuotient(d_).dot(t1) / t1.norm();
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
 Vector Continuation::corrected_tangent(const LuSolver<double>& factors, int iterations, const Vector& x,
                                        const Vector& previous) {
   // From the corrector's last matrix [J; row^T] (J at the last iterate but one, within
@@ -385,8 +392,21 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   return p;
 }
 
+double Continuation::turn(const CurvePoint& a, const CurvePoint& b) const {
+  const double c = a.tangent.cwiseQuotient(d_).dot(b.tangent.cwiseQuotient(d_));
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
+void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, double used) {
+  const double c = to.tangent.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_));
+  if (to.newton_iterations >= options_.slow_iterations)
+    h_ = std::max(options_.min_step, 0.5 * std::min(h_, used));
+  else if (to.newton_iterations <= options_.fast_iterations && c >= std::cos(0.25 * options_.max_turn))
+    h_ = std::min(options_.max_step, 1.5 * std::max(h_, used));
+}
+
 std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
-  const double cos_jump = 0.5, cos_turn = std::cos(options_.max_turn), cos_calm = std::cos(0.25 * options_.max_turn);
+  const double cos_jump = 0.5, cos_turn = std::cos(options_.max_turn);
   while (h_ >= options_.min_step) {
     auto p = point_at(from, h_);
     if (p) {
@@ -398,12 +418,8 @@ std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
       const bool too_sharp = c < cos_turn && 0.5 * h_ >= options_.min_step;
       if (!jumped && !too_sharp) {
         problem_.accept(p->x);
-        const double used = h_;
-        if (p->newton_iterations >= options_.slow_iterations)
-          h_ = std::max(options_.min_step, 0.5 * h_);
-        else if (p->newton_iterations <= options_.fast_iterations && c >= cos_calm)
-          h_ = std::min(options_.max_step, 1.5 * h_);
-        p->step = used;
+        p->step = h_;
+        adapt_step(from, *p, h_);
         return p;
       }
     }

@@ -136,6 +136,15 @@ class Continuation {
   /// through `from` and its predecessor when it has one.
   [[nodiscard]] Vector predict(const CurvePoint& from, double s) const;
   [[nodiscard]] double current_step() const { return h_; }
+  /// The angle [rad] the curve turns over the arclength s from `from`, by the tangent of its
+  /// cubic predictor (0 at a curve's start, where there is no cubic yet).
+  [[nodiscard]] double predicted_turn(const CurvePoint& from, double s) const;
+  /// The angle [rad] between the (scaled) tangents of two points.
+  [[nodiscard]] double turn(const CurvePoint& a, const CurvePoint& b) const;
+  /// Adapts the step after `to`, reached from `from` over the arclength `used` (by `step`,
+  /// or by `point_where` onto a requested hyperplane): halved after a slow correction,
+  /// grown by half after a fast one that turned less than a quarter of max_turn.
+  void adapt_step(const CurvePoint& from, const CurvePoint& to, double used);
   [[nodiscard]] const ContinuationOptions& options() const { return options_; }
   [[nodiscard]] bool out_of_bounds(const Vector& x) const;
   /// Scaled distance |(a - b) / d| between two points.

@@ -120,24 +120,31 @@ std::pair<std::unique_ptr<FoldProblem>, Vector> fold_curve_problem(const System&
 }
 
 /// The nearest hyperplane the next step would cross, predicted along the tangent of
-/// `from` with the stepper's current step: a requested value of the second parameter
-/// (component n + 1) or a bound of either parameter (components n and n + 1).
+/// `from`: a requested value of the second parameter (component n + 1) or a bound of
+/// either parameter (components n and n + 1). "The next step" reaches up to 1.5 times the
+/// stepper's current step (the most it grows after a fast step) and never past its
+/// largest: a step that would end just short of a hyperplane is stretched onto it instead
+/// of leaving a remnant step of a few percent for the point after.
 struct Target {
   int component;
   double value;
   bool bound;
+  double arclength;  // to the hyperplane, along the tangent
 };
+constexpr double k_target_reach = 1.5;
 std::optional<Target> target_ahead(const Continuation& cont, const CurvePoint& from, int n,
                                    const CurveOptions& options) {
   std::optional<Target> best;
   double nearest = INFINITY;
+  const double h = cont.current_step();
+  const double reach = std::max(1.0, std::min(k_target_reach, cont.options().max_step / h));
   auto consider = [&](int c, double value, bool bound) {
     if (!std::isfinite(value)) return;
-    const double ahead = cont.current_step() * from.tangent[c];
+    const double ahead = h * from.tangent[c];
     const double fraction = (value - from.x[c]) / ahead;
-    if (fraction > 0.0 && fraction < 1.0 && fraction < nearest) {
+    if (fraction > 0.0 && fraction < reach && fraction < nearest) {
       nearest = fraction;
-      best = Target{c, value, bound};
+      best = Target{c, value, bound, fraction * h};
     }
   };
   consider(n, options.continuation.parameter_min, true);
@@ -231,13 +238,18 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     }
     // A step that would pass a requested value of the second parameter or a bound lands
     // on it instead: one corrector on that hyperplane, where a step and then a located
-    // point take two.
+    // point take two. Not where the curve bends more than a step may turn (by the cubic
+    // predictor's tangent, then by the landed point's): there the steps follow it.
     std::optional<CurvePoint> next;
     bool leaving = false;
-    if (auto target = target_ahead(cont, current, n, options)) {
+    const double max_turn = cont.options().max_turn;
+    if (auto target = target_ahead(cont, current, n, options);
+        target && cont.predicted_turn(current, target->arclength) <= max_turn) {
       auto at = cont.point_where(current, target->component, target->value);
-      if (at && cont.distance(at->x, current.x) <= 1.5 * cont.current_step()) {
+      if (at && cont.distance(at->x, current.x) <= 1.5 * k_target_reach * cont.current_step() &&
+          cont.turn(current, *at) <= max_turn) {
         problem.accept(at->x);
+        cont.adapt_step(current, *at, cont.distance(at->x, current.x));
         next = std::move(at);
         leaving = target->bound;
       }

@@ -388,6 +388,55 @@ TEST(Lorenz, HopfCurveInRhoSigmaFollowsTheClosedForm) {
   EXPECT_EQ(curve.stop_reason, StopReason::parameter_bound);
 }
 
+TEST(Lorenz, HopfCurveLandsOnEveryRequestedValueAndFollowsTheClosedFormBetweenThem) {
+  // rho_H(sigma) = sigma (sigma + b + 3) / (sigma - b - 1) falls from 31.4 at sigma = 20 to
+  // its minimum 24.7 near sigma = 9.5 and rises steeply to 40 at the bound sigma = 5.
+  // With a requested value every 0.5 in sigma, the steps land on each (stretched onto it
+  // when a step would end just short of it), and the polyline through the points stays
+  // within 1 % of the closed form between them.
+  AutoDiffSystem<demos::Lorenz> system(demos::Lorenz{});
+  const double b = 8.0 / 3.0;
+  auto rho_h = [&](double sg) { return sg * (sg + b + 3.0) / (sg - b - 1.0); };
+  const double sigma = 20.0, rho = rho_h(sigma), x = std::sqrt(b * (rho - 1));
+  const Vector u = vec({x, x, rho - 1});
+  SparseMatrix j;
+  system.jacobian(u, vec({rho, sigma, b}), j, nullptr);
+  EigenOptions eo;
+  eo.vectors = true;
+  const Spectrum s = pencil_spectrum(j, system.mass(u, vec({rho, sigma, b})), true, -1, eo);
+  int k = 0;
+  while (k < s.values.size() && s.values[k].imag() <= 0) ++k;
+  ASSERT_LT(k, s.values.size());
+  const SpecialPoint h = locate_hopf(system, u, vec({rho * 1.01, sigma, b}), 0, s.values[k], s.vectors.col(k), {}, eo);
+  ASSERT_TRUE(h.located);
+  CurveOptions co;  // the default steps
+  co.continuation.parameter_min = 20.0;
+  co.continuation.parameter_max = 45.0;
+  co.continuation.direction = -1;  // rho falls: sigma falls
+  co.second_min = 5.0;
+  co.second_max = 20.0;
+  for (double v = 5.5; v < 20.0; v += 0.5) co.second_values.push_back(v);
+  const Branch curve = continue_hopf_curve(system, h, 0, 1, co);
+  ASSERT_GT(curve.u.size(), 2u);
+  EXPECT_NEAR(curve.p.back()[1], 5.0, 1e-12);
+  EXPECT_EQ(curve.stop_reason, StopReason::parameter_bound);
+  for (double v : co.second_values) {
+    int at = 0;
+    for (const Vector& p : curve.p) at += std::abs(p[1] - v) < 1e-12 ? 1 : 0;
+    EXPECT_EQ(at, 1) << "sigma = " << v;
+  }
+  double worst = 0.0;
+  for (std::size_t i = 0; i + 1 < curve.p.size(); ++i) {
+    const double s0 = curve.p[i][1], s1 = curve.p[i + 1][1], r0 = curve.p[i][0], r1 = curve.p[i + 1][0];
+    EXPECT_NEAR(r0, rho_h(s0), 1e-8 * r0);
+    for (int q = 1; q < 8; ++q) {
+      const double t = q / 8.0, sg = s0 + t * (s1 - s0);
+      worst = std::max(worst, std::abs(r0 + t * (r1 - r0) - rho_h(sg)) / rho_h(sg));
+    }
+  }
+  EXPECT_LT(worst, 0.01) << curve.u.size() << " points";
+}
+
 // --- Lorenz ------------------------------------------------------------------------------------
 
 TEST(Lorenz, PitchforkAtOneThenSubcriticalHopfOnTheBranchedSolution) {

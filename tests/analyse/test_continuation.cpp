@@ -66,6 +66,27 @@ TEST(Newton, StopsWhenTheSimplifiedCorrectionIsBelowTheTolerance) {
   EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-15);
 }
 
+TEST(Continuation, TurnAnglesOnTheCircleAreTheArclength) {
+  // On the unit circle the tangent turns by exactly the arclength: turn() between two
+  // corrected points is the angle between them, and predicted_turn() from the cubic's
+  // tangent is the arclength ahead to its error (0 at the start, where there is no cubic).
+  UnitCircle circle;
+  ContinuationOptions o;
+  o.initial_step = o.max_step = 0.2;
+  o.max_turn = 0.5;
+  Continuation cont(circle, o, 1);
+  Vector x0(2);
+  x0 << 1.0, 0.0;
+  CurvePoint a = cont.start(x0);
+  EXPECT_EQ(cont.predicted_turn(a, 0.3), 0.0);
+  auto b = cont.step(a);
+  ASSERT_TRUE(b);
+  const double angle = std::atan2(b->x[1], b->x[0]) - std::atan2(a.x[1], a.x[0]);
+  // (The tangents come from the corrector's factors at its last iterate but one: 4e-9 off.)
+  EXPECT_NEAR(cont.turn(a, *b), std::abs(angle), 1e-7);
+  for (double s : {0.05, 0.1, 0.2}) EXPECT_NEAR(cont.predicted_turn(*b, s), s, 0.05 * s) << s;
+}
+
 TEST(Continuation, CubicPredictorFollowsTheCircleToFourthOrder) {
   UnitCircle circle;
   ContinuationOptions o;
