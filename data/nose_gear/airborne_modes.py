@@ -25,12 +25,11 @@ import csv
 import math
 import os
 import sys
-import tempfile
 
 import h5py
 import numpy as np
 
-from gear_common import fail, small_rotation
+from gear_common import atomic, fail, small_rotation
 
 STEERING_AXIS = np.array([math.sin(math.radians(17.0)), 0.0, math.cos(math.radians(17.0))])
 TIRE_RADIUS = 0.235  # m, the lever of the twist
@@ -126,22 +125,15 @@ def main():
     a = ap.parse_args()
     tables = {"reduced": classify(a.reduced), "unreduced": classify(a.unreduced)}
 
-    out_dir = os.path.dirname(os.path.abspath(a.output))
-    if not os.path.isdir(out_dir):
-        fail(f"{a.output}: the output directory does not exist")
-    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".airborne_modes.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
+    def write(tmp):
+        with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["model", "mode", "frequency_hz", "damping_ratio", "description"])
             for model, rows in tables.items():
                 for i, (hz, zeta, what) in enumerate(rows, 1):
                     w.writerow([model, i, f"{hz:.6g}", f"{zeta:.4g}", what])
-        os.replace(tmp, a.output)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+
+    atomic(a.output, write)
 
     print("Airborne modes, stroke locked at 5 in (frequency |lambda|/2pi [Hz], damping ratio)")
     print(f"{'mode':<24} {'n_k = 10':>16} {'n_k = 0':>16}   {'study n_k = 10':>16} {'study n_k = 0':>16}")

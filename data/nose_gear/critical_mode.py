@@ -16,12 +16,11 @@ dominant motions (the largest rigid and modal components of the mode).
 import argparse
 import math
 import os
-import tempfile
 
 import h5py
 import numpy as np
 
-from gear_common import fail, rotation_matrix, small_rotation, strings
+from gear_common import atomic, fail, rotation_matrix, small_rotation, strings
 
 
 def write_vtu(path, points, conn, offsets, types):
@@ -126,11 +125,12 @@ def main():
                 write_vtu(os.path.join(folder, name), x, conn, offs, types)
                 entries.append(f'<DataSet timestep="{t:.6g}" part="{bodies.index(b)}" file="hopf_{n}/{name}"/>')
         pvd = os.path.join(a.out, f"hopf_{n}.pvd")
-        fd, tmp = tempfile.mkstemp(dir=a.out, suffix=".pvd")
-        with os.fdopen(fd, "w") as f:
-            f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n<Collection>\n')
-            f.write("\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
-        os.replace(tmp, pvd)
+        def write_pvd(tmp):
+            with open(tmp, "w") as f:
+                f.write('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n<Collection>\n')
+                f.write("\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
+
+        atomic(pvd, write_pvd)
         # The dominant motions: the largest rigid (per body, translation in m and rotation
         # times 0.235 m) and modal components of the mode.
         comps = []

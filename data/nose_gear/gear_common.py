@@ -49,6 +49,11 @@ def atomic(path, write):
     os.close(fd)
     try:
         write(tmp)
+        # mkstemp creates the file for its owner only; the result gets the permissions
+        # any file written here would (0666 less the umask), like the stages' outputs.
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -294,6 +294,14 @@ def check(folder, spec):
         if (r["behaviour"] in ("growing", "limit cycle")) != pred:
             bad.append(f"simulation at V = {v:g} m/s, Fz = {f:g} N is {r['behaviour']}, the map says "
                        f"{'unstable' if pred else 'stable'}")
+    # The results are readable as any file written here is (0666 less the umask): written
+    # through a temporary file, they must not keep its owner-only mode.
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("stability_map.png", "slices.csv", "simulations.csv"):
+        mode = os.stat(os.path.join(folder, name)).st_mode & 0o777
+        if mode != 0o666 & ~mask:
+            bad.append(f"{os.path.join(folder, name)} has mode {mode:o}, expected {0o666 & ~mask:o} (umask {mask:o})")
     for b in bad:
         print(f"gear_plots.py: check failed: {b}", file=sys.stderr)
     if bad:
