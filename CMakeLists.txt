@@ -23,19 +23,18 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(ShimmyCompilerFlags)
 include(ShimmyDependencies)
 
-# Version and git revision, recorded in every output file's `created_by`.
+# Version and git revision, recorded in every output file's `created_by`: written at
+# configure time and refreshed at every build (cmake/GitRevision.cmake), so that a binary
+# built after a commit does not carry the revision of the last configure.
 find_package(Git QUIET)
-set(SHIMMY_GIT_REVISION "unknown")
-if(GIT_FOUND AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/.git")
-  execute_process(COMMAND "${GIT_EXECUTABLE}" describe --always --dirty --abbrev=12
-                  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-                  OUTPUT_VARIABLE SHIMMY_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                  ERROR_QUIET)
-  if(NOT SHIMMY_GIT_REVISION)
-    set(SHIMMY_GIT_REVISION "unknown")
-  endif()
-endif()
-configure_file(cmake/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_version.h" @ONLY)
+set(SHIMMY_VERSION_ARGS -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/cmake/version.h.in
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_version.h -DPROJECT_VERSION=${PROJECT_VERSION}
+    -DGIT_EXECUTABLE=${GIT_EXECUTABLE})
+execute_process(COMMAND "${CMAKE_COMMAND}" ${SHIMMY_VERSION_ARGS} -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/GitRevision.cmake")
+add_custom_target(shimmy_version
+  COMMAND "${CMAKE_COMMAND}" ${SHIMMY_VERSION_ARGS} -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/GitRevision.cmake"
+  BYPRODUCTS "${CMAKE_CURRENT_BINARY_DIR}/generated/shimmy_version.h"
+  VERBATIM)
 
 # Stage libraries. Dependencies point one way: stages -> assemble -> reduce -> mesh -> io and
 # stages -> analyse -> io (the engine knows no landing gear; scripts/check-layers.sh checks it).

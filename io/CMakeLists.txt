@@ -11,6 +11,10 @@ add_library(shimmy_io
   sha256.cpp
   toml_reader.cpp)
 add_library(shimmy::io ALIAS shimmy_io)
+add_dependencies(shimmy_io shimmy_version)  # generated/shimmy_version.h, refreshed each build
+# The two units that read the revision stay out of the unity batches: a new revision then
+# recompiles them alone.
+set_source_files_properties(cli.cpp provenance.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(shimmy_io PUBLIC
   "${PROJECT_SOURCE_DIR}"
   "${PROJECT_BINARY_DIR}/generated")

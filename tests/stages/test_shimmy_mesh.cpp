@@ -81,7 +81,19 @@ TEST_F(MeshStage, GoodPartWritesAReadableFeFile) {
 
 TEST_F(MeshStage, CommandLineConventions) {
   EXPECT_EQ(run_mesh(dir, "--help").code, 0);
-  EXPECT_EQ(run_mesh(dir, "--version").code, 0);
+  const StageRun version = run_mesh(dir, "--version");
+  EXPECT_EQ(version.code, 0);
+  // The revision is the source tree's commit at the build, not at the last configure
+  // (cmake/GitRevision.cmake); "-dirty" aside, which an edit since the build changes.
+  if (test::run(fmt::format("git -C '{}' rev-parse --short=12 HEAD > '{}' 2> /dev/null", SHIMMY_SOURCE_DIR,
+                            (dir / "head.txt").string())) == 0) {
+    std::ifstream in(dir / "head.txt");
+    std::string head;
+    std::getline(in, head);
+    if (!head.empty()) {
+      EXPECT_NE(version.out.find(head), std::string::npos) << version.out;
+    }
+  }
   EXPECT_EQ(run_mesh(dir, "--no-such-option part.toml").code, 2);
   EXPECT_EQ(run_mesh(dir, "").code, 2);  // the part file is required
 }
