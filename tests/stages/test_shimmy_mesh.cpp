@@ -84,7 +84,8 @@ TEST_F(MeshStage, CommandLineConventions) {
   const StageRun version = run_mesh(dir, "--version");
   EXPECT_EQ(version.code, 0);
   // The revision is the source tree's commit at the build, not at the last configure
-  // (cmake/GitRevision.cmake); "-dirty" aside, which an edit since the build changes.
+  // (cmake/GitRevision.cmake); "-dirty" aside, which an edit since the build changes. A
+  // binary built before the last commit fails here, as it should: rebuild, then test.
   if (test::run(fmt::format("git -C '{}' rev-parse --short=12 HEAD > '{}' 2> /dev/null", SHIMMY_SOURCE_DIR,
                             (dir / "head.txt").string())) == 0) {
     std::ifstream in(dir / "head.txt");
