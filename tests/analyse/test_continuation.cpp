@@ -43,6 +43,23 @@ class UnitCircle final : public Problem {
   [[nodiscard]] bool sparse() const override { return false; }
 };
 
+/// Steps of 0.2 along the unit circle from (1, 0).
+struct CircleSteps {
+  static ContinuationOptions options() {
+    ContinuationOptions o;
+    o.initial_step = o.max_step = 0.2;
+    o.max_turn = 0.5;
+    return o;
+  }
+  CurvePoint start() {
+    Vector x0(2);
+    x0 << 1.0, 0.0;
+    return cont.start(x0);
+  }
+  UnitCircle circle;
+  Continuation cont{circle, options(), 1};
+};
+
 TEST(Newton, StopsWhenTheSimplifiedCorrectionIsBelowTheTolerance) {
   // From 1.6 the scaled updates |dx| / (|x| + 1) are 7.2e-2, 4.4e-3, 1.7e-5 and then
   // 2.4e-10. After the third, the simplified correction -J(x_2)^-1 r(x_3) estimates the
@@ -70,14 +87,9 @@ TEST(Continuation, TurnAnglesOnTheCircleAreTheArclength) {
   // On the unit circle the tangent turns by exactly the arclength: turn() between two
   // corrected points is the angle between them, and predicted_turn() from the cubic's
   // tangent is the arclength ahead to its error (0 at the start, where there is no cubic).
-  UnitCircle circle;
-  ContinuationOptions o;
-  o.initial_step = o.max_step = 0.2;
-  o.max_turn = 0.5;
-  Continuation cont(circle, o, 1);
-  Vector x0(2);
-  x0 << 1.0, 0.0;
-  CurvePoint a = cont.start(x0);
+  CircleSteps steps;
+  Continuation& cont = steps.cont;
+  CurvePoint a = steps.start();
   EXPECT_EQ(cont.predicted_turn(a, 0.3), 0.0);
   auto b = cont.step(a);
   ASSERT_TRUE(b);
@@ -88,14 +100,9 @@ TEST(Continuation, TurnAnglesOnTheCircleAreTheArclength) {
 }
 
 TEST(Continuation, CubicPredictorFollowsTheCircleToFourthOrder) {
-  UnitCircle circle;
-  ContinuationOptions o;
-  o.initial_step = o.max_step = 0.2;
-  o.max_turn = 0.5;
-  Continuation cont(circle, o, 1);
-  Vector x0(2);
-  x0 << 1.0, 0.0;
-  CurvePoint a = cont.start(x0);
+  CircleSteps steps;
+  Continuation& cont = steps.cont;
+  CurvePoint a = steps.start();
   EXPECT_EQ(a.c2.size(), 0);  // no previous point: first order
   for (int k = 0; k < 10; ++k) {
     auto b = cont.step(a);
