@@ -398,10 +398,9 @@ double Continuation::turn(const CurvePoint& a, const CurvePoint& b) const {
 }
 
 void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, double used) {
-  const double c = to.tangent.cwiseQuotient(d_).dot(from.tangent.cwiseQuotient(d_));
   if (to.newton_iterations >= options_.slow_iterations)
     h_ = std::max(options_.min_step, 0.5 * std::min(h_, used));
-  else if (to.newton_iterations <= options_.fast_iterations && c >= std::cos(0.25 * options_.max_turn))
+  else if (to.newton_iterations <= options_.fast_iterations && turn(from, to) <= 0.25 * options_.max_turn)
     h_ = std::min(options_.max_step, 1.5 * std::max(h_, used));
 }
 
