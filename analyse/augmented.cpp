@@ -103,10 +103,9 @@ struct HopfProblem::Evaluation : PointEvaluation {
   CVector v, w;          // right and left null vectors (n entries)
   Complex g;
   bool adjoint = false;  // w computed
-  // The null vectors `accept` took the new borders from, while M is not refactored with
-  // them: what null_vectors(x) gives at this x (the null space did not change).
+  // The null vectors `accept` took the new borders from (empty before it), while M is not
+  // refactored with them: what null_vectors(x) gives at this x (the null space did not change).
   CVector accepted_v, accepted_w;
-  bool accepted = false;
 };
 
 HopfProblem::HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse)
@@ -204,7 +203,8 @@ std::pair<CVector, CVector> HopfProblem::null_vectors(const Vector& x) {
   // At an accepted point, the vectors of the solves with the old borders: the same null
   // space to the corrector's tolerance (A v = -g b with g converged to zero), without
   // factoring M again with the new borders only to find it.
-  if (holds(last_, x) && !last_->bordered && last_->accepted) return {last_->accepted_v, last_->accepted_w};
+  if (holds(last_, x) && !last_->bordered && last_->accepted_v.size() > 0)
+    return {last_->accepted_v, last_->accepted_w};
   const Evaluation& e = evaluate(x, true);
   return {e.v, e.w};
 }
@@ -217,7 +217,6 @@ void HopfProblem::accept(const Vector& x) {
     last_->bordered = false;  // M has new borders; F and its derivatives stand
     last_->accepted_v = std::move(v);
     last_->accepted_w = std::move(w);
-    last_->accepted = true;
   }
 }
 

@@ -246,10 +246,10 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     if (auto target = target_ahead(cont, current, n, options);
         target && cont.predicted_turn(current, target->arclength) <= max_turn) {
       auto at = cont.point_where(current, target->component, target->value);
-      if (at && cont.distance(at->x, current.x) <= 1.5 * k_target_reach * cont.current_step() &&
-          cont.turn(current, *at) <= max_turn) {
+      // (point_where's step is the landed point's distance from `current`.)
+      if (at && at->step <= 1.5 * k_target_reach * cont.current_step() && cont.turn(current, *at) <= max_turn) {
         problem.accept(at->x);
-        cont.adapt_step(current, *at, cont.distance(at->x, current.x));
+        cont.adapt_step(current, *at, at->step);
         next = std::move(at);
         leaving = target->bound;
       }

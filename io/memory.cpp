@@ -12,6 +12,13 @@
 #include <string>
 
 namespace shimmy::io {
+namespace {
+/// SHIMMY_MALLOC_TUNING=0 turns every malloc setting of this file off.
+bool tuning_opted_out() {
+  const char* opt_out = std::getenv("SHIMMY_MALLOC_TUNING");
+  return opt_out != nullptr && std::string(opt_out) == "0";
+}
+}  // namespace
 
 void advise_huge_pages(void* data, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE
@@ -29,8 +36,7 @@ void advise_huge_pages(void* data, std::size_t bytes) {
 
 void tune_malloc_for_large_arrays(char** argv) {
 #ifdef __linux__
-  const char* opt_out = std::getenv("SHIMMY_MALLOC_TUNING");
-  if (opt_out != nullptr && std::string(opt_out) == "0") return;
+  if (tuning_opted_out()) return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   const std::string current = tunables != nullptr ? tunables : "";
   if (current.find("glibc.malloc.mmap_max") != std::string::npos) return;  // set already (or by us)
@@ -56,8 +62,7 @@ void release_free_memory() {
 
 void keep_freed_memory() {
 #if defined(__GLIBC__)
-  const char* opt_out = std::getenv("SHIMMY_MALLOC_TUNING");
-  if (opt_out != nullptr && std::string(opt_out) == "0") return;
+  if (tuning_opted_out()) return;
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
 #endif

@@ -40,6 +40,13 @@ def small_rotation(e, de):
     return 2 * (e[0] * de[1:] - de[0] * e[1:] - np.cross(de[1:], e[1:]))
 
 
+def new_file_mode():
+    """The permissions a file created here gets: 0666 less the umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic(path, write):
     """Calls write(temporary path) beside `path`, then renames it onto `path`."""
     d = os.path.dirname(os.path.abspath(path))
@@ -50,10 +57,8 @@ def atomic(path, write):
     try:
         write(tmp)
         # mkstemp creates the file for its owner only; the result gets the permissions
-        # any file written here would (0666 less the umask), like the stages' outputs.
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
+        # any file written here would, like the stages' outputs.
+        os.chmod(tmp, new_file_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -32,7 +32,7 @@ import sys
 
 import numpy as np
 
-from gear_common import atomic, fail, open_h5, rotation_matrix, strings
+from gear_common import atomic, fail, new_file_mode, open_h5, rotation_matrix, strings
 
 import matplotlib
 
@@ -294,14 +294,12 @@ def check(folder, spec):
         if (r["behaviour"] in ("growing", "limit cycle")) != pred:
             bad.append(f"simulation at V = {v:g} m/s, Fz = {f:g} N is {r['behaviour']}, the map says "
                        f"{'unstable' if pred else 'stable'}")
-    # The results are readable as any file written here is (0666 less the umask): written
-    # through a temporary file, they must not keep its owner-only mode.
-    mask = os.umask(0)
-    os.umask(mask)
+    # The results are readable as any file created here is: written through a temporary
+    # file, they must not keep its owner-only mode.
     for name in ("stability_map.png", "slices.csv", "simulations.csv"):
         mode = os.stat(os.path.join(folder, name)).st_mode & 0o777
-        if mode != 0o666 & ~mask:
-            bad.append(f"{os.path.join(folder, name)} has mode {mode:o}, expected {0o666 & ~mask:o} (umask {mask:o})")
+        if mode != new_file_mode():
+            bad.append(f"{os.path.join(folder, name)} has mode {mode:o}, expected {new_file_mode():o} (0666 less the umask)")
     for b in bad:
         print(f"gear_plots.py: check failed: {b}", file=sys.stderr)
     if bad:
