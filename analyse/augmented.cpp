@@ -83,6 +83,13 @@ EquilibriumProblem::EquilibriumProblem(const System& system, Vector p, std::vect
 void EquilibriumProblem::residual(const Vector& x, Vector& r) { system_.residual(x.head(n_), parameters(x), r); }
 
 void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
+  for (int k = 0; k < 2; ++k) {
+    if (kept_[k].x.size() == x.size() && kept_[k].x == x) {
+      jac = kept_[k].jac;
+      if (k == 1) std::swap(kept_[0], kept_[1]);
+      return;
+    }
+  }
   SparseMatrix fu;
   Matrix fp;
   system_.jacobian(x.head(n_), parameters(x), fu, &fp);
@@ -90,6 +97,8 @@ void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   t.reserve(fu.nonZeros() + n_ * free_.size());
   add_equilibrium_rows(fu, fp, free_, t);
   jac = from_triplets(n_, unknowns(), t);
+  std::swap(kept_[0], kept_[1]);
+  kept_[0] = {x, jac};
 }
 
 // --- Hopf ----------------------------------------------------------------------------------

@@ -11,7 +11,10 @@ namespace shimmy::analyse {
 /// Full parameter vector with the free ones replaced by `values`.
 [[nodiscard]] Vector with_free(const Vector& p, const std::vector<int>& free, const double* values);
 
-/// F(u, p) = 0 with unknowns (u, p[free]).
+/// F(u, p) = 0 with unknowns (u, p[free]). Its residual is one evaluation of F, its
+/// Jacobian an AD pass per colour: Newton on it is simplified, and it keeps the Jacobians
+/// of the last two points it was asked at (a branch asks at each point for its spectrum, its
+/// tangent and the next step's corrector).
 class EquilibriumProblem final : public Problem {
  public:
   EquilibriumProblem(const System& system, Vector p, std::vector<int> free, bool sparse);
@@ -20,6 +23,7 @@ class EquilibriumProblem final : public Problem {
   void residual(const Vector& x, Vector& r) override;
   void jacobian(const Vector& x, SparseMatrix& jac) override;
   [[nodiscard]] bool sparse() const override { return sparse_; }
+  [[nodiscard]] bool residual_is_cheap() const override { return true; }
   [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
   [[nodiscard]] const System& system() const { return system_; }
 
@@ -29,6 +33,11 @@ class EquilibriumProblem final : public Problem {
   std::vector<int> free_;
   int n_;
   bool sparse_;
+  struct Kept {
+    Vector x;
+    SparseMatrix jac;
+  };
+  Kept kept_[2];  // the last Jacobian first
 };
 
 /// What the minimally augmented Hopf and fold systems share: the system, the parameters

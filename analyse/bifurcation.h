@@ -142,10 +142,12 @@ struct BranchStart {
                                         const Vector& tangent_here, double distance);
 
 /// Refines a Hopf point in one free parameter from a guess (u, p) with eigenvalue
-/// lambda ~ i w and eigenvector q.
+/// lambda ~ i w and eigenvector q. With `lyapunov`, also its first Lyapunov coefficient
+/// (sp.l1, NaN with a note when it cannot be computed), from F_u and the null vectors of
+/// Newton's last evaluation.
 [[nodiscard]] SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p, int parameter,
                                        Complex lambda, const CVector& q, const NewtonOptions& options,
-                                       const EigenOptions& eigen);
+                                       const EigenOptions& eigen, bool lyapunov = false);
 /// Refines a fold in one free parameter from a guess with approximate null vector v.
 [[nodiscard]] SpecialPoint locate_fold(const System& system, const Vector& u, const Vector& p, int parameter,
                                        const Vector& v, const NewtonOptions& options, const EigenOptions& eigen);

@@ -96,37 +96,64 @@ void ContinuationOptions::validate() const {
 }
 
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t, const Vector* x0,
-                    LuSolver<double>* last_factors) {
+                    LuSolver<double>* last_factors, const Vector* frozen_at) {
   options.validate();
   NewtonResult result;
   LuSolver<double> local;
   LuSolver<double>& lu = last_factors ? *last_factors : local;
+  // The simplified method keeps its factors while the iterates contract, so it takes more
+  // iterations, each a residual and a back-substitution: max_iterations bounds its
+  // Jacobians, and its iterations are at most four times as many.
+  const bool simplified = problem.residual_is_cheap();
+  const int budget = simplified ? 4 * options.max_iterations : options.max_iterations;
+  // A simplified step leaves an error of the order of its update, where a Newton step
+  // leaves about its square: the simplified method goes on to a hundredth of the tolerance
+  // (a few residuals more), so that its points are as accurate as Newton's.
+  const double tolerance = simplified ? 1e-2 * options.tolerance : options.tolerance;
   SparseMatrix jac;
+  Vector scales;
+  bool factored = false;  // lu holds the factors of a Newton matrix
+  bool fresh = false;     // ... of the Jacobian at the current iterate
+  double last_update = std::numeric_limits<double>::infinity();
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
   result.residual_norm = r.norm();
-  for (int it = 0; it < options.max_iterations; ++it) {
-    problem.jacobian(x, jac);
-    const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
-    SHIMMY_CHECK(a.rows() == a.cols(), "newton: the problem is {} x {}, not square", a.rows(), a.cols());
-    // The row scales of this Jacobian also judge the residual after the update (they
-    // change little within one step), so convergence costs no extra Jacobian.
-    const Vector scales = row_scales(a, x);
-    const double now = scaled_norm(r, scales);
-    if (it == 0) {
-      result.scaled_residual = now;
-      if (now <= options.residual_tolerance * 1e-3) {
-        result.converged = true;  // already a solution (e.g. a located point handed on)
-        return result;
+  for (int it = 0; it < budget; ++it) {
+    if (!factored && result.jacobians >= options.max_iterations) break;
+    if (!factored) {
+      const bool frozen = simplified && frozen_at != nullptr && result.jacobians == 0;
+      problem.jacobian(frozen ? *frozen_at : x, jac);
+      const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
+      SHIMMY_CHECK(a.rows() == a.cols(), "newton: the problem is {} x {}, not square", a.rows(), a.cols());
+      // The row scales of this Jacobian also judge the residual after the update (they
+      // change little within one step), so convergence costs no extra Jacobian.
+      scales = row_scales(a, x);
+      if (it == 0) {
+        result.scaled_residual = scaled_norm(r, scales);
+        if (result.scaled_residual <= options.residual_tolerance * 1e-3) {
+          result.converged = true;  // already a solution (e.g. a located point handed on)
+          return result;
+        }
       }
+      if (!lu.factor(a, problem.sparse())) return result;
+      ++result.jacobians;
+      factored = true;
+      fresh = !frozen;
+      result.frozen_factors = frozen;
     }
-    if (!lu.factor(a, problem.sparse())) return result;
+    const double now = scaled_norm(r, scales);
     Vector dx = lu.solve(Vector(-r));
     if (!dx.allFinite()) return result;
     double lambda = 1.0;
     Vector trial = x + dx;
     Vector rt = extended_residual(problem, trial, t, x0);
-    if (options.damping) {
+    const bool grows = !rt.allFinite() || scaled_norm(rt, scales) > now * (1.0 - 1e-4);
+    if (!fresh && grows && now > options.residual_tolerance) {
+      // A step with old factors that does not lower the residual: refresh them here.
+      factored = false;
+      continue;
+    }
+    if (options.damping && fresh) {
       // Halve the step while the scaled residual grows (but accept a full step near
       // convergence).
       while ((!rt.allFinite() || scaled_norm(rt, scales) > now * (1.0 - 1e-4 * lambda)) && lambda > 1.0 / 64 &&
@@ -144,10 +171,16 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     result.update_norms.push_back(update);
     result.residual_norm = r.norm();
     result.scaled_residual = scaled_norm(r, scales);
-    if (update <= options.tolerance && result.scaled_residual <= options.residual_tolerance * 10.0) {
+    if (update <= tolerance && result.scaled_residual <= options.residual_tolerance * 10.0) {
       result.converged = true;
       return result;
     }
+    // Full Newton refactors at every iterate; the simplified method when the update is not
+    // below half the last one (a contraction too slow to be worth its cheap iterations) or
+    // the step was damped.
+    if (!simplified || lambda < 1.0 || update > 0.5 * last_update) factored = false;
+    fresh = false;  // kept factors are of an earlier iterate now
+    last_update = update;
     // The simplified Newton correction -J(x_k)^-1 r(x_{k+1}), from the factors at hand (one
     // back-substitution), estimates the update Newton would take next, that is the error
     // of x_{k+1} (Deuflhard's termination test). When it is below the tolerance, x_{k+1}
@@ -157,7 +190,7 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     if (result.scaled_residual <= options.residual_tolerance) {
       const Vector next = lu.solve(Vector(-r));
       if (next.allFinite()) predicted = scaled_update(next, x);
-      if (lambda == 1.0 && predicted <= options.tolerance) {
+      if (lambda == 1.0 && predicted <= tolerance) {
         result.converged = true;
         return result;
       }
@@ -332,11 +365,11 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
   const Vector row = arclength_row(from.tangent);
   LuSolver<double> factors;
-  const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted, &factors);
+  const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted, &factors, &from.x);
   if (!r.converged) return std::nullopt;
   CurvePoint p;
   try {
-    p.tangent = corrected_tangent(factors, r.iterations, x, from.tangent);
+    p.tangent = corrected_tangent(factors, r.frozen_factors ? 0 : r.iterations, x, from.tangent);
   } catch (const NumericalError&) {
     return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
   }
@@ -344,6 +377,8 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   p.x = std::move(x);
   p.step = s;
   p.newton_iterations = r.iterations;
+  p.jacobians = r.jacobians;
+  p.simplified = problem_.residual_is_cheap();
   return p;
 }
 
@@ -372,7 +407,7 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   Vector axis = Vector::Zero(x.size());
   axis[c] = 1.0;
   LuSolver<double> factors;
-  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target, &factors);
+  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target, &factors, &from.x);
   if (!r.converged) return std::nullopt;
   x[c] = value;  // the hyperplane row keeps it to round-off of the solves: exactly on it
   CurvePoint p;
@@ -380,7 +415,7 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
     // The corrector's last matrix is [J; e_c^T] here: y with J y = 0, y_c = 1 is the
     // tangent (the curve crosses the hyperplane, so t_c is not zero).
     try {
-      p.tangent = corrected_tangent(factors, r.iterations, x, from.tangent);
+      p.tangent = corrected_tangent(factors, r.frozen_factors ? 0 : r.iterations, x, from.tangent);
     } catch (const NumericalError&) {
       return std::nullopt;
     }
@@ -389,6 +424,8 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   if (tangent) hermite_extrapolation(from, x, p.tangent, p.step, d_, p);
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
+  p.jacobians = r.jacobians;
+  p.simplified = problem_.residual_is_cheap();
   return p;
 }
 
@@ -398,9 +435,16 @@ double Continuation::turn(const CurvePoint& a, const CurvePoint& b) const {
 }
 
 void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, double used) {
-  if (to.newton_iterations >= options_.slow_iterations)
+  // The simplified method's iterations are cheap and many; what its effort shows is how
+  // often the Jacobian of the point stepped from had to be refreshed (a step too long for
+  // it), and its iterations count at a quarter of Newton's.
+  const bool slow = to.simplified ? to.jacobians > 2 || to.newton_iterations >= 4 * options_.slow_iterations
+                                  : to.newton_iterations >= options_.slow_iterations;
+  const bool fast = to.simplified ? to.jacobians <= 1 && to.newton_iterations <= 4 * options_.fast_iterations
+                                  : to.newton_iterations <= options_.fast_iterations;
+  if (slow)
     h_ = std::max(options_.min_step, 0.5 * std::min(h_, used));
-  else if (to.newton_iterations <= options_.fast_iterations && turn(from, to) <= 0.25 * options_.max_turn)
+  else if (fast && turn(from, to) <= 0.25 * options_.max_turn)
     h_ = std::min(options_.max_step, 1.5 * std::max(h_, used));
 }
 

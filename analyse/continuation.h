@@ -23,6 +23,13 @@ class Problem {
   [[nodiscard]] virtual bool sparse() const = 0;
   /// Called after a point is accepted (minimally augmented systems refresh their borders).
   virtual void accept(const Vector& /*x*/) {}
+  /// Whether a residual costs a small fraction of a Jacobian (an equilibrium's F against
+  /// its AD Jacobian, 18 passes on the nose gear; not a minimally augmented system, whose
+  /// residual needs F_u). Newton then keeps its factors while the iterates contract fast
+  /// (the simplified, or chord, Newton method), and continuation corrects with the
+  /// Jacobian of the point it steps from, which the problem should keep (`jacobian` at
+  /// the same x a second time costs nothing).
+  [[nodiscard]] virtual bool residual_is_cheap() const { return false; }
 };
 
 namespace detail {
@@ -38,7 +45,7 @@ void require_option(bool ok, const char* options, const char* field, double valu
 ///   row scale; see `row_scales`). A force balance of 1e5 N is then met to 1e-10 of its
 ///   terms, not to 1e-10 N, which round-off cannot reach.
 struct NewtonOptions {
-  int max_iterations = 12;
+  int max_iterations = 12;           // Jacobians; the simplified method's iterations: four times as many
   double tolerance = 1e-10;          // scaled update
   double residual_tolerance = 1e-9;  // scaled residual
   bool damping = true;               // halve the step while the scaled residual grows
@@ -49,6 +56,8 @@ struct NewtonOptions {
 struct NewtonResult {
   bool converged = false;
   int iterations = 0;
+  int jacobians = 0;                 // Jacobians factored (fewer than iterations in the simplified method)
+  bool frozen_factors = false;       // the factors handed back are of a Jacobian older than the last iterate but one
   double residual_norm = 0.0;        // |r| (2-norm, unscaled) at the last iterate
   double scaled_residual = 0.0;      // max_i |r_i| / s_i at the last iterate
   std::vector<double> update_norms;  // scaled update per iteration, for convergence-rate checks
@@ -64,8 +73,15 @@ struct NewtonResult {
 /// equation t^T (x - x0) = 0 when `t` is given (the pseudo-arclength corrector).
 /// With `last_factors`, the factors of the last Newton matrix are handed back (valid when
 /// at least one iteration was taken): continuation takes the new tangent from them.
+///
+/// For a problem whose residual is cheap (`Problem::residual_is_cheap`), Newton is
+/// simplified: the factors are kept while each update is less than half the previous one
+/// and the residual falls, and refreshed at the current iterate otherwise. `frozen_at`
+/// then names the point whose Jacobian serves first (the point a continuation steps from,
+/// which the problem holds already); without it, the first Jacobian is at x.
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t = nullptr,
-                    const Vector* x0 = nullptr, LuSolver<double>* last_factors = nullptr);
+                    const Vector* x0 = nullptr, LuSolver<double>* last_factors = nullptr,
+                    const Vector* frozen_at = nullptr);
 
 /// Steps are arclengths in scaled unknowns y_j = x_j / d_j, with d = `scale` (empty: all
 /// ones). Giving each unknown its natural size (a parameter its range, a multiplier its
@@ -100,6 +116,8 @@ struct CurvePoint {
   Vector tangent;     // unit in the scaled unknowns: |t / d| = 1
   double step = 0.0;  // scaled arclength from the previous point
   int newton_iterations = 0;
+  int jacobians = 0;        // the corrector's Jacobians (simplified Newton: 1 unless it refreshed)
+  bool simplified = false;  // corrected by the simplified Newton method
   /// The Taylor coefficients here of the Hermite cubic through this point and the one it
   /// was stepped from (empty at a curve's start): steps from here predict along
   /// x + s t + s^2 c2 + s^3 c3.

@@ -106,9 +106,10 @@ class EquilibriumDriver {
   }
 
   Spectrum spectrum_at(const Vector& x, bool vectors) {
-    SparseMatrix fu;
-    system_.jacobian(x.head(n_), parameters(x), fu, nullptr);
-    return spectrum_of(fu, x, vectors);
+    // F_u from [F_u F_p], which the problem keeps for the points the branch stepped through.
+    SparseMatrix jac;
+    problem_.jacobian(x, jac);
+    return spectrum_of(jac.leftCols(n_), x, vectors);
   }
 
   Sample sample(CurvePoint point) {
@@ -250,6 +251,8 @@ class EquilibriumDriver {
     std::optional<int> k;
     const Sample* s = &a;
     Spectrum with_vectors;
+    Vector start;  // (u, parameter) Newton starts from
+    Complex lambda;
     if (c) {
       const bool use_b = std::abs(c->second.real()) < std::abs(c->first.real());
       s = use_b ? &b : &a;
@@ -257,6 +260,12 @@ class EquilibriumDriver {
       with_vectors = spectrum_at(s->point.x, true);
       for (int i = 0; i < with_vectors.values.size(); ++i)
         if (!k || std::abs(with_vectors.values[i] - target) < std::abs(with_vectors.values[*k] - target)) k = i;
+      // Where the pair's real part, linear between the ends, crosses zero: an error of the
+      // order of the step squared instead of the step, one Newton iteration or two fewer.
+      const double ra = c->first.real(), rb = c->second.real();
+      const double tau = ra != rb ? std::clamp(ra / (ra - rb), 0.0, 1.0) : (use_b ? 1.0 : 0.0);
+      start = a.point.x + tau * (b.point.x - a.point.x);
+      lambda = Complex(0.0, c->first.imag() + tau * (c->second.imag() - c->first.imag()));
     } else {
       const auto ka = critical_complex(a.spectrum), kb = critical_complex(b.spectrum);
       const bool use_b =
@@ -264,12 +273,14 @@ class EquilibriumDriver {
       s = use_b ? &b : &a;
       with_vectors = spectrum_at(s->point.x, true);
       k = critical_complex(with_vectors);
+      start = s->point.x;
+      if (k) lambda = with_vectors.values[*k];
     }
     SpecialPoint sp;
     if (k) {
       try {
-        sp = locate_hopf(system_, s->point.x.head(n_), parameters(s->point.x), parameter_, with_vectors.values[*k],
-                         with_vectors.vectors.col(*k), options_.locate, options_.eigen);
+        sp = locate_hopf(system_, start.head(n_), parameters(start), parameter_, lambda, with_vectors.vectors.col(*k),
+                         options_.locate, options_.eigen, options_.lyapunov);
       } catch (const NumericalError& e) {
         sp.note = e.what();
       }
@@ -289,19 +300,6 @@ class EquilibriumDriver {
       if (k) sp.omega = with_vectors.values[*k].imag();
       sp.l1 = NAN;
       if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";
-    } else {
-      if (options_.lyapunov) {
-        try {
-          HopfProblem hp(system_, sp.p, {parameter_}, sp.mode, sp.mode, sparse_);
-          Vector x(n_ + 2);
-          x << sp.u, sp.p[parameter_], sp.omega;
-          auto [v, w] = hp.null_vectors(x);
-          // Borders from the located mode make the null vectors exact.
-          sp.l1 = first_lyapunov(system_, sp.u, sp.p, sp.omega, v, w, sparse_);
-        } catch (const NumericalError& e) {
-          sp.note += std::string(sp.note.empty() ? "" : "; ") + "no Lyapunov coefficient: " + e.what();
-        }
-      }
     }
     sp.index = static_cast<int>(branch_.u.size()) - 1;
     add_special(std::move(sp));

@@ -66,20 +66,16 @@ SpecialPoint newton_on(PointType type, Problem& problem, Vector& x, const Newton
 }  // namespace
 
 SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p, int parameter, Complex lambda,
-                         const CVector& q, const NewtonOptions& options, const EigenOptions& eigen) {
+                         const CVector& q, const NewtonOptions& options, const EigenOptions& eigen, bool lyapunov) {
   const int n = system.dimension();
   const bool sparse = use_sparse(system, eigen);
-  // Left vector by one inverse-iteration step with the approximate eigenvalue.
-  SparseMatrix fu;
-  system.jacobian(u, p, fu, nullptr);
-  const SparseMatrix b = system.mass(u, p);
-  const CSparse a = fu.cast<Complex>() - lambda * b.cast<Complex>();
-  const CSparse ah = a.adjoint();
-  LuSolver<Complex> lu;
-  CVector w;
-  if (lu.factor(ah, sparse)) w = lu.solve(CVector(b.cast<Complex>().adjoint() * q));
-  if (w.size() == 0 || !w.allFinite() || w.norm() == 0) w = q;
-  HopfProblem hp(system, p, {parameter}, w.normalized(), q.normalized(), sparse);
+  // The borders: c = q and b = B q. The bordered matrix is regular when both are not
+  // orthogonal to the null vectors v, w of F_u - i w B, and w^H B v != 0 at a simple
+  // eigenvalue: B q needs no left vector, where an inverse-iteration step for it costs
+  // an F_u and a complex factorisation.
+  CVector b = system.mass(u, p).cast<Complex>() * q;
+  if (!b.allFinite() || b.norm() == 0) b = q;
+  HopfProblem hp(system, p, {parameter}, b.normalized(), q.normalized(), sparse);
   Vector x(n + 2);
   x << u, p[parameter], std::abs(lambda.imag());
   SpecialPoint sp = newton_on(PointType::hopf, hp, x, options);
@@ -91,6 +87,21 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
   auto [v, wl] = hp.null_vectors(x);
   sp.mode = v.normalized();
   if (hp.omega(x) < 0) sp.mode = sp.mode.conjugate().eval();
+  if (lyapunov) {
+    // The null vectors of the bordered solves at the located point are exact to Newton's
+    // tolerance (A v = -g b with g converged to zero), whatever the borders.
+    try {
+      const auto [fu, bm] = hp.linearisation(x);
+      LuSolver<double> lu;
+      if (!lu.factor(fu, sparse)) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
+      const bool positive = hp.omega(x) >= 0;
+      sp.l1 = first_lyapunov_with(system, sp.u, sp.p, sp.omega, positive ? v : CVector(v.conjugate()),
+                                  positive ? wl : CVector(wl.conjugate()), fu, bm, lu, sparse);
+    } catch (const NumericalError& e) {
+      sp.l1 = NAN;
+      sp.note = std::string("no Lyapunov coefficient: ") + e.what();
+    }
+  }
   return sp;
 }
 

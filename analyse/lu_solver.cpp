@@ -133,8 +133,120 @@ class ComplexDenseLu {
   int sign_ = 1;
 };
 
+/// Dense complex LU that eliminates a diagonal block first: the unknowns whose diagonal
+/// entry couples them to no other unknown of the block (A(i, j) = A(j, i) = 0 within it)
+/// and is at least an eighth of its row's largest entry (which bounds the growth of the
+/// Schur complement by 8 per pivot, as threshold pivoting does). On the pencil F_u - i w B
+/// of a mechanical model these are the positions: their rows q' = G(q) v hold -i w on the
+/// diagonal and the kinematic map G beside it. Eliminated, they leave the dynamic stiffness
+/// of the velocities with the constraints (124 of the nose gear's 207 unknowns), whose LU
+/// takes a quarter of the flops of the whole matrix's. Without such unknowns (F_u itself,
+/// whose position rows have no diagonal) it is ComplexDenseLu on the whole matrix.
+class EliminatingComplexLu {
+ public:
+  using Mat = Eigen::MatrixXcd;
+  using Vec = Eigen::VectorXcd;
+  void compute(Mat a) {
+    const int n = static_cast<int>(a.rows());
+    q_.clear();
+    r_.clear();
+    d_.resize(0);
+    auto score = [](const Complex& z) { return std::abs(z.real()) + std::abs(z.imag()); };
+    for (int i = 0; i < n; ++i) {
+      const double aii = score(a(i, i));
+      bool diagonal = aii > 0.0;
+      if (diagonal) {
+        double row = 0.0;
+        for (int k = 0; k < n; ++k)
+          if (k != i) row = std::max(row, score(a(i, k)));
+        diagonal = aii >= k_dominance * row;
+      }
+      for (std::size_t j = 0; diagonal && j < q_.size(); ++j)
+        if (a(i, q_[j]) != Complex(0.0) || a(q_[j], i) != Complex(0.0)) diagonal = false;
+      (diagonal ? q_ : r_).push_back(i);
+    }
+    const int nq = static_cast<int>(q_.size()), nr = static_cast<int>(r_.size());
+    if (nq == 0) {
+      inner_.compute(std::move(a));
+      return;
+    }
+    // The sign of the permutation to the order [Q, R]: one transposition per pair out of order.
+    int inversions = 0;
+    for (int qi : q_)
+      for (int ri : r_)
+        if (ri < qi) ++inversions;
+    order_sign_ = inversions % 2 == 0 ? 1 : -1;
+    d_.resize(nq);
+    l_.resize(nr, nq);  // A_RQ D^-1
+    u_.resize(nq, nr);  // D^-1 A_QR
+    Mat s(nr, nr);
+    for (int c = 0; c < nr; ++c)
+      for (int r = 0; r < nr; ++r) s(r, c) = a(r_[r], r_[c]);
+    for (int k = 0; k < nq; ++k) {
+      d_[k] = a(q_[k], q_[k]);
+      const Complex inv = 1.0 / d_[k];
+      for (int r = 0; r < nr; ++r) l_(r, k) = a(r_[r], q_[k]) * inv;
+      for (int c = 0; c < nr; ++c) u_(k, c) = a(q_[k], r_[c]) * inv;
+    }
+    // S = A_RR - A_RQ D^-1 A_QR over the nonzeros of A_QR: a few per kinematic row.
+    for (int k = 0; k < nq; ++k)
+      for (int c = 0; c < nr; ++c) {
+        const Complex aqc = a(q_[k], r_[c]);
+        if (aqc != Complex(0.0)) s.col(c) -= l_.col(k) * aqc;
+      }
+    inner_.compute(std::move(s));
+  }
+  /// A x = b: x_R from S x_R = b_R - A_RQ D^-1 b_Q, then x_Q = D^-1 b_Q - D^-1 A_QR x_R.
+  template <typename B>
+  [[nodiscard]] B solve(B b) const {
+    if (q_.empty()) return inner_.solve(std::move(b));
+    const int nq = static_cast<int>(q_.size()), nr = static_cast<int>(r_.size());
+    B bq(nq, b.cols()), br(nr, b.cols());
+    for (int k = 0; k < nq; ++k) bq.row(k) = b.row(q_[k]);
+    for (int r = 0; r < nr; ++r) br.row(r) = b.row(r_[r]);
+    br.noalias() -= l_ * bq;
+    const B xr = inner_.solve(std::move(br));
+    B xq = d_.cwiseInverse().asDiagonal() * bq;
+    xq.noalias() -= u_ * xr;
+    for (int k = 0; k < nq; ++k) b.row(q_[k]) = xq.row(k);
+    for (int r = 0; r < nr; ++r) b.row(r_[r]) = xr.row(r);
+    return b;
+  }
+  /// A^H y = b: y_R from S^H y_R = b_R - (D^-1 A_QR)^H b_Q, then y_Q = D^-H b_Q - (A_RQ D^-1)^H y_R.
+  [[nodiscard]] Vec solve_adjoint(Vec b) const {
+    if (q_.empty()) return inner_.solve_adjoint(std::move(b));
+    const int nq = static_cast<int>(q_.size()), nr = static_cast<int>(r_.size());
+    Vec bq(nq), br(nr);
+    for (int k = 0; k < nq; ++k) bq[k] = b[q_[k]];
+    for (int r = 0; r < nr; ++r) br[r] = b[r_[r]];
+    br.noalias() -= u_.adjoint() * bq;
+    const Vec yr = inner_.solve_adjoint(std::move(br));
+    Vec yq = d_.conjugate().cwiseInverse().asDiagonal() * bq;
+    yq.noalias() -= l_.adjoint() * yr;
+    for (int k = 0; k < nq; ++k) b[q_[k]] = yq[k];
+    for (int r = 0; r < nr; ++r) b[r_[r]] = yr[r];
+    return b;
+  }
+  /// The pivots: the eliminated diagonal, then U's diagonal of the rest.
+  [[nodiscard]] Vec pivots() const {
+    Vec p(d_.size() + inner_.matrixLU().rows());
+    p.head(d_.size()) = d_;
+    p.tail(inner_.matrixLU().rows()) = inner_.matrixLU().diagonal();
+    return p;
+  }
+  [[nodiscard]] int permutation_sign() const { return inner_.permutation_sign() * (q_.empty() ? 1 : order_sign_); }
+
+ private:
+  static constexpr double k_dominance = 0.125;
+  std::vector<int> q_, r_;  // the eliminated unknowns, the rest
+  Vec d_;                   // A's diagonal on Q
+  Mat l_, u_;               // A_RQ D^-1 and D^-1 A_QR
+  ComplexDenseLu inner_;    // of the Schur complement on R
+  int order_sign_ = 1;
+};
+
 template <typename Scalar>
-using DenseFactors = std::conditional_t<std::is_same_v<Scalar, Complex>, ComplexDenseLu,
+using DenseFactors = std::conditional_t<std::is_same_v<Scalar, Complex>, EliminatingComplexLu,
                                         Eigen::PartialPivLU<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>>;
 
 template <typename Scalar>
@@ -241,19 +353,30 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve_adjoint(const Vec& b) con
   return r.cwiseProduct(y);
 }
 
+namespace {
+/// The pivots of dense factors: U's diagonal (and the eliminated block's, for complex ones).
+template <typename Factors>
+auto pivots_of(const Factors& f) {
+  if constexpr (std::is_same_v<Factors, EliminatingComplexLu>)
+    return f.pivots();
+  else
+    return Eigen::VectorXd(f.matrixLU().diagonal());
+}
+}  // namespace
+
 template <typename Scalar>
 std::pair<int, double> LuSolver<Scalar>::sign_log_determinant() const {
   if (impl_->sparse) return impl_->umf.sign_log_determinant();
-  const Mat& lu = impl_->dense.matrixLU();
+  const auto pivots = pivots_of(impl_->dense);
   int sign = 1;
   double log_det = 0.0;
-  // The permutation's sign times the product of U's diagonal.
+  // The permutation's sign times the product of the pivots.
   if constexpr (std::is_same_v<Scalar, Complex>)
     sign = impl_->dense.permutation_sign();
   else
     sign = impl_->dense.permutationP().determinant();
-  for (int i = 0; i < lu.rows(); ++i) {
-    const Scalar d = lu(i, i);
+  for (int i = 0; i < pivots.size(); ++i) {
+    const Scalar d = pivots[i];
     const double m = std::abs(d);
     if (m == 0.0) return {0, -INFINITY};
     if constexpr (std::is_same_v<Scalar, double>)
@@ -271,9 +394,9 @@ double LuSolver<Scalar>::pivot_ratio() const {
     const auto [sign, log_det] = sign_log_determinant();
     return sign == 0 ? 0.0 : 1.0;
   }
-  const Mat& lu = impl_->dense.matrixLU();
-  if (lu.rows() == 0) return 1.0;
-  const auto d = lu.diagonal().cwiseAbs();
+  const auto pivots = pivots_of(impl_->dense);
+  if (pivots.size() == 0) return 1.0;
+  const auto d = pivots.cwiseAbs();
   const double mx = d.maxCoeff();
   return mx == 0.0 ? 0.0 : d.minCoeff() / mx;
 }

@@ -78,6 +78,7 @@ double ab_d(double x1, double b) { return x1 * std::exp(-b * x1 / 4.0) / (1.0 - 
 TEST(AbModel, AStartNewtonCannotReachSaysHowFarItGot) {
   // A start far from the equilibria with two Newton iterations allowed: the failure is a
   // NoConvergence that carries its iterations and scaled residual, for the caller to act on.
+  // An equilibrium's Newton is simplified: two Jacobians, and at most four iterations each.
   AutoDiffSystem<demos::AB> system(demos::AB{});
   EquilibriumProblem problem(system, vec({0.0, 14.0, 3.0}), {0}, false);
   ContinuationOptions o;
@@ -88,7 +89,8 @@ TEST(AbModel, AStartNewtonCannotReachSaysHowFarItGot) {
     (void)c.start(vec({0.9, 0.5, 0.1}));
     ADD_FAILURE() << "started";
   } catch (const NoConvergence& e) {
-    EXPECT_EQ(e.iterations, 2) << e.what();
+    EXPECT_GE(e.iterations, 2) << e.what();
+    EXPECT_LE(e.iterations, 8) << e.what();
     EXPECT_GT(e.residual, o.newton.residual_tolerance) << e.what();
     EXPECT_NE(std::string(e.what()).find(fmt::format("after {} iterations", e.iterations)), std::string::npos)
         << e.what();
