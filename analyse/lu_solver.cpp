@@ -235,6 +235,7 @@ class EliminatingComplexLu {
     return p;
   }
   [[nodiscard]] int permutation_sign() const { return inner_.permutation_sign() * (q_.empty() ? 1 : order_sign_); }
+  [[nodiscard]] int eliminated() const { return static_cast<int>(q_.size()); }
 
  private:
   static constexpr double k_dominance = 0.125;
@@ -399,6 +400,14 @@ double LuSolver<Scalar>::pivot_ratio() const {
   const auto d = pivots.cwiseAbs();
   const double mx = d.maxCoeff();
   return mx == 0.0 ? 0.0 : d.minCoeff() / mx;
+}
+
+template <typename Scalar>
+int LuSolver<Scalar>::eliminated() const {
+  if constexpr (std::is_same_v<Scalar, Complex>)
+    return impl_->sparse ? 0 : impl_->dense.eliminated();
+  else
+    return 0;
 }
 
 template class LuSolver<double>;

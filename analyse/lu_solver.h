@@ -39,6 +39,9 @@ class LuSolver {
   /// Reciprocal condition estimate from the pivots (cheap, crude).
   [[nodiscard]] double pivot_ratio() const;
   [[nodiscard]] int rows() const { return rows_; }
+  /// Unknowns eliminated as a diagonal block before the dense LU of the rest (dense complex
+  /// factors only: the positions of a pencil F_u - i w B; 0 otherwise).
+  [[nodiscard]] int eliminated() const;
 
  private:
   struct Impl;

@@ -28,6 +28,24 @@ class SquareRoot final : public Problem {
   int residuals = 0;
 };
 
+/// The same with a residual declared cheap: Newton on it is simplified. Counts the
+/// Jacobians it is asked for.
+class CheapSquareRoot final : public Problem {
+ public:
+  [[nodiscard]] int equations() const override { return 1; }
+  [[nodiscard]] int unknowns() const override { return 1; }
+  void residual(const Vector& x, Vector& r) override { r = Vector::Constant(1, x[0] * x[0] - 2.0); }
+  void jacobian(const Vector& x, SparseMatrix& jac) override {
+    ++jacobians;
+    jac.resize(1, 1);
+    jac.insert(0, 0) = 2.0 * x[0];
+    jac.makeCompressed();
+  }
+  [[nodiscard]] bool sparse() const override { return false; }
+  [[nodiscard]] bool residual_is_cheap() const override { return true; }
+  int jacobians = 0;
+};
+
 /// x^2 + y^2 - 1 = 0 (a curve problem): the unit circle, arclength = angle.
 class UnitCircle final : public Problem {
  public:
@@ -35,12 +53,16 @@ class UnitCircle final : public Problem {
   [[nodiscard]] int unknowns() const override { return 2; }
   void residual(const Vector& x, Vector& r) override { r = Vector::Constant(1, x.squaredNorm() - 1.0); }
   void jacobian(const Vector& x, SparseMatrix& jac) override {
+    jacobians_at.push_back(x);
     jac.resize(1, 2);
     jac.insert(0, 0) = 2.0 * x[0];
     jac.insert(0, 1) = 2.0 * x[1];
     jac.makeCompressed();
   }
   [[nodiscard]] bool sparse() const override { return false; }
+  [[nodiscard]] bool residual_is_cheap() const override { return cheap; }
+  bool cheap = false;
+  std::vector<Vector> jacobians_at;  // where the Jacobian was asked for
 };
 
 /// Steps of 0.2 along the unit circle from (1, 0).
@@ -81,6 +103,59 @@ TEST(Newton, StopsWhenTheSimplifiedCorrectionIsBelowTheTolerance) {
   ASSERT_TRUE(s.converged);
   EXPECT_EQ(s.iterations, 4);
   EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-15);
+}
+
+TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate) {
+  // From 1.6 the chord iteration with J(1.6) = 3.2 contracts by |1 - 2 sqrt 2 / 3.2| = 0.12
+  // per step: one Jacobian, and it goes on to a hundredth of the tolerance (its error is of
+  // the order of its last update, not of the update's square).
+  CheapSquareRoot near;
+  Vector x = Vector::Constant(1, 1.6);
+  const NewtonResult r = newton(near, x, {.tolerance = 1e-8});
+  ASSERT_TRUE(r.converged);
+  EXPECT_EQ(r.jacobians, 1);
+  EXPECT_EQ(near.jacobians, 1);
+  EXPECT_GT(r.iterations, 3);
+  EXPECT_LT(std::abs(x[0] - std::sqrt(2.0)) / (std::sqrt(2.0) + 1.0), 1e-10);
+  for (std::size_t k = 1; k < r.update_norms.size(); ++k)
+    EXPECT_LT(r.update_norms[k], 0.5 * r.update_norms[k - 1]) << "iteration " << k;
+  // From 40 the first Jacobian is far from the root's: the chord steps contract too slowly
+  // and the factors are refreshed; it still converges, with fewer Jacobians than iterations.
+  CheapSquareRoot far;
+  Vector y = Vector::Constant(1, 40.0);
+  const NewtonResult s = newton(far, y, {.tolerance = 1e-8});
+  ASSERT_TRUE(s.converged);
+  EXPECT_GT(s.jacobians, 1);
+  EXPECT_LT(s.jacobians, s.iterations);
+  EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)) / (std::sqrt(2.0) + 1.0), 1e-10);
+  // The Jacobians are what max_iterations bounds.
+  CheapSquareRoot capped;
+  Vector z = Vector::Constant(1, 40.0);
+  const NewtonResult t = newton(capped, z, {.max_iterations = 2, .tolerance = 1e-8});
+  EXPECT_FALSE(t.converged);
+  EXPECT_LE(capped.jacobians, 2);
+}
+
+TEST(Continuation, SimplifiedCorrectorsUseTheJacobianOfThePointSteppedFrom) {
+  // On the circle with a cheap residual, each step's corrector factors the Jacobian at the
+  // point it steps from, and the new tangent is taken at the corrected point itself: the
+  // turn between two points is then the angle between them to round-off (the full
+  // Newton's tangent, from its last iterate but one, is 4e-9 off: see below).
+  CircleSteps steps;
+  steps.circle.cheap = true;
+  Continuation& cont = steps.cont;
+  CurvePoint a = steps.start();
+  steps.circle.jacobians_at.clear();
+  auto b = cont.step(a);
+  ASSERT_TRUE(b);
+  EXPECT_TRUE(b->simplified);
+  EXPECT_EQ(b->jacobians, 1);
+  EXPECT_NEAR(b->x.norm(), 1.0, 1e-12);
+  ASSERT_EQ(steps.circle.jacobians_at.size(), 2u);  // the corrector's, then the tangent's
+  EXPECT_EQ(steps.circle.jacobians_at[0], a.x);
+  EXPECT_EQ(steps.circle.jacobians_at[1], b->x);
+  const double angle = std::atan2(b->x[1], b->x[0]) - std::atan2(a.x[1], a.x[0]);
+  EXPECT_NEAR(cont.turn(a, *b), std::abs(angle), 1e-12);
 }
 
 TEST(Continuation, TurnAnglesOnTheCircleAreTheArclength) {

@@ -98,6 +98,76 @@ TEST(LuSolver, BlockedComplexDenseFactorsAgreeWithUmfpackAndTheDeterminant) {
   EXPECT_FALSE(singular.factor(Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>(s.sparseView()), false));
 }
 
+/// F_u - s B of a chain of k masses on springs and dampers whose two ends are pinned by
+/// constraints with multipliers, in the layout of a multibody model: positions x (x' = v:
+/// B = I), velocities v (M v' = -K x - C v - G^T lambda), multipliers lambda (G x = 0,
+/// B = 0), bordered by two dense vectors as the Hopf system borders it.
+CMatrix chain_pencil(int k, Complex s) {
+  const int m = 2, n = 2 * k + m;
+  Matrix kk = Matrix::Zero(k, k), c = Matrix::Zero(k, k), g = Matrix::Zero(m, k);
+  for (int i = 0; i < k; ++i) {
+    kk(i, i) = 2e7 * (1.0 + 0.1 * i);
+    c(i, i) = 300.0;
+    if (i > 0) kk(i, i - 1) = kk(i - 1, i) = -1e7;
+  }
+  g(0, 0) = 1.0;
+  g(1, k - 1) = 1.0;
+  const Vector mass = Vector::LinSpaced(k, 2.0, 30.0);
+  CMatrix a = CMatrix::Zero(n + 1, n + 1);
+  for (int i = 0; i < k; ++i) {
+    a(i, i) = -s;  // x' = v
+    a(i, k + i) = 1.0;
+    a(k + i, k + i) = -s * mass[i];  // M v' = ...
+  }
+  a.block(k, 0, k, k) -= kk.cast<Complex>();
+  a.block(k, k, k, k) -= c.cast<Complex>();
+  a.block(k, 2 * k, k, m) = -g.transpose().cast<Complex>();
+  a.block(2 * k, 0, m, k) = g.cast<Complex>();
+  for (int i = 0; i < n; ++i) {
+    a(i, n) = Complex(std::cos(0.3 * i), std::sin(0.7 * i)) * 0.1;
+    a(n, i) = Complex(std::sin(0.4 * i + 1.0), std::cos(0.2 * i)) * 0.1;
+  }
+  return a;
+}
+
+TEST(LuSolver, ComplexPencilsEliminateThePositionsFirstAndSolveAsTheWholeMatrix) {
+  const int k = 40;
+  for (const Complex s : {Complex(0.0, 80.0), Complex(-3.0, 1500.0), Complex(0.0, 1e-9)}) {
+    SCOPED_TRACE(s);
+    const CMatrix m = chain_pencil(k, s);
+    const int n = static_cast<int>(m.rows());
+    LuSolver<Complex> lu;
+    ASSERT_TRUE(lu.factor(Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>(m.sparseView()), false));
+    // The positions' rows hold -s and a 1: eliminated while |s| is at least an eighth of
+    // the 1 (after equilibration), and not at all for a tiny s, where dividing by it would grow.
+    if (std::abs(s) > 1.0)
+      EXPECT_EQ(lu.eliminated(), k);
+    else
+      EXPECT_EQ(lu.eliminated(), 0);
+    // Against UMFPACK on the same matrix, and residuals to round-off of the terms.
+    LuSolver<Complex> reference;
+    ASSERT_TRUE(reference.factor(Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>(m.sparseView()), true));
+    CVector b(n);
+    for (int i = 0; i < n; ++i) b[i] = Complex(1.0 + i % 3, -0.5 * (i % 5));
+    const CVector x = lu.solve(b), y = lu.solve_adjoint(b);
+    EXPECT_LE((m * x - b).norm(), 1e-13 * (m.norm() * x.norm() + b.norm()));
+    EXPECT_LE((m.adjoint() * y - b).norm(), 1e-13 * (m.norm() * y.norm() + b.norm()));
+    EXPECT_LE((x - reference.solve(b)).norm(), 1e-9 * x.norm());
+    EXPECT_LE((y - reference.solve_adjoint(b)).norm(), 1e-9 * y.norm());
+    const CMatrix bb = CMatrix::Identity(n, 3);
+    const CMatrix xx = lu.solve(bb);
+    EXPECT_LE((m * xx - bb).norm(), 1e-13 * (m.norm() * xx.norm() + bb.norm()));
+    EXPECT_LE((xx - reference.solve(bb)).norm(), 1e-9 * xx.norm());
+    const double log_det = reference.sign_log_determinant().second;
+    EXPECT_NEAR(lu.sign_log_determinant().second, log_det, 1e-10 * std::abs(log_det));
+  }
+  // Singular with the positions eliminated (a constraint row repeated): refused.
+  CMatrix singular = chain_pencil(k, Complex(0.0, 80.0));
+  singular.row(2 * k + 1) = singular.row(2 * k);
+  LuSolver<Complex> lu;
+  EXPECT_FALSE(lu.factor(Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>(singular.sparseView()), false));
+}
+
 TEST(ParallelFor, EveryJobRunsOnceWhateverTheThreads) {
   for (int threads : {1, 2, 5}) {
     std::vector<std::atomic<int>> runs(17);
