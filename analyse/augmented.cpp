@@ -137,8 +137,22 @@ HopfProblem::Evaluation& HopfProblem::evaluate_point(const Vector& x) {
 const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoint) {
   Evaluation& e = evaluate_point(x);
   if (!e.bordered) {
-    const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
-    if (!e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), sparse_))
+    bool regular = false;
+    if (sparse_) {
+      const CSparse a = e.fu.cast<Complex>() - Complex(0.0, e.omega) * e.b.cast<Complex>();
+      regular = e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), true);
+    } else {
+      // Dense factors: [F_u - i w B, b; c^H, 0] written straight into the dense matrix.
+      CMatrix m = CMatrix::Zero(n_ + 1, n_ + 1);
+      for (int j = 0; j < n_; ++j) {
+        for (SparseMatrix::InnerIterator it(e.fu, j); it; ++it) m(it.row(), j) = it.value();
+        for (SparseMatrix::InnerIterator it(e.b, j); it; ++it) m(it.row(), j) -= Complex(0.0, e.omega * it.value());
+      }
+      m.col(n_).head(n_) = b_;
+      m.row(n_).head(n_) = c_.adjoint();
+      regular = e.lu.factor_dense(std::move(m));
+    }
+    if (!regular)
       throw Singular("Hopf system: the bordered matrix is singular (borders lost the null space)",
                      "Hopf bordered matrix");
     CVector rhs = CVector::Zero(n_ + 1);

@@ -113,9 +113,16 @@ struct BranchOptions {
   std::function<bool(const Vector& u, const Vector& p)> stop;
   /// Called after every accepted point with (point index, continued parameter value).
   std::function<void(int, double)> progress;
-  /// Called with every special point as it is recorded, on the branch's thread (the point
-  /// is final then: the branch keeps it as it is).
+  /// Called with every special point as it is recorded (the point is final then: the
+  /// branch keeps it as it is): on the branch's thread, or for a Hopf point located by a
+  /// `defer`red task on the thread that ran it.
   std::function<void(const SpecialPoint&)> located;
+  /// Hands a task to another thread: the location of a Hopf point (Newton on the Hopf
+  /// system and l1), then `located`, while the branch goes on. A task no thread has started
+  /// when the branch ends runs on the branch's thread; the branch returns after all of
+  /// them, with its special points in the order they were detected. Empty: every location
+  /// on the branch's thread.
+  std::function<void(std::function<void()>)> defer;
   /// Initial direction in (u, parameter) space (n + 1 entries), e.g. from switch_branch;
   /// empty: along the parameter, in `continuation.direction`.
   Vector start_direction;
@@ -166,14 +173,14 @@ struct BranchStart {
 /// The largest step, a fifth of the ranges, is a cap rather than the control: where the
 /// curve bends, the turn angle between tangents (max_turn) and the corrector's iterations
 /// set the step, and the cubic predictor keeps a step of that size to one or two Newton
-/// iterations. The first step, a twentieth, is predicted along the tangent alone. On the
-/// nose gear's map (--at-second every tenth of the load range) the curves step from one
-/// requested load to the next where they are straight and follow the bend of the
-/// boundary at light loads: 39 points instead of 74 with steps of 0.02 to 0.05, the same
-/// points at the requested loads to 4e-11.
+/// iterations. The first step, a tenth, is predicted along the tangent alone (and lands on
+/// a requested value a tenth away). On the nose gear's map (--at-second every tenth of the
+/// load range) the curves step from one requested load to the next where they are straight
+/// and follow the bend of the boundary at light loads: 35 points instead of 74 with steps
+/// of 0.02 to 0.05, the same points at the requested loads to 7e-10 (Newton's tolerance).
 [[nodiscard]] inline ContinuationOptions curve_steps() {
   ContinuationOptions o;
-  o.initial_step = 0.05;
+  o.initial_step = 0.1;
   o.max_step = 0.2;
   o.max_points = 2000;
   return o;

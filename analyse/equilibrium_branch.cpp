@@ -9,13 +9,49 @@
 #include "io/error.h"
 
 #include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <exception>
 #include <memory>
+#include <mutex>
 
 namespace shimmy::analyse {
 
 using namespace detail;
 
 namespace {
+
+/// A special point's location handed to another thread (BranchOptions::defer): run once,
+/// by whichever thread takes it first (a worker, or the branch's at its end).
+struct Deferred {
+  std::size_t slot = 0;  // in Branch::special
+  std::function<void()> work;
+  SpecialPoint result;
+  std::atomic<bool> taken{false};
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false;
+  std::exception_ptr error;
+  void run_unless_taken() {
+    if (taken.exchange(true)) return;
+    try {
+      work();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    {
+      const std::scoped_lock lock(mutex);
+      done = true;
+    }
+    finished.notify_all();
+  }
+  /// Runs it here unless a thread has taken it, then waits until it is done.
+  void wait() {
+    run_unless_taken();
+    std::unique_lock lock(mutex);
+    finished.wait(lock, [this] { return done; });
+  }
+};
 
 /// Point-wise data an equilibrium branch tracks to detect events between steps.
 struct Sample {
@@ -38,6 +74,18 @@ class EquilibriumDriver {
         problem_(system, p, {parameter}, sparse_),
         cont_(problem_, with_scale(options.continuation, start_point(u0, p[parameter]), {1.0}), n_),
         p_(p) {}
+  EquilibriumDriver(const EquilibriumDriver&) = delete;
+  EquilibriumDriver& operator=(const EquilibriumDriver&) = delete;
+  /// Tasks no thread has taken do not run after the branch failed; the running ones finish
+  /// before the driver they read goes.
+  ~EquilibriumDriver() {
+    for (auto& task : deferred_) {
+      if (task->taken.exchange(true)) {
+        std::unique_lock lock(task->mutex);
+        task->finished.wait(lock, [&] { return task->done; });
+      }
+    }
+  }
 
   static Vector start_point(const Vector& u0, double parameter) {
     Vector x(u0.size() + 1);
@@ -87,6 +135,12 @@ class EquilibriumDriver {
         branch_.stop_reason = StopReason::user_event;
         break;
       }
+    }
+    // The locations handed to other threads, in their places.
+    for (auto& task : deferred_) {
+      task->wait();
+      if (task->error) std::rethrow_exception(task->error);
+      branch_.special[task->slot] = std::move(task->result);
     }
     branch_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return std::move(branch_);
@@ -276,33 +330,53 @@ class EquilibriumDriver {
       start = s->point.x;
       if (k) lambda = with_vectors.values[*k];
     }
-    SpecialPoint sp;
-    if (k) {
-      try {
-        sp = locate_hopf(system_, start.head(n_), parameters(start), parameter_, lambda, with_vectors.vectors.col(*k),
-                         options_.locate, options_.eigen, options_.lyapunov);
-      } catch (const NumericalError& e) {
-        sp.note = e.what();
-      }
-    }
+    // The location reads only the system and the options (and copies of the samples'
+    // data), so that it can run on another thread while the branch goes on.
     const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
-    if (sp.located) {
-      // A point is located only inside the step that detected it (and inside the range):
-      // Newton may converge to another Hopf point of the same branch, far away.
-      confirm_in_step(sp, lo, hi, "Hopf");
+    const CVector mode = k ? CVector(with_vectors.vectors.col(*k)) : CVector();
+    const double omega = k ? with_vectors.values[*k].imag() : std::numeric_limits<double>::quiet_NaN();
+    const int index = static_cast<int>(branch_.u.size()) - 1;
+    auto locate = [this, start, lambda, mode, omega, lo, hi, index, fallback = s->point.x]() {
+      SpecialPoint sp;
+      if (mode.size() > 0) {
+        try {
+          sp = locate_hopf(system_, start.head(n_), parameters(start), parameter_, lambda, mode, options_.locate,
+                           options_.eigen, options_.lyapunov);
+        } catch (const NumericalError& e) {
+          sp.note = e.what();
+        }
+      }
+      if (sp.located) {
+        // A point is located only inside the step that detected it (and inside the range):
+        // Newton may converge to another Hopf point of the same branch, far away.
+        confirm_in_step(sp, lo, hi, "Hopf");
+      }
+      sp.bracket_lo = lo;
+      sp.bracket_hi = hi;
+      if (!sp.located) {
+        sp.type = PointType::hopf;
+        sp.u = fallback.head(n_);
+        sp.p = parameters(fallback);
+        sp.omega = omega;
+        sp.l1 = NAN;
+        if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";
+      }
+      sp.index = index;
+      return sp;
+    };
+    if (!options_.defer) {
+      add_special(locate());
+      return;
     }
-    sp.bracket_lo = lo;
-    sp.bracket_hi = hi;
-    if (!sp.located) {
-      sp.type = PointType::hopf;
-      sp.u = s->point.x.head(n_);
-      sp.p = parameters(s->point.x);
-      if (k) sp.omega = with_vectors.values[*k].imag();
-      sp.l1 = NAN;
-      if (sp.note.empty()) sp.note = "detected; Newton on the Hopf system did not converge";
-    }
-    sp.index = static_cast<int>(branch_.u.size()) - 1;
-    add_special(std::move(sp));
+    branch_.special.emplace_back();  // its place in the order, filled when the task has run
+    auto task = std::make_shared<Deferred>();
+    task->slot = branch_.special.size() - 1;
+    task->work = [this, t = task.get(), locate] {
+      t->result = locate();
+      if (options_.located) options_.located(t->result);
+    };
+    deferred_.push_back(task);
+    options_.defer([task] { task->run_unless_taken(); });
   }
 
   /// A point is located only inside the step that detected it and inside the requested
@@ -384,6 +458,7 @@ class EquilibriumDriver {
   Continuation cont_;
   Vector p_;
   Branch branch_;
+  std::vector<std::shared_ptr<Deferred>> deferred_;
 };
 
 }  // namespace

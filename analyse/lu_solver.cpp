@@ -306,6 +306,31 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
 }
 
 template <typename Scalar>
+bool LuSolver<Scalar>::factor_dense(Mat a) {
+  assert(a.rows() == a.cols());
+  rows_ = static_cast<int>(a.rows());
+  impl_->sparse = false;
+  // The same equilibration as from sparse entries, over the whole matrix (its zeros add
+  // nothing to the maxima).
+  impl_->row_scale.resize(rows_);
+  impl_->col_scale.resize(rows_);
+  Vector row_max = Vector::Zero(rows_);
+  for (int k = 0; k < rows_; ++k)
+    for (int i = 0; i < rows_; ++i) row_max[i] = std::max(row_max[i], magnitude(a(i, k)));
+  for (int i = 0; i < rows_; ++i) impl_->row_scale[i] = detail::inverse_power_of_two(row_max[i]);
+  for (int k = 0; k < rows_; ++k) {
+    double col_max = 0.0;
+    for (int i = 0; i < rows_; ++i) col_max = std::max(col_max, magnitude(a(i, k)) * impl_->row_scale[i]);
+    impl_->col_scale[k] = detail::inverse_power_of_two(col_max);
+  }
+  for (int k = 0; k < rows_; ++k)
+    for (int i = 0; i < rows_; ++i) a(i, k) *= impl_->row_scale[i] * impl_->col_scale[k];
+  impl_->scaled = a;
+  impl_->dense.compute(std::move(a));
+  return pivot_ratio() > 1e-15;
+}
+
+template <typename Scalar>
 typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve(const Vec& b) const {
   if (impl_->sparse) return impl_->umf.solve(b);
   const auto r = impl_->row_scale.template cast<Scalar>();

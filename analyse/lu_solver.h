@@ -29,6 +29,9 @@ class LuSolver {
 
   /// Factors `a`; returns false when it is numerically singular.
   bool factor(const Sparse& a, bool sparse);
+  /// The same from a dense matrix (dense factors): for matrices assembled dense, without
+  /// building a sparse one first.
+  bool factor_dense(Mat a);
   [[nodiscard]] Vec solve(const Vec& b) const;
   [[nodiscard]] Mat solve(const Mat& b) const;
   /// Solves A^H x = b (A^T x = b for real A) with the same factors: the adjoint systems of

@@ -14,9 +14,11 @@ namespace shimmy::stages {
 
 struct LoadedSystem {
   std::unique_ptr<analyse::System> system;
-  /// The form to integrate in time (multibody: the GGL-stabilised index-2 form, whose
-  /// states are `system`'s followed by the velocity multipliers); null: `system` itself.
-  std::unique_ptr<analyse::System> simulation_system;
+  /// Builds the form to integrate in time (multibody: the GGL-stabilised index-2 form, whose
+  /// states are `system`'s followed by the velocity multipliers), on demand: only `simulate`
+  /// needs it, and its sparsity and colouring cost every other command a few ms. Empty:
+  /// `system` itself is integrated.
+  std::function<std::unique_ptr<analyse::System>()> simulation_system;
   std::vector<std::string> state_names;
   /// Units of the parameters (model.h5: as declared; demos: empty).
   std::vector<std::string> parameter_units;

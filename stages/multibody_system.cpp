@@ -31,11 +31,15 @@ LoadedSystem load_multibody(const std::string& spec) {
   for (const auto& prm : mb.model().parameters) s.parameter_units.push_back(prm.unit);
   s.motion_labels = mb.motion_labels();
   s.euler_scalars = mb.euler_scalars();
-  assemble::Multibody stabilized(mb.model(), /*stabilized=*/true);
-  for (int c = 0; c < stabilized.layout().curve_coordinates; ++c)
-    s.simulation_rates.emplace_back(stabilized.layout().curve(c), stabilized.layout().curve_rate(c));
-  s.simulation_system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(stabilized));
+  {
+    const assemble::Multibody stabilized(mb.model(), /*stabilized=*/true);
+    for (int c = 0; c < stabilized.layout().curve_coordinates; ++c)
+      s.simulation_rates.emplace_back(stabilized.layout().curve(c), stabilized.layout().curve_rate(c));
+  }
   auto system = std::make_unique<AutoDiffSystem<assemble::Multibody>>(std::move(mb));
+  s.simulation_system = [model = &system->model()]() -> std::unique_ptr<System> {
+    return std::make_unique<AutoDiffSystem<assemble::Multibody>>(assemble::Multibody(model->model(), true));
+  };
   s.check_point = [model = &system->model()](const Vector& u, const Vector& p, std::vector<std::string>& errors,
                                              std::vector<std::string>& warnings) {
     auto r = model->check_point(std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),

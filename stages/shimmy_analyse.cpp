@@ -39,6 +39,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <numeric>
 #include <optional>
 #include <tuple>
@@ -406,8 +407,9 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   const stages::LoadedSystem& ls = st.ls;
   const Vector& u = st.u;
   const Vector& p = st.p;
-  const analyse::System& integ = ls.simulation_system ? *ls.simulation_system : system;
-  if (!ls.simulation_system && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
+  const std::unique_ptr<analyse::System> stabilised = ls.simulation_system ? ls.simulation_system() : nullptr;
+  const analyse::System& integ = stabilised ? *stabilised : system;
+  if (!stabilised && !system.identity_mass() && system.finite_eigenvalue_count() >= 0)
     throw input_error(
         "--system {}: an index-3 system without a stabilised form cannot be integrated; "
         "use a model.h5 (GGL form) or an ODE demo",
@@ -560,9 +562,9 @@ class CurveJobs {
         threads_(analyse::thread_count(o.jobs, 1 << 20)),
         pool_(threads_) {}
 
-  /// From the branch's thread: queues the two curves of a located point of the wanted type,
-  /// the longer first when several threads share them (estimated along the start tangents;
-  /// the results are the same).
+  /// Queues the two curves of a located point of the wanted type, the longer first when
+  /// several threads share them (estimated along the start tangents; the results are the
+  /// same). From the branch's thread, or from the one that located the point.
   void add(const analyse::SpecialPoint& sp) {
     if (sp.type != want_ || !sp.located) return;
     std::pair<double, double> reach{0.0, 0.0};
@@ -573,7 +575,9 @@ class CurveJobs {
         // No estimate: the curve itself will say what fails.
       }
     }
+    const std::scoped_lock lock(adding_);
     for (int direction : {+1, -1}) {
+      points_.push_back(sp.index);
       starts_.push_back(sp.p[k_]);
       directions_.push_back(direction);
       curves_.push_back(std::make_unique<analyse::Branch>());
@@ -588,6 +592,12 @@ class CurveJobs {
     }
   }
 
+  /// Whether the pool has a worker beside the branch's thread, for the branch's Hopf
+  /// locations (BranchOptions::defer).
+  [[nodiscard]] bool has_workers() const { return threads_ > 1; }
+  /// A Hopf point's location for a worker, before any curve (the curves start from it).
+  void defer(std::function<void()> task) { pool_.submit(std::move(task), std::numeric_limits<double>::infinity()); }
+
   /// After the branch: the remaining curves on every thread, then their summaries.
   std::vector<analyse::Branch> finish() {
     const std::size_t threads = std::min<std::size_t>(threads_, curves_.size());
@@ -595,9 +605,14 @@ class CurveJobs {
       spdlog::info("continuing {} {} curves on {} thread{}", curves_.size(), analyse::describe(want_), threads,
                    threads == 1 ? "" : "s");
     pool_.finish();
+    // In the order of the points along the branch (they may have been located on other
+    // threads, and added in another order), each point's +1 curve first.
+    std::vector<std::size_t> order(curves_.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return points_[a] < points_[b]; });
     std::vector<analyse::Branch> curves;
     curves.reserve(curves_.size());
-    for (std::size_t i = 0; i < curves_.size(); ++i) {
+    for (const std::size_t i : order) {
       const analyse::Branch& cb = *curves_[i];
       spdlog::info("{} curve from {} = {:.6g}, direction {:+d}: {} points ({}), {} special points, {:.2f} s",
                    analyse::describe(want_), o_.parameter, starts_[i], directions_[i], cb.u.size(),
@@ -642,7 +657,10 @@ class CurveJobs {
   analyse::BranchOptions bo_;  // a copy: the caller's carries the callback into this
   analyse::EigenOptions eo_;
   int threads_;
-  // Written by the branch's thread only; each job writes only its own Branch.
+  // Written by `add` under `adding_` until the branch has returned; each job writes only
+  // its own Branch.
+  std::mutex adding_;
+  std::vector<int> points_;  // the point's index on the branch
   std::vector<double> starts_;
   std::vector<int> directions_;
   std::vector<std::unique_ptr<analyse::Branch>> curves_;
@@ -665,6 +683,9 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
   if (curves_wanted) {
     jobs.emplace(system, want, k, second, o, bo, st.eo);
     bo.located = [&jobs](const analyse::SpecialPoint& sp) { jobs->add(sp); };
+    // Hopf points are located on the worker while the branch goes on (the first one long
+    // before the branch ends); only where there is a worker.
+    if (jobs->has_workers()) bo.defer = [&jobs](std::function<void()> task) { jobs->defer(std::move(task)); };
   }
   analyse::Branch branch = analyse::continue_equilibria(system, st.u, st.p, k, bo);
   progress.finish();

@@ -10,6 +10,11 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <memory>
+#include <mutex>
+#include <thread>
+
 #include <cmath>
 
 namespace shimmy::analyse {
@@ -153,6 +158,54 @@ Branch ab_equilibria_b14(const System& system, double stop_x1) {
   return continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
 }
 
+TEST(AbModel, HopfPointsLocatedOnOtherThreadsAreTheSameInTheSameOrder) {
+  // The two Hopf points at B = 14 located on the branch's thread, by worker threads
+  // (BranchOptions::defer), and by the branch's thread at its end (a defer whose tasks no
+  // thread starts): the same points to the bit, in the order detected, each handed to
+  // `located` once.
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  auto run = [&](std::function<void(std::function<void()>)> defer, std::vector<double>& located) {
+    BranchOptions o;
+    o.continuation.max_step = 0.05;
+    o.continuation.max_points = 2000;
+    o.stop = [](const Vector& u, const Vector&) { return u[0] > 0.97; };
+    o.defer = std::move(defer);
+    auto mutex = std::make_shared<std::mutex>();
+    o.located = [&located, mutex](const SpecialPoint& sp) {
+      const std::scoped_lock lock(*mutex);
+      located.push_back(sp.p[0]);
+    };
+    return continue_equilibria(system, vec({0, 0}), vec({0.0, 14.0, 3.0}), 0, o);
+  };
+  std::vector<double> here, by_workers, at_end;
+  const Branch reference = run({}, here);
+  std::vector<std::thread> workers;
+  const Branch threaded = run([&](std::function<void()> task) { workers.emplace_back(std::move(task)); }, by_workers);
+  for (auto& w : workers) w.join();
+  std::vector<std::function<void()>> never_started;
+  const Branch reclaimed = run([&](std::function<void()> task) { never_started.push_back(std::move(task)); }, at_end);
+  ASSERT_EQ(workers.size(), 2u);
+  ASSERT_EQ(never_started.size(), 2u);
+  for (auto& task : never_started) task();  // taken already: nothing runs twice
+  for (const Branch* b : {&threaded, &reclaimed}) {
+    ASSERT_EQ(b->special.size(), reference.special.size());
+    for (std::size_t i = 0; i < reference.special.size(); ++i) {
+      const SpecialPoint &x = b->special[i], &y = reference.special[i];
+      EXPECT_EQ(x.type, y.type) << i;
+      EXPECT_TRUE(x.located) << x.note;
+      EXPECT_EQ(x.index, y.index) << i;
+      EXPECT_EQ(x.p, y.p) << i;
+      EXPECT_EQ(x.u, y.u) << i;
+      EXPECT_EQ(x.omega, y.omega) << i;
+      EXPECT_EQ(x.l1, y.l1) << i;
+    }
+  }
+  ASSERT_EQ(here.size(), 2u);
+  std::sort(by_workers.begin(), by_workers.end());
+  EXPECT_EQ(by_workers, here);
+  EXPECT_EQ(at_end, here);
+}
+
 TEST(AbModel, LyapunovSignAgreesWithTimeIntegration) {
   AutoDiffSystem<demos::AB> system(demos::AB{});
   const Branch br = ab_equilibria_b14(system, 0.97);
@@ -176,6 +229,7 @@ TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
   const auto hb = of_type(br, PointType::hopf);
   ASSERT_EQ(hb.size(), 1u);
   CurveOptions co;
+  co.continuation.initial_step = 0.05;  // more than 10 points to check against the closed form
   co.continuation.max_step = 0.2;
   co.continuation.max_points = 1000;
   co.second_max = 40.0;
