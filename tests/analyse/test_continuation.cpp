@@ -10,9 +10,11 @@
 namespace shimmy::analyse {
 namespace {
 
-/// x^2 - 2 = 0 (a point problem).
+/// x^2 - 2 = 0 (a point problem); with `cheap`, its residual is declared cheap and Newton
+/// on it is simplified. Counts its residuals and Jacobians.
 class SquareRoot final : public Problem {
  public:
+  explicit SquareRoot(bool cheap_residual = false) : cheap(cheap_residual) {}
   [[nodiscard]] int equations() const override { return 1; }
   [[nodiscard]] int unknowns() const override { return 1; }
   void residual(const Vector& x, Vector& r) override {
@@ -20,30 +22,15 @@ class SquareRoot final : public Problem {
     r = Vector::Constant(1, x[0] * x[0] - 2.0);
   }
   void jacobian(const Vector& x, SparseMatrix& jac) override {
-    jac.resize(1, 1);
-    jac.insert(0, 0) = 2.0 * x[0];
-    jac.makeCompressed();
-  }
-  [[nodiscard]] bool sparse() const override { return false; }
-  int residuals = 0;
-};
-
-/// The same with a residual declared cheap: Newton on it is simplified. Counts the
-/// Jacobians it is asked for.
-class CheapSquareRoot final : public Problem {
- public:
-  [[nodiscard]] int equations() const override { return 1; }
-  [[nodiscard]] int unknowns() const override { return 1; }
-  void residual(const Vector& x, Vector& r) override { r = Vector::Constant(1, x[0] * x[0] - 2.0); }
-  void jacobian(const Vector& x, SparseMatrix& jac) override {
     ++jacobians;
     jac.resize(1, 1);
     jac.insert(0, 0) = 2.0 * x[0];
     jac.makeCompressed();
   }
   [[nodiscard]] bool sparse() const override { return false; }
-  [[nodiscard]] bool residual_is_cheap() const override { return true; }
-  int jacobians = 0;
+  [[nodiscard]] bool residual_is_cheap() const override { return cheap; }
+  bool cheap;
+  int residuals = 0, jacobians = 0;
 };
 
 /// x^2 + y^2 - 1 = 0 (a curve problem): the unit circle, arclength = angle.
@@ -109,7 +96,7 @@ TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate)
   // From 1.6 the chord iteration with J(1.6) = 3.2 contracts by |1 - 2 sqrt 2 / 3.2| = 0.12
   // per step: one Jacobian, and it goes on to a hundredth of the tolerance (its error is of
   // the order of its last update, not of the update's square).
-  CheapSquareRoot near;
+  SquareRoot near(true);
   Vector x = Vector::Constant(1, 1.6);
   const NewtonResult r = newton(near, x, {.tolerance = 1e-8});
   ASSERT_TRUE(r.converged);
@@ -121,7 +108,7 @@ TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate)
     EXPECT_LT(r.update_norms[k], 0.5 * r.update_norms[k - 1]) << "iteration " << k;
   // From 40 the first Jacobian is far from the root's: the chord steps contract too slowly
   // and the factors are refreshed; it still converges, with fewer Jacobians than iterations.
-  CheapSquareRoot far;
+  SquareRoot far(true);
   Vector y = Vector::Constant(1, 40.0);
   const NewtonResult s = newton(far, y, {.tolerance = 1e-8});
   ASSERT_TRUE(s.converged);
@@ -129,7 +116,7 @@ TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate)
   EXPECT_LT(s.jacobians, s.iterations);
   EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)) / (std::sqrt(2.0) + 1.0), 1e-10);
   // The Jacobians are what max_iterations bounds.
-  CheapSquareRoot capped;
+  SquareRoot capped(true);
   Vector z = Vector::Constant(1, 40.0);
   const NewtonResult t = newton(capped, z, {.max_iterations = 2, .tolerance = 1e-8});
   EXPECT_FALSE(t.converged);
