@@ -179,7 +179,8 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     // below half the last one (a contraction too slow to be worth its cheap iterations) or
     // the step was damped.
     if (!simplified || lambda < 1.0 || update > 0.5 * last_update) factored = false;
-    fresh = false;  // kept factors are of an earlier iterate now
+    const bool newton_step = fresh;  // taken with the Jacobian of its own start
+    fresh = false;                   // kept factors are of an earlier iterate now
     last_update = update;
     // The simplified Newton correction -J(x_k)^-1 r(x_{k+1}), from the factors at hand (one
     // back-substitution), estimates the update Newton would take next, that is the error
@@ -197,8 +198,10 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     }
     // Round-off floor: the residual is met, the update was already tiny, and Newton no
     // longer contracts (the next update would not be much smaller: round-off, not the
-    // iteration, sets it). While it still contracts, it goes on to the tolerance.
-    if (result.scaled_residual <= options.residual_tolerance && update <= 1e-6 && !(predicted < 0.5 * update)) {
+    // iteration, sets it). While it still contracts, it goes on to the tolerance. Only
+    // after a Newton step: a simplified one that contracts slowly is slow, not at round-off.
+    if (newton_step && result.scaled_residual <= options.residual_tolerance && update <= 1e-6 &&
+        !(predicted < 0.5 * update)) {
       result.converged = true;
       return result;
     }
@@ -435,13 +438,13 @@ double Continuation::turn(const CurvePoint& a, const CurvePoint& b) const {
 }
 
 void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, double used) {
-  // The simplified method's iterations are cheap and many; what its effort shows is how
-  // often the Jacobian of the point stepped from had to be refreshed (a step too long for
-  // it), and its iterations count at a quarter of Newton's.
+  // The simplified method's iterations are cheap and many (to a hundredth of the
+  // tolerance at a contraction of up to a half); what its effort shows is whether the
+  // Jacobian of the point stepped from served the whole correction (fast), or had to be
+  // refreshed more than once (slow: a step too long for it).
   const bool slow = to.simplified ? to.jacobians > 2 || to.newton_iterations >= 4 * options_.slow_iterations
                                   : to.newton_iterations >= options_.slow_iterations;
-  const bool fast = to.simplified ? to.jacobians <= 1 && to.newton_iterations <= 4 * options_.fast_iterations
-                                  : to.newton_iterations <= options_.fast_iterations;
+  const bool fast = to.simplified ? to.jacobians <= 1 : to.newton_iterations <= options_.fast_iterations;
   if (slow)
     h_ = std::max(options_.min_step, 0.5 * std::min(h_, used));
   else if (fast && turn(from, to) <= 0.25 * options_.max_turn)
