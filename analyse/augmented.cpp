@@ -143,11 +143,7 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
       regular = e.lu.factor(bordered<Complex>(a, b_, c_.conjugate()), true);
     } else {
       // Dense factors: [F_u - i w B, b; c^H, 0] written straight into the dense matrix.
-      CMatrix m = CMatrix::Zero(n_ + 1, n_ + 1);
-      for (int j = 0; j < n_; ++j) {
-        for (SparseMatrix::InnerIterator it(e.fu, j); it; ++it) m(it.row(), j) = it.value();
-        for (SparseMatrix::InnerIterator it(e.b, j); it; ++it) m(it.row(), j) -= Complex(0.0, e.omega * it.value());
-      }
+      CMatrix m = dense_pencil(e.fu, e.b, Complex(0.0, e.omega), n_ + 1);
       m.col(n_).head(n_) = b_;
       m.row(n_).head(n_) = c_.adjoint();
       regular = e.lu.factor_dense(std::move(m));

@@ -211,6 +211,15 @@ bool is_neutral(const Spectrum& s, Complex lambda, double neutral_tolerance) {
   return std::abs(lambda.real()) <= std::max(neutral_tolerance * std::abs(lambda), s.neutral_band);
 }
 
+CMatrix dense_pencil(const SparseMatrix& j, const SparseMatrix& b, Complex s, int size) {
+  CMatrix m = CMatrix::Zero(size, size);
+  for (int k = 0; k < j.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(j, k); it; ++it) m(it.row(), k) = it.value();
+    for (SparseMatrix::InnerIterator it(b, k); it; ++it) m(it.row(), k) -= s * it.value();
+  }
+  return m;
+}
+
 Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
                          const EigenOptions& options) {
   const bool sparse = options.method == EigenMethod::sparse ||

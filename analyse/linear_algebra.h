@@ -52,6 +52,11 @@ struct Spectrum {
 [[nodiscard]] Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass,
                                        int finite_count, const EigenOptions& options);
 
+/// J - s B as a dense complex matrix, in the leading block of a size x size zero matrix
+/// (size > n leaves room for borders): the shifted pencils of the Hopf system and the
+/// Lyapunov coefficient for dense factors, without complex sparse copies first.
+[[nodiscard]] CMatrix dense_pencil(const SparseMatrix& j, const SparseMatrix& b, Complex s, int size);
+
 /// Whether an n-dimensional system should use sparse linear algebra.
 [[nodiscard]] inline bool use_sparse(const System& system, const EigenOptions& options) {
   if (options.method == EigenMethod::dense) return false;

@@ -169,17 +169,9 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   const Vector h11 = -lu.solve(Vector(b_qqb.real()));  // B~(q, qb) is real
   const CVector h11c = h11.cast<Complex>();
   LuSolver<Complex> lc;
-  bool regular = false;
-  if (sparse) {
-    regular = lc.factor(CSparse(Complex(0.0, 2.0 * omega) * bc - fu.cast<Complex>()), true);
-  } else {
-    CMatrix a2 = CMatrix::Zero(fu.rows(), fu.cols());
-    for (int j = 0; j < fu.outerSize(); ++j) {
-      for (SparseMatrix::InnerIterator it(fu, j); it; ++it) a2(it.row(), j) = -it.value();
-      for (SparseMatrix::InnerIterator it(b, j); it; ++it) a2(it.row(), j) += Complex(0.0, 2.0 * omega * it.value());
-    }
-    regular = lc.factor_dense(std::move(a2));
-  }
+  const Complex s2(0.0, 2.0 * omega);
+  const bool regular = sparse ? lc.factor(CSparse(s2 * bc - fu.cast<Complex>()), true)
+                              : lc.factor_dense(-dense_pencil(fu, b, s2, static_cast<int>(fu.rows())));
   if (!regular) throw Singular("Lyapunov coefficient: 2 i w B - F_u is singular (1:2 resonance)", "2 i w B - F_u");
   const CVector h20 = lc.solve(b_qq);
   // C(q, q, qb) = C(a, a, a) + C(a, b, b) + i (C(a, a, b) + C(b, b, b)); B(q, h11) with h11
