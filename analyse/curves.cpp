@@ -177,17 +177,14 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     const Vector u = c.x.head(n), p = problem.parameters(c.x);
     if constexpr (std::is_same_v<ProblemT, HopfProblem>) {
       t.omega = problem.omega(c.x);
-      auto [v, w] = problem.null_vectors(c.x);
-      // F_u and B as the Hopf system evaluated them; one factorisation of F_u gives both
-      // the sign of det F_u (zero-Hopf) and l1.
-      const auto [fu, b] = problem.linearisation(c.x);
+      // F_u as the Hopf system evaluated it; one factorisation gives both the sign of
+      // det F_u (zero-Hopf) and l1.
       LuSolver<double> lu;
-      const bool regular = lu.factor(fu, sparse);
+      const bool regular = lu.factor(problem.linearisation(c.x).first, sparse);
       t.det_sign = lu.sign_log_determinant().first;
       try {
         if (!regular) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
-        t.l1 = first_lyapunov_with(system, u, p, std::abs(t.omega), t.omega >= 0 ? v : CVector(v.conjugate()),
-                                   t.omega >= 0 ? w : CVector(w.conjugate()), fu, b, lu, sparse);
+        t.l1 = hopf_lyapunov(system, problem, c.x, lu, sparse);
       } catch (const NumericalError&) {
         t.l1 = NAN;
       }

@@ -93,5 +93,10 @@ ContinuationOptions with_scale(ContinuationOptions o, const Vector& x0, const st
 double first_lyapunov_with(const System& system, const Vector& u, const Vector& p, double omega, const CVector& v,
                            const CVector& w, const SparseMatrix& fu, const SparseMatrix& b, const LuSolver<double>& lu,
                            bool sparse);
+/// The same at a point x of a Hopf system, from its own evaluation there: F_u and B as it
+/// evaluated them (`fu_lu` the factors of that F_u) and its null vectors, conjugated when
+/// its omega is negative. Throws NumericalError.
+double hopf_lyapunov(const System& system, HopfProblem& hopf, const Vector& x, const LuSolver<double>& fu_lu,
+                     bool sparse);
 
 }  // namespace shimmy::analyse::detail

@@ -91,12 +91,10 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
     // The null vectors of the bordered solves at the located point are exact to Newton's
     // tolerance (A v = -g b with g converged to zero), whatever the borders.
     try {
-      const auto [fu, bm] = hp.linearisation(x);
       LuSolver<double> lu;
-      if (!lu.factor(fu, sparse)) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
-      const bool positive = hp.omega(x) >= 0;
-      sp.l1 = first_lyapunov_with(system, sp.u, sp.p, sp.omega, positive ? v : CVector(v.conjugate()),
-                                  positive ? wl : CVector(wl.conjugate()), fu, bm, lu, sparse);
+      if (!lu.factor(hp.linearisation(x).first, sparse))
+        throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
+      sp.l1 = hopf_lyapunov(system, hp, x, lu, sparse);
     } catch (const NumericalError& e) {
       sp.l1 = NAN;
       sp.note = std::string("no Lyapunov coefficient: ") + e.what();
@@ -185,6 +183,19 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   cubic += iw * (-2.0 * b1(qb, h20) + b1(h20, qb) - 2.0 * b1(h11c, q) + b2(q, q, qb) - 2.0 * b2(q, qb, q));
   const Complex value = pl.dot(cubic);
   return value.real() / (2.0 * omega);
+}
+
+double hopf_lyapunov(const System& system, HopfProblem& hopf, const Vector& x, const LuSolver<double>& fu_lu,
+                     bool sparse) {
+  const double omega = hopf.omega(x);
+  auto [v, w] = hopf.null_vectors(x);
+  if (omega < 0) {
+    v = v.conjugate().eval();
+    w = w.conjugate().eval();
+  }
+  const auto [fu, b] = hopf.linearisation(x);
+  return first_lyapunov_with(system, x.head(system.dimension()), hopf.parameters(x), std::abs(omega), v, w, fu, b,
+                             fu_lu, sparse);
 }
 
 }  // namespace detail
