@@ -108,6 +108,7 @@ struct HopfProblem::Evaluation : PointEvaluation {
   SparseMatrix b;
   // The bordered matrix: valid while x and the borders are unchanged.
   bool bordered = false;
+  bool factors = false;  // lu holds M at x, with these borders or earlier ones (a preconditioner)
   LuSolver<Complex> lu;  // factors of M = [F_u - i w B, b; c^H, 0]
   CVector v, w;          // right and left null vectors (n entries)
   Complex g;
@@ -151,6 +152,7 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
     if (!regular)
       throw Singular("Hopf system: the bordered matrix is singular (borders lost the null space)",
                      "Hopf bordered matrix");
+    e.factors = true;
     CVector rhs = CVector::Zero(n_ + 1);
     rhs[n_] = 1.0;
     const CVector vg = e.lu.solve(rhs);
@@ -158,6 +160,7 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
     e.g = vg[n_];
     e.adjoint = false;
     e.bordered = true;
+    if (refined_ && refined_->x == x) refined_.reset();  // the direct solve stands for it
   }
   if (adjoint && !e.adjoint) {
     // M^H [w; h] = e_{n+1}, M^H = [F_u^H + i w B^H, c; b^H, 0]: the same factors.
@@ -171,15 +174,85 @@ const HopfProblem::Evaluation& HopfProblem::evaluate(const Vector& x, bool adjoi
   return e;
 }
 
+bool HopfProblem::refine(const Vector& x) {
+  const Evaluation& ref = *last_;
+  const Vector u = x.head(n_), p = parameters(x);
+  const double w = omega(x);
+  // From the nearest solution at hand: the last refined point's (a Newton iterate before
+  // this one), else the linearised point's.
+  CVector z(n_ + 1);
+  if (refined_) {
+    z << refined_->v, refined_->g;
+  } else {
+    z << ref.v, ref.g;
+  }
+  const CVector start = z;
+  Vector f, f_again;
+  CVector r(n_ + 1);
+  constexpr int max_sweeps = 12;
+  double last = INFINITY;
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    // r = e - M(x) z with (F_u - i w B)(vr + i vi) = (F_u vr + w B vi) + i (F_u vi - w B vr).
+    Vector fx, fy;
+    system_.jacobian_times(u, p, z.head(n_).real(), z.head(n_).imag(), sweep == 0 ? f : f_again, fx, fy);
+    const Vector bvr = system_.mass_times(u, p, z.head(n_).real());
+    const Vector bvi = system_.mass_times(u, p, z.head(n_).imag());
+    r.head(n_).real() = -(fx + w * bvi);
+    r.head(n_).imag() = -(fy - w * bvr);
+    r.head(n_) -= b_ * z[n_];
+    r[n_] = 1.0 - c_.dot(z.head(n_));  // dot conjugates its first argument: c^H v
+    const CVector dz = ref.lu.solve(r);
+    if (!dz.allFinite() || !f.allFinite()) return false;
+    z += dz;
+    // In absolute sizes: relative to a growing z, a diverging sweep would look converged.
+    const double size = dz.cwiseAbs().maxCoeff();
+    const double moved = (z - start).cwiseAbs().maxCoeff();
+    // A sweep that does not halve the update contracts too slowly (or diverges): the
+    // factors are too far away. Otherwise converged at a hundredth of how far [v; g] moved
+    // from its start (an inexact Newton step with forcing term 1e-2: the residual's error
+    // is a hundredth of its change, so that of Newton's next update is a hundredth of this
+    // one), or at round-off.
+    if (sweep > 0 && size > 0.5 * last) {
+      if (size > 1e-12 * z.cwiseAbs().maxCoeff()) return false;
+    } else if (sweep == 0 ? size > 1e-14 * z.cwiseAbs().maxCoeff()
+                          : size > std::max(1e-14 * z.cwiseAbs().maxCoeff(), 1e-2 * moved)) {
+      last = size;
+      continue;
+    }
+    refined_ = std::make_unique<Refined>(Refined{x, std::move(f), z.head(n_), z[n_]});
+    return true;
+  }
+  return false;
+}
+
 void HopfProblem::residual(const Vector& x, Vector& r) {
-  const Evaluation& e = evaluate(x, false);
   r.resize(n_ + 2);
-  r.head(n_) = e.f;
-  r[n_] = e.g.real();
-  r[n_ + 1] = e.g.imag();
+  auto put = [&](const Vector& f, Complex g) {
+    r.head(n_) = f;
+    r[n_] = g.real();
+    r[n_ + 1] = g.imag();
+  };
+  if (residual_is_cheap() && !holds(last_, x)) {
+    if (holds(refined_, x) || (last_ && last_->factors && refine(x))) {
+      put(refined_->f, refined_->g);
+      return;
+    }
+  }
+  const Evaluation& e = evaluate(x, false);
+  put(e.f, e.g);
 }
 
 void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
+  const bool keep = residual_is_cheap();
+  if (keep) {
+    for (int k = 0; k < 2; ++k) {
+      if (kept_[k].x.size() == x.size() && kept_[k].x == x) {
+        jac = kept_[k].jac;
+        if (k == 1) std::swap(kept_[0], kept_[1]);
+        return;
+      }
+    }
+  }
   const Evaluation& e = evaluate(x, true);
   const int nf = static_cast<int>(free_.size());
   // dM/dz v = H_r + i H_i with H = d(F_u v)/dz - i w d(B v)/dz; g_z = -w^H H.
@@ -216,6 +289,10 @@ void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   t.emplace_back(n_, n_ + nf, gw.real());
   t.emplace_back(n_ + 1, n_ + nf, gw.imag());
   jac = from_triplets(n_ + 2, unknowns(), t);
+  if (keep) {
+    std::swap(kept_[0], kept_[1]);
+    kept_[0] = {x, jac};
+  }
 }
 
 std::pair<CVector, CVector> HopfProblem::null_vectors(const Vector& x) {

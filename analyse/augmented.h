@@ -73,12 +73,20 @@ class BorderedProblem : public Problem {
 /// F(u, p) = 0, Re g = Im g = 0 with unknowns (u, p[free], w): Hopf points (one free
 /// parameter) and Hopf curves (two).
 ///
-/// Newton asks for the residual at a trial point and then for the Jacobian at the same
-/// point; the problem keeps the last point's evaluation (F, F_u, F_p, B and the factors of
-/// the bordered matrix M), so that each Newton iteration factors M once, and the adjoint
-/// system M^H [w; h] = e reuses those factors. `accept` (new borders) keeps F and its
-/// derivatives and refactors only M, and only when a residual or Jacobian at that point is
-/// asked for: its null vectors are those accept took the borders from.
+/// The problem keeps the last point it linearised (F, F_u, F_p, B and the factors of the
+/// bordered matrix M), so that a Jacobian after a residual at the same point factors M
+/// once, and the adjoint system M^H [w; h] = e reuses those factors. `accept` (new
+/// borders) keeps F and its derivatives and refactors only M, and only when a residual or
+/// Jacobian at that point is asked for: its null vectors are those accept took the
+/// borders from.
+///
+/// Elsewhere, when the system applies F_u to vectors cheaply (`System::cheap_jacobian_times`),
+/// a residual needs no F_u: M(x) [v; g] = e is solved by iterative refinement with the
+/// factors of M at the point linearised last, each sweep one F_u v and B v (about a
+/// hundredth of an AD Jacobian on the nose gear). The residual is then cheap, Newton is
+/// simplified, and the problem keeps the Jacobians of the last two points it was asked at
+/// (continuation corrects with the Jacobian of the point it steps from). A refinement that
+/// does not contract by half a sweep gives way to the linearisation at x.
 class HopfProblem final : public BorderedProblem<CVector> {
  public:
   HopfProblem(const System& system, Vector p, std::vector<int> free, CVector b, CVector c, bool sparse);
@@ -87,6 +95,7 @@ class HopfProblem final : public BorderedProblem<CVector> {
   [[nodiscard]] int unknowns() const override { return n_ + static_cast<int>(free_.size()) + 1; }
   void residual(const Vector& x, Vector& r) override;
   void jacobian(const Vector& x, SparseMatrix& jac) override;
+  [[nodiscard]] bool residual_is_cheap() const override { return system_.cheap_jacobian_times(); }
   /// Refreshes the borders with the current null vectors (keeps M well conditioned).
   void accept(const Vector& x) override;
   [[nodiscard]] double omega(const Vector& x) const { return x[x.size() - 1]; }
@@ -102,7 +111,21 @@ class HopfProblem final : public BorderedProblem<CVector> {
   Evaluation& evaluate_point(const Vector& x);
   /// The same with M factored and its null vectors solved for (the adjoint one too when asked).
   const Evaluation& evaluate(const Vector& x, bool adjoint);
+  /// F at x and [v; g] by iterative refinement with the factors of the last linearised
+  /// point (into `refined_`); false when the refinement does not converge.
+  bool refine(const Vector& x);
   std::unique_ptr<Evaluation> last_;
+  struct Refined {
+    Vector x, f;
+    CVector v;
+    Complex g;
+  };
+  std::unique_ptr<Refined> refined_;
+  struct Kept {
+    Vector x;
+    SparseMatrix jac;
+  };
+  Kept kept_[2];  // the last Jacobian first (when the residual is cheap)
 };
 
 /// F(u, p) = 0, g = 0 with unknowns (u, p[free]): fold points and fold curves. Keeps the

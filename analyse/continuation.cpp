@@ -62,6 +62,22 @@ double scaled_update(const Vector& dx, const Vector& x) {
   for (int j = 0; j < dx.size(); ++j) m = std::max(m, std::abs(dx[j]) / (std::abs(x[j]) + 1.0));
   return m;
 }
+
+/// Broyden's method on kept factors (Kelley, "Iterative Methods for Linear and Nonlinear
+/// Equations", SIAM 1995, algorithm brsol): the steps s_0..s_n taken with the factors of
+/// B_0 define the rank-one updates of its inverse, so the next step is
+///   z = -B_0^-1 r, z += s_{j+1} (s_j, z) / (s_j, s_j) for j < n, s_{n+1} = z / (1 - (s_n, z) / (s_n, s_n)),
+/// with the inner product (a, b) = sum_j a_j b_j w_j of the scaled unknowns. Empty when the
+/// update degenerates (the denominator near zero: B_0 is too far off for it).
+Vector broyden_step(Vector z, const std::vector<Vector>& steps, const Vector& w) {
+  auto dot = [&w](const Vector& a, const Vector& b) { return (a.array() * b.array() * w.array()).sum(); };
+  const std::size_t n = steps.size();
+  for (std::size_t j = 0; j + 1 < n; ++j) z += steps[j + 1] * (dot(steps[j], z) / dot(steps[j], steps[j]));
+  const double denominator = 1.0 - dot(steps[n - 1], z) / dot(steps[n - 1], steps[n - 1]);
+  if (!(std::abs(denominator) > 0.1)) return Vector();
+  z /= denominator;
+  return z.allFinite() ? z : Vector();
+}
 }  // namespace
 
 namespace detail {
@@ -104,7 +120,7 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   // The simplified method keeps its factors while the iterates contract, so it takes more
   // iterations, each a residual and a back-substitution: max_iterations bounds its
   // Jacobians, and its iterations are at most four times as many.
-  const bool simplified = problem.residual_is_cheap();
+  const bool simplified = options.simplified && problem.residual_is_cheap();
   const int budget = simplified ? 4 * options.max_iterations : options.max_iterations;
   // A simplified step leaves an error of the order of its update, where a Newton step
   // leaves about its square: the simplified method goes on to a hundredth of the tolerance
@@ -115,6 +131,13 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
   bool factored = false;  // lu holds the factors of a Newton matrix
   bool fresh = false;     // ... of the Jacobian at the current iterate
   double last_update = std::numeric_limits<double>::infinity();
+  // The simplified method's steps with the kept factors, Broyden-updated: a chord
+  // iteration contracts linearly (by 0.2-0.4 per step on the nose gear's Hopf curves),
+  // Broyden's superlinearly, for a few vector operations per step.
+  constexpr std::size_t k_broyden_steps = 16;  // then a restart from B_0
+  std::vector<Vector> steps;
+  Vector weights;  // of the scaled unknowns: 1 / (|x_j| + 1)^2 where the factors were taken
+  Vector pending;  // the next step, from the end of the last iteration
   Vector r = extended_residual(problem, x, t, x0);
   if (!r.allFinite()) return result;
   result.residual_norm = r.norm();
@@ -140,9 +163,13 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
       factored = true;
       fresh = !frozen;
       result.frozen_factors = frozen;
+      steps.clear();
+      pending.resize(0);
+      weights = (x.cwiseAbs().array() + 1.0).square().inverse().matrix();
     }
     const double now = scaled_norm(r, scales);
-    Vector dx = lu.solve(Vector(-r));
+    Vector dx = pending.size() == x.size() ? std::move(pending) : Vector(lu.solve(Vector(-r)));
+    pending.resize(0);
     if (!dx.allFinite()) return result;
     double lambda = 1.0;
     Vector trial = x + dx;
@@ -153,6 +180,7 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
       factored = false;
       continue;
     }
+    if (simplified) steps.push_back(dx);  // (a damped step refactors: the list restarts)
     if (options.damping && fresh) {
       // Halve the step while the scaled residual grows (but accept a full step near
       // convergence).
@@ -175,6 +203,13 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
       result.converged = true;
       return result;
     }
+    // The simplified method at round-off: the update is within Newton's own tolerance and
+    // stopped contracting (at a hundredth of it, the Hopf systems' round-off can set it).
+    if (simplified && update <= options.tolerance && update > 0.5 * last_update &&
+        result.scaled_residual <= options.residual_tolerance) {
+      result.converged = true;
+      return result;
+    }
     // Full Newton refactors at every iterate; the simplified method when the update is not
     // below half the last one (a contraction too slow to be worth its cheap iterations) or
     // the step was damped.
@@ -187,14 +222,30 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     // of x_{k+1} (Deuflhard's termination test). When it is below the tolerance, x_{k+1}
     // is accepted without the iteration that would only confirm it (one more residual and
     // Jacobian, each an F_u on a minimally augmented system).
+    // With kept factors, the next step is Broyden's, and it is the estimate.
     double predicted = std::numeric_limits<double>::quiet_NaN();
-    if (result.scaled_residual <= options.residual_tolerance) {
+    if (simplified && factored) {
+      if (steps.size() >= k_broyden_steps) steps.clear();
+      Vector next = lu.solve(Vector(-r));
+      if (!steps.empty()) {
+        Vector corrected = broyden_step(next, steps, weights);
+        if (corrected.size() == 0) {
+          steps.clear();  // degenerate update: restart from the plain chord step
+        } else {
+          next = std::move(corrected);
+        }
+      }
+      if (next.allFinite()) {
+        predicted = scaled_update(next, x);
+        pending = std::move(next);
+      }
+    } else if (result.scaled_residual <= options.residual_tolerance) {
       const Vector next = lu.solve(Vector(-r));
       if (next.allFinite()) predicted = scaled_update(next, x);
-      if (lambda == 1.0 && predicted <= tolerance) {
-        result.converged = true;
-        return result;
-      }
+    }
+    if (result.scaled_residual <= options.residual_tolerance && lambda == 1.0 && predicted <= tolerance) {
+      result.converged = true;
+      return result;
     }
     // Round-off floor: the residual is met, the update was already tiny, and Newton no
     // longer contracts (the next update would not be much smaller: round-off, not the
@@ -381,7 +432,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   p.step = s;
   p.newton_iterations = r.iterations;
   p.jacobians = r.jacobians;
-  p.simplified = problem_.residual_is_cheap();
+  p.simplified = options_.newton.simplified && problem_.residual_is_cheap();
   return p;
 }
 
@@ -428,7 +479,7 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
   p.jacobians = r.jacobians;
-  p.simplified = problem_.residual_is_cheap();
+  p.simplified = options_.newton.simplified && problem_.residual_is_cheap();
   return p;
 }
 

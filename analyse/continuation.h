@@ -24,11 +24,12 @@ class Problem {
   /// Called after a point is accepted (minimally augmented systems refresh their borders).
   virtual void accept(const Vector& /*x*/) {}
   /// Whether a residual costs a small fraction of a Jacobian (an equilibrium's F against
-  /// its AD Jacobian, 18 passes on the nose gear; not a minimally augmented system, whose
-  /// residual needs F_u). Newton then keeps its factors while the iterates contract fast
-  /// (the simplified, or chord, Newton method), and continuation corrects with the
-  /// Jacobian of the point it steps from, which the problem should keep (`jacobian` at
-  /// the same x a second time costs nothing).
+  /// its AD Jacobian, 18 passes on the nose gear; a Hopf system's residual by iterative
+  /// refinement, a few F_u v against F_u, its factors and second derivatives). Newton then
+  /// keeps its factors while the iterates contract fast (the simplified, or chord, Newton
+  /// method, with Broyden's updates), and continuation corrects with the Jacobian of the
+  /// point it steps from, which the problem should keep (`jacobian` at the same x a second
+  /// time costs nothing).
   [[nodiscard]] virtual bool residual_is_cheap() const { return false; }
 };
 
@@ -49,6 +50,9 @@ struct NewtonOptions {
   double tolerance = 1e-10;          // scaled update
   double residual_tolerance = 1e-9;  // scaled residual
   bool damping = true;               // halve the step while the scaled residual grows
+  /// The simplified method (kept factors, Broyden-updated) where the problem's residual is
+  /// cheap; false: a Jacobian at every iterate (quadratic convergence, for checking one).
+  bool simplified = true;
   /// InputError naming the first field out of its range (newton() checks its options).
   void validate() const;
 };
@@ -76,7 +80,10 @@ struct NewtonResult {
 ///
 /// For a problem whose residual is cheap (`Problem::residual_is_cheap`), Newton is
 /// simplified: the factors are kept while each update is less than half the previous one
-/// and the residual falls, and refreshed at the current iterate otherwise. `frozen_at`
+/// and the residual falls, and refreshed at the current iterate otherwise. The steps with
+/// kept factors are Broyden's (rank-one updates of the kept inverse, from the steps taken
+/// with it), which contract superlinearly where the plain chord step contracts linearly,
+/// and the iterate is accepted when Broyden's next step is below the tolerance. `frozen_at`
 /// then names the point whose Jacobian serves first (the point a continuation steps from,
 /// which the problem holds already); without it, the first Jacobian is at x.
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t = nullptr,

@@ -14,6 +14,15 @@ int System::parameter_index(const std::string& name) const {
   return static_cast<int>(it - names.begin());
 }
 
+void System::jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
+                            Vector& fy) const {
+  SparseMatrix fu;
+  residual(u, p, f);
+  jacobian(u, p, fu, nullptr);
+  fx = fu * x;
+  fy = fu * y;
+}
+
 void System::second_derivative_rows(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
                                     const Vector& y1, const Vector& y2, SecondDerivativeRows& out) const {
   SecondDerivatives h;

@@ -62,6 +62,13 @@ class System {
   [[nodiscard]] virtual Vector mass_times(const Vector& u, const Vector& p, const Vector& z) const {
     return mass(u, p) * z;
   }
+  /// F(u, p) and the directional derivatives F_u(u, p) x, F_u(u, p) y: what a residual
+  /// that applies F_u to a vector needs (the minimally augmented Hopf system's, solved by
+  /// iterative refinement). The default forms F_u; `cheap_jacobian_times` says whether
+  /// the system does better (AutoDiffSystem: one second-order forward pass, without F_u).
+  virtual void jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
+                              Vector& fy) const;
+  [[nodiscard]] virtual bool cheap_jacobian_times() const { return false; }
   /// Derivatives of the directional derivatives F_u(u,p) x_k (k = 1, 2) with respect to u
   /// (sparse, pattern of F_u) and p (dense), and likewise of B(u,p) x_k when B is not
   /// constant (hb_* left empty otherwise). These give the exact Newton matrix of minimally
@@ -383,6 +390,29 @@ class AutoDiffSystem final : public System {
       for (int k = 0; k < np; ++k) pd[k] = tape.input(I(p[k]));
       model_.template mass_times<R>(ud, pd, zd, bd);
       rows(tape.template sweep<2>(seeds_of(bd)), out.bu, out.bp);
+    }
+  }
+
+  [[nodiscard]] bool cheap_jacobian_times() const override { return true; }
+  void jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
+                      Vector& fy) const override {
+    // The lanes of bilinear's type: (F, F_u x) in the inner dual, F_u y in the outer one.
+    using D = Dual<Dual<double, 1>, 1>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    for (int i = 0; i < n_; ++i) {
+      ud[i] = D(Dual<double, 1>(u[i]));
+      ud[i].v.d[0] = x[i];
+      ud[i].d[0] = Dual<double, 1>(y[i]);
+    }
+    for (int k = 0; k < p.size(); ++k) pd[k] = D(Dual<double, 1>(p[k]));
+    model_.template rhs<D>(ud, pd, fd);
+    f.resize(n_);
+    fx.resize(n_);
+    fy.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      f[i] = fd[i].v.v;
+      fx[i] = fd[i].v.d[0];
+      fy[i] = fd[i].d[0].v;
     }
   }
 

@@ -81,21 +81,21 @@ double amplitude_ratio(const System& s, const SpecialPoint& h, double a0, int pe
 double ab_d(double x1, double b) { return x1 * std::exp(-b * x1 / 4.0) / (1.0 - x1); }
 
 TEST(AbModel, AStartNewtonCannotReachSaysHowFarItGot) {
-  // A start far from the equilibria with two Newton iterations allowed: the failure is a
+  // A start far from the equilibria with one Jacobian allowed: the failure is a
   // NoConvergence that carries its iterations and scaled residual, for the caller to act on.
-  // An equilibrium's Newton is simplified: two Jacobians, and at most four iterations each.
+  // An equilibrium's Newton is simplified: one Jacobian, and at most four iterations.
   AutoDiffSystem<demos::AB> system(demos::AB{});
   EquilibriumProblem problem(system, vec({0.0, 14.0, 3.0}), {0}, false);
   ContinuationOptions o;
-  o.newton.max_iterations = 2;
+  o.newton.max_iterations = 1;
   o.newton.damping = false;
   Continuation c(problem, o, 2);
   try {
     (void)c.start(vec({0.9, 0.5, 0.1}));
     ADD_FAILURE() << "started";
   } catch (const NoConvergence& e) {
-    EXPECT_GE(e.iterations, 2) << e.what();
-    EXPECT_LE(e.iterations, 8) << e.what();
+    EXPECT_GE(e.iterations, 1) << e.what();
+    EXPECT_LE(e.iterations, 4) << e.what();
     EXPECT_GT(e.residual, o.newton.residual_tolerance) << e.what();
     EXPECT_NE(std::string(e.what()).find(fmt::format("after {} iterations", e.iterations)), std::string::npos)
         << e.what();
@@ -696,8 +696,11 @@ TEST(AugmentedSystems, NewtonConvergesQuadratically) {
   eo.vectors = true;
   const Spectrum s = pencil_spectrum(j, system.mass(u, p), true, -1, eo);
   int k = s.values[0].imag() > 0 ? 0 : 1;
-  const SpecialPoint h = locate_hopf(system, u, p, 0, s.values[k] * 1.05, s.vectors.col(k),
-                                     {.max_iterations = 20, .tolerance = 1e-14, .residual_tolerance = 1e-14}, eo);
+  // Full Newton (a Hopf system's residual is cheap, its Newton simplified by default): the
+  // convergence rate checks the Jacobian.
+  const SpecialPoint h =
+      locate_hopf(system, u, p, 0, s.values[k] * 1.05, s.vectors.col(k),
+                  {.max_iterations = 20, .tolerance = 1e-14, .residual_tolerance = 1e-14, .simplified = false}, eo);
   ASSERT_TRUE(h.located) << h.note;
   EXPECT_NEAR(h.p[0], d, 1e-12);
   expect_quadratic(h.newton_updates);
@@ -709,6 +712,116 @@ TEST(AugmentedSystems, NewtonConvergesQuadratically) {
   ASSERT_TRUE(f.located) << f.note;
   EXPECT_NEAR(f.u[0], xf, 1e-12);
   expect_quadratic(f.newton_updates);
+}
+
+/// A system that counts the AD Jacobians F_u asked of the one it wraps.
+class CountingSystem final : public System {
+ public:
+  explicit CountingSystem(const System& s) : s_(s) {}
+  [[nodiscard]] int dimension() const override { return s_.dimension(); }
+  [[nodiscard]] const std::vector<std::string>& parameter_names() const override { return s_.parameter_names(); }
+  [[nodiscard]] bool is_sparse() const override { return s_.is_sparse(); }
+  [[nodiscard]] bool identity_mass() const override { return s_.identity_mass(); }
+  void residual(const Vector& u, const Vector& p, Vector& f) const override { s_.residual(u, p, f); }
+  void jacobian(const Vector& u, const Vector& p, SparseMatrix& fu, Matrix* fp) const override {
+    ++jacobians;
+    s_.jacobian(u, p, fu, fp);
+  }
+  [[nodiscard]] SparseMatrix mass(const Vector& u, const Vector& p) const override { return s_.mass(u, p); }
+  [[nodiscard]] Vector mass_times(const Vector& u, const Vector& p, const Vector& z) const override {
+    return s_.mass_times(u, p, z);
+  }
+  void jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
+                      Vector& fy) const override {
+    s_.jacobian_times(u, p, x, y, f, fx, fy);
+  }
+  [[nodiscard]] bool cheap_jacobian_times() const override { return s_.cheap_jacobian_times(); }
+  void second_derivatives(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
+                          SecondDerivatives& out) const override {
+    s_.second_derivatives(u, p, x1, x2, out);
+  }
+  void second_derivative_rows(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2, const Vector& y1,
+                              const Vector& y2, SecondDerivativeRows& out) const override {
+    s_.second_derivative_rows(u, p, x1, x2, y1, y2, out);
+  }
+  [[nodiscard]] Vector bilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y) const override {
+    return s_.bilinear(u, p, x, y);
+  }
+  [[nodiscard]] Vector trilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y,
+                                 const Vector& z) const override {
+    return s_.trilinear(u, p, x, y, z);
+  }
+  mutable int jacobians = 0;
+
+ private:
+  const System& s_;
+};
+
+TEST(AugmentedSystems, TheHopfResidualByRefinementNeedsNoJacobianAndNewtonOnItIsExact) {
+  // At the ab model's Hopf point for B = 18 the problem linearises (F_u, the factors of M).
+  // A residual near it is then refined from those factors with F_u v alone, to a hundredth
+  // of its change (an inexact Newton step's forcing term), and Newton on these residuals
+  // converges to the closed-form point. Far away the refinement does not contract and the
+  // residual is the direct one, exact.
+  AutoDiffSystem<demos::AB> ab(demos::AB{});
+  const CountingSystem system(ab);
+  ASSERT_TRUE(system.cheap_jacobian_times());
+  const double b = 18.0;
+  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
+  const double x1 = ((4 + b) - disc) / (2 * b), d = ab_d(x1, b);
+  const Vector u = vec({x1, b * x1 / 4.0}), p = vec({d, b, 3.0});
+  SparseMatrix j;
+  ab.jacobian(u, p, j, nullptr);
+  EigenOptions eo;
+  eo.vectors = true;
+  const Spectrum s = pencil_spectrum(j, ab.mass(u, p), true, -1, eo);
+  const int k = s.values[0].imag() > 0 ? 0 : 1;
+  const CVector q = s.vectors.col(k).normalized();
+  Vector x(4);
+  x << u, d, s.values[k].imag();
+  HopfProblem refined(system, p, {0}, q, q, false);
+  ASSERT_TRUE(refined.residual_is_cheap());
+  SparseMatrix jac;
+  refined.jacobian(x, jac);
+  Vector at_x;
+  refined.residual(x, at_x);
+  const int linearised = system.jacobians;
+  auto direct_residual = [&](const Vector& at) {
+    HopfProblem direct(ab, p, {0}, q, q, false);
+    Vector r;
+    direct.residual(at, r);
+    return r;
+  };
+  Vector near = x;
+  near[0] *= 1.001;
+  near[2] *= 1.002;
+  near[3] *= 0.999;
+  Vector r;
+  refined.residual(near, r);
+  EXPECT_EQ(system.jacobians, linearised);  // no F_u
+  const Vector expected = direct_residual(near);
+  const double change = (expected - at_x).lpNorm<Eigen::Infinity>();
+  EXPECT_GT(change, 1e-6);
+  EXPECT_LT((r - expected).lpNorm<Eigen::Infinity>(), 1e-3 * change);
+  // Newton from there: to the closed-form point, one Jacobian (at the start).
+  Vector y = near;
+  const NewtonResult n = newton(refined, y, {.tolerance = 1e-12});
+  ASSERT_TRUE(n.converged);
+  EXPECT_EQ(n.jacobians, 1);
+  EXPECT_EQ(system.jacobians, linearised + 1);
+  EXPECT_NEAR(y[2], d, 1e-12 * d);
+  EXPECT_NEAR(y[0], x1, 1e-12);
+  // Far off (x1 = 0.97, where F_u's entries are some hundred times larger, and five times
+  // the frequency): the refinement diverges from the factors at hand, and the residual is
+  // the direct one.
+  Vector far = x;
+  far[0] = 0.97;
+  far[3] *= 5.0;
+  const int before = system.jacobians;
+  refined.residual(far, r);
+  EXPECT_EQ(system.jacobians, before + 1);
+  const Vector expected_far = direct_residual(far);
+  EXPECT_LT((r - expected_far).lpNorm<Eigen::Infinity>(), 1e-13 * (expected_far.lpNorm<Eigen::Infinity>() + 1.0));
 }
 
 }  // namespace

@@ -33,6 +33,27 @@ class SquareRoot final : public Problem {
   int residuals = 0, jacobians = 0;
 };
 
+/// x^2 - 2 = 0, y^2 - 3 = 0 with a cheap residual: Newton on it is simplified.
+class TwoRoots final : public Problem {
+ public:
+  [[nodiscard]] int equations() const override { return 2; }
+  [[nodiscard]] int unknowns() const override { return 2; }
+  void residual(const Vector& x, Vector& r) override {
+    r.resize(2);
+    r << x[0] * x[0] - 2.0, x[1] * x[1] - 3.0;
+  }
+  void jacobian(const Vector& x, SparseMatrix& jac) override {
+    ++jacobians;
+    jac.resize(2, 2);
+    jac.insert(0, 0) = 2.0 * x[0];
+    jac.insert(1, 1) = 2.0 * x[1];
+    jac.makeCompressed();
+  }
+  [[nodiscard]] bool sparse() const override { return false; }
+  [[nodiscard]] bool residual_is_cheap() const override { return true; }
+  int jacobians = 0;
+};
+
 /// x^2 + y^2 - 1 = 0 (a curve problem): the unit circle, arclength = angle.
 class UnitCircle final : public Problem {
  public:
@@ -121,6 +142,25 @@ TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate)
   const NewtonResult t = newton(capped, z, {.max_iterations = 2, .tolerance = 1e-8});
   EXPECT_FALSE(t.converged);
   EXPECT_LE(capped.jacobians, 2);
+}
+
+TEST(Newton, BroydensUpdatesOfTheKeptFactorsContractSuperlinearly) {
+  // From (1, 1) the chord step with J(1, 1) = 2 I contracts y by |1 - sqrt 3| = 0.73 per
+  // iteration, too slowly to keep (the factors would be refreshed). Broyden's updates
+  // learn the Jacobian from the steps: one Jacobian, and the updates fall faster and faster.
+  TwoRoots problem;
+  Vector x = Vector::Constant(2, 1.0);
+  const NewtonResult r = newton(problem, x, {.tolerance = 1e-10});
+  ASSERT_TRUE(r.converged);
+  EXPECT_EQ(r.jacobians, 1);
+  EXPECT_EQ(problem.jacobians, 1);
+  EXPECT_LT(std::abs(x[0] - std::sqrt(2.0)), 1e-12);
+  EXPECT_LT(std::abs(x[1] - std::sqrt(3.0)), 1e-12);
+  const std::vector<double>& e = r.update_norms;
+  ASSERT_GE(e.size(), 4u);
+  const std::size_t last = e.size() - 1;
+  EXPECT_LT(e[last] / e[last - 1], 0.1);
+  EXPECT_LT(e[last] / e[last - 1], e[last - 2] / e[last - 3]);
 }
 
 TEST(Continuation, SimplifiedCorrectorsUseTheJacobianOfThePointSteppedFrom) {
