@@ -2,6 +2,7 @@
 # and the dense decompositions by LAPACK that every stage uses.
 add_library(shimmy_io
   atomic_output.cpp
+  blas.cpp
   dense.cpp
   memory.cpp
   cli.cpp

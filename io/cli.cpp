@@ -1,5 +1,7 @@
 #include "io/cli.h"
 
+#include "io/blas.h"
+
 #include "io/check.h"
 #include "io/error.h"
 #include "io/memory.h"
@@ -133,6 +135,7 @@ int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
     tune_malloc_for_large_arrays(argv);
   else
     keep_freed_memory();
+  single_threaded_blas();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -20,6 +20,7 @@
 #include "analyse/parallel.h"
 #include "analyse/simulation.h"
 #include "io/atomic_output.h"
+#include "io/blas.h"
 #include "io/cli.h"
 #include "io/error.h"
 #include "io/hdf5.h"
@@ -544,6 +545,20 @@ SecondParameter second_parameter(const analyse::System& system, const ContinueOp
   return s;
 }
 
+/// The threads of the curves: one when the BLAS library cannot be called from several
+/// threads at once (io/blas.h), whatever was asked.
+int curve_threads(int requested) {
+  const int threads = analyse::thread_count(requested, 1 << 20);
+  if (threads > 1 && !io::blas_is_thread_safe()) {
+    spdlog::warn(
+        "the BLAS library ({}) is not safe to call from several threads at once: the curves are continued on one "
+        "thread (scripts/install-deps.sh installs libopenblas0-pthread, which is)",
+        io::blas_configuration());
+    return 1;
+  }
+  return threads;
+}
+
 /// The Hopf or fold curves in (first, second) from every located point of `want` on the
 /// branch, in both directions: independent jobs, each started as soon as the branch has
 /// located its point (so that the curves of the first Hopf point run while the branch goes
@@ -559,7 +574,7 @@ class CurveJobs {
         o_(o),
         bo_(bo),
         eo_(eo),
-        threads_(analyse::thread_count(o.jobs, 1 << 20)),
+        threads_(curve_threads(o.jobs)),
         pool_(threads_) {}
 
   /// Queues the two curves of a located point of the wanted type, the longer first when

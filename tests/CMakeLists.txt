@@ -34,7 +34,9 @@ function(shimmy_add_test name)
   add_executable(${name} ${ARGN})
   set_target_properties(${name} PROPERTIES UNITY_BUILD OFF)
   target_link_libraries(${name} PRIVATE shimmy_test_support shimmy::flags)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # One OpenBLAS thread, as the stages set it (io/blas.h): two tests at a time on two
+  # cores, without the pthread build's threads beside them.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT OPENBLAS_NUM_THREADS=1)
 endfunction()
 
 shimmy_add_test(test_io io/test_hdf5.cpp io/test_toml_reader.cpp io/test_dense.cpp)

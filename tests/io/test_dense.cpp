@@ -1,14 +1,21 @@
 // The dense decompositions by LAPACK: residuals, orthogonality, ordering, closed-form
 // eigenvalues, refused inputs, and the same answers from two threads at once.
+#include "io/blas.h"
 #include "io/dense.h"
 #include "io/error.h"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cmath>
 #include <complex>
 #include <random>
 #include <thread>
 #include <vector>
+
+extern "C" void zgemv_(const char* trans, const int* m, const int* n, const std::complex<double>* alpha,
+                       const std::complex<double>* a, const int* lda, const std::complex<double>* x, const int* incx,
+                       const std::complex<double>* beta, std::complex<double>* y, const int* incy);
 
 namespace shimmy::dense {
 namespace {
@@ -142,8 +149,8 @@ TEST(DenseSvd, FactorsOrthogonalBasesAndNullSpacesOfWideTallAndRankDeficient) {
 }
 
 TEST(DenseConcurrency, TwoThreadsGetTheAnswersOfOne) {
-  // The calls are serialised (Debian's serial OpenBLAS has no locks): two threads at once
-  // give exactly what one thread gives.
+  // The calls are serialised (whatever BLAS is loaded: Debian's serial OpenBLAS has no
+  // locks, io/blas.h): two threads at once give exactly what one thread gives.
   std::vector<Matrix> inputs;
   for (unsigned s = 0; s < 8; ++s) inputs.push_back(random_matrix(120, 120, 10 + s));
   std::vector<CVector> serial;
@@ -157,6 +164,36 @@ TEST(DenseConcurrency, TwoThreadsGetTheAnswersOfOne) {
   t0.join();
   t1.join();
   for (std::size_t i = 0; i < inputs.size(); ++i) EXPECT_EQ(parallel[i], serial[i]) << i;
+}
+
+TEST(Blas, TwoThreadsCallingZgemvAtOnceGetTheProductsOfOne) {
+  // UMFPACK's complex LU calls zgemv, on both threads of a map's Hopf curves. OpenBLAS's
+  // serial build shares one work buffer among its level-2 kernels (io/blas.h): there two
+  // threads got each other's products about once in 25 calls. The loaded library (the
+  // pthread build, scripts/install-deps.sh, at one thread as the stages set it) must give
+  // every product to the bit, and say that it is safe.
+  io::single_threaded_blas();
+  EXPECT_TRUE(io::blas_is_thread_safe()) << io::blas_configuration();
+  const int n = 100, one_step = 1;
+  std::vector<std::complex<double>> a(std::size_t(n) * n), x(n), expected(n);
+  for (int j = 0; j < n; ++j) {
+    x[j] = {std::cos(0.3 * j), std::sin(0.7 * j)};
+    for (int i = 0; i < n; ++i) a[std::size_t(j) * n + i] = {std::sin(0.1 * i + 0.2 * j), std::cos(0.3 * i - j)};
+  }
+  const std::complex<double> alpha = 1.0, beta = 0.0;
+  zgemv_("N", &n, &n, &alpha, a.data(), &n, x.data(), &one_step, &beta, expected.data(), &one_step);
+  std::atomic<int> differ{0};
+  auto work = [&] {
+    std::vector<std::complex<double>> y(n);
+    for (int k = 0; k < 5000; ++k) {
+      zgemv_("N", &n, &n, &alpha, a.data(), &n, x.data(), &one_step, &beta, y.data(), &one_step);
+      if (y != expected) ++differ;
+    }
+  };
+  std::thread t0(work), t1(work);
+  t0.join();
+  t1.join();
+  EXPECT_EQ(differ.load(), 0) << "of 10000 products on two threads at once";
 }
 
 }  // namespace
