@@ -200,8 +200,8 @@ bool HopfProblem::refine(const Vector& x) {
     r.head(n_).real() = -(fx + w * bvi);
     r.head(n_).imag() = -(fy - w * bvr);
     r.head(n_) -= b_ * z[n_];
-    r[n_] = 1.0 - c_.dot(z.head(n_));  // dot conjugates its first argument: c^H v
-    const CVector dz = ref.lu.solve(r);
+    r[n_] = 1.0 - c_.dot(z.head(n_));              // dot conjugates its first argument: c^H v
+    const CVector dz = ref.lu.solve_unrefined(r);  // the sweeps refine with M(x) itself
     if (!dz.allFinite() || !f.allFinite()) return false;
     z += dz;
     // In absolute sizes: relative to a growing z, a diverging sweep would look converged.

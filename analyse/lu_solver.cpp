@@ -41,6 +41,17 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
     const int sign = std::is_same_v<Scalar, double> ? (mx[0] > 0 ? 1 : -1) : 1;
     return {sign, std::log(mag) + ex * std::log(10.0)};
   }
+  /// x with A x = b from the factors alone, without UMFPACK's steps of iterative refinement
+  /// (two by default, each a product with A and an error estimate).
+  [[nodiscard]] bool solve_unrefined(const Eigen::Matrix<Scalar, -1, 1>& b, Eigen::Matrix<Scalar, -1, 1>& x) const {
+    x.resize(b.size());
+    auto control = this->m_control;
+    control(UMFPACK_IRSTEP) = 0;
+    const int status = Eigen::umfpack_solve(UMFPACK_A, this->mp_matrix.outerIndexPtr(), this->mp_matrix.innerIndexPtr(),
+                                            this->mp_matrix.valuePtr(), x.data(), b.data(), this->m_numeric,
+                                            control.data(), this->m_umfpackInfo.data());
+    return status == UMFPACK_OK;
+  }
   /// x with A^H x = b (UMFPACK_At: the conjugate transpose for complex A, the transpose for
   /// real A), from the factors of A.
   [[nodiscard]] bool solve_adjoint(const Eigen::Matrix<Scalar, -1, 1>& b, Eigen::Matrix<Scalar, -1, 1>& x) const {
@@ -342,6 +353,18 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve(const Vec& b) const {
   // quadratically to the sparse path's point (1e-15) with it.
   y += impl_->dense.solve(Vec(rb - impl_->scaled * y));
   return c.cwiseProduct(y);
+}
+
+template <typename Scalar>
+typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve_unrefined(const Vec& b) const {
+  if (impl_->sparse) {
+    Vec x;
+    if (!impl_->umf.solve_unrefined(b, x)) x.setConstant(b.size(), Scalar(std::numeric_limits<double>::quiet_NaN()));
+    return x;
+  }
+  const auto r = impl_->row_scale.template cast<Scalar>();
+  const auto c = impl_->col_scale.template cast<Scalar>();
+  return c.cwiseProduct(Vec(impl_->dense.solve(Vec(r.cwiseProduct(b)))));
 }
 
 template <typename Scalar>

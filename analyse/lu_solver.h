@@ -34,6 +34,10 @@ class LuSolver {
   bool factor_dense(Mat a);
   [[nodiscard]] Vec solve(const Vec& b) const;
   [[nodiscard]] Mat solve(const Mat& b) const;
+  /// The factors' solve alone, without `solve`'s step of iterative refinement (UMFPACK's
+  /// steps for sparse factors): for an iteration that refines with its own matrix anyway,
+  /// such as a Hopf residual's from the factors of another point.
+  [[nodiscard]] Vec solve_unrefined(const Vec& b) const;
   /// Solves A^H x = b (A^T x = b for real A) with the same factors: the adjoint systems of
   /// bordered problems cost no second factorisation.
   [[nodiscard]] Vec solve_adjoint(const Vec& b) const;
