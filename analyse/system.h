@@ -396,16 +396,7 @@ class AutoDiffSystem final : public System {
   [[nodiscard]] bool cheap_jacobian_times() const override { return true; }
   void jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
                       Vector& fy) const override {
-    // The lanes of bilinear's type: (F, F_u x) in the inner dual, F_u y in the outer one.
-    using D = Dual<Dual<double, 1>, 1>;
-    std::vector<D> ud(n_), pd(p.size()), fd(n_);
-    for (int i = 0; i < n_; ++i) {
-      ud[i] = D(Dual<double, 1>(u[i]));
-      ud[i].v.d[0] = x[i];
-      ud[i].d[0] = Dual<double, 1>(y[i]);
-    }
-    for (int k = 0; k < p.size(); ++k) pd[k] = D(Dual<double, 1>(p[k]));
-    model_.template rhs<D>(ud, pd, fd);
+    const auto fd = second_order_pass(u, p, x, y);
     f.resize(n_);
     fx.resize(n_);
     fy.resize(n_);
@@ -417,15 +408,7 @@ class AutoDiffSystem final : public System {
   }
 
   [[nodiscard]] Vector bilinear(const Vector& u, const Vector& p, const Vector& x, const Vector& y) const override {
-    using D = Dual<Dual<double, 1>, 1>;
-    std::vector<D> ud(n_), pd(p.size()), fd(n_);
-    for (int i = 0; i < n_; ++i) {
-      ud[i] = D(Dual<double, 1>(u[i]));
-      ud[i].v.d[0] = x[i];
-      ud[i].d[0] = Dual<double, 1>(y[i]);
-    }
-    for (int k = 0; k < p.size(); ++k) pd[k] = D(Dual<double, 1>(p[k]));
-    model_.template rhs<D>(ud, pd, fd);
+    const auto fd = second_order_pass(u, p, x, y);
     Vector r(n_);
     for (int i = 0; i < n_; ++i) r[i] = fd[i].d[0].d[0];
     return r;
@@ -495,6 +478,21 @@ class AutoDiffSystem final : public System {
   }
 
  private:
+  /// F at u + s x + t y to second order in (s, t): F, F_u x (inner lanes), F_u y and
+  /// F_uu(x, y) (outer lanes), one pass for the bilinear form and for jacobian_times.
+  [[nodiscard]] std::vector<Dual<Dual<double, 1>, 1>> second_order_pass(const Vector& u, const Vector& p,
+                                                                        const Vector& x, const Vector& y) const {
+    using D = Dual<Dual<double, 1>, 1>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    for (int i = 0; i < n_; ++i) {
+      ud[i] = D(Dual<double, 1>(u[i]));
+      ud[i].v.d[0] = x[i];
+      ud[i].d[0] = Dual<double, 1>(y[i]);
+    }
+    for (int k = 0; k < p.size(); ++k) pd[k] = D(Dual<double, 1>(p[k]));
+    model_.template rhs<D>(ud, pd, fd);
+    return fd;
+  }
   static std::span<const double> span(const Vector& v) { return {v.data(), std::size_t(v.size())}; }
   template <typename D>
   static std::vector<D> lift(const Vector& v) {
