@@ -75,6 +75,22 @@ Vector with_free(const Vector& p, const std::vector<int>& free, const double* va
   return q;
 }
 
+bool KeptJacobians::find(const Vector& x, SparseMatrix& jac) {
+  for (int k = 0; k < 2; ++k) {
+    if (kept_[k].x.size() == x.size() && kept_[k].x == x) {
+      jac = kept_[k].jac;
+      if (k == 1) std::swap(kept_[0], kept_[1]);
+      return true;
+    }
+  }
+  return false;
+}
+
+void KeptJacobians::keep(const Vector& x, const SparseMatrix& jac) {
+  std::swap(kept_[0], kept_[1]);
+  kept_[0] = {x, jac};
+}
+
 // --- equilibria --------------------------------------------------------------------------
 
 EquilibriumProblem::EquilibriumProblem(const System& system, Vector p, std::vector<int> free, bool sparse)
@@ -83,13 +99,7 @@ EquilibriumProblem::EquilibriumProblem(const System& system, Vector p, std::vect
 void EquilibriumProblem::residual(const Vector& x, Vector& r) { system_.residual(x.head(n_), parameters(x), r); }
 
 void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
-  for (int k = 0; k < 2; ++k) {
-    if (kept_[k].x.size() == x.size() && kept_[k].x == x) {
-      jac = kept_[k].jac;
-      if (k == 1) std::swap(kept_[0], kept_[1]);
-      return;
-    }
-  }
+  if (kept_.find(x, jac)) return;
   SparseMatrix fu;
   Matrix fp;
   system_.jacobian(x.head(n_), parameters(x), fu, &fp);
@@ -97,8 +107,7 @@ void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   t.reserve(fu.nonZeros() + n_ * free_.size());
   add_equilibrium_rows(fu, fp, free_, t);
   jac = from_triplets(n_, unknowns(), t);
-  std::swap(kept_[0], kept_[1]);
-  kept_[0] = {x, jac};
+  kept_.keep(x, jac);
 }
 
 // --- Hopf ----------------------------------------------------------------------------------
@@ -244,15 +253,7 @@ void HopfProblem::residual(const Vector& x, Vector& r) {
 
 void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   const bool keep = residual_is_cheap();
-  if (keep) {
-    for (int k = 0; k < 2; ++k) {
-      if (kept_[k].x.size() == x.size() && kept_[k].x == x) {
-        jac = kept_[k].jac;
-        if (k == 1) std::swap(kept_[0], kept_[1]);
-        return;
-      }
-    }
-  }
+  if (keep && kept_.find(x, jac)) return;
   const Evaluation& e = evaluate(x, true);
   const int nf = static_cast<int>(free_.size());
   // dM/dz v = H_r + i H_i with H = d(F_u v)/dz - i w d(B v)/dz; g_z = -w^H H.
@@ -289,10 +290,7 @@ void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   t.emplace_back(n_, n_ + nf, gw.real());
   t.emplace_back(n_ + 1, n_ + nf, gw.imag());
   jac = from_triplets(n_ + 2, unknowns(), t);
-  if (keep) {
-    std::swap(kept_[0], kept_[1]);
-    kept_[0] = {x, jac};
-  }
+  if (keep) kept_.keep(x, jac);
 }
 
 std::pair<CVector, CVector> HopfProblem::null_vectors(const Vector& x) {

@@ -11,6 +11,23 @@ namespace shimmy::analyse {
 /// Full parameter vector with the free ones replaced by `values`.
 [[nodiscard]] Vector with_free(const Vector& p, const std::vector<int>& free, const double* values);
 
+/// The Jacobians of the last two points a problem was asked at (the last first): what a
+/// problem with a cheap residual keeps for continuation, which corrects with the Jacobian
+/// of the point it steps from after taking the tangent there.
+class KeptJacobians {
+ public:
+  /// The kept Jacobian at exactly x into `jac` (it becomes the last); false if none.
+  bool find(const Vector& x, SparseMatrix& jac);
+  void keep(const Vector& x, const SparseMatrix& jac);
+
+ private:
+  struct Kept {
+    Vector x;
+    SparseMatrix jac;
+  };
+  Kept kept_[2];
+};
+
 /// F(u, p) = 0 with unknowns (u, p[free]). Its residual is one evaluation of F, its
 /// Jacobian an AD pass per colour: Newton on it is simplified, and it keeps the Jacobians
 /// of the last two points it was asked at (a branch asks at each point for its spectrum, its
@@ -33,11 +50,7 @@ class EquilibriumProblem final : public Problem {
   std::vector<int> free_;
   int n_;
   bool sparse_;
-  struct Kept {
-    Vector x;
-    SparseMatrix jac;
-  };
-  Kept kept_[2];  // the last Jacobian first
+  KeptJacobians kept_;
 };
 
 /// What the minimally augmented Hopf and fold systems share: the system, the parameters
@@ -121,11 +134,7 @@ class HopfProblem final : public BorderedProblem<CVector> {
     Complex g;
   };
   std::unique_ptr<Refined> refined_;
-  struct Kept {
-    Vector x;
-    SparseMatrix jac;
-  };
-  Kept kept_[2];  // the last Jacobian first (when the residual is cheap)
+  KeptJacobians kept_;  // when the residual is cheap
 };
 
 /// F(u, p) = 0, g = 0 with unknowns (u, p[free]): fold points and fold curves. Keeps the
