@@ -44,21 +44,24 @@ class Umfpack : public Eigen::UmfPackLU<Eigen::SparseMatrix<Scalar, Eigen::ColMa
   /// x with A x = b from the factors alone, without UMFPACK's steps of iterative refinement
   /// (two by default, each a product with A and an error estimate).
   [[nodiscard]] bool solve_unrefined(const Eigen::Matrix<Scalar, -1, 1>& b, Eigen::Matrix<Scalar, -1, 1>& x) const {
-    x.resize(b.size());
     auto control = this->m_control;
     control(UMFPACK_IRSTEP) = 0;
-    const int status = Eigen::umfpack_solve(UMFPACK_A, this->mp_matrix.outerIndexPtr(), this->mp_matrix.innerIndexPtr(),
-                                            this->mp_matrix.valuePtr(), x.data(), b.data(), this->m_numeric,
-                                            control.data(), this->m_umfpackInfo.data());
-    return status == UMFPACK_OK;
+    return solve_system(UMFPACK_A, control.data(), b, x);
   }
   /// x with A^H x = b (UMFPACK_At: the conjugate transpose for complex A, the transpose for
   /// real A), from the factors of A.
   [[nodiscard]] bool solve_adjoint(const Eigen::Matrix<Scalar, -1, 1>& b, Eigen::Matrix<Scalar, -1, 1>& x) const {
+    return solve_system(UMFPACK_At, this->m_control.data(), b, x);
+  }
+
+ private:
+  /// UMFPACK's solve of system `sys` (UMFPACK_A, UMFPACK_At) with these controls.
+  bool solve_system(int sys, const double* control, const Eigen::Matrix<Scalar, -1, 1>& b,
+                    Eigen::Matrix<Scalar, -1, 1>& x) const {
     x.resize(b.size());
-    const int status = Eigen::umfpack_solve(
-        UMFPACK_At, this->mp_matrix.outerIndexPtr(), this->mp_matrix.innerIndexPtr(), this->mp_matrix.valuePtr(),
-        x.data(), b.data(), this->m_numeric, this->m_control.data(), this->m_umfpackInfo.data());
+    const int status = Eigen::umfpack_solve(sys, this->mp_matrix.outerIndexPtr(), this->mp_matrix.innerIndexPtr(),
+                                            this->mp_matrix.valuePtr(), x.data(), b.data(), this->m_numeric, control,
+                                            this->m_umfpackInfo.data());
     return status == UMFPACK_OK;
   }
 };
