@@ -178,10 +178,17 @@ struct BranchStart {
 /// load range) the curves step from one requested load to the next where they are straight
 /// and follow the bend of the boundary at light loads: 35 points instead of 74 with steps
 /// of 0.02 to 0.05, the same points at the requested loads to 7e-10 (Newton's tolerance).
+/// The turn allowed per step, 0.3 rad, is half as much again as an equilibrium branch's:
+/// from the cubic predictor Broyden's corrector still converges on the Jacobian of the
+/// point stepped from, and the gear's map takes 29 points instead of 35 (its longest curve
+/// 11 instead of 16), the requested points the same to 1e-10. The price is in the chords
+/// between points where the boundary bends: at most 0.47 m/s in V from the curve (0.6 % of
+/// the speed range; 0.14 m/s with 0.2 rad), measured against a curve of 890 points.
 [[nodiscard]] inline ContinuationOptions curve_steps() {
   ContinuationOptions o;
   o.initial_step = 0.1;
   o.max_step = 0.2;
+  o.max_turn = 0.3;
   o.max_points = 2000;
   return o;
 }

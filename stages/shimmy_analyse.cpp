@@ -653,6 +653,7 @@ class CurveJobs {
     co.continuation.initial_step = o_.step > 0 ? o_.step / range : defaults.initial_step;
     co.continuation.max_step = o_.max_step > 0 ? o_.max_step / range : defaults.max_step;
     co.continuation.min_step = std::min(o_.min_step, 1e-3 * co.continuation.initial_step);
+    co.continuation.max_turn = defaults.max_turn;
     co.continuation.direction = direction;
     // The curves stay in the first parameter's range of the one-parameter run.
     co.continuation.parameter_min = bo_.continuation.parameter_min;
