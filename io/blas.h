@@ -14,7 +14,9 @@ namespace shimmy::io {
 
 /// One thread for OpenBLAS (openblas_set_num_threads, looked up at run time; nothing for
 /// another BLAS): the stages that run threads of their own do not oversubscribe the cores,
-/// and every stage's timings are of one BLAS thread, as with the serial library.
+/// and every stage's timings are of one BLAS thread, as with the serial library. The
+/// worker threads the pthread build started when it was loaded are joined (they would spin
+/// idle for a tenth of a second on a core the stage needs).
 void single_threaded_blas();
 
 /// False for an OpenBLAS built SINGLE_THREADED (openblas_get_config); true otherwise.

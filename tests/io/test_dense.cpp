@@ -4,11 +4,14 @@
 #include "io/dense.h"
 #include "io/error.h"
 
+#include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cmath>
 #include <complex>
+#include <filesystem>
+#include <iterator>
 #include <random>
 #include <thread>
 #include <vector>
@@ -16,6 +19,9 @@
 extern "C" void zgemv_(const char* trans, const int* m, const int* n, const std::complex<double>* alpha,
                        const std::complex<double>* a, const int* lda, const std::complex<double>* x, const int* incx,
                        const std::complex<double>* beta, std::complex<double>* y, const int* incy);
+extern "C" void dgemm_(const char* ta, const char* tb, const int* m, const int* n, const int* k, const double* alpha,
+                       const double* a, const int* lda, const double* b, const int* ldb, const double* beta, double* c,
+                       const int* ldc);
 
 namespace shimmy::dense {
 namespace {
@@ -194,6 +200,40 @@ TEST(Blas, TwoThreadsCallingZgemvAtOnceGetTheProductsOfOne) {
   t0.join();
   t1.join();
   EXPECT_EQ(differ.load(), 0) << "of 10000 products on two threads at once";
+}
+
+int threads_of_this_process() {
+  const std::filesystem::directory_iterator tasks("/proc/self/task");
+  return static_cast<int>(std::distance(begin(tasks), end(tasks)));
+}
+
+TEST(Blas, OneThreadJoinsTheWorkersThePthreadBuildStarted) {
+  // The pthread build starts its workers when it is loaded (one per core beyond the first;
+  // none here, where the tests run with OPENBLAS_NUM_THREADS=1, so the test asks for two),
+  // and idle they spin for a tenth of a second on a core a stage needs. One thread for the
+  // calls must also join them, and the products stay those of one thread.
+  using SetThreads = void (*)(int);
+  auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (set == nullptr) GTEST_SKIP() << "the loaded BLAS is not OpenBLAS";
+  const int before = threads_of_this_process();
+  set(2);
+  const int n = 300;
+  const Matrix a = random_matrix(n, n, 5), b = random_matrix(n, n, 6);
+  auto product = [&] {  // by the library's dgemm
+    Matrix c(n, n);
+    const double one = 1.0, zero = 0.0;
+    dgemm_("N", "N", &n, &n, &n, &one, a.data(), &n, b.data(), &n, &zero, c.data(), &n);
+    return c;
+  };
+  const Matrix on_two = product();
+  const int with_workers = threads_of_this_process();
+  io::single_threaded_blas();
+  EXPECT_GT(with_workers, before) << "openblas_set_num_threads(2) started no worker";
+  EXPECT_EQ(threads_of_this_process(), before) << "the workers are still there";
+  const Matrix reference = a * b;  // Eigen's own
+  const double size = reference.cwiseAbs().maxCoeff();
+  EXPECT_LE((on_two - reference).cwiseAbs().maxCoeff(), 1e-13 * n * size);
+  EXPECT_LE((product() - reference).cwiseAbs().maxCoeff(), 1e-13 * n * size) << "after the workers went";
 }
 
 }  // namespace
