@@ -8,6 +8,11 @@ namespace {
 using CSparse = Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>;
 using Triplets = std::vector<Eigen::Triplet<double, int>>;
 
+/// max_i |z_i| by the squared moduli: std::abs of a complex is hypot, which guards against
+/// overflow at about 15 ns a call (in a profile of the nose gear's map, 7 of the 52 ms its
+/// refinements took); the refined null vectors are normalised (c^H v = 1), far from it.
+double max_modulus(const CVector& z) { return z.size() == 0 ? 0.0 : std::sqrt(z.cwiseAbs2().maxCoeff()); }
+
 /// [[a, col], [row^T, 0]] for any scalar; `row` is used as given (conjugate before).
 template <typename Scalar>
 Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int> bordered(const Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int>& a,
@@ -214,17 +219,16 @@ bool HopfProblem::refine(const Vector& x) {
     if (!dz.allFinite() || !f.allFinite()) return false;
     z += dz;
     // In absolute sizes: relative to a growing z, a diverging sweep would look converged.
-    const double size = dz.cwiseAbs().maxCoeff();
-    const double moved = (z - start).cwiseAbs().maxCoeff();
+    const double size = max_modulus(dz);
+    const double moved = max_modulus(z - start);
     // A sweep that does not halve the update contracts too slowly (or diverges): the
     // factors are too far away. Otherwise converged at a hundredth of how far [v; g] moved
     // from its start (an inexact Newton step with forcing term 1e-2: the residual's error
     // is a hundredth of its change, so that of Newton's next update is a hundredth of this
     // one), or at round-off.
     if (sweep > 0 && size > 0.5 * last) {
-      if (size > 1e-12 * z.cwiseAbs().maxCoeff()) return false;
-    } else if (sweep == 0 ? size > 1e-14 * z.cwiseAbs().maxCoeff()
-                          : size > std::max(1e-14 * z.cwiseAbs().maxCoeff(), 1e-2 * moved)) {
+      if (size > 1e-12 * max_modulus(z)) return false;
+    } else if (sweep == 0 ? size > 1e-14 * max_modulus(z) : size > std::max(1e-14 * max_modulus(z), 1e-2 * moved)) {
       last = size;
       continue;
     }
