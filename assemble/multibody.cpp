@@ -7,6 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <bit>
+#include <cstdint>
+
 namespace shimmy::assemble {
 
 Multibody::Multibody(Model model, bool stabilized) : model_(std::move(model)) {
@@ -95,7 +98,12 @@ std::vector<double> Multibody::initial_state() const {
 }
 
 std::vector<std::pair<int, int>> Multibody::sparsity() const {
-  std::vector<std::pair<int, int>> e;
+  // The blocks overlap (a body's states in each of its joints and forces): a bitmap of the
+  // n x n entries, where sorting the blocks' pairs to remove duplicates took 3.5 ms on the
+  // nose gear (n = 206; the bitmap is n^2 / 8 bytes, 0.5 MB at n = 2000).
+  const int n = layout_.size();
+  const std::size_t words = (static_cast<std::size_t>(n) + 63) / 64;
+  std::vector<std::uint64_t> bits(static_cast<std::size_t>(n) * words, 0);
   auto body_states = [&](int b, std::vector<int>& out) {
     if (b < 0) return;
     for (int k = 0; k < 7 + layout_.modes[b]; ++k) out.push_back(layout_.q(b) + k);
@@ -104,7 +112,7 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
   };
   auto block = [&](const std::vector<int>& s) {
     for (int i : s)
-      for (int j : s) e.emplace_back(i, j);
+      for (int j : s) bits[std::size_t(i) * words + std::size_t(j) / 64] |= std::uint64_t{1} << (j % 64);
   };
   for (int b = 0; b < layout_.bodies; ++b) {
     std::vector<int> s;
@@ -140,8 +148,11 @@ std::vector<std::pair<int, int>> Multibody::sparsity() const {
     s.push_back(layout_.tire(t) + 1);
     block(s);
   }
-  std::sort(e.begin(), e.end());
-  e.erase(std::unique(e.begin(), e.end()), e.end());
+  std::vector<std::pair<int, int>> e;
+  for (int i = 0; i < n; ++i)
+    for (std::size_t w = 0; w < words; ++w)
+      for (std::uint64_t word = bits[std::size_t(i) * words + w]; word != 0; word &= word - 1)
+        e.emplace_back(i, static_cast<int>(64 * w) + std::countr_zero(word));
   return e;
 }
 
