@@ -205,6 +205,9 @@ struct CurveOptions {
   bool detect = true;  // BT, GH, ZH on Hopf curves; BT on fold curves
   NewtonOptions locate{.max_iterations = 20, .tolerance = 1e-12, .residual_tolerance = 1e-10};
   std::function<void(int, double, double)> progress;
+  /// Called after every point, on the curve's thread: where the caller runs work that
+  /// others wait for (JobPool::run_urgent: a branch's spectra while its curves go on).
+  std::function<void()> after_point;
   /// InputError naming the first field out of its range (the curve drivers check).
   void validate() const;
 };

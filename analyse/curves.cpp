@@ -340,6 +340,7 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     }
     record(*next, tn);
     if (options.progress) options.progress(static_cast<int>(br.u.size()) - 1, pn[first], pn[second]);
+    if (options.after_point) options.after_point();
     if (leaving) {
       br.stop_reason = StopReason::parameter_bound;
       break;

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <deque>
 #include <exception>
 #include <memory>
 #include <mutex>
@@ -21,12 +22,10 @@ using namespace detail;
 
 namespace {
 
-/// A special point's location handed to another thread (BranchOptions::defer): run once,
-/// by whichever thread takes it first (a worker, or the branch's at its end).
-struct Deferred {
-  std::size_t slot = 0;  // in Branch::special
+/// Work handed to another thread (BranchOptions::defer): run once, by whichever thread
+/// takes it first (a worker, or the branch's when it needs the result).
+struct Task {
   std::function<void()> work;
-  SpecialPoint result;
   std::atomic<bool> taken{false};
   std::mutex mutex;
   std::condition_variable finished;
@@ -45,6 +44,10 @@ struct Deferred {
     }
     finished.notify_all();
   }
+  [[nodiscard]] bool finished_already() {
+    const std::scoped_lock lock(mutex);
+    return done;
+  }
   /// Runs it here unless a thread has taken it, then waits until it is done.
   void wait() {
     run_unless_taken();
@@ -53,11 +56,26 @@ struct Deferred {
   }
 };
 
+/// A special point's location on another thread, and its place in Branch::special.
+struct Deferred : Task {
+  std::size_t slot = 0;
+  SpecialPoint result;
+};
+
+/// A point's spectrum and branch-point test on another thread: while it is computed, the
+/// branch steps on to the next point (each is about half a point's time on the nose gear).
+/// It holds copies of what it reads, so that it outlives the driver that submitted it.
+struct PendingSpectrum : Task {
+  Spectrum spectrum;
+  int det_sign = 0;
+};
+
 /// Point-wise data an equilibrium branch tracks to detect events between steps.
 struct Sample {
   CurvePoint point;
   Spectrum spectrum;
-  int det_sign = 0;  // augmented Jacobian
+  int det_sign = 0;                          // augmented Jacobian
+  std::shared_ptr<PendingSpectrum> pending;  // the two above, while another thread computes them
 };
 
 class EquilibriumDriver {
@@ -102,41 +120,60 @@ class EquilibriumDriver {
     Vector x(n_ + 1);
     x.head(n_) = u0;
     x[n_] = p_[parameter_];
-    Sample current =
+    // Each point's spectrum is computed on another thread, when there is one, while the
+    // branch steps on; the events between two points are classified as soon as both spectra
+    // are in, in the order of the points, and the branch runs at most k_ahead points ahead
+    // of its classified part (the branch's own thread computes what no other has taken).
+    constexpr std::size_t k_ahead = 8;
+    Sample previous =
         sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr));
-    record(current);
+    resolve(previous);
+    record(previous);
+    std::deque<Sample> ahead;  // stepped to, in order, not yet classified and recorded
+    auto classify_first = [&] {
+      Sample& s = ahead.front();
+      resolve(s);
+      detect(previous, s, 0);
+      record(s);
+      if (options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
+      previous = std::move(s);
+      ahead.pop_front();
+    };
     for (;;) {
-      if (static_cast<int>(branch_.u.size()) >= options_.continuation.max_points) {
+      if (branch_.u.size() + ahead.size() >= static_cast<std::size_t>(options_.continuation.max_points)) {
         branch_.stop_reason = StopReason::maximum_points;
         break;
       }
-      auto next = cont_.step(current.point);
+      const CurvePoint& from = ahead.empty() ? previous.point : ahead.back().point;
+      auto next = cont_.step(from);
       if (!next) {
         branch_.stop_reason = StopReason::step_below_minimum;
         break;
       }
-      Sample s = sample(std::move(*next));
-      bool leaving = cont_.out_of_bounds(s.point.x);
+      bool leaving = cont_.out_of_bounds(next->x);
       if (leaving) {
         // Land exactly on the bound.
-        const double bound = s.point.x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
-                                                                                 : options_.continuation.parameter_min;
-        if (auto clipped = land_on_bound(cont_, current.point, s.point, n_, bound)) s = sample(std::move(*clipped));
+        const double bound = next->x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
+                                                                               : options_.continuation.parameter_min;
+        if (auto clipped = land_on_bound(cont_, from, *next, n_, bound)) next = std::move(clipped);
       }
-      detect(current, s, 0);
-      record(s);
-      if (options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
-      current = std::move(s);
+      ahead.push_back(sample(std::move(*next), /*async=*/true));
+      while (!ahead.empty() && (ready(ahead.front()) || ahead.size() > k_ahead)) classify_first();
       if (leaving) {
         branch_.stop_reason = StopReason::parameter_bound;
         break;
       }
-      if (options_.stop && options_.stop(current.point.x.head(n_), parameters(current.point.x))) {
+      const Vector& last = ahead.empty() ? previous.point.x : ahead.back().point.x;
+      if (options_.stop && options_.stop(last.head(n_), parameters(last))) {
         branch_.stop_reason = StopReason::user_event;
         break;
       }
     }
+    while (!ahead.empty()) classify_first();
     // The locations handed to other threads, in their places.
+    // Those no thread has taken run here first: waiting for one a worker runs while another
+    // waits in the queue would leave this thread idle.
+    for (auto& task : deferred_) task->run_unless_taken();
     for (auto& task : deferred_) {
       task->wait();
       if (task->error) std::rethrow_exception(task->error);
@@ -166,21 +203,48 @@ class EquilibriumDriver {
     return spectrum_of(jac.leftCols(n_), x, vectors);
   }
 
-  Sample sample(CurvePoint point) {
+  /// The point with its spectrum and branch-point test; with `async` and a thread to hand
+  /// them to (BranchOptions::defer), those two are computed there (see `resolve`).
+  Sample sample(CurvePoint point, bool async = false) {
     Sample s;
-    if (options_.detect_branch_points) {
-      // One Jacobian [F_u F_p] serves both the spectrum (its first n columns) and the
-      // branch-point test.
-      SparseMatrix jac;
-      problem_.jacobian(point.x, jac);
-      const SparseMatrix fu = jac.leftCols(n_);
-      s.spectrum = spectrum_of(fu, point.x, options_.store_critical_modes);
-      s.det_sign = augmented_det_sign(jac, point.tangent, problem_.sparse());
-    } else {
-      s.spectrum = spectrum_at(point.x, options_.store_critical_modes);
-    }
+    // One Jacobian [F_u F_p] serves both the spectrum (its first n columns) and the
+    // branch-point test.
+    SparseMatrix jac;
+    problem_.jacobian(point.x, jac);
+    const Vector u = point.x.head(n_), p = parameters(point.x);
+    EigenOptions eo = options_.eigen;
+    eo.vectors = options_.store_critical_modes;
+    if (sparse_ && eo.method == EigenMethod::automatic) eo.method = EigenMethod::sparse;
+    if (!sparse_) eo.method = EigenMethod::dense;
+    ++branch_.eigen_solves;
+    auto pending = std::make_shared<PendingSpectrum>();
+    pending->work = [t = pending.get(), fu = SparseMatrix(jac.leftCols(n_)), b = system_.mass(u, p),
+                     identity = system_.identity_mass(), finite = system_.finite_eigenvalue_count(), eo,
+                     bp = options_.detect_branch_points ? std::move(jac) : SparseMatrix(), tangent = point.tangent,
+                     sparse = problem_.sparse()] {
+      t->spectrum = pencil_spectrum(fu, b, identity, finite, eo);
+      if (bp.size() > 0) t->det_sign = augmented_det_sign(bp, tangent, sparse);
+    };
     s.point = std::move(point);
+    s.pending = std::move(pending);
+    if (async && options_.defer)
+      options_.defer([task = s.pending] { task->run_unless_taken(); });
+    else
+      resolve(s);
     return s;
+  }
+
+  /// Whether the sample's spectrum is in (computed, or never handed on).
+  static bool ready(const Sample& s) { return !s.pending || s.pending->finished_already(); }
+
+  /// Waits for the sample's spectrum (computing it here if no thread has taken it).
+  static void resolve(Sample& s) {
+    if (!s.pending) return;
+    s.pending->wait();
+    if (s.pending->error) std::rethrow_exception(s.pending->error);
+    s.spectrum = std::move(s.pending->spectrum);
+    s.det_sign = s.pending->det_sign;
+    s.pending.reset();
   }
 
   void record(const Sample& s) {

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <exception>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -56,6 +57,32 @@ class JobPool {
       errors_.emplace_back();
     }
     ready_.notify_one();
+  }
+  /// Runs here the queued jobs of infinite priority (work that others wait for, such as a
+  /// branch's deferred spectra and locations), first submitted first, then returns: a long
+  /// job calls it between its own steps, so that such work does not wait for it to end.
+  void run_urgent() {
+    for (;;) {
+      std::size_t i = 0;
+      std::function<void()> run;
+      {
+        const std::scoped_lock lock(mutex_);
+        if (dropped_) return;
+        auto it = std::find_if(jobs_.begin(), jobs_.end(), [](const Job& j) {
+          return !j.taken && j.priority == std::numeric_limits<double>::infinity();
+        });
+        if (it == jobs_.end()) return;
+        i = static_cast<std::size_t>(it - jobs_.begin());
+        it->taken = true;
+        run = std::move(it->run);
+      }
+      try {
+        run();
+      } catch (...) {
+        const std::scoped_lock lock(mutex_);
+        errors_[i] = std::current_exception();
+      }
+    }
   }
   /// Runs the remaining jobs here as well, waits for all of them, and rethrows the first
   /// failure (by index).

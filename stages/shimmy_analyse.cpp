@@ -599,7 +599,10 @@ class CurveJobs {
       analyse::Branch* out = curves_.back().get();
       pool_.submit(
           [this, sp, direction, out] {
-            const analyse::CurveOptions co = options_for(direction);
+            analyse::CurveOptions co = options_for(direction);
+            // Between its points a curve runs the branch's spectra and Hopf locations that
+            // are waiting: the branch, on the critical path, then waits for none of them.
+            if (threads_ > 1) co.after_point = [this] { pool_.run_urgent(); };
             *out = want_ == analyse::PointType::hopf ? analyse::continue_hopf_curve(system_, sp, k_, second_.index, co)
                                                      : analyse::continue_fold_curve(system_, sp, k_, second_.index, co);
           },

@@ -162,7 +162,8 @@ TEST(AbModel, HopfPointsLocatedOnOtherThreadsAreTheSameInTheSameOrder) {
   // The two Hopf points at B = 14 located on the branch's thread, by worker threads
   // (BranchOptions::defer), and by the branch's thread at its end (a defer whose tasks no
   // thread starts): the same points to the bit, in the order detected, each handed to
-  // `located` once.
+  // `located` once. The spectra of the branch's points (all but the first) are deferred
+  // too, and come out the same wherever they were computed.
   AutoDiffSystem<demos::AB> system(demos::AB{});
   auto run = [&](std::function<void(std::function<void()>)> defer, std::vector<double>& located) {
     BranchOptions o;
@@ -184,10 +185,16 @@ TEST(AbModel, HopfPointsLocatedOnOtherThreadsAreTheSameInTheSameOrder) {
   for (auto& w : workers) w.join();
   std::vector<std::function<void()>> never_started;
   const Branch reclaimed = run([&](std::function<void()> task) { never_started.push_back(std::move(task)); }, at_end);
-  ASSERT_EQ(workers.size(), 2u);
-  ASSERT_EQ(never_started.size(), 2u);
+  const std::size_t tasks = reference.u.size() - 1 + 2;  // spectra, then the two locations
+  ASSERT_EQ(workers.size(), tasks);
+  ASSERT_EQ(never_started.size(), tasks);
   for (auto& task : never_started) task();  // taken already: nothing runs twice
   for (const Branch* b : {&threaded, &reclaimed}) {
+    ASSERT_EQ(b->u.size(), reference.u.size());
+    EXPECT_EQ(b->unstable, reference.unstable);
+    ASSERT_EQ(b->eigenvalues.size(), reference.eigenvalues.size());
+    for (std::size_t i = 0; i < reference.eigenvalues.size(); ++i)
+      EXPECT_EQ(b->eigenvalues[i], reference.eigenvalues[i]) << "point " << i;
     ASSERT_EQ(b->special.size(), reference.special.size());
     for (std::size_t i = 0; i < reference.special.size(); ++i) {
       const SpecialPoint &x = b->special[i], &y = reference.special[i];

@@ -1,12 +1,14 @@
 // The job pool of parallel.h: jobs submitted while the pool runs all run once, each writing
-// its own slot; the first failure by index is rethrown after all have finished; a pool
-// destroyed without finish drops the jobs not yet started.
+// its own slot; a long job runs the urgent jobs queued meanwhile when it asks; the first
+// failure by index is rethrown after all have finished; a pool destroyed without finish
+// drops the jobs not yet started.
 #include "analyse/parallel.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -36,6 +38,23 @@ TEST(JobPool, OnOneThreadTheLargestPriorityRunsFirst) {
   pool.submit([&] { order.push_back(2); }, 1.0);
   pool.finish();
   EXPECT_EQ(order, (std::vector<int>{1, 0, 2}));  // equals in submission order
+}
+
+TEST(JobPool, ALongJobRunsTheUrgentJobsQueuedMeanwhileAndNoOther) {
+  // On one thread: the first job (a curve) submits an urgent job (infinite priority, a
+  // branch's spectrum) and an ordinary one, then calls run_urgent between its steps. The
+  // urgent job runs there, inside the first; the ordinary one after it, and nothing twice.
+  std::vector<std::string> order;
+  JobPool pool(1);
+  pool.submit([&] {
+    order.push_back("long starts");
+    pool.submit([&] { order.push_back("ordinary"); }, 1.0);
+    pool.submit([&] { order.push_back("urgent"); }, std::numeric_limits<double>::infinity());
+    pool.run_urgent();
+    order.push_back("long ends");
+  });
+  pool.finish();
+  EXPECT_EQ(order, (std::vector<std::string>{"long starts", "urgent", "long ends", "ordinary"}));
 }
 
 TEST(JobPool, TheFailureOfTheLowestIndexIsRethrownAfterAllJobsRan) {
