@@ -16,6 +16,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
 
@@ -40,6 +41,20 @@ class ResultsAndDiagnosticsSink final : public spdlog::sinks::base_sink<std::mut
   }
 };
 
+/// A number check whose message says what is expected ("--max-step: 0: expected a positive
+/// number"), where CLI11's PositiveNumber and Range print their range's bounds, up to the
+/// largest double in full. NaN passes, as it does CLI11's checks: the stages' own checks
+/// name it later (finite values expected). `help` is what --help shows beside the option.
+CLI::Validator number_check(std::function<bool(double)> ok, const std::string& expected, const std::string& help) {
+  return CLI::Validator(
+      [ok = std::move(ok), expected](std::string& text) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(text, value)) return fmt::format("{}: expected a number", text);
+        return ok(value) ? std::string() : fmt::format("{}: expected {}", text, expected);
+      },
+      help);
+}
+
 }  // namespace
 
 Option& Option::required() {
@@ -47,15 +62,16 @@ Option& Option::required() {
   return *this;
 }
 Option& Option::positive() {
-  option_->check(CLI::PositiveNumber);
+  option_->check(number_check([](double v) { return !(v <= 0.0); }, "a positive number", "POSITIVE"));
   return *this;
 }
 Option& Option::non_negative() {
-  option_->check(CLI::NonNegativeNumber);
+  option_->check(number_check([](double v) { return !(v < 0.0); }, "a number >= 0", "NONNEGATIVE"));
   return *this;
 }
 Option& Option::in_range(double lo, double hi) {
-  option_->check(CLI::Range(lo, hi));
+  option_->check(number_check([lo, hi](double v) { return !(v < lo || v > hi); },
+                              fmt::format("a number from {} to {}", lo, hi), fmt::format("in [{} - {}]", lo, hi)));
   return *this;
 }
 Option& Option::existing_file() {

@@ -214,6 +214,8 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   const std::string cont = "continue --system demo:ab --set B=14 --parameter D ";
   expect_failure(cont + "--to 0.2 --step nan", {"--step", "finite"});
   expect_failure(cont + "--to 0.2 --min-step 0.1 --max-step 0.01", {"--min-step", "--max-step"});
+  expect_failure(cont + "--to 0.2 --max-step 0", {"--max-step", "0: expected a positive number"}, 2);
+  expect_failure(cont + "--to 0.2 --max-points 1", {"--max-points", "1: expected a number from 2 to 1000000"}, 2);
   expect_failure(cont + "--to 1e300", {"--to", "1e12"});
   expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"});
   const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
