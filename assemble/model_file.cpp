@@ -159,6 +159,7 @@ class Reader {
       x = Vector3::UnitY();
     }
     if (z.norm() == 0) throw input_error("{}: the z axis is zero", t.where(z_key));
+    if (x.norm() == 0) throw input_error("{}: the x axis is zero", t.where(x_key));
     z.normalize();
     x -= x.dot(z) * z;  // make x perpendicular to z
     if (x.norm() < 1e-9) throw input_error("{}: the x axis is parallel to z", t.where(x_key));

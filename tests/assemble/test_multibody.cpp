@@ -471,6 +471,10 @@ TEST(ModelFile, BadModelsGiveFileLineAndKey) {
   expect_model_error(replace(kCaster, "body = \"fork\"\nposition = [0.1", "body = \"frok\"\nposition = [0.1"),
                      {"markers.contact.body", "no body 'frok'"});
   expect_model_error(replace(kCaster, "friction = 0.8", "friction = nan"), {"tires.wheel.friction"});
+  expect_model_error(replace(kCaster, "x = [1.0, 0.0, 0.0]", "x = [0.0, 0.0, 0.0]"),
+                     {"bad.toml:33", "markers.contact.x", "the x axis is zero"});
+  expect_model_error(replace(kCaster, "x = [1.0, 0.0, 0.0]", "x = [0.0, 0.0, 2.0]"),
+                     {"bad.toml:33", "markers.contact.x", "parallel to z"});
 }
 
 }  // namespace
