@@ -38,7 +38,10 @@ std::array<bool, 6> parse_dofs(io::TomlTable& t, const std::string& key) {
           "\"rotations\")",
           t.where(key), n);
     }
-    dofs[static_cast<std::size_t>(it - k_dof_names.begin())] = true;
+    bool& listed = dofs[static_cast<std::size_t>(it - k_dof_names.begin())];
+    // Twice is a slip for another DOF (["ux", "ux"] for ["ux", "uy"]), not a request.
+    if (listed) throw input_error("{}: DOF '{}' is listed twice (expected each DOF at most once)", t.where(key), n);
+    listed = true;
   }
   return dofs;
 }

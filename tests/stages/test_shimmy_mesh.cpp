@@ -104,6 +104,14 @@ TEST_F(MeshStage, UnknownKeyNamesFileLineAndKey) {
                  {"part.toml:14: unknown key 'mesh.sise'"});
 }
 
+TEST_F(MeshStage, ADofListedTwiceOrUnknownIsNamedWithItsKey) {
+  // ["ux", "ux"] was taken as ["ux"]: a slip for another DOF, refused.
+  expect_failure(replace(good_part(), "dofs = [\"ux\", \"uy\", \"uz\"]", "dofs = [\"ux\", \"ux\", \"uz\"]"),
+                 {"interfaces.tip.dofs", "DOF 'ux' is listed twice"});
+  expect_failure(replace(good_part(), "dofs = [\"ux\", \"uy\", \"uz\"]", "dofs = [\"ux\", \"uw\"]"),
+                 {"interfaces.tip.dofs", "unknown DOF 'uw'"});
+}
+
 TEST_F(MeshStage, AMisspeltRequiredKeyIsNamedWithTheKeyItMeant) {
   expect_failure(replace(good_part(), "size = 8.0", "sise = 8.0"),
                  {"part.toml:13: unknown key 'mesh.sise': did you mean 'mesh.size'?"});
