@@ -14,6 +14,7 @@
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -41,10 +42,10 @@ class ResultsAndDiagnosticsSink final : public spdlog::sinks::base_sink<std::mut
   }
 };
 
-/// A number check whose message says what is expected ("--max-step: 0: expected a positive
-/// number"), where CLI11's PositiveNumber and Range print their range's bounds, up to the
-/// largest double in full. NaN passes, as it does CLI11's checks: the stages' own checks
-/// name it later (finite values expected). `help` is what --help shows beside the option.
+/// A number check whose message says what is expected ("--max-step: 0: expected a finite
+/// number > 0"), where CLI11's PositiveNumber and Range print their range's bounds, up to
+/// the largest double in full, and let NaN through (shimmy-reduce --damping nan wrote NaN
+/// damping into a mode set). `help` is what --help shows beside the option.
 CLI::Validator number_check(std::function<bool(double)> ok, const std::string& expected, const std::string& help) {
   return CLI::Validator(
       [ok = std::move(ok), expected](std::string& text) -> std::string {
@@ -62,15 +63,16 @@ Option& Option::required() {
   return *this;
 }
 Option& Option::positive() {
-  option_->check(number_check([](double v) { return !(v <= 0.0); }, "a positive number", "POSITIVE"));
+  option_->check(number_check([](double v) { return std::isfinite(v) && v > 0.0; }, "a finite number > 0", "POSITIVE"));
   return *this;
 }
 Option& Option::non_negative() {
-  option_->check(number_check([](double v) { return !(v < 0.0); }, "a number >= 0", "NONNEGATIVE"));
+  option_->check(
+      number_check([](double v) { return std::isfinite(v) && v >= 0.0; }, "a finite number >= 0", "NONNEGATIVE"));
   return *this;
 }
 Option& Option::in_range(double lo, double hi) {
-  option_->check(number_check([lo, hi](double v) { return !(v < lo || v > hi); },
+  option_->check(number_check([lo, hi](double v) { return v >= lo && v <= hi; },
                               fmt::format("a number from {} to {}", lo, hi), fmt::format("in [{} - {}]", lo, hi)));
   return *this;
 }

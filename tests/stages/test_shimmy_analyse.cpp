@@ -212,9 +212,9 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   // Each of these ran before and gave a wrong or misleading answer with exit code 0 (a
   // "decaying" verdict at --rtol 10, "marginal" after 0 steps, the last of two --set).
   const std::string cont = "continue --system demo:ab --set B=14 --parameter D ";
-  expect_failure(cont + "--to 0.2 --step nan", {"--step", "finite"});
+  expect_failure(cont + "--to 0.2 --step nan", {"--step", "nan: expected a finite number > 0"}, 2);
   expect_failure(cont + "--to 0.2 --min-step 0.1 --max-step 0.01", {"--min-step", "--max-step"});
-  expect_failure(cont + "--to 0.2 --max-step 0", {"--max-step", "0: expected a positive number"}, 2);
+  expect_failure(cont + "--to 0.2 --max-step 0", {"--max-step", "0: expected a finite number > 0"}, 2);
   expect_failure(cont + "--to 0.2 --max-points 1", {"--max-points", "1: expected a number from 2 to 1000000"}, 2);
   expect_failure(cont + "--to 1e300", {"--to", "1e12"});
   expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"});
