@@ -19,6 +19,7 @@ namespace {
 /// Below this many rows the whole space is projected when the Lanczos basis reaches its
 /// limit (a 3000 x 3000 dense generalised eigenproblem takes a few seconds).
 constexpr Index k_dense_fallback = 3000;
+constexpr Index k_dense_for_count = 10000;
 
 /// Deterministic start block in [-0.5, 0.5): the raw output of mt19937_64 is specified by
 /// the standard (its distributions are not), so every platform draws the same block.
@@ -101,12 +102,31 @@ BlockLanczosResult dense(Index n, const std::function<Matrix(const Matrix&)>& so
 
 }  // namespace
 
+namespace {
+/// Solved whole (dense): small, or the count a large part of it or more than the basis
+/// holds, but not beyond k_dense_for_count rows (a few n x n matrices, about 3 GB there):
+/// 100,000 pairs asked of a part of 37,746 DOFs went dense and exhausted the memory.
+bool solved_whole(Index n, Index count, Index p, Index limit) {
+  return n <= 300 || (n <= k_dense_for_count && (n <= 4 * (count + p) || count + p > limit));
+}
+}  // namespace
+
+Index block_lanczos_capacity(Index n, const BlockLanczosOptions& options) {
+  if (n <= k_dense_for_count) return n;
+  const Index p = std::min(std::max<Index>(options.block_size, 1), n);
+  return std::min(options.max_basis, n - p) - p;
+}
+
 BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matrix&)>& solve,
                                  const std::function<Matrix(const Matrix&)>& apply_m, Index count,
                                  const BlockLanczosOptions& options) {
   const Index p = std::min(std::max<Index>(options.block_size, 1), n);
-  if (n <= std::max<Index>(300, 4 * (count + p))) return dense(n, solve, apply_m, count, options);
+  if (count > n) throw numerical_error("block Lanczos: {} eigenpairs asked for, of an operator of {} rows", count, n);
   const Index limit = std::min(options.max_basis, n - p);
+  if (solved_whole(n, count, p, limit)) return dense(n, solve, apply_m, count, options);
+  if (count > block_lanczos_capacity(n, options))  // at once, not after filling the basis
+    throw numerical_error("block Lanczos: {} eigenpairs asked for, more than a basis of {} vectors holds", count,
+                          limit);
 
   const bool euclidean = !apply_m;
   std::vector<Matrix> q;   // M-orthonormal blocks Q_0 ... Q_j

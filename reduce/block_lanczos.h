@@ -50,9 +50,15 @@ struct BlockLanczosResult {
 /// K x = lambda M x). Finds the `count` eigenvalues nearest above sigma (the lowest when
 /// sigma is at or below the spectrum), or with options.max_eigenvalue > 0 all those up to
 /// it. The start block is deterministic, so runs repeat bit for bit. Operators of at most
-/// max(300, 4 (count + p)) rows are solved whole (dense); so are those of at most 3000 rows
-/// whose basis reaches max_basis before the pairs converge. Larger ones then throw
-/// NumericalError.
+/// 300 rows are solved whole (dense); so are those of at most 10,000 when the count is a
+/// quarter of them or more than the basis holds, and those of at most 3000 rows whose basis
+/// reaches max_basis before the pairs converge. Larger ones then throw NumericalError, at
+/// once for a count above block_lanczos_capacity.
+/// The most eigenpairs `block_lanczos` delivers by count for an operator of n rows: all of
+/// them up to 10,000 rows (solved whole when the basis cannot hold them), else what the
+/// basis holds beside one block.
+[[nodiscard]] Index block_lanczos_capacity(Index n, const BlockLanczosOptions& options);
+
 [[nodiscard]] BlockLanczosResult block_lanczos(Index n, const std::function<Matrix(const Matrix&)>& solve,
                                                const std::function<Matrix(const Matrix&)>& apply_m, Index count,
                                                const BlockLanczosOptions& options);

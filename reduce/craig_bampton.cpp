@@ -123,6 +123,21 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     steps.lap("M_ii, M_ib, M_bb");
   };
   const Index n_fe = model.mesh.n_dofs();
+  // The counts asked for, against what the eigensolvers can deliver, before any work.
+  {
+    const BlockLanczosOptions solver;
+    const Index fixed_max = block_lanczos_capacity(n_i, solver);
+    if (options.eigensolver == Eigensolver::block_lanczos && options.n_fixed_modes < n_i &&
+        options.n_fixed_modes > fixed_max)
+      throw input_error(
+          "{}: {} fixed-interface modes asked for; the block Lanczos delivers at most {} of part '{}' "
+          "({} internal DOFs)",
+          model.mesh.source, options.n_fixed_modes, fixed_max, model.part_name, n_i);
+    const Index free_max = std::min(n_fe - 1, block_lanczos_capacity(n_fe, solver)) - 6;
+    if (options.n_free_free > free_max)
+      throw input_error("{}: {} full free-free modes asked for; at most {} of part '{}' ({} DOFs, 6 rigid-body modes)",
+                        model.mesh.source, options.n_free_free, std::max<Index>(free_max, 0), model.part_name, n_fe);
+  }
   // 2. Does the boundary hold the part? A rigid motion with zero boundary DOFs makes K_ii singular.
   const Matrix r_hat = rigid_motions_hat(model);
   Matrix r_b(n_b, 6);
@@ -221,20 +236,28 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
       if (options.max_frequency_hz > 0.0)
         lanczos.max_eigenvalue = std::pow(2.0 * std::numbers::pi * options.max_frequency_hz, 2);
       BlockLanczosResult eig;
-      if (sigma == 0.0) {
-        // K_ii = P^T L L^T P: the symmetric operator L^-1 P M P^T L^-T in the Euclidean inner
-        // product stores no M-products of the basis (168 MiB on the 290k-DOF block); its
-        // eigenvectors y give phi = P^T L^-T y, M-normalised here.
-        eig = block_lanczos(
-            n_i, [&](const Matrix& y) { return op.solve_lower(apply_m(op.solve_upper(y))); }, {}, options.n_fixed_modes,
-            lanczos);
-        eig.vectors = op.solve_upper(eig.vectors);
-        const Matrix m_phi = apply_m(eig.vectors);
-        for (Index k = 0; k < eig.vectors.cols(); ++k)
-          eig.vectors.col(k) /= std::sqrt(eig.vectors.col(k).dot(m_phi.col(k)));
-      } else {
-        eig = block_lanczos(
-            n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m, options.n_fixed_modes, lanczos);
+      try {
+        if (sigma == 0.0) {
+          // K_ii = P^T L L^T P: the symmetric operator L^-1 P M P^T L^-T in the Euclidean inner
+          // product stores no M-products of the basis (168 MiB on the 290k-DOF block); its
+          // eigenvectors y give phi = P^T L^-T y, M-normalised here.
+          eig = block_lanczos(
+              n_i, [&](const Matrix& y) { return op.solve_lower(apply_m(op.solve_upper(y))); }, {},
+              options.n_fixed_modes, lanczos);
+          eig.vectors = op.solve_upper(eig.vectors);
+          const Matrix m_phi = apply_m(eig.vectors);
+          for (Index k = 0; k < eig.vectors.cols(); ++k)
+            eig.vectors.col(k) /= std::sqrt(eig.vectors.col(k).dot(m_phi.col(k)));
+        } else {
+          eig = block_lanczos(
+              n_i, [&](const Matrix& x) { return op.solve(x); }, apply_m, options.n_fixed_modes, lanczos);
+        }
+      } catch (const NumericalError& e) {
+        if (options.max_frequency_hz <= 0.0) throw;
+        throw numerical_error(
+            "{}: part '{}' has more fixed-interface modes below --max-frequency {:g} Hz than the block Lanczos holds "
+            "({}); lower the frequency, or give --modes",
+            model.mesh.source, model.part_name, options.max_frequency_hz, e.what());
       }
       fixed_omega2 = eig.values;
       fixed_phi = std::move(eig.vectors);
@@ -265,6 +288,11 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     }
   }
   if (want_modes) steps.lap("fixed-interface modes");
+  if (options.max_frequency_hz > 0.0 && fixed_omega2.size() == 0)
+    spdlog::warn(
+        "{}: no fixed-interface mode of part '{}' below --max-frequency {:g} Hz: the set has the constraint "
+        "modes only (n_k = 0)",
+        model.mesh.source, model.part_name, options.max_frequency_hz);
   progress.update(1);
   if (!shifted) constraint_modes();
   factor.reset();  // the factor is the largest allocation: gone before the dense mode sets

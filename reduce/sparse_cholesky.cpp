@@ -187,6 +187,7 @@ class CompactFactor {
   /// b := L^-1 b for the r right-hand sides stored by rows in b (factor order).
   void forward(RowMatrix& b) const {
     const int r = static_cast<int>(b.cols());
+    if (r == 0) return;  // (BLAS refuses a leading dimension of 0)
     RowMatrix w(max_rows_, r);
     for (int s = 0; s < n_super_; ++s) {
       const int k = super_[s + 1] - super_[s];
@@ -218,6 +219,7 @@ class CompactFactor {
   /// b := L^-T b.
   void backward(RowMatrix& b) const {
     const int r = static_cast<int>(b.cols());
+    if (r == 0) return;
     RowMatrix w(max_rows_, r);
     std::vector<const double*> panel;
     for (int s = n_super_ - 1; s >= 0; --s) {
@@ -431,6 +433,7 @@ Matrix SparseCholesky::solve_upper(const Matrix& y) const {
 }
 
 Matrix SparseCholesky::solve(const Matrix& b) const {
+  if (b.cols() == 0) return b;  // (no mode below --max-frequency, say)
   const auto& perm = impl_->perm;
   if (impl_->compact.holds_values()) {
     auto pb = to_factor_order<RowMatrix>(b, perm);

@@ -207,9 +207,13 @@ TEST(BlockLanczos, ABasisAtItsLimitFallsBackToTheWholeSpaceOrSaysSo) {
   ASSERT_EQ(r.values.size(), 20);
   EXPECT_EQ(r.basis_size, n);  // solved whole
   for (Index k = 0; k < 20; ++k) EXPECT_NEAR(r.values[k], laplacian_eigenvalue(k + 1, n), 1e-12);
-  const Index big = 4000;
+  // Beyond 10,000 rows nothing is solved whole: a count the basis cannot hold is refused
+  // at once (it used to fill the basis first; 100,000 pairs of 37,746 rows went dense).
+  const Index big = 12000;
+  EXPECT_EQ(block_lanczos_capacity(big, o), 24 - 8);  // beside one block of 8
   const Problem q{laplacian_1d(big), identity(big)};
   EXPECT_THROW((void)solve(q, 20, o), NumericalError);
+  EXPECT_EQ(block_lanczos_capacity(800, o), 800);
 }
 
 TEST(BlockLanczos, EuclideanFormOfTheSymmetricOperatorGivesTheSameEigenpairs) {

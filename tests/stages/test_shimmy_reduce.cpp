@@ -117,19 +117,32 @@ TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
   ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "free.toml -o free.fe.h5 -q").code, 0);
   expect_failure("free.fe.h5", {"no boundary DOFs"});
   expect_failure("bar.fe.h5 --modes 100000000", {"fixed-interface modes asked for", "internal DOFs"});
+  // 100,000 free-free modes of a 37,746-DOF part went to a dense solve and exhausted the
+  // memory (killed); more than the part has, or than the solver holds, is refused.
+  expect_failure("bar.fe.h5 --free-free 100000000", {"full free-free modes asked for; at most", "DOFs"});
   EXPECT_EQ(reduce("bar.fe.h5 --modes -3").code, 2);
+  // No mode below --max-frequency: the constraint modes alone, said so (it printed BLAS's
+  // "DTRSM parameter number 11 had an illegal value" for the empty mode block).
+  const StageRun low = reduce("bar.fe.h5 -o low.modes.h5 --max-frequency 1e-6");
+  EXPECT_EQ(low.code, 0) << low.err;
+  EXPECT_NE(low.err.find("no fixed-interface mode of part"), std::string::npos) << low.err;
+  EXPECT_EQ((low.out + low.err).find("illegal value"), std::string::npos) << low.out << low.err;
 }
 
 TEST_F(ReduceStage, OptionChecksAreUsageErrorsNamingTheOption) {
   // Each check of the command line (io/cli.h) refuses at parsing, exit code 2, naming the
   // option, with no output file; a choice is read in any case.
-  const std::pair<const char*, const char*> misuses[] = {{"--modes 3 --max-frequency 500", "excludes"},
-                                                         {"--max-frequency 0", "--max-frequency"},
-                                                         {"--rtol -1", "--rtol"},
-                                                         {"--damping 1.5", "--damping"},
-                                                         {"--check no_such.csv", "--check"},
-                                                         {"--eigensolver lanczos", "--eigensolver"},
-                                                         {"--shift -2", "--shift"}};
+  const std::pair<const char*, const char*> misuses[] = {
+      {"--modes 3 --max-frequency 500", "excludes"},
+      {"--max-frequency 0", "--max-frequency"},
+      {"--rtol -1", "--rtol"},
+      {"--damping 1.5", "--damping"},
+      {"--check no_such.csv", "--check"},
+      {"--eigensolver lanczos", "--eigensolver"},
+      {"--shift -2", "--shift"},
+      // NaN passed CLI11's own checks: NaN damping in modes.h5.
+      {"--damping nan", "--damping: nan: expected a number from 0 to 1"},
+      {"--shift inf", "--shift: inf: expected a finite number >= 0"}};
   for (const auto& [args, needle] : misuses) {
     const StageRun r = reduce(std::string("bar.fe.h5 -o out.modes.h5 -q ") + args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.err;
