@@ -129,13 +129,24 @@ class Reader {
           "{}: '{}' is neither a number nor a declared parameter, with or without a minus sign "
           "(declared: {})",
           t.where(key), text, fmt::join(model_.parameter_names(), ", "));
-    const Parameter& p = model_.parameters[it->second];
+    Parameter& p = model_.parameters[it->second];
     if (p.unit != unit)
       throw input_error("{}: expects a value in {}, but parameter '{}' has unit '{}'", t.where(key), unit, name,
                         p.unit);
     const double sign = negated ? -1.0 : 1.0;
     if (sign * p.value < lo || sign * p.value > hi)
       throw input_error("{}: '{}' = {} is outside [{}, {}]", t.where(key), text, sign * p.value, lo, hi);
+    // The key's range narrows the parameter's (bounds of +-1e300 or more stand for none).
+    const std::string reason = fmt::format("{} takes {:g} .. {:g}", t.where(key), lo, hi);
+    const double at_least = negated ? -hi : lo, at_most = negated ? -lo : hi;
+    if (std::abs(at_least) < 1e300 && at_least > p.min) {
+      p.min = at_least;
+      p.min_reason = reason;
+    }
+    if (std::abs(at_most) < 1e300 && at_most < p.max) {
+      p.max = at_most;
+      p.max_reason = reason;
+    }
     return Value{0.0, it->second, sign};
   }
   Value3 value3(io::TomlTable& t, const std::string& key, const std::string& unit, double lo, double hi) {
@@ -365,6 +376,18 @@ class Reader {
       p.unit = t.string_or("unit", "1");
       if (std::find(kUnits.begin(), kUnits.end(), p.unit) == kUnits.end())
         throw input_error("{}: unknown unit '{}' (known: {})", t.where("unit"), p.unit, fmt::join(kUnits, ", "));
+      // Its own range, optional: what the model is meant for (a load that stays positive).
+      if (t.has("min")) {
+        p.min = t.number("min");
+        p.min_reason = fmt::format("{}", t.where("min"));
+      }
+      if (t.has("max")) {
+        p.max = t.number("max");
+        p.max_reason = fmt::format("{}", t.where("max"));
+      }
+      if (p.min > p.max) throw input_error("{}: {} is above max = {}", t.where("min"), p.min, p.max);
+      if (p.value < p.min || p.value > p.max)
+        throw input_error("{}: {} is outside the parameter's range [{}, {}]", t.where("value"), p.value, p.min, p.max);
       t.finish();
       index_[name] = static_cast<int>(model_.parameters.size());
       model_.parameters.push_back(std::move(p));

@@ -3,6 +3,7 @@
 /// continuation engine can vary it. Every element's data is made of these.
 
 #include <array>
+#include <limits>
 #include <string>
 
 namespace shimmy::assemble {
@@ -27,10 +28,17 @@ template <typename T, typename P>
   return {v[0].template eval<T>(p), v[1].template eval<T>(p), v[2].template eval<T>(p)};
 }
 
+/// A named parameter and the values it may take: the range its own `min` and `max` keys
+/// give, narrowed by every key bound to it (a damper's scale or a stiffness takes no
+/// negative value, so neither does a parameter bound to one). The reasons say which key
+/// set each end, for the messages that refuse a value outside.
 struct Parameter {
   std::string name;
   double value = 0.0;
   std::string unit;
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+  std::string min_reason, max_reason;
 };
 
 }  // namespace shimmy::assemble

@@ -32,7 +32,20 @@ LoadedSystem load_system(const std::string& spec) {
   return s;
 }
 
-void apply_settings(const analyse::System& system, Vector& p, const std::vector<std::string>& settings) {
+void LoadedSystem::check_parameter(int k, double v, const std::string& what) const {
+  if (k < 0 || static_cast<std::size_t>(k) >= parameter_ranges.size()) return;
+  const ParameterRange& r = parameter_ranges[static_cast<std::size_t>(k)];
+  const std::string& name = system->parameter_names().at(static_cast<std::size_t>(k));
+  if (v < r.min)
+    throw input_error("{}: parameter '{}' = {:g} is below the least value it may take, {:g} ({})", what, name, v, r.min,
+                      r.min_reason);
+  if (v > r.max)
+    throw input_error("{}: parameter '{}' = {:g} is above the largest value it may take, {:g} ({})", what, name, v,
+                      r.max, r.max_reason);
+}
+
+void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::string>& settings) {
+  const analyse::System& system = *ls.system;
   std::vector<int> seen;
   for (const std::string& s : settings) {
     const auto eq = s.find('=');
@@ -46,6 +59,7 @@ void apply_settings(const analyse::System& system, Vector& p, const std::vector<
     const auto r = std::from_chars(value.data(), value.data() + value.size(), v);
     if (r.ec != std::errc{} || r.ptr != value.data() + value.size() || !std::isfinite(v))
       throw input_error("--set {}: expected a finite number for parameter '{}', got '{}'", s, name, value);
+    ls.check_parameter(k, v, "--set " + s);
     p[k] = v;
   }
 }

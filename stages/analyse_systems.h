@@ -6,6 +6,7 @@
 #include "analyse/system.h"
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,17 @@ struct LoadedSystem {
   /// For an Euler parameter e1, e2 or e3 of a body: the state of its e0 (so that
   /// 2 atan2(e_k, e0) is the rotation about that axis); -1 for any other state.
   [[nodiscard]] int euler_scalar_of(int i) const { return euler_scalars.empty() ? -1 : euler_scalars.at(i); }
+  /// The values each parameter may take (model.h5: its `min`/`max` and the keys bound to it,
+  /// assemble::Parameter; demos: empty, any finite value), with the reason for each end.
+  struct ParameterRange {
+    double min = -std::numeric_limits<double>::infinity();
+    double max = std::numeric_limits<double>::infinity();
+    std::string min_reason, max_reason;
+  };
+  std::vector<ParameterRange> parameter_ranges;
+  /// InputError "<what>: parameter 'NAME' = v is below/above ... (reason)" unless parameter
+  /// k may take v.
+  void check_parameter(int k, double v, const std::string& what) const;
   analyse::Vector u0;  // starting guess for the equilibrium
   analyse::Vector p0;  // default parameter values
   std::string description;
@@ -52,8 +64,9 @@ struct LoadedSystem {
 /// Loads `spec`; InputError naming the spec and the known demos when it is not one.
 [[nodiscard]] LoadedSystem load_system(const std::string& spec);
 
-/// Applies "NAME=VALUE" settings; InputError for an unknown name or a non-finite value.
-void apply_settings(const analyse::System& system, analyse::Vector& p, const std::vector<std::string>& settings);
+/// Applies "NAME=VALUE" settings; InputError for an unknown name, a non-finite value or one
+/// outside the parameter's range.
+void apply_settings(const LoadedSystem& ls, analyse::Vector& p, const std::vector<std::string>& settings);
 
 [[nodiscard]] std::vector<std::string> demo_names();
 

@@ -28,7 +28,10 @@ LoadedSystem load_multibody(const std::string& spec) {
   s.description = fmt::format("multibody model '{}' from {} ({} bodies, {} finite eigenvalues)", name, spec,
                               mb.layout().bodies, mb.finite_eigenvalue_count());
   s.state_names = mb.state_names();
-  for (const auto& prm : mb.model().parameters) s.parameter_units.push_back(prm.unit);
+  for (const auto& prm : mb.model().parameters) {
+    s.parameter_units.push_back(prm.unit);
+    s.parameter_ranges.push_back({prm.min, prm.max, prm.min_reason, prm.max_reason});
+  }
   s.motion_labels = mb.motion_labels();
   s.euler_scalars = mb.euler_scalars();
   {

@@ -297,7 +297,9 @@ struct Setup {
   [[nodiscard]] const analyse::System& system() const { return *ls.system; }
 };
 
-Setup set_up(const Common& c) {
+/// `ranges` (optional) checks, before any work, the values the command will take the
+/// parameters to (a continuation's --to, a curve's --second-range) against their ranges.
+Setup set_up(const Common& c, const std::function<void(const stages::LoadedSystem&, const Vector&)>& ranges = {}) {
   Setup st;
   // 1. The output folder, before any work.
   st.dir = prepare_output_dir(c.output_dir);
@@ -305,7 +307,8 @@ Setup set_up(const Common& c) {
   st.ls = stages::load_system(c.system);
   const analyse::System& system = *st.ls.system;
   st.p = st.ls.p0;
-  stages::apply_settings(system, st.p, c.settings);
+  stages::apply_settings(st.ls, st.p, c.settings);
+  if (ranges) ranges(st.ls, st.p);
   st.eo = eigen_options(c);
   spdlog::info("shimmy-analyse: {} ({} states; parameters {})", st.ls.description, system.dimension(),
                fmt::join(system.parameter_names(), ", "));
@@ -804,7 +807,20 @@ int main(int argc, char** argv) {
     // Options that need no system, checked before any work; then the subcommand.
     if (sim.chosen()) validate(so);
     if (cont.chosen() || hopf.chosen() || fold.chosen()) validate(o);
-    const Setup st = set_up(c);
+    const bool continuation = cont.chosen() || hopf.chosen() || fold.chosen();
+    const Setup st = set_up(c, [&](const stages::LoadedSystem& ls, const Vector& p) {
+      if (!continuation) return;
+      const analyse::System& system = *ls.system;
+      const int k = system.parameter_index(o.parameter);
+      ls.check_parameter(k, p[k], fmt::format("--parameter {} (its starting value)", o.parameter));
+      ls.check_parameter(k, o.to, fmt::format("--to {:g}", o.to));
+      if (!cont.chosen()) {
+        const auto [lo, hi] = parse_range(o.second_range);
+        const int j = system.parameter_index(o.second);
+        ls.check_parameter(j, lo, "--second-range " + o.second_range);
+        ls.check_parameter(j, hi, "--second-range " + o.second_range);
+      }
+    });
     if (eq.chosen()) return run_equilibrium(c, st);
     if (sim.chosen()) return run_simulate(c, so, st);
     run_continuation(c, o, cont.chosen() ? "continue" : hopf.chosen() ? "hopf-curve" : "fold-curve", st);

@@ -456,6 +456,40 @@ std::string replace(std::string s, const std::string& from, const std::string& t
   return s.replace(pos, from.size(), to);
 }
 
+TEST(ModelFile, AParametersRangeIsItsOwnNarrowedByTheKeysBoundToIt) {
+  // c_yaw is a damping (0 .. 1e300), Fz a tire load (1e-300 .. 1e300), V a speed (any).
+  const Model m = read_model_text(kCaster, "caster.toml");
+  auto find = [&](const std::string& name) {
+    for (const Parameter& p : m.parameters)
+      if (p.name == name) return p;
+    ADD_FAILURE() << name;
+    return Parameter{};
+  };
+  EXPECT_EQ(find("c_yaw").min, 0.0);
+  EXPECT_EQ(find("c_yaw").max, INFINITY);  // 1e300 stands for none
+  EXPECT_NE(find("c_yaw").min_reason.find("key 'forces.yaw_damper.damping' takes 0 .. 1e+300"), std::string::npos)
+      << find("c_yaw").min_reason;
+  EXPECT_EQ(find("Fz").min, 1e-300);
+  EXPECT_EQ(find("V").min, -INFINITY);
+  EXPECT_EQ(find("V").max, INFINITY);
+  // Its own min and max, narrowed by the keys: a V that may not be negative, a damping below 50.
+  const Model own = read_model_text(replace(replace(kCaster, "V = { value = 10.0, unit = \"m/s\" }",
+                                                    "V = { value = 10.0, unit = \"m/s\", min = 0.0 }"),
+                                            "c_yaw = { value = 20.0, unit = \"N m s/rad\" }",
+                                            "c_yaw = { value = 20.0, unit = \"N m s/rad\", min = -1.0, max = 50.0 }"),
+                                    "caster.toml");
+  EXPECT_EQ(own.parameters[0].min, 0.0);
+  EXPECT_NE(own.parameters[0].min_reason.find("parameters.V.min"), std::string::npos) << own.parameters[0].min_reason;
+  EXPECT_EQ(own.parameters[1].min, 0.0);  // the damping key's, above the parameter's own -1
+  EXPECT_EQ(own.parameters[1].max, 50.0);
+  expect_model_error(
+      replace(kCaster, "V = { value = 10.0, unit = \"m/s\" }", "V = { value = 10.0, unit = \"m/s\", min = 20.0 }"),
+      {"parameters.V.value", "outside the parameter's range [20, inf]"});
+  expect_model_error(replace(kCaster, "V = { value = 10.0, unit = \"m/s\" }",
+                             "V = { value = 10.0, unit = \"m/s\", min = 20.0, max = 5.0 }"),
+                     {"parameters.V.min", "above max = 5"});
+}
+
 TEST(ModelFile, BadModelsGiveFileLineAndKey) {
   expect_model_error(replace(kCaster, "mass = 10.0", "mass = 10.0\ncolour = \"red\""),
                      {"bad.toml:", "colour", "bodies.fork"});

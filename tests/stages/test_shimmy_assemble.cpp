@@ -91,6 +91,19 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   EXPECT_LE(few_rows, 40 + 2);  // the samples, the last output and the verdict line
   EXPECT_GE(few_rows, 20);
   EXPECT_EQ(few_last, last);
+  // Parameters bound to a damping or a load take only what those keys take: refused before
+  // any work, naming the key (a negative yaw damping used to be continued without a word).
+  std::filesystem::create_directories(dir / "neg");
+  const StageRun neg = analyse("continue --system model.h5 --set c_yaw=-5 --parameter V --to 40 -o neg -q");
+  EXPECT_EQ(neg.code, 1);
+  EXPECT_NE(neg.err.find("--set c_yaw=-5: parameter 'c_yaw' = -5 is below the least value it may take, 0"),
+            std::string::npos)
+      << neg.err;
+  EXPECT_NE(neg.err.find("key 'forces.yaw_damper.damping' takes 0 .. 1e+300"), std::string::npos) << neg.err;
+  const StageRun to = analyse("continue --system model.h5 --parameter Fz --to -100 -o neg -q");
+  EXPECT_EQ(to.code, 1);
+  EXPECT_NE(to.err.find("--to -100: parameter 'Fz' = -100 is below"), std::string::npos) << to.err;
+  EXPECT_TRUE(std::filesystem::is_empty(dir / "neg"));
   const StageRun e = analyse("equilibrium --system model.h5 -o . -q");
   ASSERT_EQ(e.code, 0) << e.err;
   std::ifstream modes(dir / "equilibrium_modes.csv");
