@@ -10,6 +10,7 @@ add_library(shimmy_io
   progress.cpp
   provenance.cpp
   sha256.cpp
+  spelling.cpp
   toml_reader.cpp)
 add_library(shimmy::io ALIAS shimmy_io)
 add_dependencies(shimmy_io shimmy_version)  # generated/shimmy_version.h, refreshed each build

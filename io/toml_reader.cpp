@@ -1,6 +1,7 @@
 #include "io/toml_reader.h"
 
 #include "io/error.h"
+#include "io/spelling.h"
 
 #include <fmt/format.h>
 
@@ -16,40 +17,6 @@ namespace {
 std::string line_of(const toml::node& node) {
   const auto& src = node.source();
   return src.begin.line > 0 ? std::to_string(src.begin.line) : "?";
-}
-
-/// Levenshtein distance, for "did you mean" hints on misspelt keys.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
-/// The candidate nearest to `key` when it is a plausible misspelling (at most two edits,
-/// and fewer than half the key's letters); empty otherwise.
-template <typename Range>
-std::string nearest(const std::string& key, const Range& candidates) {
-  std::string best;
-  std::size_t best_d = std::min<std::size_t>(3, (key.size() + 1) / 2);
-  for (const auto& c : candidates) {
-    const std::string name(c);
-    if (name == key) continue;
-    const std::size_t d = edit_distance(key, name);
-    if (d < best_d) {
-      best_d = d;
-      best = name;
-    }
-  }
-  return best;
 }
 
 std::string type_name(const toml::node& node) {
@@ -143,7 +110,7 @@ const toml::node& TomlTable::require(const std::string& key, const char* expecte
     // the likelier mistake: say so.
     std::vector<std::string> present;
     for (const auto& [k, n] : *table_) present.emplace_back(k.str());
-    if (const std::string typo = nearest(key, present); !typo.empty() && asked_.count(typo) == 0)
+    if (const std::string typo = nearest_name(key, present); !typo.empty() && asked_.count(typo) == 0)
       throw input_error("{}:{}: unknown key '{}': did you mean '{}'? (missing key '{}', expected {})", file_,
                         line_of(*table_->get(typo)), qualified(typo), qualified(key), qualified(key), expected);
     throw input_error("{}: missing key '{}' (expected {})", where(), qualified(key), expected);
@@ -337,7 +304,7 @@ void TomlTable::finish() const {
   for (const auto& [key, node] : *table_) {
     const std::string name(key.str());
     if (asked_.count(name) == 0) {
-      const std::string hint = nearest(name, asked_);
+      const std::string hint = nearest_name(name, asked_);
       throw input_error("{}:{}: unknown key '{}'{}; expected one of: {}", file_, line_of(node), qualified(name),
                         hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", qualified(hint)),
                         asked_.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(asked_, ", ")));

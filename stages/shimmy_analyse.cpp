@@ -27,6 +27,7 @@
 #include "io/memory.h"
 #include "io/progress.h"
 #include "io/provenance.h"
+#include "io/spelling.h"
 #include "stages/analyse_systems.h"
 
 #include <fmt/format.h>
@@ -297,6 +298,14 @@ struct Setup {
   [[nodiscard]] const analyse::System& system() const { return *ls.system; }
 };
 
+/// InputError for a --signal the system has no state of, with the likely name it misspells.
+InputError unknown_state(const stages::LoadedSystem& ls, const std::string& name) {
+  const std::string hint = io::nearest_name(name, ls.state_names);
+  return input_error("--signal {}: no such state{} (the names are those of equilibrium_state.csv, such as '{}')", name,
+                     hint.empty() ? std::string() : fmt::format("; did you mean '{}'?", hint),
+                     ls.state_names.empty() ? std::string() : ls.state_names.front());
+}
+
 /// `ranges` (optional) checks, before any work, the values the command will take the
 /// parameters to (a continuation's --to, a curve's --second-range) against their ranges.
 Setup set_up(const Common& c, const std::function<void(const stages::LoadedSystem&, const Vector&)>& ranges = {}) {
@@ -435,7 +444,7 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   q *= motion > 0 ? std::conj(q[signal]) / (motion * motion) : 1.0 / q.cwiseAbs().maxCoeff();
   if (!so.signal.empty()) {
     const auto it = std::find(ls.state_names.begin(), ls.state_names.end(), so.signal);
-    if (it == ls.state_names.end()) throw input_error("--signal {}: no such state", so.signal);
+    if (it == ls.state_names.end()) throw unknown_state(ls, so.signal);
     signal = static_cast<int>(it - ls.state_names.begin());
   }
   Vector u0 = Vector::Zero(integ.dimension()), up0 = Vector::Zero(integ.dimension());
@@ -809,6 +818,9 @@ int main(int argc, char** argv) {
     if (cont.chosen() || hopf.chosen() || fold.chosen()) validate(o);
     const bool continuation = cont.chosen() || hopf.chosen() || fold.chosen();
     const Setup st = set_up(c, [&](const stages::LoadedSystem& ls, const Vector& p) {
+      if (sim.chosen() && !so.signal.empty() &&
+          std::find(ls.state_names.begin(), ls.state_names.end(), so.signal) == ls.state_names.end())
+        throw unknown_state(ls, so.signal);
       if (!continuation) return;
       const analyse::System& system = *ls.system;
       const int k = system.parameter_index(o.parameter);

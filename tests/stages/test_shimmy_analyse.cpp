@@ -220,6 +220,9 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"});
   const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
   expect_failure(sim + "--rtol 10", {"--rtol", "[1e-14, 0.01]"});
+  // Refused before the equilibrium and its modes (it was refused after them), with the
+  // name it likely misspells.
+  expect_failure(sim + "--signal uu1", {"--signal uu1: no such state; did you mean 'u1'?", "equilibrium_state.csv"});
   expect_failure(sim + "--t-end 1e300", {"--t-end"});
   expect_failure(sim + "--dt 1e-300", {"--dt"});
   expect_failure(sim + "--t-end 1e5 --dt 1e-4", {"1e7", "--dt"});
