@@ -91,6 +91,17 @@ bool KeptJacobians::find(const Vector& x, SparseMatrix& jac) {
   return false;
 }
 
+bool KeptJacobians::extrapolate(const Vector& x, const Vector& previous, double ahead, SparseMatrix& jac) {
+  SparseMatrix at;
+  if (!find(x, at)) return false;  // x is kept_[0] now
+  const Kept& before = kept_[1];
+  if (before.x.size() != previous.size() || before.x != previous || before.jac.rows() != at.rows() ||
+      before.jac.cols() != at.cols())
+    return false;
+  jac = at + ahead * (at - before.jac);
+  return true;
+}
+
 void KeptJacobians::keep(const Vector& x, const SparseMatrix& jac) {
   std::swap(kept_[0], kept_[1]);
   kept_[0] = {x, jac};
@@ -253,6 +264,11 @@ void HopfProblem::residual(const Vector& x, Vector& r) {
   }
   const Evaluation& e = evaluate(x, false);
   put(e.f, e.g);
+}
+
+void HopfProblem::jacobian_ahead(const Vector& x, const Vector& previous, double ahead, SparseMatrix& jac) {
+  jacobian(x, jac);  // kept (or computed and kept) as the last
+  if (residual_is_cheap()) kept_.extrapolate(x, previous, ahead, jac);
 }
 
 void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {

@@ -19,6 +19,8 @@ class KeptJacobians {
   /// The kept Jacobian at exactly x into `jac` (it becomes the last); false if none.
   bool find(const Vector& x, SparseMatrix& jac);
   void keep(const Vector& x, const SparseMatrix& jac);
+  /// J(x) + ahead (J(x) - J(previous)) into `jac`; false unless both are kept.
+  bool extrapolate(const Vector& x, const Vector& previous, double ahead, SparseMatrix& jac);
 
  private:
   struct Kept {
@@ -108,6 +110,7 @@ class HopfProblem final : public BorderedProblem<CVector> {
   [[nodiscard]] int unknowns() const override { return n_ + static_cast<int>(free_.size()) + 1; }
   void residual(const Vector& x, Vector& r) override;
   void jacobian(const Vector& x, SparseMatrix& jac) override;
+  void jacobian_ahead(const Vector& x, const Vector& previous, double ahead, SparseMatrix& jac) override;
   [[nodiscard]] bool residual_is_cheap() const override { return system_.cheap_jacobian_times(); }
   /// Refreshes the borders with the current null vectors (keeps M well conditioned).
   void accept(const Vector& x) override;

@@ -112,7 +112,8 @@ void ContinuationOptions::validate() const {
 }
 
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t, const Vector* x0,
-                    LuSolver<double>* last_factors, const Vector* frozen_at) {
+                    LuSolver<double>* last_factors, const Vector* frozen_at, const Vector* frozen_behind,
+                    double frozen_ahead) {
   options.validate();
   NewtonResult result;
   LuSolver<double> local;
@@ -145,7 +146,10 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     if (!factored && result.jacobians >= options.max_iterations) break;
     if (!factored) {
       const bool frozen = simplified && frozen_at != nullptr && result.jacobians == 0;
-      problem.jacobian(frozen ? *frozen_at : x, jac);
+      if (frozen && frozen_behind != nullptr && frozen_ahead > 0.0)
+        problem.jacobian_ahead(*frozen_at, *frozen_behind, frozen_ahead, jac);
+      else
+        problem.jacobian(frozen ? *frozen_at : x, jac);
       const SparseMatrix a = t ? bordered_with_row(jac, *t) : jac;
       SHIMMY_CHECK(a.rows() == a.cols(), "newton: the problem is {} x {}, not square", a.rows(), a.cols());
       // The row scales of this Jacobian also judge the residual after the update (they
@@ -365,6 +369,7 @@ void hermite_extrapolation(const CurvePoint& from, const Vector& x1, const Vecto
                            CurvePoint& out) {
   out.c2.resize(0);
   out.c3.resize(0);
+  out.previous = from.x;
   if (!(chord > 0.0) || from.tangent.size() != t1.size()) return;
   // The arclength from the chord and the angle between the tangents (a circular arc).
   const double c = std::clamp(from.tangent.cwiseQuotient(d).dot(t1.cwiseQuotient(d)), -1.0, 1.0);
@@ -378,6 +383,11 @@ void hermite_extrapolation(const CurvePoint& from, const Vector& x1, const Vecto
   out.c3 = std::move(c3);
 }
 }  // namespace
+
+double Continuation::ahead(const CurvePoint& from, double s) const {
+  const double behind = from.previous.size() == from.x.size() ? distance(from.x, from.previous) : 0.0;
+  return behind > 0.0 ? std::abs(s) / behind : 0.0;
+}
 
 Vector Continuation::predict(const CurvePoint& from, double s) const {
   // The cubic through this point and the last: the first-order predictor's error of
@@ -419,7 +429,8 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
   const Vector row = arclength_row(from.tangent);
   LuSolver<double> factors;
-  const NewtonResult r = newton(problem_, x, options_.newton, &row, &predicted, &factors, &from.x);
+  const NewtonResult r =
+      newton(problem_, x, options_.newton, &row, &predicted, &factors, &from.x, &from.previous, ahead(from, s));
   if (!r.converged) return std::nullopt;
   CurvePoint p;
   try {
@@ -461,7 +472,8 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   Vector axis = Vector::Zero(x.size());
   axis[c] = 1.0;
   LuSolver<double> factors;
-  const NewtonResult r = newton(problem_, x, options_.newton, &axis, &target, &factors, &from.x);
+  const NewtonResult r =
+      newton(problem_, x, options_.newton, &axis, &target, &factors, &from.x, &from.previous, ahead(from, s));
   if (!r.converged) return std::nullopt;
   x[c] = value;  // the hyperplane row keeps it to round-off of the solves: exactly on it
   CurvePoint p;

@@ -31,6 +31,12 @@ class Problem {
   /// point it steps from, which the problem should keep (`jacobian` at the same x a second
   /// time costs nothing).
   [[nodiscard]] virtual bool residual_is_cheap() const { return false; }
+  /// The Jacobian at x extrapolated to first order along the step from `previous`:
+  /// J(x) + ahead (J(x) - J(previous)), for a corrector that keeps its factors for a point
+  /// `ahead` steps further on; the Jacobian at x where the problem does not keep both.
+  virtual void jacobian_ahead(const Vector& x, const Vector& /*previous*/, double /*ahead*/, SparseMatrix& jac) {
+    jacobian(x, jac);
+  }
 };
 
 namespace detail {
@@ -86,9 +92,13 @@ struct NewtonResult {
 /// and the iterate is accepted when Broyden's next step is below the tolerance. `frozen_at`
 /// then names the point whose Jacobian serves first (the point a continuation steps from,
 /// which the problem holds already); without it, the first Jacobian is at x.
+/// With `frozen_behind` as well (the point `frozen_at` was stepped from) and `frozen_ahead`
+/// > 0, the first Jacobian is extrapolated that far along the step (Problem::jacobian_ahead):
+/// the chord iterations then contract about as the square of the step, not as the step.
 NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, const Vector* t = nullptr,
                     const Vector* x0 = nullptr, LuSolver<double>* last_factors = nullptr,
-                    const Vector* frozen_at = nullptr);
+                    const Vector* frozen_at = nullptr, const Vector* frozen_behind = nullptr,
+                    double frozen_ahead = 0.0);
 
 /// Steps are arclengths in scaled unknowns y_j = x_j / d_j, with d = `scale` (empty: all
 /// ones). Giving each unknown its natural size (a parameter its range, a multiplier its
@@ -129,6 +139,7 @@ struct CurvePoint {
   /// was stepped from (empty at a curve's start): steps from here predict along
   /// x + s t + s^2 c2 + s^3 c3.
   Vector c2, c3;
+  Vector previous;  // the point stepped from (empty at a curve's start)
 };
 
 /// Unit tangent of the curve at x (kernel of the m x (m+1) Jacobian), oriented along `previous`
@@ -181,6 +192,9 @@ class Continuation {
   [[nodiscard]] const Vector& scale() const { return d_; }
 
  private:
+  /// How far ahead of `from` (in its own step) a corrector's frozen Jacobian is wanted at
+  /// arclength s: 0 where `from` has no predecessor.
+  [[nodiscard]] double ahead(const CurvePoint& from, double s) const;
   /// The unit tangent at a corrected x, oriented along `previous`: from the factors of the
   /// corrector's last matrix when it took a step, else from a fresh Jacobian (throws
   /// NumericalError at a singular point of the curve).

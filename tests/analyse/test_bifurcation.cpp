@@ -237,7 +237,7 @@ TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
   ASSERT_EQ(hb.size(), 1u);
   CurveOptions co;
   co.continuation.initial_step = 0.05;  // more than 10 points to check against the closed form
-  co.continuation.max_step = 0.2;
+  co.continuation.max_step = 0.1;
   co.continuation.max_points = 1000;
   co.second_max = 40.0;
   // D decreases towards the Bogdanov-Takens point as B grows.
