@@ -385,8 +385,9 @@ void hermite_extrapolation(const CurvePoint& from, const Vector& x1, const Vecto
 }  // namespace
 
 double Continuation::ahead(const CurvePoint& from, double s) const {
+  // Only forward: a point behind `from` (a search stepping back) takes the plain Jacobian.
   const double behind = from.previous.size() == from.x.size() ? distance(from.x, from.previous) : 0.0;
-  return behind > 0.0 ? std::abs(s) / behind : 0.0;
+  return behind > 0.0 && s > 0.0 ? s / behind : 0.0;
 }
 
 Vector Continuation::predict(const CurvePoint& from, double s) const {
