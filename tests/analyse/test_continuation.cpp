@@ -67,10 +67,22 @@ class UnitCircle final : public Problem {
     jac.insert(0, 1) = 2.0 * x[1];
     jac.makeCompressed();
   }
+  /// With `honour`, the Jacobian extrapolated along the last step: J is linear in x, so it
+  /// is the Jacobian at the linearly extrapolated point. Without, Problem's default.
+  void jacobian_ahead(const Vector& x, const Vector& previous, double ahead, SparseMatrix& jac) override {
+    asked.push_back({x, previous, ahead});
+    jacobian(honour ? Vector(x + ahead * (x - previous)) : x, jac);
+  }
   [[nodiscard]] bool sparse() const override { return false; }
   [[nodiscard]] bool residual_is_cheap() const override { return cheap; }
   bool cheap = false;
+  bool honour = false;
   std::vector<Vector> jacobians_at;  // where the Jacobian was asked for
+  struct Asked {
+    Vector x, previous;
+    double ahead;
+  };
+  std::vector<Asked> asked;  // where the Jacobian ahead was asked for
 };
 
 /// Steps of 0.2 along the unit circle from (1, 0).
@@ -185,40 +197,13 @@ TEST(Continuation, SimplifiedCorrectorsUseTheJacobianOfThePointSteppedFrom) {
   EXPECT_NEAR(cont.turn(a, *b), std::abs(angle), 1e-12);
 }
 
-/// The unit circle whose correctors may take their kept Jacobian extrapolated along the
-/// last step (Problem::jacobian_ahead): J is linear in x, so the extrapolated J is the
-/// Jacobian at the linearly extrapolated point.
-class ExtrapolatingCircle final : public Problem {
- public:
-  [[nodiscard]] int equations() const override { return 1; }
-  [[nodiscard]] int unknowns() const override { return 2; }
-  void residual(const Vector& x, Vector& r) override { r = Vector::Constant(1, x.squaredNorm() - 1.0); }
-  void jacobian(const Vector& x, SparseMatrix& jac) override {
-    jac.resize(1, 2);
-    jac.insert(0, 0) = 2.0 * x[0];
-    jac.insert(0, 1) = 2.0 * x[1];
-    jac.makeCompressed();
-  }
-  void jacobian_ahead(const Vector& x, const Vector& previous, double ahead, SparseMatrix& jac) override {
-    asked.push_back({x, previous, ahead});
-    jacobian(honour ? Vector(x + ahead * (x - previous)) : x, jac);
-  }
-  [[nodiscard]] bool sparse() const override { return false; }
-  [[nodiscard]] bool residual_is_cheap() const override { return true; }
-  struct Asked {
-    Vector x, previous;
-    double ahead;
-  };
-  std::vector<Asked> asked;
-  bool honour = true;
-};
-
 TEST(Continuation, ASimplifiedCorrectorTakesItsKeptJacobianAheadAlongTheLastStep) {
   // The first step has no step behind it: the plain Jacobian. The second asks for the
   // Jacobian at b extrapolated from a by the step it is about to take (its effect on the
   // nose gear's curves, a sixth fewer Broyden iterations, is measured in
   // docs/performance.md), and lands on the curve either way.
-  auto run = [](bool honour, ExtrapolatingCircle& circle) {
+  auto run = [](bool honour, UnitCircle& circle) {
+    circle.cheap = true;
     circle.honour = honour;
     ContinuationOptions o;
     o.initial_step = o.max_step = 0.6;  // long steps: the kept Jacobian far from the point
@@ -240,7 +225,7 @@ TEST(Continuation, ASimplifiedCorrectorTakesItsKeptJacobianAheadAlongTheLastStep
       ADD_FAILURE() << circle.asked.size() << " extrapolated Jacobians asked for";
     }
   };
-  ExtrapolatingCircle ahead, plain;
+  UnitCircle ahead, plain;
   run(true, ahead);
   run(false, plain);
 }
