@@ -186,14 +186,20 @@ class EquilibriumDriver {
  private:
   Vector parameters(const Vector& x) const { return with_free(p_, {parameter_}, x.data() + n_); }
 
-  Spectrum spectrum_of(const SparseMatrix& fu, const Vector& x, bool vectors) {
-    const Vector u = x.head(n_), p = parameters(x);
+  /// The eigen options of the branch's spectra: its method, with or without vectors.
+  [[nodiscard]] EigenOptions spectrum_options(bool vectors) const {
     EigenOptions eo = options_.eigen;
     eo.vectors = vectors;
     if (sparse_ && eo.method == EigenMethod::automatic) eo.method = EigenMethod::sparse;
     if (!sparse_) eo.method = EigenMethod::dense;
+    return eo;
+  }
+
+  Spectrum spectrum_of(const SparseMatrix& fu, const Vector& x, bool vectors) {
+    const Vector u = x.head(n_), p = parameters(x);
     ++branch_.eigen_solves;
-    return pencil_spectrum(fu, system_.mass(u, p), system_.identity_mass(), system_.finite_eigenvalue_count(), eo);
+    return pencil_spectrum(fu, system_.mass(u, p), system_.identity_mass(), system_.finite_eigenvalue_count(),
+                           spectrum_options(vectors));
   }
 
   Spectrum spectrum_at(const Vector& x, bool vectors) {
@@ -212,10 +218,7 @@ class EquilibriumDriver {
     SparseMatrix jac;
     problem_.jacobian(point.x, jac);
     const Vector u = point.x.head(n_), p = parameters(point.x);
-    EigenOptions eo = options_.eigen;
-    eo.vectors = options_.store_critical_modes;
-    if (sparse_ && eo.method == EigenMethod::automatic) eo.method = EigenMethod::sparse;
-    if (!sparse_) eo.method = EigenMethod::dense;
+    const EigenOptions eo = spectrum_options(options_.store_critical_modes);
     ++branch_.eigen_solves;
     auto pending = std::make_shared<PendingSpectrum>();
     pending->work = [t = pending.get(), fu = SparseMatrix(jac.leftCols(n_)), b = system_.mass(u, p),
