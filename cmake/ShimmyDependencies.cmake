@@ -9,6 +9,8 @@ macro(shimmy_require_found found_var what debian_package)
   endif()
 endmacro()
 
+find_package(Threads REQUIRED)
+
 find_package(Eigen3 3.4 QUIET NO_MODULE)
 shimmy_require_found(Eigen3_FOUND "Eigen 3.4" libeigen3-dev)
 
@@ -30,18 +32,32 @@ shimmy_require_found(tomlplusplus_FOUND "toml++" libtomlplusplus-dev)
 find_package(assimp 5.2 QUIET)
 shimmy_require_found(assimp_FOUND "assimp" libassimp-dev)
 
-find_package(OpenSSL 3 QUIET COMPONENTS Crypto)
-shimmy_require_found(OpenSSL_FOUND "OpenSSL libcrypto (SHA-256 of inputs)" libssl-dev)
-
 set(HDF5_PREFER_PARALLEL OFF)
 find_package(HDF5 1.10 QUIET COMPONENTS C)
 shimmy_require_found(HDF5_FOUND "HDF5 C library" libhdf5-dev)
-if(NOT TARGET hdf5::hdf5)
-  add_library(hdf5::hdf5 INTERFACE IMPORTED)
-  target_include_directories(hdf5::hdf5 INTERFACE ${HDF5_INCLUDE_DIRS})
-  target_link_libraries(hdf5::hdf5 INTERFACE ${HDF5_C_LIBRARIES})
-  target_compile_definitions(hdf5::hdf5 INTERFACE ${HDF5_DEFINITIONS})
-endif()
+# shimmy::hdf5 links the static archive libhdf5-dev ships beside the shared library, where
+# there is one. The shared libhdf5 of Debian loads 35 more libraries (libcurl and its TLS,
+# Kerberos and LDAP stack, for the remote-file drivers the stages never use): their
+# relocations took 15 of the 35 ms a stage spent before main(), for each run of every
+# stage. The archive brings in only the objects the stages call.
+set(SHIMMY_HDF5_LIBRARIES ${HDF5_C_LIBRARIES})
+foreach(lib ${HDF5_C_LIBRARIES})
+  if(lib MATCHES "/libhdf5(_serial)?\\.so$")
+    get_filename_component(dir "${lib}" DIRECTORY)
+    if(EXISTS "${dir}/libhdf5.a")
+      find_library(SHIMMY_SZIP_LIBRARY NAMES sz)
+      find_library(SHIMMY_ZLIB_LIBRARY NAMES z)
+      if(SHIMMY_SZIP_LIBRARY AND SHIMMY_ZLIB_LIBRARY)
+        set(SHIMMY_HDF5_LIBRARIES "${dir}/libhdf5.a" ${SHIMMY_SZIP_LIBRARY} ${SHIMMY_ZLIB_LIBRARY} ${CMAKE_DL_LIBS} m)
+      endif()
+    endif()
+  endif()
+endforeach()
+add_library(shimmy_hdf5 INTERFACE IMPORTED)
+target_include_directories(shimmy_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(shimmy_hdf5 INTERFACE ${SHIMMY_HDF5_LIBRARIES} Threads::Threads)
+target_compile_definitions(shimmy_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+add_library(shimmy::hdf5 ALIAS shimmy_hdf5)
 
 # Gmsh 4.8 (the C++ API of the real mesher) ships no CMake config.
 find_path(GMSH_INCLUDE_DIR gmsh.h)
@@ -56,26 +72,54 @@ add_library(shimmy::gmsh ALIAS shimmy_gmsh)
 # An imported target shimmy::<name> from a header and plain libraries, for packages that
 # ship no CMake config (or whose config requires optional components we do not use). A
 # missing piece names the Debian package. Cache variables: <PREFIX>_INCLUDE_DIR and
-# <PREFIX>_<lib>_LIBRARY.
+# <PREFIX>_<lib>_LIBRARY (<PREFIX>_<lib>_ARCHIVE with STATIC).
+#
+# STATIC takes each library's static archive where the package ships one (the shared one
+# otherwise): a stage then loads fewer shared libraries at start-up, each of which costs
+# its relocations for every run of every stage. The archives of all STATIC packages are
+# linked as one group, shimmy::numeric_libraries, followed by the shared libraries they
+# call (shimmy_numeric_libraries_done): they call each other in both orders (SUNDIALS's
+# KLU solver calls KLU; which target comes first on a link line is CMake's choice), and
+# what calls LAPACK or BLAS links this target rather than theirs, so that those come after
+# every archive that calls them.
+add_library(shimmy_numeric_libraries INTERFACE IMPORTED)
+add_library(shimmy::numeric_libraries ALIAS shimmy_numeric_libraries)
 function(shimmy_plain_libraries name prefix header debian_package)
-  cmake_parse_arguments(arg "" "PATH_SUFFIX;WHAT" "LIBS" ${ARGN})
+  cmake_parse_arguments(arg "STATIC" "PATH_SUFFIX;WHAT" "LIBS" ${ARGN})
   find_path(${prefix}_INCLUDE_DIR ${header} PATH_SUFFIXES ${arg_PATH_SUFFIX})
   shimmy_require_found(${prefix}_INCLUDE_DIR "${arg_WHAT} headers" ${debian_package})
   set(libs)
   foreach(lib ${arg_LIBS})
-    find_library(${prefix}_${lib}_LIBRARY NAMES ${lib})
-    shimmy_require_found(${prefix}_${lib}_LIBRARY "${arg_WHAT} ${lib}" ${debian_package})
-    list(APPEND libs ${${prefix}_${lib}_LIBRARY})
+    if(arg_STATIC)
+      set(var ${prefix}_${lib}_ARCHIVE)
+      find_library(${var} NAMES lib${lib}.a ${lib})
+    else()
+      set(var ${prefix}_${lib}_LIBRARY)
+      find_library(${var} NAMES ${lib})
+    endif()
+    shimmy_require_found(${var} "${arg_WHAT} ${lib}" ${debian_package})
+    list(APPEND libs ${${var}})
   endforeach()
   add_library(shimmy_${name} INTERFACE IMPORTED)
   target_include_directories(shimmy_${name} SYSTEM INTERFACE ${${prefix}_INCLUDE_DIR})
-  target_link_libraries(shimmy_${name} INTERFACE ${libs})
+  if(arg_STATIC)
+    set_property(GLOBAL APPEND PROPERTY SHIMMY_STATIC_ARCHIVES ${libs})
+    target_link_libraries(shimmy_${name} INTERFACE shimmy_numeric_libraries)
+  else()
+    target_link_libraries(shimmy_${name} INTERFACE ${libs})
+  endif()
   add_library(shimmy::${name} ALIAS shimmy_${name})
 endfunction()
 
-# SuiteSparse 5.x (CHOLMOD, UMFPACK) ships no CMake config either.
-shimmy_plain_libraries(suitesparse SUITESPARSE cholmod.h libsuitesparse-dev WHAT SuiteSparse PATH_SUFFIX suitesparse
-  LIBS cholmod umfpack amd colamd camd ccolamd suitesparseconfig)
+# The group of the STATIC packages' archives, followed by the shared libraries they call.
+function(shimmy_numeric_libraries_done)
+  get_property(archives GLOBAL PROPERTY SHIMMY_STATIC_ARCHIVES)
+  list(JOIN archives "," group)
+  target_link_libraries(shimmy_numeric_libraries INTERFACE "$<LINK_GROUP:RESCAN,${group}>" ${ARGN})
+endfunction()
+
+# Nettle's SHA-256 (the provenance of every input): no CMake config.
+shimmy_plain_libraries(nettle NETTLE nettle/sha2.h nettle-dev WHAT Nettle LIBS nettle)
 
 # BLAS: the library CHOLMOD calls (Debian's alternatives point it at OpenBLAS); reduce's own
 # supernodal triangular solves call it too.
@@ -85,9 +129,19 @@ shimmy_require_found(BLAS_FOUND "BLAS" libblas-dev)
 find_package(LAPACK QUIET)
 shimmy_require_found(LAPACK_FOUND "LAPACK" liblapack-dev)
 
-find_package(Threads REQUIRED)
+# SuiteSparse 5.x (CHOLMOD, UMFPACK, KLU) ships no CMake config either. Its archives call
+# METIS (CHOLMOD's orderings; Debian ships only the runtime library with it), OpenMP,
+# LAPACK and BLAS.
+find_library(SHIMMY_METIS_LIBRARY NAMES metis libmetis.so.5)
+shimmy_require_found(SHIMMY_METIS_LIBRARY "METIS (CHOLMOD's orderings)" libsuitesparse-dev)
+# GNU OpenMP's runtime by name: OpenMP's CMake target would compile the project with -fopenmp.
+find_library(SHIMMY_GOMP_LIBRARY NAMES gomp libgomp.so.1)
+shimmy_require_found(SHIMMY_GOMP_LIBRARY "GNU OpenMP runtime (CHOLMOD's threads)" libgomp1)
+shimmy_plain_libraries(suitesparse SUITESPARSE cholmod.h libsuitesparse-dev WHAT SuiteSparse PATH_SUFFIX suitesparse
+  STATIC LIBS umfpack cholmod klu btf amd colamd camd ccolamd suitesparseconfig)
 
 # SUNDIALS IDA (time integration of the descriptor systems): plain libraries, so that its
 # CMake package's optional components (PETSc, hypre, ...) are not required.
 shimmy_plain_libraries(sundials SHIMMY_SUNDIALS ida/ida.h libsundials-dev WHAT "SUNDIALS IDA"
-  LIBS sundials_ida sundials_nvecserial sundials_sunmatrixsparse sundials_sunlinsolklu sundials_generic)
+  STATIC LIBS sundials_ida sundials_sunlinsolklu sundials_sunmatrixsparse sundials_nvecserial sundials_generic)
+shimmy_numeric_libraries_done(${SHIMMY_METIS_LIBRARY} ${SHIMMY_GOMP_LIBRARY} LAPACK::LAPACK BLAS::BLAS m)

@@ -21,6 +21,6 @@ target_include_directories(shimmy_io PUBLIC
   "${PROJECT_SOURCE_DIR}"
   "${PROJECT_BINARY_DIR}/generated")
 target_link_libraries(shimmy_io
-  PUBLIC Eigen3::Eigen hdf5::hdf5 tomlplusplus::tomlplusplus fmt::fmt spdlog::spdlog
-  PRIVATE CLI11::CLI11 OpenSSL::Crypto LAPACK::LAPACK shimmy::flags)
+  PUBLIC Eigen3::Eigen shimmy::hdf5 tomlplusplus::tomlplusplus fmt::fmt spdlog::spdlog
+  PRIVATE CLI11::CLI11 shimmy::nettle shimmy::numeric_libraries shimmy::flags)
 target_compile_options(shimmy_io PRIVATE ${SHIMMY_LIGHT_OPTIMISATION})

@@ -5,7 +5,7 @@
 
 namespace shimmy::io {
 
-/// SHA-256 of a file's bytes as 64 lowercase hex digits (OpenSSL EVP).
+/// SHA-256 of a file's bytes as 64 lowercase hex digits (Nettle).
 /// Throws InputError when the file cannot be read.
 [[nodiscard]] std::string sha256_file(const std::filesystem::path& path);
 

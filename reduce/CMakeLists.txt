@@ -13,4 +13,4 @@ add_library(shimmy_reduce
 add_library(shimmy::reduce ALIAS shimmy_reduce)
 target_link_libraries(shimmy_reduce
   PUBLIC shimmy::mesh
-  PRIVATE shimmy::suitesparse BLAS::BLAS Spectra::Spectra shimmy::flags)
+  PRIVATE shimmy::suitesparse shimmy::numeric_libraries Spectra::Spectra shimmy::flags)

@@ -12,7 +12,7 @@ packages=(
   # geometry and meshing
   libassimp-dev libgmsh-dev
   # I/O, configuration, CLI, logging
-  libhdf5-dev libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev libssl-dev
+  libhdf5-dev libtomlplusplus-dev libcli11-dev libspdlog-dev libfmt-dev nettle-dev
   # inspecting the outputs from the shell (h5dump, h5ls)
   hdf5-tools
   # tests: framework, reference solver, reference tables, h5py/scipy reader check

@@ -264,6 +264,11 @@ TEST(AtomicOutput, AnInterruptRemovesTheTemporaryFileBeingWritten) {
 TEST(Sha256, KnownDigests) {
   EXPECT_EQ(sha256_bytes(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
   EXPECT_EQ(sha256_bytes("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  // FIPS 180-2's long message, a million 'a', read from a file in several buffers.
+  const auto dir = test::fresh_directory("sha256");
+  { std::ofstream(dir / "a.bin", std::ios::binary) << std::string(1000000, 'a'); }
+  EXPECT_EQ(sha256_file(dir / "a.bin"), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  EXPECT_THROW((void)sha256_file(dir / "missing.bin"), InputError);
 }
 
 TEST(Hdf5, CscGroupsReadBackWithH5pyAndScipy) {
