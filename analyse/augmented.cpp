@@ -1,12 +1,14 @@
 #include "analyse/augmented.h"
 
+#include "io/check.h"
 #include "io/error.h"
+
+#include <initializer_list>
 
 namespace shimmy::analyse {
 namespace {
 
 using CSparse = Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>;
-using Triplets = std::vector<Eigen::Triplet<double, int>>;
 
 /// max_i |z_i| by the squared moduli: std::abs of a complex is hypot, which guards against
 /// overflow at about 15 ns a call (in a profile of the nose gear's map, 7 of the 52 ms its
@@ -34,28 +36,59 @@ Eigen::SparseMatrix<Scalar, Eigen::ColMajor, int> bordered(const Eigen::SparseMa
   return m;
 }
 
-/// Appends F_u and the free columns of F_p to the triplets of an augmented Jacobian.
-void add_equilibrium_rows(const SparseMatrix& fu, const Matrix& fp, const std::vector<int>& free, Triplets& t) {
+/// The Jacobian of an augmented system, [F_u, F_p[free], 0; rows], written column by column
+/// into the compressed storage (through triplets, the sort took a twentieth of a Hopf
+/// curve's time): F_u's columns (row indices ascending, as the AD pattern stores them), the
+/// nonzeros of `fp` (F_p's free columns, in order), then, at the end of every column, the
+/// entries of the dense rows below (each of the Jacobian's width: columns past the
+/// parameters, such as a Hopf system's w, have only those).
+SparseMatrix augmented_jacobian(const SparseMatrix& fu, const Matrix& fp, std::initializer_list<const Vector*> rows) {
   const int n = static_cast<int>(fu.rows());
-  for (int j = 0; j < n; ++j)
-    for (SparseMatrix::InnerIterator it(fu, j); it; ++it) t.emplace_back(it.row(), j, it.value());
-  for (std::size_t k = 0; k < free.size(); ++k)
-    for (int i = 0; i < n; ++i)
-      if (fp(i, free[k]) != 0.0) t.emplace_back(i, n + static_cast<int>(k), fp(i, free[k]));
+  const int nf = static_cast<int>(fp.cols());
+  const int nr = static_cast<int>(rows.size());
+  const int cols = nr > 0 ? static_cast<int>((*rows.begin())->size()) : n + nf;
+  for (const Vector* r : rows) SHIMMY_CHECK(r->size() == cols, "augmented Jacobian: rows of unequal width");
+  Eigen::Index nonzeros = fu.nonZeros() + Eigen::Index(cols) * nr;
+  for (int k = 0; k < nf; ++k) nonzeros += (fp.col(k).array() != 0.0).count();
+  SparseMatrix jac(n + nr, cols);
+  jac.resizeNonZeros(nonzeros);
+  int* outer = jac.outerIndexPtr();
+  int* inner = jac.innerIndexPtr();
+  double* value = jac.valuePtr();
+  int q = 0;
+  auto put = [&](int row, double v) {
+    inner[q] = row;
+    value[q++] = v;
+  };
+  for (int j = 0; j < cols; ++j) {
+    outer[j] = q;
+    if (j < n) {
+      for (SparseMatrix::InnerIterator it(fu, j); it; ++it) put(static_cast<int>(it.row()), it.value());
+    } else if (j < n + nf) {
+      const auto column = fp.col(j - n);
+      for (int i = 0; i < n; ++i)
+        if (column[i] != 0.0) put(i, column[i]);
+    }
+    int r = n;
+    for (const Vector* row : rows) put(r++, (*row)[j]);
+  }
+  outer[cols] = q;
+  return jac;
 }
 
-/// What the minimally augmented systems keep of their last point: F, F_u and F_p there.
+/// What the minimally augmented systems keep of their last point: F, F_u and the free
+/// columns of F_p there.
 struct PointEvaluation {
   Vector x;  // the unknowns evaluated
   Vector u, p, f;
   SparseMatrix fu;
-  Matrix fp;
-  void evaluate(const System& system, const Vector& unknowns, Vector parameters) {
+  Matrix fp;  // n x (free parameters)
+  void evaluate(const System& system, const Vector& unknowns, Vector parameters, const std::vector<int>& free) {
     x = unknowns;
     u = unknowns.head(system.dimension());
     p = std::move(parameters);
     system.residual(u, p, f);
-    system.jacobian(u, p, fu, &fp);
+    system.jacobian_free(u, p, free, fu, fp);
   }
 };
 
@@ -63,13 +96,6 @@ struct PointEvaluation {
 template <typename E>
 bool holds(const std::unique_ptr<E>& last, const Vector& x) {
   return last && last->x.size() == x.size() && last->x == x;
-}
-
-SparseMatrix from_triplets(int rows, int cols, const Triplets& t) {
-  SparseMatrix m(rows, cols);
-  m.setFromTriplets(t.begin(), t.end());
-  m.makeCompressed();
-  return m;
 }
 
 }  // namespace
@@ -118,11 +144,8 @@ void EquilibriumProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   if (kept_.find(x, jac)) return;
   SparseMatrix fu;
   Matrix fp;
-  system_.jacobian(x.head(n_), parameters(x), fu, &fp);
-  Triplets t;
-  t.reserve(fu.nonZeros() + n_ * free_.size());
-  add_equilibrium_rows(fu, fp, free_, t);
-  jac = from_triplets(n_, unknowns(), t);
+  system_.jacobian_free(x.head(n_), parameters(x), free_, fu, fp);
+  jac = augmented_jacobian(fu, fp, {});
   kept_.keep(x, jac);
 }
 
@@ -152,7 +175,7 @@ HopfProblem::Evaluation& HopfProblem::evaluate_point(const Vector& x) {
   if (!holds(last_, x)) {
     last_.reset();
     auto e = std::make_unique<Evaluation>();
-    e->evaluate(system_, x, parameters(x));
+    e->evaluate(system_, x, parameters(x), free_);
     e->omega = omega(x);
     e->b = system_.mass(e->u, e->p);
     last_ = std::move(e);
@@ -275,7 +298,6 @@ void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   const bool keep = residual_is_cheap();
   if (keep && kept_.find(x, jac)) return;
   const Evaluation& e = evaluate(x, true);
-  const int nf = static_cast<int>(free_.size());
   // dM/dz v = H_r + i H_i with H = d(F_u v)/dz - i w d(B v)/dz; g_z = -w^H H.
   // With wbar = wr - i wi: H^T wbar = (Hr^T wr + Hi^T wi) + i (Hi^T wr - Hr^T wi), and
   // Hr = Hf_r + w Hb_i, Hi = Hf_i - w Hb_r. The rows h.fu[s][k] = Hf_k^T y_s (k: vr, vi;
@@ -296,20 +318,10 @@ void HopfProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   // g_w = -w^H (-i B) v = i w^H B v
   const CVector bv = e.b.cast<Complex>() * e.v;
   const Complex gw = Complex(0.0, 1.0) * e.w.dot(bv);  // dot conjugates the first argument
-  Triplets t;
-  t.reserve(e.fu.nonZeros() + (n_ + 3) * (nf + 2));
-  add_equilibrium_rows(e.fu, e.fp, free_, t);
-  for (int j = 0; j < n_; ++j) {
-    t.emplace_back(n_, j, gur[j]);
-    t.emplace_back(n_ + 1, j, gui[j]);
-  }
-  for (int k = 0; k < nf; ++k) {
-    t.emplace_back(n_, n_ + k, gpr[free_[k]]);
-    t.emplace_back(n_ + 1, n_ + k, gpi[free_[k]]);
-  }
-  t.emplace_back(n_, n_ + nf, gw.real());
-  t.emplace_back(n_ + 1, n_ + nf, gw.imag());
-  jac = from_triplets(n_ + 2, unknowns(), t);
+  Vector row_r(unknowns()), row_i(unknowns());
+  row_r << gur, gpr(free_), gw.real();
+  row_i << gui, gpi(free_), gw.imag();
+  jac = augmented_jacobian(e.fu, e.fp, {&row_r, &row_i});
   if (keep) kept_.keep(x, jac);
 }
 
@@ -356,7 +368,7 @@ const FoldProblem::Evaluation& FoldProblem::evaluate(const Vector& x, bool adjoi
   if (!holds(last_, x)) {
     last_.reset();
     auto e = std::make_unique<Evaluation>();
-    e->evaluate(system_, x, parameters(x));
+    e->evaluate(system_, x, parameters(x), free_);
     if (!e->lu.factor(bordered<double>(e->fu, b_, c_), sparse_))
       throw Singular("fold system: the bordered matrix is singular", "fold bordered matrix");
     Vector rhs = Vector::Zero(n_ + 1);
@@ -394,12 +406,9 @@ void FoldProblem::jacobian(const Vector& x, SparseMatrix& jac) {
   system_.second_derivative_rows(e.u, e.p, v, Vector::Zero(n_), w, Vector::Zero(n_), h);
   const Vector gu = -h.fu[0][0];
   const Vector gp = -h.fp[0][0];
-  Triplets t;
-  t.reserve(e.fu.nonZeros() + (n_ + 2) * (free_.size() + 1));
-  add_equilibrium_rows(e.fu, e.fp, free_, t);
-  for (int j = 0; j < n_; ++j) t.emplace_back(n_, j, gu[j]);
-  for (std::size_t k = 0; k < free_.size(); ++k) t.emplace_back(n_, n_ + int(k), gp[free_[k]]);
-  jac = from_triplets(n_ + 1, unknowns(), t);
+  Vector row(unknowns());
+  row << gu, gp(free_);
+  jac = augmented_jacobian(e.fu, e.fp, {&row});
 }
 
 void FoldProblem::accept(const Vector& x) {

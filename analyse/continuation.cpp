@@ -10,19 +10,29 @@
 namespace shimmy::analyse {
 namespace {
 
-/// [jac; t^T] as one square sparse matrix.
+/// [jac; t^T] as one square sparse matrix, written column by column into the compressed
+/// storage: the new row is the last, so it ends each column of `jac` (whose row indices are
+/// ascending, as every Jacobian the problems build). Through triplets, the sort took a
+/// twentieth of a Hopf curve's time.
 SparseMatrix bordered_with_row(const SparseMatrix& jac, const Vector& t) {
   const int m = static_cast<int>(jac.rows());
   const int k = static_cast<int>(jac.cols());
-  std::vector<Eigen::Triplet<double, int>> triplets;
-  triplets.reserve(jac.nonZeros() + k);
-  for (int j = 0; j < k; ++j) {
-    for (SparseMatrix::InnerIterator it(jac, j); it; ++it) triplets.emplace_back(it.row(), j, it.value());
-    triplets.emplace_back(m, j, t[j]);
-  }
   SparseMatrix a(m + 1, k);
-  a.setFromTriplets(triplets.begin(), triplets.end());
-  a.makeCompressed();
+  a.resizeNonZeros(static_cast<Eigen::Index>(jac.nonZeros()) + k);
+  int* outer = a.outerIndexPtr();
+  int* inner = a.innerIndexPtr();
+  double* value = a.valuePtr();
+  int q = 0;
+  for (int j = 0; j < k; ++j) {
+    outer[j] = q;
+    for (SparseMatrix::InnerIterator it(jac, j); it; ++it, ++q) {
+      inner[q] = static_cast<int>(it.row());
+      value[q] = it.value();
+    }
+    inner[q] = m;
+    value[q++] = t[j];
+  }
+  outer[k] = q;
   return a;
 }
 
@@ -269,8 +279,10 @@ Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, 
   SparseMatrix jac;
   problem.jacobian(x, jac);
   const int k = problem.unknowns();
-  // In the scaled unknowns y = x / d the Jacobian is J diag(d).
-  if (scale) jac = jac * scale->asDiagonal();
+  // In the scaled unknowns y = x / d the Jacobian is J diag(d): column j times d_j.
+  if (scale)
+    for (int j = 0; j < k; ++j)
+      for (SparseMatrix::InnerIterator it(jac, j); it; ++it) it.valueRef() *= (*scale)[j];
   Vector seed;
   if (previous) {
     seed = scale ? Vector(previous->cwiseQuotient(*scale)) : *previous;

@@ -14,6 +14,14 @@ int System::parameter_index(const std::string& name) const {
   return static_cast<int>(it - names.begin());
 }
 
+void System::jacobian_free(const Vector& u, const Vector& p, const std::vector<int>& free, SparseMatrix& fu,
+                           Matrix& fp) const {
+  Matrix all;
+  jacobian(u, p, fu, free.empty() ? nullptr : &all);
+  fp.resize(dimension(), static_cast<Eigen::Index>(free.size()));
+  for (std::size_t k = 0; k < free.size(); ++k) fp.col(Eigen::Index(k)) = all.col(free[k]);
+}
+
 void System::jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
                             Vector& fy) const {
   SparseMatrix fu;

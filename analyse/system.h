@@ -55,6 +55,10 @@ class System {
   virtual void residual(const Vector& u, const Vector& p, Vector& f) const = 0;
   /// F_u (n x n, sparse storage even for dense systems) and, if fp is given, F_p (n x np).
   virtual void jacobian(const Vector& u, const Vector& p, SparseMatrix& fu, Matrix* fp) const = 0;
+  /// F_u and the columns `free` of F_p (n x free.size(), in that order): what an augmented
+  /// system with those free parameters needs. The default forms the whole F_p.
+  virtual void jacobian_free(const Vector& u, const Vector& p, const std::vector<int>& free, SparseMatrix& fu,
+                             Matrix& fp) const;
   /// The mass matrix B(u, p).
   [[nodiscard]] virtual SparseMatrix mass(const Vector& u, const Vector& p) const = 0;
   /// B(u, p) z without the matrix (a DAE integrator's residual B u' - F): the default
@@ -220,6 +224,34 @@ class AutoDiffSystem final : public System {
         for (int k = k0; k < std::min<int>(k0 + Chunk, p.size()); ++k)
           for (int i = 0; i < n_; ++i) (*fp)(i, k) = fd[i].d[k - k0];
       }
+    }
+  }
+
+  /// The free parameters ride in the lanes the last colour pass leaves unused (the nose
+  /// gear's 133 colours leave 3 of 8): F_p's own pass, one in 18, is saved.
+  void jacobian_free(const Vector& u, const Vector& p, const std::vector<int>& free, SparseMatrix& fu,
+                     Matrix& fp) const override {
+    const int nf = static_cast<int>(free.size());
+    const int lane0 = coloring_.colors % Chunk;  // the first unused lane of the last pass
+    if (nf == 0 || lane0 == 0 || lane0 + nf > Chunk) {
+      System::jacobian_free(u, p, free, fu, fp);
+      return;
+    }
+    using D = Dual<double, Chunk>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    fu = coloring_.pattern;
+    fp.resize(n_, nf);
+    const int last = coloring_.colors - lane0;  // the first colour of the last pass
+    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+      seed_colors<double>(u, c0, ud);  // lanes past the last colour stay zero
+      for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
+      if (c0 == last)
+        for (int k = 0; k < nf; ++k) pd[free[k]].d[lane0 + k] = 1.0;
+      model_.template rhs<D>(ud, pd, fd);
+      scatter_colors(c0, fd, fu, [](const double& x) { return x; });
+      if (c0 == last)
+        for (int k = 0; k < nf; ++k)
+          for (int i = 0; i < n_; ++i) fp(i, k) = fd[i].d[lane0 + k];
     }
   }
 

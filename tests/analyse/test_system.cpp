@@ -156,6 +156,34 @@ TEST(AutoDiff, ColouredSparseJacobianEqualsDenseJacobian) {
   EXPECT_EQ((ps - pd).cwiseAbs().maxCoeff(), 0.0);
 }
 
+TEST(AutoDiff, FreeColumnsOfFpInTheLastColourPassEqualTheWholeFp) {
+  // 7 colours leave one lane of 8 unused: one free parameter rides in it, two do not fit
+  // and take F_p's own pass; 120 colours leave none (the dense path).
+  const int cells = 60;
+  AutoDiffSystem<demos::Brusselator> sparse(demos::Brusselator{.cells = cells});
+  AutoDiffSystem<BrusselatorNoPattern> dense(BrusselatorNoPattern{demos::Brusselator{.cells = cells}});
+  const auto pv = demos::Brusselator::default_parameters(cells, 6.0);
+  const Vector p = Eigen::Map<const Vector>(pv.data(), pv.size());
+  const Vector u = random_vector(2 * cells, 4, 0.4).array() + 1.5;
+  SparseMatrix full_fu;
+  Matrix full_fp;
+  sparse.jacobian(u, p, full_fu, &full_fp);
+  ASSERT_GT((full_fp.cwiseAbs().colwise().maxCoeff().array() > 0.0).count(), 1);
+  for (const std::vector<int>& free :
+       {std::vector<int>{0}, std::vector<int>{3}, std::vector<int>{1, 3}, std::vector<int>{}}) {
+    for (const System* s : {static_cast<const System*>(&sparse), static_cast<const System*>(&dense)}) {
+      SparseMatrix fu;
+      Matrix fp;
+      s->jacobian_free(u, p, free, fu, fp);
+      EXPECT_EQ((Matrix(fu) - Matrix(full_fu)).cwiseAbs().maxCoeff(), 0.0);
+      ASSERT_EQ(fp.rows(), 2 * cells);
+      ASSERT_EQ(fp.cols(), static_cast<Eigen::Index>(free.size()));
+      for (std::size_t k = 0; k < free.size(); ++k)
+        EXPECT_EQ((fp.col(Eigen::Index(k)) - full_fp.col(free[k])).cwiseAbs().maxCoeff(), 0.0) << free[k];
+    }
+  }
+}
+
 TEST(AutoDiff, MassPencilOfTheCartesianPendulum) {
   AutoDiffSystem<demos::PendulumCartesian> s(demos::PendulumCartesian{});
   const Vector p{{0.0, 2.5, 1.0, 9.81, 0.1, 0.5}};
