@@ -65,6 +65,8 @@ class BorderedProblem : public Problem {
   BorderedProblem& operator=(const BorderedProblem&) = delete;
   [[nodiscard]] bool sparse() const override { return sparse_; }
   [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
+  /// The borders b, c (after `accept`, the null vectors of the point accepted).
+  [[nodiscard]] std::pair<const Border&, const Border&> borders() const { return {b_, c_}; }
 
  protected:
   BorderedProblem(const System& system, Vector p, std::vector<int> free, Border b, Border c, bool sparse)

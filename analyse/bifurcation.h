@@ -59,6 +59,9 @@ struct SpecialPoint {
   double bracket_lo = std::numeric_limits<double>::quiet_NaN();
   double bracket_hi = std::numeric_limits<double>::quiet_NaN();
   CVector mode;  // critical eigenvector (Hopf: q with F_u q = i w B q)
+  /// Hopf, as located: the left null vector p (p^H (F_u - i w B) = 0), for the curves
+  /// through the point (their borders); empty otherwise. Not written to files.
+  CVector adjoint_mode;
   std::string note;
 };
 
@@ -212,6 +215,31 @@ struct CurveOptions {
   void validate() const;
 };
 
+/// What both curves through a located Hopf point or fold start from, computed once: the
+/// point corrected onto the curve, its tangent, its tests and the curve problem's borders
+/// there. Each direction builds its own problem from the borders and takes the rest as it
+/// is: both then run as they would from their own start, without repeating its solves (the
+/// null vectors, the start's Newton and Jacobian, l1), and on any thread alike.
+struct CurveStart {
+  PointType type = PointType::hopf;  // of the point: the curve is of its kind
+  int first = 0, second = 0;         // the free parameters
+  Vector parameters;                 // the full parameter vector at the start
+  Vector x;                          // the curve problem's unknowns (u, p_first, p_second[, w])
+  Vector tangent;                    // oriented to increase p_first (direction +1)
+  int newton_iterations = 0;
+  CVector b, c;  // the borders (real for folds)
+  // The tests at the start: w, l1 and the sign of det F_u (Hopf), w^T B v (folds).
+  double omega = 0.0, l1 = std::numeric_limits<double>::quiet_NaN(), bt = 0.0;
+  int det_sign = 0;
+};
+/// The start of the curves through a located Hopf point or fold (InputError for another
+/// point; NumericalError or NoConvergence when the curve cannot start there). A Hopf point
+/// with its adjoint mode gives the borders at once, and its l1 when the start does not move.
+[[nodiscard]] CurveStart curve_start(const System& system, const SpecialPoint& point, int first, int second,
+                                     const CurveOptions& options);
+/// Continues the curve of `start` in the direction of options.continuation.direction.
+[[nodiscard]] Branch continue_curve(const System& system, const CurveStart& start, const CurveOptions& options);
+
 /// Continues a Hopf point in two parameters (the point's own and `second`).
 [[nodiscard]] Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
                                          const CurveOptions& options);
@@ -223,7 +251,6 @@ struct CurveOptions {
 /// before they leave the box of `options`, extrapolated along the start tangent (scaled
 /// arclength as the curves step it; +inf when no bound is ahead): a cost estimate to
 /// continue the longest curves first, not a prediction of where they go.
-[[nodiscard]] std::pair<double, double> curve_reach(const System& system, const SpecialPoint& start, int first,
-                                                    int second, const CurveOptions& options);
+[[nodiscard]] std::pair<double, double> curve_reach(const CurveStart& start, const CurveOptions& options);
 
 }  // namespace shimmy::analyse

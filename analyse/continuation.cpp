@@ -372,6 +372,11 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
   return p;
 }
 
+CurvePoint Continuation::start_at(CurvePoint p) const {
+  if (p.tangent[component_] * options_.direction < 0) p.tangent = -p.tangent;
+  return p;
+}
+
 namespace {
 /// The Taylor coefficients c2, c3 at (x1, t1) of the Hermite cubic through (x0, t0) and
 /// (x1, t1) in the arclength: x(s1 + s) ~ x1 + s t1 + s^2 c2 + s^3 c3. `chord` is the scaled

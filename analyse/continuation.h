@@ -157,6 +157,9 @@ class Continuation {
   /// x orthogonal to `direction` (default: the continued parameter's axis), and the first
   /// tangent is oriented along `direction` (default: the options' parameter direction).
   CurvePoint start(Vector x, const Vector* direction = nullptr);
+  /// Starts from a point `start` already gave (its x, tangent and Newton count), for
+  /// another direction: the tangent is oriented as `start` orients it for this one.
+  [[nodiscard]] CurvePoint start_at(CurvePoint p) const;
   /// One step from `from`; empty when the step fell below min_step.
   std::optional<CurvePoint> step(const CurvePoint& from);
   /// A corrected point at arclength `s` along the tangent of `from` (for locating events

@@ -94,10 +94,14 @@ std::pair<std::unique_ptr<HopfProblem>, Vector> hopf_curve_problem(const System&
   if (hopf.type != PointType::hopf || !hopf.located)
     throw input_error("Hopf curve: the starting point is not a located Hopf point");
   const int n = system.dimension();
-  HopfProblem start(system, hopf.p, {first}, hopf.mode, hopf.mode, sparse);
-  Vector x1(n + 2);
-  x1 << hopf.u, hopf.p[first], hopf.omega;
-  auto [v, w] = start.null_vectors(x1);
+  // The null vectors: as the location left them, else from the one-parameter system there.
+  CVector v = hopf.mode, w = hopf.adjoint_mode;
+  if (v.size() != n || w.size() != n) {
+    HopfProblem start(system, hopf.p, {first}, hopf.mode, hopf.mode, sparse);
+    Vector x1(n + 2);
+    x1 << hopf.u, hopf.p[first], hopf.omega;
+    std::tie(v, w) = start.null_vectors(x1);
+  }
   auto hp = std::make_unique<HopfProblem>(system, hopf.p, std::vector<int>{first, second}, w.normalized(),
                                           v.normalized(), sparse);
   Vector x(n + 3);
@@ -155,46 +159,58 @@ std::optional<Target> target_ahead(const Continuation& cont, const CurvePoint& f
   return best;
 }
 
+/// The tests along a curve: w, l1 and the sign of det F_u on Hopf curves (zero-Hopf and
+/// Bautin points), w^T B v on fold curves (Bogdanov-Takens).
+struct Tests {
+  double omega = 0.0, l1 = NAN;
+  int det_sign = 0;
+  double bt = 0.0;  // fold curves: w^T B v
+};
 template <typename ProblemT>
-Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, int second, const CurveOptions& options,
+Tests curve_tests(const System& system, ProblemT& problem, const Vector& x, bool sparse, double known_l1 = NAN) {
+  Tests t;
+  const int n = system.dimension();
+  const Vector u = x.head(n), p = problem.parameters(x);
+  if constexpr (std::is_same_v<ProblemT, HopfProblem>) {
+    t.omega = problem.omega(x);
+    // F_u as the Hopf system evaluated it; one factorisation gives both the sign of
+    // det F_u (zero-Hopf) and l1.
+    LuSolver<double> lu;
+    const bool regular = lu.factor(problem.linearisation(x).first, sparse);
+    t.det_sign = lu.sign_log_determinant().first;
+    if (std::isfinite(known_l1)) {
+      t.l1 = known_l1;
+    } else {
+      try {
+        if (!regular) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
+        t.l1 = hopf_lyapunov(system, problem, x, lu, sparse);
+      } catch (const NumericalError&) {
+        t.l1 = NAN;
+      }
+    }
+  } else {
+    auto [vg, wh] = problem.null_vectors(x);
+    const Vector v = vg.head(n).normalized(), w = wh.head(n).normalized();
+    t.bt = w.dot(system.mass(u, p) * v);
+  }
+  return t;
+}
+
+/// A curve from its start (curve_start) on `problem`, built from the start's borders.
+template <typename ProblemT>
+Branch run_curve(const System& system, ProblemT& problem, const CurveStart& start, const CurveOptions& options,
                  const char* kind) {
   constexpr bool hopf = std::is_same_v<ProblemT, HopfProblem>;
   const auto t0 = Clock::now();
   const int n = system.dimension();
   const bool sparse = use_sparse(system, options.eigen);
+  const int first = start.first, second = start.second;
   Branch br;
   br.kind = kind;
   br.parameter_names = system.parameter_names();
   br.free_parameters = {first, second};
-  Continuation cont(problem, curve_continuation(x, n, options, hopf), n);
-  struct Tests {
-    double omega = 0.0, l1 = NAN;
-    int det_sign = 0;
-    double bt = 0.0;  // fold curves: w^T B v
-  };
-  auto tests_at = [&](const CurvePoint& c) {
-    Tests t;
-    const Vector u = c.x.head(n), p = problem.parameters(c.x);
-    if constexpr (std::is_same_v<ProblemT, HopfProblem>) {
-      t.omega = problem.omega(c.x);
-      // F_u as the Hopf system evaluated it; one factorisation gives both the sign of
-      // det F_u (zero-Hopf) and l1.
-      LuSolver<double> lu;
-      const bool regular = lu.factor(problem.linearisation(c.x).first, sparse);
-      t.det_sign = lu.sign_log_determinant().first;
-      try {
-        if (!regular) throw Singular("Lyapunov coefficient: F_u is singular at the Hopf point", "F_u");
-        t.l1 = hopf_lyapunov(system, problem, c.x, lu, sparse);
-      } catch (const NumericalError&) {
-        t.l1 = NAN;
-      }
-    } else {
-      auto [vg, wh] = problem.null_vectors(c.x);
-      const Vector v = vg.head(n).normalized(), w = wh.head(n).normalized();
-      t.bt = w.dot(system.mass(u, p) * v);
-    }
-    return t;
-  };
+  Continuation cont(problem, curve_continuation(start.x, n, options, hopf), n);
+  auto tests_at = [&](const CurvePoint& c) { return curve_tests(system, problem, c.x, sparse); };
   auto record = [&](const CurvePoint& c, const Tests& t) {
     br.u.push_back(c.x.head(n));
     br.p.push_back(problem.parameters(c.x));
@@ -224,8 +240,22 @@ Branch run_curve(const System& system, ProblemT& problem, Vector x, int first, i
     }
     br.special.push_back(std::move(sp));
   };
-  CurvePoint current = cont.start(std::move(x));
-  Tests tc = tests_at(current);
+  CurvePoint first_point;
+  first_point.x = start.x;
+  first_point.tangent = start.tangent;
+  first_point.newton_iterations = start.newton_iterations;
+  CurvePoint current = cont.start_at(std::move(first_point));
+  // The problem as a start of its own would leave it: linearised at the point, with the
+  // Jacobian the first corrector takes (and the factors its residuals refine with).
+  {
+    SparseMatrix jac;
+    problem.jacobian(current.x, jac);
+  }
+  Tests tc;
+  tc.omega = start.omega;
+  tc.l1 = start.l1;
+  tc.det_sign = start.det_sign;
+  tc.bt = start.bt;
   record(current, tc);
   bool stop = false;
   while (!stop) {
@@ -362,46 +392,90 @@ void CurveOptions::validate() const {
   for (double v : second_values) detail::require_option(std::isfinite(v), "curve", "second_values", v, "finite values");
 }
 
+CurveStart curve_start(const System& system, const SpecialPoint& point, int first, int second,
+                       const CurveOptions& options) {
+  options.validate();
+  const int n = system.dimension();
+  const bool sparse = use_sparse(system, options.eigen);
+  CurveStart s;
+  s.type = point.type;
+  s.first = first;
+  s.second = second;
+  auto begin = [&](auto& problem, Vector x, bool hopf, double known_l1) {
+    CurveOptions plus = options;
+    plus.continuation.direction = +1;
+    Continuation cont(problem, curve_continuation(x, n, plus, hopf), n);
+    const Vector located = x;
+    const CurvePoint c = cont.start(std::move(x));
+    s.x = c.x;
+    s.tangent = c.tangent;
+    s.newton_iterations = c.newton_iterations;
+    s.parameters = problem.parameters(c.x);
+    const auto [b, cc] = problem.borders();
+    s.b = b.template cast<Complex>();
+    s.c = cc.template cast<Complex>();
+    // The located point's l1 where the start left it in place (the same point).
+    const Tests t =
+        curve_tests(system, problem, c.x, sparse, c.x == located ? known_l1 : std::numeric_limits<double>::quiet_NaN());
+    s.omega = t.omega;
+    s.l1 = t.l1;
+    s.det_sign = t.det_sign;
+    s.bt = t.bt;
+  };
+  if (point.type == PointType::hopf) {
+    auto [problem, x] = hopf_curve_problem(system, point, first, second, sparse);
+    begin(*problem, std::move(x), true, point.l1);
+  } else if (point.type == PointType::fold) {
+    auto [problem, x] = fold_curve_problem(system, point, first, second, sparse);
+    begin(*problem, std::move(x), false, std::numeric_limits<double>::quiet_NaN());
+  } else {
+    throw input_error("curve start: the point is neither a Hopf point nor a fold");
+  }
+  return s;
+}
+
+Branch continue_curve(const System& system, const CurveStart& start, const CurveOptions& options) {
+  options.validate();
+  const bool sparse = use_sparse(system, options.eigen);
+  const std::vector<int> free{start.first, start.second};
+  if (start.type == PointType::hopf) {
+    HopfProblem problem(system, start.parameters, free, start.b, start.c, sparse);
+    return run_curve(system, problem, start, options, "hopf_curve");
+  }
+  FoldProblem problem(system, start.parameters, free, start.b.real(), start.c.real(), sparse);
+  return run_curve(system, problem, start, options, "fold_curve");
+}
+
 Branch continue_hopf_curve(const System& system, const SpecialPoint& hopf, int first, int second,
                            const CurveOptions& options) {
-  options.validate();
-  auto [problem, x] = hopf_curve_problem(system, hopf, first, second, use_sparse(system, options.eigen));
-  return run_curve(system, *problem, std::move(x), first, second, options, "hopf_curve");
+  if (hopf.type != PointType::hopf || !hopf.located)
+    throw input_error("Hopf curve: the starting point is not a located Hopf point");
+  return continue_curve(system, curve_start(system, hopf, first, second, options), options);
 }
 
 Branch continue_fold_curve(const System& system, const SpecialPoint& fold, int first, int second,
                            const CurveOptions& options) {
-  options.validate();
-  auto [problem, x] = fold_curve_problem(system, fold, first, second, use_sparse(system, options.eigen));
-  return run_curve(system, *problem, std::move(x), first, second, options, "fold_curve");
+  if (fold.type != PointType::fold || !fold.located)
+    throw input_error("fold curve: the starting point is not a located fold");
+  return continue_curve(system, curve_start(system, fold, first, second, options), options);
 }
 
-std::pair<double, double> curve_reach(const System& system, const SpecialPoint& start, int first, int second,
-                                      const CurveOptions& options) {
-  const int n = system.dimension();
-  const bool sparse = use_sparse(system, options.eigen);
-  auto reach = [&](auto& problem, const Vector& x, bool hopf) {
-    const ContinuationOptions co = curve_continuation(x, n, options, hopf);
-    const Vector t = curve_tangent(problem, x, nullptr, n, +1, &co.scale);  // |t / d| = 1
-    const double lo[2] = {options.continuation.parameter_min, options.second_min};
-    const double hi[2] = {options.continuation.parameter_max, options.second_max};
-    std::pair<double, double> r{INFINITY, INFINITY};
-    for (int sigma : {+1, -1}) {
-      double& out = sigma > 0 ? r.first : r.second;
-      for (int k = 0; k < 2; ++k) {
-        const double rate = sigma * t[n + k];
-        if (rate > 0 && std::isfinite(hi[k])) out = std::min(out, (hi[k] - x[n + k]) / rate);
-        if (rate < 0 && std::isfinite(lo[k])) out = std::min(out, (lo[k] - x[n + k]) / rate);
-      }
+std::pair<double, double> curve_reach(const CurveStart& start, const CurveOptions& options) {
+  // The unknowns end with the two parameters (and a Hopf curve's w); the start's tangent
+  // is unit in the curve's scaled unknowns, as the curves step it.
+  const int n = static_cast<int>(start.x.size()) - (start.type == PointType::hopf ? 3 : 2);
+  const double lo[2] = {options.continuation.parameter_min, options.second_min};
+  const double hi[2] = {options.continuation.parameter_max, options.second_max};
+  std::pair<double, double> r{INFINITY, INFINITY};
+  for (int sigma : {+1, -1}) {
+    double& out = sigma > 0 ? r.first : r.second;
+    for (int k = 0; k < 2; ++k) {
+      const double rate = sigma * start.tangent[n + k];
+      if (rate > 0 && std::isfinite(hi[k])) out = std::min(out, (hi[k] - start.x[n + k]) / rate);
+      if (rate < 0 && std::isfinite(lo[k])) out = std::min(out, (lo[k] - start.x[n + k]) / rate);
     }
-    return r;
-  };
-  if (start.type == PointType::hopf) {
-    auto [problem, x] = hopf_curve_problem(system, start, first, second, sparse);
-    return reach(*problem, x, true);
   }
-  auto [problem, x] = fold_curve_problem(system, start, first, second, sparse);
-  return reach(*problem, x, false);
+  return r;
 }
 
 }  // namespace shimmy::analyse

@@ -86,7 +86,11 @@ SpecialPoint locate_hopf(const System& system, const Vector& u, const Vector& p,
   if (sp.omega < 0) sp.omega = -sp.omega;
   auto [v, wl] = hp.null_vectors(x);
   sp.mode = v.normalized();
-  if (hp.omega(x) < 0) sp.mode = sp.mode.conjugate().eval();
+  sp.adjoint_mode = wl.normalized();
+  if (hp.omega(x) < 0) {
+    sp.mode = sp.mode.conjugate().eval();
+    sp.adjoint_mode = sp.adjoint_mode.conjugate().eval();
+  }
   if (lyapunov) {
     // The null vectors of the bordered solves at the located point are exact to Newton's
     // tolerance (A v = -g b with g converged to zero), whatever the borders.

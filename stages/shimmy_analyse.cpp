@@ -36,6 +36,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -590,17 +591,20 @@ class CurveJobs {
         pool_(threads_) {}
 
   /// Queues the two curves of a located point of the wanted type, the longer first when
-  /// several threads share them (estimated along the start tangents; the results are the
-  /// same). From the branch's thread, or from the one that located the point.
+  /// several threads share them (estimated along the start tangent; the results are the
+  /// same). Their start is computed here, once for both. From the branch's thread, or from
+  /// the one that located the point.
   void add(const analyse::SpecialPoint& sp) {
     if (sp.type != want_ || !sp.located) return;
+    // A start that fails fails both curves, in their jobs, as a curve's own start would.
+    auto start = std::make_shared<analyse::CurveStart>();
+    std::exception_ptr failed;
     std::pair<double, double> reach{0.0, 0.0};
-    if (threads_ > 1) {
-      try {
-        reach = analyse::curve_reach(system_, sp, k_, second_.index, options_for(+1));
-      } catch (const NumericalError&) {
-        // No estimate: the curve itself will say what fails.
-      }
+    try {
+      *start = analyse::curve_start(system_, sp, k_, second_.index, options_for(+1));
+      reach = analyse::curve_reach(*start, options_for(+1));
+    } catch (...) {
+      failed = std::current_exception();
     }
     const std::scoped_lock lock(adding_);
     for (int direction : {+1, -1}) {
@@ -610,13 +614,13 @@ class CurveJobs {
       curves_.push_back(std::make_unique<analyse::Branch>());
       analyse::Branch* out = curves_.back().get();
       pool_.submit(
-          [this, sp, direction, out] {
+          [this, start, failed, direction, out] {
+            if (failed) std::rethrow_exception(failed);
             analyse::CurveOptions co = options_for(direction);
             // Between its points a curve runs the branch's spectra and Hopf locations that
             // are waiting: the branch, on the critical path, then waits for none of them.
             if (threads_ > 1) co.after_point = [this] { pool_.run_urgent(); };
-            *out = want_ == analyse::PointType::hopf ? analyse::continue_hopf_curve(system_, sp, k_, second_.index, co)
-                                                     : analyse::continue_fold_curve(system_, sp, k_, second_.index, co);
+            *out = analyse::continue_curve(system_, *start, co);
           },
           direction > 0 ? reach.first : reach.second);
     }

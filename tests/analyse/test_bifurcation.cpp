@@ -257,6 +257,46 @@ TEST(AbModel, HopfCurveEndsAtTheBogdanovTakensPoint) {
   EXPECT_EQ(curve.stop_reason, StopReason::bogdanov_takens);
 }
 
+TEST(AbModel, BothCurvesFromOneStartRunAsFromTheirOwnAndKeepTheLocatedL1) {
+  AutoDiffSystem<demos::AB> system(demos::AB{});
+  const Branch br = ab_equilibria_b14(system, 0.6);
+  const auto hb = of_type(br, PointType::hopf);
+  ASSERT_EQ(hb.size(), 1u);
+  ASSERT_EQ(hb[0]->adjoint_mode.size(), 2);
+  CurveOptions co;
+  co.second_min = 10.0;
+  co.second_max = 18.0;
+  const CurveStart start = curve_start(system, *hb[0], 0, 1, co);
+  // The located point is on the curve already: the start keeps it, and its l1.
+  EXPECT_EQ(start.newton_iterations, 0);
+  EXPECT_EQ(start.l1, hb[0]->l1);
+  // The same start without the location's left vector: borders of the same null space,
+  // the same point, tangent and l1.
+  SpecialPoint bare = *hb[0];
+  bare.adjoint_mode.resize(0);
+  const CurveStart again = curve_start(system, bare, 0, 1, co);
+  EXPECT_EQ(again.x, start.x);
+  EXPECT_LT((again.tangent - start.tangent).norm(), 1e-12 * start.tangent.norm());
+  EXPECT_NEAR(again.l1, start.l1, 1e-10 * std::abs(start.l1));
+  for (int direction : {+1, -1}) {
+    co.continuation.direction = direction;
+    const Branch shared = continue_curve(system, start, co);
+    const Branch own = continue_hopf_curve(system, *hb[0], 0, 1, co);
+    ASSERT_GT(shared.u.size(), 3u);
+    ASSERT_EQ(shared.u.size(), own.u.size());
+    for (std::size_t i = 0; i < shared.u.size(); ++i) {
+      EXPECT_EQ(shared.u[i], own.u[i]) << "direction " << direction << ", point " << i;
+      EXPECT_EQ(shared.p[i], own.p[i]);
+      EXPECT_EQ(shared.l1[i], own.l1[i]);
+    }
+    // Each direction leaves the start the way it says: D (the first parameter) grows with +1.
+    EXPECT_GT(direction * (shared.p[1][0] - shared.p[0][0]), 0.0);
+  }
+  const auto [ahead, behind] = curve_reach(start, co);
+  EXPECT_GT(ahead, 0.0);
+  EXPECT_GT(behind, 0.0);
+}
+
 TEST(AbModel, HopfCurveGetsExactPointsAtRequestedValuesOfTheSecondParameter) {
   AutoDiffSystem<demos::AB> system(demos::AB{});
   const Branch br = ab_equilibria_b14(system, 0.6);
