@@ -25,12 +25,53 @@
 #include "analyse/dual.h"
 
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
+#include <new>
 #include <type_traits>
 #include <utility>
 #include <vector>
 
 namespace shimmy::analyse {
+
+namespace detail {
+/// Maps `bytes` (a multiple of 2 MiB) aligned to 2 MiB, marked for transparent huge pages
+/// where the kernel has them; throws std::bad_alloc when it refuses the mapping.
+[[nodiscard]] void* map_huge_pages(std::size_t bytes);
+void unmap_huge_pages(void* p, std::size_t bytes) noexcept;
+}  // namespace detail
+
+/// An allocator for the tape and its adjoints, whose first use on a thread fills megabytes:
+/// blocks of 2 MiB and more are mapped on their own, aligned and marked for transparent
+/// huge pages, so that filling them faults a few huge pages in instead of thousands of
+/// small ones. On the nose gear the first reverse sweep on a thread took 19 ms where the
+/// next take 0.8 ms: 1,500 page faults for the 6 MB of the tape, at about 12 us each in a
+/// virtual machine. Smaller blocks come from the heap.
+template <typename T>
+struct HugePageAllocator {
+  using value_type = T;
+  static constexpr std::size_t k_huge = std::size_t{2} << 20;
+  HugePageAllocator() = default;
+  template <typename U>
+  constexpr HugePageAllocator(const HugePageAllocator<U>& /*other*/) noexcept {}  // NOLINT(google-explicit-constructor)
+  [[nodiscard]] T* allocate(std::size_t n) {
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes >= k_huge) return static_cast<T*>(detail::map_huge_pages(rounded(bytes)));
+    return static_cast<T*>(::operator new (bytes, std::align_val_t{alignof(T)}));
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes >= k_huge)
+      detail::unmap_huge_pages(p, rounded(bytes));
+    else
+      ::operator delete (p, std::align_val_t{alignof(T)});
+  }
+  friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
+
+ private:
+  static std::size_t rounded(std::size_t bytes) { return (bytes + k_huge - 1) / k_huge * k_huge; }
+};
 
 template <typename V>
 class Tape;
@@ -69,6 +110,10 @@ class Tape {
   void clear() {
     nodes_.clear();
     inputs_ = 0;
+    // As long as the longest tape any thread has swept: a thread's first recording then
+    // does not copy its nodes over again at each doubling.
+    if (const std::size_t longest = longest_.load(std::memory_order_relaxed); nodes_.capacity() < longest)
+      nodes_.reserve(longest);
   }
   /// A new independent variable (inputs are numbered 0, 1, ... in the order they are made,
   /// before any operation).
@@ -94,8 +139,12 @@ class Tape {
     // The adjoints of every node live in one buffer per thread, kept from sweep to sweep:
     // allocated afresh, its megabytes were faulted in again each time, and threads sweeping
     // at once spent more time in the kernel than in the sweep.
-    thread_local std::vector<std::array<V, S>> adj;
+    thread_local std::vector<std::array<V, S>, HugePageAllocator<std::array<V, S>>> adj;
     adj.assign(nodes_.size(), std::array<V, S>{});
+    for (std::size_t longest = longest_.load(std::memory_order_relaxed);
+         longest < nodes_.size() &&
+         !longest_.compare_exchange_weak(longest, nodes_.size(), std::memory_order_relaxed);) {
+    }
     for (const auto& [node, y] : seeds)
       if (node >= 0)
         for (int s = 0; s < S; ++s) adj[node][s] += y[s];
@@ -111,8 +160,9 @@ class Tape {
   }
 
  private:
-  std::vector<Node> nodes_;
+  std::vector<Node, HugePageAllocator<Node>> nodes_;
   int inputs_ = 0;
+  static inline std::atomic<std::size_t> longest_{0};
 };
 
 /// Makes `tape` (cleared) the one Taped<V> operations record on, for the scope's lifetime.

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace shimmy::analyse {
 namespace {
@@ -39,6 +42,26 @@ std::array<double, 3> closed_form_gradient(double x, double y, double z) {
   const double gy = x / z - 1.0 / y + std::cos(y) * std::cos(z) - (1 - t * t) + x / r2 - 2.0 / (y * y) + 2.0 - 1.0;
   const double gz = -x * y / (z * z) + z / s - std::sin(y) * std::sin(z) + 1.0 / (1 + z * z) + 2.5 * std::pow(z, 1.5);
   return {k * gx, k * gy, k * gz};
+}
+
+TEST(Tape, HugePageBuffersKeepTheirContentsAsTheyGrowAndAreAligned) {
+  // Below 2 MiB from the heap, from then on mapped in 2 MiB-aligned blocks: growing across
+  // the threshold and by doubling past it copies every element.
+  std::vector<std::array<double, 3>, HugePageAllocator<std::array<double, 3>>> v;
+  for (int i = 0; i < 300000; ++i) {  // 7.2 MB at the end
+    v.push_back({double(i), -double(i), 0.5 * i});
+    if (v.capacity() * sizeof(v[0]) >= HugePageAllocator<char>::k_huge && v.size() == v.capacity()) {
+      EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.data()) % HugePageAllocator<char>::k_huge, 0u);
+    }
+  }
+  for (int i = 0; i < 300000; i += 997) {
+    EXPECT_EQ(v[i][0], double(i));
+    EXPECT_EQ(v[i][1], -double(i));
+    EXPECT_EQ(v[i][2], 0.5 * i);
+  }
+  v.assign(10, {1.0, 2.0, 3.0});
+  v.shrink_to_fit();  // back to a heap block
+  EXPECT_EQ(v[9][2], 3.0);
 }
 
 TEST(Tape, GradientOfAClosedFormWithEveryElementaryFunction) {
