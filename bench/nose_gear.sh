@@ -4,7 +4,7 @@
 # the branch at 20 kN), the stability map (Hopf curves in (V, Fz) on the machine's threads,
 # and the same curves on one thread as the baseline), the 11 slices in V and the
 # simulations that verify it, with the map's cost as a fraction of the simulation grid's
-# (the issue's goal: at least 100 times cheaper).
+# (the issue's goal: at least 100 times cheaper). The map's times are medians of a few runs.
 #
 #   bench/nose_gear.sh [BUILD_DIR]     (default build/release)
 set -euo pipefail
@@ -29,17 +29,29 @@ step "assemble" "$OUT/model.h5"
 step "airborne equilibrium (n_k = 0)" "$OUT/airborne/nk0/equilibrium.h5"
 step "branch in V at 20 kN" "$OUT/branch/continue.h5"
 step "map: Hopf curves in (V, Fz)" "$OUT/map/hopf-curve.h5"
-# The same curves on one thread, in this run: the baseline of the threads' speed-up.
-t0=$(date +%s.%N)
-mkdir -p "$OUT/map1"
+# The map takes a third of a second, where a busy moment of the machine shows: its time is
+# the median of 5 runs (the DAG's own first), each writing afresh.
 curves=$(make -s -C data/nose_gear --eval 'print-map-curves: ; @echo $(MAP_CURVES)' print-map-curves)
-# shellcheck disable=SC2086  # the Makefile's arguments, split as make splits them
-"$BIN/shimmy-analyse" hopf-curve --system "$OUT/model.h5" $curves -j 1 -o "$OUT/map1" -q
-t1=$(date +%s.%N)
-T[one]=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
-printf '%-34s %8.2f s (%.2f x the threads)\n' "map: the same on one thread" "${T[one]}" \
-  "$(awk -v a="${T[one]}" -v b="${T[map: Hopf curves in (V, Fz)]}" 'BEGIN { print a / b }')"
+map_times() {  # threads, runs: the wall time of each run of the map on that many threads
+  local k t0 t1
+  for ((k = 0; k < $2; ++k)); do
+    rm -rf "$OUT/map_again" && mkdir -p "$OUT/map_again"
+    t0=$(date +%s.%N)
+    # shellcheck disable=SC2086  # the Makefile's arguments, split as make splits them
+    "$BIN/shimmy-analyse" hopf-curve --system "$OUT/model.h5" $curves -j "$1" -o "$OUT/map_again" -q
+    t1=$(date +%s.%N)
+    awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }'
+  done
+}
+median() { sort -g | awk '{ t[NR] = $1 } END { print t[int((NR + 1) / 2)] }'; }
+map="map: Hopf curves in (V, Fz)"
+T[$map]=$({ echo "${T[$map]}"; map_times "$(nproc)" 4; } | median)
+printf '%-34s %8.2f s\n' "map: the median of 5 runs" "${T[$map]}"
+# The same curves on one thread, in this run: the baseline of the threads' speed-up.
+T[one]=$(map_times 1 3 | median)
+printf '%-34s %8.2f s (%.2f x the threads; median of 3)\n' "map: the same on one thread" "${T[one]}" \
+  "$(awk -v a="${T[one]}" -v b="${T[$map]}" 'BEGIN { print a / b }')"
 step "map: 11 slices in V" "$OUT/map/slices.csv"
 step "map: 30 simulations (1 s each)" "$OUT/map/simulations.csv"
-awk -v m="${T[map: Hopf curves in (V, Fz)]}" -v s="${T[map: 30 simulations (1 s each)]}" \
+awk -v m="${T[$map]}" -v s="${T[map: 30 simulations (1 s each)]}" \
   'BEGIN { printf "map (Hopf curves) / simulation grid: %.3g (the simulations cost %.1f maps)\n", m / s, s / m }'
