@@ -18,11 +18,8 @@ add_library(shimmy_analyse
   bifurcation.cpp
   derivative_check.cpp
   linear_algebra.cpp
-  detection.cpp
-  tape.cpp)
+  detection.cpp)
 set_target_properties(shimmy_analyse PROPERTIES UNITY_BUILD_BATCH_SIZE 4)
-# The tape's page mapping (a few lines of system calls) compiles alone, out of the batches.
-set_source_files_properties(tape.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_library(shimmy::analyse ALIAS shimmy_analyse)
 target_link_libraries(shimmy_analyse
   PUBLIC shimmy::io

@@ -23,6 +23,7 @@
 ///     }
 
 #include "analyse/dual.h"
+#include "io/memory.h"
 
 #include <array>
 #include <atomic>
@@ -34,13 +35,6 @@
 #include <vector>
 
 namespace shimmy::analyse {
-
-namespace detail {
-/// Maps `bytes` (a multiple of 2 MiB) aligned to 2 MiB, marked for transparent huge pages
-/// where the kernel has them; throws std::bad_alloc when it refuses the mapping.
-[[nodiscard]] void* map_huge_pages(std::size_t bytes);
-void unmap_huge_pages(void* p, std::size_t bytes) noexcept;
-}  // namespace detail
 
 /// An allocator for the tape and its adjoints, whose first use on a thread fills megabytes:
 /// blocks of 2 MiB and more are mapped on their own, aligned and marked for transparent
@@ -57,13 +51,13 @@ struct HugePageAllocator {
   constexpr HugePageAllocator(const HugePageAllocator<U>& /*other*/) noexcept {}  // NOLINT(google-explicit-constructor)
   [[nodiscard]] T* allocate(std::size_t n) {
     const std::size_t bytes = n * sizeof(T);
-    if (bytes >= k_huge) return static_cast<T*>(detail::map_huge_pages(rounded(bytes)));
+    if (bytes >= k_huge) return static_cast<T*>(io::map_huge_pages(rounded(bytes)));
     return static_cast<T*>(::operator new (bytes, std::align_val_t{alignof(T)}));
   }
   void deallocate(T* p, std::size_t n) noexcept {
     const std::size_t bytes = n * sizeof(T);
     if (bytes >= k_huge)
-      detail::unmap_huge_pages(p, rounded(bytes));
+      io::unmap_huge_pages(p, rounded(bytes));
     else
       ::operator delete (p, std::align_val_t{alignof(T)});
   }

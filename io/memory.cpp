@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <new>
 #include <string>
 
 namespace shimmy::io {
@@ -23,7 +24,7 @@ bool tuning_opted_out() {
 void advise_huge_pages(void* data, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE
   constexpr std::size_t k_huge = std::size_t{2} << 20;
-  if (bytes < 2 * k_huge) return;
+  if (bytes < k_huge) return;
   const auto begin = reinterpret_cast<std::uintptr_t>(data);
   const std::uintptr_t first = (begin + k_huge - 1) & ~(k_huge - 1);
   const std::uintptr_t last = (begin + bytes) & ~(k_huge - 1);
@@ -33,6 +34,23 @@ void advise_huge_pages(void* data, std::size_t bytes) {
   (void)bytes;
 #endif
 }
+
+void* map_huge_pages(std::size_t bytes) {
+  constexpr std::size_t k_huge = std::size_t{2} << 20;
+  // One huge page more than asked, then what lies outside the 2 MiB-aligned block unmapped.
+  void* raw = mmap(nullptr, bytes + k_huge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const auto start = reinterpret_cast<std::uintptr_t>(raw);
+  const std::uintptr_t aligned = (start + k_huge - 1) / k_huge * k_huge;
+  if (aligned > start) munmap(raw, aligned - start);
+  if (const std::uintptr_t end = start + bytes + k_huge; end > aligned + bytes)
+    munmap(reinterpret_cast<void*>(aligned + bytes), end - (aligned + bytes));
+  void* data = reinterpret_cast<void*>(aligned);
+  advise_huge_pages(data, bytes);
+  return data;
+}
+
+void unmap_huge_pages(void* data, std::size_t bytes) noexcept { munmap(data, bytes); }
 
 void tune_malloc_for_large_arrays(char** argv) {
 #ifdef __linux__

@@ -15,6 +15,14 @@ namespace shimmy::io {
 /// unsupported.
 void advise_huge_pages(void* data, std::size_t bytes);
 
+/// Maps `bytes` (a multiple of 2 MiB) of fresh memory aligned to 2 MiB, advised for
+/// transparent huge pages: a block of its own, whose first touch faults a few huge pages in
+/// instead of thousands of small ones (for buffers that a thread fills once and reuses, such
+/// as the AD tape's). Throws std::bad_alloc when the kernel refuses the mapping.
+[[nodiscard]] void* map_huge_pages(std::size_t bytes);
+/// Unmaps a block of `map_huge_pages` (the same `bytes`).
+void unmap_huge_pages(void* data, std::size_t bytes) noexcept;
+
 /// Sets glibc's malloc up for programs that allocate, free and allocate again arrays of
 /// hundreds of MB, where every first touch of fresh memory costs (docs/performance.md):
 ///  - huge pages: when the kernel gives transparent huge pages only on request
