@@ -203,16 +203,10 @@ class AutoDiffSystem final : public System {
   }
 
   void jacobian(const Vector& u, const Vector& p, SparseMatrix& fu, Matrix* fp) const override {
-    using D = Dual<double, Chunk>;
-    std::vector<D> ud(n_), pd(p.size()), fd(n_);
-    fu = coloring_.pattern;
-    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
-      seed_colors<double>(u, c0, ud);
-      for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
-      model_.template rhs<D>(ud, pd, fd);
-      scatter_colors(c0, fd, fu, [](const double& x) { return x; });
-    }
+    colour_passes(u, p, fu, {}, nullptr);
     if (fp) {
+      using D = Dual<double, Chunk>;
+      std::vector<D> ud(n_), pd(p.size()), fd(n_);
       fp->setZero(n_, p.size());
       for (int k0 = 0; k0 < p.size(); k0 += Chunk) {
         for (int i = 0; i < n_; ++i) ud[i] = D(u[i]);
@@ -237,22 +231,7 @@ class AutoDiffSystem final : public System {
       System::jacobian_free(u, p, free, fu, fp);
       return;
     }
-    using D = Dual<double, Chunk>;
-    std::vector<D> ud(n_), pd(p.size()), fd(n_);
-    fu = coloring_.pattern;
-    fp.resize(n_, nf);
-    const int last = coloring_.colors - lane0;  // the first colour of the last pass
-    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
-      seed_colors<double>(u, c0, ud);  // lanes past the last colour stay zero
-      for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
-      if (c0 == last)
-        for (int k = 0; k < nf; ++k) pd[free[k]].d[lane0 + k] = 1.0;
-      model_.template rhs<D>(ud, pd, fd);
-      scatter_colors(c0, fd, fu, [](const double& x) { return x; });
-      if (c0 == last)
-        for (int k = 0; k < nf; ++k)
-          for (int i = 0; i < n_; ++i) fp(i, k) = fd[i].d[lane0 + k];
-    }
+    colour_passes(u, p, fu, free, &fp);
   }
 
   [[nodiscard]] SparseMatrix mass(const Vector& u, const Vector& p) const override {
@@ -535,6 +514,30 @@ class AutoDiffSystem final : public System {
   template <typename Inner, typename D>
   void seed_colors(const Vector& x, int c0, std::vector<D>& xd) const {
     seed_colors<Inner>(x, c0, xd, coloring_);
+  }
+  /// F_u by one forward pass per Chunk colours; with `fp`, also the columns `free` of F_p
+  /// (n x free.size()) from the lanes the last pass leaves unused, which must hold them.
+  void colour_passes(const Vector& u, const Vector& p, SparseMatrix& fu, const std::vector<int>& free,
+                     Matrix* fp) const {
+    using D = Dual<double, Chunk>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    const int nf = static_cast<int>(free.size());
+    const int lane0 = coloring_.colors % Chunk;  // the first unused lane of the last pass
+    const int last = coloring_.colors - lane0;   // the first colour of the last pass
+    fu = coloring_.pattern;
+    if (fp) fp->resize(n_, nf);
+    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+      seed_colors<double>(u, c0, ud);  // lanes past the last colour stay zero
+      for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
+      const bool lanes = fp && c0 == last;
+      if (lanes)
+        for (int k = 0; k < nf; ++k) pd[free[k]].d[lane0 + k] = 1.0;
+      model_.template rhs<D>(ud, pd, fd);
+      scatter_colors(c0, fd, fu, [](const double& x) { return x; });
+      if (lanes)
+        for (int k = 0; k < nf; ++k)
+          for (int i = 0; i < n_; ++i) (*fp)(i, k) = fd[i].d[lane0 + k];
+    }
   }
   template <typename Inner, typename D>
   void seed_colors(const Vector& x, int c0, std::vector<D>& xd, const Coloring& coloring) const {

@@ -45,7 +45,7 @@ namespace shimmy::analyse {
 template <typename T>
 struct HugePageAllocator {
   using value_type = T;
-  static constexpr std::size_t k_huge = std::size_t{2} << 20;
+  static constexpr std::size_t k_huge = io::k_huge_page_bytes;
   HugePageAllocator() = default;
   template <typename U>
   constexpr HugePageAllocator(const HugePageAllocator<U>& /*other*/) noexcept {}  // NOLINT(google-explicit-constructor)

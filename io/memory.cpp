@@ -23,7 +23,7 @@ bool tuning_opted_out() {
 
 void advise_huge_pages(void* data, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE
-  constexpr std::size_t k_huge = std::size_t{2} << 20;
+  constexpr std::size_t k_huge = k_huge_page_bytes;
   if (bytes < k_huge) return;
   const auto begin = reinterpret_cast<std::uintptr_t>(data);
   const std::uintptr_t first = (begin + k_huge - 1) & ~(k_huge - 1);
@@ -36,7 +36,7 @@ void advise_huge_pages(void* data, std::size_t bytes) {
 }
 
 void* map_huge_pages(std::size_t bytes) {
-  constexpr std::size_t k_huge = std::size_t{2} << 20;
+  constexpr std::size_t k_huge = k_huge_page_bytes;
   // One huge page more than asked, then what lies outside the 2 MiB-aligned block unmapped.
   void* raw = mmap(nullptr, bytes + k_huge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (raw == MAP_FAILED) throw std::bad_alloc();

@@ -9,6 +9,9 @@
 
 namespace shimmy::io {
 
+/// The size of a transparent huge page on x86-64 Linux [bytes].
+inline constexpr std::size_t k_huge_page_bytes = std::size_t{2} << 20;
+
 /// Asks the kernel to back [data, data + bytes) with transparent huge pages (Linux
 /// madvise MADV_HUGEPAGE). Call before first touching freshly allocated memory: large
 /// sparse matrices then fault in 2 MiB pages instead of 4 KiB ones. A no-op where
