@@ -260,9 +260,140 @@ class EliminatingComplexLu {
   int order_sign_ = 1;
 };
 
+/// Dense real LU that takes the singleton rows out first. A row with one nonzero entry
+/// fixes its unknown outright (x_j = b_i / a_ij), and removing the row and the unknown
+/// leaves the other entries as they are: no arithmetic, no growth, whatever the entry's
+/// size. On F_u of a mechanical model, and on the augmented Jacobians built on it, these
+/// are the kinematic rows q' = v of the translations and the modal coordinates (67 of the
+/// nose gear's 206), and partial pivoting on the rest takes (1 - 67/206)^3 = 0.31 of the
+/// whole matrix's flops. Of several singletons in one column (a singular matrix) only the
+/// first is taken: the rest stay for the LU, whose zero pivot then shows it.
+///   [D 0; X S] = P_r A P_c^T   (rows: singletons, rest; columns: theirs, rest).
+class EliminatingRealLu {
+ public:
+  using Mat = Eigen::MatrixXd;
+  using Vec = Eigen::VectorXd;
+  void compute(Mat a) {
+    const int n = static_cast<int>(a.rows());
+    std::vector<int> count(static_cast<std::size_t>(n), 0), where(static_cast<std::size_t>(n), -1);
+    for (int k = 0; k < n; ++k)
+      for (int i = 0; i < n; ++i)
+        if (a(i, k) != 0.0) {
+          ++count[static_cast<std::size_t>(i)];
+          where[static_cast<std::size_t>(i)] = k;
+        }
+    std::vector<char> taken_row(static_cast<std::size_t>(n), 0), taken_col(static_cast<std::size_t>(n), 0);
+    srows_.clear();
+    scols_.clear();
+    for (int i = 0; i < n; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (count[ui] != 1 || taken_col[static_cast<std::size_t>(where[ui])]) continue;
+      srows_.push_back(i);
+      scols_.push_back(where[ui]);
+      taken_row[ui] = 1;
+      taken_col[static_cast<std::size_t>(where[ui])] = 1;
+    }
+    if (srows_.empty()) {
+      rrows_.clear();
+      rcols_.clear();
+      d_.resize(0);
+      x_.resize(0, 0);
+      order_sign_ = 1;
+      inner_.compute(std::move(a));
+      return;
+    }
+    rrows_.clear();
+    rcols_.clear();
+    for (int i = 0; i < n; ++i) {
+      if (!taken_row[static_cast<std::size_t>(i)]) rrows_.push_back(i);
+      if (!taken_col[static_cast<std::size_t>(i)]) rcols_.push_back(i);
+    }
+    order_sign_ = order_sign(srows_, rrows_) * order_sign(scols_, rcols_);
+    const int ns = static_cast<int>(srows_.size()), nr = n - ns;
+    d_.resize(ns);
+    for (int k = 0; k < ns; ++k) d_[k] = a(srows_[static_cast<std::size_t>(k)], scols_[static_cast<std::size_t>(k)]);
+    x_.resize(nr, ns);
+    for (int k = 0; k < ns; ++k)
+      for (int r = 0; r < nr; ++r)
+        x_(r, k) = a(rrows_[static_cast<std::size_t>(r)], scols_[static_cast<std::size_t>(k)]);
+    Mat s(nr, nr);
+    for (int c = 0; c < nr; ++c)
+      for (int r = 0; r < nr; ++r)
+        s(r, c) = a(rrows_[static_cast<std::size_t>(r)], rcols_[static_cast<std::size_t>(c)]);
+    inner_.compute(std::move(s));
+  }
+  /// A x = b: x_s = D^-1 b_s, then S x_r = b_r - X x_s.
+  template <typename B>
+  [[nodiscard]] B solve(const B& b) const {
+    if (srows_.empty()) return inner_.solve(b);
+    const int ns = static_cast<int>(srows_.size()), nr = static_cast<int>(rrows_.size());
+    B xs(ns, b.cols()), br(nr, b.cols());
+    for (int k = 0; k < ns; ++k) xs.row(k) = b.row(srows_[static_cast<std::size_t>(k)]) / d_[k];
+    for (int r = 0; r < nr; ++r) br.row(r) = b.row(rrows_[static_cast<std::size_t>(r)]);
+    if (nr > 0) br.noalias() -= x_ * xs;
+    B x(b.rows(), b.cols());
+    for (int k = 0; k < ns; ++k) x.row(scols_[static_cast<std::size_t>(k)]) = xs.row(k);
+    if (nr > 0) {
+      const B xr = inner_.solve(br);
+      for (int r = 0; r < nr; ++r) x.row(rcols_[static_cast<std::size_t>(r)]) = xr.row(r);
+    }
+    return x;
+  }
+  /// A^T y = c: S^T y_r = c_r, then y_s = D^-1 (c_s - X^T y_r).
+  [[nodiscard]] Vec solve_adjoint(const Vec& c) const {
+    Vec y;
+    if (srows_.empty()) {
+      y = inner_.transpose().solve(c);  // assigned, not nested: Eigen evaluates transposed solves by assignment
+      return y;
+    }
+    const int ns = static_cast<int>(srows_.size()), nr = static_cast<int>(rrows_.size());
+    Vec cr(nr), ys(ns);
+    for (int r = 0; r < nr; ++r) cr[r] = c[rcols_[static_cast<std::size_t>(r)]];
+    for (int k = 0; k < ns; ++k) ys[k] = c[scols_[static_cast<std::size_t>(k)]];
+    y.resize(c.size());
+    if (nr > 0) {
+      Vec yr;
+      yr = inner_.transpose().solve(cr);
+      ys.noalias() -= x_.transpose() * yr;
+      for (int r = 0; r < nr; ++r) y[rrows_[static_cast<std::size_t>(r)]] = yr[r];
+    }
+    for (int k = 0; k < ns; ++k) y[srows_[static_cast<std::size_t>(k)]] = ys[k] / d_[k];
+    return y;
+  }
+  /// The pivots: the singletons, then U's diagonal of the rest.
+  [[nodiscard]] Vec pivots() const {
+    const Eigen::Index nr = static_cast<Eigen::Index>(srows_.empty() ? inner_.rows() : rrows_.size());
+    Vec p(d_.size() + nr);
+    p.head(d_.size()) = d_;
+    if (nr > 0) p.tail(nr) = inner_.matrixLU().diagonal();
+    return p;
+  }
+  [[nodiscard]] int permutation_sign() const {
+    const Eigen::Index nr = static_cast<Eigen::Index>(srows_.empty() ? inner_.rows() : rrows_.size());
+    return (nr > 0 ? static_cast<int>(inner_.permutationP().determinant()) : 1) * order_sign_;
+  }
+  [[nodiscard]] int eliminated() const { return static_cast<int>(srows_.size()); }
+
+ private:
+  /// The sign of the permutation that puts `first` (in its order) before `rest`.
+  static int order_sign(const std::vector<int>& first, const std::vector<int>& rest) {
+    long inversions = 0;
+    for (std::size_t a = 0; a < first.size(); ++a)
+      for (std::size_t b = a + 1; b < first.size(); ++b)
+        if (first[b] < first[a]) ++inversions;
+    // rest is ascending; each of its entries below an entry of first is one inversion.
+    for (const int f : first) inversions += std::lower_bound(rest.begin(), rest.end(), f) - rest.begin();
+    return inversions % 2 == 0 ? 1 : -1;
+  }
+  std::vector<int> srows_, scols_, rrows_, rcols_;  // singleton rows and their columns; the rest
+  Vec d_;                                           // A(srows_[k], scols_[k])
+  Mat x_;                                           // A(rest rows, singleton columns)
+  Eigen::PartialPivLU<Mat> inner_;                  // of S = A(rest rows, rest columns)
+  int order_sign_ = 1;
+};
+
 template <typename Scalar>
-using DenseFactors = std::conditional_t<std::is_same_v<Scalar, Complex>, EliminatingComplexLu,
-                                        Eigen::PartialPivLU<Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>>>;
+using DenseFactors = std::conditional_t<std::is_same_v<Scalar, Complex>, EliminatingComplexLu, EliminatingRealLu>;
 
 template <typename Scalar>
 struct LuSolver<Scalar>::Impl {
@@ -392,41 +523,19 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve_adjoint(const Vec& b) con
   const auto r = impl_->row_scale.template cast<Scalar>();
   const auto c = impl_->col_scale.template cast<Scalar>();
   const Vec cb = c.cwiseProduct(b);
-  auto adjoint_solve = [&](const Vec& rhs) {
-    Vec y;
-    if constexpr (std::is_same_v<Scalar, Complex>)
-      y = impl_->dense.solve_adjoint(rhs);
-    else
-      y = impl_->dense.adjoint().solve(rhs);  // assigned, not nested: Eigen evaluates adjoint solves by assignment
-    return y;
-  };
+  auto adjoint_solve = [&](const Vec& rhs) { return impl_->dense.solve_adjoint(rhs); };
   Vec y = adjoint_solve(cb);
   y += adjoint_solve(Vec(cb - impl_->scaled.adjoint() * y));  // refinement, as for solve
   return r.cwiseProduct(y);
 }
 
-namespace {
-/// The pivots of dense factors: U's diagonal (and the eliminated block's, for complex ones).
-template <typename Factors>
-auto pivots_of(const Factors& f) {
-  if constexpr (std::is_same_v<Factors, EliminatingComplexLu>)
-    return f.pivots();
-  else
-    return Eigen::VectorXd(f.matrixLU().diagonal());
-}
-}  // namespace
-
 template <typename Scalar>
 std::pair<int, double> LuSolver<Scalar>::sign_log_determinant() const {
   if (impl_->sparse) return impl_->umf.sign_log_determinant();
-  const auto pivots = pivots_of(impl_->dense);
-  int sign = 1;
-  double log_det = 0.0;
+  const auto pivots = impl_->dense.pivots();
   // The permutation's sign times the product of the pivots.
-  if constexpr (std::is_same_v<Scalar, Complex>)
-    sign = impl_->dense.permutation_sign();
-  else
-    sign = impl_->dense.permutationP().determinant();
+  int sign = impl_->dense.permutation_sign();
+  double log_det = 0.0;
   for (int i = 0; i < pivots.size(); ++i) {
     const Scalar d = pivots[i];
     const double m = std::abs(d);
@@ -446,7 +555,7 @@ double LuSolver<Scalar>::pivot_ratio() const {
     const auto [sign, log_det] = sign_log_determinant();
     return sign == 0 ? 0.0 : 1.0;
   }
-  const auto pivots = pivots_of(impl_->dense);
+  const auto pivots = impl_->dense.pivots();
   if (pivots.size() == 0) return 1.0;
   const auto d = pivots.cwiseAbs();
   const double mx = d.maxCoeff();
@@ -455,10 +564,7 @@ double LuSolver<Scalar>::pivot_ratio() const {
 
 template <typename Scalar>
 int LuSolver<Scalar>::eliminated() const {
-  if constexpr (std::is_same_v<Scalar, Complex>)
-    return impl_->sparse ? 0 : impl_->dense.eliminated();
-  else
-    return 0;
+  return impl_->sparse ? 0 : impl_->dense.eliminated();
 }
 
 template class LuSolver<double>;

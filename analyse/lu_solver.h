@@ -1,6 +1,7 @@
 #pragma once
 /// \file Square LU solves, dense (Eigen partial pivoting on the row- and column-equilibrated
-/// matrix) or sparse (SuiteSparse UMFPACK), real or complex, behind one type.
+/// matrix, after the unknowns that need no pivoting) or sparse (SuiteSparse UMFPACK), real
+/// or complex, behind one type.
 
 #include "analyse/system.h"
 
@@ -46,8 +47,9 @@ class LuSolver {
   /// Reciprocal condition estimate from the pivots (cheap, crude).
   [[nodiscard]] double pivot_ratio() const;
   [[nodiscard]] int rows() const { return rows_; }
-  /// Unknowns eliminated as a diagonal block before the dense LU of the rest (dense complex
-  /// factors only: the positions of a pencil F_u - i w B; 0 otherwise).
+  /// Unknowns eliminated before the dense LU of the rest (0 for sparse factors): complex
+  /// factors take a diagonal block (the positions of a pencil F_u - i w B), real ones the
+  /// singleton rows (the kinematic rows q' = v of F_u).
   [[nodiscard]] int eliminated() const;
 
  private:

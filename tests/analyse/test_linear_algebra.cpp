@@ -8,7 +8,10 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <random>
 #include <stdexcept>
 
 namespace shimmy::analyse {
@@ -166,6 +169,78 @@ TEST(LuSolver, ComplexPencilsEliminateThePositionsFirstAndSolveAsTheWholeMatrix)
   singular.row(2 * k + 1) = singular.row(2 * k);
   LuSolver<Complex> lu;
   EXPECT_FALSE(lu.factor(Eigen::SparseMatrix<Complex, Eigen::ColMajor, int>(singular.sparseView()), false));
+}
+
+/// F_u of the chain of chain_pencil (s = 0: the rows x' = v hold a single 1), bordered as
+/// the augmented Jacobians border it: a column that is zero on the kinematic rows (F_p) and
+/// a dense row (a tangent), its rows and columns then shuffled.
+Matrix shuffled_chain_jacobian(int k, unsigned seed, Eigen::VectorXi* row_of = nullptr) {
+  const CMatrix pencil = chain_pencil(k, Complex(0.0));
+  const int n = static_cast<int>(pencil.rows());
+  Matrix a = pencil.real();
+  for (int i = 0; i < n; ++i) {
+    a(i, n - 1) = i < k ? 0.0 : 1e3 * std::cos(0.3 * i);
+    a(n - 1, i) = 0.1 * std::sin(0.4 * i + 1.0) + 0.2;
+  }
+  std::mt19937 gen(seed);
+  Eigen::PermutationMatrix<Eigen::Dynamic> pr(n), pc(n);
+  pr.setIdentity();
+  pc.setIdentity();
+  std::shuffle(pr.indices().data(), pr.indices().data() + n, gen);
+  std::shuffle(pc.indices().data(), pc.indices().data() + n, gen);
+  if (row_of) *row_of = pr.indices();
+  return pr * a * pc;
+}
+
+TEST(LuSolver, RealSingletonRowsAreTakenOutAndTheFactorsSolveAsTheWholeMatrix) {
+  const int k = 40;
+  for (unsigned seed : {1U, 2U, 3U, 4U}) {
+    SCOPED_TRACE(seed);
+    const Matrix m = shuffled_chain_jacobian(k, seed);
+    const int n = static_cast<int>(m.rows());
+    const Eigen::SparseMatrix<double, Eigen::ColMajor, int> ms = m.sparseView();
+    LuSolver<double> lu, reference;
+    ASSERT_TRUE(lu.factor(ms, false));
+    ASSERT_TRUE(reference.factor(ms, true));
+    EXPECT_EQ(lu.eliminated(), k);  // the rows x' = v, wherever the shuffle put them
+    Vector b(n);
+    for (int i = 0; i < n; ++i) b[i] = 1.0 + i % 3 - 0.5 * (i % 5);
+    const Vector x = lu.solve(b), y = lu.solve_adjoint(b);
+    EXPECT_LE((m * x - b).norm(), 1e-13 * (m.norm() * x.norm() + b.norm()));
+    EXPECT_LE((m.transpose() * y - b).norm(), 1e-13 * (m.norm() * y.norm() + b.norm()));
+    EXPECT_LE((x - reference.solve(b)).norm(), 1e-9 * x.norm());
+    EXPECT_LE((y - reference.solve_adjoint(b)).norm(), 1e-9 * y.norm());
+    const Matrix bb = Matrix::Identity(n, 3);
+    const Matrix xx = lu.solve(bb);
+    EXPECT_LE((m * xx - bb).norm(), 1e-13 * (m.norm() * xx.norm() + bb.norm()));
+    // The determinant's sign (the test functions of folds and branch points count on it)
+    // and size against full pivoting on the whole matrix.
+    const double det = Eigen::FullPivLU<Matrix>(m).determinant();
+    ASSERT_NE(det, 0.0);
+    const auto [sign, log_det] = lu.sign_log_determinant();
+    EXPECT_EQ(sign, det > 0 ? 1 : -1);
+    EXPECT_NEAR(log_det, std::log(std::abs(det)), 1e-10 * std::abs(std::log(std::abs(det))));
+    EXPECT_EQ(reference.sign_log_determinant().first, sign);
+  }
+  // A matrix of singletons alone (a scaled permutation): nothing left for the LU.
+  Matrix p = Matrix::Zero(5, 5);
+  const int cols[5] = {3, 0, 4, 1, 2};
+  for (int i = 0; i < 5; ++i) p(i, cols[i]) = -(i + 1.0);
+  LuSolver<double> all;
+  ASSERT_TRUE(all.factor(Eigen::SparseMatrix<double, Eigen::ColMajor, int>(p.sparseView()), false));
+  EXPECT_EQ(all.eliminated(), 5);
+  const Vector b5 = Vector::LinSpaced(5, 1.0, 5.0);
+  EXPECT_LE((p * all.solve(b5) - b5).norm(), 1e-15 * b5.norm());
+  EXPECT_LE((p.transpose() * all.solve_adjoint(b5) - b5).norm(), 1e-15 * b5.norm());
+  EXPECT_EQ(all.sign_log_determinant().first, Eigen::FullPivLU<Matrix>(p).determinant() > 0 ? 1 : -1);
+  // Two singletons in one column: singular, and refused.
+  Eigen::VectorXi row_of;
+  Matrix singular = shuffled_chain_jacobian(k, 5, &row_of);
+  // Row 0 of the chain (x_0' = v_0) is at row_of[0] after the shuffle; its copy over
+  // another kinematic row leaves two singletons in v_0's column.
+  singular.row(row_of[1]) = singular.row(row_of[0]);
+  LuSolver<double> refused;
+  EXPECT_FALSE(refused.factor(Eigen::SparseMatrix<double, Eigen::ColMajor, int>(singular.sparseView()), false));
 }
 
 TEST(ParallelFor, EveryJobRunsOnceWhateverTheThreads) {
