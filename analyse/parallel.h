@@ -4,10 +4,13 @@
 /// continued side by side. Results do not depend on the number of threads: every job
 /// writes only its own slot, and the caller reports them in job order.
 
+#include "io/memory.h"
+
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <condition_variable>
+#include <cstddef>
 #include <exception>
 #include <functional>
 #include <limits>
@@ -31,9 +34,16 @@ namespace shimmy::analyse {
 /// number of threads. When jobs throw, `finish` rethrows the exception of the lowest index.
 class JobPool {
  public:
-  explicit JobPool(int threads) {
+  /// `threads` - 1 workers besides the caller's thread; each first grows its malloc heap by
+  /// `worker_heap_bytes` in huge pages (io::reserve_heap_in_huge_pages), while it waits for
+  /// its first job.
+  explicit JobPool(int threads, std::size_t worker_heap_bytes = 0) {
     if (threads > 1) Eigen::initParallel();
-    for (int k = 1; k < threads; ++k) workers_.emplace_back([this] { work(false); });
+    for (int k = 1; k < threads; ++k)
+      workers_.emplace_back([this, worker_heap_bytes] {
+        if (worker_heap_bytes > 0) io::reserve_heap_in_huge_pages(worker_heap_bytes);
+        work(false);
+      });
   }
   JobPool(const JobPool&) = delete;
   JobPool& operator=(const JobPool&) = delete;

@@ -86,6 +86,34 @@ void keep_freed_memory() {
 #endif
 }
 
+bool reserve_heap_in_huge_pages(std::size_t bytes) {
+#if defined(__GLIBC__) && defined(MADV_HUGEPAGE)
+  if (tuning_opted_out() || bytes < 2 * k_huge_page_bytes) return false;
+  static const bool available = [] {
+    std::string mode;
+    std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
+    return mode.find("[madvise]") != std::string::npos || mode.find("[always]") != std::string::npos;
+  }();
+  if (!available) return false;
+  void* block = std::malloc(bytes);
+  if (block == nullptr) return false;
+  const auto begin = reinterpret_cast<std::uintptr_t>(block);
+  const std::uintptr_t first = (begin + k_huge_page_bytes - 1) & ~(k_huge_page_bytes - 1);
+  const std::uintptr_t last = (begin + bytes) & ~(k_huge_page_bytes - 1);
+  if (last > first) {
+    madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+    // One write per huge page faults the whole 2 MiB in (or one small page, where the
+    // kernel has no huge page to give: then no worse than the allocations' own touches).
+    for (std::uintptr_t a = first; a < last; a += k_huge_page_bytes) *reinterpret_cast<volatile char*>(a) = 0;
+  }
+  std::free(block);
+  return true;
+#else
+  (void)bytes;
+  return false;
+#endif
+}
+
 ResidentMemory resident_memory() {
   ResidentMemory out;
   std::ifstream status("/proc/self/status");

@@ -63,6 +63,15 @@ void release_free_memory();
 /// or without glibc.
 void keep_freed_memory();
 
+/// Grows the calling thread's malloc heap (its arena) by `bytes` in transparent huge pages,
+/// faulted in, and frees them again: with `keep_freed_memory` the block stays in the heap,
+/// and the thread's next allocations up to that size touch no fresh page. For threads
+/// that allocate megabytes of dense matrices in their first milliseconds (shimmy-analyse's),
+/// where each 4 KiB first touch costs about 10 us (on a virtual machine). False (nothing
+/// done) without glibc, without transparent huge pages on request, or when
+/// SHIMMY_MALLOC_TUNING=0.
+bool reserve_heap_in_huge_pages(std::size_t bytes);
+
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];
 /// zeros where unavailable.
 struct ResidentMemory {

@@ -307,6 +307,14 @@ InputError unknown_state(const stages::LoadedSystem& ls, const std::string& name
                      ls.state_names.empty() ? std::string() : ls.state_names.front());
 }
 
+/// The heap a thread of this stage works in on `system`: about two dozen dense complex
+/// n x n matrices (factors, pencils, their copies) at a time; 16 MiB for the nose gear's
+/// 206 states, at most 64 MiB (larger models take the sparse paths).
+std::size_t working_heap_bytes(const analyse::System& system) {
+  const auto n = static_cast<std::size_t>(system.dimension());
+  return std::min<std::size_t>(24 * 16 * n * n, std::size_t{64} << 20);
+}
+
 /// `ranges` (optional) checks, before any work, the values the command will take the
 /// parameters to (a continuation's --to, a curve's --second-range) against their ranges.
 Setup set_up(const Common& c, const std::function<void(const stages::LoadedSystem&, const Vector&)>& ranges = {}) {
@@ -316,6 +324,10 @@ Setup set_up(const Common& c, const std::function<void(const stages::LoadedSyste
   // 2. The system and its parameters.
   st.ls = stages::load_system(c.system);
   const analyse::System& system = *st.ls.system;
+  // Each first touch of a 4 KiB page costs about 10 us on a virtual machine: the main
+  // thread's working heap in 2 MiB pages took the nose gear's map from 2,800 faults to
+  // 840 (one thread), and the curve threads' (JobPool) from 4,900 to 1,600 (two).
+  io::reserve_heap_in_huge_pages(working_heap_bytes(system));
   st.p = st.ls.p0;
   stages::apply_settings(st.ls, st.p, c.settings);
   if (ranges) ranges(st.ls, st.p);
@@ -588,7 +600,7 @@ class CurveJobs {
         bo_(bo),
         eo_(eo),
         threads_(curve_threads(o.jobs)),
-        pool_(threads_) {}
+        pool_(threads_, working_heap_bytes(system)) {}
 
   /// Queues the two curves of a located point of the wanted type, the longer first when
   /// several threads share them (estimated along the start tangent; the results are the
