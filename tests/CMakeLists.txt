@@ -39,7 +39,7 @@ function(shimmy_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT OPENBLAS_NUM_THREADS=1)
 endfunction()
 
-shimmy_add_test(test_io io/test_hdf5.cpp io/test_toml_reader.cpp io/test_dense.cpp)
+shimmy_add_test(test_io io/test_hdf5.cpp io/test_toml_reader.cpp io/test_dense.cpp io/test_memory.cpp)
 shimmy_add_test(test_mesh
   mesh/test_quadrature.cpp
   mesh/test_elements.cpp
