@@ -86,25 +86,52 @@ void keep_freed_memory() {
 #endif
 }
 
+namespace {
+/// The pad of `reserve_heap_in_huge_pages` on this thread, freed when the thread ends.
+struct HeapPad {
+  void* block = nullptr;
+  HeapPad() = default;
+  HeapPad(const HeapPad&) = delete;
+  HeapPad& operator=(const HeapPad&) = delete;
+  ~HeapPad() { std::free(block); }
+};
+}  // namespace
+
 bool reserve_heap_in_huge_pages(std::size_t bytes) {
 #if defined(__GLIBC__) && defined(MADV_HUGEPAGE)
-  if (tuning_opted_out() || bytes < 2 * k_huge_page_bytes) return false;
+  constexpr std::size_t k_huge = k_huge_page_bytes;
+  if (tuning_opted_out() || bytes < 2 * k_huge) return false;
   static const bool available = [] {
     std::string mode;
     std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
     return mode.find("[madvise]") != std::string::npos || mode.find("[always]") != std::string::npos;
   }();
   if (!available) return false;
+  // The block comes from the top of the heap, which begins inside a 2 MiB region whose
+  // first pages are in use already (a fresh thread's arena header, or the main heap's
+  // earlier blocks): a region the kernel can only map in small pages, and the one the next
+  // allocations would fill. A pad from the top up to the next 2 MiB boundary, kept
+  // allocated and never touched, starts the block on a boundary instead.
+  thread_local HeapPad pad;
   void* block = std::malloc(bytes);
   if (block == nullptr) return false;
-  const auto begin = reinterpret_cast<std::uintptr_t>(block);
-  const std::uintptr_t first = (begin + k_huge_page_bytes - 1) & ~(k_huge_page_bytes - 1);
-  const std::uintptr_t last = (begin + bytes) & ~(k_huge_page_bytes - 1);
+  auto begin = reinterpret_cast<std::uintptr_t>(block);
+  if (pad.block == nullptr && begin % k_huge != 0) {
+    const std::uintptr_t boundary = (begin + k_huge - 1) & ~(k_huge - 1);
+    std::free(block);
+    // malloc's chunk header (two words) lies before the block it returns.
+    pad.block = std::malloc(boundary - begin - 2 * sizeof(std::size_t));
+    block = std::malloc(bytes);
+    if (block == nullptr) return false;
+    begin = reinterpret_cast<std::uintptr_t>(block);
+  }
+  const std::uintptr_t first = (begin + k_huge - 1) & ~(k_huge - 1);
+  const std::uintptr_t last = (begin + bytes) & ~(k_huge - 1);
   if (last > first) {
     madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
     // One write per huge page faults the whole 2 MiB in (or one small page, where the
     // kernel has no huge page to give: then no worse than the allocations' own touches).
-    for (std::uintptr_t a = first; a < last; a += k_huge_page_bytes) *reinterpret_cast<volatile char*>(a) = 0;
+    for (std::uintptr_t a = first; a < last; a += k_huge) *reinterpret_cast<volatile char*>(a) = 0;
   }
   std::free(block);
   return true;

@@ -310,6 +310,7 @@ InputError unknown_state(const stages::LoadedSystem& ls, const std::string& name
 /// The heap a thread of this stage works in on `system`: about two dozen dense complex
 /// n x n matrices (factors, pencils, their copies) at a time; 16 MiB for the nose gear's
 /// 206 states, at most 64 MiB (larger models take the sparse paths).
+constexpr std::size_t k_main_heap_bytes = std::size_t{16} << 20;
 std::size_t working_heap_bytes(const analyse::System& system) {
   const auto n = static_cast<std::size_t>(system.dimension());
   return std::min<std::size_t>(24 * 16 * n * n, std::size_t{64} << 20);
@@ -322,12 +323,12 @@ Setup set_up(const Common& c, const std::function<void(const stages::LoadedSyste
   // 1. The output folder, before any work.
   st.dir = prepare_output_dir(c.output_dir);
   // 2. The system and its parameters.
+  // Each first touch of a 4 KiB page costs about 10 us on a virtual machine: the main
+  // thread's heap in 2 MiB pages before the model is read (its size is not known yet: that
+  // of the nose gear's 206 states), the curve threads' by JobPool.
+  io::reserve_heap_in_huge_pages(k_main_heap_bytes);
   st.ls = stages::load_system(c.system);
   const analyse::System& system = *st.ls.system;
-  // Each first touch of a 4 KiB page costs about 10 us on a virtual machine: the main
-  // thread's working heap in 2 MiB pages took the nose gear's map from 2,800 faults to
-  // 840 (one thread), and the curve threads' (JobPool) from 4,900 to 1,600 (two).
-  io::reserve_heap_in_huge_pages(working_heap_bytes(system));
   st.p = st.ls.p0;
   stages::apply_settings(st.ls, st.p, c.settings);
   if (ranges) ranges(st.ls, st.p);
