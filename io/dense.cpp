@@ -16,6 +16,10 @@ void dsygvd_(const int* itype, const char* jobz, const char* uplo, const int* n,
              const int* ldb, double* w, double* work, const int* lwork, int* iwork, const int* liwork, int* info);
 void dgesdd_(const char* jobz, const int* m, const int* n, double* a, const int* lda, double* s, double* u,
              const int* ldu, double* vt, const int* ldvt, double* work, const int* lwork, int* iwork, int* info);
+void dgelqf_(const int* m, const int* n, double* a, const int* lda, double* tau, double* work, const int* lwork,
+             int* info);
+void dorglq_(const int* m, const int* n, const int* k, double* a, const int* lda, const double* tau, double* work,
+             const int* lwork, int* info);
 void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a, const int* lda, double* s,
              double* u, const int* ldu, double* vt, const int* ldvt, double* work, const int* lwork, int* info);
 }
@@ -86,6 +90,43 @@ Svd svd(const Matrix& a, bool want_u, bool want_v) {
   if (want_u) out.u = std::move(u);
   if (want_v) out.v = vt.transpose();
   return out;
+}
+
+Matrix row_space_complement(const Matrix& a) {
+  if (!a.allFinite())
+    throw numerical_error("row space complement: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
+  const int m = to_int(a.rows(), "row space complement"), n = to_int(a.cols(), "row space complement");
+  if (m >= n) return Matrix(n, 0);
+  if (m == 0) return Matrix::Identity(n, n);
+  // A = L Q (dgelqf), then the whole n x n Q (dorglq): its last n - m rows. The same
+  // factorisation as dgesdd's for a wide matrix (its path for n >= 11 m / 6), whose right
+  // singular vectors beyond the m-th are these rows.
+  Matrix q = Matrix::Zero(n, n);
+  q.topRows(m) = a;
+  std::vector<double> tau(static_cast<std::size_t>(m));
+  int info = 0;
+  {
+    const std::scoped_lock lock(lapack_mutex());
+    double query = 0.0;
+    int lwork = -1;
+    dgelqf_(&m, &n, q.data(), &n, tau.data(), &query, &lwork, &info);
+    if (info == 0) {
+      lwork = work_size(query);
+      std::vector<double> work(static_cast<std::size_t>(lwork));
+      dgelqf_(&m, &n, q.data(), &n, tau.data(), work.data(), &lwork, &info);
+    }
+    if (info == 0) {
+      lwork = -1;
+      dorglq_(&n, &n, &m, q.data(), &n, tau.data(), &query, &lwork, &info);
+    }
+    if (info == 0) {
+      lwork = work_size(query);
+      std::vector<double> work(static_cast<std::size_t>(lwork));
+      dorglq_(&n, &n, &m, q.data(), &n, tau.data(), work.data(), &lwork, &info);
+    }
+  }
+  if (info != 0) throw numerical_error("LQ of a {} x {} matrix: LAPACK failed (info {})", m, n, info);
+  return q.bottomRows(n - m).transpose();
 }
 
 std::optional<GeneralEigen> eigen(const Matrix& a, bool vectors) {

@@ -1,7 +1,8 @@
 #pragma once
 /// \file The dense decompositions every stage needs, by LAPACK (Debian's alternatives point
 /// liblapack.so.3 at OpenBLAS): the general eigenproblem (dgeev), the symmetric and the
-/// symmetric-definite generalised ones (dsyevd, dsygvd) and the SVD (dgesdd). One home, and
+/// symmetric-definite generalised ones (dsyevd, dsygvd), the SVD (dgesdd) and the null
+/// space of a wide matrix (dgelqf, dorglq). One home, and
 /// one compiled unit: Eigen's templated EigenSolver, SelfAdjointEigenSolver and SVDs cost
 /// 8 to 25 s of compilation in every unit that instantiated them.
 ///
@@ -27,6 +28,14 @@ struct Svd {
   Matrix v;
 };
 [[nodiscard]] Svd svd(const Matrix& a, bool want_u, bool want_v);
+
+/// An orthonormal basis (n x (n - m) columns) of the complement of the row space of a wide
+/// m x n matrix A of full row rank: its null space, from the LQ factorisation A = L Q (the
+/// last rows of Q), at a third of the time of an SVD with the right singular vectors, which
+/// for n >= 11 m / 6 are these same rows. Whether A has full row rank is the caller's to
+/// decide (by `svd`'s singular values without vectors). Empty for m >= n. Throws
+/// NumericalError for non-finite entries.
+[[nodiscard]] Matrix row_space_complement(const Matrix& a);
 
 /// The eigenvalues of a general square matrix, unordered, and when asked the right
 /// eigenvectors (unit 2-norm columns). Nothing when the QR algorithm fails.

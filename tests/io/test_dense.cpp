@@ -12,6 +12,7 @@
 #include <complex>
 #include <filesystem>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <thread>
 #include <vector>
@@ -152,6 +153,32 @@ TEST(DenseSvd, FactorsOrthogonalBasesAndNullSpacesOfWideTallAndRankDeficient) {
   EXPECT_EQ(s.u.size(), 0);
   EXPECT_LT(s.singular_values[3], 1e-13 * s.singular_values[0]);
   EXPECT_LT((a * s.v.rightCols(2)).norm(), 1e-13 * a.norm());
+}
+
+TEST(DenseRowSpaceComplement, AnOrthonormalNullSpaceOfWideMatricesTheSvdsOwnWhereItFactorsByLq) {
+  // Wide enough for dgesdd's LQ path (11 x 7 / 6 = 12.8 <= 15) and not (7 x 9).
+  for (const auto& [rows, cols] : {std::pair{7, 15}, std::pair{7, 9}, std::pair{83, 157}}) {
+    SCOPED_TRACE(testing::Message() << rows << " x " << cols);
+    Matrix a = random_matrix(rows, cols, 8);
+    a.row(0) *= 1e6;  // rows of unlike sizes, as a constraint Jacobian's
+    const Matrix y = row_space_complement(a);
+    ASSERT_EQ(y.rows(), cols);
+    ASSERT_EQ(y.cols(), cols - rows);
+    EXPECT_LT((y.transpose() * y - Matrix::Identity(cols - rows, cols - rows)).norm(), 1e-13);
+    EXPECT_LT((a * y).norm(), 1e-14 * a.norm() * std::sqrt(double(cols)));
+    // The subspace of the SVD's trailing right singular vectors.
+    const Matrix v2 = svd(a, false, true).v.rightCols(cols - rows);
+    EXPECT_LT((v2 * v2.transpose() - y * y.transpose()).norm(), 1e-12);
+    if (cols * 6 >= rows * 11) {
+      EXPECT_LT((v2 - y).cwiseAbs().maxCoeff(), 1e-15) << "not the SVD's own vectors";
+    }
+  }
+  EXPECT_EQ(row_space_complement(random_matrix(5, 5, 1)).cols(), 0);
+  EXPECT_EQ(row_space_complement(random_matrix(6, 4, 1)).cols(), 0);
+  EXPECT_TRUE(row_space_complement(Matrix(0, 4)).isIdentity());
+  Matrix bad = random_matrix(2, 5, 1);
+  bad(1, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW((void)row_space_complement(bad), NumericalError);
 }
 
 TEST(DenseConcurrency, TwoThreadsGetTheAnswersOfOne) {
