@@ -121,13 +121,21 @@ endfunction()
 # Nettle's SHA-256 (the provenance of every input): no CMake config.
 shimmy_plain_libraries(nettle NETTLE nettle/sha2.h nettle-dev WHAT Nettle LIBS nettle)
 
-# BLAS: the library CHOLMOD calls (Debian's alternatives point it at OpenBLAS); reduce's own
-# supernodal triangular solves call it too.
-find_package(BLAS QUIET)
-shimmy_require_found(BLAS_FOUND "BLAS" libblas-dev)
-# LAPACK: the dense decompositions of io/dense.cpp (the same alternatives: OpenBLAS).
-find_package(LAPACK QUIET)
-shimmy_require_found(LAPACK_FOUND "LAPACK" liblapack-dev)
+# BLAS and LAPACK: OpenBLAS's pthread build (io/blas.h), from its static archive. CHOLMOD,
+# reduce's supernodal triangular solves and io/dense.cpp's decompositions call it. The
+# shared library (what Debian's alternatives point libblas.so.3 at) cost every run of
+# every stage its 16,000 relocations, 5 ms of `shimmy-analyse --help`'s 18. Its Fortran
+# LAPACK calls libgfortran. The symbols io/blas.cpp looks up at run time are exported.
+find_library(SHIMMY_OPENBLAS_ARCHIVE NAMES libopenblas.a
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread /usr/lib/openblas-pthread NO_DEFAULT_PATH)
+shimmy_require_found(SHIMMY_OPENBLAS_ARCHIVE "OpenBLAS (pthread build) static archive" libopenblas-pthread-dev)
+find_library(SHIMMY_GFORTRAN_LIBRARY NAMES gfortran libgfortran.so.5)
+shimmy_require_found(SHIMMY_GFORTRAN_LIBRARY "GNU Fortran runtime (OpenBLAS's LAPACK)" libgfortran5)
+set_property(GLOBAL APPEND PROPERTY SHIMMY_STATIC_ARCHIVES ${SHIMMY_OPENBLAS_ARCHIVE})
+target_link_options(shimmy_numeric_libraries INTERFACE
+  "LINKER:--undefined=openblas_get_config"
+  "LINKER:--export-dynamic-symbol=openblas_set_num_threads,--export-dynamic-symbol=openblas_get_config"
+  "LINKER:--export-dynamic-symbol=blas_thread_shutdown_")
 
 # SuiteSparse 5.x (CHOLMOD, UMFPACK, KLU) ships no CMake config either. Its archives call
 # METIS (CHOLMOD's orderings; Debian ships only the runtime library with it), OpenMP,
@@ -144,4 +152,5 @@ shimmy_plain_libraries(suitesparse SUITESPARSE cholmod.h libsuitesparse-dev WHAT
 # CMake package's optional components (PETSc, hypre, ...) are not required.
 shimmy_plain_libraries(sundials SHIMMY_SUNDIALS ida/ida.h libsundials-dev WHAT "SUNDIALS IDA"
   STATIC LIBS sundials_ida sundials_sunlinsolklu sundials_sunmatrixsparse sundials_nvecserial sundials_generic)
-shimmy_numeric_libraries_done(${SHIMMY_METIS_LIBRARY} ${SHIMMY_GOMP_LIBRARY} LAPACK::LAPACK BLAS::BLAS m)
+shimmy_numeric_libraries_done(${SHIMMY_METIS_LIBRARY} ${SHIMMY_GOMP_LIBRARY} ${SHIMMY_GFORTRAN_LIBRARY} Threads::Threads
+  m)

@@ -6,9 +6,11 @@
 
 namespace shimmy::io {
 
-void single_threaded_blas() {
+namespace {
+/// One thread for the OpenBLAS whose symbols `handle` finds (nothing if it finds none).
+void single_threaded(void* handle) {
   using SetThreads = void (*)(int);
-  auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  auto* set = reinterpret_cast<SetThreads>(dlsym(handle, "openblas_set_num_threads"));
   if (set == nullptr) return;  // not OpenBLAS
   set(1);
   // The pthread build starts its worker threads when it is loaded, one per core beyond the
@@ -17,7 +19,19 @@ void single_threaded_blas() {
   // of the CPU time of shimmy-analyse's map on the nose gear). Its shutdown joins them (the
   // library calls it at fork and at exit); calls on one thread never start them again.
   using Shutdown = int (*)();
-  if (auto* shutdown = reinterpret_cast<Shutdown>(dlsym(RTLD_DEFAULT, "blas_thread_shutdown_"))) shutdown();
+  if (auto* shutdown = reinterpret_cast<Shutdown>(dlsym(handle, "blas_thread_shutdown_"))) shutdown();
+}
+}  // namespace
+
+void single_threaded_blas() {
+  // The stages' own OpenBLAS, linked from its archive (the executable exports these two
+  // symbols), and the shared library where a dependency loaded it as well (Gmsh, in
+  // shimmy-mesh): a second copy, with threads of its own.
+  single_threaded(RTLD_DEFAULT);
+  if (void* shared = dlopen("libopenblas.so.0", RTLD_LAZY | RTLD_NOLOAD)) {
+    single_threaded(shared);
+    dlclose(shared);
+  }
 }
 
 const char* blas_configuration() {

@@ -6,9 +6,10 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build ccache pkg-config git
-  # numerics (OpenBLAS's pthread build: its serial one is not safe to call from several
-  # threads at once, io/blas.h; the stages set it to one thread)
-  libeigen3-dev libspectra-dev libsuitesparse-dev libblas-dev liblapack-dev libopenblas0-pthread libsundials-dev
+  # numerics (OpenBLAS's pthread build, linked from its static archive: its serial one is
+  # not safe to call from several threads at once, io/blas.h; the stages set it to one thread)
+  libeigen3-dev libspectra-dev libsuitesparse-dev libblas-dev liblapack-dev libopenblas0-pthread
+  libopenblas-pthread-dev libsundials-dev
   # geometry and meshing
   libassimp-dev libgmsh-dev
   # I/O, configuration, CLI, logging
