@@ -131,13 +131,14 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     const double s = g.row(i).norm();
     if (s > 0) g.row(i) /= s;
   }
-  // The rank by g's singular values alone; S, when g has full row rank, from its LQ
-  // factorisation: an 83 x 157 g of the nose gear took 2.0 ms by the SVD with the right
-  // singular vectors, and takes 0.5 + 0.2 ms so (a Householder QR of g^T from Eigen gave
-  // the same subspace, with frequencies of a clamped flexible bar 1e-8 off instead of 4e-10).
-  const int rg = rank_of(dense::svd(g, false, false).singular_values, 1e-10);
+  // S and the rank (by g's singular values) from g's LQ factorisation: an 83 x 157 g of the
+  // nose gear took 2.0 ms by the SVD with the right singular vectors, and takes 0.5 ms so
+  // (a Householder QR of g^T from Eigen gave the same subspace, with frequencies of a
+  // clamped flexible bar 1e-8 off instead of 4e-10).
+  Vector sigma;
+  const Matrix y = dense::row_space_complement(g, &sigma);
+  const int rg = rank_of(sigma, 1e-10);
   if (rg != 2 * m - k) return std::nullopt;
-  const Matrix y = dense::row_space_complement(g);
 
   Matrix reduced = y.transpose() * (a + e * lambda) * y;
   const Vector d = balance(reduced);

@@ -92,18 +92,21 @@ Svd svd(const Matrix& a, bool want_u, bool want_v) {
   return out;
 }
 
-Matrix row_space_complement(const Matrix& a) {
+Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
   if (!a.allFinite())
     throw numerical_error("row space complement: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
   const int m = to_int(a.rows(), "row space complement"), n = to_int(a.cols(), "row space complement");
-  if (m >= n) return Matrix(n, 0);
-  if (m == 0) return Matrix::Identity(n, n);
+  if (m >= n || m == 0) {
+    if (singular_values) *singular_values = svd(a, false, false).singular_values;
+    return m >= n ? Matrix(n, 0) : Matrix(Matrix::Identity(n, n));
+  }
   // A = L Q (dgelqf), then the whole n x n Q (dorglq): its last n - m rows. The same
   // factorisation as dgesdd's for a wide matrix (its path for n >= 11 m / 6), whose right
   // singular vectors beyond the m-th are these rows.
   Matrix q = Matrix::Zero(n, n);
   q.topRows(m) = a;
   std::vector<double> tau(static_cast<std::size_t>(m));
+  Matrix l;  // A = [L 0] Q
   int info = 0;
   {
     const std::scoped_lock lock(lapack_mutex());
@@ -115,6 +118,7 @@ Matrix row_space_complement(const Matrix& a) {
       std::vector<double> work(static_cast<std::size_t>(lwork));
       dgelqf_(&m, &n, q.data(), &n, tau.data(), work.data(), &lwork, &info);
     }
+    if (info == 0 && singular_values) l = q.topLeftCorner(m, m).triangularView<Eigen::Lower>();
     if (info == 0) {
       lwork = -1;
       dorglq_(&n, &n, &m, q.data(), &n, tau.data(), &query, &lwork, &info);
@@ -126,6 +130,9 @@ Matrix row_space_complement(const Matrix& a) {
     }
   }
   if (info != 0) throw numerical_error("LQ of a {} x {} matrix: LAPACK failed (info {})", m, n, info);
+  // A's singular values are L's: what dgesdd computes for A without vectors (it factors a
+  // wide A the same way first), without a second LQ.
+  if (singular_values) *singular_values = svd(l, false, false).singular_values;
   return q.bottomRows(n - m).transpose();
 }
 

@@ -30,12 +30,12 @@ struct Svd {
 [[nodiscard]] Svd svd(const Matrix& a, bool want_u, bool want_v);
 
 /// An orthonormal basis (n x (n - m) columns) of the complement of the row space of a wide
-/// m x n matrix A of full row rank: its null space, from the LQ factorisation A = L Q (the
-/// last rows of Q), at a third of the time of an SVD with the right singular vectors, which
-/// for n >= 11 m / 6 are these same rows. Whether A has full row rank is the caller's to
-/// decide (by `svd`'s singular values without vectors). Empty for m >= n. Throws
-/// NumericalError for non-finite entries.
-[[nodiscard]] Matrix row_space_complement(const Matrix& a);
+/// m x n matrix A of full row rank: its null space, from the LQ factorisation A = [L 0] Q
+/// (the last rows of Q), at a third of the time of an SVD with the right singular vectors,
+/// which for n >= 11 m / 6 are these same rows. Whether A has full row rank is the caller's
+/// to decide, by A's singular values: with `singular_values`, those of L (descending), as
+/// `svd` gives them. Empty for m >= n. Throws NumericalError for non-finite entries.
+[[nodiscard]] Matrix row_space_complement(const Matrix& a, Vector* singular_values = nullptr);
 
 /// The eigenvalues of a general square matrix, unordered, and when asked the right
 /// eigenvectors (unit 2-norm columns). Nothing when the QR algorithm fails.

@@ -161,7 +161,10 @@ TEST(DenseRowSpaceComplement, AnOrthonormalNullSpaceOfWideMatricesTheSvdsOwnWher
     SCOPED_TRACE(testing::Message() << rows << " x " << cols);
     Matrix a = random_matrix(rows, cols, 8);
     a.row(0) *= 1e6;  // rows of unlike sizes, as a constraint Jacobian's
-    const Matrix y = row_space_complement(a);
+    Vector sigma;
+    const Matrix y = row_space_complement(a, &sigma);
+    // A's singular values, L's of A = [L 0] Q.
+    EXPECT_LT((sigma - svd(a, false, false).singular_values).norm(), 1e-13 * a.norm());
     ASSERT_EQ(y.rows(), cols);
     ASSERT_EQ(y.cols(), cols - rows);
     EXPECT_LT((y.transpose() * y - Matrix::Identity(cols - rows, cols - rows)).norm(), 1e-13);
