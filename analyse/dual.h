@@ -29,35 +29,35 @@ struct Dual {
   requires(!std::is_same_v<U, double> && std::is_convertible_v<U, T>) constexpr Dual(const U& value)
       : v(value) {}  // NOLINT(google-explicit-constructor)
 
-  Dual& operator+=(double o) {
+  [[gnu::always_inline]] Dual& operator+=(double o) {
     v += o;
     return *this;
   }
-  Dual& operator-=(double o) {
+  [[gnu::always_inline]] Dual& operator-=(double o) {
     v -= o;
     return *this;
   }
-  Dual& operator*=(double o) {
+  [[gnu::always_inline]] Dual& operator*=(double o) {
     v *= o;
     for (auto& x : d) x *= o;
     return *this;
   }
-  Dual& operator+=(const Dual& o) {
+  [[gnu::always_inline]] Dual& operator+=(const Dual& o) {
     v += o.v;
     for (int i = 0; i < N; ++i) d[i] += o.d[i];
     return *this;
   }
-  Dual& operator-=(const Dual& o) {
+  [[gnu::always_inline]] Dual& operator-=(const Dual& o) {
     v -= o.v;
     for (int i = 0; i < N; ++i) d[i] -= o.d[i];
     return *this;
   }
-  Dual& operator*=(const Dual& o) {
+  [[gnu::always_inline]] Dual& operator*=(const Dual& o) {
     for (int i = 0; i < N; ++i) d[i] = d[i] * o.v + v * o.d[i];
     v *= o.v;
     return *this;
   }
-  Dual& operator/=(const Dual& o) {
+  [[gnu::always_inline]] Dual& operator/=(const Dual& o) {
     const T inv = T(1.0) / o.v;
     v *= inv;
     for (int i = 0; i < N; ++i) d[i] = (d[i] - v * o.d[i]) * inv;
@@ -79,7 +79,7 @@ double value_of(const Dual<T, N>& x) {
 
 /// A dual built from a value and the chain-rule factor f'(x.v) applied to every lane.
 template <typename T, int N>
-Dual<T, N> chain(const Dual<T, N>& x, const T& f, const T& df) {
+[[gnu::always_inline]] inline Dual<T, N> chain(const Dual<T, N>& x, const T& f, const T& df) {
   Dual<T, N> r;
   r.v = f;
   for (int i = 0; i < N; ++i) r.d[i] = df * x.d[i];
@@ -88,29 +88,29 @@ Dual<T, N> chain(const Dual<T, N>& x, const T& f, const T& df) {
 
 // Arithmetic. Mixed operands are promoted through the converting constructors.
 template <typename T, int N>
-Dual<T, N> operator+(Dual<T, N> a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline Dual<T, N> operator+(Dual<T, N> a, const Dual<T, N>& b) {
   return a += b;
 }
 template <typename T, int N>
-Dual<T, N> operator-(Dual<T, N> a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline Dual<T, N> operator-(Dual<T, N> a, const Dual<T, N>& b) {
   return a -= b;
 }
 template <typename T, int N>
-Dual<T, N> operator*(Dual<T, N> a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline Dual<T, N> operator*(Dual<T, N> a, const Dual<T, N>& b) {
   return a *= b;
 }
 template <typename T, int N>
-Dual<T, N> operator/(Dual<T, N> a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline Dual<T, N> operator/(Dual<T, N> a, const Dual<T, N>& b) {
   return a /= b;
 }
 template <typename T, int N>
-Dual<T, N> operator-(Dual<T, N> a) {
+[[gnu::always_inline]] inline Dual<T, N> operator-(Dual<T, N> a) {
   a.v = -a.v;
   for (auto& x : a.d) x = -x;
   return a;
 }
 template <typename T, int N>
-Dual<T, N> operator+(const Dual<T, N>& a) {
+[[gnu::always_inline]] inline Dual<T, N> operator+(const Dual<T, N>& a) {
   return a;
 }
 
@@ -118,45 +118,45 @@ Dual<T, N> operator+(const Dual<T, N>& a) {
 // are computed (a product with a constant is N + 1 multiplications, not 2N + 1 and N
 // additions; the results are the same to the last bit, signed zeros aside).
 template <typename T, int N>
-Dual<T, N> operator+(Dual<T, N> a, double b) {
+[[gnu::always_inline]] inline Dual<T, N> operator+(Dual<T, N> a, double b) {
   a.v += b;
   return a;
 }
 template <typename T, int N>
-Dual<T, N> operator+(double a, Dual<T, N> b) {
+[[gnu::always_inline]] inline Dual<T, N> operator+(double a, Dual<T, N> b) {
   b.v += a;
   return b;
 }
 template <typename T, int N>
-Dual<T, N> operator-(Dual<T, N> a, double b) {
+[[gnu::always_inline]] inline Dual<T, N> operator-(Dual<T, N> a, double b) {
   a.v -= b;
   return a;
 }
 template <typename T, int N>
-Dual<T, N> operator-(double a, Dual<T, N> b) {
+[[gnu::always_inline]] inline Dual<T, N> operator-(double a, Dual<T, N> b) {
   b.v = a - b.v;
   for (auto& x : b.d) x = -x;
   return b;
 }
 template <typename T, int N>
-Dual<T, N> operator*(Dual<T, N> a, double b) {
+[[gnu::always_inline]] inline Dual<T, N> operator*(Dual<T, N> a, double b) {
   a.v *= b;
   for (auto& x : a.d) x *= b;
   return a;
 }
 template <typename T, int N>
-Dual<T, N> operator*(double a, Dual<T, N> b) {
+[[gnu::always_inline]] inline Dual<T, N> operator*(double a, Dual<T, N> b) {
   return std::move(b) * a;
 }
 template <typename T, int N>
-Dual<T, N> operator/(Dual<T, N> a, double b) {
+[[gnu::always_inline]] inline Dual<T, N> operator/(Dual<T, N> a, double b) {
   const double inv = 1.0 / b;
   a.v *= inv;
   for (auto& x : a.d) x *= inv;
   return a;
 }
 template <typename T, int N>
-Dual<T, N> operator/(double a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline Dual<T, N> operator/(double a, const Dual<T, N>& b) {
   const T inv = T(1.0) / b.v;
   Dual<T, N> r;
   r.v = a * inv;
@@ -166,73 +166,73 @@ Dual<T, N> operator/(double a, const Dual<T, N>& b) {
 
 // Comparisons act on the value (branches in residuals pick a smooth piece).
 template <typename T, int N>
-bool operator<(const Dual<T, N>& a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline bool operator<(const Dual<T, N>& a, const Dual<T, N>& b) {
   return value_of(a) < value_of(b);
 }
 template <typename T, int N>
-bool operator>(const Dual<T, N>& a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline bool operator>(const Dual<T, N>& a, const Dual<T, N>& b) {
   return value_of(a) > value_of(b);
 }
 template <typename T, int N>
-bool operator<(const Dual<T, N>& a, double b) {
+[[gnu::always_inline]] inline bool operator<(const Dual<T, N>& a, double b) {
   return value_of(a) < b;
 }
 template <typename T, int N>
-bool operator>(const Dual<T, N>& a, double b) {
+[[gnu::always_inline]] inline bool operator>(const Dual<T, N>& a, double b) {
   return value_of(a) > b;
 }
 template <typename T, int N>
-bool operator<(double a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline bool operator<(double a, const Dual<T, N>& b) {
   return a < value_of(b);
 }
 template <typename T, int N>
-bool operator>(double a, const Dual<T, N>& b) {
+[[gnu::always_inline]] inline bool operator>(double a, const Dual<T, N>& b) {
   return a > value_of(b);
 }
 
 // Elementary functions.
 template <typename T, int N>
-Dual<T, N> exp(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> exp(const Dual<T, N>& x) {
   using std::exp;
   const T e = exp(x.v);
   return chain(x, e, e);
 }
 template <typename T, int N>
-Dual<T, N> log(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> log(const Dual<T, N>& x) {
   using std::log;
   return chain(x, log(x.v), T(1.0) / x.v);
 }
 template <typename T, int N>
-Dual<T, N> sqrt(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> sqrt(const Dual<T, N>& x) {
   using std::sqrt;
   const T s = sqrt(x.v);
   return chain(x, s, T(0.5) / s);
 }
 template <typename T, int N>
-Dual<T, N> sin(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> sin(const Dual<T, N>& x) {
   using std::cos;
   using std::sin;
   return chain(x, sin(x.v), cos(x.v));
 }
 template <typename T, int N>
-Dual<T, N> cos(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> cos(const Dual<T, N>& x) {
   using std::cos;
   using std::sin;
   return chain(x, cos(x.v), -sin(x.v));
 }
 template <typename T, int N>
-Dual<T, N> tanh(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> tanh(const Dual<T, N>& x) {
   using std::tanh;
   const T t = tanh(x.v);
   return chain(x, t, T(1.0) - t * t);
 }
 template <typename T, int N>
-Dual<T, N> atan(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> atan(const Dual<T, N>& x) {
   using std::atan;
   return chain(x, atan(x.v), T(1.0) / (T(1.0) + x.v * x.v));
 }
 template <typename T, int N>
-Dual<T, N> atan2(const Dual<T, N>& y, const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> atan2(const Dual<T, N>& y, const Dual<T, N>& x) {
   using std::atan2;
   const T r2 = x.v * x.v + y.v * y.v;
   Dual<T, N> r;
@@ -241,13 +241,13 @@ Dual<T, N> atan2(const Dual<T, N>& y, const Dual<T, N>& x) {
   return r;
 }
 template <typename T, int N>
-Dual<T, N> pow(const Dual<T, N>& x, double a) {
+[[gnu::always_inline]] inline Dual<T, N> pow(const Dual<T, N>& x, double a) {
   using std::pow;
   return chain(x, pow(x.v, a), a * pow(x.v, a - 1.0));
 }
 /// |x| has a kink at 0; residuals that need smoothness should use a smooth absolute value.
 template <typename T, int N>
-Dual<T, N> abs(const Dual<T, N>& x) {
+[[gnu::always_inline]] inline Dual<T, N> abs(const Dual<T, N>& x) {
   return value_of(x) < 0.0 ? -x : x;
 }
 

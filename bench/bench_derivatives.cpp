@@ -11,6 +11,7 @@
 #include "assemble/model_h5.h"
 #include "assemble/multibody.h"
 #include "bench/bench_support.h"
+#include "stages/multibody_ad.h"
 
 #include <fmt/format.h>
 

@@ -1,11 +1,12 @@
 // A model.h5 from shimmy-assemble as the systems shimmy-analyse runs on: the multibody
 // model's AutoDiffSystem, and its GGL-stabilised form for time simulation. The model's
-// residual templates (assemble/multibody.h) are compiled here, in every AD number the
-// engine uses: the unit where a flexible gear's run time is decided.
+// residual templates (assemble/multibody.h) are compiled in plain doubles here, in the AD
+// numbers in units of their own (multibody_ad.h).
 
 #include "assemble/model_h5.h"
 #include "assemble/multibody.h"
 #include "stages/analyse_systems.h"
+#include "stages/multibody_ad.h"
 
 #include <fmt/format.h>
 

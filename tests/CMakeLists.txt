@@ -100,7 +100,7 @@ target_link_libraries(test_analyse PRIVATE shimmy::analyse)
 shimmy_add_test(test_assemble assemble/test_multibody.cpp assemble/test_simulation.cpp assemble/test_flexible.cpp
   assemble/test_gear_stability.cpp assemble/test_element_kinds.cpp)
 add_dependencies(test_assemble shimmy-mesh shimmy-reduce shimmy-assemble shimmy-analyse)
-target_link_libraries(test_assemble PRIVATE shimmy::assemble shimmy::analyse)
+target_link_libraries(test_assemble PRIVATE shimmy::multibody_ad shimmy::assemble shimmy::analyse)
 
 # Every command of README.md's command blocks, as written (scripts/check-readme.sh says which
 # it leaves to CI: the install, build and test scripts and cmake itself).

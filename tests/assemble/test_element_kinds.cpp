@@ -11,6 +11,7 @@
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
 #include "io/error.h"
+#include "stages/multibody_ad.h"
 #include "tests/support/multibody.h"
 
 #include <gtest/gtest.h>

@@ -10,6 +10,7 @@
 #include "assemble/model_h5.h"
 #include "assemble/multibody.h"
 #include "reduce/modes_file.h"
+#include "stages/multibody_ad.h"
 #include "tests/support/stage_runner.h"
 
 #include "tests/support/multibody.h"

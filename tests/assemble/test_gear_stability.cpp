@@ -9,6 +9,7 @@
 #include "analyse/bifurcation.h"
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
+#include "stages/multibody_ad.h"
 #include "tests/support/stage_runner.h"
 
 #include <gtest/gtest.h>

@@ -5,6 +5,7 @@
 #include "analyse/simulation.h"
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
+#include "stages/multibody_ad.h"
 
 #include "tests/support/multibody.h"
 
