@@ -117,10 +117,10 @@ bool reserve_heap_in_huge_pages(std::size_t bytes) {
   if (block == nullptr) return false;
   auto begin = reinterpret_cast<std::uintptr_t>(block);
   if (pad.block == nullptr && begin % k_huge != 0) {
-    const std::uintptr_t boundary = (begin + k_huge - 1) & ~(k_huge - 1);
+    const std::uintptr_t gap = ((begin + k_huge - 1) & ~(k_huge - 1)) - begin;
+    constexpr std::uintptr_t header = 2 * sizeof(std::size_t);  // before each block malloc returns
     std::free(block);
-    // malloc's chunk header (two words) lies before the block it returns.
-    pad.block = std::malloc(boundary - begin - 2 * sizeof(std::size_t));
+    if (gap > 2 * header) pad.block = std::malloc(gap - header);
     block = std::malloc(bytes);
     if (block == nullptr) return false;
     begin = reinterpret_cast<std::uintptr_t>(block);
