@@ -15,6 +15,7 @@
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 namespace shimmy::analyse {
 
@@ -123,19 +124,20 @@ class EquilibriumDriver {
     // Each point's spectrum is computed on another thread, when there is one, while the
     // branch steps on; the events between two points are classified as soon as both spectra
     // are in, in the order of the points, and the branch runs at most k_ahead points ahead
-    // of its classified part (the branch's own thread computes what no other has taken).
+    // of its classified part (the branch's own thread computes what no other has taken, and
+    // helps while it waits). The start point is handed on too, and classified first.
     constexpr std::size_t k_ahead = 8;
-    Sample previous =
-        sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr));
-    resolve(previous);
-    record(previous);
     std::deque<Sample> ahead;  // stepped to, in order, not yet classified and recorded
+    ahead.push_back(
+        sample(cont_.start(x, options_.start_direction.size() == n_ + 1 ? &options_.start_direction : nullptr), true));
+    std::optional<Sample> previous;  // the last one classified
     auto classify_first = [&] {
       Sample& s = ahead.front();
+      help_until_ready(s, ahead);
       resolve(s);
-      detect(previous, s, 0);
+      if (previous) detect(*previous, s, 0);
       record(s);
-      if (options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
+      if (previous && options_.progress) options_.progress(static_cast<int>(branch_.u.size()) - 1, s.point.x[n_]);
       previous = std::move(s);
       ahead.pop_front();
     };
@@ -144,7 +146,7 @@ class EquilibriumDriver {
         branch_.stop_reason = StopReason::maximum_points;
         break;
       }
-      const CurvePoint& from = ahead.empty() ? previous.point : ahead.back().point;
+      const CurvePoint& from = ahead.empty() ? previous->point : ahead.back().point;
       auto next = cont_.step(from);
       if (!next) {
         branch_.stop_reason = StopReason::step_below_minimum;
@@ -163,7 +165,7 @@ class EquilibriumDriver {
         branch_.stop_reason = StopReason::parameter_bound;
         break;
       }
-      const Vector& last = ahead.empty() ? previous.point.x : ahead.back().point.x;
+      const Vector& last = ahead.empty() ? previous->point.x : ahead.back().point.x;
       if (options_.stop && options_.stop(last.head(n_), parameters(last))) {
         branch_.stop_reason = StopReason::user_event;
         break;
@@ -239,6 +241,17 @@ class EquilibriumDriver {
 
   /// Whether the sample's spectrum is in (computed, or never handed on).
   static bool ready(const Sample& s) { return !s.pending || s.pending->finished_already(); }
+
+  /// While another thread computes the spectrum of `s`, this one computes those of the later
+  /// samples that no thread has taken yet, the last first (the workers take them in the
+  /// order they were handed on): the branch's thread does not wait idle while the spectra
+  /// it has handed on queue behind a location.
+  static void help_until_ready(Sample& s, std::deque<Sample>& ahead) {
+    if (ready(s)) return;
+    s.pending->run_unless_taken();
+    for (auto it = ahead.rbegin(); it != ahead.rend() && !ready(s); ++it)
+      if (it->pending) it->pending->run_unless_taken();
+  }
 
   /// Waits for the sample's spectrum (computing it here if no thread has taken it).
   static void resolve(Sample& s) {

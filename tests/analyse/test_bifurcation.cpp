@@ -5,6 +5,7 @@
 #include "analyse/augmented.h"
 #include "analyse/bifurcation.h"
 #include "analyse/demos.h"
+#include "analyse/parallel.h"
 #include "io/error.h"
 
 #include <fmt/format.h>
@@ -160,10 +161,11 @@ Branch ab_equilibria_b14(const System& system, double stop_x1) {
 
 TEST(AbModel, HopfPointsLocatedOnOtherThreadsAreTheSameInTheSameOrder) {
   // The two Hopf points at B = 14 located on the branch's thread, by worker threads
-  // (BranchOptions::defer), and by the branch's thread at its end (a defer whose tasks no
-  // thread starts): the same points to the bit, in the order detected, each handed to
-  // `located` once. The spectra of the branch's points (all but the first) are deferred
-  // too, and come out the same wherever they were computed.
+  // (BranchOptions::defer), by one worker that takes them in order while the branch's
+  // thread takes the latest ones it waits behind (a JobPool, as shimmy-analyse runs it),
+  // and by the branch's thread at its end (a defer whose tasks no thread starts): the same
+  // points to the bit, in the order detected, each handed to `located` once. The spectra of the branch's points (the
+  // first among them) are deferred too, and come out the same wherever they were computed.
   AutoDiffSystem<demos::AB> system(demos::AB{});
   auto run = [&](std::function<void(std::function<void()>)> defer, std::vector<double>& located) {
     BranchOptions o;
@@ -183,13 +185,20 @@ TEST(AbModel, HopfPointsLocatedOnOtherThreadsAreTheSameInTheSameOrder) {
   std::vector<std::thread> workers;
   const Branch threaded = run([&](std::function<void()> task) { workers.emplace_back(std::move(task)); }, by_workers);
   for (auto& w : workers) w.join();
+  std::vector<double> by_pool;
+  const Branch pooled = [&] {
+    JobPool pool(2);
+    Branch b = run([&](std::function<void()> task) { pool.submit(std::move(task), INFINITY); }, by_pool);
+    pool.finish();
+    return b;
+  }();
   std::vector<std::function<void()>> never_started;
   const Branch reclaimed = run([&](std::function<void()> task) { never_started.push_back(std::move(task)); }, at_end);
-  const std::size_t tasks = reference.u.size() - 1 + 2;  // spectra, then the two locations
+  const std::size_t tasks = reference.u.size() + 2;  // spectra, then the two locations
   ASSERT_EQ(workers.size(), tasks);
   ASSERT_EQ(never_started.size(), tasks);
   for (auto& task : never_started) task();  // taken already: nothing runs twice
-  for (const Branch* b : {&threaded, &reclaimed}) {
+  for (const Branch* b : {&threaded, &pooled, &reclaimed}) {
     ASSERT_EQ(b->u.size(), reference.u.size());
     EXPECT_EQ(b->unstable, reference.unstable);
     ASSERT_EQ(b->eigenvalues.size(), reference.eigenvalues.size());
@@ -210,6 +219,8 @@ TEST(AbModel, HopfPointsLocatedOnOtherThreadsAreTheSameInTheSameOrder) {
   ASSERT_EQ(here.size(), 2u);
   std::sort(by_workers.begin(), by_workers.end());
   EXPECT_EQ(by_workers, here);
+  std::sort(by_pool.begin(), by_pool.end());
+  EXPECT_EQ(by_pool, here);
   EXPECT_EQ(at_end, here);
 }
 
