@@ -1,5 +1,6 @@
 #include "io/dense.h"
 
+#include "io/blas.h"
 #include "io/error.h"
 
 #include <algorithm>
@@ -27,9 +28,15 @@ void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, do
 namespace shimmy::dense {
 namespace {
 
-std::mutex& lapack_mutex() {
+/// Held around each LAPACK call where the BLAS library is not safe under concurrent calls
+/// (OpenBLAS built SINGLE_THREADED, io/blas.h: two threads share its work buffers). The
+/// pthread build the stages link locks its buffers, and its LAPACK keeps no state between
+/// calls (no static locals but in the xLACON estimators, which nothing here calls): threads
+/// call it side by side (a test compares their results with one thread's).
+std::unique_lock<std::mutex> lapack_lock() {
   static std::mutex m;
-  return m;
+  static const bool concurrent = io::blas_is_thread_safe();
+  return concurrent ? std::unique_lock<std::mutex>() : std::unique_lock<std::mutex>(m);
 }
 
 int to_int(Index n, const char* what) {
@@ -58,7 +65,7 @@ Svd svd(const Matrix& a, bool want_u, bool want_v) {
   const int ldu = static_cast<int>(u.rows()), ldvt = static_cast<int>(vt.rows());
   int info = 0;
   {
-    const std::scoped_lock lock(lapack_mutex());
+    const auto lock = lapack_lock();
     const char jobz = vectors ? 'A' : 'N';
     std::vector<int> iwork(8 * static_cast<std::size_t>(std::min(m, n)));
     double query = 0.0;
@@ -109,7 +116,7 @@ Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
   Matrix l;  // A = [L 0] Q
   int info = 0;
   {
-    const std::scoped_lock lock(lapack_mutex());
+    const auto lock = lapack_lock();
     double query = 0.0;
     int lwork = -1;
     dgelqf_(&m, &n, q.data(), &n, tau.data(), &query, &lwork, &info);
@@ -149,7 +156,7 @@ std::optional<GeneralEigen> eigen(const Matrix& a, bool vectors) {
   double vl = 0.0;
   int info = 0;
   {
-    const std::scoped_lock lock(lapack_mutex());
+    const auto lock = lapack_lock();
     const char jobvl = 'N', jobvr = vectors ? 'V' : 'N';
     double query = 0.0;
     int lwork = -1;
@@ -197,7 +204,7 @@ std::optional<SymmetricEigen> symmetric(const Matrix& a, const Matrix* b, bool v
   Matrix work_a = a, work_b = b ? *b : Matrix();
   int info = 0;
   {
-    const std::scoped_lock lock(lapack_mutex());
+    const auto lock = lapack_lock();
     const char jobz = vectors ? 'V' : 'N', uplo = 'L';
     const int itype = 1;
     double query = 0.0;

@@ -6,8 +6,10 @@
 /// one compiled unit: Eigen's templated EigenSolver, SelfAdjointEigenSolver and SVDs cost
 /// 8 to 25 s of compilation in every unit that instantiated them.
 ///
-/// All take column-major Eigen matrices and return Eigen objects. The calls are serialised:
-/// Debian's serial OpenBLAS has no locks, and two threads inside it share its buffers.
+/// All take column-major Eigen matrices and return Eigen objects. Threads call them side by
+/// side, but for a BLAS library that is not safe under concurrent calls (Debian's serial
+/// OpenBLAS, whose threads share its buffers: io::blas_is_thread_safe), where they are
+/// serialised.
 
 #include "io/eigen_types.h"
 

@@ -185,21 +185,50 @@ TEST(DenseRowSpaceComplement, AnOrthonormalNullSpaceOfWideMatricesTheSvdsOwnWher
 }
 
 TEST(DenseConcurrency, TwoThreadsGetTheAnswersOfOne) {
-  // The calls are serialised (whatever BLAS is loaded: Debian's serial OpenBLAS has no
-  // locks, io/blas.h): two threads at once give exactly what one thread gives.
+  // The loaded BLAS (the pthread build the stages link) is called from two threads side by
+  // side: each decomposition with its vectors gives exactly what one thread gives. With
+  // Debian's serial OpenBLAS and the calls not serialised, about one in ten such calls
+  // differed (its threads share its work buffers; io/blas.h).
+  ASSERT_TRUE(io::blas_is_thread_safe()) << io::blas_configuration();
+  struct Answer {
+    CVector eigenvalues;
+    CMatrix eigenvectors;
+    Vector singular_values, l_singular_values, symmetric_values;
+    Matrix v, complement, symmetric_vectors, generalized_vectors;
+    bool operator==(const Answer&) const = default;
+  };
   std::vector<Matrix> inputs;
-  for (unsigned s = 0; s < 8; ++s) inputs.push_back(random_matrix(120, 120, 10 + s));
-  std::vector<CVector> serial;
-  for (const Matrix& a : inputs) serial.push_back(eigen(a, false)->values);
-  std::vector<CVector> parallel(inputs.size());
+  for (unsigned s = 0; s < 16; ++s) inputs.push_back(random_matrix(60 + 4 * s, 60 + 4 * s, 10 + s));
+  const auto answer = [](const Matrix& a) {
+    Answer r;
+    const auto e = eigen(a, true);
+    r.eigenvalues = e->values;
+    r.eigenvectors = e->vectors;
+    const Index m = a.rows() / 2;
+    const Svd d = svd(a.topRows(m), false, true);
+    r.singular_values = d.singular_values;
+    r.v = d.v;
+    r.complement = row_space_complement(a.topRows(m / 2), &r.l_singular_values);
+    const Matrix sym = a + a.transpose();
+    const auto se = symmetric_eigen(sym);
+    r.symmetric_values = se->values;
+    r.symmetric_vectors = se->vectors;
+    const Matrix spd = a * a.transpose() + Matrix::Identity(a.rows(), a.cols());
+    r.generalized_vectors = generalized_symmetric_eigen(sym, spd)->vectors;
+    return r;
+  };
+  std::vector<Answer> serial;
+  for (const Matrix& a : inputs) serial.push_back(answer(a));
+  std::atomic<int> differ{0};
   const auto work = [&](std::size_t first) {
     for (int round = 0; round < 3; ++round)
-      for (std::size_t i = first; i < inputs.size(); i += 2) parallel[i] = eigen(inputs[i], false)->values;
+      for (std::size_t i = first; i < inputs.size(); i += 2)
+        if (!(answer(inputs[i]) == serial[i])) ++differ;
   };
   std::thread t0(work, 0), t1(work, 1);
   t0.join();
   t1.join();
-  for (std::size_t i = 0; i < inputs.size(); ++i) EXPECT_EQ(parallel[i], serial[i]) << i;
+  EXPECT_EQ(differ.load(), 0) << "of " << 3 * inputs.size() << " sets of decompositions on two threads at once";
 }
 
 TEST(Blas, TwoThreadsCallingZgemvAtOnceGetTheProductsOfOne) {
