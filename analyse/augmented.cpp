@@ -346,6 +346,20 @@ void HopfProblem::accept(const Vector& x) {
   }
 }
 
+std::unique_ptr<HopfProblem> HopfProblem::linearised_at(const Vector& x) const {
+  auto copy = std::make_unique<HopfProblem>(system_, p_, free_, b_, c_, sparse_);
+  if (holds(last_, x)) {
+    auto e = std::make_unique<Evaluation>();
+    static_cast<PointEvaluation&>(*e) = *last_;  // x, u, p, F, F_u, F_p
+    e->omega = last_->omega;
+    e->b = last_->b;
+    copy->last_ = std::move(e);
+  }
+  SparseMatrix jac;
+  copy->jacobian(x, jac);
+  return copy;
+}
+
 std::pair<const SparseMatrix&, const SparseMatrix&> HopfProblem::linearisation(const Vector& x) {
   const Evaluation& e = evaluate_point(x);  // M's factors are not needed
   return {e.fu, e.b};

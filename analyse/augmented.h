@@ -65,6 +65,8 @@ class BorderedProblem : public Problem {
   BorderedProblem& operator=(const BorderedProblem&) = delete;
   [[nodiscard]] bool sparse() const override { return sparse_; }
   [[nodiscard]] Vector parameters(const Vector& x) const { return with_free(p_, free_, x.data() + n_); }
+  [[nodiscard]] const System& system() const { return system_; }
+  [[nodiscard]] const std::vector<int>& free() const { return free_; }
   /// The borders b, c (after `accept`, the null vectors of the point accepted).
   [[nodiscard]] std::pair<const Border&, const Border&> borders() const { return {b_, c_}; }
 
@@ -122,6 +124,11 @@ class HopfProblem final : public BorderedProblem<CVector> {
   [[nodiscard]] std::pair<CVector, CVector> null_vectors(const Vector& x);
   /// F_u and B at x, as the last evaluation holds them (valid until the next call).
   [[nodiscard]] std::pair<const SparseMatrix&, const SparseMatrix&> linearisation(const Vector& x);
+  /// A problem with these parameters and borders, linearised at x: F, F_u, F_p and B copied
+  /// from this one's last evaluation when it is at x (no AD passes), then M factored and the
+  /// Jacobian taken, the same numbers as a new problem's at x. For the curves of both
+  /// directions from one start, each on its own thread (this one is only read).
+  [[nodiscard]] std::unique_ptr<HopfProblem> linearised_at(const Vector& x) const;
 
  private:
   struct Evaluation;

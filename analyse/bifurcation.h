@@ -17,10 +17,13 @@
 
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <string_view>
 
 namespace shimmy::analyse {
+
+class HopfProblem;
 
 enum class PointType { hopf, fold, branch_point, bogdanov_takens, bautin, zero_hopf, cusp_or_unclassified };
 [[nodiscard]] const char* label(PointType type);     // "HB", "LP", "BP", "BT", "GH", "ZH", "??"
@@ -217,9 +220,11 @@ struct CurveOptions {
 
 /// What both curves through a located Hopf point or fold start from, computed once: the
 /// point corrected onto the curve, its tangent, its tests and the curve problem's borders
-/// there. Each direction builds its own problem from the borders and takes the rest as it
-/// is: both then run as they would from their own start, without repeating its solves (the
-/// null vectors, the start's Newton and Jacobian, l1), and on any thread alike.
+/// there. Each direction builds its own problem from the borders (a Hopf curve's from the
+/// start's problem, with F and its derivatives there: HopfProblem::linearised_at) and takes
+/// the rest as it is: both then run as they would from their own start, without repeating
+/// its solves (the null vectors, the start's Newton, the AD passes of F_u, l1), and on any
+/// thread alike.
 struct CurveStart {
   PointType type = PointType::hopf;  // of the point: the curve is of its kind
   int first = 0, second = 0;         // the free parameters
@@ -231,6 +236,9 @@ struct CurveStart {
   // The tests at the start: w, l1 and the sign of det F_u (Hopf), w^T B v (folds).
   double omega = 0.0, l1 = std::numeric_limits<double>::quiet_NaN(), bt = 0.0;
   int det_sign = 0;
+  /// A Hopf curve's problem as the start left it, linearised at x (read only, by both
+  /// directions' threads); empty for folds.
+  std::shared_ptr<const HopfProblem> linearised;
 };
 /// The start of the curves through a located Hopf point or fold (InputError for another
 /// point; NumericalError or NoConvergence when the curve cannot start there). A Hopf point

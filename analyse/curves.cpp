@@ -425,6 +425,7 @@ CurveStart curve_start(const System& system, const SpecialPoint& point, int firs
   if (point.type == PointType::hopf) {
     auto [problem, x] = hopf_curve_problem(system, point, first, second, sparse);
     begin(*problem, std::move(x), true, point.l1);
+    s.linearised = std::move(problem);
   } else if (point.type == PointType::fold) {
     auto [problem, x] = fold_curve_problem(system, point, first, second, sparse);
     begin(*problem, std::move(x), false, std::numeric_limits<double>::quiet_NaN());
@@ -439,8 +440,14 @@ Branch continue_curve(const System& system, const CurveStart& start, const Curve
   const bool sparse = use_sparse(system, options.eigen);
   const std::vector<int> free{start.first, start.second};
   if (start.type == PointType::hopf) {
-    HopfProblem problem(system, start.parameters, free, start.b, start.c, sparse);
-    return run_curve(system, problem, start, options, "hopf_curve");
+    // From the start's problem when it is this curve's, as the start left it.
+    const HopfProblem* at = start.linearised.get();
+    const bool kept = at && &at->system() == &system && at->sparse() == sparse && at->free() == free &&
+                      at->borders().first == start.b && at->borders().second == start.c;
+    const std::unique_ptr<HopfProblem> problem =
+        kept ? at->linearised_at(start.x)
+             : std::make_unique<HopfProblem>(system, start.parameters, free, start.b, start.c, sparse);
+    return run_curve(system, *problem, start, options, "hopf_curve");
   }
   FoldProblem problem(system, start.parameters, free, start.b.real(), start.c.real(), sparse);
   return run_curve(system, problem, start, options, "fold_curve");

@@ -882,5 +882,59 @@ TEST(AugmentedSystems, TheHopfResidualByRefinementNeedsNoJacobianAndNewtonOnItIs
   EXPECT_LT((r - expected_far).lpNorm<Eigen::Infinity>(), 1e-13 * (expected_far.lpNorm<Eigen::Infinity>() + 1.0));
 }
 
+TEST(AugmentedSystems, AHopfProblemLinearisedFromAnotherIsTheOneThatLinearisedItself) {
+  // A Hopf curve's two directions start from one problem (CurveStart): each takes a copy
+  // linearised at the start (HopfProblem::linearised_at) that evaluates no F_u of its own,
+  // after the start has moved its borders (accept). Its Jacobian, null vectors and
+  // refined residuals are those of a new problem with these borders that linearised the
+  // point itself, to the bit.
+  AutoDiffSystem<demos::AB> ab(demos::AB{});
+  const CountingSystem system(ab);
+  const double b = 18.0;
+  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
+  const double x1 = ((4 + b) - disc) / (2 * b), d = ab_d(x1, b);
+  const Vector u = vec({x1, b * x1 / 4.0}), p = vec({d, b, 3.0});
+  SparseMatrix j;
+  ab.jacobian(u, p, j, nullptr);
+  EigenOptions eo;
+  eo.vectors = true;
+  const Spectrum s = pencil_spectrum(j, ab.mass(u, p), true, -1, eo);
+  const int k = s.values[0].imag() > 0 ? 0 : 1;
+  const CVector q = s.vectors.col(k).normalized();
+  Vector x(5);
+  x << u, d, b, s.values[k].imag();
+  CVector off = q;
+  off[0] += Complex(0.1, -0.2);  // borders that the start's accept moves
+  HopfProblem start(system, p, {0, 1}, off.normalized(), q, false);
+  SparseMatrix jac;
+  start.jacobian(x, jac);
+  start.accept(x);
+  const auto [vs, ws] = start.null_vectors(x);
+  const int before = system.jacobians;
+  const std::unique_ptr<HopfProblem> copy = start.linearised_at(x);
+  EXPECT_EQ(system.jacobians, before);  // F_u as the start evaluated it
+  const auto [b1, c1] = start.borders();
+  HopfProblem fresh(ab, p, {0, 1}, b1, c1, false);
+  SparseMatrix jc, jf;
+  copy->jacobian(x, jc);
+  fresh.jacobian(x, jf);
+  EXPECT_EQ(system.jacobians, before);  // kept from linearised_at
+  EXPECT_TRUE(Matrix(jc) == Matrix(jf));
+  EXPECT_TRUE(Matrix(jc) != Matrix(jac));  // the start's, with the borders before accept
+  const auto [vc, wc] = copy->null_vectors(x);
+  const auto [vf, wf] = fresh.null_vectors(x);
+  EXPECT_EQ(vc, vf);
+  EXPECT_EQ(wc, wf);
+  EXPECT_LT((vc - vs).norm(), 1e-12 * vs.norm());  // the null space the start accepted
+  Vector near = x;
+  near[0] *= 1.001;
+  near[2] *= 1.002;
+  Vector rc, rf;
+  copy->residual(near, rc);
+  fresh.residual(near, rf);
+  EXPECT_EQ(system.jacobians, before);  // refined from the factors at x
+  EXPECT_EQ(rc, rf);
+}
+
 }  // namespace
 }  // namespace shimmy::analyse
