@@ -5,6 +5,11 @@
 
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <bit>
+#include <cstdint>
+#include <vector>
+
 namespace shimmy::analyse {
 
 int System::parameter_index(const std::string& name) const {
@@ -63,21 +68,24 @@ Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries) {
   c.pattern.setFromTriplets(t.begin(), t.end(), [](double, double) { return 1.0; });
   c.pattern.makeCompressed();
   // Greedy distance-2 colouring in natural order: a column takes the smallest colour not
-  // used by any column sharing a row with it.
-  const SparseMatrix rows = c.pattern.transpose();  // rows(i, :) lists the columns of row i
+  // used by any column sharing a row with it. Each row keeps the colours its columns took
+  // as a bitset, so that a column's forbidden colours are the union of its rows' (the
+  // nose gear's F_u, 206 columns of up to 131 entries a row: 0.05 ms instead of 1.7 by
+  // visiting every column of every row).
+  const std::size_t words = (static_cast<std::size_t>(n) + 63) / 64;
+  std::vector<std::uint64_t> used(static_cast<std::size_t>(n) * words, 0), forbidden(words);
   c.color_of_column.assign(n, -1);
-  std::vector<int> mark;
   for (int j = 0; j < n; ++j) {
+    std::fill(forbidden.begin(), forbidden.end(), 0);
+    for (SparseMatrix::InnerIterator it(c.pattern, j); it; ++it) {
+      const std::uint64_t* row = &used[static_cast<std::size_t>(it.row()) * words];
+      for (std::size_t w = 0; w < words; ++w) forbidden[w] |= row[w];
+    }
+    std::size_t w = 0;
+    while (forbidden[w] == ~std::uint64_t{0}) ++w;  // a free colour exists: at most n are used
+    const int color = static_cast<int>(64 * w) + std::countr_one(forbidden[w]);
     for (SparseMatrix::InnerIterator it(c.pattern, j); it; ++it)
-      for (SparseMatrix::InnerIterator jt(rows, it.row()); jt; ++jt) {
-        const int k = c.color_of_column[jt.row()];
-        if (k >= 0) {
-          if (k >= static_cast<int>(mark.size())) mark.resize(k + 1, -1);
-          mark[k] = j;
-        }
-      }
-    int color = 0;
-    while (color < static_cast<int>(mark.size()) && mark[color] == j) ++color;
+      used[static_cast<std::size_t>(it.row()) * words + w] |= std::uint64_t{1} << (color % 64);
     c.color_of_column[j] = color;
     c.colors = std::max(c.colors, color + 1);
   }

@@ -7,7 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+#include <utility>
+#include <vector>
 
 namespace shimmy::analyse {
 namespace {
@@ -154,6 +157,49 @@ TEST(AutoDiff, ColouredSparseJacobianEqualsDenseJacobian) {
   dense.jacobian(u, p, jd, &pd);
   EXPECT_EQ((Matrix(js) - Matrix(jd)).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((ps - pd).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(AutoDiff, ColumnColouringIsTheGreedyDistanceTwoColouringInNaturalOrder) {
+  // Random patterns from sparse to dense rows (up to 150 of 200 entries a row: more colours
+  // than one 64-bit word holds) and an arrow matrix: no two columns that share a row have
+  // one colour, each column takes the smallest colour its earlier neighbours leave free,
+  // and an arrow (a full first row) needs a colour per column.
+  for (const int per_row : {2, 12, 60, 150}) {
+    const int n = 200;
+    std::mt19937 gen(static_cast<unsigned>(per_row));
+    std::uniform_int_distribution<int> col(0, n - 1);
+    std::vector<std::pair<int, int>> entries;
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < per_row; ++k) entries.emplace_back(i, col(gen));
+    const Coloring c = color_columns(n, entries);
+    std::vector<std::vector<int>> rows_of(n);
+    for (const auto& [i, j] : entries) rows_of[j].push_back(i);
+    for (int j = 0; j < n; ++j) rows_of[j].push_back(j);  // the diagonal is always stored
+    std::vector<std::vector<bool>> shares(n, std::vector<bool>(n, false));
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b)
+        for (int i : rows_of[a])
+          if (std::find(rows_of[b].begin(), rows_of[b].end(), i) != rows_of[b].end()) {
+            shares[a][b] = true;
+            break;
+          }
+    int colors = 0;
+    for (int j = 0; j < n; ++j) {
+      std::vector<bool> taken(n, false);
+      for (int k = 0; k < j; ++k)
+        if (shares[j][k]) {
+          EXPECT_NE(c.color_of_column[j], c.color_of_column[k]) << per_row << ": " << j << ", " << k;
+          taken[c.color_of_column[k]] = true;
+        }
+      const int smallest = static_cast<int>(std::find(taken.begin(), taken.end(), false) - taken.begin());
+      EXPECT_EQ(c.color_of_column[j], smallest) << per_row << ": column " << j;
+      colors = std::max(colors, c.color_of_column[j] + 1);
+    }
+    EXPECT_EQ(c.colors, colors);
+  }
+  std::vector<std::pair<int, int>> arrow;
+  for (int j = 0; j < 100; ++j) arrow.emplace_back(0, j);
+  EXPECT_EQ(color_columns(100, arrow).colors, 100);
 }
 
 TEST(AutoDiff, FreeColumnsOfFpInTheLastColourPassEqualTheWholeFp) {
