@@ -815,6 +815,32 @@ class CountingSystem final : public System {
   const System& s_;
 };
 
+/// The ab model's Hopf point for B = 18 in closed form, with its critical mode q and
+/// frequency from the pencil's spectrum there.
+struct AbHopfPoint {
+  double b = 18.0, x1 = 0.0, d = 0.0, omega = 0.0;
+  Vector u, p;
+  CVector q;
+};
+AbHopfPoint ab_hopf_point(const System& ab) {
+  AbHopfPoint h;
+  const double b = h.b;
+  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
+  h.x1 = ((4 + b) - disc) / (2 * b);
+  h.d = ab_d(h.x1, b);
+  h.u = vec({h.x1, b * h.x1 / 4.0});
+  h.p = vec({h.d, b, 3.0});
+  SparseMatrix j;
+  ab.jacobian(h.u, h.p, j, nullptr);
+  EigenOptions eo;
+  eo.vectors = true;
+  const Spectrum s = pencil_spectrum(j, ab.mass(h.u, h.p), true, -1, eo);
+  const int k = s.values[0].imag() > 0 ? 0 : 1;
+  h.q = s.vectors.col(k).normalized();
+  h.omega = s.values[k].imag();
+  return h;
+}
+
 TEST(AugmentedSystems, TheHopfResidualByRefinementNeedsNoJacobianAndNewtonOnItIsExact) {
   // At the ab model's Hopf point for B = 18 the problem linearises (F_u, the factors of M).
   // A residual near it is then refined from those factors with F_u v alone, to a hundredth
@@ -824,19 +850,12 @@ TEST(AugmentedSystems, TheHopfResidualByRefinementNeedsNoJacobianAndNewtonOnItIs
   AutoDiffSystem<demos::AB> ab(demos::AB{});
   const CountingSystem system(ab);
   ASSERT_TRUE(system.cheap_jacobian_times());
-  const double b = 18.0;
-  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
-  const double x1 = ((4 + b) - disc) / (2 * b), d = ab_d(x1, b);
-  const Vector u = vec({x1, b * x1 / 4.0}), p = vec({d, b, 3.0});
-  SparseMatrix j;
-  ab.jacobian(u, p, j, nullptr);
-  EigenOptions eo;
-  eo.vectors = true;
-  const Spectrum s = pencil_spectrum(j, ab.mass(u, p), true, -1, eo);
-  const int k = s.values[0].imag() > 0 ? 0 : 1;
-  const CVector q = s.vectors.col(k).normalized();
+  const AbHopfPoint h = ab_hopf_point(ab);
+  const double x1 = h.x1, d = h.d;
+  const Vector &u = h.u, &p = h.p;
+  const CVector& q = h.q;
   Vector x(4);
-  x << u, d, s.values[k].imag();
+  x << u, d, h.omega;
   HopfProblem refined(system, p, {0}, q, q, false);
   ASSERT_TRUE(refined.residual_is_cheap());
   SparseMatrix jac;
@@ -890,19 +909,12 @@ TEST(AugmentedSystems, AHopfProblemLinearisedFromAnotherIsTheOneThatLinearisedIt
   // point itself, to the bit.
   AutoDiffSystem<demos::AB> ab(demos::AB{});
   const CountingSystem system(ab);
-  const double b = 18.0;
-  const double disc = std::sqrt((4 + b) * (4 + b) - 20 * b);
-  const double x1 = ((4 + b) - disc) / (2 * b), d = ab_d(x1, b);
-  const Vector u = vec({x1, b * x1 / 4.0}), p = vec({d, b, 3.0});
-  SparseMatrix j;
-  ab.jacobian(u, p, j, nullptr);
-  EigenOptions eo;
-  eo.vectors = true;
-  const Spectrum s = pencil_spectrum(j, ab.mass(u, p), true, -1, eo);
-  const int k = s.values[0].imag() > 0 ? 0 : 1;
-  const CVector q = s.vectors.col(k).normalized();
+  const AbHopfPoint h = ab_hopf_point(ab);
+  const double b = h.b, d = h.d;
+  const Vector &u = h.u, &p = h.p;
+  const CVector& q = h.q;
   Vector x(5);
-  x << u, d, b, s.values[k].imag();
+  x << u, d, b, h.omega;
   CVector off = q;
   off[0] += Complex(0.1, -0.2);  // borders that the start's accept moves
   HopfProblem start(system, p, {0, 1}, off.normalized(), q, false);
