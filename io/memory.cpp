@@ -19,6 +19,13 @@ bool tuning_opted_out() {
   const char* opt_out = std::getenv("SHIMMY_MALLOC_TUNING");
   return opt_out != nullptr && std::string(opt_out) == "0";
 }
+/// The kernel's transparent huge page setting, the mode in force in brackets ("always
+/// [madvise] never"); empty where the file is missing.
+std::string huge_page_mode() {
+  std::string mode;
+  std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
+  return mode;
+}
 }  // namespace
 
 void advise_huge_pages(void* data, std::size_t bytes) {
@@ -58,10 +65,9 @@ void tune_malloc_for_large_arrays(char** argv) {
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   const std::string current = tunables != nullptr ? tunables : "";
   if (current.find("glibc.malloc.mmap_max") != std::string::npos) return;  // set already (or by us)
-  std::string mode;
-  std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
   std::string ours = "glibc.malloc.mmap_max=0";
-  if (mode.find("[madvise]") != std::string::npos && current.find("glibc.malloc.hugetlb") == std::string::npos) {
+  if (huge_page_mode().find("[madvise]") != std::string::npos &&
+      current.find("glibc.malloc.hugetlb") == std::string::npos) {
     ours = "glibc.malloc.hugetlb=1:" + ours;
   }
   const std::string value = current.empty() ? ours : current + ":" + ours;
@@ -102,8 +108,7 @@ bool reserve_heap_in_huge_pages(std::size_t bytes) {
   constexpr std::size_t k_huge = k_huge_page_bytes;
   if (tuning_opted_out() || bytes < 2 * k_huge) return false;
   static const bool available = [] {
-    std::string mode;
-    std::getline(std::ifstream("/sys/kernel/mm/transparent_hugepage/enabled"), mode);
+    const std::string mode = huge_page_mode();
     return mode.find("[madvise]") != std::string::npos || mode.find("[always]") != std::string::npos;
   }();
   if (!available) return false;
