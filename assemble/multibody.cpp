@@ -239,13 +239,7 @@ void Multibody::constraint_jacobian(std::span<const double> u, std::span<const d
   phi_v.setZero(m, cols + layout_.curve_coordinates);
   const Configuration<double> cfg(model_, layout_, u, p);
   const auto cs = u.subspan(layout_.curve(0), layout_.curve_coordinates);
-  std::vector<double> phi(m), unit(m, 0.0), rows(layout_.curve_coordinates);
-  for (int k = 0; k < m; ++k) {
-    unit[k] = 1.0;
-    Loads<double> loads = cfg.zero_loads();
-    constraints_with<double>(cfg, loads, std::span<double>(phi), true, std::span<const double>(unit), cs,
-                             std::span<double>(rows));
-    unit[k] = 0.0;
+  unit_reactions<double>(cfg, cs, [&](int k, const Loads<double>& loads, std::span<const double> rows) {
     int col = 0;
     for (int b = 0; b < nb; ++b) {
       for (int c = 0; c < 3; ++c) {
@@ -257,7 +251,7 @@ void Multibody::constraint_jacobian(std::span<const double> u, std::span<const d
     }
     // t . e_k is row k's derivative with respect to s, up to the sign: dPhi/ds = -t.
     for (int c = 0; c < layout_.curve_coordinates; ++c) phi_v(k, cols + c) = -rows[c];
-  }
+  });
 }
 
 }  // namespace shimmy::assemble

@@ -28,6 +28,8 @@
 
 #include <cmath>
 #include <span>
+#include <utility>
+#include <vector>
 
 namespace shimmy::assemble {
 
@@ -90,6 +92,13 @@ class Multibody {
   void constraints_with(const Configuration<T>& cfg, Loads<T>& loads, std::span<T> phi, bool with_reactions,
                         std::span<const T> multipliers, std::span<const T> coordinates,
                         std::span<T> coordinate_rows = {}) const;
+  // The reactions of a unit multiplier on each joint equation k in turn (the rows of
+  // -Phi_v): `each(k, loads, coordinate_rows)` with the loads and the rows of the joints' own
+  // coordinates (t . e_k of a curve coordinate; zero outside row k's joint). Only the joint
+  // that owns row k is evaluated: the others' reactions of a zero multiplier are zero, and
+  // evaluating all of them for every k made these rows cost m evaluations of the constraints.
+  template <typename T, typename Each>
+  void unit_reactions(const Configuration<T>& cfg, std::span<const T> coordinates, Each&& each) const;
 
   Model model_;
   Layout layout_;
@@ -110,6 +119,27 @@ void Multibody::constraints_with(const Configuration<T>& cfg, Loads<T>& loads, s
                   e.coordinate - coordinate, j.equations(), j.coordinates());
     row = e.row;
     coordinate = e.coordinate;
+  }
+}
+
+template <typename T, typename Each>
+void Multibody::unit_reactions(const Configuration<T>& cfg, std::span<const T> coordinates, Each&& each) const {
+  const int m = layout_.joint_equations;
+  std::vector<T> phi(m), unit(m, T(0.0)), rows(layout_.curve_coordinates, T(0.0));
+  int row = 0, coordinate = 0;
+  for (const Joint& j : model_.joints) {
+    for (int k = row; k < row + j.equations(); ++k) {
+      Loads<T> loads = cfg.zero_loads();
+      unit[k] = T(1.0);
+      JointEquations<T> e(cfg, j, loads, std::span<T>(phi), true, std::span<const T>(unit), coordinates,
+                          std::span<T>(rows), row, coordinate);
+      JointKinds::visit(j.kind, [&](auto kind) { decltype(kind)::type::constrain(e); });
+      unit[k] = T(0.0);
+      each(k, std::as_const(loads), std::span<const T>(rows));
+    }
+    for (int c = coordinate; c < coordinate + j.coordinates(); ++c) rows[c] = T(0.0);
+    row += j.equations();
+    coordinate += j.coordinates();
   }
 }
 
@@ -187,16 +217,10 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
   // by row. Curve coordinates get a (massless) rate w_s: s' = w_s + t . nu, t . lambda = 0.
   Loads<T> nu_loads = cfg.zero_loads();
   if (layout_.stabilized && m > 0) {
-    std::vector<T> phi_scratch(m), t_nu(nc), t_unit(nc);
+    std::vector<T> phi_scratch(m), t_nu(nc);
     constraints_with<T>(cfg, nu_loads, std::span<T>(phi_scratch), true, u.subspan(layout_.nu(0), m), coordinates,
                         std::span<T>(t_nu));
-    std::vector<T> unit(m, T(0.0));
-    for (int k = 0; k < m; ++k) {
-      Loads<T> lk = cfg.zero_loads();
-      unit[k] = T(1.0);
-      constraints_with<T>(cfg, lk, std::span<T>(phi_scratch), true, std::span<const T>(unit), coordinates,
-                          std::span<T>(t_unit));
-      unit[k] = T(0.0);
+    unit_reactions<T>(cfg, coordinates, [&](int k, const Loads<T>& lk, std::span<const T> t_unit) {
       T rate = T(0.0);  // Phi_v[k, :] v = -(f . v + n . w + q . eta') of a unit multiplier's reactions
       for (int b = 0; b < nb; ++b) {
         const Frame<T>& fb = cfg.frame(b);
@@ -205,7 +229,7 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
       }
       for (int c = 0; c < nc; ++c) rate = rate - t_unit[c] * u[layout_.curve_rate(c)];  // Phi_s = -t
       f[layout_.nu(k)] = rate;
-    }
+    });
     for (int c = 0; c < nc; ++c) {
       f[layout_.curve_rate(c)] = f[layout_.curve(c)];  // t . lambda = 0 moves to the rate's row
       f[layout_.curve(c)] = u[layout_.curve_rate(c)] + t_nu[c];

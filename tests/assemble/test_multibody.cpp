@@ -210,6 +210,21 @@ TEST(Multibody, DeclaredSparsityGivesTheDenseJacobianExactly) {
   }
 }
 
+TEST(Multibody, StabilisedVelocityRowsAreTheRatesOfTheJointEquations) {
+  // Revolute, universal and spherical joints with a tire (the four-bar beside the caster),
+  // and two point-on-curve bearings with their own coordinates (the piston).
+  for (const auto& [text, name] :
+       {std::pair{four_bar("universal") + kCaster.substr(kCaster.find("[parameters]")), "four_bar_and_caster.toml"},
+        std::pair{test_data("piston.toml"), "piston.toml"}}) {
+    SCOPED_TRACE(name);
+    const Model m = read_model_text(text, name);
+    AutoDiffSystem<Multibody> s(Multibody(m, /*stabilized=*/true));
+    const Layout& l = s.model().layout();
+    test::expect_velocity_rows_are_constraint_rates(s, l, test::moving(l, as_vector(s.model().initial_state())),
+                                                    as_vector(m.parameter_values()));
+  }
+}
+
 TEST(Multibody, FourBarHasOneDegreeOfFreedomAndARedundantJointIsNamed) {
   {
     const Multibody mb(read_model_text(four_bar("universal"), "four_bar.toml"));

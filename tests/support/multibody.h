@@ -12,6 +12,7 @@
 //   (c/sigma^2) V^2 + (c^2/(I sigma) + C e^2/sigma^2 - C e/sigma) V + (c/I)(k + C e^2/sigma) = 0.
 
 #include "analyse/bifurcation.h"
+#include "assemble/layout.h"
 
 #include <gtest/gtest.h>
 
@@ -34,6 +35,58 @@ inline std::string read_text(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// The stabilised (GGL) form's velocity rows are the time derivatives of the joints'
+/// equations along the motion. At u with nu = 0 the kinematic rows give the positions'
+/// rates (r' = v, e' = L^T w / 2, eta' = eta_dot, s' = w_s); f[nu(k)] must be d/dt Phi_k,
+/// with Phi_k = f[lambda(k)], which central differences along those rates check. The Euler
+/// parameters of u must be unit (their normalising term then vanishes).
+///
+/// `moving` sets such a state from the model's initial one: every velocity (rigid, modal,
+/// the curve coordinates' rates) and, off the joints' manifold, the positions r, eta, s.
+inline void expect_velocity_rows_are_constraint_rates(const analyse::System& s, const assemble::Layout& l,
+                                                      const analyse::Vector& u, const analyse::Vector& p) {
+  ASSERT_TRUE(l.stabilized);
+  ASSERT_GT(l.joint_equations, 0);
+  for (int k = 0; k < l.joint_equations; ++k) ASSERT_EQ(u[l.nu(k)], 0.0);
+  analyse::Vector f;
+  s.residual(u, p, f);
+  std::vector<int> positions;  // r, e, eta of each body, then the curve coordinates
+  for (int b = 0; b < l.bodies; ++b)
+    for (int i = l.q(b); i < l.eta(b) + l.modes[b]; ++i) positions.push_back(i);
+  for (int c = 0; c < l.curve_coordinates; ++c) positions.push_back(l.curve(c));
+  analyse::Vector rate = analyse::Vector::Zero(u.size());
+  for (int i : positions) {
+    // Rows of B u' = f whose B row is the unit row: their f is the rate itself.
+    const analyse::Vector column = s.mass_times(u, p, analyse::Vector::Unit(u.size(), i));
+    ASSERT_EQ(column.cwiseAbs().sum(), 1.0) << "state " << i << " has no unit row of B";
+    rate[i] = f[i];
+  }
+  const double h = 1e-6;
+  analyse::Vector fp, fm;
+  s.residual(u + h * rate, p, fp);
+  s.residual(u - h * rate, p, fm);
+  double largest = 0.0;
+  for (int k = 0; k < l.joint_equations; ++k) largest = std::max(largest, std::abs(f[l.nu(k)]));
+  EXPECT_GT(largest, 1e-3) << "the motion moves no joint equation: a test that cannot fail";
+  for (int k = 0; k < l.joint_equations; ++k) {
+    const double difference = (fp[l.lambda(k)] - fm[l.lambda(k)]) / (2.0 * h);
+    EXPECT_NEAR(f[l.nu(k)], difference, 1e-7 * (largest + 1.0)) << "joint equation " << k;
+  }
+}
+
+inline analyse::Vector moving(const assemble::Layout& l, analyse::Vector u) {
+  for (int b = 0; b < l.bodies; ++b) {
+    for (int c = 0; c < 3; ++c) u[l.q(b) + c] += 0.01 * std::sin(1.7 * (b + c) + 0.3);
+    for (int i = 0; i < l.modes[b]; ++i) u[l.eta(b) + i] += 1e-4 * std::cos(0.7 * i + b);
+    for (int i = 0; i < l.velocities(b); ++i) u[l.v(b) + i] = 0.3 * std::cos(1.3 * (i + 7 * b) + 0.5);
+  }
+  for (int c = 0; c < l.curve_coordinates; ++c) {
+    u[l.curve(c)] += 0.01 * (c + 1);
+    u[l.curve_rate(c)] = 0.2 * std::cos(c + 0.4);
+  }
+  return u;
 }
 
 /// data/caster/model.toml.
