@@ -123,16 +123,20 @@ class Configuration {
     if (mk.interface >= 0)
       mb::add_modal_transpose(l.q, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface, wb);
   }
-  /// Virtual work of w on one of the marker's body vectors (body coordinates a): the virtual
-  /// rotation a x A^T w.
-  void add_vector(Loads<T>& loads, int marker, const V3<T>& a, const V3<T>& w) const {
+  /// Virtual work of w on axis k of the marker's point pt (body coordinates pt.axes[k]): the
+  /// body's virtual rotation turns the axis as it is, pt.axes[k] x A^T w. On a flexible body
+  /// the modes turn it by (Phi eta) x a0 (point: a = a0 + (Phi eta) x a0, linear in eta),
+  /// so their virtual rotation works through the undeformed axis a0 x A^T w: the reactions
+  /// stay the exact variation of the joint's equations, and do no work on the modes.
+  void add_vector(Loads<T>& loads, int marker, const Point<T>& pt, int k, const V3<T>& w) const {
     const Marker& mk = model_.markers[marker];
     if (mk.body < 0) return;
     Load<T>& l = loads[mk.body + 1];
-    const V3<T> t = mb::cross(a, mb::mul_t(frame(mk.body).a, w));
-    l.n = mb::add(l.n, t);
+    const V3<T> wb = mb::mul_t(frame(mk.body).a, w);
+    l.n = mb::add(l.n, mb::cross(pt.axes[k], wb));
     if (mk.interface >= 0)
-      mb::add_modal_transpose(l.q, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface + 3, t);
+      mb::add_modal_transpose(l.q, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface + 3,
+                              mb::cross(mb::lift<T>(mk.axes.col(k)), wb));
   }
   /// Virtual work of a global torque at the marker.
   void add_torque(Loads<T>& loads, int marker, const V3<T>& tau) const {

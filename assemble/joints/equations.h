@@ -55,8 +55,8 @@ class JointEquations {
     phi[row] = dot(ag, bg);
     if (with_reactions) {
       const T l = lambda(row);
-      cfg.add_vector(loads, joint.marker_i, a, scale(-l, bg));
-      cfg.add_vector(loads, joint.marker_j, b, scale(-l, ag));
+      cfg.add_vector(loads, joint.marker_i, pt_i, ka, scale(-l, bg));
+      cfg.add_vector(loads, joint.marker_j, pt_j, kb, scale(-l, ag));
     }
     ++row;
   }
@@ -69,7 +69,7 @@ class JointEquations {
     phi[row] = dot(ag, d) - offset;
     if (with_reactions) {
       const T l = lambda(row);
-      cfg.add_vector(loads, joint.marker_i, a, scale(-l, d));
+      cfg.add_vector(loads, joint.marker_i, pt_i, ka, scale(-l, d));
       cfg.add_point(loads, joint.marker_i, pt_i, scale(l, ag));
       cfg.add_point(loads, joint.marker_j, pt_j, scale(-l, ag));
     }

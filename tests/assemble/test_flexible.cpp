@@ -217,6 +217,16 @@ TEST_F(FlexibleBar, NewtonRowsOfASpinningVibratingBarBySweepMatchForwardModeAndD
   EXPECT_LT(worst_b, 1e-4 * reverse.bu[1][0].cwiseAbs().maxCoeff());
 }
 
+TEST_F(FlexibleBar, StabilisedVelocityRowsOfAVibratingClampedBarAreTheClampsRates) {
+  // The clamp sits on the root interface: its equations move with the modes (Psi eta).
+  AutoDiffSystem<Multibody> s(
+      Multibody(read_model_text(kClamped, "clamped.toml", file_modes_loader(dir)), /*stabilized=*/true));
+  const Layout& l = s.model().layout();
+  ASSERT_GT(l.modes[0], 0);
+  test::expect_velocity_rows_are_constraint_rates(s, l, test::moving(l, as_vector(s.model().initial_state())),
+                                                  as_vector(s.model().model().parameter_values()));
+}
+
 TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   test::write(dir / "clamped.toml", kClamped);
   const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o clamped.h5");
