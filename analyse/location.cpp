@@ -149,13 +149,12 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   // and the cubic coefficient gains
   //   - 2 i w B1[qb] w20 + i w B1[w20] qb - 2 i w B1[w11] q + i w B2[q, q] qb - 2 i w B2[q, qb] q.
   // Constant B: all of these vanish and the classical formula remains.
-  const auto b1 = [&](const CVector& x, const CVector& z) {  // B1[x] z
-    return complexified([&](const Vector& a, const Vector& c) { return system.mass_derivative(u, p, a, c); }, x, z);
-  };
-  const auto b2 = [&](const CVector& x, const CVector& y, const CVector& z) {  // B2[x, y] z
-    return complexified([&](const Vector& a, const Vector& y2,
-                            const Vector& c) { return system.mass_second_derivative(u, p, a, y2, c); },
-                        x, y, z);
+  // B1 and B2 are real and multilinear (B2 symmetric in its first two arguments): with
+  // q = a + i b, every term is a combination of B1 and B2 on the real parts, each evaluated
+  // once (10 of B1 and 6 of B2, where the complex arguments by parts would take 20 and 16).
+  const auto b1 = [&](const Vector& x, const Vector& z) { return system.mass_derivative(u, p, x, z); };
+  const auto b2 = [&](const Vector& x, const Vector& y, const Vector& z) {
+    return system.mass_second_derivative(u, p, x, y, z);
   };
   // F's multilinear forms are symmetric, so with q = a + i b the complex arguments take
   // fewer real evaluations than by parts: B(q, qb) = B(a, a) + B(b, b) and
@@ -166,10 +165,14 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   CVector b_qq(q.size());
   b_qq.real() = baa - bbb;
   b_qq.imag() = 2.0 * system.bilinear(u, p, qa, qi);
-  b_qqb += iw * (b1(q, qb) - b1(qb, q));
-  b_qq -= 2.0 * iw * b1(q, q);
+  // B1[q] qb - B1[qb] q = 2 i (B1[b] a - B1[a] b) and B1[q] q = B1[a] a - B1[b] b + i (B1[a] b + B1[b] a).
+  const Vector m_aa = b1(qa, qa), m_ab = b1(qa, qi), m_ba = b1(qi, qa), m_bb = b1(qi, qi);
+  b_qqb.real() -= 2.0 * omega * (m_ba - m_ab);
+  CVector b1_qq(q.size());
+  b1_qq.real() = m_aa - m_bb;
+  b1_qq.imag() = m_ab + m_ba;
+  b_qq -= 2.0 * iw * b1_qq;
   const Vector h11 = -lu.solve(Vector(b_qqb.real()));  // B~(q, qb) is real
-  const CVector h11c = h11.cast<Complex>();
   LuSolver<Complex> lc;
   const Complex s2(0.0, 2.0 * omega);
   const bool regular = sparse ? lc.factor(CSparse(s2 * bc - fu.cast<Complex>()), true)
@@ -184,7 +187,22 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   cubic.imag() =
       system.trilinear(u, p, qa, qa, qi) + system.trilinear(u, p, qi, qi, qi) + 2.0 * system.bilinear(u, p, qi, h11);
   cubic += complex_bilinear(system, u, p, qb, h20);
-  cubic += iw * (-2.0 * b1(qb, h20) + b1(h20, qb) - 2.0 * b1(h11c, q) + b2(q, q, qb) - 2.0 * b2(q, qb, q));
+  // With h20 = c + i d: B1[qb] h20 = B1[a] c + B1[b] d + i (B1[a] d - B1[b] c),
+  // B1[h20] qb = B1[c] a + B1[d] b + i (B1[d] a - B1[c] b), B1[h11] q = B1[h11] a + i B1[h11] b;
+  // B2[q, q] qb = B2aa a - B2bb a + 2 B2ab b + i (2 B2ab a - B2aa b + B2bb b) and
+  // B2[q, qb] q = (B2aa + B2bb)(a + i b), B2xy z for B2[x, y] z.
+  const Vector hc = h20.real(), hd = h20.imag();
+  CVector mass_terms(q.size());
+  {
+    const Vector ac = b1(qa, hc), ad = b1(qa, hd), bc2 = b1(qi, hc), bd = b1(qi, hd);
+    const Vector ca = b1(hc, qa), cb = b1(hc, qi), da = b1(hd, qa), db = b1(hd, qi);
+    const Vector ha = b1(h11, qa), hb = b1(h11, qi);
+    const Vector aa_a = b2(qa, qa, qa), aa_b = b2(qa, qa, qi), bb_a = b2(qi, qi, qa), bb_b = b2(qi, qi, qi);
+    const Vector ab_a = b2(qa, qi, qa), ab_b = b2(qa, qi, qi);
+    mass_terms.real() = -2.0 * (ac + bd) + (ca + db) - 2.0 * ha + (aa_a - bb_a + 2.0 * ab_b) - 2.0 * (aa_a + bb_a);
+    mass_terms.imag() = -2.0 * (ad - bc2) + (da - cb) - 2.0 * hb + (2.0 * ab_a - aa_b + bb_b) - 2.0 * (aa_b + bb_b);
+  }
+  cubic += iw * mass_terms;
   const Complex value = pl.dot(cubic);
   return value.real() / (2.0 * omega);
 }
