@@ -10,6 +10,7 @@
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
 #include "stages/multibody_ad.h"
+#include "tests/support/multibody.h"
 #include "tests/support/stage_runner.h"
 
 #include <gtest/gtest.h>
@@ -117,6 +118,15 @@ TEST_F(SimpleGear, DenseAndSparsePathsLocateTheSameShimmyHopfPointsAndNothingEls
       EXPECT_EQ(dense.unstable[i], 2);
     }
   }
+}
+
+TEST_F(SimpleGear, StabilisedVelocityRowsAreTheRatesOfTheJointEquations) {
+  // The time integration's form of the gear: its joints on the flexible piston's interfaces
+  // (fixed at the upper bearing, the axle's hinge) move with the modes.
+  ASSERT_NO_FATAL_FAILURE(load(0));
+  AutoDiffSystem<Multibody> g(Multibody(system->model().model(), /*stabilized=*/true));
+  const Layout& l = g.model().layout();
+  test::expect_velocity_rows_are_constraint_rates(g, l, test::moving(l, test::as_vector(g.model().initial_state())), p);
 }
 
 TEST_F(SimpleGear, HopfCurveInSpeedAndLoadCoversTheWholeLoadRange) {
