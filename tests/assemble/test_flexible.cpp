@@ -227,6 +227,38 @@ TEST_F(FlexibleBar, StabilisedVelocityRowsOfAVibratingClampedBarAreTheClampsRate
                                                   as_vector(s.model().model().parameter_values()));
 }
 
+TEST_F(FlexibleBar, StabilisedVelocityRowsOfABearingSlidingOnTheVibratingBarAreItsRates) {
+  // A point-on-curve bearing on the flexible bar's curve from its root interface to its tip
+  // interface (both moving with the modes), as a piston's bearings slide in the nose gear's
+  // flexible cylinder. The bar with both interfaces: its own mode set.
+  test::write(dir / "bar2.toml", test::good_part());
+  ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "bar2.toml -o bar2.fe.h5 -q").code, 0);
+  ASSERT_EQ(test::run_stage(SHIMMY_REDUCE_EXE, dir, "bar2.fe.h5 -o bar2.modes.h5 --modes 4 --no-view -q").code, 0);
+  std::string text = std::string(kClamped) + R"(
+[bodies.slider]
+mass = 0.5
+inertia = [1e-3, 1e-3, 1e-3]
+position = [0.05, 0.01, 0.01]
+[markers.far]
+body = "bar"
+interface = "tip"
+[markers.bearing]
+body = "slider"
+[joints.slide]
+type = "point_on_curve"
+i = "root"
+i2 = "far"
+j = "bearing"
+)";
+  text.replace(text.find("bar.modes.h5"), 12, "bar2.modes.h5");
+  AutoDiffSystem<Multibody> s(
+      Multibody(read_model_text(text, "slider.toml", file_modes_loader(dir)), /*stabilized=*/true));
+  const Layout& l = s.model().layout();
+  ASSERT_EQ(l.curve_coordinates, 1);
+  test::expect_velocity_rows_are_constraint_rates(s, l, test::moving(l, as_vector(s.model().initial_state())),
+                                                  as_vector(s.model().model().parameter_values()));
+}
+
 TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   test::write(dir / "clamped.toml", kClamped);
   const auto r = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o clamped.h5");
