@@ -109,6 +109,16 @@ class Configuration {
       mb::add_modal(rel, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface, fb.eta_dot);
     vel = mb::add(fb.v, mb::mul(fb.a, rel));
   }
+  /// The global angular velocity of a marker's axes: the body's, plus on a flexible body the
+  /// modes' rotation rate at its interface master (Phi eta').
+  [[nodiscard]] V3<T> angular_velocity(int marker) const {
+    const Marker& mk = model_.markers[marker];
+    const Frame<T>& fb = frame(mk.body);
+    V3<T> w = fb.w;
+    if (mk.interface >= 0)
+      mb::add_modal(w, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface + 3, fb.eta_dot);
+    return mb::mul(fb.a, w);
+  }
   /// Axis k of a marker's point, global.
   [[nodiscard]] V3<T> axis(const Point<T>& pt, int k) const { return mb::mul(frame(pt.body).a, pt.axes[k]); }
 

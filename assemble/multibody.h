@@ -164,8 +164,7 @@ void Multibody::rhs(std::span<const T> u, std::span<const T> p, std::span<T> f) 
     Point<T> pt;
     TireContact<T> c;
     cfg.where(ty.marker, pt, c.position, c.velocity);
-    const Frame<T>& fb = cfg.frame(pt.body);
-    c.angular_velocity = mul(fb.a, fb.w);
+    c.angular_velocity = cfg.angular_velocity(ty.marker);
     c.runway_direction = lift<T>(ty.runway_direction);
     c.slip = sub(c.velocity, scale(ty.speed.eval<T>(p), c.runway_direction));
     std::visit([&](const auto& model) { model.adjust_slip(c, p); }, ty.model);

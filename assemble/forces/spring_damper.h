@@ -57,7 +57,7 @@ struct SpringDamper {
     } else {
       const Frame<T>&fi = cfg.frame(pti.body), &fj = cfg.frame(ptj.body);
       const V3<T> zi = mul(fi.a, pti.axes[2]), xi = mul(fi.a, pti.axes[0]), xj = mul(fj.a, ptj.axes[0]);
-      const V3<T> wi = mul(fi.a, fi.w), wj = mul(fj.a, fj.w);
+      const V3<T> wi = cfg.angular_velocity(fe.marker_i), wj = cfg.angular_velocity(fe.marker_j);
       return {atan2(dot(cross(xi, xj), zi), dot(xi, xj)) - fe.free_value.eval<T>(p), dot(sub(wj, wi), zi), zi};
     }
   }

@@ -13,7 +13,7 @@ namespace shimmy::assemble {
 template <typename T>
 struct TireContact {
   V3<T> position, velocity;  // the contact marker's point, global
-  V3<T> angular_velocity;    // of the body that carries it, global
+  V3<T> angular_velocity;    // of the contact marker's axes (its body's, and its modes'), global
   V3<T> runway_direction;    // unit, horizontal: the direction the runway moves
   V3<T> slip;                // the velocity that relaxes, relative to the runway (global)
 };

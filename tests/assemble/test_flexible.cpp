@@ -6,6 +6,7 @@
 #include "analyse/bifurcation.h"
 #include "analyse/simulation.h"
 #include "assemble/budget.h"
+#include "assemble/forces/spring_damper.h"
 #include "assemble/model_file.h"
 #include "assemble/model_h5.h"
 #include "assemble/multibody.h"
@@ -257,6 +258,88 @@ j = "bearing"
   ASSERT_EQ(l.curve_coordinates, 1);
   test::expect_velocity_rows_are_constraint_rates(s, l, test::moving(l, as_vector(s.model().initial_state())),
                                                   as_vector(s.model().model().parameter_values()));
+}
+
+TEST_F(FlexibleBar, SpringDampersOnTheVibratingBarSeeTheRatesOfTheirDeflections) {
+  // A rotational and a translational spring-damper from ground to the bar's root interface
+  // (turning and moving with the modes). The translational one's rate is the time derivative
+  // of its length along the motion; the rotational one's is the markers' relative angular
+  // velocity about z_i, each marker's angular velocity taken from its axes' rates
+  // (w = 1/2 sum_k e_k x e_k'), modal rates included. Central differences along the motion.
+  std::string text = std::string(kClamped) + R"(
+[markers.anchor]
+body = "ground"
+position = [0.0, 0.3, 0.2]
+x = [0.0, 1.0, 0.0]
+z = [0.6, 0.0, 0.8]
+[forces.twist]
+type = "rotational"
+i = "anchor"
+j = "root"
+damping = 1.0
+[forces.pull]
+type = "translational"
+i = "anchor"
+j = "root"
+damping = 1.0
+)";
+  const std::string clamp = "[joints.clamp]\ntype = \"fixed\"\ni = \"wall\"\nj = \"root\"\n";
+  ASSERT_NE(text.find(clamp), std::string::npos);
+  text.erase(text.find(clamp), clamp.size());  // free: the root turns with the modes and the frame
+  const Model m = read_model_text(text, "dampers.toml", file_modes_loader(dir));
+  const Multibody mb(m);
+  const Layout& l = mb.layout();
+  ASSERT_GT(l.modes[0], 0);
+  // Undeformed (eta = 0) but vibrating: the linearised axes a0 + (Phi eta) x a0 then turn
+  // at exactly Phi eta' (deformed, their rotation rate is that to first order in Phi eta).
+  Vector u = test::moving(l, as_vector(mb.initial_state()));
+  u.segment(l.eta(0), l.modes[0]).setZero();
+  const Vector p = as_vector(m.parameter_values());
+  // The positions' rates: r' = v, e' = L^T w / 2 (e unit), eta' = eta_dot.
+  AutoDiffSystem<Multibody> s{Multibody(m)};
+  Vector f;
+  s.residual(u, p, f);
+  Vector rate = Vector::Zero(u.size());
+  for (int i = l.q(0); i < l.eta(0) + l.modes[0]; ++i) rate[i] = f[i];
+  const double h = 1e-6;
+  auto at = [&](const Vector& x, auto&& what) {
+    const std::span<const double> us(x.data(), static_cast<std::size_t>(x.size())), ps(p.data(), p.size());
+    const Configuration<double> cfg(m, l, us, ps);
+    return what(cfg);
+  };
+  auto global_axes = [&](const Vector& x, int marker) {
+    return at(x, [&](const Configuration<double>& cfg) {
+      const Point<double> pt = cfg.point(marker);
+      return std::array<V3<double>, 3>{cfg.axis(pt, 0), cfg.axis(pt, 1), cfg.axis(pt, 2)};
+    });
+  };
+  auto angular_velocity = [&](int marker) {
+    const auto e = global_axes(u, marker), ep = global_axes(u + h * rate, marker),
+               em = global_axes(u - h * rate, marker);
+    V3<double> w{0.0, 0.0, 0.0};
+    for (int k = 0; k < 3; ++k) w = mb::add(w, mb::scale(0.5 / (2.0 * h), mb::cross(e[k], mb::sub(ep[k], em[k]))));
+    return w;
+  };
+  for (const ForceElement& fe : m.forces) {
+    SCOPED_TRACE(fe.name);
+    const bool rotational = fe.name == "twist";
+    auto stretch = [&](const Vector& x) {
+      return at(x, [&](const Configuration<double>& cfg) {
+        Point<double> pi, pj;
+        V3<double> ri, vi, rj, vj;
+        cfg.where(fe.marker_i, pi, ri, vi);
+        cfg.where(fe.marker_j, pj, rj, vj);
+        return rotational ? forces::SpringDamper<true>::stretch<double>(cfg, fe, pi, pj, ri, vi, rj, vj)
+                          : forces::SpringDamper<false>::stretch<double>(cfg, fe, pi, pj, ri, vi, rj, vj);
+      });
+    };
+    const forces::Stretch<double> now = stretch(u);
+    const double expected =
+        rotational ? mb::dot(mb::sub(angular_velocity(fe.marker_j), angular_velocity(fe.marker_i)), now.dir)
+                   : (stretch(u + h * rate).x - stretch(u - h * rate).x) / (2.0 * h);
+    EXPECT_GT(std::abs(expected), 1e-2);
+    EXPECT_NEAR(now.rate, expected, 1e-6 * std::abs(expected));
+  }
 }
 
 TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
