@@ -266,6 +266,7 @@ TEST_F(FlexibleBar, SpringDampersOnTheVibratingBarSeeTheRatesOfTheirDeflections)
   // of its length along the motion; the rotational one's is the markers' relative angular
   // velocity about z_i, each marker's angular velocity taken from its axes' rates
   // (w = 1/2 sum_k e_k x e_k'), modal rates included. Central differences along the motion.
+  // As pure dampers, their loads' power on the bar's rigid and modal velocities is -c x'^2.
   std::string text = std::string(kClamped) + R"(
 [markers.anchor]
 body = "ground"
@@ -339,6 +340,20 @@ damping = 1.0
                    : (stretch(u + h * rate).x - stretch(u - h * rate).x) / (2.0 * h);
     EXPECT_GT(std::abs(expected), 1e-2);
     EXPECT_NEAR(now.rate, expected, 1e-6 * std::abs(expected));
+    // A pure damper dissipates: the power of its loads on the bodies' velocities (rigid and
+    // modal) is -c x'^2, through the same rates.
+    const double power = at(u, [&](const Configuration<double>& cfg) {
+      Loads<double> loads = cfg.zero_loads();
+      if (rotational)
+        forces::SpringDamper<true>::apply<double>(cfg, fe, loads);
+      else
+        forces::SpringDamper<false>::apply<double>(cfg, fe, loads);
+      const Frame<double>& fb = cfg.frame(0);
+      double sum = mb::dot(loads[1].f, fb.v) + mb::dot(loads[1].n, fb.w);
+      for (int i = 0; i < l.modes[0]; ++i) sum += loads[1].q[i] * fb.eta_dot[i];
+      return sum;
+    });
+    EXPECT_NEAR(power, -now.rate * now.rate, 1e-9 * now.rate * now.rate);
   }
 }
 
