@@ -137,7 +137,8 @@ class Configuration {
   /// body's virtual rotation turns the axis as it is, pt.axes[k] x A^T w. On a flexible body
   /// the modes turn it by (Phi eta) x a0 (point: a = a0 + (Phi eta) x a0, linear in eta),
   /// so their virtual rotation works through the undeformed axis a0 x A^T w: the reactions
-  /// stay the exact variation of the joint's equations, and do no work on the modes.
+  /// stay the exact variation of the joint's equations (ideal: they do no work on any
+  /// motion the joint allows, modal or rigid).
   void add_vector(Loads<T>& loads, int marker, const Point<T>& pt, int k, const V3<T>& w) const {
     const Marker& mk = model_.markers[marker];
     if (mk.body < 0) return;
