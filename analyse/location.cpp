@@ -151,7 +151,7 @@ double first_lyapunov_with(const System& system, const Vector& u, const Vector& 
   // Constant B: all of these vanish and the classical formula remains.
   // B1 and B2 are real and multilinear (B2 symmetric in its first two arguments): with
   // q = a + i b, every term is a combination of B1 and B2 on the real parts, each evaluated
-  // once (10 of B1 and 6 of B2, where the complex arguments by parts would take 20 and 16).
+  // once (14 of B1 and 6 of B2, where the complex arguments by parts would take 24 and 16).
   const auto b1 = [&](const Vector& x, const Vector& z) { return system.mass_derivative(u, p, x, z); };
   const auto b2 = [&](const Vector& x, const Vector& y, const Vector& z) {
     return system.mass_second_derivative(u, p, x, y, z);

@@ -41,7 +41,8 @@ inline std::string read_text(const std::string& path) {
 /// equations along the motion. At u with nu = 0 the kinematic rows give the positions'
 /// rates (r' = v, e' = L^T w / 2, eta' = eta_dot, s' = w_s); f[nu(k)] must be d/dt Phi_k,
 /// with Phi_k = f[lambda(k)], which central differences along those rates check. The Euler
-/// parameters of u must be unit (their normalising term then vanishes).
+/// parameters of u must be unit and their multipliers zero (the normalising term mu e then
+/// vanishes: rotation() does not normalise e).
 ///
 /// `moving` sets such a state from the model's initial one: every velocity (rigid, modal,
 /// the curve coordinates' rates) and, off the joints' manifold, the positions r, eta, s.
@@ -50,6 +51,12 @@ inline void expect_velocity_rows_are_constraint_rates(const analyse::System& s, 
   ASSERT_TRUE(l.stabilized);
   ASSERT_GT(l.joint_equations, 0);
   for (int k = 0; k < l.joint_equations; ++k) ASSERT_EQ(u[l.nu(k)], 0.0);
+  for (int b = 0; b < l.bodies; ++b) {
+    ASSERT_EQ(u[l.euler(b)], 0.0);
+    ASSERT_NEAR(u.segment(l.q(b) + 3, 4).norm(), 1.0, 1e-14);
+  }
+  const analyse::SparseMatrix mass = s.mass(u, p);
+  const analyse::Matrix rows_of_b = analyse::Matrix(mass);
   analyse::Vector f;
   s.residual(u, p, f);
   std::vector<int> positions;  // r, e, eta of each body, then the curve coordinates
@@ -59,8 +66,8 @@ inline void expect_velocity_rows_are_constraint_rates(const analyse::System& s, 
   analyse::Vector rate = analyse::Vector::Zero(u.size());
   for (int i : positions) {
     // Rows of B u' = f whose B row is the unit row: their f is the rate itself.
-    const analyse::Vector column = s.mass_times(u, p, analyse::Vector::Unit(u.size(), i));
-    ASSERT_EQ(column.cwiseAbs().sum(), 1.0) << "state " << i << " has no unit row of B";
+    ASSERT_EQ(rows_of_b(i, i), 1.0) << "state " << i;
+    ASSERT_EQ(rows_of_b.row(i).cwiseAbs().sum(), 1.0) << "state " << i << " has no unit row of B";
     rate[i] = f[i];
   }
   const double h = 1e-6;
