@@ -26,6 +26,7 @@
 #include "assemble/layout.h"
 #include "assemble/model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <span>
 #include <utility>
@@ -126,10 +127,15 @@ template <typename T, typename Each>
 void Multibody::unit_reactions(const Configuration<T>& cfg, std::span<const T> coordinates, Each&& each) const {
   const int m = layout_.joint_equations;
   std::vector<T> phi(m), unit(m, T(0.0)), rows(layout_.curve_coordinates, T(0.0));
+  Loads<T> loads = cfg.zero_loads();  // cleared for each row, not allocated again
   int row = 0, coordinate = 0;
   for (const Joint& j : model_.joints) {
     for (int k = row; k < row + j.equations(); ++k) {
-      Loads<T> loads = cfg.zero_loads();
+      for (Load<T>& l : loads) {
+        l.f = V3<T>{};
+        l.n = V3<T>{};
+        std::fill(l.q.begin(), l.q.end(), T(0.0));
+      }
       unit[k] = T(1.0);
       JointEquations<T> e(cfg, j, loads, std::span<T>(phi), true, std::span<const T>(unit), coordinates,
                           std::span<T>(rows), row, coordinate);
