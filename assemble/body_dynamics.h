@@ -16,7 +16,9 @@
 #include "assemble/flexible_inertia.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 namespace shimmy::assemble {
 
@@ -79,9 +81,19 @@ void body_equations(const Configuration<T>& cfg, int b, std::span<const T> u, co
   for (int k = 0; k < nm; ++k) f[layout.eta(b) + k] = fb.eta_dot[k] + ggl.q[k];
   const std::vector<T>& eta = fb.eta;
   const std::vector<T>& ed = fb.eta_dot;
-  const FlexibleInertia<T> in = flexible_inertia(fx, eta, &ed);
+  const FlexibleInertia<T> in = flexible_inertia_with_rates(fx, eta, ed);
+  // G_k eta' for each mode, and with them I_psi(eta) eta' = I_psi eta' + sum_k eta_k G_k eta'.
+  std::vector<V3<T>> g_ed(nm);
   V3<T> ipsi_ed{};
-  for (int k = 0; k < nm; ++k) ipsi_ed = add(ipsi_ed, scale(ed[k], in.i_psi[k]));
+  add_modal(ipsi_ed, fx.i_psi, 0, ed);
+  for (int k = 0; k < nm; ++k) {
+    for (int c = 0; c < 3; ++c) {
+      T sum = fx.g[k](c, 0) * ed[0];
+      for (int l = 1; l < nm; ++l) sum = sum + fx.g[k](c, l) * ed[l];
+      g_ed[k][c] = sum;
+    }
+    ipsi_ed = add(ipsi_ed, scale(eta[k], g_ed[k]));
+  }
   const V3<T>& w = fb.w;
   const V3<T> qv_t = add(cross(w, cross(w, in.s)), scale(T(2.0), cross(w, in.s_rate)));
   const V3<T> qv_w = add(add(cross(w, mul(in.j, w)), mul(in.j_rate, w)), cross(w, ipsi_ed));
@@ -90,18 +102,18 @@ void body_equations(const Configuration<T>& cfg, int b, std::span<const T> u, co
     f[v + k] = load.f[k] - qv_tg[k];
     f[v + 3 + k] = load.n[k] - qv_w[k];
   }
+  // 1/2 w^T dJ/deta_k w = sum_t ww_t dJ_t/deta_k over J's six entries (flexible_inertia.h),
+  // the products of w halved on the diagonal.
+  std::array<T, 6> ww;
+  for (int t = 0; t < 6; ++t) {
+    const auto [r, c] = k_inertia_entries[t];
+    ww[t] = (r == c ? 0.5 : 1.0) * (w[r] * w[c]);
+  }
+  const double* j1 = fx.j1_forms.data();
   for (int k = 0; k < nm; ++k) {
     // 1/2 w^T (J1_k + sum_l (J2_kl + J2_lk) eta_l) w + 2 w . G_k eta'
-    M3<T> dk;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) dk[r][c] = T(fx.j1[k](r, c));
-    for (int l = 0; l < nm; ++l)
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) dk[r][c] = dk[r][c] + (fx.j2[k * nm + l](r, c) + fx.j2[l * nm + k](r, c)) * eta[l];
-    V3<T> gk{};
-    for (int c = 0; c < 3; ++c)
-      for (int l = 0; l < nm; ++l) gk[c] = gk[c] + fx.g[k](c, l) * ed[l];
-    const T centrifugal = 0.5 * dot(w, mul(dk, w)) + 2.0 * dot(w, gk);
+    T centrifugal = 2.0 * dot(w, g_ed[k]);
+    for (int t = 0; t < 6; ++t) centrifugal = centrifugal + ww[t] * (j1[t * nm + k] + 2.0 * in.a_eta[t][k]);
     const double om2 = fx.omega2[k];
     const double damp = 2.0 * fx.damping_ratio * std::sqrt(std::max(0.0, om2));
     f[layout.eta_dot(b) + k] = load.q[k] - om2 * eta[k] - damp * ed[k] + centrifugal;

@@ -5,73 +5,100 @@
 ///   I_psi(eta) = I_psi + sum_k G_k eta_k,
 /// and the rates S_psi eta' and J' that the quadratic-velocity terms need. One routine for
 /// the equations of motion and for the mass matrix, so that the two cannot disagree.
+///
+/// J(eta) is symmetric, so it is evaluated as its six entries t = xx, yy, zz, xy, xz, yz,
+/// each a quadratic form in eta (FlexibleData::prepare_inertia_forms):
+///   J_t(eta) = J0_t + J1_t . eta + eta^T A_t eta,   A_t symmetric,
+/// through the vectors y_t = A_t eta, which also give the rates (J_t' = J1_t . eta' +
+/// 2 eta'^T y_t) and the derivatives the modal equations need (dJ_t/deta_k = J1_t,k +
+/// 2 y_t,k). With dual numbers the cost is in the products: 6 m^2 of a constant and a
+/// number here, against 27 m^2 and 3 m^2 products of two numbers summing J2_kl entry by
+/// entry (2026-12-18: a third of a forward-mode F_u on the nose gear).
 
 #include "assemble/kinematics.h"
 #include "assemble/model.h"
 
+#include <array>
 #include <vector>
 
 namespace shimmy::assemble {
 
+/// The rows and columns of J's six entries, in the order of FlexibleData's forms.
+inline constexpr std::array<std::array<int, 2>, 6> k_inertia_entries = {
+    {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}}};
+
 template <typename T>
 struct FlexibleInertia {
-  V3<T> s;                   // S(eta), the first moment
-  M3<T> j;                   // J(eta)
-  std::vector<V3<T>> i_psi;  // columns of I_psi(eta)
-  V3<T> s_rate{};            // S_psi eta' (with rates)
-  M3<T> j_rate{};            // J' (with rates)
+  V3<T> s;                              // S(eta), the first moment
+  M3<T> j;                              // J(eta), symmetric
+  std::vector<V3<T>> i_psi;             // columns of I_psi(eta) (the mass matrix's; empty with rates)
+  V3<T> s_rate{};                       // S_psi eta' (with rates)
+  M3<T> j_rate{};                       // J' (with rates)
+  std::array<std::vector<T>, 6> a_eta;  // y_t = A_t eta (with rates): dJ_t/deta_k = J1_t,k + 2 y_t,k
 };
-
-/// The inertia at eta; with `eta_dot`, also its rates.
-template <typename T>
-FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta,
-                                    const std::vector<T>* eta_dot = nullptr);
 
 namespace detail {
 // Accumulated in locals, which the compiler knows alias neither the invariants nor the
-// coordinates (the result's storage is the caller's), in one pass over the invariants
-// for the inertia and its rates.
+// coordinates (the result's storage is the caller's).
 template <bool Rates, typename T>
 FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta, const std::vector<T>& ed) {
   const int nm = fx.modes();
-  V3<T> s = mb::lift<T>(fx.first_moment), s_rate{};
-  M3<T> j, j_rate{};
-  for (int r = 0; r < 3; ++r) j[r] = mb::lift<T>(Vector3(fx.inertia.row(r).transpose()));
-  std::vector<V3<T>> i_psi(nm);
-  for (int k = 0; k < nm; ++k)
-    for (int c = 0; c < 3; ++c) i_psi[k][c] = T(fx.i_psi(c, k));
-  mb::add_modal(s, fx.s_psi, 0, eta);
-  if constexpr (Rates) mb::add_modal(s_rate, fx.s_psi, 0, ed);
-  for (int k = 0; k < nm; ++k) {
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) {
-        j[r][c] = j[r][c] + fx.j1[k](r, c) * eta[k];
-        if constexpr (Rates) j_rate[r][c] = j_rate[r][c] + fx.j1[k](r, c) * ed[k];
+  SHIMMY_CHECK(fx.j2_forms.size() == static_cast<std::size_t>(6 * nm * nm) &&
+                   fx.j1_forms.size() == static_cast<std::size_t>(6 * nm),
+               "flexible_inertia: the inertia forms of {} are not prepared", fx.file);
+  FlexibleInertia<T> out;
+  out.s = mb::lift<T>(fx.first_moment);
+  mb::add_modal(out.s, fx.s_psi, 0, eta);
+  if constexpr (Rates) mb::add_modal(out.s_rate, fx.s_psi, 0, ed);
+  const double* a = fx.j2_forms.data();
+  const double* b = fx.j1_forms.data();
+  for (int t = 0; t < 6; ++t) {
+    const auto [r, c] = k_inertia_entries[t];
+    T value = T(0.5 * (fx.inertia(r, c) + fx.inertia(c, r)));
+    T rate{};
+    if constexpr (Rates) out.a_eta[t].resize(nm);
+    for (int k = 0; k < nm; ++k) {
+      const double* row = a + (t * nm + k) * nm;
+      T y = row[0] * eta[0];
+      for (int l = 1; l < nm; ++l) y = y + row[l] * eta[l];
+      value = value + (b[t * nm + k] + y) * eta[k];  // J1_t,k eta_k + eta_k (A_t eta)_k
+      if constexpr (Rates) {
+        rate = rate + (b[t * nm + k] + 2.0 * y) * ed[k];
+        out.a_eta[t][k] = y;
       }
-    for (int l = 0; l < nm; ++l) {
-      const Matrix3& j2 = fx.j2[k * nm + l];
-      // The pair's products once, not once per entry of J2_kl: with dual numbers they are
-      // the costly operations (a product of two duals is 2N + 1 multiplications, one of a
-      // dual and a constant N + 1).
-      const T kl = eta[k] * eta[l];
-      T kl_rate{};
-      if constexpr (Rates) kl_rate = ed[k] * eta[l] + eta[k] * ed[l];
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-          j[r][c] = j[r][c] + j2(r, c) * kl;
-          if constexpr (Rates) j_rate[r][c] = j_rate[r][c] + j2(r, c) * kl_rate;
-        }
     }
-    for (int l = 0; l < nm; ++l)
-      for (int c = 0; c < 3; ++c) i_psi[l][c] = i_psi[l][c] + fx.g[k](c, l) * eta[k];
+    out.j[r][c] = value;
+    out.j[c][r] = value;
+    if constexpr (Rates) {
+      out.j_rate[r][c] = rate;
+      out.j_rate[c][r] = rate;
+    }
   }
-  return {s, j, std::move(i_psi), s_rate, j_rate};
+  if constexpr (!Rates) {
+    out.i_psi.resize(nm);
+    for (int l = 0; l < nm; ++l)
+      for (int c = 0; c < 3; ++c) {
+        T sum = T(fx.i_psi(c, l));
+        for (int k = 0; k < nm; ++k) sum = sum + fx.g[k](c, l) * eta[k];
+        out.i_psi[l][c] = sum;
+      }
+  }
+  return out;
 }
 }  // namespace detail
 
+/// The inertia at eta for the mass matrix: S, J and I_psi.
 template <typename T>
-FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta, const std::vector<T>* eta_dot) {
-  return eta_dot ? detail::flexible_inertia<true>(fx, eta, *eta_dot) : detail::flexible_inertia<false>(fx, eta, eta);
+FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>& eta) {
+  return detail::flexible_inertia<false>(fx, eta, eta);
+}
+
+/// The inertia at eta with its rates for the equations of motion: S, J, their rates and
+/// the vectors A_t eta (not I_psi: its product with eta' is G's, body_dynamics.h).
+template <typename T>
+FlexibleInertia<T> flexible_inertia_with_rates(const FlexibleData& fx, const std::vector<T>& eta,
+                                               const std::vector<T>& eta_dot) {
+  return detail::flexible_inertia<true>(fx, eta, eta_dot);
 }
 
 }  // namespace shimmy::assemble

@@ -53,6 +53,7 @@ std::shared_ptr<FlexibleData> subset(const FlexibleData& all, const std::vector<
   }
   for (int a = 0; a < m; ++a)
     for (int b = 0; b < m; ++b) d->j2.push_back(all.j2[keep[a] * n + keep[b]]);
+  d->prepare_inertia_forms();
   return d;
 }
 
@@ -432,6 +433,7 @@ ModesLoader file_modes_loader(const std::filesystem::path& base) {
     d->interfaces = f.interface_names;
     d->master_positions = f.master_positions;
     d->psi_masters = f.psi_masters;
+    d->prepare_inertia_forms();
     return d;
   };
 }

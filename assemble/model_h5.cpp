@@ -59,6 +59,7 @@ std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g) {
   d->interfaces = g.read_strings("interfaces");
   d->master_positions = g.read_matrix("master_positions", 3, Index(d->interfaces.size()));
   d->psi_masters = g.read_matrix("psi_masters", 6 * Index(d->interfaces.size()), m);
+  d->prepare_inertia_forms();
   return d;
 }
 }  // namespace

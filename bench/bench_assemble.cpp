@@ -95,6 +95,7 @@ assemble::Model flexible_forks(assemble::Model m, int modes) {
         d->psi_masters(6 * i + 5, k) = 0.2 * std::sin(2.0 + k - i);   // twist
       }
     }
+    d->prepare_inertia_forms();
     m.bodies[b].flexible = d;
   }
   return m;

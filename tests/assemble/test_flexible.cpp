@@ -78,10 +78,12 @@ TEST_F(FlexibleBar, ClampedAtTheRootGivesTheFixedInterfaceFrequencies) {
   }
   std::sort(hz.begin(), hz.end());
   ASSERT_EQ(hz.size(), 4u);
-  // The dense solve of the index-3 pencil loses about 1e-7 on the stiffest mode (8.6 kHz):
-  // 0.7e-7 with Spectra's fixed-interface vectors, 1.3e-7 with the block solver's, which
-  // agree with each other to round-off. The lower three agree to 2e-9.
-  for (int k = 0; k < 4; ++k) EXPECT_NEAR(hz[k], fixed_hz[k], (k < 3 ? 1e-8 : 2e-7) * fixed_hz[k]) << "mode " << k + 1;
+  // The index-3 pencil amplifies round-off in the clamped frame's inertia: J symmetrised
+  // (a change of one ulp, 3e-16) moves the first mode from +7.4e-9 to -1.04e-8 of the FE
+  // frequency, on the dense and the sparse path alike (they agree to 12 digits). The
+  // stiffest mode (8.6 kHz) loses about 1e-7: 0.7e-7 with Spectra's fixed-interface
+  // vectors, 1.3e-7 with the block solver's, 0.5e-7 with J symmetrised.
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(hz[k], fixed_hz[k], (k < 3 ? 3e-8 : 2e-7) * fixed_hz[k]) << "mode " << k + 1;
 }
 
 TEST_F(FlexibleBar, FreeFlexibleBodyConservesEnergyAndMomentum) {
