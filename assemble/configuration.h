@@ -12,6 +12,7 @@
 #include "assemble/layout.h"
 #include "assemble/model.h"
 
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -48,7 +49,7 @@ template <typename T>
 class Configuration {
  public:
   Configuration(const Model& model, const Layout& layout, std::span<const T> u, std::span<const T> p)
-      : model_(model), layout_(layout), p_(p), frames_(layout.bodies + 1) {
+      : model_(model), layout_(layout), p_(p), frames_(layout.bodies + 1), markers_(model.markers.size()) {
     frames_[0].a = {V3<T>{T(1.0), T(0.0), T(0.0)}, V3<T>{T(0.0), T(1.0), T(0.0)}, V3<T>{T(0.0), T(0.0), T(1.0)}};
     for (int b = 0; b < layout.bodies; ++b) {
       Frame<T>& fr = frames_[b + 1];
@@ -61,6 +62,8 @@ class Configuration {
       fr.eta_dot.assign(u.begin() + layout.eta_dot(b), u.begin() + layout.eta_dot(b) + nm);
     }
   }
+  Configuration(const Configuration&) = delete;
+  Configuration& operator=(const Configuration&) = delete;
 
   [[nodiscard]] const Model& model() const { return model_; }
   [[nodiscard]] const Layout& layout() const { return layout_; }
@@ -74,40 +77,38 @@ class Configuration {
   }
 
   /// Where marker m is now, in its body's coordinates: on an interface master of a flexible
-  /// body displaced by Psi eta and turned by Phi eta.
-  [[nodiscard]] Point<T> point(int marker) const {
-    const Marker& mk = model_.markers[marker];
-    Point<T> pt;
-    pt.body = mk.body;
-    for (int k = 0; k < 3; ++k) pt.axes[k] = mb::lift<T>(mk.axes.col(k));
-    if (mk.interface < 0) {
-      pt.s = eval3<T>(mk.position, p_);
-      return pt;
-    }
-    const FlexibleData& fx = *model_.bodies[mk.body].flexible;
-    const std::vector<T>& eta = frame(mk.body).eta;
-    V3<T> disp{T(0.0), T(0.0), T(0.0)}, rot{T(0.0), T(0.0), T(0.0)};
-    mb::add_modal(disp, fx.psi_masters, 6 * mk.interface, eta);
-    mb::add_modal(rot, fx.psi_masters, 6 * mk.interface + 3, eta);
-    pt.s = mb::add(mb::lift<T>(fx.master_positions.col(mk.interface)), disp);
-    for (int k = 0; k < 3; ++k) pt.axes[k] = mb::add(pt.axes[k], mb::cross(rot, pt.axes[k]));
-    return pt;
+  /// body displaced by Psi eta and turned by Phi eta. Kept for the configuration's life
+  /// (a marker serves several elements: the nose gear's trunnion five).
+  [[nodiscard]] const Point<T>& point(int marker) const {
+    std::optional<Point<T>>& kept = markers_[marker].point;
+    if (!kept) kept = point_now(marker);
+    return *kept;
   }
   /// A marker's point in global coordinates.
   [[nodiscard]] V3<T> position(const Point<T>& pt) const {
     const Frame<T>& fb = frame(pt.body);
     return mb::add(fb.r, mb::mul(fb.a, pt.s));
   }
+  /// Marker m's global position (kept, as its point).
+  [[nodiscard]] const V3<T>& position_of(int marker) const {
+    std::optional<V3<T>>& kept = markers_[marker].position;
+    if (!kept) kept = position(point(marker));
+    return *kept;
+  }
   /// A marker's point, and its global position and velocity (with Psi eta' on a flexible body).
   void where(int marker, Point<T>& pt, V3<T>& pos, V3<T>& vel) const {
     pt = point(marker);
-    const Frame<T>& fb = frame(pt.body);
-    pos = mb::add(fb.r, mb::mul(fb.a, pt.s));
-    V3<T> rel = mb::cross(fb.w, pt.s);
-    const Marker& mk = model_.markers[marker];
-    if (mk.interface >= 0)
-      mb::add_modal(rel, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface, fb.eta_dot);
-    vel = mb::add(fb.v, mb::mul(fb.a, rel));
+    pos = position_of(marker);
+    std::optional<V3<T>>& kept = markers_[marker].velocity;
+    if (!kept) {
+      const Frame<T>& fb = frame(pt.body);
+      V3<T> rel = mb::cross(fb.w, pt.s);
+      const Marker& mk = model_.markers[marker];
+      if (mk.interface >= 0)
+        mb::add_modal(rel, model_.bodies[mk.body].flexible->psi_masters, 6 * mk.interface, fb.eta_dot);
+      kept = mb::add(fb.v, mb::mul(fb.a, rel));
+    }
+    vel = *kept;
   }
   /// The global angular velocity of a marker's axes: the body's, plus on a flexible body the
   /// modes' rotation rate at its interface master (Phi eta').
@@ -165,6 +166,31 @@ class Configuration {
   const Layout& layout_;
   std::span<const T> p_;
   std::vector<Frame<T>> frames_;
+
+  [[nodiscard]] Point<T> point_now(int marker) const {
+    const Marker& mk = model_.markers[marker];
+    Point<T> pt;
+    pt.body = mk.body;
+    for (int k = 0; k < 3; ++k) pt.axes[k] = mb::lift<T>(mk.axes.col(k));
+    if (mk.interface < 0) {
+      pt.s = eval3<T>(mk.position, p_);
+      return pt;
+    }
+    const FlexibleData& fx = *model_.bodies[mk.body].flexible;
+    const std::vector<T>& eta = frame(mk.body).eta;
+    V3<T> disp{T(0.0), T(0.0), T(0.0)}, rot{T(0.0), T(0.0), T(0.0)};
+    mb::add_modal(disp, fx.psi_masters, 6 * mk.interface, eta);
+    mb::add_modal(rot, fx.psi_masters, 6 * mk.interface + 3, eta);
+    pt.s = mb::add(mb::lift<T>(fx.master_positions.col(mk.interface)), disp);
+    for (int k = 0; k < 3; ++k) pt.axes[k] = mb::add(pt.axes[k], mb::cross(rot, pt.axes[k]));
+    return pt;
+  }
+  // What is known of each marker at this state, computed on first use.
+  struct Kept {
+    std::optional<Point<T>> point;
+    std::optional<V3<T>> position, velocity;
+  };
+  mutable std::vector<Kept> markers_;
 };
 
 }  // namespace shimmy::assemble

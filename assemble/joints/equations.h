@@ -31,8 +31,8 @@ class JointEquations {
         coordinate(first_coordinate),
         pt_i(configuration.point(of.marker_i)),
         pt_j(configuration.point(of.marker_j)),
-        p_i(configuration.position(pt_i)),
-        p_j(configuration.position(pt_j)) {}
+        p_i(configuration.position_of(of.marker_i)),
+        p_j(configuration.position_of(of.marker_j)) {}
 
   /// P_j - P_i = 0.
   void coincide() {

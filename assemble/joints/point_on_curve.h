@@ -27,8 +27,8 @@ struct PointOnCurve {
   template <typename T>
   static void constrain(JointEquations<T>& e) {
     using namespace mb;
-    const Point<T> ptb = e.cfg.point(e.joint.marker_i2);
-    const V3<T> pb = e.cfg.position(ptb);
+    const Point<T>& ptb = e.cfg.point(e.joint.marker_i2);
+    const V3<T>& pb = e.cfg.position_of(e.joint.marker_i2);
     const T sc = e.coordinates[e.coordinate];
     const V3<T> c = sub(e.p_j, add(scale(T(1.0) - sc, e.p_i), scale(sc, pb)));
     for (int k = 0; k < 3; ++k) e.phi[e.row + k] = c[k];
