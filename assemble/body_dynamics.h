@@ -113,7 +113,8 @@ void body_equations(const Configuration<T>& cfg, int b, std::span<const T> u, co
   for (int k = 0; k < nm; ++k) {
     // 1/2 w^T (J1_k + sum_l (J2_kl + J2_lk) eta_l) w + 2 w . G_k eta'
     T centrifugal = 2.0 * dot(w, g_ed[k]);
-    for (int t = 0; t < 6; ++t) centrifugal = centrifugal + ww[t] * (j1[t * nm + k] + 2.0 * in.a_eta[t][k]);
+    for (int t = 0; t < 6; ++t)
+      centrifugal = centrifugal + ww[t] * (j1[t * nm + k] + 2.0 * in.a_eta[static_cast<std::size_t>(t * nm + k)]);
     const double om2 = fx.omega2[k];
     const double damp = 2.0 * fx.damping_ratio * std::sqrt(std::max(0.0, om2));
     f[layout.eta_dot(b) + k] = load.q[k] - om2 * eta[k] - damp * ed[k] + centrifugal;

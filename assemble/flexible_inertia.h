@@ -17,6 +17,7 @@
 
 #include "assemble/kinematics.h"
 #include "assemble/model.h"
+#include "io/check.h"
 
 #include <array>
 #include <vector>
@@ -29,12 +30,12 @@ inline constexpr std::array<std::array<int, 2>, 6> k_inertia_entries = {
 
 template <typename T>
 struct FlexibleInertia {
-  V3<T> s;                              // S(eta), the first moment
-  M3<T> j;                              // J(eta), symmetric
-  std::vector<V3<T>> i_psi;             // columns of I_psi(eta) (the mass matrix's; empty with rates)
-  V3<T> s_rate{};                       // S_psi eta' (with rates)
-  M3<T> j_rate{};                       // J' (with rates)
-  std::array<std::vector<T>, 6> a_eta;  // y_t = A_t eta (with rates): dJ_t/deta_k = J1_t,k + 2 y_t,k
+  V3<T> s;                   // S(eta), the first moment
+  M3<T> j;                   // J(eta), symmetric
+  std::vector<V3<T>> i_psi;  // columns of I_psi(eta): flexible_inertia only (empty with rates)
+  V3<T> s_rate{};            // S_psi eta' (with rates)
+  M3<T> j_rate{};            // J' (with rates)
+  std::vector<T> a_eta;      // y_t = A_t eta, 6 x m t major (with rates): dJ_t/deta_k = J1_t,k + 2 y_t,k
 };
 
 namespace detail {
@@ -52,11 +53,11 @@ FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>
   if constexpr (Rates) mb::add_modal(out.s_rate, fx.s_psi, 0, ed);
   const double* a = fx.j2_forms.data();
   const double* b = fx.j1_forms.data();
+  if constexpr (Rates) out.a_eta.resize(static_cast<std::size_t>(6 * nm));
   for (int t = 0; t < 6; ++t) {
     const auto [r, c] = k_inertia_entries[t];
     T value = T(0.5 * (fx.inertia(r, c) + fx.inertia(c, r)));
     T rate{};
-    if constexpr (Rates) out.a_eta[t].resize(nm);
     for (int k = 0; k < nm; ++k) {
       const double* row = a + (t * nm + k) * nm;
       T y = row[0] * eta[0];
@@ -64,7 +65,7 @@ FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>
       value = value + (b[t * nm + k] + y) * eta[k];  // J1_t,k eta_k + eta_k (A_t eta)_k
       if constexpr (Rates) {
         rate = rate + (b[t * nm + k] + 2.0 * y) * ed[k];
-        out.a_eta[t][k] = y;
+        out.a_eta[static_cast<std::size_t>(t * nm + k)] = y;
       }
     }
     out.j[r][c] = value;

@@ -2,7 +2,7 @@
 
 #include "assemble/flexible_inertia.h"
 #include "assemble/joints/registry.h"
-#include "io/error.h"
+#include "io/check.h"
 
 namespace shimmy::assemble {
 
