@@ -2,6 +2,7 @@
 
 #include "assemble/model_file.h"
 #include "io/error.h"
+#include "reduce/invariants.h"
 
 namespace shimmy::assemble {
 
@@ -40,7 +41,9 @@ void write_flexible(io::h5::Group& g, const FlexibleData& d) {
   g.write_matrix("psi_masters", d.psi_masters, "(6 n_interfaces, n_modes)");
 }
 
-std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g) {
+/// A body's mode set as model.h5 holds it, checked as a modes file is (reduce/invariants.h):
+/// `file` and `group` ("/flexible/<body>") name what a failure is in.
+std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g, const std::string& file, const std::string& group) {
   auto d = std::make_shared<FlexibleData>();
   d->file = g.string_attribute("source_file");
   d->sha256 = g.string_attribute("source_sha256");
@@ -59,6 +62,17 @@ std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g) {
   d->interfaces = g.read_strings("interfaces");
   d->master_positions = g.read_matrix("master_positions", 3, Index(d->interfaces.size()));
   d->psi_masters = g.read_matrix("psi_masters", 6 * Index(d->interfaces.size()), m);
+  const std::string at = group + "/";
+  const reduce::Invariants inv{d->mass, d->first_moment, d->inertia, d->s_psi, d->i_psi, d->m_ee, d->j1, d->j2, d->g};
+  reduce::check_invariants(inv, file,
+                           {at + "mass", at + "first_moment", at + "inertia", at + "s_psi", at + "i_psi", at + "m_ee",
+                            at + "j1", at + "j2", at + "g"});
+  reduce::check_modal_stiffness(d->omega2, file, at + "omega2");
+  auto finite = [&](const auto& a, const char* name) {
+    if (!a.allFinite()) throw input_error("{}: {}{} holds NaN or Inf; expected finite values", file, at, name);
+  };
+  finite(d->master_positions, "master_positions");
+  finite(d->psi_masters, "psi_masters");
   d->prepare_inertia_forms();
   return d;
 }
@@ -111,7 +125,7 @@ Model read_model_h5(const std::filesystem::path& path) {
   ModesLoader loader = [&root, &path](const std::string& body, const std::string&) {
     if (!root.contains("flexible") || !root.open_group("flexible").contains(body))
       throw input_error("{}: no modal data for flexible body '{}'", path.string(), body);
-    return read_flexible(root.open_group("flexible").open_group(body));
+    return read_flexible(root.open_group("flexible").open_group(body), path.string(), "/flexible/" + body);
   };
   return read_model_text(text[0], path.string() + ":model_toml", loader);
 }

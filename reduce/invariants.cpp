@@ -1,6 +1,9 @@
 #include "reduce/invariants.h"
 
+#include "io/error.h"
+
 #include <array>
+#include <cmath>
 
 namespace shimmy::reduce {
 
@@ -135,6 +138,56 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
     }
   }
   return inv;
+}
+
+void check_invariants(const Invariants& inv, const std::string& file, const InvariantNames& names) {
+  auto finite = [&](const auto& a, const std::string& what) {
+    if (!a.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", file, what);
+  };
+  finite(inv.first_moment, names.first_moment);
+  finite(inv.inertia, names.inertia);
+  finite(inv.s_psi, names.s_psi);
+  finite(inv.i_psi, names.i_psi);
+  finite(inv.m_ee, names.m_ee);
+  for (const auto& a : inv.j1) finite(a, names.j1);
+  for (const auto& a : inv.j2) finite(a, names.j2);
+  for (const auto& a : inv.g) finite(a, names.g);
+  if (!(inv.mass > 0.0) || !std::isfinite(inv.mass))
+    throw input_error("{}: {} = {}; expected a finite positive mass [kg]", file, names.mass, inv.mass);
+  auto symmetric = [&](const auto& a, const std::string& what) {
+    const double scale = a.cwiseAbs().maxCoeff();
+    if ((a - a.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+      throw input_error("{}: {} is not symmetric (to 1e-9 of its largest entry)", file, what);
+  };
+  symmetric(inv.m_ee, names.m_ee);
+  symmetric(inv.inertia, names.inertia);
+  const auto n = static_cast<std::size_t>(inv.j1.size());
+  double j1_max = 0.0, j2_max = 0.0;
+  for (const Matrix3& a : inv.j1) j1_max = std::max(j1_max, a.cwiseAbs().maxCoeff());
+  for (const Matrix3& a : inv.j2) j2_max = std::max(j2_max, a.cwiseAbs().maxCoeff());
+  for (std::size_t k = 0; k < n; ++k)
+    if ((inv.j1[k] - inv.j1[k].transpose()).cwiseAbs().maxCoeff() > 1e-9 * j1_max)
+      throw input_error("{}: {} of mode {} is not symmetric (to 1e-9 of the largest J1 entry)", file, names.j1, k + 1);
+  if (inv.j2.size() != n * n) return;  // the shapes are the reader's to check
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t l = k; l < n; ++l)
+      if ((inv.j2[k * n + l] - inv.j2[l * n + k].transpose()).cwiseAbs().maxCoeff() > 1e-9 * j2_max)
+        throw input_error(
+            "{}: {} of modes {} and {} is not the transpose of that of modes {} and {} (to 1e-9 of the largest "
+            "J2 entry): expected the invariants of a symmetric mass matrix",
+            file, names.j2, k + 1, l + 1, l + 1, k + 1);
+}
+
+void check_modal_stiffness(const Vector& omega2, const std::string& file, const std::string& name) {
+  if (!omega2.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", file, name);
+  // Elastic modes only: omega^2 >= 0 (to round-off of the largest).
+  const double top = omega2.size() > 0 ? omega2.cwiseAbs().maxCoeff() : 0.0;
+  for (Index k = 0; k < omega2.size(); ++k)
+    if (omega2[k] < -1e-9 * top)
+      throw input_error(
+          "{}: {}[{}] = {} < 0: a negative modal stiffness is no elastic mode "
+          "(expected omega^2 >= 0)",
+          file, name, k, omega2[k]);
 }
 
 }  // namespace shimmy::reduce

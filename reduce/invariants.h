@@ -18,6 +18,7 @@
 
 #include "io/eigen_types.h"
 
+#include <string>
 #include <vector>
 
 namespace shimmy::reduce {
@@ -49,5 +50,23 @@ struct Invariants {
 /// frame kinematics; with M-orthogonal rigid-body removal S_psi = I_psi = 0 and M_ee = I,
 /// so a body clamped at an interface keeps the FE fixed-interface frequencies.
 [[nodiscard]] Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, const Matrix& psi);
+
+/// Where a mode set's invariants were read from, for messages: the datasets' names in
+/// their file (modes.h5: "/invariants/J2"; a multibody model.h5: "/flexible/<body>/j2").
+struct InvariantNames {
+  std::string mass, first_moment, inertia, s_psi, i_psi, m_ee, j1, j2, g;
+};
+
+/// What the equations of motion rely on in invariants read from a file: finite values, a
+/// positive mass, and the symmetries of the invariants of a symmetric mass matrix (the
+/// inertia, M_ee and each J1_k symmetric, J2_lk = J2_kl^T), each to 1e-9 of the largest
+/// entry of its kind. The multibody model evaluates J(eta) from the symmetric part of J2
+/// (assemble/flexible_inertia.h): a set without these symmetries is not a body's.
+/// InputError naming `file` and the dataset otherwise.
+void check_invariants(const Invariants& inv, const std::string& file, const InvariantNames& names);
+
+/// The modal stiffness omega^2 of elastic modes: finite and >= 0 (to 1e-9 of the largest).
+/// InputError naming `file`, `name` and the mode otherwise.
+void check_modal_stiffness(const Vector& omega2, const std::string& file, const std::string& name);
 
 }  // namespace shimmy::reduce

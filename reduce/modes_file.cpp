@@ -212,36 +212,14 @@ void validate(const ModesFile& m, const std::filesystem::path& path, std::int64_
   };
   finite(m.nodes, "/nodes");
   finite(m.node_mass, "/node_mass");
-  finite(m.omega2, "/modes/omega2");
   finite(m.psi_masters, "/masters/psi");
-  finite(m.invariants.first_moment, "/invariants/first_moment");
-  finite(m.invariants.inertia, "/invariants/inertia");
-  finite(m.invariants.s_psi, "/invariants/S_psi");
-  finite(m.invariants.i_psi, "/invariants/I_psi");
-  finite(m.invariants.m_ee, "/invariants/M_ee");
-  for (const auto& a : m.invariants.j1) finite(a, "/invariants/J1");
-  for (const auto& a : m.invariants.j2) finite(a, "/invariants/J2");
-  for (const auto& a : m.invariants.g) finite(a, "/invariants/G");
-  if (!(m.invariants.mass > 0.0) || !std::isfinite(m.invariants.mass))
-    throw input_error("{}: /invariants mass = {}; expected a finite positive mass [kg]", f, m.invariants.mass);
+  check_modal_stiffness(m.omega2, f, "/modes/omega2");
+  check_invariants(m.invariants, f,
+                   {"/invariants mass", "/invariants/first_moment", "/invariants/inertia", "/invariants/S_psi",
+                    "/invariants/I_psi", "/invariants/M_ee", "/invariants/J1", "/invariants/J2", "/invariants/G"});
   if (m.node_mass.size() > 0 && m.node_mass.minCoeff() < 0.0)
     throw input_error("{}: /node_mass has a negative entry ({}); expected nodal masses >= 0", f,
                       m.node_mass.minCoeff());
-  // Elastic modes only: omega^2 >= 0 (to round-off of the largest).
-  const double top = n > 0 ? m.omega2.cwiseAbs().maxCoeff() : 0.0;
-  for (Index k = 0; k < n; ++k)
-    if (m.omega2[k] < -1e-9 * top)
-      throw input_error(
-          "{}: /modes/omega2[{}] = {} < 0: a negative modal stiffness is no elastic mode "
-          "(expected omega^2 >= 0)",
-          f, k, m.omega2[k]);
-  auto symmetric = [&](const Matrix& a, const char* what) {
-    const double scale = a.cwiseAbs().maxCoeff();
-    if ((a - a.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
-      throw input_error("{}: {} is not symmetric (to 1e-9 of its largest entry)", f, what);
-  };
-  symmetric(m.invariants.m_ee, "/invariants/M_ee");
-  symmetric(m.invariants.inertia, "/invariants/inertia");
 }
 
 }  // namespace

@@ -78,11 +78,12 @@ TEST_F(FlexibleBar, ClampedAtTheRootGivesTheFixedInterfaceFrequencies) {
   }
   std::sort(hz.begin(), hz.end());
   ASSERT_EQ(hz.size(), 4u);
-  // The index-3 pencil amplifies round-off in the clamped frame's inertia: J symmetrised
-  // (a change of one ulp, 3e-16) moves the first mode from +7.4e-9 to -1.04e-8 of the FE
-  // frequency, on the dense and the sparse path alike (they agree to 12 digits). The
-  // stiffest mode (8.6 kHz) loses about 1e-7: 0.7e-7 with Spectra's fixed-interface
-  // vectors, 1.3e-7 with the block solver's, 0.5e-7 with J symmetrised.
+  // The index-3 pencil amplifies round-off in the clamped frame's inertia: J symmetrised (a
+  // change of one ulp, 3e-16) moves the lower three from +7.4e-9, -2.1e-9 and +2.9e-9 of the
+  // FE frequencies to -1.04e-8, +0.9e-9 and -0.4e-9, on the dense and the sparse path alike
+  // (they agree to 12 digits). The stiffest mode (8.6 kHz) loses about 1e-7: 0.7e-7 with
+  // Spectra's fixed-interface vectors, 1.3e-7 with the block solver's, then -2.3e-8 and now
+  // +4.9e-8.
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(hz[k], fixed_hz[k], (k < 3 ? 3e-8 : 2e-7) * fixed_hz[k]) << "mode " << k + 1;
 }
 
@@ -400,6 +401,12 @@ TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
       {"m = f['invariants/M_ee'][()]; m[0, 1] += 1.0; f['invariants/M_ee'][...] = m", "/invariants/M_ee"},
       {"m = f['invariants/S_psi'][()]; m[0, 0] = float('nan'); f['invariants/S_psi'][...] = m", "/invariants/S_psi"},
       {"f.attrs['n_modes'] = 99", "n_modes = 99"},
+      // The model evaluates J(eta) from J2's symmetric part: a J2 or J1 without the
+      // symmetries of a symmetric mass matrix's invariants is refused, not symmetrised.
+      {"j = f['invariants/J2'][()]; j[0, 1, 0, 2] += 1e-3 * abs(j).max(); f['invariants/J2'][...] = j",
+       "/invariants/J2 of modes 1 and 2 is not the transpose of that of modes 2 and 1"},
+      {"j = f['invariants/J1'][()]; j[2, 1, 0] += 1e-3 * abs(j).max(); f['invariants/J1'][...] = j",
+       "/invariants/J1 of mode 3 is not symmetric"},
   };
   for (const auto& [code, needle] : damages) {
     SCOPED_TRACE(code);
@@ -414,6 +421,45 @@ TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
     EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("bar.modes.h5"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "damaged.h5"));
+  }
+}
+
+TEST_F(FlexibleBar, CorruptModalDataInAModelFileIsRefusedNamingTheDataset) {
+  // model.h5 carries each flexible body's mode set (/flexible/<body>); shimmy-analyse
+  // trusted it as written. Each damage below must stop it with the file and the dataset
+  // named, exit code 1 and no output file.
+  const std::string python = SHIMMY_SYSTEM_PYTHON;
+  if (test::run(python + " -c 'import h5py' 2>/dev/null") != 0) GTEST_SKIP() << "Debian python3-h5py not installed";
+  test::write(dir / "clamped.toml", kClamped);
+  const auto a = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "clamped.toml -o model.h5 -q");
+  ASSERT_EQ(a.code, 0) << a.err;
+  std::filesystem::create_directories(dir / "good");
+  const auto good = test::run_stage(SHIMMY_ANALYSE_EXE, dir, "equilibrium --system model.h5 -o good -q");
+  ASSERT_EQ(good.code, 0) << good.err;
+  const std::pair<const char*, const char*> damages[] = {
+      // J2 is stored (3 m^2, 3), J2_kl in rows 3 (k m + l) ...: J2_01 changed, J2_10 not.
+      {"j = f['flexible/bar/j2'][()]; j[3, 2] += 1e-3 * abs(j).max(); f['flexible/bar/j2'][...] = j",
+       "/flexible/bar/j2 of modes 1 and 2 is not the transpose"},
+      {"m = f['flexible/bar/m_ee'][()]; m[0, 1] = float('nan'); f['flexible/bar/m_ee'][...] = m",
+       "/flexible/bar/m_ee holds NaN"},
+      {"o = f['flexible/bar/omega2'][()]; o[1] = -o[1]; f['flexible/bar/omega2'][...] = o", "/flexible/bar/omega2[1]"},
+      {"p = f['flexible/bar/psi_masters'][()]; p[0, 0] = float('inf'); f['flexible/bar/psi_masters'][...] = p",
+       "/flexible/bar/psi_masters holds NaN or Inf"},
+      {"f['flexible/bar'].attrs['mass'] = -1.0", "/flexible/bar/mass = -1"},
+  };
+  for (const auto& [code, needle] : damages) {
+    SCOPED_TRACE(code);
+    std::filesystem::copy_file(dir / "model.h5", dir / "damaged.h5", std::filesystem::copy_options::overwrite_existing);
+    test::write(dir / "damage.py",
+                fmt::format("import h5py\nf = h5py.File('damaged.h5', 'r+')\n{}\nf.close()\n", code));
+    ASSERT_EQ(test::run(fmt::format("cd '{}' && {} damage.py", dir.string(), python)), 0);
+    std::filesystem::remove_all(dir / "out");
+    std::filesystem::create_directories(dir / "out");
+    const auto r = test::run_stage(SHIMMY_ANALYSE_EXE, dir, "equilibrium --system damaged.h5 -o out -q");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("damaged.h5"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out" / "equilibrium.h5"));
   }
 }
 
