@@ -68,9 +68,7 @@ std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g, const std::s
                            {at + "mass", at + "first_moment", at + "inertia", at + "s_psi", at + "i_psi", at + "m_ee",
                             at + "j1", at + "j2", at + "g"});
   reduce::check_modal_stiffness(d->omega2, file, at + "omega2");
-  auto finite = [&](const auto& a, const char* name) {
-    if (!a.allFinite()) throw input_error("{}: {}{} holds NaN or Inf; expected finite values", file, at, name);
-  };
+  auto finite = [&](const auto& a, const char* name) { reduce::check_finite(a, file, at + name); };
   finite(d->master_positions, "master_positions");
   finite(d->psi_masters, "psi_masters");
   d->prepare_inertia_forms();

@@ -141,9 +141,7 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
 }
 
 void check_invariants(const Invariants& inv, const std::string& file, const InvariantNames& names) {
-  auto finite = [&](const auto& a, const std::string& what) {
-    if (!a.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", file, what);
-  };
+  auto finite = [&](const auto& a, const std::string& what) { check_finite(a, file, what); };
   finite(inv.first_moment, names.first_moment);
   finite(inv.inertia, names.inertia);
   finite(inv.s_psi, names.s_psi);
@@ -179,7 +177,7 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
 }
 
 void check_modal_stiffness(const Vector& omega2, const std::string& file, const std::string& name) {
-  if (!omega2.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", file, name);
+  check_finite(omega2, file, name);
   // Elastic modes only: omega^2 >= 0 (to round-off of the largest).
   const double top = omega2.size() > 0 ? omega2.cwiseAbs().maxCoeff() : 0.0;
   for (Index k = 0; k < omega2.size(); ++k)

@@ -17,6 +17,7 @@
 /// sum_k G_k eta_k, and the quadratic-velocity terms follow (Shabana 5.4).
 
 #include "io/eigen_types.h"
+#include "io/error.h"
 
 #include <string>
 #include <vector>
@@ -56,6 +57,12 @@ struct Invariants {
 struct InvariantNames {
   std::string mass, first_moment, inertia, s_psi, i_psi, m_ee, j1, j2, g;
 };
+
+/// A dataset read from `file` holds finite values only; InputError naming it otherwise.
+template <typename Derived>
+void check_finite(const Eigen::DenseBase<Derived>& values, const std::string& file, const std::string& dataset) {
+  if (!values.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", file, dataset);
+}
 
 /// What the equations of motion rely on in invariants read from a file: finite values, a
 /// positive mass, and the symmetries of the invariants of a symmetric mass matrix (the

@@ -207,9 +207,7 @@ void validate(const ModesFile& m, const std::filesystem::path& path, std::int64_
   const Index n = m.omega2.size();
   if (n_modes_attribute != n)
     throw input_error("{}: attribute n_modes = {} but /modes/omega2 has {} entries", f, n_modes_attribute, n);
-  auto finite = [&](const auto& a, const char* what) {
-    if (!a.allFinite()) throw input_error("{}: {} holds NaN or Inf; expected finite values", f, what);
-  };
+  auto finite = [&](const auto& a, const char* what) { check_finite(a, f, what); };
   finite(m.nodes, "/nodes");
   finite(m.node_mass, "/node_mass");
   finite(m.psi_masters, "/masters/psi");
