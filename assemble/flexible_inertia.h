@@ -56,7 +56,7 @@ FlexibleInertia<T> flexible_inertia(const FlexibleData& fx, const std::vector<T>
   if constexpr (Rates) out.a_eta.resize(static_cast<std::size_t>(6 * nm));
   for (int t = 0; t < 6; ++t) {
     const auto [r, c] = k_inertia_entries[t];
-    T value = T(0.5 * (fx.inertia(r, c) + fx.inertia(c, r)));
+    T value = T(fx.j0_forms[static_cast<std::size_t>(t)]);
     T rate{};
     for (int k = 0; k < nm; ++k) {
       const double* row = a + (t * nm + k) * nm;

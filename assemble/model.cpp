@@ -18,6 +18,7 @@ void FlexibleData::prepare_inertia_forms() {
   j2_forms.assign(static_cast<std::size_t>(6 * m * m), 0.0);
   for (int t = 0; t < 6; ++t) {
     const auto [r, c] = k_inertia_entries[t];
+    j0_forms[static_cast<std::size_t>(t)] = 0.5 * (inertia(r, c) + inertia(c, r));
     for (int k = 0; k < m; ++k) {
       const Matrix3& a = j1[static_cast<std::size_t>(k)];
       j1_forms[static_cast<std::size_t>(t * m + k)] = 0.5 * (a(r, c) + a(c, r));

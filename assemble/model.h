@@ -33,11 +33,12 @@ struct FlexibleData {
   Points master_positions;  // 3 x n_interfaces, body (FE) coordinates
   Matrix psi_masters;       // 6 n_interfaces x m
   /// J(eta)'s six entries t = xx, yy, zz, xy, xz, yz (flexible_inertia.h) as
-  /// J0_t + J1_t . eta + eta^T A_t eta: J1_t,k (6 x m, t major) and the symmetric A_t
-  /// (6 x m x m, t then k major), from j1 and j2 by prepare_inertia_forms.
+  /// J0_t + J1_t . eta + eta^T A_t eta: J0_t, J1_t,k (6 x m, t major) and the symmetric A_t
+  /// (6 x m x m, t then k major), from inertia, j1 and j2 by prepare_inertia_forms.
+  std::array<double, 6> j0_forms{};  // J's entries, symmetrised
   std::vector<double> j1_forms, j2_forms;
   [[nodiscard]] int modes() const { return static_cast<int>(omega2.size()); }
-  /// Fills j1_forms and j2_forms from j1 and j2 (after any change to them). Each entry is
+  /// Fills the forms from inertia, j1 and j2 (after any change to them). Each entry is
   /// symmetrised over (r, c) and, for A_t, over (k, l): J2_lk = J2_kl^T for a symmetric mass
   /// matrix, so the forms are J(eta) itself, and its symmetric part whatever the invariants.
   void prepare_inertia_forms();
