@@ -204,11 +204,21 @@ class EquilibriumDriver {
                            spectrum_options(vectors));
   }
 
-  Spectrum spectrum_at(const Vector& x, bool vectors) {
+  /// The eigenvector for the eigenvalue `lambda` of the spectrum at x: by inverse iteration
+  /// (pencil_eigenvector), else from the spectrum with vectors (the nearest eigenvalue's).
+  CVector mode_at(const Vector& x, Complex lambda) {
     // F_u from [F_u F_p], which the problem keeps for the points the branch stepped through.
     SparseMatrix jac;
     problem_.jacobian(x, jac);
-    return spectrum_of(jac.leftCols(n_), x, vectors);
+    const SparseMatrix fu = jac.leftCols(n_);
+    const Vector u = x.head(n_), p = parameters(x);
+    CVector z = pencil_eigenvector(fu, system_.mass(u, p), lambda, sparse_);
+    if (z.size() > 0) return z;
+    const Spectrum with_vectors = spectrum_of(fu, x, true);
+    std::optional<int> k;
+    for (int i = 0; i < with_vectors.values.size(); ++i)
+      if (!k || std::abs(with_vectors.values[i] - lambda) < std::abs(with_vectors.values[*k] - lambda)) k = i;
+    return k && with_vectors.vectors.cols() > *k ? CVector(with_vectors.vectors.col(*k)) : CVector();
   }
 
   /// The point with its spectrum and branch-point test; with `async` and a thread to hand
@@ -381,19 +391,15 @@ class EquilibriumDriver {
 
   void record_hopf(const Sample& a, const Sample& b, const std::optional<std::pair<Complex, Complex>>& c) {
     // Start from the end where the crossing pair is nearer the axis (without a matched
-    // pair, the complex eigenvalue nearest the axis).
-    std::optional<int> k;
+    // pair, the complex eigenvalue nearest the axis), with that eigenvalue's vector there.
     const Sample* s = &a;
-    Spectrum with_vectors;
-    Vector start;  // (u, parameter) Newton starts from
+    std::optional<Complex> critical;  // the eigenvalue at s, from its spectrum
+    Vector start;                     // (u, parameter) Newton starts from
     Complex lambda;
     if (c) {
       const bool use_b = std::abs(c->second.real()) < std::abs(c->first.real());
       s = use_b ? &b : &a;
-      const Complex target = use_b ? c->second : c->first;
-      with_vectors = spectrum_at(s->point.x, true);
-      for (int i = 0; i < with_vectors.values.size(); ++i)
-        if (!k || std::abs(with_vectors.values[i] - target) < std::abs(with_vectors.values[*k] - target)) k = i;
+      critical = use_b ? c->second : c->first;
       // Where the pair's real part, linear between the ends, crosses zero: an error of the
       // order of the step squared instead of the step, one Newton iteration or two fewer.
       const double ra = c->first.real(), rb = c->second.real();
@@ -405,16 +411,15 @@ class EquilibriumDriver {
       const bool use_b =
           kb && (!ka || std::abs(b.spectrum.values[*kb].real()) < std::abs(a.spectrum.values[*ka].real()));
       s = use_b ? &b : &a;
-      with_vectors = spectrum_at(s->point.x, true);
-      k = critical_complex(with_vectors);
+      if (const auto k = use_b ? kb : ka) critical = s->spectrum.values[*k];
       start = s->point.x;
-      if (k) lambda = with_vectors.values[*k];
+      if (critical) lambda = *critical;
     }
+    const CVector mode = critical ? mode_at(s->point.x, *critical) : CVector();
+    const double omega = critical ? critical->imag() : std::numeric_limits<double>::quiet_NaN();
     // The location reads only the system and the options (and copies of the samples'
     // data), so that it can run on another thread while the branch goes on.
     const double lo = std::min(a.point.x[n_], b.point.x[n_]), hi = std::max(a.point.x[n_], b.point.x[n_]);
-    const CVector mode = k ? CVector(with_vectors.vectors.col(*k)) : CVector();
-    const double omega = k ? with_vectors.values[*k].imag() : std::numeric_limits<double>::quiet_NaN();
     const int index = static_cast<int>(branch_.u.size()) - 1;
     auto locate = [this, start, lambda, mode, omega, lo, hi, index, fallback = s->point.x]() {
       SpecialPoint sp;

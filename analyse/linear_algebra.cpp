@@ -220,6 +220,33 @@ CMatrix dense_pencil(const SparseMatrix& j, const SparseMatrix& b, Complex s, in
   return m;
 }
 
+CVector pencil_eigenvector(const SparseMatrix& j, const SparseMatrix& b, Complex lambda, bool sparse) {
+  const int n = static_cast<int>(j.rows());
+  if (n == 0 || !std::isfinite(lambda.real()) || !std::isfinite(lambda.imag())) return CVector();
+  using CSparse = LuSolver<Complex>::Sparse;
+  const Complex sigma = lambda + 1e-8 * std::max(std::abs(lambda), 1.0);
+  LuSolver<Complex> lu;
+  const bool regular = sparse ? lu.factor(CSparse(j.cast<Complex>() - sigma * b.cast<Complex>()), true)
+                              : lu.factor_dense(dense_pencil(j, b, sigma, n));
+  if (!regular) return CVector();
+  const CSparse bc = b.cast<Complex>();
+  CVector z(n);
+  for (int i = 0; i < n; ++i) z[i] = Complex(1.0 + 0.1 * (i % 7), 0.5 - 0.05 * (i % 11));
+  for (int step = 0; step < 2; ++step) {
+    z = lu.solve(CVector(bc * z));
+    const double size = z.norm();
+    if (!(size > 0.0) || !std::isfinite(size)) return CVector();
+    z /= size;
+  }
+  // J z - lambda B z row by row against the row's size times the vector's (a row whose
+  // entries of z all vanish has terms of round-off only).
+  const CVector residual = j.cast<Complex>() * z - lambda * (bc * z);
+  const Vector ones = Vector::Ones(n);
+  const Vector rows = j.cwiseAbs() * ones + std::abs(lambda) * (b.cwiseAbs() * ones);
+  const double worst = (residual.cwiseAbs().array() / (rows.array() * z.cwiseAbs().maxCoeff() + 1e-300)).maxCoeff();
+  return worst <= 1e-6 ? z : CVector();
+}
+
 Spectrum pencil_spectrum(const SparseMatrix& j, const SparseMatrix& b, bool identity_mass, int finite_count,
                          const EigenOptions& options) {
   const bool sparse = options.method == EigenMethod::sparse ||

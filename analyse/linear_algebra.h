@@ -57,6 +57,16 @@ struct Spectrum {
 /// Lyapunov coefficient for dense factors, without complex sparse copies first.
 [[nodiscard]] CMatrix dense_pencil(const SparseMatrix& j, const SparseMatrix& b, Complex s, int size);
 
+/// The eigenvector of the pencil (J, B) for an eigenvalue `lambda` a spectrum without
+/// vectors gave: two steps of inverse iteration z <- (J - sigma B)^-1 B z with sigma
+/// lambda moved by 1e-8 |lambda| (so that the factors are regular while the eigenvector's
+/// component grows by about the gap over 1e-8 |lambda| a step), from a fixed start with
+/// every component nonzero. One complex factorisation, where the spectrum with vectors
+/// costs a dense eigensolver with its vectors (on the nose gear, about a tenth of the time).
+/// Unit 2-norm; empty when the factors are singular or the vector does not satisfy
+/// J z = lambda B z to 1e-6 of the terms (a lambda that is not an eigenvalue of this pencil).
+[[nodiscard]] CVector pencil_eigenvector(const SparseMatrix& j, const SparseMatrix& b, Complex lambda, bool sparse);
+
 /// Whether an n-dimensional system should use sparse linear algebra.
 [[nodiscard]] inline bool use_sparse(const System& system, const EigenOptions& options) {
   if (options.method == EigenMethod::dense) return false;

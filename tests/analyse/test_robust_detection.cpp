@@ -381,5 +381,35 @@ TEST(SparseSpectrum, NeverReturnsTheRoundOffImagesOfInfiniteEigenvalues) {
   EXPECT_EQ(sp.unstable, 0);
 }
 
+TEST(PencilEigenvector, InverseIterationGivesTheVectorsOfTheFiniteEigenvaluesOfAConstrainedPencil) {
+  // The bank of pendulums in Cartesian coordinates with multipliers (index 3): each finite
+  // eigenvalue the spectrum gave without vectors has its vector J z = lambda B z from one
+  // complex factorisation, dense or sparse; a number that is not an eigenvalue has none.
+  AutoDiffSystem<PendulumBank> s(PendulumBank{});
+  Vector u(50);
+  for (int k = 0; k < PendulumBank::k_count; ++k) {
+    const double len = 0.5 + 0.1 * k;
+    u.segment(5 * k, 5) << 0, -len, 0, 0, 2.0 * 9.81 / (2 * len);
+  }
+  const Vector p = Vector::Zero(1);
+  SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  const SparseMatrix b = s.mass(u, p);
+  const Spectrum sp = pencil_spectrum(j, b, false, s.finite_eigenvalue_count(), {});
+  ASSERT_EQ(sp.values.size(), 20);
+  const CMatrix jd = Matrix(j).cast<Complex>(), bd = Matrix(b).cast<Complex>();
+  const double size = Matrix(j).norm() + Matrix(b).norm();
+  for (bool sparse : {false, true}) {
+    for (const Complex& l : sp.values) {
+      const CVector z = pencil_eigenvector(j, b, l, sparse);
+      ASSERT_EQ(z.size(), 50) << l;
+      EXPECT_NEAR(z.norm(), 1.0, 1e-12);
+      EXPECT_LT((jd * z - l * (bd * z)).norm(), 1e-10 * size * (1.0 + std::abs(l))) << l;
+      EXPECT_GT((bd * z).norm(), 1e-3) << "a vector of an infinite eigenvalue for " << l;
+    }
+    EXPECT_EQ(pencil_eigenvector(j, b, Complex(0.3, 1.7), sparse).size(), 0);
+  }
+}
+
 }  // namespace
 }  // namespace shimmy::analyse
