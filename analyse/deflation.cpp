@@ -4,7 +4,9 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace shimmy::analyse {
@@ -74,14 +76,27 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   const Matrix j22 = take(j, arows, acols);
   const double jscale = j.cwiseAbs().maxCoeff();
 
+  // B11 is the identity on most of its rows (a multibody model's kinematic rows q' = ...,
+  // a tire's relaxation rows): a unit row whose column is a unit column too needs no solve,
+  // and only the rest (the bodies' mass matrices, 76 of the nose gear's 157 rows) is factored.
   const Matrix b11 = take(b, drows, dcols);
-  Eigen::PartialPivLU<Matrix> lu(b11);
-  {
-    const auto piv = lu.matrixLU().diagonal().cwiseAbs();
-    if (!(piv.minCoeff() > 1e-13 * piv.maxCoeff())) return std::nullopt;
+  std::vector<int> unit, rest;  // positions in drows and dcols
+  for (int i = 0; i < ny; ++i) {
+    const bool is_unit = b11(i, i) == 1.0 && b11.row(i).cwiseAbs().sum() == 1.0 && b11.col(i).cwiseAbs().sum() == 1.0;
+    (is_unit ? unit : rest).push_back(i);
   }
-  Matrix a = lu.solve(take(j, drows, dcols));
-  Matrix e = lu.solve(take(j, drows, acols));
+  Matrix a = take(j, drows, dcols);
+  Matrix e = take(j, drows, acols);
+  if (!rest.empty()) {
+    Eigen::PartialPivLU<Matrix> lu(take(b11, rest, rest));
+    const auto piv = lu.matrixLU().diagonal().cwiseAbs();
+    const double largest = std::max(piv.maxCoeff(), unit.empty() ? 0.0 : 1.0);
+    const double smallest = std::min(piv.minCoeff(), unit.empty() ? std::numeric_limits<double>::infinity() : 1.0);
+    if (!(smallest > 1e-13 * largest)) return std::nullopt;
+    const Matrix ar = lu.solve(Matrix(a(rest, Eigen::all))), er = lu.solve(Matrix(e(rest, Eigen::all)));
+    a(rest, Eigen::all) = ar;
+    e(rest, Eigen::all) = er;
+  }
   Matrix c = take(j, arows, dcols);
 
   // Algebraic unknowns that are not multipliers (a point-on-curve joint's coordinate s:
@@ -93,11 +108,35 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   Matrix fixed = Matrix::Zero(m, ny), basis = Matrix::Identity(m, m);
   const double j22_max = j22.size() > 0 ? j22.cwiseAbs().maxCoeff() : 0.0;
   if (j22_max > 1e-14 * jscale) {
-    const dense::Svd svd22 = dense::svd(j22, true, true);
+    // J22 is zero but for the rows and columns of those few unknowns (12 entries of the nose
+    // gear's 49 x 49): its SVD is that block's, with unit vectors for the zero rows and
+    // columns in U2 and V2.
+    std::vector<int> jr, jc;
+    for (int i = 0; i < m; ++i)
+      if (j22.row(i).cwiseAbs().maxCoeff() > 0.0) jr.push_back(i);
+    for (int k = 0; k < m; ++k)
+      if (j22.col(k).cwiseAbs().maxCoeff() > 0.0) jc.push_back(k);
+    const dense::Svd svd22 = dense::svd(take(j22, jr, jc), true, true);
     const int r = rank_of(svd22.singular_values, 1e-10);
     if (r == 0 || r >= m) return std::nullopt;
-    const Matrix u1 = svd22.u.leftCols(r), u2 = svd22.u.rightCols(m - r);
-    const Matrix v1 = svd22.v.leftCols(r), v2 = svd22.v.rightCols(m - r);
+    // The singular vectors of the block in its rows (columns), then the unit vectors.
+    auto embed = [m, r](const Matrix& block, const std::vector<int>& at, Matrix& first, Matrix& second) {
+      const int nb = static_cast<int>(at.size());
+      first = Matrix::Zero(m, r);
+      second = Matrix::Zero(m, m - r);
+      std::vector<bool> used(static_cast<std::size_t>(m), false);
+      for (int i = 0; i < nb; ++i) {
+        used[static_cast<std::size_t>(at[i])] = true;
+        first.row(at[i]) = block.row(i).head(r);
+        second.row(at[i]).head(nb - r) = block.row(i).tail(nb - r);
+      }
+      int col = nb - r;
+      for (int i = 0; i < m; ++i)
+        if (!used[static_cast<std::size_t>(i)]) second(i, col++) = 1.0;
+    };
+    Matrix u1, u2, v1, v2;
+    embed(svd22.u, jr, u1, u2);
+    embed(svd22.v, jc, v1, v2);
     const Vector s1 = svd22.singular_values.head(r);
     fixed = -v1 * (s1.cwiseInverse().asDiagonal() * (u1.transpose() * c));
     basis = v2;
