@@ -98,6 +98,16 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     e(rest, Eigen::all) = er;
   }
   Matrix c = take(j, arows, dcols);
+  // y = Dy y^ with Dy balancing A (powers of two, so exactly): a flexible body's interface
+  // stiffness puts entries of 1e10 in A beside rates of 1, and the orthonormal basis of S
+  // below would mix the two scales, leaving round-off of 1e-16 of the largest entries in
+  // the reduced matrix: on the nose gear, eigenvalues that QZ on the equilibrated pencil
+  // gives to 1e-10 came out up to 1e-5 off. In the balanced coordinates they agree with QZ
+  // to a few times their condition number times eps (at most 230 times, over those below
+  // 3 000 rad/s at the 15 points of a branch at 20 kN).
+  const Vector dy = balance(a);
+  e = dy.cwiseInverse().asDiagonal() * e;
+  c = c * dy.asDiagonal();
 
   // Algebraic unknowns that are not multipliers (a point-on-curve joint's coordinate s:
   // the constraint rows depend on it, and its own row t . lambda = 0 on the multipliers)
@@ -186,12 +196,12 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   DeflatedSpectrum out;
   out.values = std::move(es->values);
   if (vectors) {
-    // z = D z_balanced; y = Y z; multipliers Lambda y.
+    // z = D z_balanced; y^ = Y z, y = Dy y^; multipliers Lambda y^.
     const CMatrix z = d.cast<Complex>().asDiagonal() * es->vectors;
     const CMatrix yy = y.cast<Complex>() * z;
     const CMatrix aa = (fixed + basis * lambda).cast<Complex>() * yy;
     out.vectors.resize(n, z.cols());
-    for (int i = 0; i < ny; ++i) out.vectors.row(dcols[i]) = yy.row(i);
+    for (int i = 0; i < ny; ++i) out.vectors.row(dcols[i]) = dy[i] * yy.row(i);
     for (int i = 0; i < ma; ++i) out.vectors.row(acols[i]) = aa.row(i);
     for (int col = 0; col < out.vectors.cols(); ++col) out.vectors.col(col).normalize();
   }

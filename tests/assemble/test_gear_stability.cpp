@@ -166,5 +166,47 @@ TEST_F(SimpleGear, HopfCurveInSpeedAndLoadCoversTheWholeLoadRange) {
   }
 }
 
+TEST_F(SimpleGear, SpectrumDoesNotDependOnTheUnitsOfStatesAndEquations) {
+  // The same gear written in other units: each state and each equation scaled by a power
+  // of two between 2^-10 and 2^10 (exactly: J' = Dr J Dc, B' = Dr B Dc), as if forces
+  // were in kN, lengths in mm, rotations in mrad. The finite eigenvalues are the same
+  // numbers; the deflated spectrum must give them to round-off of their own size. Measured:
+  // 7e-10 at worst (a real eigenvalue of -28 1/s; the complex ones within 3e-11), where the
+  // reduction without its balancing of A gave 3.5e-8 (and, on the nose gear, up to 1e-5 on
+  // eigenvalues that QZ on its equilibrated pencil gives to 1e-10).
+  ASSERT_NO_FATAL_FAILURE(load(0));
+  for (const double speed : {1.0, 40.0}) {
+    p[system->parameter_index("V")] = speed;
+    Vector at = u;
+    ASSERT_TRUE(analyse::solve_equilibrium(*system, at, p, {.max_iterations = 40}, false).converged);
+    analyse::SparseMatrix j;
+    system->jacobian(at, p, j, nullptr);
+    const analyse::SparseMatrix b = system->mass(at, p);
+    const int n = system->dimension();
+    Vector dr(n), dc(n);
+    for (int k = 0; k < n; ++k) {
+      dc[k] = std::ldexp(1.0, (7 * k) % 21 - 10);
+      dr[k] = std::ldexp(1.0, (5 * k) % 13 - 6);
+    }
+    const analyse::SparseMatrix js = dr.asDiagonal() * j * dc.asDiagonal();
+    const analyse::SparseMatrix bs = dr.asDiagonal() * b * dc.asDiagonal();
+    analyse::EigenOptions eo;
+    eo.method = analyse::EigenMethod::dense;
+    const int finite = system->finite_eigenvalue_count();
+    const analyse::Spectrum s0 = analyse::pencil_spectrum(j, b, false, finite, eo);
+    const analyse::Spectrum s1 = analyse::pencil_spectrum(js, bs, false, finite, eo);
+    ASSERT_EQ(s0.values.size(), finite);
+    ASSERT_EQ(s1.values.size(), finite);
+    double worst = 0.0;
+    for (const auto& l0 : s0.values) {
+      double nearest = INFINITY;
+      for (const auto& l1 : s1.values) nearest = std::min(nearest, std::abs(l1 - l0));
+      worst = std::max(worst, nearest / std::abs(l0));
+    }
+    EXPECT_LT(worst, 5e-9) << "at V = " << speed;
+    EXPECT_EQ(s0.unstable, s1.unstable);
+  }
+}
+
 }  // namespace
 }  // namespace shimmy::assemble
