@@ -357,22 +357,30 @@ struct PendulumBank {
   }
 };
 
+/// The bank hanging at rest (every pendulum straight down, its multiplier its weight over
+/// its length), and its Jacobian there.
+struct BankAtRest {
+  AutoDiffSystem<PendulumBank> s{PendulumBank{}};
+  Vector u = Vector(50), p = Vector::Zero(1);
+  SparseMatrix j;
+  BankAtRest() {
+    for (int k = 0; k < PendulumBank::k_count; ++k) {
+      const double len = 0.5 + 0.1 * k;
+      u.segment(5 * k, 5) << 0, -len, 0, 0, 2.0 * 9.81 / (2 * len);
+    }
+    s.jacobian(u, p, j, nullptr);
+  }
+};
+
 TEST(SparseSpectrum, NeverReturnsTheRoundOffImagesOfInfiniteEigenvalues) {
   // Asked for 24 eigenvalues "nearest the shift" of a pencil with 20 finite ones, the
   // sparse path must not hand back perturbed infinite eigenvalues (whose real parts have
   // random signs: they made a gear branch report 676 special points).
-  AutoDiffSystem<PendulumBank> s(PendulumBank{});
-  Vector u(50);
-  for (int k = 0; k < PendulumBank::k_count; ++k) {
-    const double len = 0.5 + 0.1 * k;
-    u.segment(5 * k, 5) << 0, -len, 0, 0, 2.0 * 9.81 / (2 * len);
-  }
-  const Vector p = Vector::Zero(1);
+  const BankAtRest bank;
+  const auto& [s, u, p, j] = bank;
   Vector f;
   s.residual(u, p, f);
   ASSERT_LT(f.norm(), 1e-12);
-  SparseMatrix j;
-  s.jacobian(u, p, j, nullptr);
   EigenOptions eo;
   eo.method = EigenMethod::sparse;
   const Spectrum sp = pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
@@ -385,15 +393,8 @@ TEST(PencilEigenvector, InverseIterationGivesTheVectorsOfTheFiniteEigenvaluesOfA
   // The bank of pendulums in Cartesian coordinates with multipliers (index 3): each finite
   // eigenvalue the spectrum gave without vectors has its vector J z = lambda B z from one
   // complex factorisation, dense or sparse; a number that is not an eigenvalue has none.
-  AutoDiffSystem<PendulumBank> s(PendulumBank{});
-  Vector u(50);
-  for (int k = 0; k < PendulumBank::k_count; ++k) {
-    const double len = 0.5 + 0.1 * k;
-    u.segment(5 * k, 5) << 0, -len, 0, 0, 2.0 * 9.81 / (2 * len);
-  }
-  const Vector p = Vector::Zero(1);
-  SparseMatrix j;
-  s.jacobian(u, p, j, nullptr);
+  const BankAtRest bank;
+  const auto& [s, u, p, j] = bank;
   const SparseMatrix b = s.mass(u, p);
   const Spectrum sp = pencil_spectrum(j, b, false, s.finite_eigenvalue_count(), {});
   ASSERT_EQ(sp.values.size(), 20);
