@@ -35,8 +35,10 @@ struct DeflatedSpectrum {
 };
 
 /// Deflates the pencil (J, B) if it has the structure above (B's zero rows and zero
-/// columns equal in number, B11 regular, J22 = 0, the hidden constraints of full rank);
-/// empty otherwise, so that the caller falls back to shift-invert.
+/// columns equal in number, B11 regular, J22 of rank below their number, the hidden
+/// constraints of full rank); empty otherwise, so that the caller falls back to
+/// shift-invert. A is balanced (a diagonal similarity in powers of two) before S is taken,
+/// so that the eigenvalues carry round-off of their own size, not of the largest stiffness.
 [[nodiscard]] std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix& b, bool vectors);
 
 }  // namespace shimmy::analyse
