@@ -38,7 +38,8 @@ Vector balance(Matrix& a) {
     for (int i = 0; i < n; ++i) {
       const double c = a.col(i).cwiseAbs().sum() - std::abs(a(i, i));
       const double r = a.row(i).cwiseAbs().sum() - std::abs(a(i, i));
-      if (c == 0.0 || r == 0.0) continue;
+      // (A non-finite sum would never settle.)
+      if (!(c > 0.0 && r > 0.0 && std::isfinite(c) && std::isfinite(r))) continue;
       double f = 1.0;
       double cc = c, rr = r;
       while (cc < rr / 2.0) {
@@ -66,6 +67,7 @@ Vector balance(Matrix& a) {
 }  // namespace
 
 std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix& b, bool vectors) {
+  if (!j.allFinite() || !b.allFinite()) return std::nullopt;
   const int n = static_cast<int>(j.rows());
   std::vector<int> dcols, acols, drows, arows;
   for (int k = 0; k < n; ++k) (b.col(k).cwiseAbs().maxCoeff() > 0.0 ? dcols : acols).push_back(k);

@@ -5,10 +5,12 @@
 // form; every one must be found and located, and nothing else reported.
 #include "analyse/bifurcation.h"
 #include "analyse/demos.h"
+#include "io/error.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 namespace shimmy::analyse {
 namespace {
@@ -409,6 +411,28 @@ TEST(PencilEigenvector, InverseIterationGivesTheVectorsOfTheFiniteEigenvaluesOfA
       EXPECT_GT((bd * z).norm(), 1e-3) << "a vector of an infinite eigenvalue for " << l;
     }
     EXPECT_EQ(pencil_eigenvector(j, b, Complex(0.3, 1.7), sparse).size(), 0);
+  }
+}
+
+TEST(PencilSpectrum, ANonFiniteJacobianIsAnErrorNotAnAnswerOrAHang) {
+  // An overflowed entry (an AD pass through a state far out of range) in a constrained
+  // pencil: neither the deflation nor the shift-invert fallback may loop on it or return
+  // eigenvalues.
+  const BankAtRest bank;
+  const auto& [s, u, p, j] = bank;
+  // (0, 3): a kinematic row x' = vx with a vy entry, where the infinity reaches the
+  // deflation's balance alone (no NaN beside it); (7, 8): a dynamic row's.
+  for (const auto& [row, col, bad] :
+       {std::tuple{0, 3, INFINITY}, std::tuple{0, 3, -INFINITY}, std::tuple{7, 8, INFINITY}, std::tuple{7, 8, NAN}}) {
+    SparseMatrix jb = j;
+    jb.coeffRef(row, col) = bad;
+    for (const EigenMethod method : {EigenMethod::dense, EigenMethod::sparse}) {
+      EigenOptions eo;
+      eo.method = method;
+      EXPECT_THROW((void)pencil_spectrum(jb, s.mass(u, p), false, s.finite_eigenvalue_count(), eo),
+                   shimmy::NumericalError)
+          << bad << " at " << row << ", " << col;
+    }
   }
 }
 
