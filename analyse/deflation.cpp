@@ -84,7 +84,9 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
   const Matrix b11 = take(b, drows, dcols);
   std::vector<int> unit, rest;  // positions in drows and dcols
   for (int i = 0; i < ny; ++i) {
-    const bool is_unit = b11(i, i) == 1.0 && b11.row(i).cwiseAbs().sum() == 1.0 && b11.col(i).cwiseAbs().sum() == 1.0;
+    // (Nonzeros counted, not summed: an entry of 1e-17 beside the 1 is not a unit row.)
+    const bool is_unit =
+        b11(i, i) == 1.0 && (b11.row(i).array() != 0.0).count() == 1 && (b11.col(i).array() != 0.0).count() == 1;
     (is_unit ? unit : rest).push_back(i);
   }
   Matrix a = take(j, drows, dcols);

@@ -238,12 +238,15 @@ CVector pencil_eigenvector(const SparseMatrix& j, const SparseMatrix& b, Complex
     if (!(size > 0.0) || !std::isfinite(size)) return CVector();
     z /= size;
   }
-  // J z - lambda B z row by row against the row's size times the vector's (a row whose
-  // entries of z all vanish has terms of round-off only).
+  // J z - lambda B z row by row: within 1e-6 of the size of its terms,
+  // (|J| |z| + |lambda| |B| |z|)_i, or within 1e-12 of the row's size times the vector's
+  // (a row whose entries of z all vanish has terms of round-off only).
   const CVector residual = j.cast<Complex>() * z - lambda * (bc * z);
-  const Vector ones = Vector::Ones(n);
+  const Vector za = z.cwiseAbs(), ones = Vector::Ones(n);
+  const Vector terms = j.cwiseAbs() * za + std::abs(lambda) * (b.cwiseAbs() * za);
   const Vector rows = j.cwiseAbs() * ones + std::abs(lambda) * (b.cwiseAbs() * ones);
-  const double worst = (residual.cwiseAbs().array() / (rows.array() * z.cwiseAbs().maxCoeff() + 1e-300)).maxCoeff();
+  const double worst =
+      (residual.cwiseAbs().array() / (terms.array() + 1e-6 * za.maxCoeff() * rows.array() + 1e-300)).maxCoeff();
   return worst <= 1e-6 ? z : CVector();
 }
 

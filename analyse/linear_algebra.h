@@ -64,7 +64,8 @@ struct Spectrum {
 /// every component nonzero. One complex factorisation, where the spectrum with vectors
 /// costs a dense eigensolver with its vectors (on the nose gear, about a tenth of the time).
 /// Unit 2-norm; empty when the factors are singular or the vector does not satisfy
-/// J z = lambda B z to 1e-6 of the terms (a lambda that is not an eigenvalue of this pencil).
+/// J z = lambda B z to 1e-6 of each row's terms (a lambda that is not an eigenvalue of this
+/// pencil).
 [[nodiscard]] CVector pencil_eigenvector(const SparseMatrix& j, const SparseMatrix& b, Complex lambda, bool sparse);
 
 /// Whether an n-dimensional system should use sparse linear algebra.

@@ -420,8 +420,11 @@ TEST(PencilSpectrum, ANonFiniteJacobianIsAnErrorNotAnAnswerOrAHang) {
   // eigenvalues.
   const BankAtRest bank;
   const auto& [s, u, p, j] = bank;
-  // (0, 3): a kinematic row x' = vx with a vy entry, where the infinity reaches the
-  // deflation's balance alone (no NaN beside it); (7, 8): a dynamic row's.
+  // (0, 3): a kinematic row x' = vx with a vy entry, whose infinity would reach the
+  // deflation's balance alone, no NaN beside it (before the deflation refused non-finite
+  // pencils, its scaling loop ran for ever there); (7, 8): a dynamic row's. The sparse
+  // path asked for 4 eigenvalues, so that it computes a part of the 20 (shift-invert
+  // Arnoldi on UMFPACK's factors), not the dense spectrum.
   for (const auto& [row, col, bad] :
        {std::tuple{0, 3, INFINITY}, std::tuple{0, 3, -INFINITY}, std::tuple{7, 8, INFINITY}, std::tuple{7, 8, NAN}}) {
     SparseMatrix jb = j;
@@ -429,6 +432,7 @@ TEST(PencilSpectrum, ANonFiniteJacobianIsAnErrorNotAnAnswerOrAHang) {
     for (const EigenMethod method : {EigenMethod::dense, EigenMethod::sparse}) {
       EigenOptions eo;
       eo.method = method;
+      eo.sparse_count = 4;
       EXPECT_THROW((void)pencil_spectrum(jb, s.mass(u, p), false, s.finite_eigenvalue_count(), eo),
                    shimmy::NumericalError)
           << bad << " at " << row << ", " << col;

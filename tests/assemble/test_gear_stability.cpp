@@ -7,6 +7,7 @@
 // the requested range, with nothing spurious; the Hopf curve in (V, Fz) must cover its
 // whole load range.
 #include "analyse/bifurcation.h"
+#include "analyse/deflation.h"
 #include "assemble/model_file.h"
 #include "assemble/multibody.h"
 #include "stages/multibody_ad.h"
@@ -15,7 +16,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace shimmy::assemble {
 namespace {
@@ -193,15 +196,30 @@ TEST_F(SimpleGear, SpectrumDoesNotDependOnTheUnitsOfStatesAndEquations) {
     analyse::EigenOptions eo;
     eo.method = analyse::EigenMethod::dense;
     const int finite = system->finite_eigenvalue_count();
+    // Both deflated (not the shift-invert fallback), with every eigenvalue.
+    for (const auto& [jj, bb] : {std::pair<const analyse::SparseMatrix*, const analyse::SparseMatrix*>{&j, &b},
+                                 std::pair<const analyse::SparseMatrix*, const analyse::SparseMatrix*>{&js, &bs}}) {
+      const auto d = analyse::deflate_hessenberg(analyse::Matrix(*jj), analyse::Matrix(*bb), false);
+      ASSERT_TRUE(d.has_value());
+      ASSERT_EQ(d->values.size(), finite);
+    }
     const analyse::Spectrum s0 = analyse::pencil_spectrum(j, b, false, finite, eo);
     const analyse::Spectrum s1 = analyse::pencil_spectrum(js, bs, false, finite, eo);
     ASSERT_EQ(s0.values.size(), finite);
     ASSERT_EQ(s1.values.size(), finite);
+    // One to one: both sorted the same way (by imaginary part, then real part), each
+    // eigenvalue against its partner; a NaN fails the test.
+    auto sorted = [](analyse::CVector v) {
+      std::sort(v.begin(), v.end(), [](const analyse::Complex& x, const analyse::Complex& y) {
+        return x.imag() != y.imag() ? x.imag() > y.imag() : x.real() > y.real();
+      });
+      return v;
+    };
+    const analyse::CVector a0 = sorted(s0.values), a1 = sorted(s1.values);
     double worst = 0.0;
-    for (const auto& l0 : s0.values) {
-      double nearest = INFINITY;
-      for (const auto& l1 : s1.values) nearest = std::min(nearest, std::abs(l1 - l0));
-      worst = std::max(worst, nearest / std::abs(l0));
+    for (int k = 0; k < finite; ++k) {
+      const double d = std::abs(a1[k] - a0[k]) / std::abs(a0[k]);
+      worst = std::isnan(d) || d > worst ? d : worst;
     }
     EXPECT_LT(worst, 5e-9) << "at V = " << speed;
     EXPECT_EQ(s0.unstable, s1.unstable);
