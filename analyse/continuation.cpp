@@ -275,7 +275,7 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
 }
 
 Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, int component, int direction,
-                     const Vector* scale) {
+                     const Vector* scale, int* det_sign) {
   SparseMatrix jac;
   problem.jacobian(x, jac);
   const int k = problem.unknowns();
@@ -315,6 +315,12 @@ Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, 
     if (tangent.dot(orient) < 0) tangent = -tangent;
   } else if (tangent[component] * direction < 0) {
     tangent = -tangent;
+  }
+  // [J D; q^T] = [J; (q / d)^T] D, and t = D y is along the kernel: the sign for the
+  // seed q times that of q . y (in the scaled unknowns, as both were solved).
+  if (det_sign) {
+    const double along = seed.dot(tangent);
+    *det_sign = along == 0.0 ? 0 : lu.sign_log_determinant().first * (along > 0.0 ? 1 : -1);
   }
   if (scale) tangent = tangent.cwiseProduct(*scale);
   return tangent;
@@ -366,14 +372,17 @@ CurvePoint Continuation::start(Vector x, const Vector* direction) {
                         r.iterations, r.scaled_residual);
   problem_.accept(x);
   CurvePoint p;
-  p.tangent = curve_tangent(problem_, x, direction ? &axis : nullptr, component_, options_.direction, &d_);
+  p.tangent = curve_tangent(problem_, x, direction ? &axis : nullptr, component_, options_.direction, &d_, &p.det_sign);
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
   return p;
 }
 
 CurvePoint Continuation::start_at(CurvePoint p) const {
-  if (p.tangent[component_] * options_.direction < 0) p.tangent = -p.tangent;
+  if (p.tangent[component_] * options_.direction < 0) {
+    p.tangent = -p.tangent;
+    p.det_sign = -p.det_sign;  // det [J; -t^T] = -det [J; t^T]
+  }
   return p;
 }
 
@@ -423,7 +432,7 @@ double Continuation::predicted_turn(const CurvePoint& from, double s) const {
 }
 
 Vector Continuation::corrected_tangent(const LuSolver<double>& factors, int iterations, const Vector& x,
-                                       const Vector& previous) {
+                                       const Vector& previous, int* det_sign) {
   // From the corrector's last matrix [J; row^T] (J at the last iterate but one, within
   // Newton's tolerance of x): its kernel direction y solves [J; row^T] y = e_last. A fresh
   // Jacobian at x only when Newton took no step or y is unusable.
@@ -438,7 +447,7 @@ Vector Continuation::corrected_tangent(const LuSolver<double>& factors, int iter
       return y;
     }
   }
-  return curve_tangent(problem_, x, &previous, component_, options_.direction, &d_);
+  return curve_tangent(problem_, x, &previous, component_, options_.direction, &d_, det_sign);
 }
 
 std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double s) {
@@ -452,7 +461,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   if (!r.converged) return std::nullopt;
   CurvePoint p;
   try {
-    p.tangent = corrected_tangent(factors, r.frozen_factors ? 0 : r.iterations, x, from.tangent);
+    p.tangent = corrected_tangent(factors, r.frozen_factors ? 0 : r.iterations, x, from.tangent, &p.det_sign);
   } catch (const NumericalError&) {
     return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
   }
@@ -499,7 +508,7 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
     // The corrector's last matrix is [J; e_c^T] here: y with J y = 0, y_c = 1 is the
     // tangent (the curve crosses the hyperplane, so t_c is not zero).
     try {
-      p.tangent = corrected_tangent(factors, r.frozen_factors ? 0 : r.iterations, x, from.tangent);
+      p.tangent = corrected_tangent(factors, r.frozen_factors ? 0 : r.iterations, x, from.tangent, &p.det_sign);
     } catch (const NumericalError&) {
       return std::nullopt;
     }

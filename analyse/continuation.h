@@ -140,13 +140,19 @@ struct CurvePoint {
   /// x + s t + s^2 c2 + s^3 c3.
   Vector c2, c3;
   Vector previous;  // the point stepped from (empty at a curve's start)
+  /// The sign of det [J; tangent^T] at x when the tangent's own factorisation gave it
+  /// (curve_tangent); 0 when not known (a tangent from the corrector's factors).
+  int det_sign = 0;
 };
 
 /// Unit tangent of the curve at x (kernel of the m x (m+1) Jacobian), oriented along `previous`
 /// (or with positive component `component` when no previous tangent is given).
 /// With `scale` (d), the kernel is normalised in the scaled unknowns: |t / d| = 1.
+/// With `det_sign`, the sign of det [J; t^T] at x, from the same factors: det [J; q^T] is
+/// c (q . k) for the kernel direction k, so its sign for the seed q the tangent was solved
+/// with, times the sign of q . t, is that for t (a branch's branch-point test).
 [[nodiscard]] Vector curve_tangent(Problem& problem, const Vector& x, const Vector* previous, int component,
-                                   int direction, const Vector* scale = nullptr);
+                                   int direction, const Vector* scale = nullptr, int* det_sign = nullptr);
 
 /// Pseudo-arclength stepper: predicts along the tangent, corrects with Newton, adapts the step.
 class Continuation {
@@ -201,7 +207,8 @@ class Continuation {
   /// The unit tangent at a corrected x, oriented along `previous`: from the factors of the
   /// corrector's last matrix when it took a step, else from a fresh Jacobian (throws
   /// NumericalError at a singular point of the curve).
-  Vector corrected_tangent(const LuSolver<double>& factors, int iterations, const Vector& x, const Vector& previous);
+  Vector corrected_tangent(const LuSolver<double>& factors, int iterations, const Vector& x, const Vector& previous,
+                           int* det_sign);
 
   Problem& problem_;
   ContinuationOptions options_;

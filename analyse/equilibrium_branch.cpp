@@ -226,19 +226,21 @@ class EquilibriumDriver {
   Sample sample(CurvePoint point, bool async = false) {
     Sample s;
     // One Jacobian [F_u F_p] serves both the spectrum (its first n columns) and the
-    // branch-point test.
+    // branch-point test, whose determinant's sign the tangent's factors usually gave
+    // already (CurvePoint::det_sign: then no factorisation here).
     SparseMatrix jac;
     problem_.jacobian(point.x, jac);
     const Vector u = point.x.head(n_), p = parameters(point.x);
     const EigenOptions eo = spectrum_options(options_.store_critical_modes);
     ++branch_.eigen_solves;
+    const bool bp_test = options_.detect_branch_points;
     auto pending = std::make_shared<PendingSpectrum>();
     pending->work = [t = pending.get(), fu = SparseMatrix(jac.leftCols(n_)), b = system_.mass(u, p),
                      identity = system_.identity_mass(), finite = system_.finite_eigenvalue_count(), eo,
-                     bp = options_.detect_branch_points ? std::move(jac) : SparseMatrix(), tangent = point.tangent,
-                     sparse = problem_.sparse()] {
+                     bp = bp_test && point.det_sign == 0 ? std::move(jac) : SparseMatrix(),
+                     known = bp_test ? point.det_sign : 0, tangent = point.tangent, sparse = problem_.sparse()] {
       t->spectrum = pencil_spectrum(fu, b, identity, finite, eo);
-      if (bp.size() > 0) t->det_sign = augmented_det_sign(bp, tangent, sparse);
+      t->det_sign = bp.size() > 0 ? augmented_det_sign(bp, tangent, sparse) : known;
     };
     s.point = std::move(point);
     s.pending = std::move(pending);
