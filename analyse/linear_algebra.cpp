@@ -242,9 +242,10 @@ CVector pencil_eigenvector(const SparseMatrix& j, const SparseMatrix& b, Complex
   // (|J| |z| + |lambda| |B| |z|)_i, or within 1e-12 of the row's size times the vector's
   // (a row whose entries of z all vanish has terms of round-off only).
   const CVector residual = j.cast<Complex>() * z - lambda * (bc * z);
+  const SparseMatrix ja = j.cwiseAbs(), ba = b.cwiseAbs();
   const Vector za = z.cwiseAbs(), ones = Vector::Ones(n);
-  const Vector terms = j.cwiseAbs() * za + std::abs(lambda) * (b.cwiseAbs() * za);
-  const Vector rows = j.cwiseAbs() * ones + std::abs(lambda) * (b.cwiseAbs() * ones);
+  const Vector terms = ja * za + std::abs(lambda) * (ba * za);
+  const Vector rows = ja * ones + std::abs(lambda) * (ba * ones);
   const double worst =
       (residual.cwiseAbs().array() / (terms.array() + 1e-6 * za.maxCoeff() * rows.array() + 1e-300)).maxCoeff();
   return worst <= 1e-6 ? z : CVector();
