@@ -10,6 +10,7 @@
 #include <Eigen/UmfPackSupport>
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -160,28 +161,51 @@ class EliminatingComplexLu {
  public:
   using Mat = Eigen::MatrixXcd;
   using Vec = Eigen::VectorXcd;
-  void compute(Mat a) {
+  /// Factors Dr A Dc for the diagonal scales Dr = diag(rs), Dc = diag(cs) (powers of two:
+  /// the scaled entries are exact), taking the scaled entries from A as it needs them.
+  /// A is read by columns only, as it is stored, and once for the choice of the unknowns:
+  /// read by rows, each entry of the nose gear's 207 x 207 pencil was a cache line of its
+  /// own, and together with a scaled copy of the whole matrix the passes took longer than
+  /// the LU of the rest.
+  void compute(const Mat& a, const Vector& rs, const Vector& cs) {
     const int n = static_cast<int>(a.rows());
     q_.clear();
     r_.clear();
     d_.resize(0);
     auto score = [](const Complex& z) { return std::abs(z.real()) + std::abs(z.imag()); };
+    // Each row's largest off-diagonal entry of Dr A Dc is rs[i] max_k score(A(i, k)) cs[k]
+    // (the scales are powers of two: the same numbers as on the scaled matrix), in one pass
+    // down the columns without branches.
+    std::vector<double> row_max(static_cast<std::size_t>(n), 0.0);
+    for (int k = 0; k < n; ++k) {
+      const Complex* col = a.col(k).data();
+      const double ck = cs[k];
+      double* m = row_max.data();
+      for (int i = 0; i < k; ++i) m[i] = std::max(m[i], score(col[i]) * ck);
+      for (int i = k + 1; i < n; ++i) m[i] = std::max(m[i], score(col[i]) * ck);
+    }
+    // Unknown i is taken when its diagonal dominates its row and it couples to none taken
+    // before it: A(i, j) = 0 (i is not among the rows of a taken column j, which `coupled`
+    // marks) and A(j, i) = 0 (no taken row j in column i).
+    std::vector<char> coupled(static_cast<std::size_t>(n), 0);
     for (int i = 0; i < n; ++i) {
-      const double aii = score(a(i, i));
-      bool diagonal = aii > 0.0;
-      if (diagonal) {
-        double row = 0.0;
-        for (int k = 0; k < n; ++k)
-          if (k != i) row = std::max(row, score(a(i, k)));
-        diagonal = aii >= k_dominance * row;
+      const auto ui = static_cast<std::size_t>(i);
+      const Complex* col = a.col(i).data();
+      const double aii = score(col[i]) * (rs[i] * cs[i]);
+      bool diagonal = aii > 0.0 && aii >= k_dominance * (rs[i] * row_max[ui]) && !coupled[ui];
+      for (std::size_t t = 0; diagonal && t < q_.size(); ++t)
+        if (col[q_[t]] != Complex(0.0)) diagonal = false;
+      if (!diagonal) {
+        r_.push_back(i);
+        continue;
       }
-      for (std::size_t j = 0; diagonal && j < q_.size(); ++j)
-        if (a(i, q_[j]) != Complex(0.0) || a(q_[j], i) != Complex(0.0)) diagonal = false;
-      (diagonal ? q_ : r_).push_back(i);
+      q_.push_back(i);
+      char* mark = coupled.data();
+      for (int r = 0; r < n; ++r) mark[r] |= static_cast<char>(col[r] != Complex(0.0));
     }
     const int nq = static_cast<int>(q_.size()), nr = static_cast<int>(r_.size());
     if (nq == 0) {
-      inner_.compute(std::move(a));
+      inner_.compute(rs.cast<Complex>().asDiagonal() * a * cs.cast<Complex>().asDiagonal());
       return;
     }
     // The sign of the permutation to the order [Q, R]: one transposition per pair out of order.
@@ -191,23 +215,37 @@ class EliminatingComplexLu {
         if (ri < qi) ++inversions;
     order_sign_ = inversions % 2 == 0 ? 1 : -1;
     d_.resize(nq);
-    l_.resize(nr, nq);  // A_RQ D^-1
-    u_.resize(nq, nr);  // D^-1 A_QR
-    Mat s(nr, nr);
-    for (int c = 0; c < nr; ++c)
-      for (int r = 0; r < nr; ++r) s(r, c) = a(r_[r], r_[c]);
+    l_.resize(nr, nq);       // A_RQ D^-1
+    u_ = Mat::Zero(nq, nr);  // D^-1 A_QR: a few nonzeros per kinematic row
+    Vec inv(nq);
     for (int k = 0; k < nq; ++k) {
-      d_[k] = a(q_[k], q_[k]);
-      const Complex inv = 1.0 / d_[k];
-      for (int r = 0; r < nr; ++r) l_(r, k) = a(r_[r], q_[k]) * inv;
-      for (int c = 0; c < nr; ++c) u_(k, c) = a(q_[k], r_[c]) * inv;
-    }
-    // S = A_RR - A_RQ D^-1 A_QR over the nonzeros of A_QR: a few per kinematic row.
-    for (int k = 0; k < nq; ++k)
-      for (int c = 0; c < nr; ++c) {
-        const Complex aqc = a(q_[k], r_[c]);
-        if (aqc != Complex(0.0)) s.col(c) -= l_.col(k) * aqc;
+      const int qk = q_[static_cast<std::size_t>(k)];
+      d_[k] = a(qk, qk) * (rs[qk] * cs[qk]);
+      inv[k] = 1.0 / d_[k];
+      const Complex* col = a.col(qk).data();
+      for (int r = 0; r < nr; ++r) {
+        const int ri = r_[static_cast<std::size_t>(r)];
+        l_(r, k) = col[ri] * (rs[ri] * cs[qk]) * inv[k];
       }
+    }
+    // S = A_RR - A_RQ D^-1 A_QR, column by column over the nonzeros of A_QR (in the order
+    // of Q within each column).
+    Mat s(nr, nr);
+    for (int c = 0; c < nr; ++c) {
+      const int rc = r_[static_cast<std::size_t>(c)];
+      const Complex* col = a.col(rc).data();
+      for (int r = 0; r < nr; ++r) {
+        const int ri = r_[static_cast<std::size_t>(r)];
+        s(r, c) = col[ri] * (rs[ri] * cs[rc]);
+      }
+      for (int k = 0; k < nq; ++k) {
+        const int qk = q_[static_cast<std::size_t>(k)];
+        if (col[qk] == Complex(0.0)) continue;
+        const Complex aqc = col[qk] * (rs[qk] * cs[rc]);
+        u_(k, c) = aqc * inv[k];
+        s.col(c) -= l_.col(k) * aqc;
+      }
+    }
     inner_.compute(std::move(s));
   }
   /// A x = b: x_R from S x_R = b_R - A_RQ D^-1 b_Q, then x_Q = D^-1 b_Q - D^-1 A_QR x_R.
@@ -273,15 +311,24 @@ class EliminatingRealLu {
  public:
   using Mat = Eigen::MatrixXd;
   using Vec = Eigen::VectorXd;
-  void compute(Mat a) {
+  /// Factors Dr A Dc for the diagonal scales Dr = diag(rs), Dc = diag(cs) (powers of two:
+  /// the scaled entries are exact), taking the scaled entries from A as it needs them.
+  void compute(const Mat& a, const Vector& rs, const Vector& cs) {
     const int n = static_cast<int>(a.rows());
+    auto scaled = [&](int i, int k) { return a(i, k) * (rs[i] * cs[k]); };
+    // Each row's nonzeros and the last column holding one, down the columns without
+    // branches (a branch per entry of a matrix half full mispredicts half the time).
     std::vector<int> count(static_cast<std::size_t>(n), 0), where(static_cast<std::size_t>(n), -1);
-    for (int k = 0; k < n; ++k)
-      for (int i = 0; i < n; ++i)
-        if (a(i, k) != 0.0) {
-          ++count[static_cast<std::size_t>(i)];
-          where[static_cast<std::size_t>(i)] = k;
-        }
+    for (int k = 0; k < n; ++k) {
+      const double* col = a.col(k).data();
+      int* cnt = count.data();
+      int* at = where.data();
+      for (int i = 0; i < n; ++i) {
+        const bool nonzero = col[i] != 0.0;
+        cnt[i] += static_cast<int>(nonzero);
+        at[i] = nonzero ? k : at[i];
+      }
+    }
     std::vector<char> taken_row(static_cast<std::size_t>(n), 0), taken_col(static_cast<std::size_t>(n), 0);
     srows_.clear();
     scols_.clear();
@@ -299,7 +346,7 @@ class EliminatingRealLu {
       d_.resize(0);
       x_.resize(0, 0);
       order_sign_ = 1;
-      inner_.compute(std::move(a));
+      inner_.compute(rs.asDiagonal() * a * cs.asDiagonal());
       return;
     }
     rrows_.clear();
@@ -311,15 +358,16 @@ class EliminatingRealLu {
     order_sign_ = order_sign(srows_, rrows_) * order_sign(scols_, rcols_);
     const int ns = static_cast<int>(srows_.size()), nr = n - ns;
     d_.resize(ns);
-    for (int k = 0; k < ns; ++k) d_[k] = a(srows_[static_cast<std::size_t>(k)], scols_[static_cast<std::size_t>(k)]);
+    for (int k = 0; k < ns; ++k)
+      d_[k] = scaled(srows_[static_cast<std::size_t>(k)], scols_[static_cast<std::size_t>(k)]);
     x_.resize(nr, ns);
     for (int k = 0; k < ns; ++k)
       for (int r = 0; r < nr; ++r)
-        x_(r, k) = a(rrows_[static_cast<std::size_t>(r)], scols_[static_cast<std::size_t>(k)]);
+        x_(r, k) = scaled(rrows_[static_cast<std::size_t>(r)], scols_[static_cast<std::size_t>(k)]);
     Mat s(nr, nr);
     for (int c = 0; c < nr; ++c)
       for (int r = 0; r < nr; ++r)
-        s(r, c) = a(rrows_[static_cast<std::size_t>(r)], rcols_[static_cast<std::size_t>(c)]);
+        s(r, c) = scaled(rrows_[static_cast<std::size_t>(r)], rcols_[static_cast<std::size_t>(c)]);
     inner_.compute(std::move(s));
   }
   /// A x = b: x_s = D^-1 b_s, then S x_r = b_r - X x_s.
@@ -402,7 +450,9 @@ struct LuSolver<Scalar>::Impl {
   // powers of two), so that the singularity test compares pivots of like size on models
   // whose rows span many orders of magnitude.
   DenseFactors<Scalar> dense;
-  Mat scaled;  // Dr A Dc itself, for a step of iterative refinement
+  // A itself, for a step of iterative refinement: Dr A Dc y = Dr (A (Dc y)) to the last
+  // bit, the scales being powers of two, without a scaled copy of A.
+  Mat matrix_dense;
   Vector row_scale, col_scale;
   Umfpack<Scalar> umf;
   Sparse matrix;  // UMFPACK's solve reads the matrix arrays again: keep them alive
@@ -443,10 +493,9 @@ bool LuSolver<Scalar>::factor(const Sparse& a, bool sparse) {
   for (int k = 0; k < rows_; ++k) impl_->col_scale[k] = detail::inverse_power_of_two(col_max[k]);
   Mat d = Mat::Zero(rows_, rows_);
   for (int k = 0; k < rows_; ++k)
-    for (typename Sparse::InnerIterator it(a, k); it; ++it)
-      d(it.row(), k) = it.value() * (impl_->row_scale[it.row()] * impl_->col_scale[k]);
-  impl_->scaled = d;
-  impl_->dense.compute(std::move(d));
+    for (typename Sparse::InnerIterator it(a, k); it; ++it) d(it.row(), k) = it.value();
+  impl_->dense.compute(d, impl_->row_scale, impl_->col_scale);
+  impl_->matrix_dense = std::move(d);
   return pivot_ratio() > 1e-15;
 }
 
@@ -464,14 +513,21 @@ bool LuSolver<Scalar>::factor_dense(Mat a) {
     for (int i = 0; i < rows_; ++i) row_max[i] = std::max(row_max[i], magnitude(a(i, k)));
   for (int i = 0; i < rows_; ++i) impl_->row_scale[i] = detail::inverse_power_of_two(row_max[i]);
   for (int k = 0; k < rows_; ++k) {
-    double col_max = 0.0;
-    for (int i = 0; i < rows_; ++i) col_max = std::max(col_max, magnitude(a(i, k)) * impl_->row_scale[i]);
+    // The maximum in eight lanes, which the compiler vectorises (a running maximum of one
+    // value it cannot: max is not associative for it, NaN aside); the same value.
+    constexpr int lanes = 8;
+    std::array<double, lanes> lane{};
+    const Scalar* col = a.col(k).data();
+    const double* rs = impl_->row_scale.data();
+    const int whole = rows_ / lanes * lanes;
+    for (int i = 0; i < whole; i += lanes)
+      for (int l = 0; l < lanes; ++l) lane[l] = std::max(lane[l], magnitude(col[i + l]) * rs[i + l]);
+    double col_max = *std::max_element(lane.begin(), lane.end());
+    for (int i = whole; i < rows_; ++i) col_max = std::max(col_max, magnitude(col[i]) * rs[i]);
     impl_->col_scale[k] = detail::inverse_power_of_two(col_max);
   }
-  for (int k = 0; k < rows_; ++k)
-    for (int i = 0; i < rows_; ++i) a(i, k) *= impl_->row_scale[i] * impl_->col_scale[k];
-  impl_->scaled = a;
-  impl_->dense.compute(std::move(a));
+  impl_->dense.compute(a, impl_->row_scale, impl_->col_scale);
+  impl_->matrix_dense = std::move(a);
   return pivot_ratio() > 1e-15;
 }
 
@@ -485,7 +541,7 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve(const Vec& b) const {
   // One step of iterative refinement with the matrix itself (LAPACK's xGERFS): the Hopf
   // system of the simplified gear stalled near 1e-8 on the dense factors alone, and converges
   // quadratically to the sparse path's point (1e-15) with it.
-  y += impl_->dense.solve(Vec(rb - impl_->scaled * y));
+  y += impl_->dense.solve(Vec(r.cwiseProduct(b - impl_->matrix_dense * c.cwiseProduct(y))));
   return c.cwiseProduct(y);
 }
 
@@ -508,7 +564,7 @@ typename LuSolver<Scalar>::Mat LuSolver<Scalar>::solve(const Mat& b) const {
   const auto c = impl_->col_scale.template cast<Scalar>();
   const Mat rb = r.asDiagonal() * b;
   Mat y = impl_->dense.solve(rb);
-  y += impl_->dense.solve(Mat(rb - impl_->scaled * y));  // refinement, as for one right-hand side
+  y += impl_->dense.solve(Mat(r.asDiagonal() * (b - impl_->matrix_dense * (c.asDiagonal() * y))));  // as for one
   return c.asDiagonal() * y;
 }
 
@@ -525,7 +581,7 @@ typename LuSolver<Scalar>::Vec LuSolver<Scalar>::solve_adjoint(const Vec& b) con
   const Vec cb = c.cwiseProduct(b);
   auto adjoint_solve = [&](const Vec& rhs) { return impl_->dense.solve_adjoint(rhs); };
   Vec y = adjoint_solve(cb);
-  y += adjoint_solve(Vec(cb - impl_->scaled.adjoint() * y));  // refinement, as for solve
+  y += adjoint_solve(Vec(c.cwiseProduct(b - impl_->matrix_dense.adjoint() * r.cwiseProduct(y))));  // as for solve
   return r.cwiseProduct(y);
 }
 
