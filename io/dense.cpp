@@ -19,8 +19,8 @@ void dgesdd_(const char* jobz, const int* m, const int* n, double* a, const int*
              const int* ldu, double* vt, const int* ldvt, double* work, const int* lwork, int* iwork, int* info);
 void dgelqf_(const int* m, const int* n, double* a, const int* lda, double* tau, double* work, const int* lwork,
              int* info);
-void dorglq_(const int* m, const int* n, const int* k, double* a, const int* lda, const double* tau, double* work,
-             const int* lwork, int* info);
+void dormlq_(const char* side, const char* trans, const int* m, const int* n, const int* k, const double* a,
+             const int* lda, const double* tau, double* c, const int* ldc, double* work, const int* lwork, int* info);
 void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a, const int* lda, double* s,
              double* u, const int* ldu, double* vt, const int* ldvt, double* work, const int* lwork, int* info);
 }
@@ -107,40 +107,44 @@ Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
     if (singular_values) *singular_values = svd(a, false, false).singular_values;
     return m >= n ? Matrix(n, 0) : Matrix(Matrix::Identity(n, n));
   }
-  // A = L Q (dgelqf), then the whole n x n Q (dorglq): its last n - m rows. The same
-  // factorisation as dgesdd's for a wide matrix (its path for n >= 11 m / 6), whose right
-  // singular vectors beyond the m-th are these rows.
-  Matrix q = Matrix::Zero(n, n);
-  q.topRows(m) = a;
+  // A = L Q (dgelqf), then Q's last n - m rows, as the columns of Q^T [0; I] (dormlq): the
+  // same factorisation as dgesdd's for a wide matrix (its path for n >= 11 m / 6), whose
+  // right singular vectors beyond the m-th are these rows. Applied to the n - m columns
+  // only, the reflectors cost less than forming the whole n x n Q (dorglq).
+  Matrix q = a;
   std::vector<double> tau(static_cast<std::size_t>(m));
   Matrix l;  // A = [L 0] Q
+  Matrix y = Matrix::Zero(n, n - m);
+  y.bottomRows(n - m).setIdentity();
   int info = 0;
   {
     const auto lock = lapack_lock();
     double query = 0.0;
     int lwork = -1;
-    dgelqf_(&m, &n, q.data(), &n, tau.data(), &query, &lwork, &info);
+    dgelqf_(&m, &n, q.data(), &m, tau.data(), &query, &lwork, &info);
     if (info == 0) {
       lwork = work_size(query);
       std::vector<double> work(static_cast<std::size_t>(lwork));
-      dgelqf_(&m, &n, q.data(), &n, tau.data(), work.data(), &lwork, &info);
+      dgelqf_(&m, &n, q.data(), &m, tau.data(), work.data(), &lwork, &info);
     }
-    if (info == 0 && singular_values) l = q.topLeftCorner(m, m).triangularView<Eigen::Lower>();
+    if (info == 0 && singular_values) l = q.leftCols(m).triangularView<Eigen::Lower>();
+    const char side = 'L', trans = 'T';
+    const int cols = n - m;
     if (info == 0) {
       lwork = -1;
-      dorglq_(&n, &n, &m, q.data(), &n, tau.data(), &query, &lwork, &info);
+      dormlq_(&side, &trans, &n, &cols, &m, q.data(), &m, tau.data(), y.data(), &n, &query, &lwork, &info);
     }
     if (info == 0) {
       lwork = work_size(query);
       std::vector<double> work(static_cast<std::size_t>(lwork));
-      dorglq_(&n, &n, &m, q.data(), &n, tau.data(), work.data(), &lwork, &info);
+      dormlq_(&side, &trans, &n, &cols, &m, q.data(), &m, tau.data(), y.data(), &n, work.data(), &lwork, &info);
     }
   }
   if (info != 0) throw numerical_error("LQ of a {} x {} matrix: LAPACK failed (info {})", m, n, info);
   // A's singular values are L's: what dgesdd computes for A without vectors (it factors a
   // wide A the same way first), without a second LQ.
   if (singular_values) *singular_values = svd(l, false, false).singular_values;
-  return q.bottomRows(n - m).transpose();
+  return y;
 }
 
 std::optional<GeneralEigen> eigen(const Matrix& a, bool vectors) {
