@@ -8,10 +8,7 @@
 //   bench_derivatives MODEL.h5 [REPEATS]      (default 30)
 
 #include "analyse/system.h"
-#include "assemble/model_h5.h"
-#include "assemble/multibody.h"
-#include "bench/bench_support.h"
-#include "stages/multibody_ad.h"
+#include "bench/model_bench.h"
 
 #include <fmt/format.h>
 
@@ -27,24 +24,12 @@ using Vec = analyse::Vector;
 
 namespace {
 
-double median_seconds(int repeats, const std::function<void()>& f) {
-  std::vector<double> t;
-  f();  // warm-up: first-touch of the buffers
-  for (int r = 0; r < repeats; ++r) {
-    const auto t0 = bench::Clock::now();
-    f();
-    t.push_back(bench::seconds_since(t0));
-  }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
-
 template <int Chunk>
 double jacobian_seconds(const assemble::Multibody& mb, const Vec& u, const Vec& p, int repeats) {
   const AutoDiffSystem<assemble::Multibody, Chunk> s(mb);
   SparseMatrix fu;
   Matrix fp;
-  return median_seconds(repeats, [&] { s.jacobian(u, p, fu, &fp); });
+  return bench::median_seconds(repeats, [&] { s.jacobian(u, p, fu, &fp); });
 }
 
 }  // namespace
@@ -55,12 +40,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 30;
-  const assemble::Multibody mb(assemble::read_model_h5(argv[1]));
-  const AutoDiffSystem<assemble::Multibody> s(mb);
+  const bench::BenchModel model(argv[1]);
+  const assemble::Multibody& mb = model.mb;
+  const AutoDiffSystem<assemble::Multibody>& s = model.system;
   const int n = s.dimension();
-  const auto u0 = mb.initial_state();
-  const auto p0 = mb.model().parameter_values();
-  const Vec u = Eigen::Map<const Vec>(u0.data(), n), p = Eigen::Map<const Vec>(p0.data(), Index(p0.size()));
+  const Vec &u = model.u, &p = model.p;
   std::mt19937 gen(7);
   std::uniform_real_distribution<double> d(-1.0, 1.0);
   Vec x1(n), x2(n), y1(n), y2(n);
@@ -74,7 +58,7 @@ int main(int argc, char** argv) {
   fmt::print("{}: {} states, {} parameters, F_u {:.0f} % full, {} colours; median of {} calls\n", argv[1], n, p.size(),
              100.0 * double(pattern.nonZeros()) / (double(n) * n), s.colors(), repeats);
   Vec f;
-  const double t_res = median_seconds(repeats, [&] { s.residual(u, p, f); });
+  const double t_res = bench::median_seconds(repeats, [&] { s.residual(u, p, f); });
   fmt::print("{:<52} {:9.3f} ms\n", "residual F", 1e3 * t_res);
   const double t8 = jacobian_seconds<8>(mb, u, p, repeats);
   // Three widths only: each is one more instantiation of the model's residual to compile.
@@ -83,18 +67,19 @@ int main(int argc, char** argv) {
     fmt::print("{:<52} {:9.3f} ms {:6.2f} x chunk 8, {:5.1f} residuals\n",
                fmt::format("F_u and F_p, forward mode, chunk {} ({} passes)", chunk, (s.colors() + chunk - 1) / chunk),
                1e3 * t, t / t8, t / t_res);
-  const double t_mass = median_seconds(repeats, [&] { (void)s.mass(u, p); });
+  const double t_mass = bench::median_seconds(repeats, [&] { (void)s.mass(u, p); });
   fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u\n", "mass matrix B", 1e3 * t_mass, t_mass / t8);
   System::SecondDerivatives h;
   System::SecondDerivativeRows rows;
-  const double t_forward = median_seconds(repeats, [&] {
+  const double t_forward = bench::median_seconds(repeats, [&] {
     s.second_derivatives(u, p, x1, x2, h);
     for (int k = 0; k < 2; ++k) {
       rows.fu[0][k] = h.hf_u[k].transpose() * y1;
       rows.fu[1][k] = h.hf_u[k].transpose() * y2;
     }
   });
-  const double t_reverse = median_seconds(repeats, [&] { s.second_derivative_rows(u, p, x1, x2, y1, y2, rows); });
+  const double t_reverse =
+      bench::median_seconds(repeats, [&] { s.second_derivative_rows(u, p, x1, x2, y1, y2, rows); });
   fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u\n", "Newton rows: d(F_u x)/du by forward mode, contracted",
              1e3 * t_forward, t_forward / t8);
   fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u ({:.1f} x faster)\n", "Newton rows: one reverse sweep", 1e3 * t_reverse,

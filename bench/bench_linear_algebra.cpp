@@ -11,10 +11,7 @@
 
 #include "analyse/linear_algebra.h"
 #include "analyse/lu_solver.h"
-#include "assemble/model_h5.h"
-#include "assemble/multibody.h"
-#include "bench/bench_support.h"
-#include "stages/multibody_ad.h"
+#include "bench/model_bench.h"
 
 #include <fmt/format.h>
 #include <Eigen/LU>
@@ -33,18 +30,6 @@ using CVec = analyse::CVector;
 using analyse::CMatrix;
 
 namespace {
-
-double median_seconds(int repeats, const std::function<void()>& f) {
-  std::vector<double> t;
-  f();  // warm-up: first-touch of the buffers
-  for (int r = 0; r < repeats; ++r) {
-    const auto t0 = bench::Clock::now();
-    f();
-    t.push_back(bench::seconds_since(t0));
-  }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
 
 /// [a, col; row^T, 0] dense, for a real bordered Newton matrix with `k` borders.
 Matrix bordered_dense(const SparseMatrix& a, const Matrix& cols, const Matrix& rows) {
@@ -71,12 +56,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 200;
-  const assemble::Multibody mb(assemble::read_model_h5(argv[1]));
-  const AutoDiffSystem<assemble::Multibody> s(mb);
+  const bench::BenchModel model(argv[1]);
+  const AutoDiffSystem<assemble::Multibody>& s = model.system;
   const int n = s.dimension();
-  const auto u0 = mb.initial_state();
-  const auto p0 = mb.model().parameter_values();
-  const Vec u = Eigen::Map<const Vec>(u0.data(), n), p = Eigen::Map<const Vec>(p0.data(), Index(p0.size()));
+  const Vec &u = model.u, &p = model.p;
   SparseMatrix fu;
   Matrix fp;
   s.jacobian(u, p, fu, &fp);
@@ -100,15 +83,15 @@ int main(int argc, char** argv) {
   const SparseMatrix newton_sparse = newton.sparseView();
   LuSolver<double> rl;
   const Vec rhs_r = Vec::Ones(n), rhs_newton = Vec::Ones(n + 3);
-  const double t_fu_alone = median_seconds(repeats, [&] { Eigen::PartialPivLU<Matrix> lu(fu_dense); });
-  row("F_u: LuSolver::factor", median_seconds(repeats, [&] { (void)rl.factor(fu, false); }), t_fu_alone);
+  const double t_fu_alone = bench::median_seconds(repeats, [&] { Eigen::PartialPivLU<Matrix> lu(fu_dense); });
+  row("F_u: LuSolver::factor", bench::median_seconds(repeats, [&] { (void)rl.factor(fu, false); }), t_fu_alone);
   row("F_u: Eigen's LU alone", t_fu_alone, 0);
-  row("F_u: solve (with its refinement step)", median_seconds(repeats, [&] { (void)rl.solve(rhs_r); }), 0);
-  const double t_newton_alone = median_seconds(repeats, [&] { Eigen::PartialPivLU<Matrix> lu(newton); });
+  row("F_u: solve (with its refinement step)", bench::median_seconds(repeats, [&] { (void)rl.solve(rhs_r); }), 0);
+  const double t_newton_alone = bench::median_seconds(repeats, [&] { Eigen::PartialPivLU<Matrix> lu(newton); });
   row("Newton matrix (n + 3): LuSolver::factor",
-      median_seconds(repeats, [&] { (void)rl.factor(newton_sparse, false); }), t_newton_alone);
+      bench::median_seconds(repeats, [&] { (void)rl.factor(newton_sparse, false); }), t_newton_alone);
   row("Newton matrix (n + 3): Eigen's LU alone", t_newton_alone, 0);
-  row("Newton matrix (n + 3): solve", median_seconds(repeats, [&] { (void)rl.solve(rhs_newton); }), 0);
+  row("Newton matrix (n + 3): solve", bench::median_seconds(repeats, [&] { (void)rl.solve(rhs_newton); }), 0);
 
   // Complex: the bordered Hopf matrix and l1's 2 i w B - F_u.
   LuSolver<Complex> cl;
@@ -120,19 +103,19 @@ int main(int argc, char** argv) {
   };
   const CMatrix hopf = hopf_matrix();
   const CVec rhs_c = CVec::Ones(n + 1);
-  const double t_hopf_alone = median_seconds(repeats, [&] { Eigen::PartialPivLU<CMatrix> lu(hopf); });
+  const double t_hopf_alone = bench::median_seconds(repeats, [&] { Eigen::PartialPivLU<CMatrix> lu(hopf); });
   row("Hopf matrix (n + 1, complex): dense_pencil and factor_dense",
-      median_seconds(repeats, [&] { (void)cl.factor_dense(hopf_matrix()); }), t_hopf_alone);
-  row("Hopf matrix: dense_pencil alone", median_seconds(repeats, [&] { (void)hopf_matrix(); }), 0);
+      bench::median_seconds(repeats, [&] { (void)cl.factor_dense(hopf_matrix()); }), t_hopf_alone);
+  row("Hopf matrix: dense_pencil alone", bench::median_seconds(repeats, [&] { (void)hopf_matrix(); }), 0);
   row("Hopf matrix: Eigen's LU alone", t_hopf_alone, 0);
-  row("Hopf matrix: solve", median_seconds(repeats, [&] { (void)cl.solve(rhs_c); }), 0);
-  row("Hopf matrix: solve_unrefined", median_seconds(repeats, [&] { (void)cl.solve_unrefined(rhs_c); }), 0);
-  row("Hopf matrix: solve_adjoint", median_seconds(repeats, [&] { (void)cl.solve_adjoint(rhs_c); }), 0);
+  row("Hopf matrix: solve", bench::median_seconds(repeats, [&] { (void)cl.solve(rhs_c); }), 0);
+  row("Hopf matrix: solve_unrefined", bench::median_seconds(repeats, [&] { (void)cl.solve_unrefined(rhs_c); }), 0);
+  row("Hopf matrix: solve_adjoint", bench::median_seconds(repeats, [&] { (void)cl.solve_adjoint(rhs_c); }), 0);
   const CMatrix l1_pencil = -analyse::dense_pencil(fu, b, Complex(0.0, 2.0 * omega), n);
-  const double t_l1_alone = median_seconds(repeats, [&] { Eigen::PartialPivLU<CMatrix> lu(l1_pencil); });
+  const double t_l1_alone = bench::median_seconds(repeats, [&] { Eigen::PartialPivLU<CMatrix> lu(l1_pencil); });
   row("2 i w B - F_u (complex): dense_pencil and factor_dense",
-      median_seconds(repeats,
-                     [&] { (void)cl.factor_dense(-analyse::dense_pencil(fu, b, Complex(0.0, 2.0 * omega), n)); }),
+      bench::median_seconds(
+          repeats, [&] { (void)cl.factor_dense(-analyse::dense_pencil(fu, b, Complex(0.0, 2.0 * omega), n)); }),
       t_l1_alone);
   row("2 i w B - F_u: Eigen's LU alone", t_l1_alone, 0);
   fmt::print(
