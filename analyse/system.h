@@ -160,9 +160,14 @@ struct Coloring {
 [[nodiscard]] Coloring color_columns(int n, const std::vector<std::pair<int, int>>& entries);
 
 /// Builds a `System` from a `ResidualModel` by forward-mode automatic differentiation.
-template <ResidualModel Model, int Chunk = 8>
+/// Chunk: the lanes of a forward pass. 12 on the nose gear: F_u's 133 colours in 12 passes
+/// take 0.74-0.77 of the time of 17 passes of 8 (and 0.9 of 9 passes of 16),
+/// bench_derivatives.
+template <ResidualModel Model, int Chunk = 12>
 class AutoDiffSystem final : public System {
  public:
+  /// The lanes of second_derivatives' passes (the nested duals' outer width).
+  static constexpr int k_hessian_lanes = 8;
   explicit AutoDiffSystem(Model model) : model_(std::move(model)) {
     n_ = model_.dimension();
     names_ = model_.parameter_names();
@@ -179,7 +184,7 @@ class AutoDiffSystem final : public System {
     }
     coloring_ = color_columns(n_, entries);
     // B z couples only the states of one body (its mass matrix), so B's own pattern takes
-    // far fewer colours than F_u's: 3 passes instead of 17 on the nose gear.
+    // far fewer colours than F_u's: 2 passes instead of 12 on the nose gear.
     if constexpr (HasMass<Model> && HasMassSparsity<Model>)
       mass_coloring_ = color_columns(n_, model_.mass_sparsity());
     else
@@ -222,7 +227,7 @@ class AutoDiffSystem final : public System {
   }
 
   /// The free parameters ride in the lanes the last colour pass leaves unused (the nose
-  /// gear's 133 colours leave 3 of 8): F_p's own pass, one in 18, is saved.
+  /// gear's 133 colours leave 11 of 12): F_p's own pass, one in 13, is saved.
   void jacobian_free(const Vector& u, const Vector& p, const std::vector<int>& free, SparseMatrix& fu,
                      Matrix& fp) const override {
     const int nf = static_cast<int>(free.size());
@@ -284,8 +289,12 @@ class AutoDiffSystem final : public System {
 
   void second_derivatives(const Vector& u, const Vector& p, const Vector& x1, const Vector& x2,
                           SecondDerivatives& out) const override {
+    // The whole second derivative, by nested duals: the reference the reverse sweep is
+    // checked against, in passes of 8 colours whatever Chunk (one instantiation of the
+    // model's residual in these numbers).
+    constexpr int W = k_hessian_lanes;
     using I = Dual<double, 2>;
-    using D = Dual<I, Chunk>;
+    using D = Dual<I, W>;
     const int np = static_cast<int>(p.size());
     std::vector<I> ui(n_);
     for (int i = 0; i < n_; ++i) {
@@ -314,11 +323,11 @@ class AutoDiffSystem final : public System {
         model_.template mass_times<D>(uu, pp, zd, bd);
       }
     };
-    for (int c0 = 0; c0 < coloring_.colors; c0 += Chunk) {
+    for (int c0 = 0; c0 < coloring_.colors; c0 += W) {
       for (int i = 0; i < n_; ++i) {
         ud[i] = D(ui[i]);
         const int lane = coloring_.color_of_column[i] - c0;
-        if (lane >= 0 && lane < Chunk) ud[i].d[lane] = I(1.0);
+        if (lane >= 0 && lane < W) ud[i].d[lane] = I(1.0);
       }
       for (int k = 0; k < np; ++k) pd[k] = D(I(p[k]));
       model_.template rhs<D>(ud, pd, fd);
@@ -330,20 +339,20 @@ class AutoDiffSystem final : public System {
         for (int k = 0; k < 2; ++k) scatter_colors(c0, bd, out.hb_u[k], [k](const I& x) { return x.d[k]; });
       }
     }
-    for (int k0 = 0; k0 < np; k0 += Chunk) {
+    for (int k0 = 0; k0 < np; k0 += W) {
       for (int i = 0; i < n_; ++i) ud[i] = D(ui[i]);
       for (int k = 0; k < np; ++k) {
         pd[k] = D(I(p[k]));
-        if (k >= k0 && k < k0 + Chunk) pd[k].d[k - k0] = I(1.0);
+        if (k >= k0 && k < k0 + W) pd[k].d[k - k0] = I(1.0);
       }
       model_.template rhs<D>(ud, pd, fd);
-      for (int k = k0; k < std::min(k0 + Chunk, np); ++k)
+      for (int k = k0; k < std::min(k0 + W, np); ++k)
         for (int i = 0; i < n_; ++i)
           for (int m = 0; m < 2; ++m) out.hf_p[m](i, k) = fd[i].d[k - k0].d[m];
       if constexpr (HasMass<Model>) {
         for (int i = 0; i < n_; ++i) ud[i] = D(I(u[i]));
         mass_pass(ud, pd);
-        for (int k = k0; k < std::min(k0 + Chunk, np); ++k)
+        for (int k = k0; k < std::min(k0 + W, np); ++k)
           for (int i = 0; i < n_; ++i)
             for (int m = 0; m < 2; ++m) out.hb_p[m](i, k) = bd[i].d[k - k0].d[m];
       }
@@ -557,7 +566,7 @@ class AutoDiffSystem final : public System {
   void scatter_colors(int c0, const std::vector<D>& fd, SparseMatrix& m, Pick pick, const Coloring& coloring) const {
     for (int j = 0; j < n_; ++j) {
       const int lane = coloring.color_of_column[j] - c0;
-      if (lane < 0 || lane >= Chunk) continue;
+      if (lane < 0 || lane >= static_cast<int>(std::tuple_size_v<decltype(D::d)>)) continue;
       for (SparseMatrix::InnerIterator it(m, j); it; ++it) it.valueRef() = pick(fd[it.row()].d[lane]);
     }
   }

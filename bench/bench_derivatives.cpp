@@ -60,15 +60,15 @@ int main(int argc, char** argv) {
   Vec f;
   const double t_res = bench::median_seconds(repeats, [&] { s.residual(u, p, f); });
   fmt::print("{:<52} {:9.3f} ms\n", "residual F", 1e3 * t_res);
-  const double t8 = jacobian_seconds<8>(mb, u, p, repeats);
+  const double t12 = jacobian_seconds<12>(mb, u, p, repeats);  // the stages' width (analyse/system.h)
   // Three widths only: each is one more instantiation of the model's residual to compile.
   for (const auto& [chunk, t] :
-       {std::pair{4, jacobian_seconds<4>(mb, u, p, repeats)}, {8, t8}, {12, jacobian_seconds<12>(mb, u, p, repeats)}})
-    fmt::print("{:<52} {:9.3f} ms {:6.2f} x chunk 8, {:5.1f} residuals\n",
+       {std::pair{4, jacobian_seconds<4>(mb, u, p, repeats)}, {8, jacobian_seconds<8>(mb, u, p, repeats)}, {12, t12}})
+    fmt::print("{:<52} {:9.3f} ms {:6.2f} x chunk 12, {:5.1f} residuals\n",
                fmt::format("F_u and F_p, forward mode, chunk {} ({} passes)", chunk, (s.colors() + chunk - 1) / chunk),
-               1e3 * t, t / t8, t / t_res);
+               1e3 * t, t / t12, t / t_res);
   const double t_mass = bench::median_seconds(repeats, [&] { (void)s.mass(u, p); });
-  fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u\n", "mass matrix B", 1e3 * t_mass, t_mass / t8);
+  fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u\n", "mass matrix B", 1e3 * t_mass, t_mass / t12);
   System::SecondDerivatives h;
   System::SecondDerivativeRows rows;
   const double t_forward = bench::median_seconds(repeats, [&] {
@@ -81,8 +81,8 @@ int main(int argc, char** argv) {
   const double t_reverse =
       bench::median_seconds(repeats, [&] { s.second_derivative_rows(u, p, x1, x2, y1, y2, rows); });
   fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u\n", "Newton rows: d(F_u x)/du by forward mode, contracted",
-             1e3 * t_forward, t_forward / t8);
+             1e3 * t_forward, t_forward / t12);
   fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u ({:.1f} x faster)\n", "Newton rows: one reverse sweep", 1e3 * t_reverse,
-             t_reverse / t8, t_forward / t_reverse);
+             t_reverse / t12, t_forward / t_reverse);
   return 0;
 }

@@ -16,13 +16,13 @@
 namespace shimmy::assemble {
 
 namespace ad {
-using Forward = analyse::Dual<double, 8>;                                    // F_u, F_p, B by colours
+using Forward = analyse::Dual<double, 12>;                                   // F_u, F_p, B by colours
 using Second = analyse::Dual<analyse::Dual<double, 1>, 1>;                   // bilinear forms, F_u z
 using Hessian = analyse::Dual<analyse::Dual<double, 2>, 8>;                  // d(F_u x)/du by colours
 using Third = analyse::Dual<analyse::Dual<analyse::Dual<double, 1>, 1>, 1>;  // trilinear forms
 using Reverse = analyse::Taped<analyse::Dual<double, 2>>;                    // rows w^H d(F_u v)/du
 using Chunk4 = analyse::Dual<double, 4>;                                     // bench_derivatives' widths
-using Chunk12 = analyse::Dual<double, 12>;
+using Chunk8 = analyse::Dual<double, 8>;
 }  // namespace ad
 
 // The residual in T, and (WITH_MASS) the mass products B(u) z.
@@ -41,6 +41,6 @@ SHIMMY_MULTIBODY_MASS(extern, ad::Hessian)
 SHIMMY_MULTIBODY_RHS(extern, ad::Third)
 SHIMMY_MULTIBODY_RHS(extern, ad::Reverse)
 SHIMMY_MULTIBODY_RHS(extern, ad::Chunk4)
-SHIMMY_MULTIBODY_RHS(extern, ad::Chunk12)
+SHIMMY_MULTIBODY_RHS(extern, ad::Chunk8)
 
 }  // namespace shimmy::assemble

@@ -4,5 +4,5 @@
 
 namespace shimmy::assemble {
 SHIMMY_MULTIBODY_RHS(, ad::Chunk4)
-SHIMMY_MULTIBODY_RHS(, ad::Chunk12)
+SHIMMY_MULTIBODY_RHS(, ad::Chunk8)
 }  // namespace shimmy::assemble
