@@ -90,7 +90,7 @@ class ComplexDenseLu {
     const int n = static_cast<int>(lu_.rows());
     pivot_.assign(static_cast<std::size_t>(n), 0);
     sign_ = 1;
-    constexpr int panel = 32;
+    constexpr int panel = 16;
     for (int k0 = 0; k0 < n; k0 += panel) {
       const int kb = std::min(panel, n - k0);
       for (int k = k0; k < k0 + kb; ++k) {
