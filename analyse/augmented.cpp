@@ -136,7 +136,7 @@ bool KeptJacobians::extrapolate(const Vector& x, const Vector& previous, double 
     jac = at + ahead * (at - before.jac);
     return true;
   }
-  jac = std::move(at);
+  jac.swap(at);  // (Eigen 3.4's SparseMatrix has no move assignment: it would copy)
   double* v = jac.valuePtr();
   const double* b = before.jac.valuePtr();
   for (Eigen::Index k = 0; k < jac.nonZeros(); ++k) v[k] += ahead * (v[k] - b[k]);

@@ -205,7 +205,12 @@ class EliminatingComplexLu {
     }
     const int nq = static_cast<int>(q_.size()), nr = static_cast<int>(r_.size());
     if (nq == 0) {
-      inner_.compute(rs.cast<Complex>().asDiagonal() * a * cs.cast<Complex>().asDiagonal());
+      // Each entry scaled as every other entry of this class is, a (rs cs): the complex
+      // diagonal products would round twice and touch the signs of zeros.
+      Mat scaled(n, n);
+      for (int k = 0; k < n; ++k)
+        for (int i = 0; i < n; ++i) scaled(i, k) = a(i, k) * (rs[i] * cs[k]);
+      inner_.compute(std::move(scaled));
       return;
     }
     // The sign of the permutation to the order [Q, R]: one transposition per pair out of order.
@@ -346,7 +351,10 @@ class EliminatingRealLu {
       d_.resize(0);
       x_.resize(0, 0);
       order_sign_ = 1;
-      inner_.compute(rs.asDiagonal() * a * cs.asDiagonal());
+      Mat whole(n, n);
+      for (int k = 0; k < n; ++k)
+        for (int i = 0; i < n; ++i) whole(i, k) = scaled(i, k);
+      inner_.compute(whole);
       return;
     }
     rrows_.clear();

@@ -553,7 +553,7 @@ class AutoDiffSystem final : public System {
     for (int i = 0; i < n_; ++i) {
       xd[i] = D(x[i]);
       const int lane = coloring.color_of_column[i] - c0;
-      if (lane >= 0 && lane < Chunk) xd[i].d[lane] = Inner(1.0);
+      if (lane >= 0 && lane < static_cast<int>(std::tuple_size_v<decltype(D::d)>)) xd[i].d[lane] = Inner(1.0);
     }
   }
   /// Writes lane (colour - c0) of row i into entry (i, j) of the pattern for every column j
