@@ -387,6 +387,10 @@ CurvePoint Continuation::start_at(CurvePoint p) const {
 }
 
 namespace {
+/// The fraction of max_turn a step aims at when its length follows the curve's curvature
+/// (after a step that turned too much, and when one that turned little grows): below 1,
+/// so that a curvature growing along the step still leaves it under max_turn.
+constexpr double k_turn_aim = 0.7;
 /// The Taylor coefficients c2, c3 at (x1, t1) of the Hermite cubic through (x0, t0) and
 /// (x1, t1) in the arclength: x(s1 + s) ~ x1 + s t1 + s^2 c2 + s^3 c3. `chord` is the scaled
 /// distance of the points, and `d` the scale (the tangents are unit in x / d). Empty when the
@@ -537,12 +541,20 @@ void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, doub
   const bool fast = to.simplified ? to.jacobians <= 1 : to.newton_iterations <= options_.fast_iterations;
   if (slow)
     h_ = std::max(options_.min_step, 0.5 * std::min(h_, used));
-  else if (fast && turn(from, to) <= 0.25 * options_.max_turn)
-    h_ = std::min(options_.max_step, 1.5 * std::max(h_, used));
+  else if (const double turned = turn(from, to); fast && turned < k_turn_aim * options_.max_turn)
+    // Towards the step that would turn k_turn_aim of max_turn (the turn grows about in
+    // proportion to the step), by half at most.
+    h_ = std::min(options_.max_step,
+                  std::max(h_, used) * std::min(1.5, k_turn_aim * options_.max_turn / std::max(turned, 1e-300)));
 }
 
 std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
   const double cos_jump = 0.5, cos_turn = std::cos(options_.max_turn);
+  // A step that the cubic predictor already sees turning more than max_turn is shortened
+  // before any correction (the turn grows about in proportion to the step): each rejected
+  // step costs a corrector and a Jacobian.
+  if (const double predicted = predicted_turn(from, h_); predicted > options_.max_turn)
+    h_ = std::max(options_.min_step, h_ * k_turn_aim * options_.max_turn / predicted);
   while (h_ >= options_.min_step) {
     auto p = point_at(from, h_);
     if (p) {
@@ -557,6 +569,12 @@ std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
         p->step = h_;
         adapt_step(from, *p, h_);
         return p;
+      }
+      if (!jumped) {
+        // Too sharp: the step that would turn k_turn_aim of max_turn, at most half this one.
+        h_ = std::max(options_.min_step,
+                      h_ * std::clamp(k_turn_aim * options_.max_turn / std::acos(std::max(c, -1.0)), 0.1, 0.5));
+        continue;
       }
     }
     h_ *= 0.5;

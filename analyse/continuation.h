@@ -166,7 +166,9 @@ class Continuation {
   /// Starts from a point `start` already gave (its x, tangent and Newton count), for
   /// another direction: the tangent is oriented as `start` orients it for this one.
   [[nodiscard]] CurvePoint start_at(CurvePoint p) const;
-  /// One step from `from`; empty when the step fell below min_step.
+  /// One step from `from`; empty when the step fell below min_step. A step that turns
+  /// more than max_turn (by its cubic predictor before the correction, or by its corrected
+  /// tangent after) is shortened to the one that would turn 0.7 of it.
   std::optional<CurvePoint> step(const CurvePoint& from);
   /// A corrected point at arclength `s` along the tangent of `from` (for locating events
   /// between two points); no step adaptation.
@@ -187,8 +189,9 @@ class Continuation {
   /// The angle [rad] between the (scaled) tangents of two points.
   [[nodiscard]] double turn(const CurvePoint& a, const CurvePoint& b) const;
   /// Adapts the step after `to`, reached from `from` over the arclength `used` (by `step`,
-  /// or by `point_where` onto a requested hyperplane): halved after a slow correction,
-  /// grown by half after a fast one that turned less than a quarter of max_turn.
+  /// or by `point_where` onto a requested hyperplane): halved after a slow correction;
+  /// after a fast one that turned less than 0.7 of max_turn, grown towards the step that
+  /// would turn that much (the turn taken as proportional to the step), by half at most.
   void adapt_step(const CurvePoint& from, const CurvePoint& to, double used);
   [[nodiscard]] const ContinuationOptions& options() const { return options_; }
   [[nodiscard]] bool out_of_bounds(const Vector& x) const;

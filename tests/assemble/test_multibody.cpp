@@ -408,7 +408,7 @@ TEST(CasteringWheel, HopfCurveInSpeedAndDampingIsTheRouthHurwitzBoundary) {
   co.second_min = 2.0;
   co.second_max = 40.0;
   const analyse::Branch curve = analyse::continue_hopf_curve(s, br.special[0], 0, c_yaw, co);
-  ASSERT_GT(curve.u.size(), 12u);  // points all along it to check (15 at 0.3 rad a step)
+  ASSERT_GT(curve.u.size(), 9u);  // points all along it to check (12, each step turning 0.2 rad)
   double c_max = 0;
   for (std::size_t i = 0; i < curve.u.size(); ++i) {
     Caster ref;
