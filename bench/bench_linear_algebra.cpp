@@ -9,9 +9,12 @@
 //
 //   bench_linear_algebra MODEL.h5 [REPEATS]      (default 200)
 
+#include "analyse/bifurcation.h"
 #include "analyse/linear_algebra.h"
 #include "analyse/lu_solver.h"
 #include "bench/model_bench.h"
+#include "io/dense.h"
+#include "io/memory.h"
 
 #include <fmt/format.h>
 #include <Eigen/LU>
@@ -55,6 +58,8 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "usage: bench_linear_algebra MODEL.h5 [REPEATS]\n");
     return 2;
   }
+  // The malloc settings of shimmy-analyse (io/cli.cpp): freed blocks stay in the process.
+  io::keep_freed_memory();
   const int repeats = argc > 2 ? std::max(1, std::atoi(argv[2])) : 200;
   const bench::BenchModel model(argv[1]);
   const AutoDiffSystem<assemble::Multibody>& s = model.system;
@@ -128,5 +133,34 @@ int main(int argc, char** argv) {
         (void)rl.factor(fu, false);
         return rl.eliminated();
       }());
+
+  // The spectrum each point of a branch takes, at the equilibrium (the branch's first
+  // point): the pencil's finite eigenvalues by the deflation of its infinite ones
+  // (analyse/deflation.h), without and with eigenvectors, beside LAPACK's dgeev alone on a
+  // matrix of the deflated size (random entries).
+  Vec ue = u;
+  if (!analyse::solve_equilibrium(s, ue, p, analyse::NewtonOptions{}, false).converged) {
+    fmt::print(stderr, "bench_linear_algebra: no equilibrium from the model's initial state\n");
+    return 1;
+  }
+  SparseMatrix fue;
+  s.jacobian(ue, p, fue, nullptr);
+  const SparseMatrix be = s.mass(ue, p);
+  const analyse::EigenOptions values_only{.method = analyse::EigenMethod::dense, .vectors = false};
+  const analyse::EigenOptions with_vectors{.method = analyse::EigenMethod::dense, .vectors = true};
+  const int finite = s.finite_eigenvalue_count();
+  const double t_spectrum = bench::median_seconds(
+      repeats, [&] { (void)analyse::pencil_spectrum(fue, be, s.identity_mass(), finite, values_only); });
+  Matrix square(finite, finite);
+  for (Index i = 0; i < square.size(); ++i) square.data()[i] = d(gen);
+  const double t_dgeev = bench::median_seconds(repeats, [&] { (void)dense::eigen(square, false); });
+  row("spectrum (deflation and eigenvalues): pencil_spectrum", t_spectrum, 0);
+  row("spectrum with eigenvectors: pencil_spectrum",
+      bench::median_seconds(repeats,
+                            [&] { (void)analyse::pencil_spectrum(fue, be, s.identity_mass(), finite, with_vectors); }),
+      0);
+  row(fmt::format("dgeev alone, {} x {}, eigenvalues only", finite, finite), t_dgeev, 0);
+  row(fmt::format("dgeev alone, {} x {}, with eigenvectors", finite, finite),
+      bench::median_seconds(repeats, [&] { (void)dense::eigen(square, true); }), 0);
   return 0;
 }
