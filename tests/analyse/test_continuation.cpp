@@ -246,6 +246,37 @@ TEST(Continuation, TurnAnglesOnTheCircleAreTheArclength) {
   for (double s : {0.05, 0.1, 0.2}) EXPECT_NEAR(cont.predicted_turn(*b, s), s, 0.05 * s) << s;
 }
 
+TEST(Continuation, StepsOnTheCircleGrowToTheArclengthThatTurnsSevenTenthsOfMaxTurn) {
+  // On the unit circle a step turns by its arclength: from a short first step the steps
+  // grow (by half at most) towards 0.7 of max_turn and stay there, none turning more than
+  // max_turn; from a first step too long (its corrector fails, then the halved step turns
+  // too much), shortened and grown back to the same.
+  for (const double first : {0.05, 1.0}) {
+    SCOPED_TRACE(first);
+    UnitCircle circle;
+    ContinuationOptions o;
+    o.initial_step = first;
+    o.max_step = 2.0;
+    o.max_turn = 0.5;
+    Continuation cont(circle, o, 1);
+    Vector x0(2);
+    x0 << 1.0, 0.0;
+    CurvePoint a = cont.start(x0);
+    double previous = 0.0;
+    for (int k = 0; k < 12; ++k) {
+      auto b = cont.step(a);
+      ASSERT_TRUE(b);
+      EXPECT_LE(cont.turn(a, *b), o.max_turn + 1e-12) << k;
+      if (k > 0 && first < 0.1) {
+        EXPECT_LE(b->step, 1.5 * previous + 1e-12) << k;
+      }
+      previous = b->step;
+      a = std::move(*b);
+    }
+    EXPECT_NEAR(previous, 0.7 * o.max_turn, 0.02 * o.max_turn);
+  }
+}
+
 TEST(Continuation, CubicPredictorFollowsTheCircleToFourthOrder) {
   CircleSteps steps;
   Continuation& cont = steps.cont;
