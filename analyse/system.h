@@ -416,14 +416,23 @@ class AutoDiffSystem final : public System {
   [[nodiscard]] bool cheap_jacobian_times() const override { return true; }
   void jacobian_times(const Vector& u, const Vector& p, const Vector& x, const Vector& y, Vector& f, Vector& fx,
                       Vector& fy) const override {
-    const auto fd = second_order_pass(u, p, x, y);
+    // One first-order pass in two directions (3 numbers a value, where the second-order
+    // pass of `bilinear` carries 4 and their products).
+    using D = Dual<double, 2>;
+    std::vector<D> ud(n_), pd(p.size()), fd(n_);
+    for (int i = 0; i < n_; ++i) {
+      ud[i] = D(u[i]);
+      ud[i].d = {x[i], y[i]};
+    }
+    for (int k = 0; k < p.size(); ++k) pd[k] = D(p[k]);
+    model_.template rhs<D>(ud, pd, fd);
     f.resize(n_);
     fx.resize(n_);
     fy.resize(n_);
     for (int i = 0; i < n_; ++i) {
-      f[i] = fd[i].v.v;
-      fx[i] = fd[i].v.d[0];
-      fy[i] = fd[i].d[0].v;
+      f[i] = fd[i].v;
+      fx[i] = fd[i].d[0];
+      fy[i] = fd[i].d[1];
     }
   }
 
@@ -499,7 +508,7 @@ class AutoDiffSystem final : public System {
 
  private:
   /// F at u + s x + t y to second order in (s, t): F, F_u x (inner lanes), F_u y and
-  /// F_uu(x, y) (outer lanes), one pass for the bilinear form and for jacobian_times.
+  /// F_uu(x, y) (outer lanes), one pass for the bilinear form.
   [[nodiscard]] std::vector<Dual<Dual<double, 1>, 1>> second_order_pass(const Vector& u, const Vector& p,
                                                                         const Vector& x, const Vector& y) const {
     using D = Dual<Dual<double, 1>, 1>;

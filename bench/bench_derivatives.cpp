@@ -67,6 +67,12 @@ int main(int argc, char** argv) {
     fmt::print("{:<52} {:9.3f} ms {:6.2f} x chunk 12, {:5.1f} residuals\n",
                fmt::format("F_u and F_p, forward mode, chunk {} ({} passes)", chunk, (s.colors() + chunk - 1) / chunk),
                1e3 * t, t / t12, t / t_res);
+  // The product an iterative refinement takes at each sweep (the Hopf residual's), F and
+  // F_u [x y] in one pass.
+  Vec fx, fy;
+  const double t_times = bench::median_seconds(repeats, [&] { s.jacobian_times(u, p, x1, x2, f, fx, fy); });
+  fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u, {:5.1f} residuals\n", "F and F_u [x y] (jacobian_times)", 1e3 * t_times,
+             t_times / t12, t_times / t_res);
   const double t_mass = bench::median_seconds(repeats, [&] { (void)s.mass(u, p); });
   fmt::print("{:<52} {:9.3f} ms {:6.2f} x F_u\n", "mass matrix B", 1e3 * t_mass, t_mass / t12);
   System::SecondDerivatives h;

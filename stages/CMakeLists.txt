@@ -14,7 +14,7 @@ install(TARGETS shimmy-assemble RUNTIME DESTINATION bin)
 # The multibody model in each AD number of the engine, a unit each (multibody_ad.h), at
 # -O3: the units where a flexible gear's run time is decided. Linked by shimmy-analyse and
 # by the tests and benchmarks that build the model's AutoDiffSystem.
-add_library(shimmy_multibody_ad STATIC multibody_ad_forward.cpp multibody_ad_second.cpp multibody_ad_hessian.cpp
+add_library(shimmy_multibody_ad STATIC multibody_ad_forward.cpp multibody_ad_directions.cpp multibody_ad_second.cpp multibody_ad_hessian.cpp
                                        multibody_ad_third.cpp multibody_ad_reverse.cpp multibody_ad_chunks.cpp)
 set_target_properties(shimmy_multibody_ad PROPERTIES UNITY_BUILD OFF)
 target_include_directories(shimmy_multibody_ad PUBLIC "${PROJECT_SOURCE_DIR}")

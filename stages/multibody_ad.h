@@ -3,7 +3,7 @@
 /// numbers of AutoDiffSystem (analyse/system.h), declared here and compiled once each in a
 /// unit of its own (multibody_ad_*.cpp, the library shimmy::multibody_ad). Every unit that
 /// builds an AutoDiffSystem<Multibody> includes this header and links the library: it then
-/// compiles only the adapter, and the release build compiles the six instantiations side by
+/// compiles only the adapter, and the release build compiles the instantiations side by
 /// side, none of them as long as the one unit that held them all (the duals' operators are
 /// always inlined, dual.h: 98 s in one unit).
 
@@ -17,7 +17,8 @@ namespace shimmy::assemble {
 
 namespace ad {
 using Forward = analyse::Dual<double, 12>;                                   // F_u, F_p, B by colours
-using Second = analyse::Dual<analyse::Dual<double, 1>, 1>;                   // bilinear forms, F_u z
+using Directions = analyse::Dual<double, 2>;                                 // F and F_u [x y]
+using Second = analyse::Dual<analyse::Dual<double, 1>, 1>;                   // bilinear forms
 using Hessian = analyse::Dual<analyse::Dual<double, 2>, 8>;                  // d(F_u x)/du by colours
 using Third = analyse::Dual<analyse::Dual<analyse::Dual<double, 1>, 1>, 1>;  // trilinear forms
 using Reverse = analyse::Taped<analyse::Dual<double, 2>>;                    // rows w^H d(F_u v)/du
@@ -34,6 +35,7 @@ using Chunk8 = analyse::Dual<double, 8>;
 
 SHIMMY_MULTIBODY_RHS(extern, ad::Forward)
 SHIMMY_MULTIBODY_MASS(extern, ad::Forward)
+SHIMMY_MULTIBODY_RHS(extern, ad::Directions)
 SHIMMY_MULTIBODY_RHS(extern, ad::Second)
 SHIMMY_MULTIBODY_MASS(extern, ad::Second)
 SHIMMY_MULTIBODY_RHS(extern, ad::Hessian)
