@@ -187,9 +187,11 @@ struct BranchStart {
 /// The turn allowed per step, 0.3 rad, is half as much again as an equilibrium branch's:
 /// from the cubic predictor Broyden's corrector still converges on the Jacobian of the
 /// point stepped from, and the gear's map takes 29 points instead of 35 (its longest curve
-/// 11 instead of 16), the requested points the same to 1e-10. The price is in the chords
-/// between points where the boundary bends: at most 0.47 m/s in V from the curve (0.6 % of
-/// the speed range; 0.14 m/s with 0.2 rad), measured against a curve of 890 points.
+/// 11 instead of 16), the requested points the same to 1e-10; with steps that aim at 0.7
+/// of the turn (Continuation::step), 28 and none rejected. The price is in the chords
+/// between points where the boundary bends: at most 0.46 m/s in V from the curve (0.6 % of
+/// the speed range; 0.14 m/s with 0.2 rad and the earlier steps), measured against a curve
+/// of 1,790 points (--max-step 0.1 m/s).
 [[nodiscard]] inline ContinuationOptions curve_steps() {
   ContinuationOptions o;
   o.initial_step = 0.1;

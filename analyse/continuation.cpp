@@ -541,20 +541,31 @@ void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, doub
   const bool fast = to.simplified ? to.jacobians <= 1 : to.newton_iterations <= options_.fast_iterations;
   if (slow)
     h_ = std::max(options_.min_step, 0.5 * std::min(h_, used));
-  else if (const double turned = turn(from, to); fast && turned < k_turn_aim * options_.max_turn)
+  else if (fast) {
     // Towards the step that would turn k_turn_aim of max_turn (the turn grows about in
-    // proportion to the step), by half at most.
-    h_ = std::min(options_.max_step,
-                  std::max(h_, used) * std::min(1.5, k_turn_aim * options_.max_turn / std::max(turned, 1e-300)));
+    // proportion to the step), by half at most: the turn over `used` scaled to the longer
+    // of `used` and the current step (a short landing on a requested value says little).
+    const double base = std::max(h_, used);
+    const double turned = used > 0.0 ? turn(from, to) * base / used : turn(from, to);
+    if (turned < k_turn_aim * options_.max_turn)
+      h_ = std::min(options_.max_step, base * std::min(1.5, k_turn_aim * options_.max_turn / std::max(turned, 1e-300)));
+  }
 }
 
 std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
   const double cos_jump = 0.5, cos_turn = std::cos(options_.max_turn);
   // A step that the cubic predictor already sees turning more than max_turn is shortened
   // before any correction (the turn grows about in proportion to the step): each rejected
-  // step costs a corrector and a Jacobian.
-  if (const double predicted = predicted_turn(from, h_); predicted > options_.max_turn)
-    h_ = std::max(options_.min_step, h_ * k_turn_aim * options_.max_turn / predicted);
+  // step costs a corrector and a Jacobian. The cubic's turn ahead is capped by twice the
+  // turn it interpolates over its own chord, scaled to the step: beyond its chord the
+  // cubic extrapolates the corrector's error too (about that error over the chord cubed
+  // in its last coefficient), and a noisy cubic would shorten the steps without end.
+  if (from.step > 0.0 && h_ >= options_.min_step) {
+    const double predicted =
+        std::min(predicted_turn(from, h_), 2.0 * (h_ / from.step) * predicted_turn(from, -from.step));
+    if (predicted > options_.max_turn)
+      h_ = std::max(options_.min_step, h_ * k_turn_aim * options_.max_turn / predicted);
+  }
   while (h_ >= options_.min_step) {
     auto p = point_at(from, h_);
     if (p) {
@@ -571,9 +582,9 @@ std::optional<CurvePoint> Continuation::step(const CurvePoint& from) {
         return p;
       }
       if (!jumped) {
-        // Too sharp: the step that would turn k_turn_aim of max_turn, at most half this one.
-        h_ = std::max(options_.min_step,
-                      h_ * std::clamp(k_turn_aim * options_.max_turn / std::acos(std::max(c, -1.0)), 0.1, 0.5));
+        // Too sharp: the step that would turn k_turn_aim of max_turn, at most half this one
+        // (c > cos_jump here: the turn is below 60 degrees).
+        h_ = std::max(options_.min_step, h_ * std::clamp(k_turn_aim * options_.max_turn / std::acos(c), 0.1, 0.5));
         continue;
       }
     }

@@ -108,8 +108,8 @@ struct ContinuationOptions {
   double initial_step = 0.01;
   double min_step = 1e-8;
   double max_step = 0.1;
-  /// Largest angle [rad] between successive (scaled) tangents; a step that turns more is
-  /// halved, one that turns less than a quarter of it (and converges fast) grows.
+  /// Largest angle [rad] between successive (scaled) tangents. Steps aim at 0.7 of it (a
+  /// step that turns more is shortened, one that turns less and converges fast grows).
   double max_turn = 0.2;
   Vector scale;
   int max_points = 500;
@@ -166,9 +166,11 @@ class Continuation {
   /// Starts from a point `start` already gave (its x, tangent and Newton count), for
   /// another direction: the tangent is oriented as `start` orients it for this one.
   [[nodiscard]] CurvePoint start_at(CurvePoint p) const;
-  /// One step from `from`; empty when the step fell below min_step. A step that turns
-  /// more than max_turn (by its cubic predictor before the correction, or by its corrected
-  /// tangent after) is shortened to the one that would turn 0.7 of it.
+  /// One step from `from`; empty when the step fell below min_step. A step whose cubic
+  /// predictor turns more than max_turn is shortened to the one that would turn 0.7 of it
+  /// before its correction; a corrected step that turns more than max_turn is shortened
+  /// likewise, to at most half of it; a correction that fails or jumps halves the step.
+  /// At min_step a sharp step is accepted.
   std::optional<CurvePoint> step(const CurvePoint& from);
   /// A corrected point at arclength `s` along the tangent of `from` (for locating events
   /// between two points); no step adaptation.

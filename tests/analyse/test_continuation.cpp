@@ -277,6 +277,46 @@ TEST(Continuation, StepsOnTheCircleGrowToTheArclengthThatTurnsSevenTenthsOfMaxTu
   }
 }
 
+TEST(Continuation, AStepThatTurnsTooMuchIsShortenedInProportionBeforeAndAfterItsCorrection) {
+  // On the unit circle (turn = arclength), max_turn 0.1.
+  // After its correction: a first step of 0.4 (no cubic yet) turns 0.38, and the step that
+  // follows aims at 0.07 of turn: 0.4 * 0.07 / 0.38 = 0.074, where halving takes 0.4, 0.2,
+  // 0.1 and 0.05 (three rejected corrections).
+  // Before it: from a point with a cubic, a step of 1.5 times the settled one is predicted
+  // to turn 0.105 and is shortened to 0.07 before any correction, where a correction would
+  // reject it and halve it to 0.0525.
+  UnitCircle circle;
+  ContinuationOptions o;
+  o.initial_step = 0.4;
+  o.max_step = 1.0;
+  o.max_turn = 0.1;
+  Continuation cont(circle, o, 1);
+  Vector x0(2);
+  x0 << 1.0, 0.0;
+  CurvePoint a = cont.start(x0);
+  auto b = cont.step(a);
+  ASSERT_TRUE(b);
+  EXPECT_GT(b->step, 0.065);
+  EXPECT_LE(cont.turn(a, *b), o.max_turn);
+  for (int k = 0; k < 8; ++k) {
+    auto c = cont.step(*b);
+    ASSERT_TRUE(c);
+    b = std::move(c);
+  }
+  const double settled = cont.current_step();
+  EXPECT_NEAR(settled, 0.07, 0.002);
+  CurvePoint fast = *b;
+  fast.newton_iterations = 0;  // as a point reached at once: the step grows by half
+  cont.adapt_step(*b, fast, settled);
+  ASSERT_NEAR(cont.current_step(), 1.5 * settled, 1e-12);
+  const std::size_t jacobians = circle.jacobians_at.size();
+  auto c = cont.step(*b);
+  ASSERT_TRUE(c);
+  EXPECT_NEAR(c->step, settled, 0.05 * settled);  // shortened, not halved after a correction
+  EXPECT_LE(cont.turn(*b, *c), o.max_turn);
+  EXPECT_LE(circle.jacobians_at.size() - jacobians, 3u);  // one correction
+}
+
 TEST(Continuation, CubicPredictorFollowsTheCircleToFourthOrder) {
   CircleSteps steps;
   Continuation& cont = steps.cont;
