@@ -85,21 +85,23 @@ class UnitCircle final : public Problem {
   std::vector<Asked> asked;  // where the Jacobian ahead was asked for
 };
 
-/// Steps of 0.2 along the unit circle from (1, 0).
+/// Steps along the unit circle from (1, 0): of 0.2 with max_turn 0.5 unless told otherwise.
 struct CircleSteps {
-  static ContinuationOptions options() {
+  static ContinuationOptions options(double initial_step = 0.2, double max_step = 0.2, double max_turn = 0.5) {
     ContinuationOptions o;
-    o.initial_step = o.max_step = 0.2;
-    o.max_turn = 0.5;
+    o.initial_step = initial_step;
+    o.max_step = max_step;
+    o.max_turn = max_turn;
     return o;
   }
+  explicit CircleSteps(const ContinuationOptions& o = options()) : cont(circle, o, 1) {}
   CurvePoint start() {
     Vector x0(2);
     x0 << 1.0, 0.0;
     return cont.start(x0);
   }
   UnitCircle circle;
-  Continuation cont{circle, options(), 1};
+  Continuation cont;
 };
 
 TEST(Newton, StopsWhenTheSimplifiedCorrectionIsBelowTheTolerance) {
@@ -253,15 +255,10 @@ TEST(Continuation, StepsOnTheCircleGrowToTheArclengthThatTurnsSevenTenthsOfMaxTu
   // too much), shortened and grown back to the same.
   for (const double first : {0.05, 1.0}) {
     SCOPED_TRACE(first);
-    UnitCircle circle;
-    ContinuationOptions o;
-    o.initial_step = first;
-    o.max_step = 2.0;
-    o.max_turn = 0.5;
-    Continuation cont(circle, o, 1);
-    Vector x0(2);
-    x0 << 1.0, 0.0;
-    CurvePoint a = cont.start(x0);
+    const ContinuationOptions o = CircleSteps::options(first, 2.0, 0.5);
+    CircleSteps steps(o);
+    Continuation& cont = steps.cont;
+    CurvePoint a = steps.start();
     double previous = 0.0;
     for (int k = 0; k < 12; ++k) {
       auto b = cont.step(a);
@@ -279,21 +276,17 @@ TEST(Continuation, StepsOnTheCircleGrowToTheArclengthThatTurnsSevenTenthsOfMaxTu
 
 TEST(Continuation, AStepThatTurnsTooMuchIsShortenedInProportionBeforeAndAfterItsCorrection) {
   // On the unit circle (turn = arclength), max_turn 0.1.
-  // After its correction: a first step of 0.4 (no cubic yet) turns 0.38, and the step that
-  // follows aims at 0.07 of turn: 0.4 * 0.07 / 0.38 = 0.074, where halving takes 0.4, 0.2,
+  // After its correction: a first step of 0.4 (no cubic yet) turns 0.41, and the step that
+  // follows aims at 0.07 of turn: 0.4 * 0.07 / 0.41 = 0.068, where halving takes 0.4, 0.2,
   // 0.1 and 0.05 (three rejected corrections).
   // Before it: from a point with a cubic, a step of 1.5 times the settled one is predicted
   // to turn 0.105 and is shortened to 0.07 before any correction, where a correction would
   // reject it and halve it to 0.0525.
-  UnitCircle circle;
-  ContinuationOptions o;
-  o.initial_step = 0.4;
-  o.max_step = 1.0;
-  o.max_turn = 0.1;
-  Continuation cont(circle, o, 1);
-  Vector x0(2);
-  x0 << 1.0, 0.0;
-  CurvePoint a = cont.start(x0);
+  const ContinuationOptions o = CircleSteps::options(0.4, 1.0, 0.1);
+  CircleSteps steps(o);
+  Continuation& cont = steps.cont;
+  const UnitCircle& circle = steps.circle;
+  CurvePoint a = steps.start();
   auto b = cont.step(a);
   ASSERT_TRUE(b);
   EXPECT_GT(b->step, 0.065);
