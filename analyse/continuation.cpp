@@ -546,7 +546,7 @@ void Continuation::adapt_step(const CurvePoint& from, const CurvePoint& to, doub
     // proportion to the step), by half at most: the turn over `used` scaled to the longer
     // of `used` and the current step (a short landing on a requested value says little).
     const double base = std::max(h_, used);
-    const double turned = used > 0.0 ? turn(from, to) * base / used : turn(from, to);
+    const double turned = turn(from, to) * (used > 0.0 ? base / used : 1.0);
     if (turned < k_turn_aim * options_.max_turn)
       h_ = std::min(options_.max_step, base * std::min(1.5, k_turn_aim * options_.max_turn / std::max(turned, 1e-300)));
   }

@@ -5,7 +5,8 @@
 // complex LU of the bordered Hopf matrix [F_u - i w B, b; c^H, 0] and of 2 i w B - F_u
 // (l1), with their solves; beside each, the dense LU alone of the same matrix (Eigen's
 // partial pivoting), the baseline for what LuSolver adds to it (equilibration, the
-// eliminations, the copy for iterative refinement).
+// eliminations, the copy for iterative refinement). Then a branch point's spectrum at the
+// model's equilibrium (the deflation and LAPACK's dgeev) beside dgeev alone.
 //
 //   bench_linear_algebra MODEL.h5 [REPEATS]      (default 200)
 
