@@ -13,13 +13,17 @@ BIN="$(realpath "${1:-build/release}")/stages"
 OUT="$(mktemp -d)"
 trap 'rm -rf "$OUT"' EXIT
 M=(make -s -C data/nose_gear -j2 "OUT=$OUT" "SHIMMY_BIN=$BIN")
+# Wall times from bash's own clock ($EPOCHREALTIME, microseconds): a `$(date ...)` on each
+# side forks and execs two processes inside the interval, about 8 ms, which is 7 % of the
+# map's time (and nothing of the simulations').
+export LC_ALL=C
 declare -A T
 step() {  # name, make targets...
   local name=$1; shift
   local t0 t1
-  t0=$(date +%s.%N)
+  t0=$EPOCHREALTIME
   "${M[@]}" "$@" > "$OUT/$name.log" 2>&1 || { echo "bench: $name failed:"; tail -20 "$OUT/$name.log"; exit 1; }
-  t1=$(date +%s.%N)
+  t1=$EPOCHREALTIME
   T[$name]=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
   printf '%-34s %8.2f s\n' "$name" "${T[$name]}"
 }
@@ -29,17 +33,17 @@ step "assemble" "$OUT/model.h5"
 step "airborne equilibrium (n_k = 0)" "$OUT/airborne/nk0/equilibrium.h5"
 step "branch in V at 20 kN" "$OUT/branch/continue.h5"
 step "map: Hopf curves in (V, Fz)" "$OUT/map/hopf-curve.h5"
-# The map takes a third of a second, where a busy moment of the machine shows: its time is
+# The map takes about a tenth of a second, where a busy moment of the machine shows: its time is
 # the median of 5 runs (the DAG's own first), each writing afresh.
 curves=$(make -s -C data/nose_gear --eval 'print-map-curves: ; @echo $(MAP_CURVES)' print-map-curves)
 map_times() {  # threads, runs: the wall time of each run of the map on that many threads
   local k t0 t1
   for ((k = 0; k < $2; ++k)); do
     rm -rf "$OUT/map_again" && mkdir -p "$OUT/map_again"
-    t0=$(date +%s.%N)
+    t0=$EPOCHREALTIME
     # shellcheck disable=SC2086  # the Makefile's arguments, split as make splits them
     "$BIN/shimmy-analyse" hopf-curve --system "$OUT/model.h5" $curves -j "$1" -o "$OUT/map_again" -q
-    t1=$(date +%s.%N)
+    t1=$EPOCHREALTIME
     awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }'
   done
 }
