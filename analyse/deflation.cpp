@@ -185,13 +185,13 @@ std::optional<DeflatedSpectrum> deflate_hessenberg(const Matrix& j, const Matrix
     if (s > 0) g.row(i) /= s;
   }
   // S and the rank (by g's singular values) from g's LQ factorisation: an 83 x 157 g of the
-  // nose gear took 2.0 ms by the SVD with the right singular vectors, and takes 0.5 ms so
+  // nose gear took 2.0 ms by the SVD with the right singular vectors, and takes 0.2 ms so
   // (a Householder QR of g^T from Eigen gave the same subspace, with frequencies of a
-  // clamped flexible bar 1e-8 off instead of 4e-10).
-  Vector sigma;
-  const Matrix y = dense::row_space_complement(g, &sigma);
-  const int rg = rank_of(sigma, 1e-10);
-  if (rg != 2 * m - k) return std::nullopt;
+  // clamped flexible bar 1e-8 off instead of 4e-10), the rank by L's condition estimate
+  // (L's SVD only near the threshold).
+  bool full_rank = false;
+  const Matrix y = dense::row_space_complement(g, 1e-10, full_rank);
+  if (!full_rank) return std::nullopt;
 
   Matrix reduced = y.transpose() * (a + e * lambda) * y;
   const Vector d = balance(reduced);

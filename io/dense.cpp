@@ -21,6 +21,8 @@ void dgelqf_(const int* m, const int* n, double* a, const int* lda, double* tau,
              int* info);
 void dormlq_(const char* side, const char* trans, const int* m, const int* n, const int* k, const double* a,
              const int* lda, const double* tau, double* c, const int* ldc, double* work, const int* lwork, int* info);
+void dtrcon_(const char* norm, const char* uplo, const char* diag, const int* n, const double* a, const int* lda,
+             double* rcond, double* work, int* iwork, int* info);
 void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a, const int* lda, double* s,
              double* u, const int* ldu, double* vt, const int* ldvt, double* work, const int* lwork, int* info);
 }
@@ -99,21 +101,16 @@ Svd svd(const Matrix& a, bool want_u, bool want_v) {
   return out;
 }
 
-Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
-  if (!a.allFinite())
-    throw numerical_error("row space complement: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
+namespace {
+/// The complement of a wide A's row space from A = [L 0] Q, and L (m < n).
+Matrix lq_complement(const Matrix& a, Matrix& l) {
   const int m = to_int(a.rows(), "row space complement"), n = to_int(a.cols(), "row space complement");
-  if (m >= n || m == 0) {
-    if (singular_values) *singular_values = svd(a, false, false).singular_values;
-    return m >= n ? Matrix(n, 0) : Matrix(Matrix::Identity(n, n));
-  }
   // A = L Q (dgelqf), then Q's last n - m rows, as the columns of Q^T [0; I] (dormlq): the
   // same factorisation as dgesdd's for a wide matrix (its path for n >= 11 m / 6), whose
   // right singular vectors beyond the m-th are these rows. Applied to the n - m columns
   // only, the reflectors cost less than forming the whole n x n Q (dorglq).
   Matrix q = a;
   std::vector<double> tau(static_cast<std::size_t>(m));
-  Matrix l;  // A = [L 0] Q
   Matrix y = Matrix::Zero(n, n - m);
   y.bottomRows(n - m).setIdentity();
   int info = 0;
@@ -127,7 +124,7 @@ Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
       std::vector<double> work(static_cast<std::size_t>(lwork));
       dgelqf_(&m, &n, q.data(), &m, tau.data(), work.data(), &lwork, &info);
     }
-    if (info == 0 && singular_values) l = q.leftCols(m).triangularView<Eigen::Lower>();
+    if (info == 0) l = q.leftCols(m).triangularView<Eigen::Lower>();
     const char side = 'L', trans = 'T';
     const int cols = n - m;
     if (info == 0) {
@@ -141,9 +138,58 @@ Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
     }
   }
   if (info != 0) throw numerical_error("LQ of a {} x {} matrix: LAPACK failed (info {})", m, n, info);
+  return y;
+}
+}  // namespace
+
+Matrix row_space_complement(const Matrix& a, Vector* singular_values) {
+  if (!a.allFinite())
+    throw numerical_error("row space complement: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
+  const Index m = a.rows(), n = a.cols();
+  if (m >= n || m == 0) {
+    if (singular_values) *singular_values = svd(a, false, false).singular_values;
+    return m >= n ? Matrix(n, 0) : Matrix(Matrix::Identity(n, n));
+  }
+  Matrix l;
+  Matrix y = lq_complement(a, l);
   // A's singular values are L's: what dgesdd computes for A without vectors (it factors a
   // wide A the same way first), without a second LQ.
   if (singular_values) *singular_values = svd(l, false, false).singular_values;
+  return y;
+}
+
+Matrix row_space_complement(const Matrix& a, double rtol, bool& full_rank) {
+  if (!a.allFinite())
+    throw numerical_error("row space complement: the {} x {} matrix has non-finite entries", a.rows(), a.cols());
+  const Index m = a.rows(), n = a.cols();
+  const auto by_singular_values = [rtol](const Vector& sigma) {
+    return sigma.size() > 0 && sigma[0] > 0.0 && sigma[sigma.size() - 1] > rtol * sigma[0];
+  };
+  if (m >= n || m == 0) {
+    full_rank = m == 0 || (m == n && by_singular_values(svd(a, false, false).singular_values));
+    return m >= n ? Matrix(n, 0) : Matrix(Matrix::Identity(n, n));
+  }
+  Matrix l;
+  Matrix y = lq_complement(a, l);
+  // sigma_min / sigma_max of L is at least rcond_1 / m (the 1-norm and the 2-norm of an m x m
+  // matrix are within sqrt(m) of each other). dtrcon's rcond_1 rests on an estimate of
+  // |L^-1|_1 from below, which LAPACK's estimator (dlacn2, reentrant: its state is in its
+  // arguments) gets within a factor of a few: a hundred times over the threshold leaves no
+  // doubt, and the SVD of L (27 times dtrcon's time for the nose gear's 83 x 83 L) decides
+  // only what is closer to it.
+  const int mi = to_int(m, "row space complement");
+  double rcond = 0.0;
+  int info = 0;
+  {
+    const auto lock = lapack_lock();
+    std::vector<double> work(3 * static_cast<std::size_t>(mi));
+    std::vector<int> iwork(static_cast<std::size_t>(mi));
+    const char norm = '1', uplo = 'L', diag = 'N';
+    dtrcon_(&norm, &uplo, &diag, &mi, l.data(), &mi, &rcond, work.data(), iwork.data(), &info);
+  }
+  full_rank = info == 0 && rcond >= 100.0 * static_cast<double>(m) * rtol
+                  ? true
+                  : by_singular_values(svd(l, false, false).singular_values);
   return y;
 }
 

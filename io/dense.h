@@ -38,6 +38,10 @@ struct Svd {
 /// to decide, by A's singular values: with `singular_values`, those of L (descending), as
 /// `svd` gives them. Empty for m >= n. Throws NumericalError for non-finite entries.
 [[nodiscard]] Matrix row_space_complement(const Matrix& a, Vector* singular_values = nullptr);
+/// The same, with whether A has full row rank by its singular values (sigma_min > rtol
+/// sigma_max), as rank_of would count them from `singular_values`, but without L's SVD where
+/// L's condition estimate (dtrcon) is far enough from the threshold to decide.
+[[nodiscard]] Matrix row_space_complement(const Matrix& a, double rtol, bool& full_rank);
 
 /// The eigenvalues of a general square matrix, unordered, and when asked the right
 /// eigenvectors (unit 2-norm columns). Nothing when the QR algorithm fails.

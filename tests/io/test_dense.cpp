@@ -184,6 +184,40 @@ TEST(DenseRowSpaceComplement, AnOrthonormalNullSpaceOfWideMatricesTheSvdsOwnWher
   EXPECT_THROW((void)row_space_complement(bad), NumericalError);
 }
 
+TEST(DenseRowSpaceComplement, FullRowRankAsTheSingularValuesDecideIt) {
+  // A = U diag(sigma) V^T (83 x 157, as the nose gear's constraint rows) with sigma_min /
+  // sigma_max from well conditioned (the condition estimate decides) to either side of the
+  // threshold 1e-10 (L's singular values decide); a row that repeats another.
+  const int m = 83, n = 157;
+  const Matrix u = svd(random_matrix(m, m, 21), true, false).u;
+  const Matrix v = svd(random_matrix(n, n, 22), true, false).u.leftCols(m);
+  for (const double ratio : {1.0, 1e-3, 1e-8, 3e-10, 3e-11, 1e-14}) {
+    SCOPED_TRACE(testing::Message() << "sigma_min / sigma_max = " << ratio);
+    Vector sigma(m);
+    for (int i = 0; i < m; ++i) sigma[i] = std::pow(ratio, double(i) / (m - 1));
+    const Matrix a = u * sigma.asDiagonal() * v.transpose();
+    const Vector s = svd(a, false, false).singular_values;
+    const bool expected = s[m - 1] > 1e-10 * s[0];
+    bool full_rank = !expected;
+    const Matrix y = row_space_complement(a, 1e-10, full_rank);
+    EXPECT_EQ(full_rank, expected);
+    EXPECT_LT((y - row_space_complement(a)).norm(), 1e-14);
+  }
+  Matrix repeated = random_matrix(m, n, 23);
+  repeated.row(10) = repeated.row(40);
+  bool full_rank = true;
+  (void)row_space_complement(repeated, 1e-10, full_rank);
+  EXPECT_FALSE(full_rank);
+  full_rank = false;
+  (void)row_space_complement(random_matrix(m, n, 24), 1e-10, full_rank);
+  EXPECT_TRUE(full_rank);
+  // Square and tall matrices have no complement; a square regular one has full row rank.
+  EXPECT_EQ(row_space_complement(random_matrix(5, 5, 1), 1e-10, full_rank).cols(), 0);
+  EXPECT_TRUE(full_rank);
+  EXPECT_EQ(row_space_complement(random_matrix(6, 4, 1), 1e-10, full_rank).cols(), 0);
+  EXPECT_FALSE(full_rank);
+}
+
 TEST(DenseConcurrency, TwoThreadsGetTheAnswersOfOne) {
   // The loaded BLAS (the pthread build the stages link) is called from two threads side by
   // side: each decomposition with its vectors gives exactly what one thread gives. With
