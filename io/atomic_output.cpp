@@ -6,12 +6,15 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstring>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <system_error>
+#include <vector>
 
 namespace shimmy::io {
 namespace {
@@ -65,7 +68,36 @@ void unregister_temporary(int slot) {
   g_claimed[slot] = false;
 }
 
+// The files this run reads (note_input), absolute.
+std::mutex g_inputs_mutex;
+std::vector<std::filesystem::path> g_inputs;
+
+/// The input of this run that `path` is (the same file, by any name or link), if any.
+std::optional<std::filesystem::path> input_at(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return std::nullopt;
+  const std::scoped_lock lock(g_inputs_mutex);
+  for (const auto& input : g_inputs)
+    if (std::filesystem::equivalent(path, input, ec) && !ec) return input;
+  return std::nullopt;
+}
+
+void refuse_input(const std::filesystem::path& path, const std::string& named) {
+  if (const auto input = input_at(path))
+    throw input_error(
+        "{}: is the input file {} of this run: writing there would destroy it (expected another output path)", named,
+        input->string());
+}
+
 }  // namespace
+
+void note_input(const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::path absolute = std::filesystem::absolute(path, ec);
+  if (ec) absolute = path;
+  const std::scoped_lock lock(g_inputs_mutex);
+  if (std::find(g_inputs.begin(), g_inputs.end(), absolute) == g_inputs.end()) g_inputs.push_back(std::move(absolute));
+}
 
 void check_output_path(const std::filesystem::path& path, std::string_view option) {
   const std::string named = option.empty() ? path.string() : fmt::format("{} {}", option, path.string());
@@ -76,6 +108,7 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
     throw input_error("{}: the output directory '{}' does not exist (create it first)", named, dir.string());
   if (std::filesystem::is_directory(path, ec))
     throw input_error("{}: is a directory, expected an output file path", named);
+  refuse_input(path, named);
 }
 
 AtomicOutput::AtomicOutput(std::filesystem::path final_path) : final_(std::move(final_path)) {
@@ -95,6 +128,7 @@ AtomicOutput::~AtomicOutput() {
 }
 
 void AtomicOutput::commit() {
+  refuse_input(final_, final_.string());  // an input read after the output was registered
   std::error_code ec;
   std::filesystem::rename(temp_, final_, ec);
   if (!ec) {

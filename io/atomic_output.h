@@ -8,9 +8,16 @@
 
 namespace shimmy::io {
 
-/// Checks, before any work, that `path` can become an output file: its directory exists
-/// and it is not itself a directory. InputError naming `option` (e.g. "-o") otherwise, so a
-/// stage refuses a wrong output path in the same words before meshing, not after.
+/// Records that this run reads `path` (the readers of TOML, HDF5 and mesh files call it): an
+/// output is then refused where it is that same file, under any name (`check_output_path`).
+void note_input(const std::filesystem::path& path);
+
+/// Checks, before any work, that `path` can become an output file: its directory exists,
+/// it is not itself a directory, and it is not a file this run reads (note_input): the
+/// output's rename would replace that input, and a stage whose -o names its own input
+/// (`shimmy-reduce part.fe.h5 -o part.fe.h5`) would destroy it. InputError naming `option`
+/// (e.g. "-o") otherwise, so a stage refuses a wrong output path in the same words before
+/// meshing, not after.
 void check_output_path(const std::filesystem::path& path, std::string_view option);
 
 /// An output file that appears only when complete: the writer fills `temp_path()`, then

@@ -619,6 +619,7 @@ File File::open(const std::filesystem::path& path) {
     throw input_error("{}: not an HDF5 file (foreign or truncated; expected a shimmy HDF5 output)", path.string());
   }
   check_superblock_version(path);
+  note_input(path);
   Handle f = checked(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
                      fmt::format("{}: cannot open HDF5 file (truncated or damaged?)", path.string()));
   return File(std::move(f), path);

@@ -1,5 +1,6 @@
 #include "io/provenance.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 #include "io/sha256.h"
 #include "shimmy_version.h"
@@ -8,7 +9,10 @@
 
 namespace shimmy::io {
 
-InputFile hashed_input(const std::filesystem::path& path) { return {path, sha256_file(path)}; }
+InputFile hashed_input(const std::filesystem::path& path) {
+  note_input(path);
+  return {path, sha256_file(path)};
+}
 
 std::string created_by(std::string_view program) {
   return fmt::format("{} {} (git {})", program, k_version, k_git_revision);

@@ -1,5 +1,6 @@
 #include "io/toml_reader.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 #include "io/spelling.h"
 
@@ -43,6 +44,7 @@ std::string type_name(const toml::node& node) {
 toml::table parse_toml_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such file", path.string());
+  note_input(path);
   // A binary file (an HDF5 output handed to a TOML stage) gets a word for what it is, not
   // a UTF-8 complaint.
   {

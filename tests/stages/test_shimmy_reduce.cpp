@@ -110,6 +110,22 @@ TEST_F(ReduceStage, ForeignTruncatedAndWrongSchemaInputs) {
   expect_failure("bar.modes.h5", {"has schema 'shimmy.modes', expected 'shimmy.fe'"});
 }
 
+TEST_F(ReduceStage, AnOutputThatIsItsOwnInputIsRefusedAndTheInputKept) {
+  // The output's rename would have replaced the fe.h5 it was made from, under its own name
+  // or another (a hard link), with exit code 0.
+  std::filesystem::copy_file(dir / "bar.fe.h5", dir / "same.fe.h5");
+  std::filesystem::create_hard_link(dir / "same.fe.h5", dir / "alias.h5");
+  const auto bytes = std::filesystem::file_size(dir / "same.fe.h5");
+  for (const char* out : {"same.fe.h5", "./same.fe.h5", "alias.h5"}) {
+    const StageRun r = reduce(fmt::format("same.fe.h5 -o {} -q", out));
+    EXPECT_EQ(r.code, 1) << out << ": " << r.err;
+    EXPECT_NE(r.err.find("is the input file"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("same.fe.h5"), std::string::npos) << r.err;
+    EXPECT_EQ(std::filesystem::file_size(dir / "same.fe.h5"), bytes);
+  }
+  EXPECT_EQ(reduce("same.fe.h5 -o same.modes.h5 -q").code, 0);  // still an fe.h5
+}
+
 TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
   std::string part = test::good_part();
   part = part.substr(0, part.find("[interfaces.root]"));
