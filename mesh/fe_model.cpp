@@ -30,10 +30,6 @@ class Stopwatch {
 
 }  // namespace
 
-namespace {
-constexpr double k_max_coordinate = 1e4;  // [m]
-}  // namespace
-
 VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
   VolumeMesh mesh;
   switch (spec.kind) {
@@ -76,9 +72,9 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
     }
   }
   remove_unreferenced_nodes(mesh);
-  // Coordinates an element can be computed from: finite, and below 1e4 m (a part of a
-  // landing gear; a size in the wrong unit, or a damaged deck, gives 1e308 and a mass of
-  // inf or NaN kg otherwise).
+  // Coordinates an element can be computed from: finite, and below k_max_coordinate (a
+  // part of a landing gear; a size in the wrong unit, or a damaged deck, gives 1e308 and a
+  // mass of inf or NaN kg otherwise). Surfaces are checked as read, before meshing.
   for (Index i = 0; i < mesh.n_nodes(); ++i) {
     const double largest = mesh.nodes.col(i).cwiseAbs().maxCoeff();
     if (!(largest <= k_max_coordinate)) {

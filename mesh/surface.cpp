@@ -1,5 +1,6 @@
 #include "mesh/surface.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 
 #include <assimp/postprocess.h>
@@ -18,6 +19,7 @@ namespace shimmy::mesh {
 TriangleSurface read_surface(const std::filesystem::path& path, double length_scale) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such surface mesh file", path.string());
+  io::note_input(path);
   Assimp::Importer importer;
   // Pre-transform bakes node transforms into vertices; no normal or attribute processing,
   // so vertices split only by per-face attributes are welded below by position.
@@ -43,7 +45,16 @@ TriangleSurface read_surface(const std::filesystem::path& path, double length_sc
     const aiMesh* mesh = scene->mMeshes[m];
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       const aiVector3D& p = mesh->mVertices[v];
-      surface.vertices.col(v0 + v) = length_scale * Vector3(p.x, p.y, p.z);
+      const Vector3 x = length_scale * Vector3(p.x, p.y, p.z);
+      // A NaN would weld with every vertex (its snapped key is undefined) and a coordinate of
+      // 1e200 makes the enclosed volume inf - inf: both give another solid, or a mesher that
+      // never ends, rather than an error.
+      if (!x.allFinite() || x.cwiseAbs().maxCoeff() > k_max_coordinate)
+        throw input_error(
+            "{}: vertex {} of mesh {} is at ({:g}, {:g}, {:g}) m: expected finite coordinates within {:g} m of the "
+            "origin (check the file and geometry.unit)",
+            path.string(), v + 1, m + 1, x[0], x[1], x[2], k_max_coordinate);
+      surface.vertices.col(v0 + v) = x;
     }
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];

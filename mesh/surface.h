@@ -17,9 +17,14 @@ struct TriangleSurface {
   [[nodiscard]] Index n_triangles() const { return triangles.cols(); }
 };
 
+/// The largest coordinate a part's vertex may have [m]: 10 km, past any structure shimmy
+/// models; a larger one is a unit mistake or a damaged file.
+inline constexpr double k_max_coordinate = 1e4;
+
 /// Reads every mesh of the file (node transforms applied), triangulates polygons, scales
 /// coordinates by `length_scale` (file unit -> m) and welds coincident vertices.
-/// Throws InputError naming the file when assimp cannot read it or it holds no triangles.
+/// Throws InputError naming the file when assimp cannot read it, it holds no triangles, or a
+/// vertex is not finite or lies beyond k_max_coordinate.
 [[nodiscard]] TriangleSurface read_surface(const std::filesystem::path& path, double length_scale);
 
 /// Merges vertices closer than `tolerance` and drops triangles that collapse; returns the

@@ -1,5 +1,6 @@
 #include "mesh/tet_mesher.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 #include "mesh/gmsh_session.h"
 #include "mesh/msh_check.h"
@@ -64,7 +65,7 @@ double estimated_tetrahedra(double volume, double size) {
 
 void check_element_estimate(const std::string& source, double volume, const TetMeshOptions& options) {
   const double estimate = estimated_tetrahedra(volume, options.size);
-  if (estimate > static_cast<double>(options.max_elements)) {
+  if (!(estimate <= static_cast<double>(options.max_elements))) {  // NaN too (an inf - inf volume)
     throw input_error(
         "{}: mesh size {:.4g} m would fill the enclosed volume {:.4g} m^3 with about {:.3g} tetrahedra, above the "
         "limit of {} (mesh.max_elements): check the size and the geometry's unit, or raise mesh.max_elements",
@@ -99,6 +100,7 @@ VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& 
 VolumeMesh read_msh(const std::filesystem::path& path, bool verbose) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such volume mesh file", path.string());
+  io::note_input(path);
   check_msh_structure(path);  // Gmsh's reader trusts the file's counts and node references
   GmshSession session(verbose);
   try {

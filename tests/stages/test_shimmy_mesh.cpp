@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace shimmy {
 namespace {
@@ -155,6 +156,19 @@ TEST_F(MeshStage, MissingUnreadableAndOpenGeometry) {
   // The checks above are specific: the good part in the same directory still meshes.
   write(dir / "part.toml", good_part());
   EXPECT_EQ(run_mesh(dir, "part.toml -o result.fe.h5").code, 0);
+}
+
+TEST_F(MeshStage, ANonFiniteOrFarVertexIsRefusedBeforeMeshing) {
+  // A NaN vertex welded with every other and a smaller solid was meshed (exit 0); a vertex
+  // at 1e200 mm made the enclosed volume NaN, which passed the element-count guard, and
+  // Gmsh ran for more than ten minutes.
+  for (const auto& [name, coordinate, shown] :
+       {std::tuple{"nan.stl", "nan", "(nan, 0, 0) m"}, std::tuple{"far.stl", "1e200", "m: expected finite"},
+        std::tuple{"outside.stl", "2e7", "(20000, 0, 0) m"}}) {
+    SCOPED_TRACE(name);
+    write(dir / name, replace(k_box_stl, "vertex 0 0 0", fmt::format("vertex {} 0 0", coordinate)));
+    expect_failure(good_part(name), {name, "vertex 1 of mesh 1", shown, "within 10000 m of the origin"});
+  }
 }
 
 TEST_F(MeshStage, InvertedElementInAVolumeMesh) {
