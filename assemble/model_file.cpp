@@ -17,6 +17,10 @@
 namespace shimmy::assemble {
 namespace {
 
+/// The farthest from the origin a position in a model file may be [m]: 10 km, past any
+/// gear and airframe; farther is a unit mistake (and overflows the kinematics' squares).
+constexpr double k_max_length = 1e4;
+
 /// Units a parameter may declare, and the unit every model key expects.
 const std::vector<std::string> kUnits = {"1",   "m",     "m/s",     "s",         "kg",        "kg m^2", "N",   "N m",
                                          "N/m", "N s/m", "N m/rad", "N m s/rad", "N m^2/rad", "N/rad",  "rad", "m/s^2"};
@@ -162,6 +166,23 @@ class Reader {
     if (!t.has(key)) return {Value::of(0), Value::of(0), Value::of(0)};
     return value3(t, key, unit, -1e300, 1e300);
   }
+  /// Principal moments of inertia that some rigid body has: each at most the sum of the
+  /// other two (where all three are numbers; a parameter's value is checked by its range).
+  static void check_principal_moments(io::TomlTable& t, const Value3& inertia) {
+    if (inertia[0].parameter >= 0 || inertia[1].parameter >= 0 || inertia[2].parameter >= 0) return;
+    const double a = inertia[0].constant, b = inertia[1].constant, c = inertia[2].constant;
+    const double slack = 1e-12 * (a + b + c);
+    if (a > b + c + slack || b > a + c + slack || c > a + b + slack)
+      throw input_error(
+          "{}: principal moments {:g}, {:g}, {:g} kg m^2: expected each at most the sum of the other two (the "
+          "triangle inequality every rigid body's inertia satisfies)",
+          t.where("inertia"), a, b, c);
+  }
+  /// A position [m] within k_max_length of the origin, with its parameters bounded so.
+  Value3 position_or_zero(io::TomlTable& t, const std::string& key) {
+    if (!t.has(key)) return {Value::of(0), Value::of(0), Value::of(0)};
+    return value3(t, key, "m", -k_max_length, k_max_length);
+  }
   Matrix3 axes(io::TomlTable& t, const std::string& x_key, const std::string& z_key) {
     Vector3 x = Vector3::UnitX(), z = Vector3::UnitZ();
     if (t.has(z_key)) z = t.vector3(z_key);
@@ -224,8 +245,14 @@ class Reader {
     } else {
       b.mass = value(t, "mass", "kg", 1e-300, 1e300);
       b.inertia = value3(t, "inertia", "kg m^2", 1e-300, 1e300);
+      check_principal_moments(t, b.inertia);
     }
-    if (t.has("position")) b.position = t.vector3("position");
+    if (t.has("position")) {
+      b.position = t.vector3("position");
+      if (!(b.position.cwiseAbs().maxCoeff() <= k_max_length))
+        throw input_error("{}: ({:g}, {:g}, {:g}) m; expected a position within {:g} m of the origin",
+                          t.where("position"), b.position[0], b.position[1], b.position[2], k_max_length);
+    }
     b.orientation = axes(t, "x", "z");
     t.finish();
     model_.bodies.push_back(std::move(b));
@@ -258,7 +285,7 @@ class Reader {
                           fmt::join(names, ", "));
       m.interface = static_cast<int>(it - names.begin());
     } else {
-      m.position = value3_or_zero(t, "position", "m");
+      m.position = position_or_zero(t, "position");
     }
     m.axes = axes(t, "x", "z");
     t.finish();

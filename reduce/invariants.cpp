@@ -1,5 +1,6 @@
 #include "reduce/invariants.h"
 
+#include "io/dense.h"
 #include "io/error.h"
 
 #include <array>
@@ -159,6 +160,29 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
   };
   symmetric(inv.m_ee, names.m_ee);
   symmetric(inv.inertia, names.inertia);
+  // A body's mass is positive in every motion: M_ee positive definite (the modes are
+  // independent), the inertia tensor positive semi-definite (masses on one line have none
+  // about it), its principal moments each at most the sum of the other two, as every mass
+  // distribution's are. (A zeroed M_ee passed the checks above and gave other eigenvalues.)
+  auto eigenvalues = [&](const Matrix& a, const std::string& what) {
+    const auto e = dense::symmetric_eigen(a, false);
+    if (!e) throw input_error("{}: {}: no eigenvalues (LAPACK failed)", file, what);
+    return e->values;  // ascending
+  };
+  if (inv.m_ee.size() > 0) {
+    const Vector l = eigenvalues(inv.m_ee, names.m_ee);
+    if (!(l[0] > 1e-12 * l[l.size() - 1]))
+      throw input_error("{}: {} has eigenvalues from {:.3g} to {:.3g}: expected a positive definite modal mass matrix",
+                        file, names.m_ee, l[0], l[l.size() - 1]);
+  }
+  {
+    const Vector l = eigenvalues(Matrix(inv.inertia), names.inertia);
+    if (!(l[0] >= -1e-12 * l[2]) || !(l[2] > 0.0) || l[2] > (l[0] + l[1]) * (1.0 + 1e-9))
+      throw input_error(
+          "{}: {} has principal moments {:.6g}, {:.6g}, {:.6g} kg m^2: expected none negative, each at most the sum "
+          "of the other two",
+          file, names.inertia, l[0], l[1], l[2]);
+  }
   const auto n = static_cast<std::size_t>(inv.j1.size());
   double j1_max = 0.0, j2_max = 0.0;
   for (const Matrix3& a : inv.j1) j1_max = std::max(j1_max, a.cwiseAbs().maxCoeff());

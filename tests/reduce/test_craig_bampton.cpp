@@ -531,5 +531,44 @@ TEST(FrequencyTable, CheckFailsWhenAReferenceIsPerturbedOrMissing) {
   EXPECT_NE(missing[0].find("missing"), std::string::npos);
 }
 
+TEST(Invariants, AMassThatNoBodyHasIsRefusedNamingTheDataset) {
+  // Invariants as a reader hands them over: a body of 2 kg, two modes.
+  Invariants inv;
+  inv.mass = 2.0;
+  inv.inertia = Eigen::Vector3d(1.0, 1.2, 2.0).asDiagonal();
+  inv.m_ee = Matrix::Identity(2, 2);
+  const InvariantNames names{"mass", "first_moment", "inertia", "s_psi", "i_psi", "M_ee", "J1", "J2", "G"};
+  EXPECT_NO_THROW(check_invariants(inv, "part.modes.h5", names));
+  auto refused = [&](const Invariants& bad, const std::string& needle) {
+    try {
+      check_invariants(bad, "part.modes.h5", names);
+      ADD_FAILURE() << "accepted, expected: " << needle;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("part.modes.h5"), std::string::npos) << what;
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+    }
+  };
+  // A zeroed modal mass (it passed the finiteness and symmetry checks and changed the
+  // model's eigenvalues), and one that is only semi-definite.
+  Invariants zero = inv;
+  zero.m_ee.setZero();
+  refused(zero, "M_ee has eigenvalues from 0 to 0: expected a positive definite modal mass matrix");
+  Invariants singular = inv;
+  singular.m_ee << 1.0, 1.0, 1.0, 1.0;
+  refused(singular, "expected a positive definite modal mass matrix");
+  // Principal moments that break the triangle inequality, or a negative one.
+  Invariants needle = inv;
+  needle.inertia = Eigen::Vector3d(0.1, 0.1, 10.0).asDiagonal();
+  refused(needle, "inertia has principal moments 0.1, 0.1, 10 kg m^2");
+  Invariants negative = inv;
+  negative.inertia(0, 0) = -0.5;
+  refused(negative, "expected none negative");
+  // A flat plate's polar moment is the sum of the other two: allowed.
+  Invariants plate = inv;
+  plate.inertia = Eigen::Vector3d(1.0, 2.0, 3.0).asDiagonal();
+  EXPECT_NO_THROW(check_invariants(plate, "part.modes.h5", names));
+}
+
 }  // namespace
 }  // namespace shimmy::reduce

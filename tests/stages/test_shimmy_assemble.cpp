@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace shimmy {
 namespace {
@@ -204,6 +206,32 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
                  {"redundant constraints", "joint 'again'", "5 of its 5"});
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
+  // A position beyond any gear (it overflowed the kinematics into inf eigenvalues, exit 0),
+  // and principal moments no rigid body has.
+  expect_failure(replace(caster, "position = [0.1, 0.0, -0.3]", "position = [1e300, 0.0, -0.3]"),
+                 {"bad.toml:", "markers.contact.position", "expected -10000 .. 10000"});
+  expect_failure(replace(caster, "inertia = [0.5, 0.5, 1.0]", "inertia = [0.1, 0.1, 10.0]"),
+                 {"bad.toml:", "bodies.fork.inertia", "each at most the sum of the other two"});
+  // An output that is the input: refused, the input kept (the rename replaced it).
+  test::write(dir / "same.toml", caster);
+  const StageRun same = assemble("same.toml -o same.toml -q");
+  EXPECT_EQ(same.code, 1);
+  EXPECT_NE(same.err.find("is the input file"), std::string::npos) << same.err;
+  {
+    std::ifstream in(dir / "same.toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    EXPECT_EQ(text.str(), caster);
+  }
+  ASSERT_EQ(assemble("same.toml -o model.h5 -q").code, 0);
+  // analyse's outputs have fixed names in -o: a model named like one of them is refused too.
+  std::filesystem::create_directory(dir / "eq");
+  std::filesystem::copy_file(dir / "model.h5", dir / "eq" / "equilibrium.h5");
+  const auto model_bytes = std::filesystem::file_size(dir / "model.h5");
+  const StageRun eq = analyse("equilibrium --system eq/equilibrium.h5 -o eq -q");
+  EXPECT_EQ(eq.code, 1);
+  EXPECT_NE(eq.err.find("is the input file"), std::string::npos) << eq.err;
+  EXPECT_EQ(std::filesystem::file_size(dir / "eq" / "equilibrium.h5"), model_bytes);
   const StageRun r = assemble("missing.toml -o out.h5");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("missing.toml"), std::string::npos) << r.err;
