@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <limits>
 #include <map>
 
 namespace shimmy::mesh {
@@ -41,6 +42,24 @@ Eigen::MatrixXd scaled_rigid_matrix(const VolumeMesh& mesh, const Interface& itf
   }
   g.rightCols<3>() /= length;
   return g;
+}
+
+/// A master within the part's reach: no farther from its patch than the part's own size
+/// (its bounding box's diagonal). A master 1 km off a 0.1 m part (a length in the wrong
+/// unit) passed the patch's rank test and made K_ii numerically singular in the reduction,
+/// whose message then named a rotation, not the master.
+void check_master_near(const VolumeMesh& mesh, const Interface& itf) {
+  if (itf.nodes.empty() || mesh.n_nodes() == 0) return;
+  const double size = (mesh.nodes.rowwise().maxCoeff() - mesh.nodes.rowwise().minCoeff()).norm();
+  double nearest = std::numeric_limits<double>::infinity();
+  for (Index node : itf.nodes) nearest = std::min(nearest, (mesh.nodes.col(node) - itf.spec.master).norm());
+  if (nearest > size)
+    throw input_error(
+        "{}: interface '{}': the master ({:.4g}, {:.4g}, {:.4g}) m is {:.4g} m from the nearest of its {} node(s), "
+        "farther than the part's size ({:.4g} m): expected a master at its patch (check the position and the "
+        "geometry's unit)",
+        itf.spec.where, itf.spec.name, itf.spec.master[0], itf.spec.master[1], itf.spec.master[2], nearest,
+        itf.nodes.size(), size);
 }
 
 void check_carries_motion(const VolumeMesh& mesh, const Interface& itf) {
@@ -170,6 +189,7 @@ std::vector<Interface> build_interfaces(const VolumeMesh& mesh, const std::vecto
             out[it->second].spec.name);
       }
     }
+    check_master_near(mesh, itf);
     check_carries_motion(mesh, itf);
     if (spec.coupling == Coupling::rbe3) {
       itf.weights = Vector::Constant(static_cast<Index>(itf.nodes.size()), 1.0 / static_cast<double>(itf.nodes.size()));

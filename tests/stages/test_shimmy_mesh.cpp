@@ -204,6 +204,11 @@ TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
   expect_failure(replace(replace(good_part(), "center = [100.0, 10.0, 10.0]", "center = [100.0, 0.0, 0.0]"),
                          "radius = 15.0", "radius = 0.5"),
                  {"interface 'tip'", "cannot carry"});
+  // A master 1 km off the 0.1 m bar (a length in metres in a part file in mm): it passed,
+  // and the reduction then called K_ii singular in a rotation.
+  expect_failure(replace(good_part(), "master = [100.0, 10.0, 10.0]", "master = [1e6, 10.0, 10.0]"),
+                 {"[interfaces.tip]", "the master (1000, 0.01, 0.01) m is 999.9 m from the nearest of its",
+                  "farther than the part's size (0.1039 m)"});
 }
 
 TEST_F(MeshStage, TwoIdenticalRunsWriteIdenticalBytes) {
