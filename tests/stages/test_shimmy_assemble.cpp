@@ -212,6 +212,9 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
                  {"bad.toml:", "markers.contact.position", "expected -10000 .. 10000"});
   expect_failure(replace(caster, "inertia = [0.5, 0.5, 1.0]", "inertia = [0.1, 0.1, 10.0]"),
                  {"bad.toml:", "bodies.fork.inertia", "each at most the sum of the other two"});
+  // A body nothing holds: assembled, and the equilibrium then failed naming no body.
+  expect_failure(caster + "\n[bodies.floater]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n",
+                 {"bad.toml:", "[bodies.floater]", "body 'floater' is attached to nothing"});
   // An output that is the input: refused, the input kept (the rename replaced it).
   test::write(dir / "same.toml", caster);
   const StageRun same = assemble("same.toml -o same.toml -q");
