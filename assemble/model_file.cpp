@@ -104,39 +104,10 @@ class Reader {
     for (auto& [name, t] : top.named_tables("tires")) read_tire(name, t);
     top.finish();
     if (model_.bodies.empty()) throw input_error("{}: the model has no [bodies]", file_);
-    check_attached();
     return std::move(model_);
   }
 
  private:
-  /// Every body held by something: a joint, force element or tire at one of its markers. A
-  /// body with none falls freely, and the equilibrium's Newton then failed with a residual
-  /// that named no body.
-  void check_attached() const {
-    std::vector<bool> held(model_.bodies.size(), false);
-    auto hold = [&](int marker) {
-      if (marker < 0) return;
-      const int body = model_.markers[static_cast<std::size_t>(marker)].body;
-      if (body >= 0) held[static_cast<std::size_t>(body)] = true;
-    };
-    for (const Joint& j : model_.joints) {
-      hold(j.marker_i);
-      hold(j.marker_j);
-      hold(j.marker_i2);
-    }
-    for (const ForceElement& f : model_.forces) {
-      hold(f.marker_i);
-      hold(f.marker_j);
-    }
-    for (const Tire& t : model_.tires) hold(t.marker);
-    for (std::size_t b = 0; b < held.size(); ++b)
-      if (!held[b])
-        throw input_error(
-            "{}: body '{}' is attached to nothing: no joint, force element or tire acts at its markers (expected a "
-            "joint to the ground or to another body)",
-            model_.bodies[b].source, model_.bodies[b].name);
-  }
-
   void read_parameters(io::TomlTable& t) {
     // Already read by read_parameter_table(); mark the keys as known.
     for (const Parameter& p : model_.parameters) (void)t.table(p.name);
@@ -492,6 +463,29 @@ ModesLoader file_modes_loader(const std::filesystem::path& base) {
     d->prepare_inertia_forms();
     return d;
   };
+}
+
+std::vector<int> unheld_bodies(const Model& model) {
+  std::vector<bool> held(model.bodies.size(), false);
+  auto hold = [&](int marker) {
+    if (marker < 0) return;
+    const int body = model.markers[static_cast<std::size_t>(marker)].body;
+    if (body >= 0) held[static_cast<std::size_t>(body)] = true;
+  };
+  for (const Joint& j : model.joints) {
+    hold(j.marker_i);
+    hold(j.marker_j);
+    hold(j.marker_i2);
+  }
+  for (const ForceElement& f : model.forces) {
+    hold(f.marker_i);
+    hold(f.marker_j);
+  }
+  for (const Tire& t : model.tires) hold(t.marker);
+  std::vector<int> out;
+  for (std::size_t b = 0; b < held.size(); ++b)
+    if (!held[b]) out.push_back(static_cast<int>(b));
+  return out;
 }
 
 Model read_model_text(std::string_view text, const std::string& source, const ModesLoader& loader) {

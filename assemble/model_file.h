@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string_view>
+#include <vector>
 
 namespace shimmy::assemble {
 
@@ -19,6 +20,10 @@ using ModesLoader = std::function<std::shared_ptr<FlexibleData>(const std::strin
 [[nodiscard]] ModesLoader file_modes_loader(const std::filesystem::path& base);
 
 [[nodiscard]] Model read_model_file(const std::filesystem::path& path);
+
+/// The bodies (indices) that no joint, force element or tire acts on: they fly freely (a
+/// model may hold such a body, but it has no equilibrium under gravity).
+[[nodiscard]] std::vector<int> unheld_bodies(const Model& model);
 /// The same from text (a model embedded in model.h5); `source` names it in messages.
 /// Flexible bodies need a `loader` (an InputError otherwise).
 [[nodiscard]] Model read_model_text(std::string_view text, const std::string& source, const ModesLoader& loader = {});

@@ -36,6 +36,13 @@ int main(int argc, char** argv) {
   return cli.run(argc, argv, [&] {
     // 2. Read and check.
     const assemble::Model model = assemble::read_model_file(input);
+    // Allowed (a body in free flight), but an equilibrium of it under gravity fails later
+    // with a residual that names no body.
+    for (const int b : assemble::unheld_bodies(model))
+      spdlog::warn(
+          "{}: body '{}' is attached to nothing: no joint, force element or tire acts at its markers, so "
+          "it flies freely (it has no equilibrium under gravity)",
+          model.bodies[static_cast<std::size_t>(b)].source, model.bodies[static_cast<std::size_t>(b)].name);
     std::ifstream in(input);
     std::stringstream text;
     text << in.rdbuf();

@@ -212,9 +212,17 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
                  {"bad.toml:", "markers.contact.position", "expected -10000 .. 10000"});
   expect_failure(replace(caster, "inertia = [0.5, 0.5, 1.0]", "inertia = [0.1, 0.1, 10.0]"),
                  {"bad.toml:", "bodies.fork.inertia", "each at most the sum of the other two"});
-  // A body nothing holds: assembled, and the equilibrium then failed naming no body.
-  expect_failure(caster + "\n[bodies.floater]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n",
-                 {"bad.toml:", "[bodies.floater]", "body 'floater' is attached to nothing"});
+  // A body nothing holds: assembled (free flight is a model), with a warning that names it;
+  // the equilibrium then failed naming no body.
+  test::write(dir / "floater.toml", caster + "\n[bodies.floater]\nmass = 1.0\ninertia = [1.0, 1.0, 1.0]\n");
+  const StageRun floater = assemble("floater.toml -o floater.h5");
+  EXPECT_EQ(floater.code, 0) << floater.err;
+  EXPECT_NE(floater.err.find("floater.toml:"), std::string::npos) << floater.err;
+  EXPECT_NE(floater.err.find("body 'floater' is attached to nothing"), std::string::npos) << floater.err;
+  test::write(dir / "held.toml", caster);
+  const StageRun held = assemble("held.toml -o held.h5");
+  EXPECT_EQ(held.code, 0) << held.err;
+  EXPECT_EQ(held.err.find("attached to nothing"), std::string::npos) << held.err;
   // An output that is the input: refused, the input kept (the rename replaced it).
   test::write(dir / "same.toml", caster);
   const StageRun same = assemble("same.toml -o same.toml -q");
@@ -243,6 +251,31 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   const StageRun f = analyse("continue --system fake.h5 --parameter V --to 3 -o .");
   EXPECT_EQ(f.code, 1);
   EXPECT_NE(f.err.find("fake.h5"), std::string::npos) << f.err;
+}
+
+TEST_F(AssembleStage, AModelTextEditedAfterAssemblyIsRefused) {
+  // shimmy-analyse re-reads the model from model.h5's model_toml: an edit there changed the
+  // results with nothing to show for it. The text must hash to the recorded model file.
+  const std::string python = SHIMMY_SYSTEM_PYTHON;
+  if (test::run(python + " -c 'import h5py' 2>/dev/null") != 0) GTEST_SKIP() << "Debian python3-h5py not installed";
+  test::write(dir / "model.toml", caster);
+  ASSERT_EQ(assemble("model.toml -o model.h5 -q").code, 0);
+  std::filesystem::create_directory(dir / "out");
+  ASSERT_EQ(analyse("equilibrium --system model.h5 -o out -q").code, 0);
+  // The same text, one digit changed, as a fixed-length string as shimmy writes it.
+  test::write(dir / "edit.py",
+              "import h5py, numpy\nf = h5py.File('model.h5', 'r+')\nt = f['model_toml'][0].replace(b'mass = 10.0', "
+              "b'mass = 11.0')\ndel f['model_toml']\nf['model_toml'] = numpy.array([t], dtype='S%d' % len(t))\n"
+              "f.close()\n");
+  ASSERT_EQ(test::run(fmt::format("cd '{}' && {} edit.py", dir.string(), python)), 0);
+  std::filesystem::remove_all(dir / "out");
+  std::filesystem::create_directory(dir / "out");
+  const StageRun r = analyse("equilibrium --system model.h5 -o out -q");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("model.h5: dataset 'model_toml' is not the model file model.toml it was assembled from"),
+            std::string::npos)
+      << r.err;
+  EXPECT_TRUE(std::filesystem::is_empty(dir / "out"));
 }
 
 }  // namespace
