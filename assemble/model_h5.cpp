@@ -2,6 +2,8 @@
 
 #include "assemble/model_file.h"
 #include "io/error.h"
+#include "io/provenance.h"
+#include "io/sha256.h"
 #include "reduce/invariants.h"
 
 namespace shimmy::assemble {
@@ -120,6 +122,17 @@ Model read_model_h5(const std::filesystem::path& path) {
   io::check_schema(root, kSchema, kVersion);
   const auto text = root.read_strings("model_toml");
   if (text.size() != 1) throw input_error("{}: dataset 'model_toml' must hold one string", path.string());
+  // The model is re-read from its text: the text must be the model file the provenance
+  // hashed (shimmy-assemble records it first), or an edit of the text would change every
+  // result with nothing to show for it.
+  if (root.has_attribute("inputs")) {
+    const auto inputs = io::read_inputs(root);
+    if (!inputs.empty() && inputs.front().sha256 != io::sha256_bytes(text[0]))
+      throw input_error(
+          "{}: dataset 'model_toml' is not the model file {} it was assembled from (its SHA-256 differs from the "
+          "one recorded in 'inputs'): the file was changed after shimmy-assemble wrote it (assemble the model again)",
+          path.string(), inputs.front().path.string());
+  }
   ModesLoader loader = [&root, &path](const std::string& body, const std::string&) {
     if (!root.contains("flexible") || !root.open_group("flexible").contains(body))
       throw input_error("{}: no modal data for flexible body '{}'", path.string(), body);
