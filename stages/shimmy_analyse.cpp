@@ -568,6 +568,10 @@ SecondParameter second_parameter(const analyse::System& system, const ContinueOp
   for (double v : o.at_second)
     if (!std::isfinite(v) || v < s.lo || v > s.hi)
       throw input_error("--at-second {}: expected finite values inside --second-range {}", v, o.second_range);
+  for (std::size_t k = 0; k < o.at_second.size(); ++k)
+    for (std::size_t l = 0; l < k; ++l)
+      if (o.at_second[k] == o.at_second[l])
+        throw input_error("--at-second {}: listed twice (expected each value once)", o.at_second[k]);
   return s;
 }
 

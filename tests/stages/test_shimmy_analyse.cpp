@@ -199,6 +199,8 @@ TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9",
                  {"--second-range 9"});
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second D --second-range 1:2", {"--second D"});
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 10:25 --at-second 12,12",
+                 {"--at-second 12: listed twice"});
   expect_failure("continue --system demo:ab --parameter D --to 0", {"--to 0"});
   // Command-line misuse is exit code 2; a system must be named (it once defaulted to a demo).
   expect_failure("continue --system demo:ab --parameter D", {"--to"}, 2);
