@@ -147,6 +147,8 @@ const std::filesystem::path& OutputSet::add(const std::filesystem::path& final_p
 }
 
 void OutputSet::commit() {
+  // Every output checked before the first rename: an input among them leaves none in place.
+  for (const auto& o : outputs_) refuse_input(o->final_path(), o->final_path().string());
   for (auto& o : outputs_) o->commit();
 }
 
