@@ -104,8 +104,11 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
   if (path.empty()) throw input_error("{}: empty output path", option.empty() ? "output" : std::string(option));
   const auto dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec))
+  if (!std::filesystem::is_directory(dir, ec)) {
+    if (std::filesystem::exists(dir, ec))
+      throw input_error("{}: '{}' is a file, where the output's directory was expected", named, dir.string());
     throw input_error("{}: the output directory '{}' does not exist (create it first)", named, dir.string());
+  }
   if (std::filesystem::is_directory(path, ec))
     throw input_error("{}: is a directory, expected an output file path", named);
   refuse_input(path, named);

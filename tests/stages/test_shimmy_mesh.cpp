@@ -238,6 +238,13 @@ TEST_F(MeshStage, OutputIntoAMissingDirectory) {
       << r.err;
   // Refused before the work: nothing was meshed (the summary would be on stdout).
   EXPECT_EQ(r.out.find("elements"), std::string::npos) << r.out;
+  // A directory that is a file is called so, not missing.
+  write(dir / "afile", "text");
+  const StageRun f = run_mesh(dir, "part.toml -o afile/bar.fe.h5");
+  EXPECT_EQ(f.code, 1);
+  EXPECT_NE(f.err.find("-o afile/bar.fe.h5: 'afile' is a file, where the output's directory was expected"),
+            std::string::npos)
+      << f.err;
 }
 
 }  // namespace
