@@ -8,6 +8,7 @@
 #include "io/error.h"
 #include "io/provenance.h"
 #include "io/toml_reader.h"
+#include "reduce/invariants.h"
 #include "reduce/modes_file.h"
 
 #include <fmt/ranges.h>
@@ -171,8 +172,7 @@ class Reader {
   static void check_principal_moments(io::TomlTable& t, const Value3& inertia) {
     if (inertia[0].parameter >= 0 || inertia[1].parameter >= 0 || inertia[2].parameter >= 0) return;
     const double a = inertia[0].constant, b = inertia[1].constant, c = inertia[2].constant;
-    const double slack = 1e-12 * (a + b + c);
-    if (a > b + c + slack || b > a + c + slack || c > a + b + slack)
+    if (!reduce::possible_principal_moments(a, b, c))
       throw input_error(
           "{}: principal moments {:g}, {:g}, {:g} kg m^2: expected each at most the sum of the other two (the "
           "triangle inequality every rigid body's inertia satisfies)",

@@ -3,6 +3,7 @@
 #include "io/dense.h"
 #include "io/error.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -141,6 +142,12 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
   return inv;
 }
 
+bool possible_principal_moments(double a, double b, double c) {
+  const double largest = std::max({a, b, c}), smallest = std::min({a, b, c});
+  const double others = a + b + c - largest;
+  return largest > 0.0 && smallest >= -1e-12 * largest && largest <= others * (1.0 + 1e-9);
+}
+
 void check_invariants(const Invariants& inv, const std::string& file, const InvariantNames& names) {
   auto finite = [&](const auto& a, const std::string& what) { check_finite(a, file, what); };
   finite(inv.first_moment, names.first_moment);
@@ -177,7 +184,7 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
   }
   {
     const Vector l = eigenvalues(Matrix(inv.inertia), names.inertia);
-    if (!(l[0] >= -1e-12 * l[2]) || !(l[2] > 0.0) || l[2] > (l[0] + l[1]) * (1.0 + 1e-9))
+    if (!possible_principal_moments(l[0], l[1], l[2]))
       throw input_error(
           "{}: {} has principal moments {:.6g}, {:.6g}, {:.6g} kg m^2: expected none negative, each at most the sum "
           "of the other two",

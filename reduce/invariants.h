@@ -72,6 +72,12 @@ void check_finite(const Eigen::DenseBase<Derived>& values, const std::string& fi
 /// InputError naming `file` and the dataset otherwise.
 void check_invariants(const Invariants& inv, const std::string& file, const InvariantNames& names);
 
+/// Whether principal moments of inertia (in any order) are some mass distribution's: none
+/// negative, the largest positive, and each at most the sum of the other two (to 1e-9 of
+/// it; a flat plate's polar moment is the sum). check_invariants and the model file's rigid
+/// bodies ask it.
+[[nodiscard]] bool possible_principal_moments(double a, double b, double c);
+
 /// The modal stiffness omega^2 of elastic modes: finite and >= 0 (to 1e-9 of the largest).
 /// InputError naming `file`, `name` and the mode otherwise.
 void check_modal_stiffness(const Vector& omega2, const std::string& file, const std::string& name);
