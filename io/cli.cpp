@@ -14,10 +14,12 @@
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <mutex>
 
@@ -50,13 +52,46 @@ CLI::Validator number_check(std::function<bool(double)> ok, const std::string& e
   return CLI::Validator(
       [ok = std::move(ok), expected](std::string& text) -> std::string {
         double value = 0.0;
-        if (!CLI::detail::lexical_cast(text, value)) return fmt::format("{}: expected a number", text);
+        if (std::string problem = read_number(text, value); !problem.empty()) return problem;
         return ok(value) ? std::string() : fmt::format("{}: expected {}", text, expected);
       },
       help);
 }
 
+/// The check every number option takes first: its text is a number a double holds.
+const CLI::Validator& representable_number() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string {
+        double value = 0.0;
+        return read_number(text, value);
+      },
+      "");
+  return check;
+}
+
+/// The check of every text option: a value given is not empty (`-o ""` had written the
+/// default file, as if no -o were given).
+const CLI::Validator& non_empty_text() {
+  static const CLI::Validator check(
+      [](std::string& text) -> std::string { return text.empty() ? "an empty value: expected a non-empty one" : ""; },
+      "");
+  return check;
+}
+
 }  // namespace
+
+std::string read_number(std::string_view text, double& value) {
+  std::string_view digits = text;
+  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
+  const char* end = digits.data() + digits.size();
+  const auto [ptr, ec] = std::from_chars(digits.data(), end, value);
+  if (ec == std::errc::result_out_of_range)
+    return fmt::format("{}: outside the range of a double (magnitudes from {:.3g} to {:.3g}, or 0)", text,
+                       std::numeric_limits<double>::min(), std::numeric_limits<double>::max());
+  if (digits.empty()) return "an empty value: expected a number";
+  if (ec != std::errc{} || ptr != end) return fmt::format("{}: expected a number", text);
+  return {};
+}
 
 Option& Option::required() {
   option_->required();
@@ -97,10 +132,10 @@ Option& Option::delimiter(char c) {
 }
 
 Option Command::option(const std::string& names, std::string& target, const std::string& help) {
-  return Option(app_->add_option(names, target, help));
+  return Option(app_->add_option(names, target, help)->check(non_empty_text()));
 }
 Option Command::option(const std::string& names, double& target, const std::string& help) {
-  return Option(app_->add_option(names, target, help));
+  return Option(app_->add_option(names, target, help)->check(representable_number()));
 }
 Option Command::option(const std::string& names, int& target, const std::string& help) {
   return Option(app_->add_option(names, target, help));
@@ -109,10 +144,10 @@ Option Command::option(const std::string& names, long& target, const std::string
   return Option(app_->add_option(names, target, help));
 }
 Option Command::option(const std::string& names, std::vector<std::string>& target, const std::string& help) {
-  return Option(app_->add_option(names, target, help));
+  return Option(app_->add_option(names, target, help)->check(non_empty_text()));
 }
 Option Command::option(const std::string& names, std::vector<double>& target, const std::string& help) {
-  return Option(app_->add_option(names, target, help));
+  return Option(app_->add_option(names, target, help)->check(representable_number()));
 }
 Option Command::flag(const std::string& names, bool& target, const std::string& help) {
   return Option(app_->add_flag(names, target, help));

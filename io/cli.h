@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace CLI {
@@ -27,6 +28,13 @@ struct CommonOptions {
   bool quiet = false;
   int verbose = 0;
 };
+
+/// Reads the number `text` spells in full (a leading '+' allowed, "inf" and "nan" read as
+/// such) into `value` and returns an empty string; else returns what is wrong with the
+/// text: "expected a number", or that it lies outside the range of a double (1e400 is not
+/// infinity, nor 1e-400 zero: each is an error, not a silently different value).
+/// Every number option of `Command` reads its text so, and `--set NAME=VALUE` too.
+[[nodiscard]] std::string read_number(std::string_view text, double& value);
 
 /// One defined option; its checks run at parsing, where a violation is a usage error
 /// (exit code 2) naming the option.

@@ -39,6 +39,28 @@ std::string type_name(const toml::node& node) {
   }
 }
 
+/// A NUL (\u0000) in a key or string value is refused: the HDF5 files and the C strings of
+/// the libraries the names pass through end there, and "cyl\u0000inder" would become a body
+/// named "cyl" without a word. Other control characters stay (a note may hold a tab).
+void refuse_nul(const toml::node& node, const std::string& file, const std::string& path) {
+  auto fail = [&](const toml::source_region& at, const std::string& what) {
+    throw input_error("{}:{}: {}: contains a NUL character (\\u0000); expected text without one", file,
+                      at.begin.line > 0 ? std::to_string(at.begin.line) : "?", what);
+  };
+  if (const auto* t = node.as_table()) {
+    for (const auto& [key, value] : *t) {
+      const std::string name = path.empty() ? std::string(key.str()) : path + "." + std::string(key.str());
+      if (key.str().find('\0') != std::string_view::npos)
+        fail(key.source(), path.empty() ? std::string("a key at the top level") : fmt::format("a key in '{}'", path));
+      refuse_nul(value, file, name);
+    }
+  } else if (const auto* a = node.as_array()) {
+    for (std::size_t i = 0; i < a->size(); ++i) refuse_nul((*a)[i], file, fmt::format("{}[{}]", path, i));
+  } else if (const auto* s = node.as_string()) {
+    if (s->get().find('\0') != std::string::npos) fail(node.source(), fmt::format("key '{}'", path));
+  }
+}
+
 }  // namespace
 
 toml::table parse_toml_file(const std::filesystem::path& path) {
@@ -60,22 +82,28 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
     if (got.find('\0') != std::string_view::npos)
       throw input_error("{}: a binary file, where a TOML text file was expected", path.string());
   }
+  toml::table root;
   try {
-    return toml::parse_file(path.string());
+    root = toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
     const auto& src = e.source();
     throw input_error("{}:{}:{}: TOML syntax error: {}", path.string(), src.begin.line, src.begin.column,
                       e.description());
   }
+  refuse_nul(root, path.string(), "");
+  return root;
 }
 
 toml::table parse_toml_text(std::string_view text, const std::string& source) {
+  toml::table root;
   try {
-    return toml::parse(text, source);
+    root = toml::parse(text, source);
   } catch (const toml::parse_error& e) {
     const auto& src = e.source();
     throw input_error("{}:{}:{}: TOML syntax error: {}", source, src.begin.line, src.begin.column, e.description());
   }
+  refuse_nul(root, source, "");
+  return root;
 }
 
 TomlTable::TomlTable(const toml::table& table, std::string file, std::string context)

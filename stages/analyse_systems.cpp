@@ -1,11 +1,11 @@
 #include "stages/analyse_systems.h"
 
+#include "io/cli.h"
 #include "io/error.h"
 
 #include <fmt/ranges.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 
@@ -56,8 +56,9 @@ void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::st
       throw input_error("--set {}: parameter '{}' is set twice; expected one --set per parameter", s, name);
     seen.push_back(k);
     double v = 0.0;
-    const auto r = std::from_chars(value.data(), value.data() + value.size(), v);
-    if (r.ec != std::errc{} || r.ptr != value.data() + value.size() || !std::isfinite(v))
+    if (const std::string problem = io::read_number(value, v); !problem.empty())
+      throw input_error("--set {}: parameter '{}': {}", s, name, problem);
+    if (!std::isfinite(v))
       throw input_error("--set {}: expected a finite number for parameter '{}', got '{}'", s, name, value);
     ls.check_parameter(k, v, "--set " + s);
     p[k] = v;

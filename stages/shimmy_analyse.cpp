@@ -175,15 +175,10 @@ analyse::EigenOptions eigen_options(const Common& c) {
 std::pair<double, double> parse_range(const std::string& s) {
   const auto colon = s.find(':');
   double lo = NAN, hi = NAN;
-  try {
-    if (colon != std::string::npos) {
-      std::size_t a = 0, b = 0;
-      lo = std::stod(s.substr(0, colon), &a);
-      hi = std::stod(s.substr(colon + 1), &b);
-      if (a != colon || b != s.size() - colon - 1) lo = NAN;
-    }
-  } catch (const std::exception&) {
-    lo = NAN;
+  if (colon != std::string::npos) {
+    for (const auto& [text, value] : {std::pair{s.substr(0, colon), &lo}, std::pair{s.substr(colon + 1), &hi}})
+      if (const std::string problem = io::read_number(text, *value); !problem.empty())
+        throw input_error("--second-range {}: {}", s, problem);
   }
   if (!std::isfinite(lo) || !std::isfinite(hi) || lo >= hi)
     throw input_error("--second-range {}: expected LO:HI with finite LO < HI", s);

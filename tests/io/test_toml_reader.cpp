@@ -96,6 +96,19 @@ TEST(TomlReader, NanAndOutOfRangeNumbersAreRejected) {
   EXPECT_NE(error_of("y = [1, \n", [](TomlTable&) {}).find("TOML syntax error"), std::string::npos);
 }
 
+TEST(TomlReader, ANulCharacterInAStringOrKeyIsRefusedWithItsLine) {
+  // Written as TOML's escape: the file itself holds no NUL byte, the string it spells does.
+  const std::string value = error_of("a = 1\n[body]\nname = \"cyl\\u0000inder\"\n", [](TomlTable&) {});
+  EXPECT_NE(value.find("in.toml:3: key 'body.name': contains a NUL character"), std::string::npos) << value;
+  const std::string listed = error_of("names = [\"a\", \"b\\u0000\"]\n", [](TomlTable&) {});
+  EXPECT_NE(listed.find("key 'names[1]': contains a NUL character"), std::string::npos) << listed;
+  const std::string key = error_of("[t]\n\"k\\u0000\" = 1\n", [](TomlTable&) {});
+  EXPECT_NE(key.find("in.toml:2: a key in 't': contains a NUL character"), std::string::npos) << key;
+  // The same from text (a model.h5's copy of its model file).
+  EXPECT_THROW((void)parse_toml_text("name = \"a\\u0000\"\n", "model_toml"), InputError);
+  EXPECT_NO_THROW((void)parse_toml_text("name = \"a\\tb\"\n", "model_toml"));
+}
+
 TEST(TomlReader, ValidInputPasses) {
   EXPECT_EQ(error_of("a = 1\nb = [1, 2, 3]\n[t]\nc = \"x\"\n",
                      [](TomlTable& t) {

@@ -230,5 +230,28 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   expect_failure(sim + "--t-end 1e5 --dt 1e-4", {"1e7", "--dt"});
 }
 
+TEST_F(AnalyseStage, NumbersADoubleCannotHoldAndEmptyValuesAreRefusedAsWritten) {
+  // 1e400 was read as infinity and called "--to inf", 1e-400 as zero and called "not
+  // finite"; `-o ""` wrote into the current folder as if no -o were given.
+  const std::string cont = "continue --system demo:ab --set B=14 --parameter D ";
+  expect_failure(cont + "--to 1e400", {"--to: 1e400: outside the range of a double"}, 2);
+  expect_failure(cont + "--to 0.2 --step 1e-400", {"--step: 1e-400: outside the range of a double"}, 2);
+  expect_failure(cont + "--to 0.2x", {"--to: 0.2x: expected a number"}, 2);
+  expect_failure("continue --system demo:ab --set B=1e-400 --parameter D --to 0.2",
+                 {"--set B=1e-400: parameter 'B': 1e-400: outside the range of a double"});
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 10:1e400",
+                 {"--second-range 10:1e400: 1e400: outside the range of a double"});
+  expect_failure(
+      "hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 10:25 --at-second 12,1e999",
+      {"--at-second: 1e999: outside the range of a double"}, 2);
+  const StageRun empty = analyse(cont + "--to 0.2 -o \"\"");
+  EXPECT_EQ(empty.code, 2);
+  EXPECT_NE(empty.err.find("--output-dir: an empty value"), std::string::npos) << empty.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "continue.h5"));
+  // A leading '+' is a number as written.
+  const StageRun plus = analyse(cont + "--to +0.2 -o . -q");
+  EXPECT_EQ(plus.code, 0) << plus.err;
+}
+
 }  // namespace
 }  // namespace shimmy

@@ -206,6 +206,9 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
                  {"redundant constraints", "joint 'again'", "5 of its 5"});
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
+  // A NUL in a name (it was kept, and the HDF5 strings ended there).
+  expect_failure(replace(caster, "name = \"castering wheel\"", "name = \"castering\\u0000wheel\""),
+                 {"bad.toml:", "key 'name': contains a NUL character"});
   // A position beyond any gear (it overflowed the kinematics into inf eigenvalues, exit 0),
   // and principal moments no rigid body has.
   expect_failure(replace(caster, "position = [0.1, 0.0, -0.3]", "position = [1e300, 0.0, -0.3]"),
@@ -234,6 +237,11 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
     text << in.rdbuf();
     EXPECT_EQ(text.str(), caster);
   }
+  // An empty -o is refused, not read as "no -o" (it wrote ./model.h5).
+  const StageRun empty = assemble("same.toml -o \"\" -q");
+  EXPECT_EQ(empty.code, 2);
+  EXPECT_NE(empty.err.find("--output: an empty value"), std::string::npos) << empty.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "model.h5"));
   ASSERT_EQ(assemble("same.toml -o model.h5 -q").code, 0);
   // analyse's outputs have fixed names in -o: a model named like one of them is refused too.
   std::filesystem::create_directory(dir / "eq");
