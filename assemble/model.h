@@ -28,6 +28,8 @@ struct FlexibleData {
   std::vector<Matrix3> j1, j2;  // m, m * m (k * m + l)
   std::vector<Matrix> g;        // m of 3 x m
   Vector omega2;                // modal stiffness (mass-normalised modes)
+  /// The modal damping ratio of every elastic mode: the model file's `modal_damping`, else
+  /// the mode set's own (shimmy-reduce --damping; NaN when its modes' ratios differ).
   double damping_ratio = 0.0;
   std::vector<std::string> interfaces;
   Points master_positions;  // 3 x n_interfaces, body (FE) coordinates
@@ -122,6 +124,9 @@ struct Model {
   std::vector<ForceElement> forces;
   std::vector<Tire> tires;
   Vector3 gravity = Vector3::Zero();
+  /// What the reader did that the model file does not say ("file:line: ..."), for the
+  /// assembling stage to warn of.
+  std::vector<std::string> warnings;
 
   [[nodiscard]] std::vector<std::string> parameter_names() const;
   [[nodiscard]] std::vector<double> parameter_values() const;

@@ -13,6 +13,7 @@
 
 #include <fmt/ranges.h>
 
+#include <limits>
 #include <map>
 
 namespace shimmy::assemble {
@@ -232,13 +233,34 @@ class Reader {
         for (double x : k) {
           if (x != std::floor(x) || x < 1 || x > all->modes())
             throw input_error("{}: mode numbers run from 1 to {}, found {}", t.where("keep"), all->modes(), x);
+          if (std::find(keep.begin(), keep.end(), static_cast<int>(x) - 1) != keep.end())
+            throw input_error(
+                "{}: mode {} is listed twice; expected each mode once (a repeated mode makes the "
+                "modal mass matrix singular)",
+                t.where("keep"), x);
           keep.push_back(static_cast<int>(x) - 1);
         }
       } else {
         for (int k = 0; k < all->modes(); ++k) keep.push_back(k);
       }
       auto d = subset(*all, keep);
-      d->damping_ratio = t.number_or("modal_damping", 0.0, 0.0, 1.0);
+      // The mode set's own damping (shimmy-reduce --damping) unless the model gives one.
+      const double given = all->damping_ratio;
+      if (t.has("modal_damping")) {
+        d->damping_ratio = t.number("modal_damping", 0.0, 1.0);
+        if (given != d->damping_ratio && !(given == 0.0))
+          model_.warnings.push_back(
+              fmt::format("{}: modal_damping = {:g} replaces the damping ratio {:g} of the mode set {} (shimmy-reduce "
+                          "--damping)",
+                          t.where("modal_damping"), d->damping_ratio, given, modes));
+      } else if (std::isnan(given)) {
+        throw input_error(
+            "{}: the modes of {} have different damping ratios; expected one modal_damping for the body: set "
+            "modal_damping in its table",
+            t.where(), modes);
+      } else {
+        d->damping_ratio = given;
+      }
       b.flexible = d;
       b.mass = Value::of(d->mass);
       b.inertia = {Value::of(d->inertia(0, 0)), Value::of(d->inertia(1, 1)), Value::of(d->inertia(2, 2))};
@@ -457,6 +479,10 @@ ModesLoader file_modes_loader(const std::filesystem::path& base) {
     d->j2 = inv.j2;
     d->g = inv.g;
     d->omega2 = f.omega2;
+    // One ratio for the whole set (as shimmy-reduce --damping writes it), NaN where they differ.
+    d->damping_ratio = f.modal_damping.size() == 0 ? 0.0 : f.modal_damping[0];
+    if (f.modal_damping.size() > 0 && f.modal_damping.maxCoeff() != f.modal_damping.minCoeff())
+      d->damping_ratio = std::numeric_limits<double>::quiet_NaN();
     d->interfaces = f.interface_names;
     d->master_positions = f.master_positions;
     d->psi_masters = f.psi_masters;

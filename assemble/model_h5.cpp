@@ -27,6 +27,7 @@ void write_flexible(io::h5::Group& g, const FlexibleData& d) {
   g.set_attribute("source_file", d.file);
   g.set_attribute("source_sha256", d.sha256);
   g.set_attribute("mass", d.mass);
+  g.set_attribute("modal_damping", d.damping_ratio);
   g.write_vector("first_moment", d.first_moment, "(3,)");
   g.write_matrix("inertia", d.inertia, "(3, 3)");
   g.write_matrix("s_psi", d.s_psi, "(3, n_modes)");
@@ -50,6 +51,10 @@ std::shared_ptr<FlexibleData> read_flexible(const io::h5::Group& g, const std::s
   d->file = g.string_attribute("source_file");
   d->sha256 = g.string_attribute("source_sha256");
   d->mass = g.double_attribute("mass");
+  // The mode set's own damping ratio (model.h5 files written before it was kept: none).
+  d->damping_ratio = g.has_attribute("modal_damping") ? g.double_attribute("modal_damping") : 0.0;
+  if (!(d->damping_ratio >= 0.0 && d->damping_ratio <= 1.0) && !std::isnan(d->damping_ratio))
+    throw input_error("{}: {}/modal_damping = {}; expected a damping ratio from 0 to 1", file, group, d->damping_ratio);
   d->first_moment = g.read_vector("first_moment", 3);
   d->inertia = g.read_matrix("inertia", 3, 3);
   d->s_psi = g.read_matrix("s_psi");

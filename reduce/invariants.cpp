@@ -161,6 +161,7 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
   if (!(inv.mass > 0.0) || !std::isfinite(inv.mass))
     throw input_error("{}: {} = {}; expected a finite positive mass [kg]", file, names.mass, inv.mass);
   auto symmetric = [&](const auto& a, const std::string& what) {
+    if (a.size() == 0) return;  // a mode set without elastic modes has an empty M_ee
     const double scale = a.cwiseAbs().maxCoeff();
     if ((a - a.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
       throw input_error("{}: {} is not symmetric (to 1e-9 of its largest entry)", file, what);

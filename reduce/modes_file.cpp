@@ -211,6 +211,11 @@ void validate(const ModesFile& m, const std::filesystem::path& path, std::int64_
   finite(m.nodes, "/nodes");
   finite(m.node_mass, "/node_mass");
   finite(m.psi_masters, "/masters/psi");
+  finite(m.master_positions, "/masters/positions");
+  for (Index k = 0; k < m.modal_damping.size(); ++k)
+    if (!(m.modal_damping[k] >= 0.0 && m.modal_damping[k] <= 1.0))
+      throw input_error("{}: /modes/modal_damping of mode {} is {}; expected a damping ratio from 0 to 1", f, k + 1,
+                        m.modal_damping[k]);
   check_modal_stiffness(m.omega2, f, "/modes/omega2");
   check_invariants(m.invariants, f,
                    {"/invariants mass", "/invariants/first_moment", "/invariants/inertia", "/invariants/S_psi",
@@ -233,6 +238,7 @@ ModesFile read_modes_file(const std::filesystem::path& path) {
   const io::h5::Group ms = root.open_group("modes");
   out.omega2 = ms.read_vector("omega2");
   const Index n_m = out.omega2.size();
+  out.modal_damping = ms.read_vector("modal_damping", n_m);
   const io::h5::Group masters = root.open_group("masters");
   out.interface_names = masters.read_strings("names");
   out.master_positions =

@@ -39,6 +39,7 @@ struct ModesFile {
   Points master_positions;  ///< 3 x n_interfaces
   Matrix psi_masters;       ///< (6 n_interfaces) x n_m
   Vector omega2;
+  Vector modal_damping;  ///< n_m damping ratios (shimmy-reduce --damping), each in [0, 1]
   Invariants invariants;
   FrequencyTable table;
 };

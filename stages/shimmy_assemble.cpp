@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   return cli.run(argc, argv, [&] {
     // 2. Read and check.
     const assemble::Model model = assemble::read_model_file(input);
+    for (const std::string& w : model.warnings) spdlog::warn("{}", w);
     // Allowed (a body in free flight), but an equilibrium of it under gravity fails later
     // with a residual that names no body.
     for (const int b : assemble::unheld_bodies(model))

@@ -19,6 +19,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace shimmy::assemble {
 namespace {
@@ -389,6 +391,65 @@ TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
 }
 
+TEST_F(FlexibleBar, TheModeSetsDampingIsTheBodysUnlessTheModelFileGivesOne) {
+  // shimmy-reduce --damping wrote its ratio into the mode set, and the assembly dropped it
+  // for the model file's default 0: the clamped bar's modes came out undamped. The mode
+  // set's ratio now serves as if the model file gave it; a ratio the model file gives
+  // stands, with a warning that names both.
+  const auto r =
+      test::run_stage(SHIMMY_REDUCE_EXE, dir, "bar.fe.h5 -o bar.modes.h5 --modes 4 --damping 0.05 --no-view -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto with = [&](const std::string& name, const std::string& keys) {
+    std::string text = kClamped;
+    text.replace(text.find("modes = \"bar.modes.h5\""), 22, "modes = \"bar.modes.h5\"" + keys);
+    test::write(dir / (name + ".toml"), text);
+    const auto a = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, name + ".toml -o " + name + ".h5");
+    EXPECT_EQ(a.code, 0) << a.err;
+    std::filesystem::create_directories(dir / name);
+    const auto e = test::run_stage(SHIMMY_ANALYSE_EXE, dir, "equilibrium --system " + name + ".h5 -o " + name + " -q");
+    EXPECT_EQ(e.code, 0) << e.err;
+    std::ifstream in(dir / name / "equilibrium_modes.csv");
+    std::stringstream modes;
+    modes << in.rdbuf();
+    return std::pair(modes.str(), a.err);
+  };
+  const auto [own, own_log] = with("own", "");
+  const auto [same, same_log] = with("same", "\nmodal_damping = 0.05");
+  const auto [none, none_log] = with("none", "\nmodal_damping = 0.0");
+  EXPECT_EQ(own, same);
+  EXPECT_NE(own, none);
+  EXPECT_EQ(read_model_h5(dir / "own.h5").bodies[0].flexible->damping_ratio, 0.05);
+  EXPECT_EQ(read_model_h5(dir / "none.h5").bodies[0].flexible->damping_ratio, 0.0);
+  EXPECT_EQ(same_log.find("replaces"), std::string::npos) << same_log;
+  EXPECT_NE(none_log.find("bodies.bar.modal_damping': modal_damping = 0 replaces the damping ratio 0.05"),
+            std::string::npos)
+      << none_log;
+}
+
+TEST_F(FlexibleBar, AModeListedTwiceAndAModeSetWithoutElasticModes) {
+  // keep = [1, 1] made M_ee singular and came out as eigenvalues of +-1e10 with exit 0.
+  std::string twice = kClamped;
+  twice.replace(twice.find("modes = \"bar.modes.h5\""), 22, "modes = \"bar.modes.h5\"\nkeep = [2, 1, 2]");
+  test::write(dir / "twice.toml", twice);
+  const auto t = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "twice.toml -o twice.h5");
+  EXPECT_EQ(t.code, 1);
+  EXPECT_NE(t.err.find("bodies.bar.keep': mode 2 is listed twice"), std::string::npos) << t.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "twice.h5"));
+  // One interface and no fixed-interface modes: six constraint modes, all rigid, none
+  // elastic. shimmy-assemble crashed on its empty M_ee; the body is a rigid one with the
+  // part's mass, and clamped it has no modes at all.
+  const auto r = test::run_stage(SHIMMY_REDUCE_EXE, dir, "bar.fe.h5 -o bar.modes.h5 --no-view -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  test::write(dir / "rigid.toml", kClamped);
+  const auto a = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "rigid.toml -o rigid.h5");
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_NE(a.out.find("+ modal coordinates               0"), std::string::npos) << a.out;
+  const Model m = read_model_h5(dir / "rigid.h5");
+  ASSERT_TRUE(m.bodies[0].flexible);
+  EXPECT_EQ(m.bodies[0].flexible->modes(), 0);
+  EXPECT_NEAR(m.bodies[0].flexible->mass, 7860.0 * 0.1 * 0.02 * 0.02, 1e-12);  // rho times the bar's volume
+}
+
 TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
   // A negative omega^2 went through assemble and analyse and came out as an unstable mode:
   // a wrong verdict from corrupt data. Each damage below must stop shimmy-assemble with
@@ -407,6 +468,10 @@ TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
        "/invariants/J2 of modes 1 and 2 is not the transpose of that of modes 2 and 1"},
       {"j = f['invariants/J1'][()]; j[2, 1, 0] += 1e-3 * abs(j).max(); f['invariants/J1'][...] = j",
        "/invariants/J1 of mode 3 is not symmetric"},
+      // A NaN master position reached an SVD that named neither the file nor the dataset.
+      {"p = f['masters/positions'][()]; p[0, 0] = float('nan'); f['masters/positions'][...] = p", "/masters/positions"},
+      {"d = f['modes/modal_damping'][()]; d[1] = 2.0; f['modes/modal_damping'][...] = d",
+       "/modes/modal_damping of mode 2 is 2"},
   };
   for (const auto& [code, needle] : damages) {
     SCOPED_TRACE(code);
