@@ -215,6 +215,7 @@ class Reader {
 
   void read_body(const std::string& name, io::TomlTable& t) {
     if (name == "ground") throw input_error("{}: 'ground' is reserved for the fixed frame", t.where());
+    io::check_name(name, t.where(), "body name");  // /flexible/<body> in model.h5
     Body b;
     b.name = name;
     b.source = t.where();

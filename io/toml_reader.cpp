@@ -94,6 +94,16 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
   return root;
 }
 
+void check_name(const std::string& name, const std::string& where, const std::string& what) {
+  const bool characters = std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+           c == '.';
+  });
+  if (name.empty() || !characters || name.front() == '.')
+    throw input_error("{}: {} '{}': expected a name of letters, digits, '_', '-' and '.' that does not start with '.'",
+                      where, what, name);
+}
+
 toml::table parse_toml_text(std::string_view text, const std::string& source) {
   toml::table root;
   try {

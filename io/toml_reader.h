@@ -23,6 +23,12 @@ namespace shimmy::io {
 /// Parses TOML text (e.g. a model embedded in an HDF5 file) named `source` in messages.
 [[nodiscard]] toml::table parse_toml_text(std::string_view text, const std::string& source);
 
+/// InputError "<where>: <what> '<name>': expected a name of letters, digits, '_', '-' and
+/// '.' that does not start with '.'" unless `name` is one. Names become file names (a
+/// part's default outputs), HDF5 group names and table keys: "../x" wrote outside its
+/// folder, "a/b" failed only after meshing, "a:b" crashed an interface's lookup.
+void check_name(const std::string& name, const std::string& where, const std::string& what);
+
 /// A view of one TOML table with the file it came from and its dotted name.
 class TomlTable {
  public:

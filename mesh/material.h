@@ -5,9 +5,14 @@
 
 namespace shimmy::mesh {
 
+/// The largest Young's modulus and density a part file may give: ten times the stiffest
+/// material's (diamond, about 1.2e12 Pa) and a few times the densest's (osmium, 22600 kg/m^3).
+inline constexpr double k_max_youngs_modulus = 1e13;
+inline constexpr double k_max_density = 1e5;
+
 struct Material {
   std::string name = "steel";
-  double youngs_modulus = 2.0e11;  ///< E [Pa]
+  double youngs_modulus = 2.0e11;  ///< E [Pa], at most k_max_youngs_modulus
   double poisson_ratio = 0.3;      ///< nu [-], -1 < nu < 0.5
   double density = 7860.0;         ///< rho [kg/m^3]
 

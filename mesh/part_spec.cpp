@@ -103,6 +103,7 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
   PartSpec spec;
   spec.file = path;
   spec.name = root.string_or("name", path.stem().string());
+  io::check_name(spec.name, root.has("name") ? root.where("name") : path.string(), "part name");
 
   // [geometry]
   {
@@ -129,11 +130,17 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
   {
     io::TomlTable m = root.table("material");
     spec.material.name = m.string_or("name", "material");
+    // Bounded where materials end (diamond, about 1.2e12 Pa; osmium, 22600 kg/m^3): a
+    // modulus of 2e160 Pa overflowed the stiffness matrix into wrong frequencies.
     spec.material.youngs_modulus = m.number("E", 0.0);
-    if (!(spec.material.youngs_modulus > 0.0)) throw input_error("{}: E must be > 0 Pa", m.where("E"));
+    if (!(spec.material.youngs_modulus > 0.0 && spec.material.youngs_modulus <= k_max_youngs_modulus))
+      throw input_error("{}: E = {:g}: expected a Young's modulus > 0 and at most {:g} Pa", m.where("E"),
+                        spec.material.youngs_modulus, k_max_youngs_modulus);
     spec.material.poisson_ratio = m.number("nu", -0.999, 0.4999);
     spec.material.density = m.number("rho", 0.0);
-    if (!(spec.material.density > 0.0)) throw input_error("{}: rho must be > 0 kg/m^3", m.where("rho"));
+    if (!(spec.material.density > 0.0 && spec.material.density <= k_max_density))
+      throw input_error("{}: rho = {:g}: expected a density > 0 and at most {:g} kg/m^3", m.where("rho"),
+                        spec.material.density, k_max_density);
     m.finish();
   }
 
@@ -181,6 +188,7 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
   // [interfaces.<name>]
   for (auto& [name, table] : root.named_tables("interfaces")) {
     InterfaceSpec itf;
+    io::check_name(name, table.where(), "interface name");
     itf.name = name;
     itf.where = table.where();
     itf.master = spec.length_scale * table.vector3("master");

@@ -92,6 +92,11 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
                       model.mesh.source, model.part_name);
   }
   const Index n_i = n_hat - n_b;
+  if (n_i == 0)
+    throw input_error(
+        "{}: part '{}' has no internal DOFs: its interfaces tie every node (select fewer nodes, or surface_only = "
+        "true)",
+        model.mesh.source, model.part_name);
   io::StepLog steps("reduce");
   ModeSet out;
   out.n_boundary = n_b;

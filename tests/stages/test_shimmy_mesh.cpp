@@ -133,6 +133,30 @@ TEST_F(MeshStage, NanAndOutOfRangeParameters) {
   expect_failure(replace(good_part(), "unit = \"mm\"", "unit = \"furlong\""), {"unknown length unit 'furlong'"});
 }
 
+TEST_F(MeshStage, NamesThatCannotBeFileOrGroupNamesAndMaterialsBeyondAnyAreRefused) {
+  // The part's name is its outputs' default file name: "../escaped" wrote outside the
+  // folder, "" a hidden ".fe.h5". An interface "a:b" crashed with an internal error, "a/b"
+  // failed only after meshing, in the HDF5 writer.
+  expect_failure(replace(good_part(), "name = \"bar\"", "name = \"../escaped\""),
+                 {"part.toml:1: key 'name': part name '../escaped': expected a name of letters"});
+  expect_failure(replace(good_part(), "name = \"bar\"", "name = \"\""), {"part name '': expected a name"});
+  expect_failure(replace(replace(good_part(), "[interfaces.tip]", "[interfaces.\"a:b\"]"), "[interfaces.tip.select]",
+                         "[interfaces.\"a:b\".select]"),
+                 {"part.toml:", "interface name 'a:b': expected a name of letters"});
+  expect_failure(replace(replace(good_part(), "[interfaces.tip]", "[interfaces.\"a/b\"]"), "[interfaces.tip.select]",
+                         "[interfaces.\"a/b\".select]"),
+                 {"interface name 'a/b'"});
+  // A modulus of 2e160 Pa overflowed the stiffness into a 0 Hz first mode with exit 0.
+  expect_failure(replace(good_part(), "E = 2.0e11", "E = 2.0e160"),
+                 {"key 'material.E': E = 2e+160: expected a Young's modulus > 0 and at most 1e+13 Pa"});
+  expect_failure(replace(good_part(), "rho = 7860.0", "rho = 1e9"), {"key 'material.rho'", "at most 100000 kg/m^3"});
+  // Without a name, the file's stem, which must be a name too.
+  write(dir / "bar.toml", replace(good_part(), "name = \"bar\"\n", ""));
+  const StageRun stem = run_mesh(dir, "bar.toml -q");
+  EXPECT_EQ(stem.code, 0) << stem.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "bar.fe.h5"));
+}
+
 TEST_F(MeshStage, AMeshSizeThatWouldExhaustMemoryIsRefusedBeforeMeshing) {
   // 1e-6 mm over the 100 x 20 x 20 mm box: about 3e20 tetrahedra. Gmsh allocated until
   // std::bad_alloc inside its OpenMP region ended the process (SIGABRT).

@@ -132,6 +132,16 @@ TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
   test::write(dir / "free.toml", part);
   ASSERT_EQ(test::run_stage(SHIMMY_MESH_EXE, dir, "free.toml -o free.fe.h5 -q").code, 0);
   expect_failure("free.fe.h5", {"no boundary DOFs"});
+  // An interface that ties every node leaves no internal DOF ("internal error: CHOLMOD:
+  // symbolic analysis failed").
+  std::string all = test::good_part();
+  all = all.substr(0, all.find("[interfaces.tip]"));
+  all.replace(all.find("min = [-0.1, -1.0, -1.0]"), 24, "min = [-1.0, -1.0, -1.0]");
+  all.replace(all.find("max = [0.1, 21.0, 21.0]"), 23, "max = [101.0, 21.0, 21.0]\nsurface_only = false");
+  test::write(dir / "all.toml", all);
+  const StageRun tied = test::run_stage(SHIMMY_MESH_EXE, dir, "all.toml -o all.fe.h5 -q");
+  ASSERT_EQ(tied.code, 0) << tied.err;
+  expect_failure("all.fe.h5", {"part 'bar' has no internal DOFs: its interfaces tie every node"});
   expect_failure("bar.fe.h5 --modes 100000000", {"fixed-interface modes asked for", "internal DOFs"});
   // 100,000 free-free modes of a 37,746-DOF part went to a dense solve and exhausted the
   // memory (killed); more than the part has, or than the solver holds, is refused.
