@@ -99,6 +99,27 @@ void note_input(const std::filesystem::path& path) {
   if (std::find(g_inputs.begin(), g_inputs.end(), absolute) == g_inputs.end()) g_inputs.push_back(std::move(absolute));
 }
 
+namespace {
+/// One spelling of a path for comparing outputs: absolute and lexically normal.
+std::filesystem::path spelled_once(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::filesystem::path a = std::filesystem::absolute(path, ec);
+  return (ec ? path : a).lexically_normal();
+}
+}  // namespace
+
+void check_distinct_outputs(const std::vector<std::pair<std::filesystem::path, std::string>>& outputs) {
+  for (std::size_t k = 0; k < outputs.size(); ++k)
+    for (std::size_t l = 0; l < k; ++l) {
+      std::error_code ec;
+      const bool same = spelled_once(outputs[k].first) == spelled_once(outputs[l].first) ||
+                        std::filesystem::equivalent(outputs[k].first, outputs[l].first, ec);
+      if (same)
+        throw input_error("{} {} and {} {} are the same file: expected a path of its own for each output",
+                          outputs[l].second, outputs[l].first.string(), outputs[k].second, outputs[k].first.string());
+    }
+}
+
 void check_output_path(const std::filesystem::path& path, std::string_view option) {
   const std::string named = option.empty() ? path.string() : fmt::format("{} {}", option, path.string());
   if (path.empty()) throw input_error("{}: empty output path", option.empty() ? "output" : std::string(option));
@@ -145,6 +166,9 @@ void AtomicOutput::commit() {
 }
 
 const std::filesystem::path& OutputSet::add(const std::filesystem::path& final_path) {
+  for (const auto& o : outputs_)
+    if (spelled_once(o->final_path()) == spelled_once(final_path))
+      throw input_error("{}: two outputs of this run have the same path", final_path.string());
   outputs_.push_back(std::make_unique<AtomicOutput>(final_path));
   return outputs_.back()->temp_path();
 }

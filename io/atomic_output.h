@@ -4,6 +4,7 @@
 #include <memory>
 #include <ostream>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace shimmy::io {
@@ -19,6 +20,11 @@ void note_input(const std::filesystem::path& path);
 /// (e.g. "-o") otherwise, so a stage refuses a wrong output path in the same words before
 /// meshing, not after.
 void check_output_path(const std::filesystem::path& path, std::string_view option);
+
+/// Checks, before any work, that no two of a run's outputs are one file (by any spelling
+/// of the path): each is given with what names it ("-o", "--table", "the view beside -o").
+/// Two outputs on one path had the second rename fail after the work, leaving the first.
+void check_distinct_outputs(const std::vector<std::pair<std::filesystem::path, std::string>>& outputs);
 
 /// An output file that appears only when complete: the writer fills `temp_path()`, then
 /// `commit()` renames it onto `final_path()` (atomic on POSIX within one file system).

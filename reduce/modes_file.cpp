@@ -183,11 +183,13 @@ void write_modes_file(io::OutputSet& outputs, const std::filesystem::path& path,
     tables.write("mode", std::span<const std::int64_t>(numbers), {numbers.size()}, "(n_rows,)");
     tables.write_vector("frequency_hz", hz, "(n_rows,)", "[Hz]");
   });
-  if (view) {
-    std::filesystem::path vtkhdf = path;
-    vtkhdf.replace_extension(".vtkhdf");
-    write_vtkhdf(outputs.add(vtkhdf), model, modes);
-  }
+  if (view) write_vtkhdf(outputs.add(view_path(path)), model, modes);
+}
+
+std::filesystem::path view_path(const std::filesystem::path& modes_path) {
+  std::filesystem::path vtkhdf = modes_path;
+  vtkhdf.replace_extension(".vtkhdf");
+  return vtkhdf;
 }
 
 void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,

@@ -22,6 +22,9 @@ inline constexpr std::int64_t k_modes_schema_version = 1;
 /// The frequency tables of a mode set: fixed_interface, reduced_free_free, full_free_free.
 [[nodiscard]] FrequencyTable frequency_table(const ModeSet& modes);
 
+/// The VTKHDF view beside a modes file: `<stem>.vtkhdf`.
+[[nodiscard]] std::filesystem::path view_path(const std::filesystem::path& modes_path);
+
 /// Writes modes.h5 and, with `view`, the VTKHDF view `<stem>.vtkhdf` next to it, as one
 /// set: both appear, or neither.
 void write_modes_file(const std::filesystem::path& path, const mesh::FeModel& model, const ModeSet& modes,

@@ -75,6 +75,12 @@ int main(int argc, char** argv) {
     // Every output path checked before the work, not after it.
     io::check_output_path(out, "-o");
     if (!table.empty()) io::check_output_path(table, "--table");
+    {
+      std::vector<std::pair<std::filesystem::path, std::string>> named{{out, "-o"}};
+      if (!no_view) named.emplace_back(reduce::view_path(out), "the view beside -o (--no-view: none)");
+      if (!table.empty()) named.emplace_back(table, "--table");
+      io::check_distinct_outputs(named);
+    }
     std::optional<reduce::FrequencyTable> reference;
     if (!check.empty()) reference = reduce::read_frequency_table(check);
     spdlog::info("shimmy-reduce: part '{}' ({} DOFs, {} boundary DOFs) -> {}", model.part_name, model.mesh.n_dofs(),

@@ -126,6 +126,25 @@ TEST_F(ReduceStage, AnOutputThatIsItsOwnInputIsRefusedAndTheInputKept) {
   EXPECT_EQ(reduce("same.fe.h5 -o same.modes.h5 -q").code, 0);  // still an fe.h5
 }
 
+TEST_F(ReduceStage, OutputsThatAreOneFileAreRefusedBeforeTheWork) {
+  // -o x.vtkhdf is also its own view, and --table could name -o: the second rename failed
+  // after the reduction ("cannot move the finished output into place") and left the first.
+  const std::pair<const char*, const char*> runs[] = {
+      {"bar.fe.h5 -o x.vtkhdf", "-o x.vtkhdf and the view beside -o (--no-view: none) x.vtkhdf are the same file"},
+      {"bar.fe.h5 -o y.modes.h5 --table y.modes.h5", "-o y.modes.h5 and --table y.modes.h5 are the same file"},
+      {"bar.fe.h5 -o z.modes.h5 --table ./z.modes.vtkhdf", "and --table ./z.modes.vtkhdf are the same file"},
+  };
+  for (const auto& [args, needle] : runs) {
+    const StageRun r = reduce(args);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+  }
+  for (const char* name : {"x.vtkhdf", "y.modes.h5", "y.modes.vtkhdf", "z.modes.h5", "z.modes.vtkhdf"})
+    EXPECT_FALSE(std::filesystem::exists(dir / name)) << name;
+  // Without the view, -o x.vtkhdf is one output.
+  EXPECT_EQ(reduce("bar.fe.h5 -o x.vtkhdf --no-view -q").code, 0);
+}
+
 TEST_F(ReduceStage, NoBoundaryDofsAndTooManyModes) {
   std::string part = test::good_part();
   part = part.substr(0, part.find("[interfaces.root]"));
