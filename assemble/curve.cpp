@@ -1,17 +1,43 @@
 #include "assemble/curve.h"
 
+#include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace shimmy::assemble {
+
+namespace {
+/// Points so close that the slopes or the spline's second derivatives overflow (x = [0,
+/// 1e-300, 2e-300]) give a curve that evaluates to infinity and NaN.
+void check_finite_spline(const Curve& c) {
+  for (std::size_t k = 0; k + 1 < c.x.size(); ++k) {
+    const double h = c.x[k + 1] - c.x[k];
+    const double slope = (c.y[k + 1] - c.y[k]) / h;
+    if (!std::isfinite(slope) || !std::isfinite(c.second[k] * h * h) || !std::isfinite(c.second[k + 1] * h * h))
+      throw std::invalid_argument("curve: points " + std::to_string(k + 1) + " and " + std::to_string(k + 2) +
+                                  " are too close for their values (the spline through them is not finite)");
+  }
+}
+}  // namespace
 
 void fit(Curve& c) {
   const std::size_t n = c.x.size();
   if (n < 2 || c.y.size() != n) throw std::invalid_argument("curve: need at least two (x, y) points");
+  // Bounded so that the spline's cubic terms stay finite (x = [-1e300, 0, 1e300] overflowed
+  // into a NaN model that passed assembly).
+  constexpr double k_largest = 1e15;
+  for (std::size_t k = 0; k < n; ++k)
+    if (!(std::abs(c.x[k]) <= k_largest && std::abs(c.y[k]) <= k_largest))
+      throw std::invalid_argument("curve: point " + std::to_string(k + 1) +
+                                  " is beyond 1e15 in x or y; expected values within 1e15");
   for (std::size_t k = 1; k < n; ++k)
     if (!(c.x[k] > c.x[k - 1])) throw std::invalid_argument("curve: x must be strictly increasing");
   // Natural spline: tridiagonal system for the second derivatives, zero at both ends.
   c.second.assign(n, 0.0);
-  if (n == 2) return;
+  if (n == 2) {
+    check_finite_spline(c);
+    return;
+  }
   std::vector<double> sub(n, 0.0), diag(n, 1.0), sup(n, 0.0), rhs(n, 0.0);
   for (std::size_t k = 1; k + 1 < n; ++k) {
     const double h0 = c.x[k] - c.x[k - 1], h1 = c.x[k + 1] - c.x[k];
@@ -27,6 +53,7 @@ void fit(Curve& c) {
   }
   c.second[n - 1] = rhs[n - 1] / diag[n - 1];
   for (std::size_t k = n - 1; k-- > 0;) c.second[k] = (rhs[k] - sup[k] * c.second[k + 1]) / diag[k];
+  check_finite_spline(c);
 }
 
 }  // namespace shimmy::assemble

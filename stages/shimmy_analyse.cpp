@@ -216,7 +216,22 @@ void plot(const Common& c, const std::filesystem::path& file, const std::string&
 }
 
 /// The equilibrium at the given parameters, from the system's starting guess.
-Vector equilibrium(const analyse::System& system, Vector u, const Vector& p, const analyse::EigenOptions& eo) {
+/// A residual that is not finite at the starting state is said so, naming the equation
+/// (Newton otherwise reported "residual 0 after 0 iterations").
+Vector equilibrium(const analyse::System& system, Vector u, const Vector& p, const analyse::EigenOptions& eo,
+                   const std::vector<std::string>& names) {
+  {
+    Vector f;
+    system.residual(u, p, f);
+    for (Eigen::Index i = 0; i < f.size(); ++i)
+      if (!std::isfinite(f[i]))
+        throw numerical_error(
+            "the model's equations are not finite at its starting state: equation {} of {} ({}) is {} (a force "
+            "element or tire that evaluates to NaN or infinity there: a spring between coincident markers, a curve "
+            "beyond its numbers' range)",
+            i + 1, f.size(), static_cast<std::size_t>(i) < names.size() ? names[static_cast<std::size_t>(i)] : "?",
+            f[i]);
+  }
   const auto r = analyse::solve_equilibrium(system, u, p, {.max_iterations = 50}, analyse::use_sparse(system, eo));
   if (!r.converged)
     throw NoConvergence(fmt::format("no equilibrium found from the starting guess (Newton residual {:.3g} after {} "
@@ -331,7 +346,7 @@ Setup set_up(const Common& c, const std::function<void(const stages::LoadedSyste
   spdlog::info("shimmy-analyse: {} ({} states; parameters {})", st.ls.description, system.dimension(),
                fmt::join(system.parameter_names(), ", "));
   // 3. The equilibrium.
-  st.u = equilibrium(system, st.ls.u0, st.p, st.eo);
+  st.u = equilibrium(system, st.ls.u0, st.p, st.eo, st.ls.state_names);
   if (st.ls.check_point) {  // an equilibrium outside the model's data is not the model's
     std::vector<std::string> errors, warnings;
     st.ls.check_point(st.u, st.p, errors, warnings);

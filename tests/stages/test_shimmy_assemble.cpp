@@ -206,6 +206,23 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
                  {"redundant constraints", "joint 'again'", "5 of its 5"});
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
+  // Curves whose spline overflows (they assembled into a model that evaluated to NaN).
+  const std::string spring = "\n[forces.spr]\ntype = \"translational\"\ni = \"pivot_ground\"\nj = \"contact\"\n";
+  expect_failure(caster + spring + "spring_curve = { x = [0.0, 1e-300, 2e-300], y = [0.0, 1.0, 0.0] }\n",
+                 {"bad.toml:", "forces.spr.spring_curve", "points 1 and 2 are too close"});
+  expect_failure(caster + spring + "spring_curve = { x = [-1e300, 0.0, 1e300], y = [0.0, 1.0, 0.0] }\n",
+                 {"forces.spr.spring_curve", "point 1 is beyond 1e15"});
+  // A spring between coincident markers has no direction: its force is NaN at the start,
+  // which analyse names ("no equilibrium ... residual 0 after 0 iterations" before).
+  test::write(dir / "coincident.toml", caster +
+                                           "\n[forces.spr]\ntype = \"translational\"\ni = \"pivot_ground\"\nj = "
+                                           "\"pivot_fork\"\nstiffness = 100.0\n");
+  ASSERT_EQ(assemble("coincident.toml -o coincident.h5 -q").code, 0);
+  const StageRun nan = analyse("equilibrium --system coincident.h5 -o . -q");
+  EXPECT_EQ(nan.code, 1);
+  EXPECT_NE(nan.err.find("the model's equations are not finite at its starting state: equation"), std::string::npos)
+      << nan.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "equilibrium.h5"));
   // A NUL in a name (it was kept, and the HDF5 strings ended there).
   expect_failure(replace(caster, "name = \"castering wheel\"", "name = \"castering\\u0000wheel\""),
                  {"bad.toml:", "key 'name': contains a NUL character"});
