@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 
 namespace shimmy::mesh {
 namespace {
@@ -51,6 +52,21 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
     case GeometryKind::abaqus_volume: {
       InpDeck deck = read_inp(spec.geometry);
       for (const auto& w : deck.warnings) spdlog::warn("{}", w);
+      // The part file's material and interfaces make the model; the deck's own cards for
+      // them are said to go unused (they had been dropped without a word).
+      if (deck.youngs_modulus || deck.density)
+        spdlog::warn(
+            "{}: the deck's *ELASTIC / *DENSITY ({}{}, in the deck's units) are not used: the part file's [material] "
+            "is (E = {:g} Pa, nu = {:g}, rho = {:g} kg/m^3)",
+            spec.geometry.string(),
+            deck.youngs_modulus ? fmt::format("E = {:g}, nu = {:g}", *deck.youngs_modulus, *deck.poisson_ratio) : "",
+            deck.density ? fmt::format("{}rho = {:g}", deck.youngs_modulus ? ", " : "", *deck.density) : "",
+            spec.material.youngs_modulus, spec.material.poisson_ratio, spec.material.density);
+      if (!deck.boundaries.empty())
+        spdlog::warn(
+            "{}: the deck's {} *BOUNDARY line{} not used: the part file's interfaces define the boundary (a "
+            "Craig-Bampton set is reduced with its interfaces free, and the multibody model holds them)",
+            spec.geometry.string(), deck.boundaries.size(), deck.boundaries.size() == 1 ? " is" : "s are");
       mesh = std::move(deck.mesh);
       mesh.nodes *= spec.length_scale;
       break;
@@ -58,10 +74,22 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
   }
   // A collapsed element (a hexahedron with two corners on one node, used as a wedge) has a
   // mapping that is singular on the collapsed edge and a quality of 0: refused, named.
+  // An element listed twice (under two labels) counts its mass and stiffness twice: refused,
+  // both named.
+  std::map<std::vector<Index>, std::pair<const ElementBlock*, Index>> seen;
+  auto label = [](const ElementBlock& block, Index e) {
+    return block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)];
+  };
   for (const auto& block : mesh.blocks) {
     for (Index e = 0; e < block.size(); ++e) {
       std::vector<Index> nodes(block.connectivity.col(e).begin(), block.connectivity.col(e).end());
       std::sort(nodes.begin(), nodes.end());
+      if (const auto [at, fresh] = seen.emplace(nodes, std::pair(&block, e)); !fresh)
+        throw input_error(
+            "{}: elements {} and {} ({}) have the same nodes: an element listed twice (its mass and stiffness "
+            "would count twice); expected each element once",
+            spec.geometry.string(), label(*at->second.first, at->second.second), label(block, e),
+            element_name(block.type));
       if (const auto twice = std::adjacent_find(nodes.begin(), nodes.end()); twice != nodes.end()) {
         throw input_error(
             "{}: element {} ({}) lists node {} twice: a collapsed element (singular mapping, quality "

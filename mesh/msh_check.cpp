@@ -10,6 +10,7 @@
 #include <fstream>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -209,6 +210,11 @@ void check_element(Lines& lines, std::int64_t type, const std::vector<std::int64
 
 std::int64_t read_elements(Lines& lines, int major, int minor, const std::vector<std::int64_t>& node_tags) {
   lines.require("the $Elements header");
+  // Gmsh keeps one of two elements with the same tag, without a word (the mass changed).
+  std::unordered_set<std::int64_t> tags;
+  auto once = [&](std::int64_t tag) {
+    if (!tags.insert(tag).second) lines.fail("element {} is defined twice in $Elements", tag);
+  };
   if (major == 2) {
     const std::int64_t n = count(lines, header(lines, 1, "$Elements header")[0], "element count");
     for (std::int64_t k = 0; k < n; ++k) {
@@ -217,6 +223,7 @@ std::int64_t read_elements(Lines& lines, int major, int minor, const std::vector
       if (f.size() < 3) lines.fail("element line: expected tag type n_tags ..., found {} fields", f.size());
       const std::int64_t n_tags = count(lines, f[2], "tag count");
       check_element(lines, f[1], f, 3 + static_cast<std::size_t>(n_tags), node_tags);
+      once(f[0]);
     }
     expect_end(lines, "Elements", n);
     return n;
@@ -231,7 +238,9 @@ std::int64_t read_elements(Lines& lines, int major, int minor, const std::vector
     if (seen + n > n_total) lines.fail("element blocks hold more than the {} elements the header declares", n_total);
     for (std::int64_t k = 0; k < n; ++k) {
       entry(lines, "Elements", n_total);
-      check_element(lines, type, lines.numbers<std::int64_t>("element line"), 1, node_tags);
+      const auto f = lines.numbers<std::int64_t>("element line");
+      check_element(lines, type, f, 1, node_tags);
+      once(f[0]);
     }
     seen += n;
   }

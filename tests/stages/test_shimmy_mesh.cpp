@@ -216,10 +216,28 @@ TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
   // A hexahedron collapsed into a wedge (corners 3 = 4 and 7 = 8): quality 0, refused.
   write(dir / "deck.inp", nodes + "6, 1, 0, 1\n7, 1, 1, 1\n*ELEMENT, TYPE=C3D8\n9, 1, 2, 3, 3, 4, 6, 7, 7\n");
   expect_failure(part, {"deck.inp", "element 9 (hex8) lists node 3 twice", "collapsed"});
-  // Unchanged without the damage.
-  write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n");
+  // The same element under two labels, or two elements under one tag in a .msh file (Gmsh
+  // kept one): the mass changed with exit 0.
+  write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n3, 2, 4, 3, 1\n");
+  expect_failure(part, {"deck.inp", "elements 1 and 3 (tet4) have the same nodes"});
+  write(dir / "twice.msh",
+        "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n5\n1 0 0 0\n2 1 0 0\n3 0 1 0\n4 0 0 1\n5 1 1 1\n$EndNodes\n"
+        "$Elements\n2\n1 4 2 1 1 1 2 3 4\n1 4 2 1 1 2 3 4 5\n$EndElements\n");
+  expect_failure(replace(part, "deck.inp", "twice.msh"), {"twice.msh", "element 1 is defined twice in $Elements"});
+  // Unchanged without the damage; the deck's material and boundary cards are said to go
+  // unused (they were dropped without a word).
+  write(dir / "deck.inp",
+        nodes +
+            "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n*MATERIAL, NAME=AL\n*ELASTIC\n70000., "
+            "0.33\n*DENSITY\n2.7e-9\n*BOUNDARY\n1, 1, 6\n");
   write(dir / "part.toml", part);
-  EXPECT_EQ(run_mesh(dir, "part.toml -o deck.fe.h5 -q").code, 0);
+  const StageRun good = run_mesh(dir, "part.toml -o deck.fe.h5");
+  EXPECT_EQ(good.code, 0) << good.err;
+  EXPECT_NE(good.err.find("the deck's *ELASTIC / *DENSITY (E = 70000, nu = 0.33, rho = 2.7e-09, in the deck's units) "
+                          "are not used"),
+            std::string::npos)
+      << good.err;
+  EXPECT_NE(good.err.find("the deck's 1 *BOUNDARY line is not used"), std::string::npos) << good.err;
 }
 
 TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
