@@ -483,6 +483,25 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
                  f > 0 ? fmt::format("20 samples per period of the perturbed mode, {:.4g} Hz", f)
                        : std::string("the perturbed mode is real"));
   }
+  // A verdict needs samples: --dt 1 over --t-end 1 (two samples) was called "marginal", and
+  // --dt 0.25 on a 4.85 Hz mode aliased it to 0 Hz, each with exit 0.
+  {
+    const double f = std::abs(s.values[mode].imag()) / (2 * M_PI);
+    const double samples = so.t_end / so.dt;
+    if (samples < 10.0)
+      throw input_error("--dt {:g} with --t-end {:g}: {:.3g} intervals; expected at least 10 to classify the motion",
+                        so.dt, so.t_end, samples);
+    if (f > 0 && so.dt > 0.25 / f)
+      throw input_error(
+          "--dt {:g}: the perturbed mode ({:.4g} Hz) would be sampled {:.3g} times per period and alias; expected "
+          "--dt at most a quarter of its period, {:.3g} s (the default gives 20 samples per period)",
+          so.dt, f, 1.0 / (f * so.dt), 0.25 / f);
+    if (f > 0 && so.dt > 0.1 / f)
+      spdlog::warn(
+          "--dt {:g}: {:.3g} samples per period of the perturbed mode ({:.4g} Hz); its growth and amplitude "
+          "are estimated coarsely (10 or more resolve them)",
+          so.dt, 1.0 / (f * so.dt), f);
+  }
   // 5. The run. Every output goes to the classifier; every k-th is kept for the files, so
   // that memory and files stay bounded however long the run (--samples).
   analyse::SimulationOptions sim_options;

@@ -230,6 +230,14 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   expect_failure(sim + "--t-end 1e5 --dt 1e-4", {"1e7", "--dt"});
 }
 
+TEST_F(AnalyseStage, ASimulationTooCoarseToClassifyIsRefused) {
+  // demo:ab at B = 14, D = 0.2 oscillates at 0.29 Hz. Two samples were called
+  // "marginal", a quarter-period step aliased the mode: both with exit code 0.
+  const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
+  expect_failure(sim + "--t-end 1 --dt 0.5", {"--dt 0.5 with --t-end 1: 2 intervals; expected at least 10"});
+  expect_failure(sim + "--t-end 100 --dt 1.5", {"--dt 1.5: the perturbed mode", "would be sampled", "alias"});
+}
+
 TEST_F(AnalyseStage, NumbersADoubleCannotHoldAndEmptyValuesAreRefusedAsWritten) {
   // 1e400 was read as infinity and called "--to inf", 1e-400 as zero and called "not
   // finite"; `-o ""` wrote into the current folder as if no -o were given.
