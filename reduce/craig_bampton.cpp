@@ -175,9 +175,11 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
                       model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
   }
   Sparse shifted_matrix;
+  Sparse k_ii_for_counts;  // with a shift: K_ii again, to count the frequencies in a band
   if (want_modes && sigma != 0.0) {
     load_mass();
     shifted_matrix = blocks.k_ii - sigma * m_ii;
+    k_ii_for_counts = blocks.k_ii;
   }
   io::Progress progress("reducing: factor K_ii", 0, options.progress);
   const std::vector<Index> group = node_groups(model, internal);
@@ -226,6 +228,17 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
       factor.reset();
       try {
         factor.emplace(std::move(shifted_matrix), group, Factorization::ldlt);  // may be indefinite: L D L^T
+        // Shift-invert finds the modes nearest the shift: above the lowest fixed-interface
+        // frequency, those are not the lowest, and --max-frequency's were lost (0 modes at
+        // --shift 30 kHz, 0.6 MHz modes at 1e12 Hz, each with exit 0). The inertia of
+        // K_ii - sigma M_ii counts the frequencies below the shift.
+        if (const Index below = factor->negative_pivots(); below > 0 && options.max_frequency_hz > 0.0)
+          throw input_error(
+              "{}: --shift {:g} Hz lies above {} fixed-interface frequenc{} of part '{}': the shift-invert solver "
+              "finds the modes nearest its shift, and --max-frequency {:g} Hz wants every one below it; expected a "
+              "shift below the lowest fixed-interface frequency (the default 0 is), or --modes",
+              model.mesh.source, options.shift_hz, below, below == 1 ? "y" : "ies", model.part_name,
+              options.max_frequency_hz);
       } catch (const NotPositiveDefinite& e) {
         throw Singular(fmt::format("{}: K_ii - sigma M_ii is singular at the shift {} Hz (a fixed-interface "
                                    "frequency); move --shift a little",
@@ -293,6 +306,32 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
     }
   }
   if (want_modes) steps.lap("fixed-interface modes");
+  // With a shift, the modes found must be every mode of the part between the lowest and
+  // the highest of them (Sylvester's inertia of K_ii - s M_ii at both ends counts them): a
+  // shift far from the spectrum had the solver return 0.6 MHz modes for --shift 1e12 Hz,
+  // neither the lowest nor the nearest, with exit 0.
+  if (want_modes && sigma != 0.0 && fixed_omega2.size() > 0) {
+    auto below = [&](double omega2) {
+      const Sparse moved = k_ii_for_counts - omega2 * m_ii;
+      try {
+        return SparseCholesky(moved, group, Factorization::ldlt).negative_pivots();
+      } catch (const NotPositiveDefinite&) {
+        return SparseCholesky(Sparse(k_ii_for_counts - omega2 * (1.0 + 1e-9) * m_ii), group, Factorization::ldlt)
+            .negative_pivots();
+      }
+    };
+    const double lo = fixed_omega2.minCoeff(), hi = fixed_omega2.maxCoeff();
+    const Index in_band = below(hi * (1.0 + 1e-8) + 1e-300) - below(lo * (1.0 - 1e-8));
+    if (in_band != fixed_omega2.size())
+      throw numerical_error(
+          "{}: --shift {:g} Hz: the {} fixed-interface modes found from {:.6g} to {:.6g} Hz are not the part's modes "
+          "in that band ({} are): the shift is too far from the modes wanted; expected --shift near them, or 0 for "
+          "the lowest",
+          model.mesh.source, options.shift_hz, fixed_omega2.size(),
+          std::sqrt(std::max(lo, 0.0)) / (2 * std::numbers::pi), std::sqrt(std::max(hi, 0.0)) / (2 * std::numbers::pi),
+          in_band);
+    k_ii_for_counts = Sparse();
+  }
   if (options.max_frequency_hz > 0.0 && fixed_omega2.size() == 0)
     spdlog::warn(
         "{}: no fixed-interface mode of part '{}' below --max-frequency {:g} Hz: the set has the constraint "

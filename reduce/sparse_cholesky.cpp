@@ -418,6 +418,17 @@ void SparseCholesky::factorize(const SparseMatrix& lower, SparseMatrix* release,
 
 SparseCholesky::~SparseCholesky() = default;
 
+Index SparseCholesky::negative_pivots() const {
+  const cholmod_factor& f = *impl_->factor;
+  if (f.is_super || f.is_ll) return 0;  // L L^T: positive definite
+  // Simplicial L D L^T: the first entry of column j is D_jj (L's unit diagonal not stored).
+  const int* p = static_cast<const int*>(f.p);
+  const double* x = static_cast<const double*>(f.x);
+  Index negative = 0;
+  for (std::size_t j = 0; j < f.n; ++j) negative += x[p[j]] < 0.0 ? 1 : 0;
+  return negative;
+}
+
 Matrix SparseCholesky::solve_lower(const Matrix& b) const {
   SHIMMY_CHECK(impl_->compact.holds_values(), "SparseCholesky::solve_lower: only for the supernodal LL^T factor");
   auto pb = to_factor_order<RowMatrix>(b, impl_->perm);

@@ -56,6 +56,9 @@ class SparseCholesky {
   [[nodiscard]] Matrix solve_upper(const Matrix& y) const;
 
   [[nodiscard]] Index rows() const;
+  /// The number of negative entries of D in A = P^T L D L^T P (the ldlt factor; 0 for llt):
+  /// by Sylvester's law of inertia, for A = K - sigma M the number of eigenvalues below sigma.
+  [[nodiscard]] Index negative_pivots() const;
   [[nodiscard]] double factor_nonzeros() const;   ///< nonzeros of L
   [[nodiscard]] double factor_flops() const;      ///< floating-point operations of the factorisation
   [[nodiscard]] double factor_megabytes() const;  ///< storage of L [MiB], relaxed supernodes included

@@ -432,6 +432,31 @@ TEST(CraigBampton, AShiftInsideTheSpectrumGivesTheModesNearestIt) {
   }
 }
 
+TEST(CraigBampton, AShiftThatCannotGiveTheModesAskedForIsRefused) {
+  const auto model = beam_model({face("root", 0.0, Coupling::rbe2)});
+  const ModeSet lowest = craig_bampton(model, {.n_fixed_modes = 4, .progress = false});
+  const Vector& f = lowest.fixed_interface_hz;
+  // --max-frequency wants every mode below it; a shift above some of them finds those
+  // nearest itself (it kept none below the limit, with exit 0).
+  EXPECT_THROW((void)craig_bampton(model, {.max_frequency_hz = f[2], .shift_hz = 1.5 * f[1], .progress = false}),
+               InputError);
+  // Below the lowest, the same modes as without a shift.
+  const ModeSet plain = craig_bampton(model, {.max_frequency_hz = 1.01 * f[2], .progress = false});
+  const ModeSet below =
+      craig_bampton(model, {.max_frequency_hz = 1.01 * f[2], .shift_hz = 0.5 * f[0], .progress = false});
+  ASSERT_GE(plain.fixed_interface_hz.size(), 3);
+  ASSERT_EQ(below.fixed_interface_hz.size(), plain.fixed_interface_hz.size());
+  for (Index k = 0; k < plain.fixed_interface_hz.size(); ++k)
+    EXPECT_NEAR(below.fixed_interface_hz[k], plain.fixed_interface_hz[k], 1e-9 * plain.fixed_interface_hz[k]);
+  // A shift far beyond the spectrum: the solver's modes are not all the part's modes in
+  // their band (Sylvester's inertia counts them), which is a failure, not a mode set.
+  for (const Eigensolver solver : {Eigensolver::block_lanczos, Eigensolver::spectra}) {
+    EXPECT_THROW(
+        (void)craig_bampton(model, {.n_fixed_modes = 3, .shift_hz = 1e12, .eigensolver = solver, .progress = false}),
+        NumericalError);
+  }
+}
+
 TEST(CraigBampton, BlockLanczosAndSpectraGiveTheSameModeSet) {
   const auto model = beam_model({face("root", 0.0, Coupling::rbe2), face("tip", k_len, Coupling::rbe3)});
   const ModeSet block = craig_bampton(model, {.n_fixed_modes = 8, .progress = false});
