@@ -190,6 +190,20 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
           "{}: {} has principal moments {:.6g}, {:.6g}, {:.6g} kg m^2: expected none negative, each at most the sum "
           "of the other two",
           file, names.inertia, l[0], l[1], l[2]);
+    // About the centre of mass (first_moment / mass) as well: a first moment that puts the
+    // centre of mass 1.6 m off a 0.1 m part leaves a negative inertia there, and the model
+    // got unstable real eigenvalues of +2275 1/s with exit 0. The subtraction's round-off
+    // is allowed for, against the inertia about the origin.
+    const Vector3 c = inv.first_moment / inv.mass;
+    const Matrix3 about_cm = inv.inertia - inv.mass * (c.squaredNorm() * Matrix3::Identity() - c * c.transpose());
+    const Vector m = eigenvalues(Matrix(about_cm), names.inertia);
+    const double scale = l[2];
+    const bool possible = m[0] >= -1e-9 * scale && m[2] <= (m[0] + m[1]) + 1e-9 * scale;
+    if (!possible)
+      throw input_error(
+          "{}: {} and {} put the centre of mass at ({:.4g}, {:.4g}, {:.4g}) m, where the principal moments would be "
+          "{:.6g}, {:.6g}, {:.6g} kg m^2: expected the first moment and inertia of one mass distribution",
+          file, names.first_moment, names.inertia, c[0], c[1], c[2], m[0], m[1], m[2]);
   }
   const auto n = static_cast<std::size_t>(inv.j1.size());
   double j1_max = 0.0, j2_max = 0.0;

@@ -472,6 +472,9 @@ TEST_F(FlexibleBar, CorruptModeSetsAreRefusedNamingTheDataset) {
       {"p = f['masters/positions'][()]; p[0, 0] = float('nan'); f['masters/positions'][...] = p", "/masters/positions"},
       {"d = f['modes/modal_damping'][()]; d[1] = 2.0; f['modes/modal_damping'][...] = d",
        "/modes/modal_damping of mode 2 is 2"},
+      // A centre of mass far off the part: a negative inertia about it (unstable modes).
+      {"c = f['invariants/first_moment'][()]; c[0] = 0.5; f['invariants/first_moment'][...] = c",
+       "/invariants/first_moment and /invariants/inertia put the centre of mass at"},
   };
   for (const auto& [code, needle] : damages) {
     SCOPED_TRACE(code);
