@@ -396,10 +396,18 @@ constexpr double k_turn_aim = 0.7;
 /// distance of the points, and `d` the scale (the tangents are unit in x / d). Empty when the
 /// points coincide.
 void hermite_extrapolation(const CurvePoint& from, const Vector& x1, const Vector& t1, double chord, const Vector& d,
-                           CurvePoint& out) {
+                           double min_chord, CurvePoint& out) {
   out.c2.resize(0);
   out.c3.resize(0);
   out.previous = from.x;
+  // A chord at the round-off of the points (a requested value a hair from the point
+  // before) gives a secant of noise, and a cubic that extrapolates it far; and the
+  // corrector's Jacobian, extrapolated along it by the step over the chord, would be
+  // J(x1) + 1e9 (J(x1) - J(x0)). Neither then: the next step starts as from a start.
+  if (chord < min_chord) {
+    out.previous.resize(0);
+    return;
+  }
   if (!(chord > 0.0) || from.tangent.size() != t1.size()) return;
   // The arclength from the chord and the angle between the tangents (a circular arc).
   const double c = std::clamp(from.tangent.cwiseQuotient(d).dot(t1.cwiseQuotient(d)), -1.0, 1.0);
@@ -460,8 +468,13 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   // The corrector's hyperplane is orthogonal to the tangent in the scaled unknowns.
   const Vector row = arclength_row(from.tangent);
   LuSolver<double> factors;
-  const NewtonResult r =
-      newton(problem_, x, options_.newton, &row, &predicted, &factors, &from.x, &from.previous, ahead(from, s));
+  NewtonResult r;
+  try {
+    r = newton(problem_, x, options_.newton, &row, &predicted, &factors, &from.x, &from.previous, ahead(from, s));
+  } catch (const NumericalError&) {
+    return std::nullopt;  // a singular system at an iterate (a bordered matrix that lost its null space): a shorter
+                          // step
+  }
   if (!r.converged) return std::nullopt;
   CurvePoint p;
   try {
@@ -469,7 +482,7 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   } catch (const NumericalError&) {
     return std::nullopt;  // corrected onto a singular point of the curve: a smaller step
   }
-  hermite_extrapolation(from, x, p.tangent, distance(x, from.x), d_, p);
+  hermite_extrapolation(from, x, p.tangent, distance(x, from.x), d_, options_.min_step, p);
   p.x = std::move(x);
   p.step = s;
   p.newton_iterations = r.iterations;
@@ -503,8 +516,12 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
   Vector axis = Vector::Zero(x.size());
   axis[c] = 1.0;
   LuSolver<double> factors;
-  const NewtonResult r =
-      newton(problem_, x, options_.newton, &axis, &target, &factors, &from.x, &from.previous, ahead(from, s));
+  NewtonResult r;
+  try {
+    r = newton(problem_, x, options_.newton, &axis, &target, &factors, &from.x, &from.previous, ahead(from, s));
+  } catch (const NumericalError&) {
+    return std::nullopt;
+  }
   if (!r.converged) return std::nullopt;
   x[c] = value;  // the hyperplane row keeps it to round-off of the solves: exactly on it
   CurvePoint p;
@@ -518,7 +535,7 @@ std::optional<CurvePoint> Continuation::point_where(const CurvePoint& from, int 
     }
   }
   p.step = distance(x, from.x);
-  if (tangent) hermite_extrapolation(from, x, p.tangent, p.step, d_, p);
+  if (tangent) hermite_extrapolation(from, x, p.tangent, p.step, d_, options_.min_step, p);
   p.x = std::move(x);
   p.newton_iterations = r.iterations;
   p.jacobians = r.jacobians;

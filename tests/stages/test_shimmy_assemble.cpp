@@ -278,6 +278,25 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   EXPECT_NE(f.err.find("fake.h5"), std::string::npos) << f.err;
 }
 
+TEST_F(AssembleStage, ARequestedValueAHairFromTheCurvesStartIsLocated) {
+  // c_yaw starts at 20: a requested 19.99999999 landed 5e-10 from the start, and the step
+  // after it extrapolated its Jacobian by 1e9 times the difference of the two points'
+  // ("Hopf system: the bordered matrix is singular", exit 1).
+  test::write(dir / "caster.toml", caster);
+  ASSERT_EQ(assemble("caster.toml -o caster.h5 -q").code, 0);
+  const StageRun r = analyse(
+      "hopf-curve --system caster.h5 --parameter V --to 30 --second c_yaw --second-range 10:30 --at-second "
+      "19.99999999,20.00000001 -o . -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<double> found;
+  for (const char* name : {"hopf_1", "hopf_2"}) {
+    const analyse::Branch b = analyse::read_branch(dir / "hopf-curve.h5", name);
+    for (const auto& p : b.p) found.push_back(p[1]);
+  }
+  for (const double v : {19.99999999, 20.00000001})
+    EXPECT_NE(std::find(found.begin(), found.end(), v), found.end()) << v;
+}
+
 TEST_F(AssembleStage, AModelTextEditedAfterAssemblyIsRefused) {
   // shimmy-analyse re-reads the model from model.h5's model_toml: an edit there changed the
   // results with nothing to show for it. The text must hash to the recorded model file.
