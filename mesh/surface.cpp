@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <numeric>
 #include <tuple>
 
 namespace shimmy::mesh {
@@ -181,6 +182,39 @@ TriangleSurface box_surface(const Vector3& size) {
   return s;
 }
 
+namespace {
+/// The signed volumes of the surface's shells (its vertex-connected sets of triangles),
+/// with each shell's triangle count, largest |volume| first.
+std::vector<std::pair<double, Index>> shell_volumes(const TriangleSurface& surface) {
+  const Index n_v = surface.vertices.cols();
+  std::vector<Index> parent(static_cast<std::size_t>(n_v));
+  std::iota(parent.begin(), parent.end(), Index{0});
+  auto root = [&](Index i) {
+    while (parent[static_cast<std::size_t>(i)] != i)
+      i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    return i;
+  };
+  for (Index t = 0; t < surface.n_triangles(); ++t)
+    for (int k = 1; k < 3; ++k) {
+      const Index a = root(surface.triangles(0, t)), b = root(surface.triangles(k, t));
+      if (a != b) parent[static_cast<std::size_t>(b)] = a;
+    }
+  std::map<Index, std::pair<double, Index>> shells;
+  for (Index t = 0; t < surface.n_triangles(); ++t) {
+    const Vector3 a = surface.vertices.col(surface.triangles(0, t));
+    const Vector3 b = surface.vertices.col(surface.triangles(1, t));
+    const Vector3 c = surface.vertices.col(surface.triangles(2, t));
+    auto& shell = shells[root(surface.triangles(0, t))];
+    shell.first += a.dot(b.cross(c)) / 6.0;
+    ++shell.second;
+  }
+  std::vector<std::pair<double, Index>> out;
+  for (const auto& [r, shell] : shells) out.push_back(shell);
+  std::sort(out.begin(), out.end(), [](const auto& l, const auto& r) { return std::abs(l.first) > std::abs(r.first); });
+  return out;
+}
+}  // namespace
+
 SurfaceReport require_closed_surface(TriangleSurface& surface) {
   SurfaceReport report = check_surface(surface);
   if (!report.closed()) {
@@ -192,6 +226,21 @@ SurfaceReport require_closed_surface(TriangleSurface& surface) {
   }
   if (std::abs(report.signed_volume) <= 1e-12 * std::pow(report.area, 1.5)) {
     throw input_error("{}: the closed surface encloses no volume", surface.source);
+  }
+  // Several shells: one solid with cavities, each cavity's triangles facing into it (the
+  // opposite orientation of the outer shell's). A second shell of the outer one's
+  // orientation is a second solid, inside the first or beside it: Gmsh meshed a solid
+  // inside a solid as a cavity (the mass of a hollow part, with a volume that did not
+  // match the surface's).
+  if (const auto shells = shell_volumes(surface); shells.size() > 1) {
+    for (std::size_t k = 1; k < shells.size(); ++k)
+      if (shells[k].first * shells[0].first > 0.0)
+        throw input_error(
+            "{}: the surface has {} shells, and shell {} ({} triangles, {:.4g} m^3) is oriented as the outer one "
+            "({} triangles, {:.4g} m^3): a second solid, inside or beside the first; expected one solid per part, "
+            "with any cavity's triangles facing into the cavity",
+            surface.source, shells.size(), k + 1, shells[k].second, std::abs(shells[k].first), shells[0].second,
+            std::abs(shells[0].first));
   }
   if (report.signed_volume < 0.0) {
     // Consistent but inward normals: flip every triangle.

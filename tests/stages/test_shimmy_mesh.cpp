@@ -7,6 +7,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <chrono>
 #include <fstream>
 #include <sstream>
@@ -155,6 +157,36 @@ TEST_F(MeshStage, NamesThatCannotBeFileOrGroupNamesAndMaterialsBeyondAnyAreRefus
   const StageRun stem = run_mesh(dir, "bar.toml -q");
   EXPECT_EQ(stem.code, 0) << stem.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "bar.fe.h5"));
+}
+
+/// An ASCII STL box from `lo` to `hi` [mm], its triangles facing out (or, `inward`, in).
+std::string box_facets(const std::array<double, 3>& lo, const std::array<double, 3>& hi, bool inward) {
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  auto corner = [&](int i) {
+    return fmt::format("{} {} {}", (i & 1) ? hi[0] : lo[0], ((i >> 1) & 1) ? hi[1] : lo[1],
+                       ((i >> 2) & 1) ? hi[2] : lo[2]);
+  };
+  std::string out;
+  for (const auto& q : quads)
+    for (const std::array<int, 3> t : {std::array{q[0], q[1], q[2]}, std::array{q[0], q[2], q[3]}})
+      out += fmt::format(
+          " facet normal 0 0 0\n  outer loop\n   vertex {}\n   vertex {}\n   vertex {}\n  endloop\n endfacet\n",
+          corner(t[0]), corner(inward ? t[2] : t[1]), corner(inward ? t[1] : t[2]));
+  return out;
+}
+
+TEST_F(MeshStage, ASolidInsideASolidIsRefusedAndACavityMeshed) {
+  // A second box inside the bar, oriented as the bar: Gmsh meshed it as a cavity, and the
+  // part came out hollow (its surface enclosing the sum of both volumes) with exit 0.
+  const std::string outer = box_facets({0, 0, 0}, {100, 20, 20}, false);
+  write(dir / "nested.stl", "solid nested\n" + outer + box_facets({20, 5, 5}, {80, 15, 15}, false) + "endsolid\n");
+  expect_failure(good_part("nested.stl"), {"nested.stl", "2 shells, and shell 2 (12 triangles", "a second solid"});
+  // The same inner box facing into it is a cavity: 0.1 x 0.02 x 0.02 - 0.06 x 0.01 x 0.01 m^3 of steel.
+  write(dir / "hollow.stl", "solid hollow\n" + outer + box_facets({20, 5, 5}, {80, 15, 15}, true) + "endsolid\n");
+  write(dir / "part.toml", good_part("hollow.stl"));
+  const StageRun r = run_mesh(dir, "part.toml -o hollow.fe.h5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(fmt::format("mass {:.6g} kg", 7860.0 * (4e-5 - 6e-6))), std::string::npos) << r.out;
 }
 
 TEST_F(MeshStage, AMeshSizeThatWouldExhaustMemoryIsRefusedBeforeMeshing) {
