@@ -173,7 +173,7 @@ double TomlTable::to_number(const toml::node& node, const std::string& key, doub
       return std::abs(b) >= std::numeric_limits<double>::max() ? std::string(b < 0 ? "-inf" : "inf")
                                                                : fmt::format("{:g}", b);
     };
-    throw input_error("{}: value {:g} is out of range, expected {} .. {}", where(key), value, fmt_bound(lo),
+    throw input_error("{}: value {} is out of range, expected {} .. {}", where(key), value, fmt_bound(lo),
                       fmt_bound(hi));
   }
   return value;

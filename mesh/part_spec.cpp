@@ -164,6 +164,9 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
                           spec.geometry.string());
       }
       spec.meshing.min_size = spec.length_scale * m.number_or("min_size", 0.0, 0.0);
+      if (surface && spec.meshing.min_size > spec.meshing.size)  // Gmsh ignored it without a word
+        throw input_error("{}: min_size = {:g} is larger than size = {:g}; expected at most size", m.where("min_size"),
+                          spec.meshing.min_size / spec.length_scale, spec.meshing.size / spec.length_scale);
       spec.meshing.remesh_surface = m.boolean_or("remesh_surface", true);
       spec.meshing.feature_angle = m.number_or("feature_angle", 40.0, 0.0, 180.0);
       spec.meshing.curved = m.boolean_or("curved", false);

@@ -171,8 +171,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
   const double sigma = std::pow(2.0 * std::numbers::pi * options.shift_hz, 2);
   const bool want_modes = options.n_fixed_modes > 0 || options.max_frequency_hz > 0.0;
   if (want_modes && options.n_fixed_modes >= n_i) {
-    throw input_error("{}: {} fixed-interface modes asked for, but part '{}' has only {} internal DOFs",
-                      model.mesh.source, options.n_fixed_modes, model.part_name, n_i);
+    throw input_error(
+        "{}: {} fixed-interface modes asked for; part '{}' has {} internal DOFs, so at most {} (the eigensolvers "
+        "need one DOF more than the modes they find)",
+        model.mesh.source, options.n_fixed_modes, model.part_name, n_i, n_i - 1);
   }
   Sparse shifted_matrix;
   Sparse k_ii_for_counts;  // with a shift: K_ii again, to count the frequencies in a band

@@ -5,9 +5,11 @@
 
 #include <fmt/format.h>
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace shimmy::reduce {
 
@@ -24,27 +26,35 @@ FrequencyTable read_frequency_table(const std::filesystem::path& path) {
   std::string line;
   std::size_t number = 0;
   FrequencyTable table;
-  if (!std::getline(in, line) || line.rfind("set,mode,frequency_hz", 0) != 0) {
+  if (std::getline(in, line) && !line.empty() && line.back() == '\r') line.pop_back();
+  if (line != "set,mode,frequency_hz") {
     throw input_error("{}:1: expected the header 'set,mode,frequency_hz'", path.string());
   }
   ++number;
   while (std::getline(in, line)) {
     ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    std::istringstream fields(line);
-    std::string set, mode, value;
-    if (!std::getline(fields, set, ',') || !std::getline(fields, mode, ',') || !std::getline(fields, value)) {
-      throw input_error("{}:{}: expected 'set,mode,frequency_hz', found '{}'", path.string(), number, line);
+    // Exactly three fields, each read in full: "1.9" was read as mode 1, "8590.5abc" and
+    // extra columns were accepted.
+    std::vector<std::string> f;
+    for (std::size_t start = 0;;) {
+      const std::size_t comma = line.find(',', start);
+      f.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
     }
+    if (f.size() != 3)
+      throw input_error("{}:{}: expected 'set,mode,frequency_hz' (3 fields), found {} in '{}'", path.string(), number,
+                        f.size(), line);
     FrequencyRow row;
-    row.set = set;
-    try {
-      row.mode = std::stoi(mode);
-      row.frequency_hz = std::stod(value);
-    } catch (const std::exception&) {
-      throw input_error("{}:{}: mode must be an integer and frequency_hz a number, found '{}'", path.string(), number,
-                        line);
-    }
+    row.set = f[0];
+    const auto m = std::from_chars(f[1].data(), f[1].data() + f[1].size(), row.mode);
+    const auto v = std::from_chars(f[2].data(), f[2].data() + f[2].size(), row.frequency_hz);
+    if (m.ec != std::errc{} || m.ptr != f[1].data() + f[1].size() || v.ec != std::errc{} ||
+        v.ptr != f[2].data() + f[2].size() || row.set.empty())
+      throw input_error("{}:{}: expected a set name, an integer mode and a number frequency_hz, found '{}'",
+                        path.string(), number, line);
     if (!std::isfinite(row.frequency_hz) || row.frequency_hz < 0.0 || row.mode < 1) {
       throw input_error("{}:{}: expected mode >= 1 and a finite frequency >= 0, found '{}'", path.string(), number,
                         line);

@@ -281,6 +281,13 @@ analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o,
   bo.continuation.initial_step = o.step > 0 ? o.step : 0.01 * range;
   bo.continuation.max_step = o.max_step > 0 ? o.max_step : 0.1 * range;
   bo.continuation.min_step = o.min_step;
+  // A range so short that its steps would be below the smallest step: said in the terms of
+  // --to, not of the derived options ("min_step = 1e-08: expected at most max_step").
+  if (o.max_step <= 0 && bo.continuation.max_step < bo.continuation.min_step)
+    throw input_error(
+        "--to {}: {:g} from the start, {} = {}: expected a range of at least {:g} (the largest step is a tenth of "
+        "it, and --min-step is {:g})",
+        o.to, range, o.parameter, from, 10.0 * o.min_step, o.min_step);
   bo.continuation.max_points = o.max_points;
   bo.continuation.parameter_min = std::min(from, o.to);
   bo.continuation.parameter_max = std::max(from, o.to);

@@ -219,6 +219,10 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   expect_failure(cont + "--to 0.2 --max-step 0", {"--max-step", "0: expected a finite number > 0"}, 2);
   expect_failure(cont + "--to 0.2 --max-points 1", {"--max-points", "1: expected a number from 2 to 1000000"}, 2);
   expect_failure(cont + "--to 1e300", {"--to", "1e12"});
+  // A range a hair long: said in the terms of --to (it was "min_step = 1e-08: expected at
+  // most max_step", of options the user never gave).
+  expect_failure("continue --system demo:ab --set B=14 --set D=0.1 --parameter D --to 0.1000000001",
+                 {"--to 0.1000000001: 1e-10 from the start, D = 0.1: expected a range of at least 1e-07"});
   expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"});
   const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
   expect_failure(sim + "--rtol 10", {"--rtol", "[1e-14, 0.01]"});

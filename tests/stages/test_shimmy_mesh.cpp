@@ -133,6 +133,10 @@ TEST_F(MeshStage, NanAndOutOfRangeParameters) {
   expect_failure(replace(good_part(), "nu = 0.226", "nu = 0.5"), {"key 'material.nu'", "out of range"});
   expect_failure(replace(good_part(), "E = 2.0e11", "E = -1.0"), {"part.toml:8: key 'material.E'", "out of range"});
   expect_failure(replace(good_part(), "unit = \"mm\"", "unit = \"furlong\""), {"unknown length unit 'furlong'"});
+  // Gmsh ignored a min_size above size without a word; a bound is shown as written.
+  expect_failure(replace(good_part(), "size = 8.0", "size = 8.0\nmin_size = 20.0"),
+                 {"key 'mesh.min_size': min_size = 20 is larger than size = 8"});
+  expect_failure(replace(good_part(), "nu = 0.226", "nu = 0.4999999999"), {"value 0.4999999999 is out of range"});
 }
 
 TEST_F(MeshStage, NamesThatCannotBeFileOrGroupNamesAndMaterialsBeyondAnyAreRefused) {

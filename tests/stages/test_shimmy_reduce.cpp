@@ -61,7 +61,13 @@ TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
   reduce::write_frequency_table(dir / "more.csv", more);
   expect_failure("bar.fe.h5 --modes 3 --check more.csv", {"fixed_interface mode 9: missing"});
   test::write(dir / "broken.csv", "set,mode,frequency_hz\nreduced_free_free,one,12\n");
-  expect_failure("bar.fe.h5 --check broken.csv", {"broken.csv:2", "mode must be an integer"});
+  expect_failure("bar.fe.h5 --check broken.csv", {"broken.csv:2", "an integer mode and a number frequency_hz"});
+  // Read in full: "1.9" was mode 1, a frequency with trailing letters and an extra column
+  // were taken.
+  for (const char* row : {"reduced_free_free,1.9,12", "reduced_free_free,1,8590.5abc", "reduced_free_free,1,12,x"}) {
+    test::write(dir / "broken.csv", std::string("set,mode,frequency_hz\n") + row + "\n");
+    expect_failure("bar.fe.h5 --check broken.csv", {"broken.csv:2", "expected"});
+  }
 }
 
 // The ParaView view opens in VTK's own VTKHDF reader (Debian python3-vtk9) with the mesh
