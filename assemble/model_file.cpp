@@ -357,6 +357,29 @@ class Reader {
     f.marker_i = marker_index(t, "i");
     KeysOf keys(*this, t);
     ForceKinds::visit(f.kind, [&](auto kind) { decltype(kind)::type::read(keys, f); });
+    // A damper curve is force against rate: where it falls, the damper feeds energy in (a
+    // negative damping, which `damping` refuses as a number and a falling curve slipped
+    // past).
+    for (std::size_t k = 1; k < f.damper.x.size(); ++k)
+      if (f.damper.y[k] < f.damper.y[k - 1])
+        throw input_error(
+            "{}: the force falls from {:g} to {:g} between rates {:g} and {:g}: a negative damping; expected a force "
+            "that does not fall as the rate rises",
+            t.where("damper_curve"), f.damper.y[k - 1], f.damper.y[k], f.damper.x[k - 1], f.damper.x[k]);
+    // Keys that change nothing without their curve, and a force element on one body.
+    for (const auto& [scale, curve] : {std::pair{"spring_scale", "spring_curve"}, {"damper_scale", "damper_curve"}})
+      if (t.has(scale) && !t.has(curve))
+        model_.warnings.push_back(fmt::format("{}: {} scales {}, which force '{}' does not have: it changes nothing",
+                                              t.where(scale), scale, curve, name));
+    if (f.marker_j >= 0 && model_.markers[static_cast<std::size_t>(f.marker_i)].body ==
+                               model_.markers[static_cast<std::size_t>(f.marker_j)].body)
+      model_.warnings.push_back(fmt::format(
+          "{}: force '{}' acts between two markers of one body ({}): its forces cancel, it changes nothing", t.where(),
+          name,
+          model_.markers[static_cast<std::size_t>(f.marker_i)].body < 0
+              ? std::string("ground")
+              : model_.bodies[static_cast<std::size_t>(model_.markers[static_cast<std::size_t>(f.marker_i)].body)]
+                    .name));
     t.finish();
     model_.forces.push_back(std::move(f));
   }

@@ -212,6 +212,15 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
                  {"bad.toml:", "forces.spr.spring_curve", "points 1 and 2 are too close"});
   expect_failure(caster + spring + "spring_curve = { x = [-1e300, 0.0, 1e300], y = [0.0, 1.0, 0.0] }\n",
                  {"forces.spr.spring_curve", "point 1 is beyond 1e15"});
+  // A falling damper curve is a negative damping (refused as `damping = -5` is).
+  expect_failure(caster + spring + "damper_curve = { x = [-1.0, 0.0, 1.0], y = [10.0, 0.0, -10.0] }\n",
+                 {"forces.spr.damper_curve", "the force falls from 10 to 0", "a negative damping"});
+  // Keys that change nothing: assembled, with a warning each.
+  test::write(dir / "noop.toml", caster + spring + "stiffness = 1.0\ndamper_scale = 2.0\n");
+  const StageRun noop = assemble("noop.toml -o noop.h5");
+  EXPECT_EQ(noop.code, 0) << noop.err;
+  EXPECT_NE(noop.err.find("damper_scale scales damper_curve, which force 'spr' does not have"), std::string::npos)
+      << noop.err;
   // A spring between coincident markers has no direction: its force is NaN at the start,
   // which analyse names ("no equilibrium ... residual 0 after 0 iterations" before).
   test::write(dir / "coincident.toml", caster +
