@@ -223,6 +223,10 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
   model.matrices.stiffness = read_fe_matrix(root, "K", path, n_dof);
   if (matrices == FeFileMatrices::stiffness_and_mass) model.matrices.mass = read_fe_matrix(root, "M", path, n_dof);
   model.matrices.lumped_mass = root.read_vector("M_lumped", n_dof);
+  for (Index k = 0; k < model.matrices.lumped_mass.size(); ++k)
+    if (!(model.matrices.lumped_mass[k] >= 0.0 && std::isfinite(model.matrices.lumped_mass[k])))
+      throw input_error("{}: /M_lumped[{}] = {}: expected finite nodal masses >= 0 [kg]", path.string(), k,
+                        model.matrices.lumped_mass[k]);
 
   const io::h5::Group coupling = root.open_group("coupling");
   model.coupling.T = coupling.read_csc("T");
@@ -277,7 +281,10 @@ FeModel read_fe_file(const std::filesystem::path& path, FeFileMatrices matrices)
     const io::h5::Group g = interfaces.open_group(name);
     Interface itf;
     itf.spec.name = name;
-    itf.spec.coupling = g.string_attribute("coupling") == "rbe3" ? Coupling::rbe3 : Coupling::rbe2;
+    const std::string coupling_kind = g.string_attribute("coupling");
+    if (coupling_kind != "rbe2" && coupling_kind != "rbe3")
+      throw input_error("{}: coupling '{}': expected rbe2 or rbe3", g.where(), coupling_kind);
+    itf.spec.coupling = coupling_kind == "rbe3" ? Coupling::rbe3 : Coupling::rbe2;
     const auto master = g.doubles_attribute("master");
     if (master.size() != 3) throw input_error("{}: 'master' must hold 3 coordinates", g.where());
     itf.spec.master = Vector3(master[0], master[1], master[2]);

@@ -230,6 +230,10 @@ TEST_F(ReduceStage, DamagedIndexDataInFeFilesIsRefusedNamingTheDataset) {
        {"/K", "not symmetric"}},
       {"d = f['M/data'][()]; d[7] = float('nan'); f['M/data'][...] = d", {"/M", "expected finite"}},
       {"i = f['K/indices'][()]; i[0], i[1] = i[1], i[0]; f['K/indices'][...] = i", {"/K", "expected ascending rows"}},
+      // An unknown coupling was read as rbe2, a NaN or negative lumped mass as written.
+      {"import numpy; f['interfaces/tip'].attrs['coupling'] = numpy.bytes_('rbe9')",
+       {"interfaces/tip", "coupling 'rbe9': expected rbe2 or rbe3"}},
+      {"m = f['M_lumped'][()]; m[4] = -1.0; f['M_lumped'][...] = m", {"/M_lumped[4] = -1"}},
   };
   for (const auto& [code, needles] : damages) {
     SCOPED_TRACE(code);
