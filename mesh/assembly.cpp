@@ -244,9 +244,7 @@ ElementQuality element_quality(const VolumeMesh& mesh) {
   q.mean_ratio.resize(mesh.n_elements());
   q.jacobian_ratio.resize(mesh.n_elements());
   Index g = 0;
-  // Corner tetrahedra of a hexahedron: one at each corner (the corner and its 3 neighbours).
-  static constexpr int k_hex_corner_tets[8][4] = {{0, 1, 3, 4}, {1, 2, 0, 5}, {2, 3, 1, 6}, {3, 0, 2, 7},
-                                                  {4, 7, 5, 0}, {5, 4, 6, 1}, {6, 5, 7, 2}, {7, 6, 4, 3}};
+  using detail::k_hex_corner_tets;
   auto tet_mean_ratio = [](const Vector3& p0, const Vector3& p1, const Vector3& p2, const Vector3& p3) {
     const double v = (p1 - p0).cross(p2 - p0).dot(p3 - p0) / 6.0;
     const double l2 = (p1 - p0).squaredNorm() + (p2 - p0).squaredNorm() + (p3 - p0).squaredNorm() +

@@ -1,6 +1,7 @@
 #include "mesh/fe_model.h"
 
 #include "io/error.h"
+#include "mesh/element_kernels.h"
 #include "mesh/inp_reader.h"
 #include "mesh/surface.h"
 #include "mesh/tet_mesher.h"
@@ -96,6 +97,24 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
             "0); mesh the region with proper elements",
             spec.geometry.string(), block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)],
             element_name(block.type), mesh.node_label(*twice));
+      }
+    }
+  }
+  // A hexahedron whose det J is not positive at a corner is twisted or inverted there, even
+  // where it is positive at every integration point (a top face turned 90 degrees passed,
+  // with another mass and a mesh that does not conform).
+  for (const auto& block : mesh.blocks) {
+    if (is_tetrahedron(block.type)) continue;
+    for (Index e = 0; e < block.size(); ++e) {
+      for (const auto& t : detail::k_hex_corner_tets) {
+        const auto p = [&](int k) { return Vector3(mesh.nodes.col(block.connectivity(t[k], e))); };
+        const double six_v = (p(1) - p(0)).cross(p(2) - p(0)).dot(p(3) - p(0));
+        if (!(six_v > 0.0))
+          throw input_error(
+              "{}: element {} ({}) is twisted or inverted at its node {}: det J = {:.3e} there; expected a positive "
+              "det J at every corner (check the element's node order)",
+              spec.geometry.string(), label(block, e), element_name(block.type),
+              mesh.node_label(block.connectivity(t[0], e)), six_v);
       }
     }
   }

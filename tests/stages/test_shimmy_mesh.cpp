@@ -252,6 +252,12 @@ TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
   // A hexahedron collapsed into a wedge (corners 3 = 4 and 7 = 8): quality 0, refused.
   write(dir / "deck.inp", nodes + "6, 1, 0, 1\n7, 1, 1, 1\n*ELEMENT, TYPE=C3D8\n9, 1, 2, 3, 3, 4, 6, 7, 7\n");
   expect_failure(part, {"deck.inp", "element 9 (hex8) lists node 3 twice", "collapsed"});
+  // A hexahedron folded at a corner: det J is positive at its 2 x 2 x 2 integration points
+  // (so it passed, with a wrong mass) and negative at the corner.
+  write(dir / "deck.inp",
+        "*NODE\n1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1, 0\n4, 0, 1, 0\n5, 0, 0, 1\n6, 1, 0, 1\n7, 0.55, 0.55, 0.55\n8, 0, 1, "
+        "1\n*ELEMENT, TYPE=C3D8\n1, 1, 2, 3, 4, 5, 6, 7, 8\n");
+  expect_failure(part, {"deck.inp", "element 1 (hex8) is twisted or inverted at its node 7"});
   // The same element under two labels, or two elements under one tag in a .msh file (Gmsh
   // kept one): the mass changed with exit 0.
   write(dir / "deck.inp", nodes + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n3, 2, 4, 3, 1\n");
