@@ -472,8 +472,9 @@ std::optional<CurvePoint> Continuation::point_at(const CurvePoint& from, double 
   try {
     r = newton(problem_, x, options_.newton, &row, &predicted, &factors, &from.x, &from.previous, ahead(from, s));
   } catch (const NumericalError&) {
-    return std::nullopt;  // a singular system at an iterate (a bordered matrix that lost its null space): a shorter
-                          // step
+    // A singular system at an iterate (a bordered matrix that lost its null space): the
+    // step fails, and a shorter one follows.
+    return std::nullopt;
   }
   if (!r.converged) return std::nullopt;
   CurvePoint p;

@@ -371,15 +371,13 @@ class Reader {
       if (t.has(scale) && !t.has(curve))
         model_.warnings.push_back(fmt::format("{}: {} scales {}, which force '{}' does not have: it changes nothing",
                                               t.where(scale), scale, curve, name));
-    if (f.marker_j >= 0 && model_.markers[static_cast<std::size_t>(f.marker_i)].body ==
-                               model_.markers[static_cast<std::size_t>(f.marker_j)].body)
-      model_.warnings.push_back(fmt::format(
-          "{}: force '{}' acts between two markers of one body ({}): its forces cancel, it changes nothing", t.where(),
-          name,
-          model_.markers[static_cast<std::size_t>(f.marker_i)].body < 0
-              ? std::string("ground")
-              : model_.bodies[static_cast<std::size_t>(model_.markers[static_cast<std::size_t>(f.marker_i)].body)]
-                    .name));
+    if (f.marker_j >= 0) {
+      const int body = model_.markers[static_cast<std::size_t>(f.marker_i)].body;
+      if (body == model_.markers[static_cast<std::size_t>(f.marker_j)].body)
+        model_.warnings.push_back(fmt::format(
+            "{}: force '{}' acts between two markers of one body ({}): its forces cancel, it changes nothing",
+            t.where(), name, body < 0 ? std::string("ground") : model_.bodies[static_cast<std::size_t>(body)].name));
+    }
     t.finish();
     model_.forces.push_back(std::move(f));
   }

@@ -15,8 +15,8 @@
 namespace shimmy::mesh::detail {
 
 /// The corner tetrahedra of a hexahedron (Abaqus corner order): each corner with its three
-/// neighbours along the edges, right-handed. The trilinear map's det J at a corner is six
-/// times its tetrahedron's volume.
+/// neighbours along the edges, right-handed. The trilinear map's det J (on [-1, 1]^3) at a
+/// corner is 6/8 of its tetrahedron's volume.
 inline constexpr int k_hex_corner_tets[8][4] = {{0, 1, 3, 4}, {1, 2, 0, 5}, {2, 3, 1, 6}, {3, 0, 2, 7},
                                                 {4, 7, 5, 0}, {5, 4, 6, 1}, {6, 5, 7, 2}, {7, 6, 4, 3}};
 

@@ -73,10 +73,12 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
       break;
     }
   }
-  // A collapsed element (a hexahedron with two corners on one node, used as a wedge) has a
-  // mapping that is singular on the collapsed edge and a quality of 0: refused, named.
-  // An element listed twice (under two labels) counts its mass and stiffness twice: refused,
-  // both named.
+  // One pass over the elements, each refused with its label:
+  // - an element listed twice (under two labels) counts its mass and stiffness twice;
+  // - a collapsed element (a hexahedron with two corners on one node, used as a wedge) has a
+  //   mapping that is singular on the collapsed edge and a quality of 0;
+  // - a hexahedron whose det J is not positive at a corner is folded or inverted there, even
+  //   where det J is positive at every integration point (it passed, with another mass).
   std::map<std::vector<Index>, std::pair<const ElementBlock*, Index>> seen;
   auto label = [](const ElementBlock& block, Index e) {
     return block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)];
@@ -91,30 +93,21 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
             "would count twice); expected each element once",
             spec.geometry.string(), label(*at->second.first, at->second.second), label(block, e),
             element_name(block.type));
-      if (const auto twice = std::adjacent_find(nodes.begin(), nodes.end()); twice != nodes.end()) {
+      if (const auto twice = std::adjacent_find(nodes.begin(), nodes.end()); twice != nodes.end())
         throw input_error(
             "{}: element {} ({}) lists node {} twice: a collapsed element (singular mapping, quality "
             "0); mesh the region with proper elements",
-            spec.geometry.string(), block.ids.empty() ? e + 1 : block.ids[static_cast<std::size_t>(e)],
-            element_name(block.type), mesh.node_label(*twice));
-      }
-    }
-  }
-  // A hexahedron whose det J is not positive at a corner is twisted or inverted there, even
-  // where it is positive at every integration point (a top face turned 90 degrees passed,
-  // with another mass and a mesh that does not conform).
-  for (const auto& block : mesh.blocks) {
-    if (is_tetrahedron(block.type)) continue;
-    for (Index e = 0; e < block.size(); ++e) {
+            spec.geometry.string(), label(block, e), element_name(block.type), mesh.node_label(*twice));
+      if (is_tetrahedron(block.type)) continue;
       for (const auto& t : detail::k_hex_corner_tets) {
         const auto p = [&](int k) { return Vector3(mesh.nodes.col(block.connectivity(t[k], e))); };
-        const double six_v = (p(1) - p(0)).cross(p(2) - p(0)).dot(p(3) - p(0));
-        if (!(six_v > 0.0))
+        const double det = (p(1) - p(0)).cross(p(2) - p(0)).dot(p(3) - p(0)) / 8.0;
+        if (!(det > 0.0))
           throw input_error(
               "{}: element {} ({}) is twisted or inverted at its node {}: det J = {:.3e} there; expected a positive "
               "det J at every corner (check the element's node order)",
               spec.geometry.string(), label(block, e), element_name(block.type),
-              mesh.node_label(block.connectivity(t[0], e)), six_v);
+              mesh.node_label(block.connectivity(t[0], e)), det);
       }
     }
   }

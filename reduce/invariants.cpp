@@ -142,10 +142,11 @@ Invariants consistent_invariants(const SparseMatrix& mass, const Points& nodes, 
   return inv;
 }
 
-bool possible_principal_moments(double a, double b, double c) {
+bool possible_principal_moments(double a, double b, double c, double scale) {
   const double largest = std::max({a, b, c}), smallest = std::min({a, b, c});
   const double others = a + b + c - largest;
-  return largest > 0.0 && smallest >= -1e-12 * largest && largest <= others * (1.0 + 1e-9);
+  return largest > 0.0 && smallest >= -std::max(1e-12 * largest, 1e-9 * scale) &&
+         largest <= others * (1.0 + 1e-9) + 1e-9 * scale;
 }
 
 void check_invariants(const Invariants& inv, const std::string& file, const InvariantNames& names) {
@@ -197,9 +198,7 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
     const Vector3 c = inv.first_moment / inv.mass;
     const Matrix3 about_cm = inv.inertia - inv.mass * (c.squaredNorm() * Matrix3::Identity() - c * c.transpose());
     const Vector m = eigenvalues(Matrix(about_cm), names.inertia);
-    const double scale = l[2];
-    const bool possible = m[0] >= -1e-9 * scale && m[2] <= (m[0] + m[1]) + 1e-9 * scale;
-    if (!possible)
+    if (!possible_principal_moments(m[0], m[1], m[2], l[2]))
       throw input_error(
           "{}: {} and {} put the centre of mass at ({:.4g}, {:.4g}, {:.4g}) m, where the principal moments would be "
           "{:.6g}, {:.6g}, {:.6g} kg m^2: expected the first moment and inertia of one mass distribution",

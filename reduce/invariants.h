@@ -75,8 +75,9 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
 /// Whether principal moments of inertia (in any order) are some mass distribution's: none
 /// negative, the largest positive, and each at most the sum of the other two (to 1e-9 of
 /// it; a flat plate's polar moment is the sum). check_invariants and the model file's rigid
-/// bodies ask it.
-[[nodiscard]] bool possible_principal_moments(double a, double b, double c);
+/// bodies ask it. With `scale`, the moments' round-off is also allowed for to 1e-9 of it
+/// (moments taken to the centre of mass from larger ones about another point).
+[[nodiscard]] bool possible_principal_moments(double a, double b, double c, double scale = 0.0);
 
 /// The modal stiffness omega^2 of elastic modes: finite and >= 0 (to 1e-9 of the largest).
 /// InputError naming `file`, `name` and the mode otherwise.

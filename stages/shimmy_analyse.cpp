@@ -215,30 +215,27 @@ void plot(const Common& c, const std::filesystem::path& file, const std::string&
                       file.string());
 }
 
-/// The equilibrium at the given parameters, from the system's starting guess.
-/// A residual that is not finite at the starting state is said so, naming the equation
-/// (Newton otherwise reported "residual 0 after 0 iterations").
-Vector equilibrium(const analyse::System& system, Vector u, const Vector& p, const analyse::EigenOptions& eo,
+/// The equilibrium at the given parameters, from the system's starting guess. Where Newton
+/// fails on a residual that is not finite at the start, that is said, naming the equation
+/// (Newton reported "residual 0 after 0 iterations").
+Vector equilibrium(const analyse::System& system, const Vector& start, const Vector& p, const analyse::EigenOptions& eo,
                    const std::vector<std::string>& names) {
-  {
-    Vector f;
-    system.residual(u, p, f);
-    for (Eigen::Index i = 0; i < f.size(); ++i)
-      if (!std::isfinite(f[i]))
-        throw numerical_error(
-            "the model's equations are not finite at its starting state: equation {} of {} ({}) is {} (a force "
-            "element or tire that evaluates to NaN or infinity there: a spring between coincident markers, a curve "
-            "beyond its numbers' range)",
-            i + 1, f.size(), static_cast<std::size_t>(i) < names.size() ? names[static_cast<std::size_t>(i)] : "?",
-            f[i]);
-  }
+  Vector u = start;
   const auto r = analyse::solve_equilibrium(system, u, p, {.max_iterations = 50}, analyse::use_sparse(system, eo));
-  if (!r.converged)
-    throw NoConvergence(fmt::format("no equilibrium found from the starting guess (Newton residual {:.3g} after {} "
-                                    "iterations)",
-                                    r.residual_norm, r.iterations),
-                        r.iterations, r.residual_norm);
-  return u;
+  if (r.converged) return u;
+  Vector f;
+  system.residual(start, p, f);
+  for (Eigen::Index i = 0; i < f.size(); ++i)
+    if (!std::isfinite(f[i]))
+      throw numerical_error(
+          "the model's equations are not finite at its starting state: equation {} of {} ({}) is {} (a force "
+          "element or tire that evaluates to NaN or infinity there: a spring between coincident markers, a curve "
+          "beyond its numbers' range)",
+          i + 1, f.size(), static_cast<std::size_t>(i) < names.size() ? names[static_cast<std::size_t>(i)] : "?", f[i]);
+  throw NoConvergence(
+      fmt::format("no equilibrium found from the starting guess (Newton residual {:.3g} after {} iterations)",
+                  r.residual_norm, r.iterations),
+      r.iterations, r.residual_norm);
 }
 
 void log_special(const analyse::Branch& b) {
