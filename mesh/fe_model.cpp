@@ -7,6 +7,7 @@
 #include "mesh/tet_mesher.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -125,6 +126,24 @@ VolumeMesh load_part_mesh(const PartSpec& spec, bool verbose) {
           k_max_coordinate);
     }
   }
+  // Nodes that coincide without being one node: an unmerged seam (volumes meshed apart,
+  // a deck's duplicated nodes, a crack). Its elements share no node across it, so the part
+  // is softer than the solid it models (a seam through part of a section lowered a bar's
+  // first mode by 40 %, with exit code 0), or comes apart. Within a millionth of the part's
+  // size: decks print 6 to 9 digits, and no element of a sound mesh is that small.
+  if (mesh.n_nodes() > 1) {
+    const double size = (mesh.nodes.rowwise().maxCoeff() - mesh.nodes.rowwise().minCoeff()).norm();
+    if (const CoincidentNodes seam = coincident_nodes(mesh, 1e-6 * size); seam.pairs > 0) {
+      const auto at = mesh.nodes.col(seam.first);
+      throw input_error(
+          "{}: nodes {} and {} are {:.3g} m apart, at ({:.6g}, {:.6g}, {:.6g}) m{}: coincident nodes that are not "
+          "merged (an unmerged seam or crack: the elements on either side share no node there, and the part is "
+          "softer than the solid, or comes apart); expected one node at each point of the solid (merge coincident "
+          "nodes in the mesher, e.g. Gmsh's Coherence)",
+          spec.geometry.string(), mesh.node_label(seam.first), mesh.node_label(seam.second), seam.distance, at[0],
+          at[1], at[2], seam.pairs > 1 ? fmt::format(" (and {} more such pairs)", seam.pairs - 1) : "");
+    }
+  }
   return mesh;
 }
 
@@ -139,6 +158,27 @@ FeModel build_fe_model(const PartSpec& spec, bool verbose) {
   spdlog::info("assembly: {} DOFs, {} stored entries in K, {} in M ({:.2f} s)", model.mesh.n_dofs(),
                model.matrices.stiffness.nonZeros(), model.matrices.mass.nonZeros(), clock.lap());
   model.interfaces = build_interfaces(model.mesh, spec.interfaces);
+  // One solid: a piece that neither a shared node nor a rigid (rbe2) patch joins to the
+  // rest moves free of it, six rigid-body motions more than a body has (the reduction
+  // failed on them, saying only that it found no six). An rbe3 patch does not join: it
+  // ties the master to the patch's mean motion, not the pieces to each other.
+  {
+    std::vector<std::vector<Index>> rigid;
+    for (const auto& i : model.interfaces)
+      if (i.spec.coupling == Coupling::rbe2) rigid.push_back(i.nodes);
+    if (const std::vector<MeshPiece> pieces = connected_pieces(model.mesh, rigid); pieces.size() > 1) {
+      std::vector<Index> sizes;
+      for (const auto& piece : pieces) sizes.push_back(piece.elements);
+      const auto at = model.mesh.nodes.col(pieces[1].node);
+      throw input_error(
+          "{}: the mesh is {} separate pieces ({} elements), joined neither by shared nodes nor by an rbe2 "
+          "interface; the second holds node {} at ({:.6g}, {:.6g}, {:.6g}) m: each piece would move free of the "
+          "others; expected one connected solid (mesh each piece as a part of its own, or tie the pieces with an "
+          "rbe2 interface)",
+          spec.geometry.string(), pieces.size(), fmt::join(sizes, ", "), model.mesh.node_label(pieces[1].node), at[0],
+          at[1], at[2]);
+    }
+  }
   model.coupling = build_coupling(model.mesh, model.interfaces);
   model.mass = mass_properties(model.mesh.nodes, model.matrices.mass);
   if (!(std::isfinite(model.mass.mass) && model.mass.mass > 0.0)) {

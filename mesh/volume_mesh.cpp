@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
 #include <span>
 
 namespace shimmy::mesh {
@@ -93,6 +96,73 @@ std::vector<bool> boundary_nodes(const VolumeMesh& mesh) {
     i = j;
   }
   return on_boundary;
+}
+
+CoincidentNodes coincident_nodes(const VolumeMesh& mesh, double tolerance) {
+  CoincidentNodes out;
+  const Index n = mesh.n_nodes();
+  if (n < 2 || !(tolerance > 0.0)) return out;
+  // Cells of the tolerance's size: nodes within it lie in the same cell or in neighbours.
+  // The cell indices stay far from the 64-bit limit (coordinates are below 10 km here).
+  const double largest = mesh.nodes.cwiseAbs().maxCoeff();
+  const double h = std::max(tolerance, 1e-15 * largest);
+  using Key = std::array<std::int64_t, 3>;
+  std::vector<std::pair<Key, Index>> cells(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) {
+    Key k{};
+    for (int d = 0; d < 3; ++d) k[d] = static_cast<std::int64_t>(std::floor(mesh.nodes(d, i) / h));
+    cells[static_cast<std::size_t>(i)] = {k, i};
+  }
+  std::sort(cells.begin(), cells.end());
+  const auto by_key = [](const std::pair<Key, Index>& a, const std::pair<Key, Index>& b) { return a.first < b.first; };
+  for (const auto& [key, i] : cells) {
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const std::pair<Key, Index> probe{{key[0] + dx, key[1] + dy, key[2] + dz}, 0};
+          const auto [lo, hi] = std::equal_range(cells.begin(), cells.end(), probe, by_key);
+          for (auto it = lo; it != hi; ++it) {
+            const Index j = it->second;
+            if (j <= i) continue;  // each pair once
+            const double d = (mesh.nodes.col(i) - mesh.nodes.col(j)).norm();
+            if (d > tolerance) continue;
+            if (out.pairs++ == 0) {
+              out.first = i;
+              out.second = j;
+              out.distance = d;
+            }
+          }
+        }
+  }
+  return out;
+}
+
+std::vector<MeshPiece> connected_pieces(const VolumeMesh& mesh, const std::vector<std::vector<Index>>& ties) {
+  std::vector<Index> parent(static_cast<std::size_t>(mesh.n_nodes()));
+  std::iota(parent.begin(), parent.end(), Index{0});
+  const auto find = [&](Index a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];  // path halving
+    return a;
+  };
+  const auto unite = [&](Index a, Index b) { parent[find(a)] = find(b); };
+  for (const auto& block : mesh.blocks)
+    for (Index e = 0; e < block.size(); ++e)
+      for (Index k = 1; k < block.connectivity.rows(); ++k) unite(block.connectivity(k, e), block.connectivity(0, e));
+  for (const auto& tie : ties)
+    for (const Index node : tie) unite(node, tie.front());
+  std::map<Index, MeshPiece> pieces;  // by root
+  for (const auto& block : mesh.blocks)
+    for (Index e = 0; e < block.size(); ++e) {
+      MeshPiece& piece = pieces[find(block.connectivity(0, e))];
+      ++piece.elements;
+      if (piece.node < 0) piece.node = block.connectivity(0, e);
+    }
+  std::vector<MeshPiece> out;
+  out.reserve(pieces.size());
+  for (const auto& [root, piece] : pieces) out.push_back(piece);
+  std::stable_sort(out.begin(), out.end(),
+                   [](const MeshPiece& a, const MeshPiece& b) { return a.elements > b.elements; });
+  return out;
 }
 
 }  // namespace shimmy::mesh

@@ -41,6 +41,27 @@ struct VolumeMesh {
 /// connectivity and node sets; returns the number removed.
 Index remove_unreferenced_nodes(VolumeMesh& mesh);
 
+/// Distinct nodes closer than a tolerance: an unmerged seam, where elements meet without
+/// sharing their nodes (two volumes meshed apart, a crack). The part is softer there than
+/// the solid it models, or comes apart.
+struct CoincidentNodes {
+  Index pairs = 0;                ///< how many pairs of nodes lie within the tolerance
+  Index first = -1, second = -1;  ///< the first such pair (node indices)
+  double distance = 0.0;          ///< their distance [m]
+};
+/// The pairs of distinct nodes at most `tolerance` [m] apart (tolerance > 0).
+[[nodiscard]] CoincidentNodes coincident_nodes(const VolumeMesh& mesh, double tolerance);
+
+/// A connected piece of a mesh: elements joined through shared nodes, or through a group
+/// of `connected_pieces`' ties (such as the patch of a rigid interface).
+struct MeshPiece {
+  Index elements = 0;
+  Index node = -1;  ///< one of its nodes, for messages
+};
+/// The mesh's pieces, the largest first (one for a connected mesh).
+[[nodiscard]] std::vector<MeshPiece> connected_pieces(const VolumeMesh& mesh,
+                                                      const std::vector<std::vector<Index>>& ties = {});
+
 /// Boundary faces' nodes: the nodes on faces that belong to exactly one element.
 /// Returns a flag per node (n_nodes).
 [[nodiscard]] std::vector<bool> boundary_nodes(const VolumeMesh& mesh);

@@ -2,6 +2,7 @@
 #include "io/error.h"
 #include "mesh/assembly.h"
 #include "mesh/shape_functions.h"
+#include "mesh/volume_mesh.h"
 #include "tests/support/box_mesh.h"
 
 #include <gtest/gtest.h>
@@ -52,6 +53,49 @@ TEST(ShapeFunctions, InterpolateAndDifferentiateCorrectly) {
   check_shape<Tet10Shape>(ElementType::tet10);
   check_shape<Hex8Shape>(ElementType::hex8);
   check_shape<Hex20Shape>(ElementType::hex20);
+}
+
+// Seams and pieces: a sound mesh has neither; a copy of a node within the tolerance is one
+// pair, wherever it falls among the search's cells; a shifted copy of the mesh is a second
+// piece until a tie joins them.
+TEST(MeshTopology, CoincidentNodesAndConnectedPieces) {
+  for (ElementType type : k_all_types) {
+    SCOPED_TRACE(element_name(type));
+    VolumeMesh m = test::box_mesh(type, Vector3(1.0, 0.8, 0.6), {3, 3, 3}, 0.25, 7);
+    const double tol = 1e-6;
+    EXPECT_EQ(coincident_nodes(m, tol).pairs, 0);
+    const auto one = connected_pieces(m);
+    ASSERT_EQ(one.size(), 1u);
+    EXPECT_EQ(one[0].elements, m.n_elements());
+    const Index n = m.n_nodes();
+    for (const Index k : {Index{0}, n / 2, n - 1}) {
+      for (const double d : {0.5 * tol, 0.999 * tol, 1.5 * tol}) {
+        VolumeMesh c = m;
+        c.nodes.conservativeResize(3, n + 1);
+        c.nodes.col(n) = m.nodes.col(k) + Vector3(d, -0.3 * d, 0.2 * d).normalized() * d;
+        const CoincidentNodes seam = coincident_nodes(c, tol);
+        EXPECT_EQ(seam.pairs, d <= tol ? 1 : 0) << "node " << k << " at " << d;
+        if (seam.pairs == 1) {
+          EXPECT_EQ(seam.first, std::min(k, n));
+          EXPECT_EQ(seam.second, n);
+          EXPECT_NEAR(seam.distance, d, 1e-15);
+        }
+      }
+    }
+    // A second copy of the mesh, 2 m along x.
+    VolumeMesh two = m;
+    two.nodes.conservativeResize(3, 2 * n);
+    two.nodes.rightCols(n) = m.nodes.colwise() + Vector3(2.0, 0.0, 0.0);
+    ElementBlock copy = m.blocks.front();
+    copy.connectivity.array() += n;
+    two.blocks.push_back(copy);
+    const auto apart = connected_pieces(two);
+    ASSERT_EQ(apart.size(), 2u);
+    EXPECT_EQ(apart[0].elements, m.n_elements());
+    EXPECT_EQ(apart[1].elements, m.n_elements());
+    EXPECT_EQ(connected_pieces(two, {{0, n}}).size(), 1u);
+    EXPECT_EQ(coincident_nodes(two, tol).pairs, 0);
+  }
 }
 
 // Patch test: boundary nodes follow u = a + B x; interior nodes must follow it exactly.

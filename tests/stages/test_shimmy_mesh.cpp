@@ -282,6 +282,42 @@ TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
   EXPECT_NE(good.err.find("the deck's 1 *BOUNDARY line is not used"), std::string::npos) << good.err;
 }
 
+TEST_F(MeshStage, UnmergedSeamsAndSeparatePiecesAreRefused) {
+  // Two tetrahedra on the face (2, 3, 4), in mm; an rbe2 patch on the plane z = 0.
+  const std::string corners = "*NODE\n1, 0, 0, 0\n2, 10, 0, 0\n3, 0, 10, 0\n4, 0, 0, 10\n5, 10, 10, 10\n";
+  const std::string deck = corners + "*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n2, 2, 3, 4, 5\n";
+  const std::string base =
+      "name = \"pair\"\n[geometry]\nfile = \"pair.inp\"\nunit = \"mm\"\n[material]\nname = \"steel\"\nE = 2.0e11\n"
+      "nu = 0.3\nrho = 7850.0\n[interfaces.base]\nmaster = [15.0, 5.0, 0.0]\ndofs = \"all\"\ncoupling = \"rbe2\"\n"
+      "[interfaces.base.select]\nkind = \"box\"\nmin = [-1.0, -1.0, -0.1]\nmax = [31.0, 11.0, 0.1]\n";
+  write(dir / "pair.inp", deck);
+  write(dir / "part.toml", base);
+  const StageRun good = run_mesh(dir, "part.toml -o pair.fe.h5");
+  ASSERT_EQ(good.code, 0) << good.err;
+  // The pair's mass: tetrahedra of 1000/6 and 2000/6 mm^3.
+  EXPECT_NEAR(mesh::read_fe_file(dir / "pair.fe.h5").mass.mass, 7850.0 * 500e-9, 1e-15);
+  // The second element on copies of the face's nodes (6, 7, 8 at the places of 2, 3, 4): a
+  // seam, across which the elements share no node. A seam through part of a bar's section
+  // lowered its first mode by 40 % with exit code 0.
+  write(dir / "pair.inp", corners +
+                              "6, 10, 0, 0\n7, 0, 10, 0\n8, 0, 0, 10\n*ELEMENT, TYPE=C3D4\n1, 1, 2, 3, 4\n"
+                              "2, 6, 7, 8, 5\n");
+  expect_failure(base, {"pair.inp: nodes", "0 m apart", "(and 2 more such pairs)",
+                        "coincident nodes that are not "
+                        "merged"});
+  // The second tetrahedron 20 mm away: two pieces. The rbe2 patch (z = 0) reaches both and
+  // joins them rigidly; an rbe3 patch does not, and then the second piece floats free (the
+  // reduction failed on its six extra rigid-body motions, saying only that it found none).
+  write(dir / "pair.inp", corners +
+                              "6, 20, 0, 0\n7, 30, 0, 0\n8, 20, 10, 0\n9, 20, 0, 10\n*ELEMENT, TYPE=C3D4\n"
+                              "1, 1, 2, 3, 4\n2, 6, 7, 8, 9\n");
+  const StageRun joined = run_mesh(dir, "part.toml -o joined.fe.h5");
+  EXPECT_EQ(joined.code, 0) << joined.err;
+  expect_failure(replace(base, "coupling = \"rbe2\"", "coupling = \"rbe3\""),
+                 {"pair.inp: the mesh is 2 separate pieces (1, 1 elements)", "node 6 at (0.02, 0, 0) m",
+                  "expected one connected solid"});
+}
+
 TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
   expect_failure(replace(good_part(), "radius = 15.0", "radius = 0.001"),
                  {"part.toml:24: [interfaces.tip]", "interface 'tip'", "matches no"});
