@@ -52,7 +52,7 @@ std::optional<SpecialPoint> bogdanov_takens_near(const System& system, HopfProbl
       if (!bnext) break;
       const double fb = psi(*bnext);
       if (fa * fb <= 0) {
-        auto at = locate_zero(cont, a, fa, fb, bnext->step, psi, options.locate.tolerance);
+        const auto at = locate_zero(cont, a, fa, fb, bnext->step, psi, options.locate.tolerance).at;
         if (!at) return std::nullopt;
         SpecialPoint sp;
         sp.type = PointType::bogdanov_takens;
@@ -240,6 +240,27 @@ Branch run_curve(const System& system, ProblemT& problem, const CurveStart& star
     }
     br.special.push_back(std::move(sp));
   };
+  // A search's result between the points `from` and `to`: the located point, or where the
+  // search could not locate it, the point detected with its bracket in the first parameter
+  // (a value near it is not its place).
+  auto special_found = [&](PointType type, const detail::Found& found, const CurvePoint& from, const CurvePoint& to,
+                           const std::string& note) {
+    if (found.at) {
+      special(type, *found.at, note);
+      return;
+    }
+    const CurvePoint& lo = found.before ? *found.before : from;
+    const CurvePoint& hi = found.after ? *found.after : to;
+    const std::size_t before = br.special.size();
+    special(type, lo, note);
+    if (br.special.size() == before) return;  // outside the range
+    SpecialPoint& sp = br.special.back();
+    sp.located = false;
+    const double a = problem.parameters(lo.x)[first], b = problem.parameters(hi.x)[first];
+    sp.bracket_lo = std::min(a, b);
+    sp.bracket_hi = std::max(a, b);
+    sp.note = note + "; detected, not located (the corrector failed near it)";
+  };
   CurvePoint first_point;
   first_point.x = start.x;
   first_point.tangent = start.tangent;
@@ -328,25 +349,26 @@ Branch run_curve(const System& system, ProblemT& problem, const CurveStart& star
           break;
         }
         if (!stop && std::isfinite(tc.l1) && std::isfinite(tn.l1) && tc.l1 * tn.l1 < 0) {
-          auto at = locate_zero(
+          const auto found = locate_zero(
               cont, current, tc.l1, tn.l1, h, [&](const CurvePoint& c) { return tests_at(c).l1; }, tol);
-          if (at) special(PointType::bautin, *at, "the first Lyapunov coefficient vanishes");
+          special_found(PointType::bautin, found, current, *next, "the first Lyapunov coefficient vanishes");
         }
         if (!stop && tc.det_sign != tn.det_sign && tc.det_sign != 0 && tn.det_sign != 0) {
           // A real eigenvalue crosses zero while the pair stays on the axis; bisect on the sign.
-          const auto at = bisect_sign(
+          const auto found = bisect_sign(
               cont, current, h, tc.det_sign,
               [&](const CurvePoint& q) {
                 return jacobian_det_sign(system, q.x.head(n), problem.parameters(q.x), sparse);
               },
               tol);
-          if (at) special(PointType::zero_hopf, *at, "a real eigenvalue crosses zero on the Hopf curve");
+          special_found(PointType::zero_hopf, found, current, *next,
+                        "a real eigenvalue crosses zero on the Hopf curve");
         }
       } else {
         if (tc.bt * tn.bt < 0) {
-          auto at = locate_zero(
+          const auto found = locate_zero(
               cont, current, tc.bt, tn.bt, h, [&](const CurvePoint& c) { return tests_at(c).bt; }, tol);
-          if (at) special(PointType::bogdanov_takens, *at, "w^T B v vanishes on the fold curve");
+          special_found(PointType::bogdanov_takens, found, current, *next, "w^T B v vanishes on the fold curve");
         }
       }
     }

@@ -51,7 +51,8 @@ std::optional<CurvePoint> land_on_bound(Continuation& cont, const CurvePoint& fr
   // The bound's fraction of the step, widened a little: the corrector moves the points.
   const double h = std::min(1.0, 1.05 * fa / (fa - fb)) * past.step + 1e-300;
   auto at = locate_zero(
-      cont, from, fa, fb, h, [&](const CurvePoint& q) { return q.x[c] - bound; }, 1e-13);
+                cont, from, fa, fb, h, [&](const CurvePoint& q) { return q.x[c] - bound; }, 1e-13)
+                .last;
   if (!at || std::abs(at->x[c] - bound) > 1e-8 * (std::abs(bound) + cont.scale()[c])) return std::nullopt;
   return at;
 }

@@ -27,54 +27,83 @@ int augmented_det_sign(const SparseMatrix& jac, const Vector& tangent, bool spar
 /// Sign of det F_u: changes at folds.
 int jacobian_det_sign(const System& system, const Vector& u, const Vector& p, bool sparse);
 
+/// What a search along a curve for a special point found.
+struct Found {
+  /// The corrected point within the tolerance of the change: empty when the corrector failed
+  /// on the way or the iterations ran out (the point is detected, not located: a value near
+  /// it is not reported as its place).
+  std::optional<CurvePoint> at;
+  /// The corrected points nearest the change on either side (empty: the search's own ends),
+  /// which bracket it in any case.
+  std::optional<CurvePoint> before, after;
+  /// The last corrected point, located or not (land_on_bound judges it itself).
+  std::optional<CurvePoint> last;
+};
+
 /// Illinois (modified regula falsi) on a scalar test along the curve, s in [0, h] from `a`.
 template <typename Test>
-std::optional<CurvePoint> locate_zero(Continuation& cont, const CurvePoint& a, double fa, double fb, double h,
-                                      Test test, double tolerance) {
+Found locate_zero(Continuation& cont, const CurvePoint& a, double fa, double fb, double h, Test test,
+                  double tolerance) {
   double s0 = 0.0, s1 = h;
   double f0 = fa, f1 = fb;
-  std::optional<CurvePoint> best;
+  Found found;
   int side = 0;
   for (int it = 0; it < 60; ++it) {
     const double s = (f1 * s0 - f0 * s1) / (f1 - f0);
     auto p = cont.point_at(a, s);
-    if (!p) return best;
+    if (!p) return found;
     const double f = test(*p);
-    best = p;
-    if (std::abs(s1 - s0) < tolerance || f == 0.0) return best;
+    found.last = p;
+    if (std::abs(s1 - s0) < tolerance || f == 0.0) {
+      found.at = std::move(p);
+      return found;
+    }
     if ((f > 0) == (f1 > 0)) {
       s1 = s;
       f1 = f;
       if (side == -1) f0 *= 0.5;
       side = -1;
+      found.after = std::move(p);
     } else {
       s0 = s;
       f0 = f;
       if (side == +1) f1 *= 0.5;
       side = +1;
+      found.before = std::move(p);
     }
-    if (std::abs(s1 - s0) < tolerance) return best;
+    if (std::abs(s1 - s0) < tolerance) {
+      found.at = found.last;
+      return found;
+    }
   }
-  return best;
+  return found;
 }
 
 /// Bisection on a sign that changes between `a` (sign `sign_a`) and arclength h along its
-/// tangent (determinant signs have no useful magnitude for regula falsi); returns the last
-/// corrected point, within `tolerance` (relative to |x|) of the change.
+/// tangent (determinant signs have no useful magnitude for regula falsi): located within
+/// `tolerance` (relative to |x|) of the change, or, where the corrector fails on the way
+/// (at a branch point the bordered Jacobian is singular, and Newton fails near it), only
+/// bracketed by the corrected points nearest it.
 template <typename SignAt>
-std::optional<CurvePoint> bisect_sign(Continuation& cont, const CurvePoint& a, double h, int sign_a, SignAt sign_at,
-                                      double tolerance) {
+Found bisect_sign(Continuation& cont, const CurvePoint& a, double h, int sign_a, SignAt sign_at, double tolerance) {
   double s0 = 0.0, s1 = h;
-  std::optional<CurvePoint> at;
+  Found found;
   const double size = cont.distance(a.x, Vector::Zero(a.x.size()));
   for (int it = 0; it < 60 && s1 - s0 > tolerance * (1.0 + size); ++it) {
     const double s = 0.5 * (s0 + s1);
     auto q = cont.point_at(a, s);
-    if (!q) break;
-    (sign_at(*q) == sign_a ? s0 : s1) = s;
-    at = std::move(q);
+    if (!q) return found;
+    found.last = q;
+    if (sign_at(*q) == sign_a) {
+      s0 = s;
+      found.before = std::move(q);
+    } else {
+      s1 = s;
+      found.after = std::move(q);
+    }
   }
-  return at;
+  if (s1 - s0 <= tolerance * (1.0 + size)) found.at = found.last ? found.last : std::optional<CurvePoint>(a);
+  return found;
 }
 
 /// The corrected point where component `c` of the curve equals `bound`, between `from`

@@ -523,16 +523,25 @@ class EquilibriumDriver {
   void record_branch_point(const Sample& a, const Sample& b) {
     const double h = cont_.distance(b.point.x, a.point.x);
     auto test = [&](const CurvePoint& q) { return augmented_det_sign(problem_, q.x, q.tangent); };
-    // The sign alone brackets; bisect on it to the locate tolerance in arclength.
-    const auto at = bisect_sign(cont_, a.point, h, a.det_sign, test, options_.locate.tolerance);
+    // The sign alone brackets; bisect on it to the locate tolerance in arclength. Newton
+    // fails near a branch point (the bordered Jacobian is singular there): the point is
+    // then detected with the bracket the bisection reached, not placed at its last point
+    // (which had been reported as located, 0.0156 m/s from the castering wheel's V = 0).
+    const auto found = bisect_sign(cont_, a.point, h, a.det_sign, test, options_.locate.tolerance);
     SpecialPoint sp;
     sp.type = PointType::branch_point;
     sp.index = static_cast<int>(branch_.u.size()) - 1;
-    const CurvePoint& q = at ? *at : b.point;
+    const CurvePoint& lo = found.before ? *found.before : a.point;
+    const CurvePoint& hi = found.after ? *found.after : b.point;
+    const CurvePoint& q = found.at ? *found.at : lo;
     sp.u = q.x.head(n_);
     sp.p = parameters(q.x);
     sp.mode = q.tangent.cast<Complex>();  // the branch's own tangent, for branch switching
-    sp.located = at.has_value();
+    sp.located = found.at.has_value();
+    sp.bracket_lo = std::min(lo.x[n_], hi.x[n_]);
+    sp.bracket_hi = std::max(lo.x[n_], hi.x[n_]);
+    if (!sp.located)
+      sp.note = fmt::format("detected; the corrector failed within {:.3g} of it", sp.bracket_hi - sp.bracket_lo);
     add_special(std::move(sp));
   }
 

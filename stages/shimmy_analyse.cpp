@@ -286,11 +286,12 @@ analyse::BranchOptions branch_options(const Common& c, const ContinueOptions& o,
         "it, and --min-step is {:g})",
         o.to, range, o.parameter, from, 10.0 * o.min_step, o.min_step);
   bo.continuation.max_points = o.max_points;
-  bo.continuation.parameter_min = std::min(from, o.to);
-  bo.continuation.parameter_max = std::max(from, o.to);
-  // Start a little inside the range: the starting value is itself a bound.
-  bo.continuation.parameter_min -= 1e-12 * (1 + range);
-  bo.continuation.parameter_max += 1e-12 * (1 + range);
+  // The range from a little behind the start (the starting value is itself a bound) to
+  // --to exactly: the last point lands on the value asked for (it had landed 1e-12 of the
+  // range past it, c_yaw = -2.1e-11 on a damping that cannot be negative).
+  const double behind = 1e-12 * (1 + range);
+  bo.continuation.parameter_min = o.to > from ? from - behind : o.to;
+  bo.continuation.parameter_max = o.to > from ? o.to : from + behind;
   bo.continuation.direction = o.to > from ? +1 : -1;
   bo.eigen = eigen_options(c);
   bo.lyapunov = !o.no_lyapunov;

@@ -395,6 +395,41 @@ TEST(CasteringWheel, ContinuationInSpeedFindsTheRouthHurwitzHopfPoints) {
   EXPECT_EQ(br.unstable.back(), 0);
 }
 
+// Through V = 0 the aligning-moment lag -V/sigma crosses zero with F_V = 0 on the straight
+// branch: a branch point at V = 0 exactly. Newton fails near it (the bordered Jacobian is
+// singular there), so the bisection stops short: the point must then be reported detected,
+// with a bracket that holds V = 0, not placed at the bisection's last point (it had been
+// "located" at V = 0.015625, and at -0.015625 from the other side).
+TEST(CasteringWheel, BranchPointAtZeroSpeedIsLocatedOrBracketedNeverMisplaced) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
+  for (const double from : {5.0, -5.0}) {
+    SCOPED_TRACE(fmt::format("from V = {}", from));
+    Vector p = as_vector(s.model().model().parameter_values());
+    p[0] = from;
+    Vector u = as_vector(s.model().initial_state());
+    ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+    analyse::BranchOptions o;
+    o.continuation.parameter_min = -5.0 - 1e-9;
+    o.continuation.parameter_max = 5.0 + 1e-9;
+    o.continuation.direction = from > 0 ? -1 : +1;
+    o.continuation.max_step = 1.0;
+    const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+    std::vector<const analyse::SpecialPoint*> bp;
+    for (const auto& sp : br.special)
+      if (sp.type == analyse::PointType::branch_point) bp.push_back(&sp);
+    ASSERT_EQ(bp.size(), 1u);
+    if (bp[0]->located) {
+      EXPECT_NEAR(bp[0]->p[0], 0.0, 1e-9);
+    } else {
+      EXPECT_LE(bp[0]->bracket_lo, 0.0);
+      EXPECT_GE(bp[0]->bracket_hi, 0.0);
+      EXPECT_LT(bp[0]->bracket_hi - bp[0]->bracket_lo, 0.1) << "the bisection's bracket, not the step's";
+    }
+    EXPECT_LE(bp[0]->bracket_lo, bp[0]->p[0]);
+    EXPECT_GE(bp[0]->bracket_hi, bp[0]->p[0]);
+  }
+}
+
 TEST(CasteringWheel, HopfCurveInSpeedAndDampingIsTheRouthHurwitzBoundary) {
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
   const analyse::Branch br = speed_branch(s, 10.0);
