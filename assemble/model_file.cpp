@@ -265,7 +265,17 @@ class Reader {
       b.flexible = d;
       b.mass = Value::of(d->mass);
       b.inertia = {Value::of(d->inertia(0, 0)), Value::of(d->inertia(1, 1)), Value::of(d->inertia(2, 2))};
+      for (const char* key : {"mass", "inertia"})
+        if (t.has(key))
+          throw input_error(
+              "{}: a flexible body's mass and inertia come from its mode set ({:g} kg from {}); expected no '{}' key "
+              "(change the part's density or geometry in its part file instead)",
+              t.where(key), d->mass, modes, key);
     } else {
+      if (t.has("keep") || t.has("modal_damping"))
+        throw input_error("{}: '{}' is for a flexible body (one with 'modes'); body '{}' is rigid",
+                          t.where(t.has("keep") ? "keep" : "modal_damping"), t.has("keep") ? "keep" : "modal_damping",
+                          name);
       b.mass = value(t, "mass", "kg", 1e-300, 1e300);
       b.inertia = value3(t, "inertia", "kg m^2", 1e-300, 1e300);
       check_principal_moments(t, b.inertia);
@@ -301,6 +311,11 @@ class Reader {
     const bool flexible = m.body >= 0 && model_.bodies[m.body].flexible;
     if (flexible) {
       const auto& names = model_.bodies[m.body].flexible->interfaces;
+      if (t.has("position") && !t.has("interface"))
+        throw input_error(
+            "{}: a marker on flexible body '{}' sits at one of its interfaces: expected 'interface' (one of: {}), not "
+            "'position'",
+            t.where("position"), body, fmt::join(names, ", "));
       const std::string iface = t.string("interface");
       const auto it = std::find(names.begin(), names.end(), iface);
       if (it == names.end())
@@ -308,6 +323,11 @@ class Reader {
                           fmt::join(names, ", "));
       m.interface = static_cast<int>(it - names.begin());
     } else {
+      if (t.has("interface"))
+        throw input_error(
+            "{}: 'interface' places a marker on a flexible body; body '{}' is {}: expected 'position' [m] in its "
+            "frame",
+            t.where("interface"), body, m.body < 0 ? "the ground" : "rigid");
       m.position = position_or_zero(t, "position");
     }
     m.axes = axes(t, "x", "z");
@@ -394,6 +414,11 @@ class Reader {
     ty.relaxation_length = value(t, "relaxation_length", "m", 1e-300, 1e300);
     ty.pneumatic_trail = value_or(t, "pneumatic_trail", 0.0, "m", -1e300, 1e300);
     ty.speed = value(t, "speed", "m/s", -1e300, 1e300);
+    if (t.has("load") && (t.has("radial_stiffness") || t.has("radial_damping")))
+      throw input_error(
+          "{}: a tire either carries a prescribed 'load' or deflects on 'radial_stiffness' (and 'radial_damping'); "
+          "expected one of the two, not both",
+          t.where(t.has("radial_stiffness") ? "radial_stiffness" : "radial_damping"));
     if (t.has("load")) {
       ty.prescribed_load = true;
       ty.load = value(t, "load", "N", 1e-300, 1e300);

@@ -131,7 +131,10 @@ std::string TomlTable::where() const {
   return fmt::format("{}:{}: [{}]", file_, line_of(*table_), context_.empty() ? "top level" : context_);
 }
 
-bool TomlTable::has(const std::string& key) const { return table_->contains(key); }
+bool TomlTable::has(const std::string& key) const {
+  asked_.insert(key);
+  return table_->contains(key);
+}
 
 bool TomlTable::is_string(const std::string& key) const {
   const toml::node* node = table_->get(key);

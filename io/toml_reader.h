@@ -34,6 +34,9 @@ class TomlTable {
  public:
   TomlTable(const toml::table& table, std::string file, std::string context);
 
+  /// Whether the key is present. Asking makes it a key the reader knows: finish() offers
+  /// it for a misspelt one (an optional key the file leaves out had been missing from
+  /// "expected one of", and from "did you mean").
   [[nodiscard]] bool has(const std::string& key) const;
   /// True when the key is present and holds a string.
   [[nodiscard]] bool is_string(const std::string& key) const;
@@ -90,7 +93,7 @@ class TomlTable {
   const toml::table* table_;
   std::string file_;
   std::string context_;
-  std::set<std::string> asked_;
+  mutable std::set<std::string> asked_;  // the keys the reader looked for (has() included)
 };
 
 }  // namespace shimmy::io

@@ -389,6 +389,22 @@ TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   EXPECT_EQ(b2.code, 1);
   EXPECT_NE(b2.err.find("no interface 'tip'"), std::string::npos) << b2.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
+  // Keys of a rigid body on the flexible one, and a position for a marker on it: each said
+  // for what it is (they had been "unknown key", listing the keys the reader had read).
+  for (const auto& [from, to, needle] :
+       {std::tuple{"modes = \"bar.modes.h5\"", "modes = \"bar.modes.h5\"\nmass = 1.0",
+                   "a flexible body's mass and inertia come from its mode set"},
+        std::tuple{
+            "interface = \"root\"", "position = [0.0, 0.0, 0.0]",
+            "a marker on flexible body 'bar' sits at one of its interfaces: expected 'interface' (one of: root)"}}) {
+    bad = kClamped;
+    bad.replace(bad.find(from), std::string(from).size(), to);
+    test::write(dir / "bad.toml", bad);
+    const auto b = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "bad.toml -o bad.h5");
+    EXPECT_EQ(b.code, 1);
+    EXPECT_NE(b.err.find(needle), std::string::npos) << b.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
+  }
 }
 
 TEST_F(FlexibleBar, TheModeSetsDampingIsTheBodysUnlessTheModelFileGivesOne) {

@@ -46,6 +46,17 @@ TEST(TomlReader, AMisspeltKeyIsNamedWithTheKeyItProbablyMeant) {
     (void)t.number_or("length", 1.0);
   });
   EXPECT_NE(unknown.find("in.toml:2: unknown key 'lenght' (did you mean 'length'?)"), std::string::npos) << unknown;
+  // An optional key the reader only asks about (has(), as the model file's readers do for
+  // keys that switch a branch): known too. 'dampng' had been listed with "expected one of:
+  // free_length, i, j, stiffness, type" and no guess.
+  const std::string asked = error_of("stiffness = 1.0\ndampng = 2.0\n", [](TomlTable& t) {
+    (void)t.number("stiffness");
+    if (t.has("damping")) (void)t.number("damping");
+  });
+  EXPECT_NE(
+      asked.find("in.toml:2: unknown key 'dampng' (did you mean 'damping'?); expected one of: damping, stiffness"),
+      std::string::npos)
+      << asked;
   // Far from every known key: no guess.
   EXPECT_EQ(error_of("a = 1.0\nzzzzzz = 2\n", [](TomlTable& t) { (void)t.number("a"); }).find("did you mean"),
             std::string::npos);

@@ -206,6 +206,17 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
                  {"redundant constraints", "joint 'again'", "5 of its 5"});
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
+  // A misspelt optional key is named with the key meant, which the list of keys holds
+  // (it had listed only the keys the file has).
+  expect_failure(replace(caster, "damping = \"c_yaw\"", "dampng = \"c_yaw\""),
+                 {"bad.toml:", "unknown key 'forces.yaw_damper.dampng' (did you mean 'forces.yaw_damper.damping'?)",
+                  "damper_curve, damper_scale, damping"});
+  expect_failure(replace(caster, "gravity =", "gravty ="), {"unknown key 'gravty' (did you mean 'gravity'?)"});
+  // Keys that belong to another kind of body, marker or tire: said for what they are.
+  expect_failure(replace(caster, "mass = 10.0", "mass = 10.0\nkeep = [1]"),
+                 {"bodies.fork.keep", "'keep' is for a flexible body (one with 'modes'); body 'fork' is rigid"});
+  expect_failure(replace(caster, "marker = \"contact\"", "marker = \"contact\"\nradial_stiffness = 2e5"),
+                 {"tires.wheel.radial_stiffness", "either carries a prescribed 'load' or deflects on"});
   // Curves whose spline overflows (they assembled into a model that evaluated to NaN).
   const std::string spring = "\n[forces.spr]\ntype = \"translational\"\ni = \"pivot_ground\"\nj = \"contact\"\n";
   expect_failure(caster + spring + "spring_curve = { x = [0.0, 1e-300, 2e-300], y = [0.0, 1.0, 0.0] }\n",
