@@ -8,6 +8,7 @@
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <chrono>
@@ -115,6 +116,62 @@ Vector derivative_guess(const System& system, const Vector& u, const Vector& p) 
   Vector up = Vector::Zero(n);
   for (std::size_t r = 0; r < idx.size(); ++r) up[idx[r]] = x[r];
   return up;
+}
+
+int project_onto_constraints(const System& system, Vector& u, const Vector& p) {
+  const int n = system.dimension();
+  const auto diff = differential_components(system, u, p);
+  const SparseMatrix b = system.mass(u, p);
+  std::vector<bool> differential_row(static_cast<std::size_t>(n), false);
+  for (int j = 0; j < b.cols(); ++j)
+    for (SparseMatrix::InnerIterator it(b, j); it; ++it)
+      if (it.value() != 0.0) differential_row[static_cast<std::size_t>(it.row())] = true;
+  std::vector<int> rows, cols;
+  for (int i = 0; i < n; ++i) {
+    if (!differential_row[static_cast<std::size_t>(i)]) rows.push_back(i);
+    if (diff[static_cast<std::size_t>(i)]) cols.push_back(i);
+  }
+  if (rows.empty() || cols.empty()) return 0;
+  constexpr int k_max_iterations = 20;
+  double last = INFINITY;
+  for (int it = 0; it <= k_max_iterations; ++it) {
+    Vector f;
+    system.residual(u, p, f);
+    SparseMatrix fu;
+    system.jacobian(u, p, fu, nullptr);
+    // The algebraic rows, judged by the size of their terms (continuation's row scales).
+    const Vector scales = row_scales(fu, u);
+    Vector r(static_cast<Eigen::Index>(rows.size()));
+    double worst = 0.0;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      r[static_cast<Eigen::Index>(k)] = f[rows[k]];
+      worst = std::max(worst, std::abs(f[rows[k]]) / scales[rows[k]]);
+    }
+    if (!std::isfinite(worst)) throw numerical_error("simulate: the constraints are not finite at the perturbed start");
+    // Met to round-off, or no longer improving at round-off's level.
+    if (worst <= 1e-15 || (worst <= 1e-12 && worst >= 0.5 * last)) return it;
+    if (it == k_max_iterations) break;
+    last = worst;
+    const Matrix full(fu);
+    Matrix j(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols.size()));
+    Vector weight(static_cast<Eigen::Index>(cols.size()));
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      weight[static_cast<Eigen::Index>(c)] = std::abs(u[cols[c]]) + 1.0;
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        j(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(c)) =
+            full(rows[k], cols[c]) * weight[static_cast<Eigen::Index>(c)];
+    }
+    const Eigen::CompleteOrthogonalDecomposition<Matrix> cod(j);
+    if (cod.rank() < j.rows())
+      throw numerical_error(
+          "simulate: the perturbed start cannot be put on the constraints: {} of their {} equations are independent "
+          "there (redundant constraints)",
+          cod.rank(), j.rows());
+    const Vector step = cod.solve(r).cwiseProduct(weight);
+    for (std::size_t c = 0; c < cols.size(); ++c) u[cols[c]] -= step[static_cast<Eigen::Index>(c)];
+  }
+  throw numerical_error("simulate: the perturbed start could not be put on the constraints in {} iterations",
+                        k_max_iterations);
 }
 
 void SimulationOptions::validate() const {

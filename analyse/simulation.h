@@ -55,6 +55,14 @@ struct Trajectory {
 [[nodiscard]] Trajectory simulate(const System& system, const Vector& u0, const Vector& up0, const Vector& p,
                                   const SimulationOptions& options);
 
+/// Moves u onto the system's algebraic equations (the zero rows of B: a mechanical model's
+/// constraints, at position and velocity level in the stabilised form) by the least change
+/// of its differential components, each weighed by |u_j| + 1 (Gauss-Newton, minimum norm).
+/// A start along a mode, u* + a Re q, meets the constraints to first order only: IDA failed
+/// at t = 0 on the O(a^2) remainder from a = 3e-3 rad on. Returns the iterations taken;
+/// NumericalError when the equations cannot be met (redundant constraints).
+int project_onto_constraints(const System& system, Vector& u, const Vector& p);
+
 /// u' for a state whose multipliers are consistent: B_dd u'_d = F_d on the differential
 /// components, zero on the algebraic ones.
 [[nodiscard]] Vector derivative_guess(const System& system, const Vector& u, const Vector& p);
@@ -69,7 +77,7 @@ struct Classification {
   Behaviour behaviour = Behaviour::marginal;
   double growth = 1.0;        // peak amplitude in the last fifth / in the first fifth
   double amplitude = 0.0;     // peak amplitude in the last fifth
-  double frequency_hz = 0.0;  // from zero crossings in the last fifth
+  double frequency_hz = NAN;  // from zero crossings in the last fifth; NaN: fewer than three there (not measured)
 };
 
 /// Classifies the deviation s(t) = u_k(t) - reference (one component).

@@ -480,6 +480,15 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   u0.head(u.size()) = u + so.amplitude * q.real();
   up0.head(u.size()) = so.amplitude * (s.values[mode] * q).real();
   for (const auto& [state, rate] : ls.simulation_rates) u0[rate] = up0[state];  // s' = w_s
+  // On the constraints exactly (the mode meets them to first order: IDA failed at t = 0 from
+  // an amplitude of 3e-3 rad on), with the rates its differential equations give there.
+  if (!integ.identity_mass()) {
+    const int iterations = analyse::project_onto_constraints(integ, u0, p);
+    if (iterations > 0) {
+      up0 = analyse::derivative_guess(integ, u0, p);
+      spdlog::debug("simulate: the perturbed start put on the constraints in {} Gauss-Newton iterations", iterations);
+    }
+  }
   if (so.dt == 0.0) {
     // Enough samples to see the perturbed mode's cycles (and classify them).
     const double f = std::abs(s.values[mode].imag()) / (2 * M_PI);
@@ -539,18 +548,28 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   run.u = std::move(kept.u);
   progress.finish();
   const analyse::Classification cl = classifier.result();
+  // The amplitude in the signal's units, an Euler parameter also as the rotation simulate.csv
+  // shows (the summary gave 0.0272 where the table peaked at 3.1 deg); the frequency only
+  // where the last fifth of the run holds enough cycles to measure it (it said "0 Hz" of a
+  // pendulum swinging at 0.69 Hz).
+  const int e0 = ls.euler_scalar_of(signal);
+  const std::string amplitude =
+      e0 >= 0 ? fmt::format("{:.3g} (Euler parameter: {:.3g} deg)", cl.amplitude, 2.0 * cl.amplitude * 180.0 / M_PI)
+              : fmt::format("{:.3g}", cl.amplitude);
+  const std::string frequency =
+      std::isnan(cl.frequency_hz) ? std::string("frequency not measured: fewer than 3 zero crossings in the last fifth")
+                                  : fmt::format("{:.4g} Hz", cl.frequency_hz);
   spdlog::info(
       "simulation: {} steps ({} residuals, {} Jacobians) in {:.3f} s; perturbed mode {:.6g}{:+.6g}i (rightmost "
       "{:.6g}{:+.6g}i); "
-      "signal {}: {} (growth {:.3g}, amplitude {:.3g}, {:.4g} Hz)",
+      "signal {}: {} (growth {:.3g}, amplitude {}, {})",
       run.steps, run.residual_evaluations, run.jacobian_evaluations, run.seconds, s.values[mode].real(),
       s.values[mode].imag(), s.values[0].real(), s.values[0].imag(), ls.state_names[signal],
-      analyse::describe(cl.behaviour), cl.growth, cl.amplitude, cl.frequency_hz);
+      analyse::describe(cl.behaviour), cl.growth, amplitude, frequency);
   // 6. Files: simulate.csv and simulate.h5 appear together. An Euler parameter is written
   // as the rotation it stands for, in degrees (what an engineer reads off a yaw trace);
   // simulate.h5 keeps the states themselves.
   const std::filesystem::path csv = st.dir / "simulate.csv";
-  const int e0 = ls.euler_scalar_of(signal);
   io::OutputSet outputs;
   io::write_text_file(outputs.add(csv), [&](std::ostream& f) {
     f << "t," << (e0 >= 0 ? ls.motion_label(signal) + " [deg]" : ls.state_names[signal]) << "\n";

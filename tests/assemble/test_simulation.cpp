@@ -218,5 +218,62 @@ TEST(Simulation, CasteringWheelDecaysOutsideAndShimmiesInsideTheHopfSpeeds) {
   EXPECT_GT(inside.frequency_hz, 0.6 * f);
 }
 
+// A start along a mode meets the constraints to first order only: from a yaw amplitude of
+// 3e-3 on, IDA failed at t = 0. Projected, the algebraic equations hold to round-off, the
+// start moved by O(a^2) (a second-order remainder, not a first-order change of the mode),
+// and the run from a finite perturbation integrates, decaying at a stable speed.
+TEST(Simulation, APerturbedStartIsPutOnTheConstraints) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(caster_text(), "caster.toml")));
+  Vector p = as_vector(s.model().model().parameter_values());
+  p[s.parameter_index("V")] = 35.0;
+  Vector u = as_vector(s.model().initial_state());
+  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  analyse::SparseMatrix j;
+  s.jacobian(u, p, j, nullptr);
+  analyse::EigenOptions eo;
+  eo.method = analyse::EigenMethod::dense;
+  eo.vectors = true;
+  const analyse::Spectrum sp = analyse::pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
+  int k = 0;
+  while (sp.values[k].imag() <= 0) ++k;
+  analyse::CVector q = sp.vectors.col(k);
+  const int yaw = s.model().layout().q(0) + 6;
+  q /= q[yaw];
+  AutoDiffSystem<Multibody> g(Multibody(read_model_text(caster_text(), "caster.toml"), true));
+  const analyse::SparseMatrix b = g.mass(Vector::Zero(g.dimension()), p);
+  std::vector<bool> differential_row(static_cast<std::size_t>(g.dimension()), false);
+  for (int c = 0; c < b.cols(); ++c)
+    for (analyse::SparseMatrix::InnerIterator it(b, c); it; ++it) differential_row[it.row()] = true;
+  double moved_small = 0;
+  for (const double a : {3e-3, 3e-2}) {
+    SCOPED_TRACE(a);
+    Vector u0 = Vector::Zero(g.dimension());
+    u0.head(u.size()) = u + a * q.real();
+    const Vector before = u0;
+    auto worst = [&](const Vector& x) {
+      Vector f;
+      g.residual(x, p, f);
+      double w = 0;
+      for (int i = 0; i < g.dimension(); ++i)
+        if (!differential_row[i]) w = std::max(w, std::abs(f[i]));
+      return w;
+    };
+    EXPECT_GT(worst(u0), 1e-9);  // the first-order start misses the constraints
+    EXPECT_GT(analyse::project_onto_constraints(g, u0, p), 0);
+    EXPECT_LT(worst(u0), 1e-13);
+    const double moved = (u0 - before).cwiseAbs().maxCoeff();
+    EXPECT_LT(moved, 10 * a * a);
+    if (a == 3e-3)
+      moved_small = moved;
+    else
+      EXPECT_GT(moved, 30.0 * moved_small) << "quadratic in the amplitude: 100 times for 10 times a";
+    analyse::SimulationOptions o;
+    o.t_end = 2.0;
+    o.output_interval = 0.004;
+    const analyse::Trajectory run = analyse::simulate(g, u0, analyse::derivative_guess(g, u0, p), p, o);
+    EXPECT_EQ(analyse::classify(run, yaw, u[yaw]).behaviour, analyse::Behaviour::decaying);
+  }
+}
+
 }  // namespace
 }  // namespace shimmy::assemble
