@@ -375,11 +375,25 @@ analyse::Spectrum modes(const Setup& st) {
 
 /// The motion that dominates mode shape q: the differential state with the largest
 /// component among those that are a motion (not a multiplier, a force); -1 when none is.
+/// Where every motion is round-off beside the shape's largest differential state, that
+/// state: a tire's relaxation mode moves no body (its largest motion, 1e-21 of its tire
+/// forces, had named it "fork rotation about z").
 int dominant_motion(const Setup& st, const std::vector<bool>& differential, const analyse::CVector& q) {
-  int dom = -1;
-  for (int i = 0; i < st.u.size(); ++i)
-    if (differential[i] && st.ls.is_motion(i) && (dom < 0 || std::abs(q[i]) > std::abs(q[dom]))) dom = i;
+  int dom = -1, any = -1;
+  for (int i = 0; i < st.u.size(); ++i) {
+    if (!differential[i]) continue;
+    if (any < 0 || std::abs(q[i]) > std::abs(q[any])) any = i;
+    if (st.ls.is_motion(i) && (dom < 0 || std::abs(q[i]) > std::abs(q[dom]))) dom = i;
+  }
+  if (dom >= 0 && std::abs(q[dom]) <= 1e-10 * std::abs(q[any])) return any;
   return dom;
+}
+
+/// The name of what dominates a mode (dominant_motion): the motion, or the state that moves
+/// no body.
+std::string dominant_label(const Setup& st, int dom) {
+  if (dom < 0) return "-";
+  return st.ls.is_motion(dom) ? st.ls.motion_label(dom) : st.ls.state_names.at(dom) + " (no body motion)";
 }
 
 /// `equilibrium`: the steady state and its linear modes, as two tables and equilibrium.h5.
@@ -408,7 +422,7 @@ void run_equilibrium(const Common& c, const Setup& st) {
       const double mag = std::abs(l);
       const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
       const int dom = dominant_motion(st, diff, s.vectors.col(k));
-      const std::string label = dom < 0 ? std::string("-") : st.ls.motion_label(dom);
+      const std::string label = dominant_label(st, dom);
       if (oscillatory) {
         f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", mode, l.real(), l.imag(), fhz, zeta, label);
         spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", mode, l.real(), l.imag(), fhz, zeta, label);

@@ -112,6 +112,15 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   std::getline(modes, line);
   std::getline(modes, line);
   EXPECT_NE(line.find("fork rotation about z"), std::string::npos) << line;
+  // The aligning moment's lag -V/sigma moves no body (its largest motion is round-off, and
+  // had named it "fork rotation about z"): named by the tire state it is.
+  bool lag = false;
+  while (std::getline(modes, line))
+    if (line.rfind("2,-20,", 0) == 0) {
+      lag = true;
+      EXPECT_NE(line.find("wheel.Y (no body motion)"), std::string::npos) << line;
+    }
+  EXPECT_TRUE(lag) << "no mode at -V/sigma = -20 1/s";
 }
 
 TEST_F(AssembleStage, PicturesNameTheirAxesWithTheModelsUnits) {
