@@ -36,6 +36,10 @@ struct LoadedSystem {
   std::function<void(const Vector& u, const Vector& p, std::vector<std::string>& errors,
                      std::vector<std::string>& warnings)>
       check_point;
+  /// Multibody models: what is redundant among the joint constraints at (u, p), one line per
+  /// joint ("joint 'x': 5 of its 5 equations depend on earlier joints"); empty when they are
+  /// independent there. A model assembled with --allow-redundant has them.
+  std::function<std::vector<std::string>(const Vector& u, const Vector& p)> redundant_constraints;
   /// Whether state i may name a mode's dominant motion.
   [[nodiscard]] bool is_motion(int i) const { return motion_labels.empty() || !motion_labels.at(i).empty(); }
   /// A readable name of state i's motion ("fork rotation about z" for fork.e3), or its name.

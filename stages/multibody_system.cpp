@@ -3,6 +3,7 @@
 // residual templates (assemble/multibody.h) are compiled in plain doubles here, in the AD
 // numbers in units of their own (multibody_ad.h).
 
+#include "assemble/budget.h"
 #include "assemble/model_h5.h"
 #include "assemble/multibody.h"
 #include "stages/analyse_systems.h"
@@ -26,8 +27,10 @@ LoadedSystem load_multibody(const std::string& spec) {
   const auto p0 = mb.model().parameter_values();
   s.u0 = Eigen::Map<const Vector>(u0.data(), u0.size());
   s.p0 = Eigen::Map<const Vector>(p0.data(), p0.size());
-  s.description = fmt::format("multibody model '{}' from {} ({} bodies, {} finite eigenvalues)", name, spec,
-                              mb.layout().bodies, mb.finite_eigenvalue_count());
+  const int finite = mb.finite_eigenvalue_count();  // from the equations' count: negative where they are redundant
+  s.description = fmt::format("multibody model '{}' from {} ({} bodies, {})", name, spec, mb.layout().bodies,
+                              finite >= 0 ? fmt::format("{} finite eigenvalues", finite)
+                                          : std::string("more constraint equations than coordinates"));
   s.state_names = mb.state_names();
   for (const auto& prm : mb.model().parameters) {
     s.parameter_units.push_back(prm.unit);
@@ -50,6 +53,11 @@ LoadedSystem load_multibody(const std::string& spec) {
                                 std::span<const double>(p.data(), static_cast<std::size_t>(p.size())));
     errors = std::move(r.errors);
     warnings = std::move(r.warnings);
+  };
+  s.redundant_constraints = [model = &system->model()](const Vector& u, const Vector& p) {
+    return assemble::dof_budget(*model, std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
+                                std::span<const double>(p.data(), static_cast<std::size_t>(p.size())))
+        .redundant;
   };
   s.system = std::move(system);
   return s;

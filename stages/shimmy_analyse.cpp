@@ -350,8 +350,22 @@ Setup set_up(const Common& c, const std::function<void(const stages::LoadedSyste
   st.eo = eigen_options(c);
   spdlog::info("shimmy-analyse: {} ({} states; parameters {})", st.ls.description, system.dimension(),
                fmt::join(system.parameter_names(), ", "));
-  // 3. The equilibrium.
+  // 3. The equilibrium, of independent constraints (a model assembled with --allow-redundant
+  // failed later, with "the dense eigenvalue solver failed" or "the Jacobian has no
+  // one-dimensional kernel", naming no joint).
+  auto refuse_redundant = [&](const Vector& u, const char* where) {
+    if (!st.ls.redundant_constraints) return;
+    const std::vector<std::string> redundant = st.ls.redundant_constraints(u, st.p);
+    if (!redundant.empty())
+      throw input_error(
+          "--system {}: the joint constraints are redundant at {} (the model was assembled with --allow-redundant):\n  "
+          "{}\nits equilibria, modes and branches are not unique there; expected independent constraints (remove the "
+          "redundant joints, or free their equations)",
+          c.system, where, fmt::join(redundant, "\n  "));
+  };
+  refuse_redundant(st.ls.u0, "its starting state");
   st.u = equilibrium(system, st.ls.u0, st.p, st.eo, st.ls.state_names);
+  refuse_redundant(st.u, "the equilibrium");
   if (st.ls.check_point) {  // an equilibrium outside the model's data is not the model's
     std::vector<std::string> errors, warnings;
     st.ls.check_point(st.u, st.p, errors, warnings);

@@ -80,7 +80,13 @@ int main(int argc, char** argv) {
       if (b.flexible) pv.inputs.push_back(io::InputFile{b.flexible->file, b.flexible->sha256});
     pv.options = fmt::format("allow_redundant = {}\n", allow_redundant);
     assemble::write_model_h5(out, mb, text.str(), budget, pv);
-    spdlog::info("wrote {} ({} states, {} finite eigenvalues expected)", out.string(), mb.dimension(),
-                 mb.finite_eigenvalue_count());
+    if (budget.redundant.empty())
+      spdlog::info("wrote {} ({} states, {} finite eigenvalues expected)", out.string(), mb.dimension(),
+                   mb.finite_eigenvalue_count());
+    else  // the count from the equations would be wrong (it was negative)
+      spdlog::info(
+          "wrote {} ({} states; {} independent states by the constraints' rank; shimmy-analyse refuses the model "
+          "where its constraints are redundant)",
+          out.string(), mb.dimension(), budget.independent_states);
   });
 }

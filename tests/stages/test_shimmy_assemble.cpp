@@ -214,6 +214,22 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
                  {"forces.yaw_damper.damping", "c_roll"});
   expect_failure(caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n",
                  {"redundant constraints", "joint 'again'", "5 of its 5"});
+  // Written anyway with --allow-redundant (its count of finite eigenvalues had come out as
+  // -6), and refused by analyse naming the joint (it failed in the eigenvalue solver).
+  test::write(dir / "redundant.toml",
+              caster + "\n[joints.again]\ntype = \"revolute\"\ni = \"pivot_ground\"\nj = \"pivot_fork\"\n");
+  const StageRun allowed = assemble("redundant.toml -o redundant.h5 --allow-redundant");
+  ASSERT_EQ(allowed.code, 0) << allowed.err;
+  const std::string said = allowed.out + allowed.err;
+  EXPECT_EQ(said.find("-6 finite"), std::string::npos) << said;
+  EXPECT_NE(said.find("4 independent states by the constraints' rank"), std::string::npos) << said;
+  std::filesystem::create_directory(dir / "red");
+  const StageRun refused = analyse("equilibrium --system redundant.h5 -o red -q");
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_NE(refused.err.find("the joint constraints are redundant at its starting state"), std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("joint 'again'"), std::string::npos) << refused.err;
+  EXPECT_TRUE(std::filesystem::is_empty(dir / "red"));
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
   // A misspelt optional key is named with the key meant, which the list of keys holds
   // (it had listed only the keys the file has).
