@@ -6,14 +6,17 @@
 #include "io/error.h"
 #include "io/memory.h"
 #include "io/progress.h"
+#include "io/spelling.h"
 #include "shimmy_version.h"
 
 #include <CLI/CLI.hpp>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -181,6 +184,51 @@ void set_log_prefix(const std::string& prefix) {
   Progress::set_prefix(prefix);
 }
 
+namespace {
+
+/// What is unknown among the command line's words, with the nearest known name: a
+/// subcommand (CLI11 said "A subcommand is required" of `equilibria`) or a long option of the
+/// chosen command (it said "--parameter is required" of `--paramter`, the word the user
+/// typed not named); empty when every word is known. Option values are not looked at: the
+/// subcommand is the first word that is not an option (the program's own options before it
+/// are flags).
+std::string unknown_word(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> known;
+  auto add_options = [&known](const CLI::App& a) {
+    for (const CLI::Option* o : a.get_options())
+      for (const std::string& name : o->get_lnames()) known.push_back("--" + name);
+  };
+  add_options(app);
+  const std::vector<CLI::App*> subcommands = app.get_subcommands([](CLI::App*) { return true; });
+  bool chosen = subcommands.empty();
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "--") break;
+    if (word.rfind("--", 0) == 0) {
+      const std::string name = word.substr(0, word.find('='));
+      if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+      const std::string hint = nearest_name(name, known);
+      return fmt::format("unknown option '{}'{}", name,
+                         hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", hint));
+    }
+    if (chosen || word.empty() || word[0] == '-') continue;
+    std::vector<std::string> names;
+    for (const CLI::App* sub : subcommands) names.push_back(sub->get_name());
+    const auto it = std::find(names.begin(), names.end(), word);
+    if (it == names.end()) {
+      const std::string hint = nearest_name(word, names);
+      return fmt::format("unknown subcommand '{}'{}; expected one of: {}", word,
+                         hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", hint),
+                         fmt::join(names, ", "));
+    }
+    add_options(*subcommands[static_cast<std::size_t>(it - names.begin())]);
+    chosen = true;
+  }
+  return "";
+}
+
+}  // namespace
+
 int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
   CLI::App& app = *app_;
   const CommonOptions& options = common_;
@@ -189,6 +237,11 @@ int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
   else
     keep_freed_memory();
   single_threaded_blas();
+  if (const std::string unknown = unknown_word(app, argc, argv); !unknown.empty()) {
+    std::fprintf(stderr, "%s: error: %s\nRun with --help for more information.\n", app.get_name().c_str(),
+                 unknown.c_str());
+    return k_exit_usage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -215,6 +268,9 @@ int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
   try {
     body();
     return k_exit_success;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: error: %s\nRun with --help for more information.\n", name.c_str(), e.what());
+    return k_exit_usage;
   } catch (const InputError& e) {
     std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
   } catch (const NumericalError& e) {

@@ -7,6 +7,10 @@
 /// io/cli.cpp: CLI11 (header-only in Debian 12) costs about 13 s of compile time in every
 /// unit that includes it, and the four stage programs would each pay it.
 
+#include "io/error.h"
+
+#include <fmt/format.h>
+
 #include <functional>
 #include <memory>
 #include <string>
@@ -23,6 +27,21 @@ namespace shimmy::io {
 inline constexpr int k_exit_success = 0;
 inline constexpr int k_exit_failure = 1;
 inline constexpr int k_exit_usage = 2;
+
+/// A command line that is wrong by itself, whatever the files (an option's value out of its
+/// range, two options that contradict each other, --set without '='): exit code 2, as the
+/// errors CLI11 finds while parsing. What is wrong only with the files' data (a parameter
+/// the model does not have, a state it has no such name for) is an InputError: exit 1.
+class UsageError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
+/// Builds a UsageError from a fmt format string.
+template <typename... Args>
+[[nodiscard]] UsageError usage_error(fmt::format_string<Args...> format, Args&&... args) {
+  return UsageError(fmt::format(format, std::forward<Args>(args)...));
+}
 
 struct CommonOptions {
   bool quiet = false;

@@ -49,17 +49,17 @@ void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::st
   std::vector<int> seen;
   for (const std::string& s : settings) {
     const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0) throw input_error("--set {}: expected NAME=VALUE", s);
+    if (eq == std::string::npos || eq == 0) throw io::usage_error("--set {}: expected NAME=VALUE", s);
     const std::string name = s.substr(0, eq), value = s.substr(eq + 1);
     const int k = system.parameter_index(name);
     if (std::find(seen.begin(), seen.end(), k) != seen.end())
-      throw input_error("--set {}: parameter '{}' is set twice; expected one --set per parameter", s, name);
+      throw io::usage_error("--set {}: parameter '{}' is set twice; expected one --set per parameter", s, name);
     seen.push_back(k);
     double v = 0.0;
     if (const std::string problem = io::read_number(value, v); !problem.empty())
-      throw input_error("--set {}: parameter '{}': {}", s, name, problem);
+      throw io::usage_error("--set {}: parameter '{}': {}", s, name, problem);
     if (!std::isfinite(v))
-      throw input_error("--set {}: expected a finite number for parameter '{}', got '{}'", s, name, value);
+      throw io::usage_error("--set {}: expected a finite number for parameter '{}', got '{}'", s, name, value);
     ls.check_parameter(k, v, "--set " + s);
     p[k] = v;
   }

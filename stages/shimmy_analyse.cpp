@@ -122,21 +122,21 @@ void add_continue_options(io::Command app, ContinueOptions& o, bool curve) {
 /// and the allowed range.
 void require_in(const char* option, double value, double lo, double hi) {
   if (!std::isfinite(value) || value < lo || value > hi)
-    throw input_error("{} {}: expected a finite number in [{:g}, {:g}]", option, value, lo, hi);
+    throw io::usage_error("{} {}: expected a finite number in [{:g}, {:g}]", option, value, lo, hi);
 }
 
 /// The continuation options that do not depend on the system, checked before any work.
 void validate(const ContinueOptions& o) {
-  if (!std::isfinite(o.to)) throw input_error("--to {}: expected a finite number", o.to);
+  if (!std::isfinite(o.to)) throw io::usage_error("--to {}: expected a finite number", o.to);
   if (o.step != 0.0) require_in("--step", o.step, 1e-300, 1e300);
   if (o.max_step != 0.0) require_in("--max-step", o.max_step, 1e-300, 1e300);
   require_in("--min-step", o.min_step, 1e-300, 1e300);
   if (o.max_step > 0.0 && o.min_step > o.max_step)
-    throw input_error("--min-step {} is above --max-step {}: expected min <= max", o.min_step, o.max_step);
+    throw io::usage_error("--min-step {} is above --max-step {}: expected min <= max", o.min_step, o.max_step);
   if (o.step > 0.0 && o.min_step > o.step)
-    throw input_error("--min-step {} is above --step {}: expected min <= step", o.min_step, o.step);
+    throw io::usage_error("--min-step {} is above --step {}: expected min <= step", o.min_step, o.step);
   if (o.step > 0.0 && o.max_step > 0.0 && o.step > o.max_step)
-    throw input_error("--step {} is above --max-step {}: expected step <= max", o.step, o.max_step);
+    throw io::usage_error("--step {} is above --max-step {}: expected step <= max", o.step, o.max_step);
 }
 
 /// The range of the continued parameter from its starting value: not empty, and not so
@@ -155,13 +155,13 @@ void validate(const SimulateOptions& s) {
   require_in("--t-end", s.t_end, 1e-9, 1e7);
   if (s.dt != 0.0) require_in("--dt", s.dt, 1e-12, s.t_end);
   if (s.dt != 0.0 && s.t_end / s.dt > 1e7)
-    throw input_error("--t-end {} / --dt {} = {:g} output samples: expected at most 1e7 (raise --dt)", s.t_end, s.dt,
-                      s.t_end / s.dt);
+    throw io::usage_error("--t-end {} / --dt {} = {:g} output samples: expected at most 1e7 (raise --dt)", s.t_end,
+                          s.dt, s.t_end / s.dt);
   require_in("--amplitude", s.amplitude, 1e-300, 1e300);
   require_in("--min-frequency", s.min_frequency, 0.0, 1e12);
   require_in("--rtol", s.rtol, 1e-14, 1e-2);
   if (s.samples < 10 || s.samples > 10'000'000)
-    throw input_error("--samples {}: expected an integer in [10, 1e7]", s.samples);
+    throw io::usage_error("--samples {}: expected an integer in [10, 1e7]", s.samples);
 }
 
 analyse::EigenOptions eigen_options(const Common& c) {
@@ -178,15 +178,20 @@ std::pair<double, double> parse_range(const std::string& s) {
   if (colon != std::string::npos) {
     for (const auto& [text, value] : {std::pair{s.substr(0, colon), &lo}, std::pair{s.substr(colon + 1), &hi}})
       if (const std::string problem = io::read_number(text, *value); !problem.empty())
-        throw input_error("--second-range {}: {}", s, problem);
+        throw io::usage_error("--second-range {}: {}", s, problem);
   }
   if (!std::isfinite(lo) || !std::isfinite(hi) || lo >= hi)
-    throw input_error("--second-range {}: expected LO:HI with finite LO < HI", s);
+    throw io::usage_error("--second-range {}: expected LO:HI with finite LO < HI", s);
   return {lo, hi};
 }
 
 std::filesystem::path prepare_output_dir(const std::string& dir) {
   const std::filesystem::path p(dir);
+  if (std::filesystem::exists(p) && !std::filesystem::is_directory(p))
+    throw io::usage_error(
+        "--output-dir {}: is a file; expected a folder, where the subcommand writes its files under fixed names "
+        "(<subcommand>.h5, ...)",
+        dir);
   if (!std::filesystem::is_directory(p)) throw input_error("--output-dir {}: not a directory (create it first)", dir);
   return p;
 }
@@ -531,8 +536,9 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
     const double f = std::abs(s.values[mode].imag()) / (2 * M_PI);
     const double samples = so.t_end / so.dt;
     if (samples < 10.0)
-      throw input_error("--dt {:g} with --t-end {:g}: {:.3g} intervals; expected at least 10 to classify the motion",
-                        so.dt, so.t_end, samples);
+      throw io::usage_error(
+          "--dt {:g} with --t-end {:g}: {:.3g} intervals; expected at least 10 to classify the motion", so.dt, so.t_end,
+          samples);
     if (f > 0 && so.dt > 0.25 / f)
       throw input_error(
           "--dt {:g}: the perturbed mode ({:.4g} Hz) would be sampled {:.3g} times per period and alias; expected "
@@ -644,15 +650,15 @@ struct SecondParameter {
 SecondParameter second_parameter(const analyse::System& system, const ContinueOptions& o, int first) {
   SecondParameter s;
   s.index = system.parameter_index(o.second);
-  if (s.index == first) throw input_error("--second {}: must differ from --parameter", o.second);
+  if (s.index == first) throw io::usage_error("--second {}: must differ from --parameter", o.second);
   std::tie(s.lo, s.hi) = parse_range(o.second_range);
   for (double v : o.at_second)
     if (!std::isfinite(v) || v < s.lo || v > s.hi)
-      throw input_error("--at-second {}: expected finite values inside --second-range {}", v, o.second_range);
+      throw io::usage_error("--at-second {}: expected finite values inside --second-range {}", v, o.second_range);
   for (std::size_t k = 0; k < o.at_second.size(); ++k)
     for (std::size_t l = 0; l < k; ++l)
       if (o.at_second[k] == o.at_second[l])
-        throw input_error("--at-second {}: listed twice (expected each value once)", o.at_second[k]);
+        throw io::usage_error("--at-second {}: listed twice (expected each value once)", o.at_second[k]);
   return s;
 }
 
@@ -892,24 +898,27 @@ int main(int argc, char** argv) {
   io::Command sim =
       app.subcommand("simulate", "Time simulation from the equilibrium, perturbed along its rightmost mode");
   add_system_options(sim, c);
-  sim.option("--t-end", so.t_end, "End time [s] (default 10)").positive();
+  sim.option("--t-end", so.t_end, "End time [s] (default 10)").in_range(1e-9, 1e7);
   sim.option("--dt", so.dt,
-             "Output interval [s] (default: 20 samples per period of the perturbed mode, at most 0.01 s)")
-      .positive();
+             "Output interval [s], at most --t-end / 10 (default: 20 samples per period of the perturbed mode, at "
+             "most 0.01 s)")
+      .in_range(1e-12, 1e6);
   sim.option("--amplitude", so.amplitude,
-             "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6: the start is "
-             "consistent with the joints to first order only)")
+             "Perturbation along the mode: its largest motion, m or Euler parameter (default 1e-6; the start is put "
+             "on the joints' constraints)")
       .positive();
   sim.option("--max-order", so.max_order,
              "Highest BDF order, 1 to 5 (default 5; 2 steps over a flexible body's lightly damped kHz modes)")
       .in_range(1, 5);
   sim.option("--min-frequency", so.min_frequency,
-             "Perturb the rightmost mode of at least this frequency [Hz] (default 0: the rightmost)");
+             "Perturb the rightmost mode of at least this frequency [Hz] (default 0: the rightmost)")
+      .in_range(0.0, 1e12);
   sim.option("--signal", so.signal, "State whose history is classified (default: the mode's largest)");
-  sim.option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)").positive();
+  sim.option("--rtol", so.rtol, "Relative tolerance of the integrator (default 1e-7)").in_range(1e-14, 1e-2);
   sim.option("--samples", so.samples,
              "Most samples written to simulate.csv and simulate.h5: beyond it, every k-th output (the "
-             "classification still sees every output; default 20000)");
+             "classification still sees every output; default 20000)")
+      .in_range(10, 1e7);
   const io::Command fold = app.subcommand("fold-curve", "Folds in one parameter, then their curves in two");
   add_system_options(fold, c);
   add_continue_options(fold, o, true);

@@ -190,19 +190,20 @@ TEST_F(AnalyseStage, CurvesAreWrittenAsATableToo) {
 TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   expect_failure("continue --system demo:nope --parameter D --to 1", {"demo:nope", "demo:ab"});
   expect_failure("continue --system demo:ab --parameter Q --to 1", {"unknown parameter 'Q'", "D, B, beta"});
-  expect_failure("continue --system demo:ab --set B=nan --parameter D --to 1", {"--set B=nan", "finite"});
-  expect_failure("continue --system demo:ab --set B --parameter D --to 1", {"--set B", "NAME=VALUE"});
+  expect_failure("continue --system demo:ab --set B=nan --parameter D --to 1", {"--set B=nan", "finite"}, 2);
+  expect_failure("continue --system demo:ab --set B --parameter D --to 1", {"--set B", "NAME=VALUE"}, 2);
   expect_failure("continue --system demo:brusselator:x --parameter B --to 6", {"demo:brusselator:N"});
   expect_failure("continue --system missing.h5 --parameter D --to 1", {"missing.h5", "no such file"});
   test::write(dir / "foreign.h5", "not an HDF5 file at all");
   expect_failure("continue --system foreign.h5 --parameter D --to 1", {"foreign.h5"});
-  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9",
-                 {"--second-range 9"});
-  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second D --second-range 1:2", {"--second D"});
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 9", {"--second-range 9"},
+                 2);
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second D --second-range 1:2", {"--second D"}, 2);
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 10:25 --at-second 12,12",
-                 {"--at-second 12: listed twice"});
+                 {"--at-second 12: listed twice"}, 2);
   expect_failure("continue --system demo:ab --parameter D --to 0", {"--to 0"});
-  // Command-line misuse is exit code 2; a system must be named (it once defaulted to a demo).
+  // Command-line misuse is exit code 2, whatever finds it (CLI11, or a check of the options
+  // that needs no file); a system must be named (it once defaulted to a demo).
   expect_failure("continue --system demo:ab --parameter D", {"--to"}, 2);
   expect_failure("equilibrium", {"--system", "required"}, 2);
   const StageRun r = analyse("continue --system demo:ab --parameter D --to 1 -o no/such/dir");
@@ -215,7 +216,7 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   // "decaying" verdict at --rtol 10, "marginal" after 0 steps, the last of two --set).
   const std::string cont = "continue --system demo:ab --set B=14 --parameter D ";
   expect_failure(cont + "--to 0.2 --step nan", {"--step", "nan: expected a finite number > 0"}, 2);
-  expect_failure(cont + "--to 0.2 --min-step 0.1 --max-step 0.01", {"--min-step", "--max-step"});
+  expect_failure(cont + "--to 0.2 --min-step 0.1 --max-step 0.01", {"--min-step", "--max-step"}, 2);
   expect_failure(cont + "--to 0.2 --max-step 0", {"--max-step", "0: expected a finite number > 0"}, 2);
   expect_failure(cont + "--to 0.2 --max-points 1", {"--max-points", "1: expected a number from 2 to 1000000"}, 2);
   expect_failure(cont + "--to 1e300", {"--to", "1e12"});
@@ -223,22 +224,32 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   // most max_step", of options the user never gave).
   expect_failure("continue --system demo:ab --set B=14 --set D=0.1 --parameter D --to 0.1000000001",
                  {"--to 0.1000000001: 1e-10 from the start, D = 0.1: expected a range of at least 1e-07"});
-  expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"});
+  expect_failure("continue --system demo:ab --set B=14 --set B=15 --parameter D --to 0.2", {"--set", "twice"}, 2);
   const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
-  expect_failure(sim + "--rtol 10", {"--rtol", "[1e-14, 0.01]"});
+  expect_failure(sim + "--rtol 10", {"--rtol", "from 1e-14 to 0.01"}, 2);
   // Refused before the equilibrium and its modes (it was refused after them), with the
   // name it likely misspells.
   expect_failure(sim + "--signal uu1", {"--signal uu1: no such state; did you mean 'u1'?", "equilibrium_state.csv"});
-  expect_failure(sim + "--t-end 1e300", {"--t-end"});
-  expect_failure(sim + "--dt 1e-300", {"--dt"});
-  expect_failure(sim + "--t-end 1e5 --dt 1e-4", {"1e7", "--dt"});
+  expect_failure(sim + "--t-end 1e300", {"--t-end"}, 2);
+  expect_failure(sim + "--dt 1e-300", {"--dt"}, 2);
+  expect_failure(sim + "--t-end 1e5 --dt 1e-4", {"1e7", "--dt"}, 2);
+  // An unknown subcommand or option is named, with the one meant (CLI11 had said "A
+  // subcommand is required", and "--parameter is required" of --paramter); a folder for
+  // -o that is a file is said to be one.
+  expect_failure("equilibria --system demo:ab", {"unknown subcommand 'equilibria' (did you mean 'equilibrium'?)"}, 2);
+  expect_failure("continue --system demo:ab --paramter D --to 0.2",
+                 {"unknown option '--paramter' (did you mean '--parameter'?)"}, 2);
+  test::write(dir / "out.txt", "");
+  const StageRun file = analyse("equilibrium --system demo:ab -o out.txt");
+  EXPECT_EQ(file.code, 2);
+  EXPECT_NE(file.err.find("--output-dir out.txt: is a file; expected a folder"), std::string::npos) << file.err;
 }
 
 TEST_F(AnalyseStage, ASimulationTooCoarseToClassifyIsRefused) {
   // demo:ab at B = 14, D = 0.2 oscillates at 0.29 Hz. Two samples were called
   // "marginal", a quarter-period step aliased the mode: both with exit code 0.
   const std::string sim = "simulate --system demo:ab --set B=14 --set D=0.2 ";
-  expect_failure(sim + "--t-end 1 --dt 0.5", {"--dt 0.5 with --t-end 1: 2 intervals; expected at least 10"});
+  expect_failure(sim + "--t-end 1 --dt 0.5", {"--dt 0.5 with --t-end 1: 2 intervals; expected at least 10"}, 2);
   expect_failure(sim + "--t-end 100 --dt 1.5", {"--dt 1.5: the perturbed mode", "would be sampled", "alias"});
 }
 
@@ -250,9 +261,9 @@ TEST_F(AnalyseStage, NumbersADoubleCannotHoldAndEmptyValuesAreRefusedAsWritten) 
   expect_failure(cont + "--to 0.2 --step 1e-400", {"--step: 1e-400: outside the range of a double"}, 2);
   expect_failure(cont + "--to 0.2x", {"--to: 0.2x: expected a number"}, 2);
   expect_failure("continue --system demo:ab --set B=1e-400 --parameter D --to 0.2",
-                 {"--set B=1e-400: parameter 'B': 1e-400: outside the range of a double"});
+                 {"--set B=1e-400: parameter 'B': 1e-400: outside the range of a double"}, 2);
   expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 10:1e400",
-                 {"--second-range 10:1e400: 1e400: outside the range of a double"});
+                 {"--second-range 10:1e400: 1e400: outside the range of a double"}, 2);
   expect_failure(
       "hopf-curve --system demo:ab --parameter D --to 0.2 --second B --second-range 10:25 --at-second 12,1e999",
       {"--at-second: 1e999: outside the range of a double"}, 2);
