@@ -241,6 +241,11 @@ class Reader {
                 t.where("keep"), x);
           keep.push_back(static_cast<int>(x) - 1);
         }
+        if (keep.empty())
+          model_.warnings.push_back(
+              fmt::format("{}: keep = []: body '{}' keeps no elastic mode of {}; it moves as a rigid body with the "
+                          "part's mass properties",
+                          t.where("keep"), name, modes));
       } else {
         for (int k = 0; k < all->modes(); ++k) keep.push_back(k);
       }
@@ -561,8 +566,20 @@ std::vector<int> unheld_bodies(const Model& model) {
   return out;
 }
 
+namespace {
+/// A part file given for a model file: said so (its keys had been "unknown key 'geometry'").
+void refuse_part_file(const toml::table& root, const std::string& source) {
+  if (root.contains("geometry") && !root.contains("bodies"))
+    throw input_error(
+        "{}: a part file (it has [geometry]), not a model file; expected [bodies], [markers], [joints], ... "
+        "(docs/model-file.md); a part file is read by shimmy-mesh",
+        source);
+}
+}  // namespace
+
 Model read_model_text(std::string_view text, const std::string& source, const ModesLoader& loader) {
   const toml::table root = io::parse_toml_text(text, source);
+  refuse_part_file(root, source);
   Reader r(root, source, loader);
   r.read_parameter_table();
   return r.read();
@@ -570,6 +587,7 @@ Model read_model_text(std::string_view text, const std::string& source, const Mo
 
 Model read_model_file(const std::filesystem::path& path) {
   const toml::table root = io::parse_toml_file(path);
+  refuse_part_file(root, path.string());
   Reader r(root, path.string(), file_modes_loader(path.parent_path()));
   r.read_parameter_table();
   return r.read();

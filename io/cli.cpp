@@ -35,7 +35,16 @@ class ResultsAndDiagnosticsSink final : public spdlog::sinks::base_sink<std::mut
  protected:
   void sink_it_(const spdlog::details::log_msg& msg) override {
     spdlog::memory_buf_t line;
-    formatter_->format(msg, line);
+    if (msg.level == spdlog::level::warn) {
+      // Marked as what it is, after the program's or part's prefix: a warning had read like
+      // any other line ("body 'ball' is attached to nothing ...").
+      const std::string text = "warning: " + std::string(msg.payload.data(), msg.payload.size());
+      spdlog::details::log_msg marked = msg;
+      marked.payload = text;
+      formatter_->format(marked, line);
+    } else {
+      formatter_->format(msg, line);
+    }
     std::FILE* to = msg.level == spdlog::level::info ? stdout : stderr;
     if (to == stderr) std::fflush(stdout);  // keep the two streams in order on a terminal
     std::fwrite(line.data(), 1, line.size(), to);

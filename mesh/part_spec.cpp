@@ -100,6 +100,13 @@ std::optional<double> length_unit_scale(const std::string& unit) {
 PartSpec read_part_spec(const std::filesystem::path& path) {
   const toml::table root_table = io::parse_toml_file(path);
   io::TomlTable root(root_table, path.string(), "");
+  // A model file given for a part file: said so (its name had been refused as a part name).
+  if (!root_table.contains("geometry") &&
+      (root_table.contains("bodies") || root_table.contains("joints") || root_table.contains("markers")))
+    throw input_error(
+        "{}: a model file (it has [bodies], [markers] or [joints]), not a part file; expected [geometry], "
+        "[material] and [interfaces] (docs/part-file.md); a model file is read by shimmy-assemble",
+        path.string());
   PartSpec spec;
   spec.file = path;
   spec.name = root.string_or("name", path.stem().string());

@@ -25,6 +25,13 @@ LoadedSystem load_system(const std::string& spec) {
     if (!std::filesystem::exists(spec))
       throw input_error("--system {}: no such file (expected a model.h5 from shimmy-assemble or one of {})", spec,
                         fmt::join(demo_names(), ", "));
+    // A model file given for its model.h5: said so ("not an HDF5 file" named no way on).
+    const std::string ext = std::filesystem::path(spec).extension().string();
+    if (ext == ".toml")
+      throw input_error(
+          "--system {}: a TOML file; expected a model.h5 (assemble the model file first: shimmy-assemble {} -o "
+          "model.h5)",
+          spec, spec);
     s = load_multibody(spec);
   }
   if (s.state_names.empty())

@@ -36,6 +36,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -92,7 +93,9 @@ void add_system_options(io::Command app, Common& c) {
   app.option("-o,--output-dir", c.output_dir, "Directory for the outputs (default .)");
   app.option("--eigen", c.eigen, "Eigenvalue method: auto, dense or sparse (default auto)")
       .one_of({"auto", "dense", "sparse"});
-  app.flag("--plot", c.plot, "Also draw the bifurcation diagram and eigenvalue traces (PNG)");
+  app.flag("--plot", c.plot,
+           "Also draw pictures, PNG and SVG: continue the bifurcation diagram and eigenvalue traces, hopf-curve and "
+           "fold-curve the curves in their plane, simulate the signal's history (equilibrium has none)");
 }
 
 void add_continue_options(io::Command app, ContinueOptions& o, bool curve) {
@@ -212,9 +215,14 @@ io::Provenance provenance(const Common& c, const std::string& subcommand, const 
 /// --plot: the plot script on `file` (a branch file, or `--history` and a simulation table).
 void plot(const Common& c, const std::filesystem::path& file, const std::string& mode = "") {
   if (!c.plot) return;
-  const std::string cmd =
-      fmt::format("'{}' '{}' {}'{}'", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT, mode.empty() ? "" : mode + " ", file.string());
+  // With -q the script's own lines ("wrote ...png") are dropped too; its errors stay.
+  const bool quiet = spdlog::get_level() > spdlog::level::info;
+  const std::string cmd = fmt::format("'{}' '{}' {}'{}'{}", SHIMMY_PYTHON, SHIMMY_PLOT_SCRIPT,
+                                      mode.empty() ? "" : mode + " ", file.string(), quiet ? " > /dev/null" : "");
   spdlog::info("plotting: {}", cmd);
+  // This program's lines first: stdout to a file is block-buffered, and the script's lines
+  // had come out before them.
+  std::fflush(nullptr);
   if (std::system(cmd.c_str()) != 0)
     throw input_error("plotting {} failed (it needs /usr/bin/python3 with python3-matplotlib and python3-h5py)",
                       file.string());
@@ -927,6 +935,11 @@ int main(int argc, char** argv) {
     // Options that need no system, checked before any work; then the subcommand.
     if (sim.chosen()) validate(so);
     if (cont.chosen() || hopf.chosen() || fold.chosen()) validate(o);
+    // It had drawn nothing, without a word.
+    if (eq.chosen() && c.plot)
+      throw io::usage_error(
+          "--plot: equilibrium draws no picture (its modes are in equilibrium_modes.csv; continue --plot draws their "
+          "eigenvalue traces along a branch)");
     const bool continuation = cont.chosen() || hopf.chosen() || fold.chosen();
     const Setup st = set_up(c, [&](const stages::LoadedSystem& ls, const Vector& p) {
       if (sim.chosen() && !so.signal.empty() &&

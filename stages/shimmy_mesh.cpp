@@ -40,6 +40,12 @@ int main(int argc, char** argv) {
     io::check_output_path(out, "-o");  // before meshing, not after
     spdlog::info("shimmy-mesh: part '{}' from {} -> {}", spec.name, spec.geometry.string(), out.string());
     io::set_log_prefix(spec.name);
+    // Meshed fine and refused by shimmy-reduce later, without a word here.
+    if (spec.interfaces.empty())
+      spdlog::warn(
+          "{}: no [interfaces]: the part is meshed, but shimmy-reduce needs at least one (a Craig-Bampton set is "
+          "built on its interfaces' DOFs, docs/part-file.md)",
+          spec.file.string());
 
     // 3. Mesh and assemble.
     const mesh::FeModel model = mesh::build_fe_model(spec, cli.common().verbose >= 2);

@@ -389,6 +389,14 @@ TEST_F(FlexibleBar, ModelFileCarriesTheModalData) {
   EXPECT_EQ(b2.code, 1);
   EXPECT_NE(b2.err.find("no interface 'tip'"), std::string::npos) << b2.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
+  // keep = []: a rigid body with the part's mass properties, assembled with a warning (it
+  // had been silent).
+  bad = kClamped;
+  bad.replace(bad.find("modes = \"bar.modes.h5\""), 22, "modes = \"bar.modes.h5\"\nkeep = []");
+  test::write(dir / "rigid.toml", bad);
+  const auto none = test::run_stage(SHIMMY_ASSEMBLE_EXE, dir, "rigid.toml -o rigid.h5");
+  EXPECT_EQ(none.code, 0) << none.err;
+  EXPECT_NE(none.err.find("keep = []: body 'bar' keeps no elastic mode"), std::string::npos) << none.err;
   // Keys of a rigid body on the flexible one, and a position for a marker on it: each said
   // for what it is (they had been "unknown key", listing the keys the reader had read).
   for (const auto& [from, to, needle] :

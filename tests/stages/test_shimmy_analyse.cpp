@@ -237,6 +237,8 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   // subcommand is required", and "--parameter is required" of --paramter); a folder for
   // -o that is a file is said to be one.
   expect_failure("equilibria --system demo:ab", {"unknown subcommand 'equilibria' (did you mean 'equilibrium'?)"}, 2);
+  // equilibrium has no picture: --plot had drawn nothing, without a word.
+  expect_failure("equilibrium --system demo:ab --plot", {"--plot: equilibrium draws no picture"}, 2);
   expect_failure("continue --system demo:ab --paramter D --to 0.2",
                  {"unknown option '--paramter' (did you mean '--parameter'?)"}, 2);
   test::write(dir / "out.txt", "");

@@ -283,7 +283,20 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   const StageRun floater = assemble("floater.toml -o floater.h5");
   EXPECT_EQ(floater.code, 0) << floater.err;
   EXPECT_NE(floater.err.find("floater.toml:"), std::string::npos) << floater.err;
+  EXPECT_NE(floater.err.find("warning: floater.toml:"), std::string::npos) << "marked as a warning: " << floater.err;
   EXPECT_NE(floater.err.find("body 'floater' is attached to nothing"), std::string::npos) << floater.err;
+  // A file of the wrong kind is named for what it is: a part file to shimmy-assemble, a
+  // model file to shimmy-analyse (it said "not an HDF5 file").
+  test::write(dir / "part.toml", test::good_part());
+  const StageRun part = assemble("part.toml -o part.h5");
+  EXPECT_EQ(part.code, 1);
+  EXPECT_NE(part.err.find("part.toml: a part file (it has [geometry]), not a model file"), std::string::npos)
+      << part.err;
+  const StageRun toml = analyse("equilibrium --system floater.toml -o . -q");
+  EXPECT_EQ(toml.code, 1);
+  EXPECT_NE(toml.err.find("--system floater.toml: a TOML file; expected a model.h5 (assemble the model file first"),
+            std::string::npos)
+      << toml.err;
   test::write(dir / "held.toml", caster);
   const StageRun held = assemble("held.toml -o held.h5");
   EXPECT_EQ(held.code, 0) << held.err;

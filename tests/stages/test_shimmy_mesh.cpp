@@ -275,11 +275,22 @@ TEST_F(MeshStage, DecksWithAFarNodeOrATwiceDefinedElementAreRefused) {
   write(dir / "part.toml", part);
   const StageRun good = run_mesh(dir, "part.toml -o deck.fe.h5");
   EXPECT_EQ(good.code, 0) << good.err;
+  // No interfaces: meshed, with a warning that shimmy-reduce will need one.
+  EXPECT_NE(good.err.find("warning: part.toml: no [interfaces]: the part is meshed, but shimmy-reduce needs"),
+            std::string::npos)
+      << good.err;
   EXPECT_NE(good.err.find("the deck's *ELASTIC / *DENSITY (E = 70000, nu = 0.33, rho = 2.7e-09, in the deck's units) "
                           "are not used"),
             std::string::npos)
       << good.err;
   EXPECT_NE(good.err.find("the deck's 1 *BOUNDARY line is not used"), std::string::npos) << good.err;
+}
+
+TEST_F(MeshStage, AModelFileIsNamedForWhatItIs) {
+  // Its name had been refused as a part name ("expected a name of letters ...").
+  expect_failure(
+      "name = \"castering wheel\"\n[bodies.fork]\nmass = 1.0\n",
+      {"part.toml: a model file (it has [bodies], [markers] or [joints]), not a part file", "read by shimmy-assemble"});
 }
 
 TEST_F(MeshStage, UnmergedSeamsAndSeparatePiecesAreRefused) {
