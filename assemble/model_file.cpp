@@ -15,6 +15,7 @@
 
 #include <limits>
 #include <map>
+#include <set>
 
 namespace shimmy::assemble {
 namespace {
@@ -87,6 +88,64 @@ class KeysOf final : public ElementReader {
   Reader& reader_;
   io::TomlTable& table_;
 };
+
+/// Records the keys an element kind's `read` asks for, reading nothing (dummy values): which
+/// keys belong to the other kinds, for a key given to an element of the wrong kind.
+class KeyRecorder final : public ElementReader {
+ public:
+  [[nodiscard]] bool has(const std::string& key) const override {
+    keys.insert(key);
+    return false;
+  }
+  [[nodiscard]] std::string where(const std::string& key) const override { return key; }
+  int marker(const std::string& key) override {
+    keys.insert(key);
+    return 0;
+  }
+  [[nodiscard]] int body_of(int) const override { return -1; }
+  Value value(const std::string& key, const std::string&, double, double) override {
+    keys.insert(key);
+    return Value::of(1.0);
+  }
+  Value value_or(const std::string& key, double fallback, const std::string&, double, double) override {
+    keys.insert(key);
+    return Value::of(fallback);
+  }
+  Value3 value3_or_zero(const std::string& key, const std::string&) override {
+    keys.insert(key);
+    return {Value::of(0.0), Value::of(0.0), Value::of(0.0)};
+  }
+  Curve curve(const std::string& key) override {
+    keys.insert(key);
+    return {};
+  }
+  mutable std::set<std::string> keys;
+};
+
+/// InputError for a key of table `t` that no one asked for but another kind of the same
+/// element takes ("contact_half_length" on a tire of model "relaxation": it had been
+/// "unknown key", listing the keys of the kind given). `read(kind, recorder)` runs a kind's
+/// reader; `selector` is the key that chooses the kind ("type", "model").
+template <typename KindSet, typename Read>
+void refuse_keys_of_other_kinds(const io::TomlTable& t, const char* element, const char* selector, int chosen,
+                                Read read) {
+  const std::vector<std::string> unknown = t.unasked();
+  if (unknown.empty()) return;
+  for (int kind = 0; kind < KindSet::size; ++kind) {
+    if (kind == chosen) continue;
+    KeyRecorder recorder;
+    try {
+      read(kind, recorder);
+    } catch (...) {  // a kind's own checks on the dummy values: the keys asked so far are recorded
+    }
+    for (const std::string& key : unknown)
+      if (recorder.keys.count(key) > 0)
+        throw input_error("{}: '{}' is a key of {} {} '{}'; this one's {} is '{}' (expected its keys, or {} = \"{}\")",
+                          t.where(key), key, element, selector, KindSet::names[static_cast<std::size_t>(kind)],
+                          selector, KindSet::names[static_cast<std::size_t>(chosen)], selector,
+                          KindSet::names[static_cast<std::size_t>(kind)]);
+  }
+}
 
 class Reader {
  public:
@@ -354,6 +413,13 @@ class Reader {
     });
     if (model_.markers[j.marker_i].body == model_.markers[j.marker_j].body)
       throw input_error("{}: both markers are on the same body", t.where("j"));
+    refuse_keys_of_other_kinds<JointKinds>(t, "joint", "type", j.kind, [](int kind, ElementReader& r) {
+      Joint dummy;
+      JointKinds::visit(kind, [&](auto k) {
+        using Kind = typename decltype(k)::type;
+        if constexpr (requires { Kind::read(r, dummy); }) Kind::read(r, dummy);
+      });
+    });
     t.finish();
     model_.joints.push_back(std::move(j));
   }
@@ -403,6 +469,10 @@ class Reader {
             "{}: force '{}' acts between two markers of one body ({}): its forces cancel, it changes nothing",
             t.where(), name, body < 0 ? std::string("ground") : model_.bodies[static_cast<std::size_t>(body)].name));
     }
+    refuse_keys_of_other_kinds<ForceKinds>(t, "force", "type", f.kind, [](int kind, ElementReader& r) {
+      ForceElement dummy;
+      ForceKinds::visit(kind, [&](auto k) { decltype(k)::type::read(r, dummy); });
+    });
     t.finish();
     model_.forces.push_back(std::move(f));
   }
@@ -434,14 +504,16 @@ class Reader {
     }
     ty.runway_height = value_or(t, "runway_height", 0.0, "m", -1e300, 1e300);
     KeysOf keys(*this, t);
-    ty.model = read_tire_model(
-        TireModels::index(t.choice("model", kind_names<TireModels>(), std::string("relaxation"))), keys);
+    const int model_kind = TireModels::index(t.choice("model", kind_names<TireModels>(), std::string("relaxation")));
+    ty.model = read_tire_model(model_kind, keys);
     if (t.has("runway_direction")) {
       ty.runway_direction = t.vector3("runway_direction");
       if (std::abs(ty.runway_direction.z()) > 1e-12 || ty.runway_direction.norm() == 0)
         throw input_error("{}: expected a horizontal direction", t.where("runway_direction"));
       ty.runway_direction.normalize();
     }
+    refuse_keys_of_other_kinds<TireModels>(t, "tire", "model", model_kind,
+                                           [](int kind, ElementReader& r) { (void)read_tire_model(kind, r); });
     t.finish();
     model_.tires.push_back(std::move(ty));
   }

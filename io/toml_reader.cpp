@@ -343,6 +343,13 @@ std::vector<std::pair<std::string, TomlTable>> TomlTable::named_tables(const std
   return out;
 }
 
+std::vector<std::string> TomlTable::unasked() const {
+  std::vector<std::string> out;
+  for (const auto& [key, node] : *table_)
+    if (asked_.count(std::string(key.str())) == 0) out.emplace_back(key.str());
+  return out;
+}
+
 void TomlTable::finish() const {
   for (const auto& [key, node] : *table_) {
     const std::string name(key.str());

@@ -34,6 +34,8 @@ class TomlTable {
  public:
   TomlTable(const toml::table& table, std::string file, std::string context);
 
+  /// The keys of the table the reader has not asked for (finish() refuses them).
+  [[nodiscard]] std::vector<std::string> unasked() const;
   /// Whether the key is present. Asking makes it a key the reader knows: finish() offers
   /// it for a misspelt one (an optional key the file leaves out had been missing from
   /// "expected one of", and from "did you mean").

@@ -242,6 +242,10 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
                  {"bodies.fork.keep", "'keep' is for a flexible body (one with 'modes'); body 'fork' is rigid"});
   expect_failure(replace(caster, "marker = \"contact\"", "marker = \"contact\"\nradial_stiffness = 2e5"),
                  {"tires.wheel.radial_stiffness", "either carries a prescribed 'load' or deflects on"});
+  expect_failure(replace(caster, "marker = \"contact\"", "marker = \"contact\"\ncontact_half_length = 0.05"),
+                 {"'contact_half_length' is a key of tire model 'string'; this one's model is 'relaxation'"});
+  expect_failure(replace(caster, "damping = \"c_yaw\"", "damping = \"c_yaw\"\nfree_length = 1.0"),
+                 {"'free_length' is a key of force type 'translational'; this one's type is 'rotational'"});
   // Curves whose spline overflows (they assembled into a model that evaluated to NaN).
   const std::string spring = "\n[forces.spr]\ntype = \"translational\"\ni = \"pivot_ground\"\nj = \"contact\"\n";
   expect_failure(caster + spring + "spring_curve = { x = [0.0, 1e-300, 2e-300], y = [0.0, 1.0, 0.0] }\n",
