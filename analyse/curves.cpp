@@ -325,7 +325,14 @@ Branch run_curve(const System& system, ProblemT& problem, const CurveStart& star
         crossed = Bound{n + 1, options.second_min};
       if (crossed) {
         leaving = true;
-        if (auto at = land_on_bound(cont, current, *next, crossed->component, crossed->value)) next = std::move(at);
+        auto at = land_on_bound(cont, current, *next, crossed->component, crossed->value);
+        if (!at) {
+          // The curve ends at its last point inside the range (the one beyond it had been
+          // recorded, outside the range asked for); it may lie on the bound already.
+          br.stop_reason = StopReason::parameter_bound;
+          break;
+        }
+        next = std::move(at);
       }
     }
     Tests tn = tests_at(*next);

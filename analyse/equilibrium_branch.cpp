@@ -152,13 +152,22 @@ class EquilibriumDriver {
         branch_.stop_reason = StopReason::step_below_minimum;
         break;
       }
+      const auto& co = options_.continuation;
       bool leaving = cont_.out_of_bounds(next->x);
       if (leaving) {
-        // Land exactly on the bound.
-        const double bound = next->x[n_] > options_.continuation.parameter_max ? options_.continuation.parameter_max
-                                                                               : options_.continuation.parameter_min;
-        if (auto clipped = land_on_bound(cont_, from, *next, n_, bound)) next = std::move(clipped);
+        // Land exactly on the bound. Where that fails (the last point is on it already, or
+        // the corrector fails), the branch ends at its last point inside the range: the point
+        // beyond had been recorded (a branch to 40 m/s ended at 80).
+        const double bound = next->x[n_] > co.parameter_max ? co.parameter_max : co.parameter_min;
+        auto clipped = land_on_bound(cont_, from, *next, n_, bound);
+        if (!clipped) {
+          branch_.stop_reason = StopReason::parameter_bound;
+          break;
+        }
+        next = std::move(clipped);
       }
+      // A step that lands on the bound itself ends the branch there.
+      leaving = leaving || next->x[n_] == co.parameter_max || next->x[n_] == co.parameter_min;
       ahead.push_back(sample(std::move(*next), /*async=*/true));
       while (!ahead.empty() && (ready(ahead.front()) || ahead.size() > k_ahead)) classify_first();
       if (leaving) {
@@ -300,7 +309,21 @@ class EquilibriumDriver {
     const int delta_complex = b.spectrum.unstable_complex - a.spectrum.unstable_complex;
     const bool fold = options_.detect_fold && a.point.tangent[n_] * b.point.tangent[n_] < 0;
     const bool bp = options_.detect_branch_points && a.det_sign != b.det_sign && a.det_sign != 0 && b.det_sign != 0;
-    if (delta == 0 && !fold && !bp) return;
+    if (delta == 0 && !fold && !bp) {
+      // Equal counts at both ends hide two crossings that cancel inside the step: a step of
+      // 30 m/s over the castering wheel's whole unstable interval found neither Hopf point.
+      // Where a lightly damped mode moved by a quarter of its size or more, the step is
+      // looked at in between (the default steps move the gears' modes by about a tenth).
+      if (depth < std::min(options_.bisection_depth, 6) && coarse_step(a, b)) {
+        const double h = cont_.distance(b.point.x, a.point.x);
+        if (auto mid = cont_.point_at(a.point, 0.5 * h)) {
+          Sample m = sample(std::move(*mid));
+          detect(a, m, depth + 1);
+          detect(m, b, depth + 1);
+        }
+      }
+      return;
+    }
     const bool single_real = std::abs(delta) == 1 && (fold != bp) && delta_complex == 0;
     const bool single_hopf = std::abs(delta) == 2 && std::abs(delta_complex) == 2 && !fold && !bp;
     const bool real_without_count = (fold != bp) && delta == 0;  // e.g. an incomplete sparse spectrum
@@ -350,6 +373,27 @@ class EquilibriumDriver {
   void add_special(SpecialPoint sp) {
     branch_.special.push_back(std::move(sp));
     if (options_.located) options_.located(branch_.special.back());
+  }
+
+  /// Whether a lightly damped mode (damping ratio below 0.1) of either end has no eigenvalue
+  /// within a quarter of its size at the other: the step is then too long to say from the
+  /// ends' counts alone that the mode did not cross the axis and come back.
+  bool coarse_step(const Sample& a, const Sample& b) const {
+    constexpr double all = std::numeric_limits<double>::infinity();
+    const double radius = (1.0 + 1e-9) * std::min(a.spectrum.complete ? all : a.spectrum.radius,
+                                                  b.spectrum.complete ? all : b.spectrum.radius);
+    const Complex centre = options_.eigen.shift;
+    auto moved = [&](const Spectrum& from, const Spectrum& to) {
+      for (const Complex& l : from.values) {
+        if (l.imag() < 0 || std::abs(l - centre) > radius || !(std::abs(l.real()) < 0.1 * std::abs(l))) continue;
+        double nearest = all;
+        for (const Complex& m : to.values)
+          if (m.imag() >= 0 && std::abs(m - centre) <= radius) nearest = std::min(nearest, std::abs(m - l));
+        if (nearest > 0.25 * std::abs(l)) return true;
+      }
+      return false;
+    };
+    return moved(a.spectrum, b.spectrum) || moved(b.spectrum, a.spectrum);
   }
 
   /// The eigenvalue (Im > 0) that crossed between a and b: on different sides of the axis

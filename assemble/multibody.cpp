@@ -45,6 +45,17 @@ Multibody::PointReport Multibody::check_point(std::span<const double> u, std::sp
   return r;
 }
 
+std::vector<std::string> Multibody::tires_at_zero_slip(std::span<const double> u, std::span<const double> p) const {
+  std::vector<std::string> names;
+  for (std::size_t t = 0; t < model_.tires.size(); ++t) {
+    const Tire& ty = model_.tires[t];
+    // At an equilibrium the relaxed force is the steady one, Y = Y(alpha) ~ C alpha.
+    const double y = u[static_cast<std::size_t>(layout_.tire(static_cast<int>(t)))];
+    if (std::abs(y) < 1e-4 * std::abs(ty.cornering_stiffness.eval<double>(p))) names.push_back(ty.name);
+  }
+  return names;
+}
+
 int Multibody::finite_eigenvalue_count() const {
   return 2 * (6 * layout_.bodies + layout_.modal_coordinates() + layout_.curve_coordinates - layout_.joint_equations) +
          2 * layout_.tires;

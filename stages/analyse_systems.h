@@ -40,6 +40,9 @@ struct LoadedSystem {
   /// joint ("joint 'x': 5 of its 5 equations depend on earlier joints"); empty when they are
   /// independent there. A model assembled with --allow-redundant has them.
   std::function<std::vector<std::string>(const Vector& u, const Vector& p)> redundant_constraints;
+  /// Multibody models: the tires at zero slip at the equilibrium (u, p), where a Hopf point's
+  /// l1 measures the rounding of the slip law's |alpha| (Multibody::tires_at_zero_slip).
+  std::function<std::vector<std::string>(const Vector& u, const Vector& p)> tires_at_zero_slip;
   /// Whether state i may name a mode's dominant motion.
   [[nodiscard]] bool is_motion(int i) const { return motion_labels.empty() || !motion_labels.at(i).empty(); }
   /// A readable name of state i's motion ("fork rotation about z" for fork.e3), or its name.

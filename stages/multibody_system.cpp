@@ -59,6 +59,10 @@ LoadedSystem load_multibody(const std::string& spec) {
                                 std::span<const double>(p.data(), static_cast<std::size_t>(p.size())))
         .redundant;
   };
+  s.tires_at_zero_slip = [model = &system->model()](const Vector& u, const Vector& p) {
+    return model->tires_at_zero_slip(std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
+                                     std::span<const double>(p.data(), static_cast<std::size_t>(p.size())));
+  };
   s.system = std::move(system);
   return s;
 }

@@ -839,6 +839,17 @@ void run_continuation(const Common& c, const ContinueOptions& o, const std::stri
   spdlog::info("equilibria: {} points from {} = {:.6g} to {:.6g} in {:.3f} s ({}); {} special points", branch.u.size(),
                o.parameter, branch.p.front()[k], branch.p.back()[k], branch.seconds,
                analyse::describe(branch.stop_reason), branch.special.size());
+  // A Hopf point on an equilibrium where a tire has no slip: its l1 is that of the rounding
+  // of the slip law's |alpha| (the castering wheel's l1 halved with twice the load, and its
+  // limit cycle grows in proportion to V - V_c, not as the square root that l1 implies).
+  if (st.ls.tires_at_zero_slip)
+    for (analyse::SpecialPoint& sp : branch.special)
+      if (sp.located && sp.type == analyse::PointType::hopf && std::isfinite(sp.l1))
+        if (const auto tires = st.ls.tires_at_zero_slip(sp.u, sp.p); !tires.empty())
+          sp.note = fmt::format(
+              "{}l1 measures the rounding of |slip| of tire{} '{}', at zero slip, where the slip law's alpha |alpha| "
+              "is not smooth: its sign gives the criticality, its magnitude is not the tire's",
+              sp.note.empty() ? "" : sp.note + "; ", tires.size() == 1 ? "" : "s", fmt::join(tires, "', '"));
   log_special(branch);
   const std::vector<analyse::Branch> curves = jobs ? jobs->finish() : std::vector<analyse::Branch>{};
   // 6. Files: the branch file and its tables appear together.

@@ -395,6 +395,36 @@ TEST(CasteringWheel, ContinuationInSpeedFindsTheRouthHurwitzHopfPoints) {
   EXPECT_EQ(br.unstable.back(), 0);
 }
 
+// A step over the whole unstable interval (3.82 to 26.18 m/s) has no unstable eigenvalue at
+// either end: the counts alone found no Hopf point, and the branch to 40 m/s ended at 80.
+// The yaw-tire pair moves by more than a quarter of its size in such a step, which is looked
+// at in between; the branch ends on its bound.
+TEST(CasteringWheel, AStepOverTheWholeUnstableIntervalStillFindsBothHopfPoints) {
+  AutoDiffSystem<Multibody> s(Multibody(read_model_text(kCaster, "caster.toml")));
+  const auto [v1, v2] = Caster{}.hopf_speeds();
+  for (const double step : {30.0, 39.0}) {
+    SCOPED_TRACE(step);
+    Vector p = as_vector(s.model().model().parameter_values());
+    p[0] = 1.0;
+    Vector u = as_vector(s.model().initial_state());
+    ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+    analyse::BranchOptions o;
+    o.continuation.parameter_min = 1.0 - 1e-9;
+    o.continuation.parameter_max = 40.0;
+    o.continuation.initial_step = step;
+    o.continuation.max_step = 40.0;
+    const analyse::Branch br = analyse::continue_equilibria(s, u, p, 0, o);
+    std::vector<double> hopf;
+    for (const auto& sp : br.special)
+      if (sp.type == analyse::PointType::hopf && sp.located) hopf.push_back(sp.p[0]);
+    ASSERT_EQ(hopf.size(), 2u) << br.u.size() << " points";
+    EXPECT_NEAR(hopf[0], v1, 1e-9 * v1);
+    EXPECT_NEAR(hopf[1], v2, 1e-9 * v2);
+    EXPECT_EQ(br.stop_reason, analyse::StopReason::parameter_bound);
+    EXPECT_EQ(br.p.back()[0], 40.0);
+  }
+}
+
 // Through V = 0 the aligning-moment lag -V/sigma crosses zero with F_V = 0 on the straight
 // branch: a branch point at V = 0 exactly. Newton fails near it (the bordered Jacobian is
 // singular there), so the bisection stops short: the point must then be reported detected,

@@ -59,6 +59,14 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   ASSERT_EQ(hopf.size(), 2u);
   EXPECT_NEAR(hopf[0], 15 - std::sqrt(125.0), 1e-8);
   EXPECT_NEAR(hopf[1], 15 + std::sqrt(125.0), 1e-7);
+  // The wheel runs at zero slip on the straight branch, where the slip law's alpha |alpha| is
+  // not smooth: l1 measures the rounding of |alpha| (it halved with twice the load), and the
+  // table says so beside it.
+  std::ifstream points(dir / "continue_special_points.csv");
+  int caveats = 0;
+  for (std::string row; std::getline(points, row);)
+    if (row.find("l1 measures the rounding of |slip| of tire 'wheel'") != std::string::npos) ++caveats;
+  EXPECT_EQ(caveats, 2);
   const StageRun s = analyse("simulate --system model.h5 --set V=2 --t-end 4 -o . -q");
   ASSERT_EQ(s.code, 0) << s.err;
   std::ifstream csv(dir / "simulate.csv");
