@@ -327,10 +327,15 @@ Classification StreamingClassifier::result() const {
   c.amplitude = last_;
   c.growth = first_ > 0 ? last_ / first_ : 1.0;
   if (crossings_ >= 3) c.frequency_hz = 0.5 * (crossings_ - 1) / (t_last_ - t_first_);
+  // An envelope that stopped changing (the last two fifths' peaks within 5 %) after it had
+  // fallen, well above where it started's hundredth: the run settled onto a cycle from above
+  // (a start above a stable limit cycle had been called "decaying"); an exponential decay of
+  // growth < 0.8 changes by more than 5 % a fifth.
+  const bool settled = std::abs(last_ - fourth_) < 0.05 * last_;
   if (c.growth < 0.8)
-    c.behaviour = Behaviour::decaying;
+    c.behaviour = settled && last_ >= 0.01 * first_ ? Behaviour::limit_cycle : Behaviour::decaying;
   else if (c.growth > 1.25)
-    c.behaviour = std::abs(last_ - fourth_) < 0.05 * last_ ? Behaviour::limit_cycle : Behaviour::growing;
+    c.behaviour = settled ? Behaviour::limit_cycle : Behaviour::growing;
   else
     c.behaviour = Behaviour::marginal;
   return c;

@@ -26,15 +26,36 @@ Matrix rigid_body_modes(const Points& nodes) {
   return r;
 }
 
+/// The properties from the rigid-body mass about a point of the part (its box's centre),
+/// `about_ref(r)` = r^T M r for the rigid-body modes r about that point: about the origin,
+/// the inertia about the centre of mass came out of m |c|^2 - (m |c|^2 - J), 2e-6 off for a
+/// part 3.7 km away. The 6 x 6 matrix kept is the one about the origin, as documented.
+template <typename AboutRef>
+MassProperties properties(const Points& nodes, AboutRef about_ref) {
+  const Vector3 ref =
+      nodes.cols() > 0 ? Vector3(0.5 * (nodes.rowwise().maxCoeff() + nodes.rowwise().minCoeff())) : Vector3::Zero();
+  const Points relative = nodes.colwise() - ref;
+  const Eigen::Matrix<double, 6, 6> m_ref = about_ref(rigid_body_modes(relative));
+  MassProperties p = from_rigid_body_mass(m_ref);
+  p.center_of_mass += ref;
+  // Motions about the origin (t, w) are (t - ref x w, w) about ref.
+  Eigen::Matrix<double, 6, 6> t = Eigen::Matrix<double, 6, 6>::Identity();
+  t.topRightCorner<3, 3>() << 0.0, ref[2], -ref[1], -ref[2], 0.0, ref[0], ref[1], -ref[0], 0.0;
+  p.rigid_body_mass = t.transpose() * m_ref * t;
+  return p;
+}
+
 MassProperties mass_properties(const Points& nodes, const SparseMatrix& mass) {
-  const Matrix r = rigid_body_modes(nodes);
-  const Matrix mr = mass * r;
-  return from_rigid_body_mass(r.transpose() * mr);
+  return properties(nodes, [&](const Matrix& r) -> Eigen::Matrix<double, 6, 6> {
+    const Matrix mr = mass * r;
+    return r.transpose() * mr;
+  });
 }
 
 MassProperties mass_properties(const Points& nodes, const Vector& lumped_mass) {
-  const Matrix r = rigid_body_modes(nodes);
-  return from_rigid_body_mass(r.transpose() * lumped_mass.asDiagonal() * r);
+  return properties(nodes, [&](const Matrix& r) -> Eigen::Matrix<double, 6, 6> {
+    return r.transpose() * lumped_mass.asDiagonal() * r;
+  });
 }
 
 }  // namespace shimmy::mesh

@@ -39,18 +39,18 @@ double eigenvalue_scale(const Vector& k_diagonal, const Sparse& m) {
   return std::max(scale, std::numeric_limits<double>::min());
 }
 
-/// Rows of the six rigid-body motions (about the origin) in the independent DOFs u_hat.
-Matrix rigid_motions_hat(const mesh::FeModel& model) {
+/// Rows of the six rigid-body motions (rotations about `about`) in the independent DOFs u_hat.
+Matrix rigid_motions_hat(const mesh::FeModel& model, const Vector3& about) {
   const auto& c = model.coupling;
   Matrix r = Matrix::Zero(c.n_independent(), 6);
   for (std::size_t k = 0; k < c.free_fe_dofs.size(); ++k) {
     const Index dof = c.free_fe_dofs[k];
-    r.row(static_cast<Index>(k)) = mesh::rigid_map(model.mesh.nodes.col(dof / 3)).row(dof % 3);
+    r.row(static_cast<Index>(k)) = mesh::rigid_map(Vector3(model.mesh.nodes.col(dof / 3)) - about).row(dof % 3);
   }
   for (std::size_t m = 0; m < model.interfaces.size(); ++m) {
     const auto& itf = model.interfaces[m];
     Eigen::Matrix<double, 6, 6> master = Eigen::Matrix<double, 6, 6>::Identity();
-    master.topRows<3>() = mesh::rigid_map(itf.spec.master);
+    master.topRows<3>() = mesh::rigid_map(itf.spec.master - about);
     Index row = c.master_offset[m];
     for (int d = 0; d < 6; ++d) {
       if (itf.spec.coupling == mesh::Coupling::rbe3 && !itf.spec.dofs[static_cast<std::size_t>(d)]) continue;
@@ -60,13 +60,13 @@ Matrix rigid_motions_hat(const mesh::FeModel& model) {
   return r;
 }
 
-std::string describe_motion(const Eigen::Matrix<double, 6, 1>& motion) {
+std::string describe_motion(const Eigen::Matrix<double, 6, 1>& motion, const Vector3& about) {
   const Vector3 t = motion.head<3>();
   const Vector3 w = motion.tail<3>();
   if (w.norm() > 1e-6 * (t.norm() + w.norm())) {
     const Vector3 axis = w.normalized();
-    // Point on the rotation axis closest to the origin: p = w x t / |w|^2.
-    const Vector3 p = w.cross(t) / w.squaredNorm();
+    // Point on the rotation axis closest to the reference point: about + w x t / |w|^2.
+    const Vector3 p = about + w.cross(t) / w.squaredNorm();
     return fmt::format("rotation about the axis ({:.3f}, {:.3f}, {:.3f}) through ({:.4g}, {:.4g}, {:.4g}) m", axis[0],
                        axis[1], axis[2], p[0], p[1], p[2]);
   }
@@ -144,7 +144,10 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
                         model.mesh.source, options.n_free_free, std::max<Index>(free_max, 0), model.part_name, n_fe);
   }
   // 2. Does the boundary hold the part? A rigid motion with zero boundary DOFs makes K_ii singular.
-  const Matrix r_hat = rigid_motions_hat(model);
+  // About the part's centre: about the origin, a part 1 km away had its rotations nearly
+  // translations there, and a clamped part was called free in a rotation.
+  const Vector3 centre = 0.5 * (model.mesh.nodes.rowwise().maxCoeff() + model.mesh.nodes.rowwise().minCoeff());
+  const Matrix r_hat = rigid_motions_hat(model, centre);
   Matrix r_b(n_b, 6);
   for (Index k = 0; k < n_b; ++k) r_b.row(k) = r_hat.row(coupling.boundary[static_cast<std::size_t>(k)]);
   {
@@ -162,7 +165,7 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
       throw numerical_error(
           "{}: K_ii is singular: with the boundary DOFs of part '{}' held, the part is still free in a {}. Add "
           "boundary DOFs that stop this motion to an interface",
-          model.mesh.source, model.part_name, describe_motion(motion));
+          model.mesh.source, model.part_name, describe_motion(motion, centre));
     }
   }
 

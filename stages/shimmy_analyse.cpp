@@ -589,7 +589,12 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   run.t = std::move(kept.t);
   run.u = std::move(kept.u);
   progress.finish();
-  const analyse::Classification cl = classifier.result();
+  analyse::Classification cl = classifier.result();
+  // A bounded, steady motion from an equilibrium whose perturbed mode grows (linear theory:
+  // at least four times over the run) is a limit cycle the start was near, not a neutral
+  // mode ("marginal" had been said of three stable cycles of the castering wheel).
+  if (cl.behaviour == analyse::Behaviour::marginal && s.values[mode].real() * so.t_end > std::log(4.0))
+    cl.behaviour = analyse::Behaviour::limit_cycle;
   // The amplitude in the signal's units, an Euler parameter also as the rotation simulate.csv
   // shows (the summary gave 0.0272 where the table peaked at 3.1 deg); the frequency only
   // where the last fifth of the run holds enough cycles to measure it (it said "0 Hz" of a

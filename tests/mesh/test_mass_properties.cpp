@@ -9,6 +9,27 @@
 namespace shimmy::mesh {
 namespace {
 
+// A part kilometres from the origin (within the 10 km the readers take): its inertia about
+// its centre of mass is as accurate as at the origin. Taken about the origin and shifted,
+// it had come out of m |c|^2 - (m |c|^2 - J), 2e-6 off at 3.7 km, with off-diagonals of 1e-10
+// where they are 1e-20; the 6 x 6 rigid-body mass stays the one about the origin.
+TEST(MassProperties, APartFarFromTheOriginKeepsItsInertiaDigits) {
+  const double a = 0.2, b = 0.02, c = 0.02, rho = 7850.0;
+  const VolumeMesh here = test::box_mesh(ElementType::tet10, Vector3(a, b, c), {8, 2, 2}, 0.2, 5);
+  const FeMatrices fe = assemble(here, Material{"steel", 2.1e11, 0.3, rho}, {.progress = false});
+  const MassProperties near = mass_properties(here.nodes, fe.mass);
+  const Vector3 offset(3700.0, -2000.0, 1000.0);
+  const Points far = here.nodes.colwise() + offset;
+  const MassProperties p = mass_properties(far, fe.mass);
+  EXPECT_NEAR(p.mass, near.mass, 1e-13 * near.mass);
+  EXPECT_LT((p.center_of_mass - (near.center_of_mass + offset)).norm(), 1e-11);
+  EXPECT_LT((p.inertia - near.inertia).norm(), 1e-10 * near.inertia.norm()) << p.inertia;
+  // The rigid-body mass about the origin: m [c]x and J + m (|c|^2 I - c c^T) there.
+  const Vector3 cm = p.center_of_mass;
+  Matrix3 j_origin = p.inertia + p.mass * (cm.squaredNorm() * Matrix3::Identity() - cm * cm.transpose());
+  EXPECT_LT((p.rigid_body_mass.bottomRightCorner<3, 3>() - j_origin).norm(), 1e-9 * j_origin.norm());
+}
+
 TEST(MassProperties, RotatedOffsetBlockMatchesClosedForm) {
   const double a = 0.3, b = 0.2, c = 0.1, rho = 2700.0;
   const Eigen::Matrix3d rotation =

@@ -114,6 +114,24 @@ TEST(CraigBampton, PartitionGivesTheBlocksOfTheCoupledMatrices) {
   }
 }
 
+// The same clamped beam 1 km along x: the boundary holds it as well. The check that it does
+// took the rigid motions about the origin, where rotations are nearly translations at 1 km,
+// and called the clamped part "free in a rotation about the axis (0, 0, 1)".
+TEST(CraigBampton, APartFarFromTheOriginIsHeldByItsBoundaryAsNearIt) {
+  const ModeSet near =
+      craig_bampton(beam_model({face("root", 0.0, Coupling::rbe2)}), {.n_fixed_modes = 4, .progress = false});
+  const Vector3 offset(1000.0, 0.0, 0.0);
+  mesh::FeModel far = beam_model({face("root", 0.0, Coupling::rbe2)});
+  far.mesh.nodes = far.mesh.nodes.colwise() + offset;
+  far.interfaces = mesh::build_interfaces(far.mesh, {face("root", offset[0], Coupling::rbe2)});
+  far.coupling = mesh::build_coupling(far.mesh, far.interfaces);
+  far.mass = mesh::mass_properties(far.mesh.nodes, far.matrices.mass);
+  const ModeSet moved = craig_bampton(far, {.n_fixed_modes = 4, .progress = false});
+  ASSERT_EQ(moved.fixed_interface_hz.size(), near.fixed_interface_hz.size());
+  for (Index k = 0; k < near.fixed_interface_hz.size(); ++k)
+    EXPECT_NEAR(moved.fixed_interface_hz[k], near.fixed_interface_hz[k], 1e-6 * near.fixed_interface_hz[k]) << k;
+}
+
 TEST(CraigBampton, MassBlocksGivenAfterTheFactorGiveTheSameModeSet) {
   // The stage partitions K alone, factors K_ii, and only then reads M for its blocks (with a
   // shift, before the factorisation of K_ii - sigma M_ii).

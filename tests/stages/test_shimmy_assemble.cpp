@@ -67,6 +67,16 @@ TEST_F(AssembleStage, CasterModelThroughAssembleAndAnalyse) {
   for (std::string row; std::getline(points, row);)
     if (row.find("l1 measures the rounding of |slip| of tire 'wheel'") != std::string::npos) ++caveats;
   EXPECT_EQ(caveats, 2);
+  // Inside the Hopf speeds, a start above the wheel's stable limit cycle settles onto it from
+  // above, and one near it stays: both are the limit cycle (they had been called "decaying"
+  // and "marginal"), as one from the equilibrium's neighbourhood that grows onto it.
+  for (const char* start : {"--amplitude 0.02", "--amplitude 0.0083"}) {
+    std::filesystem::create_directories(dir / "cycle");
+    const StageRun cycle =
+        analyse(std::string("simulate --system model.h5 --set V=4.2 --t-end 100 --dt 0.01 ") + start + " -o cycle");
+    ASSERT_EQ(cycle.code, 0) << cycle.err;
+    EXPECT_NE(cycle.out.find("signal fork.e3: limit cycle"), std::string::npos) << start << ": " << cycle.out;
+  }
   const StageRun s = analyse("simulate --system model.h5 --set V=2 --t-end 4 -o . -q");
   ASSERT_EQ(s.code, 0) << s.err;
   std::ifstream csv(dir / "simulate.csv");
