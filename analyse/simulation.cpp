@@ -118,7 +118,7 @@ Vector derivative_guess(const System& system, const Vector& u, const Vector& p) 
   return up;
 }
 
-int project_onto_constraints(const System& system, Vector& u, const Vector& p) {
+int project_onto_constraints(const System& system, Vector& u, const Vector& p, const Vector* reference) {
   const int n = system.dimension();
   const auto diff = differential_components(system, u, p);
   const SparseMatrix b = system.mass(u, p);
@@ -132,6 +132,8 @@ int project_onto_constraints(const System& system, Vector& u, const Vector& p) {
     if (diff[static_cast<std::size_t>(i)]) cols.push_back(i);
   }
   if (rows.empty() || cols.empty()) return 0;
+  Vector target = Vector::Zero(n);
+  if (reference) system.residual(*reference, p, target);
   constexpr int k_max_iterations = 20;
   double last = INFINITY;
   for (int it = 0; it <= k_max_iterations; ++it) {
@@ -144,11 +146,16 @@ int project_onto_constraints(const System& system, Vector& u, const Vector& p) {
     Vector r(static_cast<Eigen::Index>(rows.size()));
     double worst = 0.0;
     for (std::size_t k = 0; k < rows.size(); ++k) {
-      r[static_cast<Eigen::Index>(k)] = f[rows[k]];
-      worst = std::max(worst, std::abs(f[rows[k]]) / scales[rows[k]]);
+      r[static_cast<Eigen::Index>(k)] = f[rows[k]] - target[rows[k]];
+      worst = std::max(worst, std::abs(r[static_cast<Eigen::Index>(k)]) / scales[rows[k]]);
     }
     if (!std::isfinite(worst)) throw numerical_error("simulate: the constraints are not finite at the perturbed start");
-    // Met to round-off, or no longer improving at round-off's level.
+    // A start that meets them to 1e-8 of their terms is left as it is: IDA takes it (it failed
+    // from about 2e-7 on, the castering wheel at 3e-3 rad, a flexible pendulum at 1e-3), and
+    // a least change would go into stiff modal coordinates too: at the nose gear's default
+    // amplitude (up to 3e-10 here) it moved the piston's first mode by 2e-10 and tripled
+    // some runs' steps. Then: met to round-off, or no longer improving at round-off's level.
+    if (it == 0 && worst <= 1e-8) return 0;
     if (worst <= 1e-15 || (worst <= 1e-12 && worst >= 0.5 * last)) return it;
     if (it == k_max_iterations) break;
     last = worst;

@@ -59,9 +59,14 @@ struct Trajectory {
 /// constraints, at position and velocity level in the stabilised form) by the least change
 /// of its differential components, each weighed by |u_j| + 1 (Gauss-Newton, minimum norm).
 /// A start along a mode, u* + a Re q, meets the constraints to first order only: IDA failed
-/// at t = 0 on the O(a^2) remainder from a = 3e-3 rad on. Returns the iterations taken;
-/// NumericalError when the equations cannot be met (redundant constraints).
-int project_onto_constraints(const System& system, Vector& u, const Vector& p);
+/// at t = 0 on the O(a^2) remainder from a = 3e-3 rad on. With `reference` (the
+/// equilibrium the start perturbs), the algebraic equations are met as well as there: their
+/// residual at the reference, Newton's tolerance, is kept rather than removed, which would
+/// move the stiff modal coordinates by that much (a nose gear run took twice the steps).
+/// A start that meets them to 1e-8 of their terms already is left as it is (0 iterations).
+/// Returns the iterations taken; NumericalError when the equations cannot be met (redundant
+/// constraints).
+int project_onto_constraints(const System& system, Vector& u, const Vector& p, const Vector* reference = nullptr);
 
 /// u' for a state whose multipliers are consistent: B_dd u'_d = F_d on the differential
 /// components, zero on the algebraic ones.

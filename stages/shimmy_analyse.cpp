@@ -524,7 +524,9 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   // On the constraints exactly (the mode meets them to first order: IDA failed at t = 0 from
   // an amplitude of 3e-3 rad on), with the rates its differential equations give there.
   if (!integ.identity_mass()) {
-    const int iterations = analyse::project_onto_constraints(integ, u0, p);
+    Vector reference = Vector::Zero(integ.dimension());
+    reference.head(u.size()) = u;
+    const int iterations = analyse::project_onto_constraints(integ, u0, p, &reference);
     if (iterations > 0) {
       up0 = analyse::derivative_guess(integ, u0, p);
       spdlog::debug("simulate: the perturbed start put on the constraints in {} Gauss-Newton iterations", iterations);

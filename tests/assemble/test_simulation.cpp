@@ -244,6 +244,17 @@ TEST(Simulation, APerturbedStartIsPutOnTheConstraints) {
   std::vector<bool> differential_row(static_cast<std::size_t>(g.dimension()), false);
   for (int c = 0; c < b.cols(); ++c)
     for (analyse::SparseMatrix::InnerIterator it(b, c); it; ++it) differential_row[it.row()] = true;
+  // A small perturbation meets the constraints well enough for IDA and is left as it is: a
+  // least change would go into stiff modal coordinates of a flexible model as well.
+  {
+    Vector u0 = Vector::Zero(g.dimension());
+    u0.head(u.size()) = u + 1e-6 * q.real();
+    const Vector before = u0;
+    Vector reference = Vector::Zero(g.dimension());
+    reference.head(u.size()) = u;
+    EXPECT_EQ(analyse::project_onto_constraints(g, u0, p, &reference), 0);
+    EXPECT_EQ(u0, before);
+  }
   double moved_small = 0;
   for (const double a : {3e-3, 3e-2}) {
     SCOPED_TRACE(a);
