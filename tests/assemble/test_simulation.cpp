@@ -170,31 +170,48 @@ TEST(Simulation, PistonSlidesOnItsPointOnCurveBearings) {
 
 using test::caster_text;
 
-analyse::Classification caster_run(double speed, double* hopf_frequency = nullptr) {
+/// The castering wheel's equilibrium at `speed` and its yaw-tire pair: the eigenvalue and
+/// its eigenvector with a unit yaw (Euler parameter e3 ~ psi/2) component.
+struct CasterMode {
+  Vector u, p;
+  analyse::Complex lambda;
+  analyse::CVector q;
+  int yaw = 0;
+};
+CasterMode caster_mode(double speed) {
   AutoDiffSystem<Multibody> s(Multibody(read_model_text(caster_text(), "caster.toml")));
-  Vector p = as_vector(s.model().model().parameter_values());
-  p[s.parameter_index("V")] = speed;
-  Vector u = as_vector(s.model().initial_state());
-  EXPECT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
+  CasterMode m;
+  m.p = as_vector(s.model().model().parameter_values());
+  m.p[s.parameter_index("V")] = speed;
+  m.u = as_vector(s.model().initial_state());
+  EXPECT_TRUE(analyse::solve_equilibrium(s, m.u, m.p, {.max_iterations = 30}, false).converged);
   analyse::SparseMatrix j;
-  s.jacobian(u, p, j, nullptr);
+  s.jacobian(m.u, m.p, j, nullptr);
   analyse::EigenOptions eo;
   eo.method = analyse::EigenMethod::dense;
   eo.vectors = true;
-  const analyse::Spectrum sp = analyse::pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
+  const analyse::Spectrum sp = analyse::pencil_spectrum(j, s.mass(m.u, m.p), false, s.finite_eigenvalue_count(), eo);
   int k = 0;
   while (sp.values[k].imag() <= 0) ++k;  // the yaw-tire pair
-  if (hopf_frequency) *hopf_frequency = sp.values[k].imag() / (2 * M_PI);
+  m.lambda = sp.values[k];
+  m.yaw = s.model().layout().q(0) + 6;
+  m.q = sp.vectors.col(k) / sp.vectors(m.yaw, k);
+  return m;
+}
+
+analyse::Classification caster_run(double speed, double* hopf_frequency = nullptr) {
+  const CasterMode m = caster_mode(speed);
+  const Vector& u = m.u;
+  const Vector& p = m.p;
+  const int yaw = m.yaw;
+  if (hopf_frequency) *hopf_frequency = m.lambda.imag() / (2 * M_PI);
   // Start on the pair's eigenvector: consistent with the constraints to first order.
-  analyse::CVector q = sp.vectors.col(k);
-  const int yaw = s.model().layout().q(0) + 6;
-  q /= q[yaw];  // unit yaw (Euler parameter e3 ~ psi/2) component
   const double eps = 1e-5;
   // Simulate the stabilised (index-2) form: the same states plus the velocity multipliers.
   AutoDiffSystem<Multibody> g(Multibody(read_model_text(caster_text(), "caster.toml"), true));
   Vector u0 = Vector::Zero(g.dimension()), up0 = Vector::Zero(g.dimension());
-  u0.head(u.size()) = u + eps * q.real();
-  up0.head(u.size()) = eps * (sp.values[k] * q).real();
+  u0.head(u.size()) = u + eps * m.q.real();
+  up0.head(u.size()) = eps * (m.lambda * m.q).real();
   analyse::SimulationOptions o;
   o.t_end = 12.0;
   o.output_interval = 0.004;
@@ -223,22 +240,11 @@ TEST(Simulation, CasteringWheelDecaysOutsideAndShimmiesInsideTheHopfSpeeds) {
 // start moved by O(a^2) (a second-order remainder, not a first-order change of the mode),
 // and the run from a finite perturbation integrates, decaying at a stable speed.
 TEST(Simulation, APerturbedStartIsPutOnTheConstraints) {
-  AutoDiffSystem<Multibody> s(Multibody(read_model_text(caster_text(), "caster.toml")));
-  Vector p = as_vector(s.model().model().parameter_values());
-  p[s.parameter_index("V")] = 35.0;
-  Vector u = as_vector(s.model().initial_state());
-  ASSERT_TRUE(analyse::solve_equilibrium(s, u, p, {.max_iterations = 30}, false).converged);
-  analyse::SparseMatrix j;
-  s.jacobian(u, p, j, nullptr);
-  analyse::EigenOptions eo;
-  eo.method = analyse::EigenMethod::dense;
-  eo.vectors = true;
-  const analyse::Spectrum sp = analyse::pencil_spectrum(j, s.mass(u, p), false, s.finite_eigenvalue_count(), eo);
-  int k = 0;
-  while (sp.values[k].imag() <= 0) ++k;
-  analyse::CVector q = sp.vectors.col(k);
-  const int yaw = s.model().layout().q(0) + 6;
-  q /= q[yaw];
+  const CasterMode m = caster_mode(35.0);
+  const Vector& u = m.u;
+  const Vector& p = m.p;
+  const analyse::CVector& q = m.q;
+  const int yaw = m.yaw;
   AutoDiffSystem<Multibody> g(Multibody(read_model_text(caster_text(), "caster.toml"), true));
   const analyse::SparseMatrix b = g.mass(Vector::Zero(g.dimension()), p);
   std::vector<bool> differential_row(static_cast<std::size_t>(g.dimension()), false);
