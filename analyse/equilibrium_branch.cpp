@@ -383,9 +383,13 @@ class EquilibriumDriver {
     const double radius = (1.0 + 1e-9) * std::min(a.spectrum.complete ? all : a.spectrum.radius,
                                                   b.spectrum.complete ? all : b.spectrum.radius);
     const Complex centre = options_.eigen.shift;
+    // In a partial (shift-invert) spectrum only the modes well inside both ends' disks: one
+    // near a disk's edge may have left it, not moved (the sparse branch of the nose gear took
+    // 35 times as long, bisecting for them).
+    const double inside = a.spectrum.complete && b.spectrum.complete ? radius : 0.5 * radius;
     auto moved = [&](const Spectrum& from, const Spectrum& to) {
       for (const Complex& l : from.values) {
-        if (l.imag() < 0 || std::abs(l - centre) > radius || !(std::abs(l.real()) < 0.1 * std::abs(l))) continue;
+        if (l.imag() < 0 || std::abs(l - centre) > inside || !(std::abs(l.real()) < 0.1 * std::abs(l))) continue;
         double nearest = all;
         for (const Complex& m : to.values)
           if (m.imag() >= 0 && std::abs(m - centre) <= radius) nearest = std::min(nearest, std::abs(m - l));

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Benchmark of the nose gear end to end (data/nose_gear), in one run on a fresh output
 # folder: each stage's time (mesh and reduce of the four parts, assemble, the equilibrium,
-# the branch at 20 kN), the stability map (Hopf curves in (V, Fz) on the machine's threads,
+# the branch at 20 kN, with dense and with sparse eigenvalues), the stability map (Hopf
+# curves in (V, Fz) on the machine's threads,
 # and the same curves on one thread as the baseline), the 11 slices in V and the
 # simulations that verify it, with the map's cost as a fraction of the simulation grid's
 # (the goal: at least 100 times cheaper). The map's times are medians of a few runs.
@@ -32,6 +33,7 @@ step "reduce (4 parts, n_k = 0)" "$OUT/cylinder.modes.h5" "$OUT/piston.modes.h5"
 step "assemble" "$OUT/model.h5"
 step "airborne equilibrium (n_k = 0)" "$OUT/airborne/nk0/equilibrium.h5"
 step "branch in V at 20 kN" "$OUT/branch/continue.h5"
+step "the same, sparse eigenvalues" "$OUT/sparse/continue_special_points.csv"
 step "map: Hopf curves in (V, Fz)" "$OUT/map/hopf-curve.h5"
 # The map takes about a tenth of a second, where a busy moment of the machine shows: its time is
 # the median of 5 runs (the DAG's own first), each writing afresh.
