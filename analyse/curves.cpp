@@ -259,7 +259,7 @@ Branch run_curve(const System& system, ProblemT& problem, const CurveStart& star
     const double a = problem.parameters(lo.x)[first], b = problem.parameters(hi.x)[first];
     sp.bracket_lo = std::min(a, b);
     sp.bracket_hi = std::max(a, b);
-    sp.note = note + "; detected, not located (the corrector failed near it)";
+    sp.note = note + "; detected, not located (the search did not converge near it)";
   };
   CurvePoint first_point;
   first_point.x = start.x;
@@ -326,13 +326,14 @@ Branch run_curve(const System& system, ProblemT& problem, const CurveStart& star
       if (crossed) {
         leaving = true;
         auto at = land_on_bound(cont, current, *next, crossed->component, crossed->value);
-        if (!at) {
-          // The curve ends at its last point inside the range (the one beyond it had been
-          // recorded, outside the range asked for); it may lie on the bound already.
+        if (at) {
+          next = std::move(at);
+        } else if (std::abs(current.x[crossed->component] - crossed->value) <=
+                   1e-12 * (1.0 + std::abs(crossed->value))) {
+          // On the bound already: the curve ends there (the point beyond had been recorded).
           br.stop_reason = StopReason::parameter_bound;
           break;
         }
-        next = std::move(at);
       }
     }
     Tests tn = tests_at(*next);

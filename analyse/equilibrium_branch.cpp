@@ -155,16 +155,18 @@ class EquilibriumDriver {
       const auto& co = options_.continuation;
       bool leaving = cont_.out_of_bounds(next->x);
       if (leaving) {
-        // Land exactly on the bound. Where that fails (the last point is on it already, or
-        // the corrector fails), the branch ends at its last point inside the range: the point
-        // beyond had been recorded (a branch to 40 m/s ended at 80).
+        // Land exactly on the bound. Where the last point is on it already, the branch ends
+        // there (the point beyond had been recorded: a branch to 40 m/s ended at 80).
         const double bound = next->x[n_] > co.parameter_max ? co.parameter_max : co.parameter_min;
         auto clipped = land_on_bound(cont_, from, *next, n_, bound);
-        if (!clipped) {
+        if (clipped) {
+          next = std::move(clipped);
+        } else if (std::abs(from.x[n_] - bound) <= 1e-12 * (1.0 + std::abs(bound))) {
           branch_.stop_reason = StopReason::parameter_bound;
           break;
         }
-        next = std::move(clipped);
+        // Else the landing's corrector failed: the step's point is kept, beyond the bound, so
+        // that what happened in the step is still detected.
       }
       // A step that lands on the bound itself ends the branch there.
       leaving = leaving || next->x[n_] == co.parameter_max || next->x[n_] == co.parameter_min;
@@ -388,8 +390,12 @@ class EquilibriumDriver {
     // 35 times as long, bisecting for them).
     const double inside = a.spectrum.complete && b.spectrum.complete ? radius : 0.5 * radius;
     auto moved = [&](const Spectrum& from, const Spectrum& to) {
+      // Eigenvalues at round-off beside the spectrum's largest move by their own size anyway.
+      const double floor = from.values.size() > 0 ? 1e-9 * from.values.cwiseAbs().maxCoeff() : 0.0;
       for (const Complex& l : from.values) {
-        if (l.imag() < 0 || std::abs(l - centre) > inside || !(std::abs(l.real()) < 0.1 * std::abs(l))) continue;
+        if (l.imag() < 0 || std::abs(l - centre) > inside || !(std::abs(l.real()) < 0.1 * std::abs(l)) ||
+            std::abs(l) <= floor)
+          continue;
         double nearest = all;
         for (const Complex& m : to.values)
           if (m.imag() >= 0 && std::abs(m - centre) <= radius) nearest = std::min(nearest, std::abs(m - l));

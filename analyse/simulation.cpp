@@ -339,8 +339,11 @@ Classification StreamingClassifier::result() const {
   // (a start above a stable limit cycle had been called "decaying"); an exponential decay of
   // growth < 0.8 changes by more than 5 % a fifth.
   const bool settled = std::abs(last_ - fourth_) < 0.05 * last_;
+  c.settled = settled;
+  // A cycle oscillates: an envelope that settles at an offset without crossing is not one.
+  const bool cycling = settled && crossings_ >= 3;
   if (c.growth < 0.8)
-    c.behaviour = settled && last_ >= 0.01 * first_ ? Behaviour::limit_cycle : Behaviour::decaying;
+    c.behaviour = cycling && last_ >= 0.01 * first_ ? Behaviour::limit_cycle : Behaviour::decaying;
   else if (c.growth > 1.25)
     c.behaviour = settled ? Behaviour::limit_cycle : Behaviour::growing;
   else

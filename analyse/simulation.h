@@ -83,6 +83,7 @@ struct Classification {
   double growth = 1.0;        // peak amplitude in the last fifth / in the first fifth
   double amplitude = 0.0;     // peak amplitude in the last fifth
   double frequency_hz = NAN;  // from zero crossings in the last fifth; NaN: fewer than three there (not measured)
+  bool settled = false;       // the last two fifths' peaks within 5 % of each other
 };
 
 /// Classifies the deviation s(t) = u_k(t) - reference (one component).

@@ -330,16 +330,16 @@ class Reader {
       b.mass = Value::of(d->mass);
       b.inertia = {Value::of(d->inertia(0, 0)), Value::of(d->inertia(1, 1)), Value::of(d->inertia(2, 2))};
       for (const char* key : {"mass", "inertia"})
-        if (t.has(key))
+        if (t.contains(key))
           throw input_error(
               "{}: a flexible body's mass and inertia come from its mode set ({:g} kg from {}); expected no '{}' key "
               "(change the part's density or geometry in its part file instead)",
               t.where(key), d->mass, modes, key);
     } else {
-      if (t.has("keep") || t.has("modal_damping"))
+      if (t.contains("keep") || t.contains("modal_damping"))
         throw input_error("{}: '{}' is for a flexible body (one with 'modes'); body '{}' is rigid",
-                          t.where(t.has("keep") ? "keep" : "modal_damping"), t.has("keep") ? "keep" : "modal_damping",
-                          name);
+                          t.where(t.contains("keep") ? "keep" : "modal_damping"),
+                          t.contains("keep") ? "keep" : "modal_damping", name);
       b.mass = value(t, "mass", "kg", 1e-300, 1e300);
       b.inertia = value3(t, "inertia", "kg m^2", 1e-300, 1e300);
       check_principal_moments(t, b.inertia);
@@ -375,7 +375,7 @@ class Reader {
     const bool flexible = m.body >= 0 && model_.bodies[m.body].flexible;
     if (flexible) {
       const auto& names = model_.bodies[m.body].flexible->interfaces;
-      if (t.has("position") && !t.has("interface"))
+      if (t.contains("position"))
         throw input_error(
             "{}: a marker on flexible body '{}' sits at one of its interfaces: expected 'interface' (one of: {}), not "
             "'position'",
@@ -387,7 +387,7 @@ class Reader {
                           fmt::join(names, ", "));
       m.interface = static_cast<int>(it - names.begin());
     } else {
-      if (t.has("interface"))
+      if (t.contains("interface"))
         throw input_error(
             "{}: 'interface' places a marker on a flexible body; body '{}' is {}: expected 'position' [m] in its "
             "frame",
@@ -459,7 +459,7 @@ class Reader {
             t.where("damper_curve"), f.damper.y[k - 1], f.damper.y[k], f.damper.x[k - 1], f.damper.x[k]);
     // Keys that change nothing without their curve, and a force element on one body.
     for (const auto& [scale, curve] : {std::pair{"spring_scale", "spring_curve"}, {"damper_scale", "damper_curve"}})
-      if (t.has(scale) && !t.has(curve))
+      if (t.contains(scale) && !t.contains(curve))
         model_.warnings.push_back(fmt::format("{}: {} scales {}, which force '{}' does not have: it changes nothing",
                                               t.where(scale), scale, curve, name));
     if (f.marker_j >= 0) {
@@ -489,11 +489,11 @@ class Reader {
     ty.relaxation_length = value(t, "relaxation_length", "m", 1e-300, 1e300);
     ty.pneumatic_trail = value_or(t, "pneumatic_trail", 0.0, "m", -1e300, 1e300);
     ty.speed = value(t, "speed", "m/s", -1e300, 1e300);
-    if (t.has("load") && (t.has("radial_stiffness") || t.has("radial_damping")))
+    if (t.contains("load") && (t.contains("radial_stiffness") || t.contains("radial_damping")))
       throw input_error(
           "{}: a tire either carries a prescribed 'load' or deflects on 'radial_stiffness' (and 'radial_damping'); "
           "expected one of the two, not both",
-          t.where(t.has("radial_stiffness") ? "radial_stiffness" : "radial_damping"));
+          t.where(t.contains("radial_stiffness") ? "radial_stiffness" : "radial_damping"));
     if (t.has("load")) {
       ty.prescribed_load = true;
       ty.load = value(t, "load", "N", 1e-300, 1e300);

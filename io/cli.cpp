@@ -25,6 +25,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <string_view>
 
 namespace shimmy::io {
 namespace {
@@ -203,16 +204,29 @@ namespace {
 /// are flags).
 std::string unknown_word(CLI::App& app, int argc, char** argv) {
   std::vector<std::string> known;
-  auto add_options = [&known](const CLI::App& a) {
-    for (const CLI::Option* o : a.get_options())
-      for (const std::string& name : o->get_lnames()) known.push_back("--" + name);
+  std::vector<std::string> with_value;  // the options that take the next word as their value
+  auto add_options = [&](const CLI::App& a) {
+    for (const CLI::Option* o : a.get_options()) {
+      const bool takes = o->get_type_size_max() > 0;
+      for (const std::string& name : o->get_lnames()) {
+        known.push_back("--" + name);
+        if (takes) with_value.push_back("--" + name);
+      }
+      for (const std::string& name : o->get_snames())
+        if (takes) with_value.push_back("-" + name);
+    }
   };
+  for (int i = 1; i < argc; ++i)  // help names what exists: CLI11's own
+    if (std::string_view(argv[i]) == "--help" || std::string_view(argv[i]) == "-h") return "";
   add_options(app);
   const std::vector<CLI::App*> subcommands = app.get_subcommands([](CLI::App*) { return true; });
   bool chosen = subcommands.empty();
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
     if (word == "--") break;
+    // The value of an option given as the next word ("-o --out") is not an option.
+    if (i > 1 && std::find(with_value.begin(), with_value.end(), std::string(argv[i - 1])) != with_value.end())
+      continue;
     if (word.rfind("--", 0) == 0) {
       const std::string name = word.substr(0, word.find('='));
       if (std::find(known.begin(), known.end(), name) != known.end()) continue;

@@ -131,6 +131,8 @@ std::string TomlTable::where() const {
   return fmt::format("{}:{}: [{}]", file_, line_of(*table_), context_.empty() ? "top level" : context_);
 }
 
+bool TomlTable::contains(const std::string& key) const { return table_->contains(key); }
+
 bool TomlTable::has(const std::string& key) const {
   asked_.insert(key);
   return table_->contains(key);

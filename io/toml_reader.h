@@ -40,6 +40,9 @@ class TomlTable {
   /// it for a misspelt one (an optional key the file leaves out had been missing from
   /// "expected one of", and from "did you mean").
   [[nodiscard]] bool has(const std::string& key) const;
+  /// Whether the key is present, without making it a key the reader knows: for a key that is
+  /// refused or ignored where it stands (finish() then still names it).
+  [[nodiscard]] bool contains(const std::string& key) const;
   /// True when the key is present and holds a string.
   [[nodiscard]] bool is_string(const std::string& key) const;
 

@@ -376,8 +376,14 @@ Setup set_up(const Common& c, const std::function<void(const stages::LoadedSyste
           "redundant joints, or free their equations)",
           c.system, where, fmt::join(redundant, "\n  "));
   };
-  refuse_redundant(st.ls.u0, "its starting state");
-  st.u = equilibrium(system, st.ls.u0, st.p, st.eo, st.ls.state_names);
+  // Checked where it matters: at the equilibrium (the flag exists for a configuration
+  // singular only where the model starts), and at the start where Newton found none there.
+  try {
+    st.u = equilibrium(system, st.ls.u0, st.p, st.eo, st.ls.state_names);
+  } catch (const NumericalError&) {
+    refuse_redundant(st.ls.u0, "its starting state, from which Newton found no equilibrium");
+    throw;
+  }
   refuse_redundant(st.u, "the equilibrium");
   if (st.ls.check_point) {  // an equilibrium outside the model's data is not the model's
     std::vector<std::string> errors, warnings;
@@ -595,7 +601,8 @@ void run_simulate(const Common& c, SimulateOptions so, const Setup& st) {
   // A bounded, steady motion from an equilibrium whose perturbed mode grows (linear theory:
   // at least four times over the run) is a limit cycle the start was near, not a neutral
   // mode ("marginal" had been said of three stable cycles of the castering wheel).
-  if (cl.behaviour == analyse::Behaviour::marginal && s.values[mode].real() * so.t_end > std::log(4.0))
+  if (cl.behaviour == analyse::Behaviour::marginal && cl.settled && std::isfinite(cl.frequency_hz) &&
+      s.values[mode].real() * so.t_end > std::log(4.0))
     cl.behaviour = analyse::Behaviour::limit_cycle;
   // The amplitude in the signal's units, an Euler parameter also as the rotation simulate.csv
   // shows (the summary gave 0.0272 where the table peaked at 3.1 deg); the frequency only

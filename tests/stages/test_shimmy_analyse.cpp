@@ -241,6 +241,12 @@ TEST_F(AnalyseStage, NumericalOptionsOutsideTheirRangeAreRefusedBeforeAnyWork) {
   expect_failure("equilibrium --system demo:ab --plot", {"--plot: equilibrium draws no picture"}, 2);
   expect_failure("continue --system demo:ab --paramter D --to 0.2",
                  {"unknown option '--paramter' (did you mean '--parameter'?)"}, 2);
+  // An option's value that looks like an option is the value ("-o --out": a folder).
+  std::filesystem::create_directory(dir / "--out");
+  const StageRun dashes = analyse("equilibrium --system demo:ab -o --out -q");
+  EXPECT_EQ(dashes.code, 0) << dashes.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "--out" / "equilibrium.h5"));
+  std::filesystem::remove_all(dir / "--out");
   test::write(dir / "out.txt", "");
   const StageRun file = analyse("equilibrium --system demo:ab -o out.txt");
   EXPECT_EQ(file.code, 2);

@@ -244,8 +244,7 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   std::filesystem::create_directory(dir / "red");
   const StageRun refused = analyse("equilibrium --system redundant.h5 -o red -q");
   EXPECT_EQ(refused.code, 1);
-  EXPECT_NE(refused.err.find("the joint constraints are redundant at its starting state"), std::string::npos)
-      << refused.err;
+  EXPECT_NE(refused.err.find("the joint constraints are redundant at"), std::string::npos) << refused.err;
   EXPECT_NE(refused.err.find("joint 'again'"), std::string::npos) << refused.err;
   EXPECT_TRUE(std::filesystem::is_empty(dir / "red"));
   expect_failure("name = \"x\"\n[bodies", {"bad.toml:2", "TOML syntax error"});
