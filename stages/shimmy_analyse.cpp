@@ -154,17 +154,12 @@ void validate_range(const std::string& parameter, double from, double to) {
         to, parameter, from);
 }
 
+/// What the options' own ranges (--help) cannot say: --dt against --t-end.
 void validate(const SimulateOptions& s) {
-  require_in("--t-end", s.t_end, 1e-9, 1e7);
   if (s.dt != 0.0) require_in("--dt", s.dt, 1e-12, s.t_end);
   if (s.dt != 0.0 && s.t_end / s.dt > 1e7)
     throw io::usage_error("--t-end {} / --dt {} = {:g} output samples: expected at most 1e7 (raise --dt)", s.t_end,
                           s.dt, s.t_end / s.dt);
-  require_in("--amplitude", s.amplitude, 1e-300, 1e300);
-  require_in("--min-frequency", s.min_frequency, 0.0, 1e12);
-  require_in("--rtol", s.rtol, 1e-14, 1e-2);
-  if (s.samples < 10 || s.samples > 10'000'000)
-    throw io::usage_error("--samples {}: expected an integer in [10, 1e7]", s.samples);
 }
 
 analyse::EigenOptions eigen_options(const Common& c) {
