@@ -2,11 +2,26 @@
 
 #include <dlfcn.h>
 
+#include <cstdlib>
 #include <cstring>
 
 namespace shimmy::io {
 
 namespace {
+/// Whether `before_blas_starts` set OPENBLAS_NUM_THREADS (it is then unset again for the
+/// processes the stage starts, such as the plot script).
+bool set_thread_count = false;
+
+/// OpenBLAS's pthread build starts its worker threads in its own constructor (gotoblas_init,
+/// of the default priority), one per core beyond the first, unless OPENBLAS_NUM_THREADS
+/// says one: on this machine each thread costs its stack, a heap arena's first pages and
+/// the wake-ups that join it, 1.4 ms of every stage's 9.5 ms start. A constructor of a
+/// higher priority runs before every default one of the executable, so it sets the
+/// variable first (where the user has not set it); `single_threaded_blas` unsets it.
+__attribute__((constructor(101))) void before_blas_starts() {
+  if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr) set_thread_count = setenv("OPENBLAS_NUM_THREADS", "1", 0) == 0;
+}
+
 /// One thread for the OpenBLAS whose symbols `handle` finds (nothing if it finds none).
 void single_threaded(void* handle) {
   using SetThreads = void (*)(int);
@@ -24,6 +39,10 @@ void single_threaded(void* handle) {
 }  // namespace
 
 void single_threaded_blas() {
+  if (set_thread_count) {
+    unsetenv("OPENBLAS_NUM_THREADS");
+    set_thread_count = false;
+  }
   // The stages' own OpenBLAS, linked from its archive (the executable exports these two
   // symbols), and the shared library where a dependency loaded it as well (Gmsh, in
   // shimmy-mesh): a second copy, with threads of its own.
