@@ -16,7 +16,42 @@ int rank_of(const Matrix& a) {
   return static_cast<int>(qr.rank());
 }
 
+/// Phi_v at (u, p), each row normalised.
+Matrix normalised_constraint_jacobian(const Multibody& mb, std::span<const double> u, std::span<const double> p) {
+  Matrix phi_v;
+  mb.constraint_jacobian(u, p, phi_v);
+  // Scale columns: translations in m, rotations in rad; normalise rows.
+  for (int i = 0; i < phi_v.rows(); ++i) {
+    const double n = phi_v.row(i).norm();
+    if (n > 0) phi_v.row(i) /= n;
+  }
+  return phi_v;
+}
+
+/// The joints whose equations depend on earlier joints' (rank of the rows up to each joint),
+/// with the rank of all of them.
+int redundant_by_joint(const Model& m, const Matrix& phi_v, std::vector<std::string>& redundant) {
+  int row = 0, rank = 0;
+  for (const Joint& j : m.joints) {
+    const int k = j.equations();
+    const int r = rank_of(phi_v.topRows(row + k));
+    if (r - rank < k)
+      redundant.push_back(fmt::format("joint '{}' ({}, {}): {} of its {} equations depend on earlier joints", j.name,
+                                      joint_kind_name(j.kind), j.source, k - (r - rank), k));
+    rank = r;
+    row += k;
+  }
+  return rank;
+}
+
 }  // namespace
+
+std::vector<std::string> redundant_joints(const Multibody& mb, std::span<const double> u, std::span<const double> p) {
+  const Matrix phi_v = normalised_constraint_jacobian(mb, u, p);
+  std::vector<std::string> redundant;
+  if (rank_of(phi_v) < phi_v.rows()) redundant_by_joint(mb.model(), phi_v, redundant);
+  return redundant;
+}
 
 Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<const double> p) {
   const Model& m = mb.model();
@@ -31,23 +66,8 @@ Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<cons
   b.joint_constraints = l.joint_equations;
   b.constraints = b.euler_constraints + b.joint_constraints;
   b.tire_states = 2 * l.tires;
-  Matrix phi_v;
-  mb.constraint_jacobian(u, p, phi_v);
-  // Scale columns: translations in m, rotations in rad; normalise rows.
-  for (int i = 0; i < phi_v.rows(); ++i) {
-    const double n = phi_v.row(i).norm();
-    if (n > 0) phi_v.row(i) /= n;
-  }
-  int row = 0, rank = 0;
-  for (const Joint& j : m.joints) {
-    const int k = j.equations();
-    const int r = rank_of(phi_v.topRows(row + k));
-    if (r - rank < k)
-      b.redundant.push_back(fmt::format("joint '{}' ({}, {}): {} of its {} equations depend on earlier joints", j.name,
-                                        joint_kind_name(j.kind), j.source, k - (r - rank), k));
-    rank = r;
-    row += k;
-  }
+  const Matrix phi_v = normalised_constraint_jacobian(mb, u, p);
+  const int rank = redundant_by_joint(m, phi_v, b.redundant);
   b.rank = rank;
   b.independent = b.generalized - b.euler_constraints - b.rank;
   b.states = 2 * b.independent;

@@ -30,6 +30,11 @@ struct Budget {
 
 /// Evaluates the budget at state u (positions) and parameters p.
 [[nodiscard]] Budget dof_budget(const Multibody& mb, std::span<const double> u, std::span<const double> p);
+/// Only the budget's `redundant` list, at the cost of one rank test where no joint is
+/// redundant (dof_budget's rank by joint and free motions take ten times as long: 1.1 ms
+/// of each shimmy-analyse run on the nose gear).
+[[nodiscard]] std::vector<std::string> redundant_joints(const Multibody& mb, std::span<const double> u,
+                                                        std::span<const double> p);
 /// The budget as the text block shimmy-assemble prints.
 [[nodiscard]] std::string format_budget(const Budget& b);
 

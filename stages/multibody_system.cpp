@@ -55,9 +55,8 @@ LoadedSystem load_multibody(const std::string& spec) {
     warnings = std::move(r.warnings);
   };
   s.redundant_constraints = [model = &system->model()](const Vector& u, const Vector& p) {
-    return assemble::dof_budget(*model, std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
-                                std::span<const double>(p.data(), static_cast<std::size_t>(p.size())))
-        .redundant;
+    return assemble::redundant_joints(*model, std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),
+                                      std::span<const double>(p.data(), static_cast<std::size_t>(p.size())));
   };
   s.tires_at_zero_slip = [model = &system->model()](const Vector& u, const Vector& p) {
     return model->tires_at_zero_slip(std::span<const double>(u.data(), static_cast<std::size_t>(u.size())),

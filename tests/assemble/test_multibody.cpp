@@ -236,6 +236,7 @@ TEST(Multibody, FourBarHasOneDegreeOfFreedomAndARedundantJointIsNamed) {
     EXPECT_EQ(b.independent, 1);
     EXPECT_EQ(b.independent_states, 2);
     EXPECT_TRUE(b.redundant.empty());
+    EXPECT_TRUE(redundant_joints(mb, u0, {}).empty());
     EXPECT_EQ(b.free_motion.size(), 3u);  // all three links move in the one DOF
   }
   {
@@ -252,12 +253,15 @@ j = "rocker_b"
     EXPECT_NE(b.redundant[0].find("extra_hinge"), std::string::npos) << b.redundant[0];
     EXPECT_NE(b.redundant[0].find("5 of its 5"), std::string::npos) << b.redundant[0];
     EXPECT_EQ(b.rank, 17);
+    // The quick check names the same joint (its one rank test fails, then it goes by joint).
+    EXPECT_EQ(redundant_joints(mb, mb.initial_state(), {}), b.redundant);
   }
   {
     // All-revolute in 3D: the planar loop closes with a dependent equation.
     const Multibody mb(read_model_text(four_bar("revolute"), "four_bar.toml"));
     const Budget b = dof_budget(mb, mb.initial_state(), {});
     ASSERT_EQ(b.redundant.size(), 1u);
+    EXPECT_EQ(redundant_joints(mb, mb.initial_state(), {}), b.redundant);
     EXPECT_EQ(b.rank, 17);
     EXPECT_EQ(b.independent, 1);
   }
