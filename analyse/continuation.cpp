@@ -66,6 +66,10 @@ double scaled_norm(const Vector& r, const Vector& scales) {
 }
 
 namespace {
+/// A scaled residual (max_i |r_i| / s_i, s_i the size of equation i's terms) at which every
+/// equation holds to the round-off of its own terms: 64 eps.
+constexpr double k_residual_round_off = 64.0 * std::numeric_limits<double>::epsilon();
+
 /// max_j |dx_j| / (|x_j| + 1).
 double scaled_update(const Vector& dx, const Vector& x) {
   double m = 0.0;
@@ -221,6 +225,17 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     // stopped contracting (at a hundredth of it, the Hopf systems' round-off can set it).
     if (simplified && update <= options.tolerance && update > 0.5 * last_update &&
         result.scaled_residual <= options.residual_tolerance) {
+      result.converged = true;
+      return result;
+    }
+    // ... or at the round-off of the residual itself, where a tolerance below what the
+    // problem's round-off allows was asked for: the Hopf locations' 1e-12 (their simplified
+    // steps stall at 1e-12 to 2e-12 on the nose gear, with the scaled residual at 4e-17,
+    // and one or two fresh Jacobians only confirmed it, 3 ms of each location). A stalled
+    // update within ten times the tolerance, with every equation met to the round-off of
+    // its own terms, is as good as a Newton step from there gives.
+    if (simplified && update <= 10.0 * options.tolerance && update > 0.5 * last_update &&
+        result.scaled_residual <= k_residual_round_off) {
       result.converged = true;
       return result;
     }

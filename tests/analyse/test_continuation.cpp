@@ -33,6 +33,31 @@ class SquareRoot final : public Problem {
   int residuals = 0, jacobians = 0;
 };
 
+/// x^2 - 2 = 0 with a cheap residual whose evaluations carry round-off of +-`noise`,
+/// alternating (as an inexact residual's refinement leaves): the updates cannot fall below
+/// about noise / J.
+class NoisyRoot final : public Problem {
+ public:
+  explicit NoisyRoot(double noise_size) : noise(noise_size) {}
+  [[nodiscard]] int equations() const override { return 1; }
+  [[nodiscard]] int unknowns() const override { return 1; }
+  void residual(const Vector& x, Vector& r) override {
+    sign = -sign;
+    r = Vector::Constant(1, x[0] * x[0] - 2.0 + sign * noise);
+  }
+  void jacobian(const Vector& x, SparseMatrix& jac) override {
+    ++jacobians;
+    jac.resize(1, 1);
+    jac.insert(0, 0) = 2.0 * x[0];
+    jac.makeCompressed();
+  }
+  [[nodiscard]] bool sparse() const override { return false; }
+  [[nodiscard]] bool residual_is_cheap() const override { return true; }
+  double noise;
+  double sign = 1.0;
+  int jacobians = 0;
+};
+
 /// x^2 - 2 = 0, y^2 - 3 = 0 with a cheap residual: Newton on it is simplified.
 class TwoRoots final : public Problem {
  public:
@@ -156,6 +181,31 @@ TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate)
   const NewtonResult t = newton(capped, z, {.max_iterations = 2, .tolerance = 1e-8});
   EXPECT_FALSE(t.converged);
   EXPECT_LE(capped.jacobians, 2);
+}
+
+TEST(Newton, TheSimplifiedMethodStopsAtTheResidualsRoundOffAboveTheTolerance) {
+  // Residual round-off of 2.3e-14 (a scaled residual of 3.4e-15, its terms being about 6.8)
+  // holds the updates at about 3e-15, above the tolerance 1e-15 asked for: once they stall
+  // there, with the residual at its round-off, fresh Jacobians would only confirm it (the
+  // Hopf locations of the nose gear had taken two more for that). One Jacobian, and the
+  // root to the round-off's size.
+  NoisyRoot problem(2.3e-14);
+  Vector x = Vector::Constant(1, 1.5);
+  const NewtonResult r = newton(problem, x, {.tolerance = 1e-15});
+  ASSERT_TRUE(r.converged);
+  EXPECT_EQ(r.jacobians, 1);
+  EXPECT_EQ(problem.jacobians, 1);
+  EXPECT_LT(std::abs(x[0] - std::sqrt(2.0)), 1e-13);
+  // Round-off a hundred times larger: no longer the residual's own round-off (a scaled
+  // residual of 3.4e-13), so the simplified method does not stop there; Newton then stops
+  // where a fresh Jacobian's step no longer contracts, at the noise's size.
+  NoisyRoot coarse(2.3e-12);
+  Vector y = Vector::Constant(1, 1.5);
+  const NewtonResult s = newton(coarse, y, {.tolerance = 1e-15});
+  EXPECT_GT(coarse.jacobians, 1);
+  if (s.converged) {
+    EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-11);
+  }
 }
 
 TEST(Newton, BroydensUpdatesOfTheKeptFactorsContractSuperlinearly) {
