@@ -6,11 +6,14 @@
 #endif
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <new>
 #include <string>
+#include <system_error>
+#include <utility>
 
 namespace shimmy::io {
 namespace {
@@ -103,15 +106,19 @@ struct HeapPad {
 };
 }  // namespace
 
-bool reserve_heap_in_huge_pages(std::size_t bytes) {
+namespace {
+/// The block of `reserve_heap_in_huge_pages`: allocated behind its pad, advised into huge
+/// pages and freed again (it stays at the top of the heap); the 2 MiB-aligned range of it
+/// to fault in, empty where nothing was done.
+std::pair<std::uintptr_t, std::uintptr_t> huge_heap_block(std::size_t bytes) {
 #if defined(__GLIBC__) && defined(MADV_HUGEPAGE)
   constexpr std::size_t k_huge = k_huge_page_bytes;
-  if (tuning_opted_out() || bytes < 2 * k_huge) return false;
+  if (tuning_opted_out() || bytes < 2 * k_huge) return {0, 0};
   static const bool available = [] {
     const std::string mode = huge_page_mode();
     return mode.find("[madvise]") != std::string::npos || mode.find("[always]") != std::string::npos;
   }();
-  if (!available) return false;
+  if (!available) return {0, 0};
   // The block comes from the top of the heap, which begins inside a 2 MiB region whose
   // first pages are in use already (a fresh thread's arena header, or the main heap's
   // earlier blocks): a region the kernel can only map in small pages, and the one the next
@@ -119,7 +126,7 @@ bool reserve_heap_in_huge_pages(std::size_t bytes) {
   // allocated and never touched, starts the block on a boundary instead.
   thread_local HeapPad pad;
   void* block = std::malloc(bytes);
-  if (block == nullptr) return false;
+  if (block == nullptr) return {0, 0};
   auto begin = reinterpret_cast<std::uintptr_t>(block);
   if (pad.block == nullptr && begin % k_huge != 0) {
     const std::uintptr_t gap = ((begin + k_huge - 1) & ~(k_huge - 1)) - begin;
@@ -127,23 +134,53 @@ bool reserve_heap_in_huge_pages(std::size_t bytes) {
     std::free(block);
     if (gap > 2 * header) pad.block = std::malloc(gap - header);
     block = std::malloc(bytes);
-    if (block == nullptr) return false;
+    if (block == nullptr) return {0, 0};
     begin = reinterpret_cast<std::uintptr_t>(block);
   }
   const std::uintptr_t first = (begin + k_huge - 1) & ~(k_huge - 1);
   const std::uintptr_t last = (begin + bytes) & ~(k_huge - 1);
-  if (last > first) {
-    madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-    // One write per huge page faults the whole 2 MiB in (or one small page, where the
-    // kernel has no huge page to give: then no worse than the allocations' own touches).
-    for (std::uintptr_t a = first; a < last; a += k_huge) *reinterpret_cast<volatile char*>(a) = 0;
-  }
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
   std::free(block);
-  return true;
+  return {first, std::max(first, last)};
 #else
   (void)bytes;
-  return false;
+  return {0, 0};
 #endif
+}
+}  // namespace
+
+bool reserve_heap_in_huge_pages(std::size_t bytes) {
+  const auto [first, last] = huge_heap_block(bytes);
+  if (first == 0) return false;
+  // One write per huge page faults the whole 2 MiB in (or one small page, where the kernel
+  // has no huge page to give: then no worse than the allocations' own touches). The block
+  // is free again but nothing else of this thread has run since.
+  for (std::uintptr_t a = first; a < last; a += k_huge_page_bytes) *reinterpret_cast<volatile char*>(a) = 0;
+  return true;
+}
+
+HeapReservation::HeapReservation(std::size_t bytes) {
+#if defined(MADV_POPULATE_WRITE)
+  const auto [first, last] = huge_heap_block(bytes);
+  if (first == 0 || last == first) return;
+  // The block is free, and this thread's allocations may use it at once: the pages are
+  // faulted in without a write (a zero byte written by the other thread could land on this
+  // one's data). Where the kernel lacks MADV_POPULATE_WRITE (before Linux 5.14), this
+  // thread's own first touches fault them in, still in huge pages.
+  range_ = {first, last};
+  try {
+    thread_ =
+        std::thread([first, last] { madvise(reinterpret_cast<void*>(first), last - first, MADV_POPULATE_WRITE); });
+  } catch (const std::system_error&) {
+    range_ = {0, 0};  // no thread to spare: the allocations fault the pages in themselves
+  }
+#else
+  (void)bytes;
+#endif
+}
+
+HeapReservation::~HeapReservation() {
+  if (thread_.joinable()) thread_.join();
 }
 
 ResidentMemory resident_memory() {

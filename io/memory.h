@@ -6,6 +6,9 @@
 /// away. The measurements are in docs/performance.md, "Memory".
 
 #include <cstddef>
+#include <cstdint>
+#include <thread>
+#include <utility>
 
 namespace shimmy::io {
 
@@ -72,6 +75,27 @@ void keep_freed_memory();
 /// virtual machine). False (nothing done) without glibc, without transparent huge pages on
 /// request, or when SHIMMY_MALLOC_TUNING=0.
 bool reserve_heap_in_huge_pages(std::size_t bytes);
+
+/// `reserve_heap_in_huge_pages` for the calling thread, with the faulting done meanwhile by
+/// a thread of its own (madvise MADV_POPULATE_WRITE, which fills the page tables without
+/// writing a byte), joined when the object goes: the caller goes on at once, and its
+/// allocations may use the block while it is faulted in. shimmy-analyse's main thread
+/// reads its model meanwhile (the 16 MiB took 1.2 ms of its set-up, and now and then
+/// 20 ms, where the machine's host backs the pages anew). Nothing is faulted in ahead on a
+/// kernel without MADV_POPULATE_WRITE (Linux before 5.14) or without a thread to spare.
+class HeapReservation {
+ public:
+  explicit HeapReservation(std::size_t bytes);
+  HeapReservation(const HeapReservation&) = delete;
+  HeapReservation& operator=(const HeapReservation&) = delete;
+  ~HeapReservation();
+  /// The 2 MiB-aligned range being faulted in [first, last); empty where nothing is.
+  [[nodiscard]] std::pair<std::uintptr_t, std::uintptr_t> range() const { return range_; }
+
+ private:
+  std::pair<std::uintptr_t, std::uintptr_t> range_{0, 0};
+  std::thread thread_;
+};
 
 /// Resident memory of this process now and at its peak (Linux VmRSS and VmHWM) [MiB];
 /// zeros where unavailable.

@@ -347,9 +347,9 @@ Setup set_up(const Common& c, const std::function<void(const stages::LoadedSyste
   st.dir = prepare_output_dir(c.output_dir);
   // 2. The system and its parameters.
   // Each first touch of a 4 KiB page costs about 10 us on a virtual machine: the main
-  // thread's heap in 2 MiB pages before the model is read (its size is not known yet: that
-  // of the nose gear's 206 states), the curve threads' by JobPool.
-  io::reserve_heap_in_huge_pages(k_main_heap_bytes);
+  // thread's heap in 2 MiB pages, faulted in by another thread while the model is read (its
+  // size is not known yet: that of the nose gear's 206 states), the curve threads' by JobPool.
+  const io::HeapReservation heap(k_main_heap_bytes);
   st.ls = stages::load_system(c.system);
   const analyse::System& system = *st.ls.system;
   st.p = st.ls.p0;
