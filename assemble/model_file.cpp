@@ -7,6 +7,7 @@
 
 #include "io/error.h"
 #include "io/provenance.h"
+#include "io/spelling.h"
 #include "io/toml_reader.h"
 #include "reduce/invariants.h"
 #include "reduce/modes_file.h"
@@ -131,6 +132,7 @@ void refuse_keys_of_other_kinds(const io::TomlTable& t, const char* element, con
                                 Read read) {
   const std::vector<std::string> unknown = t.unasked();
   if (unknown.empty()) return;
+  std::vector<std::set<std::string>> keys(static_cast<std::size_t>(KindSet::size));
   for (int kind = 0; kind < KindSet::size; ++kind) {
     if (kind == chosen) continue;
     KeyRecorder recorder;
@@ -138,12 +140,27 @@ void refuse_keys_of_other_kinds(const io::TomlTable& t, const char* element, con
       read(kind, recorder);
     } catch (...) {  // a kind's own checks on the dummy values: the keys asked so far are recorded
     }
-    for (const std::string& key : unknown)
-      if (recorder.keys.count(key) > 0)
+    keys[static_cast<std::size_t>(kind)] = std::move(recorder.keys);
+  }
+  auto name_of = [](int kind) { return KindSet::names[static_cast<std::size_t>(kind)]; };
+  for (const std::string& key : unknown)
+    for (int kind = 0; kind < KindSet::size; ++kind)
+      if (keys[static_cast<std::size_t>(kind)].count(key) > 0)
         throw input_error("{}: '{}' is a key of {} {} '{}'; this one's {} is '{}' (expected its keys, or {} = \"{}\")",
-                          t.where(key), key, element, selector, KindSet::names[static_cast<std::size_t>(kind)],
-                          selector, KindSet::names[static_cast<std::size_t>(chosen)], selector,
-                          KindSet::names[static_cast<std::size_t>(kind)]);
+                          t.where(key), key, element, selector, name_of(kind), selector, name_of(chosen), selector,
+                          name_of(kind));
+  // A misspelling of another kind's key, near none of this kind's ('free_lenght' on a
+  // rotational spring had been an unknown key with no hint: free_length is a translational
+  // one's). Where it is near a key of this kind, finish() names that one.
+  for (const std::string& key : unknown) {
+    if (!io::nearest_name(key, t.asked()).empty()) continue;
+    for (int kind = 0; kind < KindSet::size; ++kind) {
+      const std::string hint = io::nearest_name(key, keys[static_cast<std::size_t>(kind)]);
+      if (hint.empty()) continue;
+      throw input_error(
+          "{}: unknown (did you mean '{}'? a key of {} {} '{}'; this one's {} is '{}', whose keys are: {})",
+          t.where(key), hint, element, selector, name_of(kind), selector, name_of(chosen), fmt::join(t.asked(), ", "));
+    }
   }
 }
 

@@ -36,6 +36,8 @@ class TomlTable {
 
   /// The keys of the table the reader has not asked for (finish() refuses them).
   [[nodiscard]] std::vector<std::string> unasked() const;
+  /// The keys the reader has asked for so far (the ones finish() offers for a misspelt key).
+  [[nodiscard]] const std::set<std::string>& asked() const { return asked_; }
   /// Whether the key is present. Asking makes it a key the reader knows: finish() offers
   /// it for a misspelt one (an optional key the file leaves out had been missing from
   /// "expected one of", and from "did you mean").

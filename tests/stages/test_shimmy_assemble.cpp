@@ -263,6 +263,12 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
                  {"'contact_half_length' is a key of tire model 'string'; this one's model is 'relaxation'"});
   expect_failure(replace(caster, "damping = \"c_yaw\"", "damping = \"c_yaw\"\nfree_length = 1.0"),
                  {"'free_length' is a key of force type 'translational'; this one's type is 'rotational'"});
+  // ... and a misspelling of it, near no key of this kind (it had been an unknown key with
+  // no hint), while a misspelling near one of this kind's keys still names that one.
+  expect_failure(replace(caster, "damping = \"c_yaw\"", "damping = \"c_yaw\"\nfree_lenght = 1.0"),
+                 {"bad.toml:",
+                  "key 'forces.yaw_damper.free_lenght': unknown (did you mean 'free_length'? a key of force type "
+                  "'translational'; this one's type is 'rotational', whose keys are: "});
   // Curves whose spline overflows (they assembled into a model that evaluated to NaN).
   const std::string spring = "\n[forces.spr]\ntype = \"translational\"\ni = \"pivot_ground\"\nj = \"contact\"\n";
   expect_failure(caster + spring + "spring_curve = { x = [0.0, 1e-300, 2e-300], y = [0.0, 1.0, 0.0] }\n",
