@@ -91,6 +91,29 @@ void refuse_input(const std::filesystem::path& path, const std::string& named) {
 
 }  // namespace
 
+std::string not_an_input_file(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  switch (status.type()) {
+    case fs::file_type::regular:
+      return "";
+    case fs::file_type::not_found:
+      return "no such file";
+    case fs::file_type::directory:
+      return "a directory, not a file";
+    case fs::file_type::fifo:
+      return "a FIFO (named pipe), not a regular file";
+    case fs::file_type::socket:
+      return "a socket, not a regular file";
+    case fs::file_type::block:
+    case fs::file_type::character:
+      return "a device, not a regular file";
+    default:
+      return ec ? fmt::format("cannot be read ({})", ec.message()) : "not a regular file";
+  }
+}
+
 void note_input(const std::filesystem::path& path) {
   std::error_code ec;
   std::filesystem::path absolute = std::filesystem::absolute(path, ec);

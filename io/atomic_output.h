@@ -3,6 +3,7 @@
 #include <functional>
 #include <memory>
 #include <ostream>
+#include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
@@ -12,6 +13,11 @@ namespace shimmy::io {
 /// Records that this run reads `path` (the readers of TOML, HDF5 and mesh files call it): an
 /// output is then refused where it is that same file, under any name (`check_output_path`).
 void note_input(const std::filesystem::path& path);
+
+/// Why `path` cannot be read as an input file, in a few words ("no such file", "a
+/// directory", "a FIFO (named pipe), not a regular file", ...); empty for a regular file.
+/// A named pipe given as a part's geometry had been "does not exist".
+[[nodiscard]] std::string not_an_input_file(const std::filesystem::path& path);
 
 /// Checks, before any work, that `path` can become an output file: its directory exists,
 /// it is not itself a directory, and it is not a file this run reads (note_input): the

@@ -613,8 +613,10 @@ File File::create(const std::filesystem::path& path) {
 
 File File::open(const std::filesystem::path& path) {
   silence_hdf5_errors();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw input_error("{}: no such file", path.string());
+  // (A named pipe had hung here, in HDF5's open, waiting for a writer; a directory had been
+  // "not an HDF5 file (foreign or truncated)".)
+  if (const std::string why = not_an_input_file(path); !why.empty())
+    throw input_error("{}: {} (expected a shimmy HDF5 file)", path.string(), why);
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     throw input_error("{}: not an HDF5 file (foreign or truncated; expected a shimmy HDF5 output)", path.string());
   }

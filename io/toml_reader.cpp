@@ -64,8 +64,7 @@ void refuse_nul(const toml::node& node, const std::string& file, const std::stri
 }  // namespace
 
 toml::table parse_toml_file(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such file", path.string());
+  if (const std::string why = not_an_input_file(path); !why.empty()) throw input_error("{}: {}", path.string(), why);
   note_input(path);
   // A binary file (an HDF5 output handed to a TOML stage) gets a word for what it is, not
   // a UTF-8 complaint.

@@ -1,5 +1,6 @@
 #include "mesh/part_spec.h"
 
+#include "io/atomic_output.h"
 #include "io/error.h"
 #include "io/toml_reader.h"
 
@@ -123,9 +124,9 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
       throw input_error("{}: unknown length unit '{}' (expected m, mm, cm, in or ft)", g.where("unit"),
                         spec.length_unit);
     spec.length_scale = *scale;
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(spec.geometry, ec)) {
-      throw input_error("{}: geometry file '{}' does not exist", g.where("file"), spec.geometry.string());
+    if (const std::string why = io::not_an_input_file(spec.geometry); !why.empty()) {
+      throw input_error("{}: geometry file '{}' {}", g.where("file"), spec.geometry.string(),
+                        why == "no such file" ? "does not exist" : "is " + why);
     }
     const std::string ext = lower_extension(spec.geometry);
     spec.kind = ext == ".msh" ? GeometryKind::gmsh_volume

@@ -18,8 +18,8 @@
 namespace shimmy::mesh {
 
 TriangleSurface read_surface(const std::filesystem::path& path, double length_scale) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such surface mesh file", path.string());
+  if (const std::string why = io::not_an_input_file(path); !why.empty())
+    throw input_error("{}: {} (expected a surface mesh file)", path.string(), why);
   io::note_input(path);
   Assimp::Importer importer;
   // Pre-transform bakes node transforms into vertices; no normal or attribute processing,

@@ -98,8 +98,8 @@ VolumeMesh tetrahedralize(const TriangleSurface& surface, const TetMeshOptions& 
 }
 
 VolumeMesh read_msh(const std::filesystem::path& path, bool verbose) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw input_error("{}: no such volume mesh file", path.string());
+  if (const std::string why = io::not_an_input_file(path); !why.empty())
+    throw input_error("{}: {} (expected a volume mesh file)", path.string(), why);
   io::note_input(path);
   check_msh_structure(path);  // Gmsh's reader trusts the file's counts and node references
   GmshSession session(verbose);

@@ -10,6 +10,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <csignal>
 #include <fstream>
@@ -142,6 +144,31 @@ std::vector<double> read_large_sample(const std::filesystem::path& path) {
   all.push_back(root.double_attribute("scale"));
   all.push_back(static_cast<double>(root.read_strings("names").size()));
   return all;
+}
+
+TEST(Hdf5, InputsThatAreNotRegularFilesAreNamedForWhatTheyAreWithoutOpeningThem) {
+  // A named pipe as an input had hung in HDF5's open (reading waits for a writer), and a
+  // directory had been "not an HDF5 file (foreign or truncated)".
+  const auto dir = test::fresh_directory("h5-not-files");
+  write_sample(dir / "file.h5");
+  std::filesystem::create_directory(dir / "folder.h5");
+  ASSERT_EQ(mkfifo((dir / "pipe.h5").c_str(), 0600), 0);
+  EXPECT_EQ(not_an_input_file(dir / "file.h5"), "");
+  EXPECT_EQ(not_an_input_file(dir / "none.h5"), "no such file");
+  EXPECT_EQ(not_an_input_file(dir / "folder.h5"), "a directory, not a file");
+  EXPECT_EQ(not_an_input_file(dir / "pipe.h5"), "a FIFO (named pipe), not a regular file");
+  auto message = [&](const std::string& name) -> std::string {
+    try {
+      const h5::File f = h5::File::open(dir / name);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(message("pipe.h5").find("pipe.h5: a FIFO (named pipe), not a regular file"), std::string::npos);
+  EXPECT_NE(message("folder.h5").find("folder.h5: a directory, not a file"), std::string::npos);
+  EXPECT_NE(message("none.h5").find("none.h5: no such file"), std::string::npos);
+  EXPECT_EQ(message("file.h5"), "");
 }
 
 TEST(Hdf5, DamagedBytesAreRefusedOrChangeNoNumber) {

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <array>
 
@@ -206,6 +207,9 @@ TEST_F(MeshStage, AMeshSizeThatWouldExhaustMemoryIsRefusedBeforeMeshing) {
 
 TEST_F(MeshStage, MissingUnreadableAndOpenGeometry) {
   expect_failure(good_part("nothere.stl"), {"part.toml:3: key 'geometry.file'", "does not exist"});
+  // A named pipe had been "does not exist".
+  ASSERT_EQ(mkfifo((dir / "pipe.stl").c_str(), 0600), 0);
+  expect_failure(good_part("pipe.stl"), {"key 'geometry.file'", "is a FIFO (named pipe), not a regular file"});
   write(dir / "junk.stl", "garbage\x01\x02\x03 not a mesh");
   expect_failure(good_part("junk.stl"), {"junk.stl", "cannot read surface mesh"});
   std::string open(k_box_stl);
