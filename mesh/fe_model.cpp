@@ -161,7 +161,8 @@ FeModel build_fe_model(const PartSpec& spec, bool verbose) {
   // One solid: a piece that neither a shared node nor a rigid (rbe2) patch joins to the
   // rest moves free of it, six rigid-body motions more than a body has (the reduction
   // failed on them, saying only that it found no six). An rbe3 patch does not join: it
-  // ties the master to the patch's mean motion, not the pieces to each other.
+  // ties the master to the patch's mean motion, not the pieces to each other; nor does an
+  // rbe2 patch that touches a piece at one node or along a line (it turns about them).
   {
     std::vector<std::vector<Index>> rigid;
     for (const auto& i : model.interfaces)
@@ -172,9 +173,9 @@ FeModel build_fe_model(const PartSpec& spec, bool verbose) {
       const auto at = model.mesh.nodes.col(pieces[1].node);
       throw input_error(
           "{}: the mesh is {} separate pieces ({} elements), joined neither by shared nodes nor by an rbe2 "
-          "interface; the second holds node {} at ({:.6g}, {:.6g}, {:.6g}) m: each piece would move free of the "
-          "others; expected one connected solid (mesh each piece as a part of its own, or tie the pieces with an "
-          "rbe2 interface)",
+          "interface that holds each (at three or more of its nodes, not on one line); the second holds node {} at "
+          "({:.6g}, {:.6g}, {:.6g}) m: each piece would move or turn free of the others; expected one connected "
+          "solid (mesh each piece as a part of its own, or tie the pieces with an rbe2 interface)",
           spec.geometry.string(), pieces.size(), fmt::join(sizes, ", "), model.mesh.node_label(pieces[1].node), at[0],
           at[1], at[2]);
     }

@@ -148,8 +148,34 @@ std::vector<MeshPiece> connected_pieces(const VolumeMesh& mesh, const std::vecto
   for (const auto& block : mesh.blocks)
     for (Index e = 0; e < block.size(); ++e)
       for (Index k = 1; k < block.connectivity.rows(); ++k) unite(block.connectivity(k, e), block.connectivity(0, e));
-  for (const auto& tie : ties)
-    for (const Index node : tie) unite(node, tie.front());
+  // A tie joins the pieces it holds: those with three or more of its nodes not on one line.
+  // One it touches at a node, or along a line, still turns freely about it (a rigid patch
+  // ties the nodes' translations; a solid element's node has no rotation).
+  const auto holds = [&](const std::vector<Index>& nodes) {
+    if (nodes.size() < 3) return false;
+    const Vector3 p0 = mesh.nodes.col(nodes.front());
+    Vector3 p1 = p0;
+    for (const Index n : nodes)
+      if ((mesh.nodes.col(n) - p0).squaredNorm() > (p1 - p0).squaredNorm()) p1 = mesh.nodes.col(n);
+    const Vector3 axis = p1 - p0;
+    const double length = axis.norm();
+    if (!(length > 0.0)) return false;
+    for (const Index n : nodes)
+      if ((mesh.nodes.col(n) - p0).cross(axis).norm() > 1e-6 * length * length) return true;
+    return false;
+  };
+  for (const auto& tie : ties) {
+    std::map<Index, std::vector<Index>> by_piece;  // the tie's nodes on each piece (by root)
+    for (const Index node : tie) by_piece[find(node)].push_back(node);
+    Index joined = -1;
+    for (const auto& [root, nodes] : by_piece) {
+      if (!holds(nodes)) continue;
+      if (joined < 0)
+        joined = root;
+      else
+        unite(root, joined);
+    }
+  }
   std::map<Index, MeshPiece> pieces;  // by root
   for (const auto& block : mesh.blocks)
     for (Index e = 0; e < block.size(); ++e) {

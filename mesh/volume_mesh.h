@@ -53,7 +53,8 @@ struct CoincidentNodes {
 [[nodiscard]] CoincidentNodes coincident_nodes(const VolumeMesh& mesh, double tolerance);
 
 /// A connected piece of a mesh: elements joined through shared nodes, or through a group
-/// of `connected_pieces`' ties (such as the patch of a rigid interface).
+/// of `connected_pieces`' ties (such as the patch of a rigid interface) that holds each of
+/// them at three or more nodes not on one line.
 struct MeshPiece {
   Index elements = 0;
   Index node = -1;  ///< one of its nodes, for messages

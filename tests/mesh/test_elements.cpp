@@ -93,7 +93,13 @@ TEST(MeshTopology, CoincidentNodesAndConnectedPieces) {
     ASSERT_EQ(apart.size(), 2u);
     EXPECT_EQ(apart[0].elements, m.n_elements());
     EXPECT_EQ(apart[1].elements, m.n_elements());
-    EXPECT_EQ(connected_pieces(two, {{0, n}}).size(), 1u);
+    // A tie joins them where it holds each at three nodes not on one line: not at one node
+    // of each, nor at two (a line each piece could turn about).
+    const Index a = 0, b = n / 2, c = n - 1;
+    EXPECT_EQ(connected_pieces(two, {{a, b, c, a + n, b + n, c + n}}).size(), 1u);
+    EXPECT_EQ(connected_pieces(two, {{a, a + n}}).size(), 2u);
+    EXPECT_EQ(connected_pieces(two, {{a, c, a + n, c + n}}).size(), 2u);
+    EXPECT_EQ(connected_pieces(two, {{a, b, c, a + n}}).size(), 2u);
     EXPECT_EQ(coincident_nodes(two, tol).pairs, 0);
   }
 }

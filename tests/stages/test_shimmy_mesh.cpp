@@ -331,6 +331,13 @@ TEST_F(MeshStage, UnmergedSeamsAndSeparatePiecesAreRefused) {
   expect_failure(replace(base, "coupling = \"rbe2\"", "coupling = \"rbe3\""),
                  {"pair.inp: the mesh is 2 separate pieces (1, 1 elements)", "node 6 at (0.02, 0, 0) m",
                   "expected one connected solid"});
+  // The rbe2 patch touching the second tetrahedron at one node (6): the piece turns about
+  // it (it passed, and the reduction failed on the extra rigid-body motions).
+  write(dir / "pair.inp", corners +
+                              "6, 20, 0, 0\n7, 30, 0, 5\n8, 20, 10, 5\n9, 20, 0, 10\n*ELEMENT, TYPE=C3D4\n"
+                              "1, 1, 2, 3, 4\n2, 6, 7, 8, 9\n");
+  expect_failure(base, {"pair.inp: the mesh is 2 separate pieces (1, 1 elements)",
+                        "nor by an rbe2 interface that holds each (at three or more of its nodes, not on one line)"});
 }
 
 TEST_F(MeshStage, SelectionThatMatchesNoNodeAndMasterThatCannotCarryItsDofs) {
