@@ -498,10 +498,14 @@ ModeSet craig_bampton(const mesh::FeModel& model, PartitionedMatrices&& blocks, 
         n_fe, [&](const Matrix& x) { return free_factor->solve(x); },
         [&](const Matrix& x) { return Matrix(m_lower.selfadjointView<Eigen::Lower>() * x); }, options.n_free_free + 6,
         lanczos);
-    // Exactly six rigid values below "zero", on the same scale as the reduced set's.
-    const double free_zero = k_rigid_eigenvalue * scale;
+    // Exactly six rigid values, at round-off, far below the first elastic one (the seventh):
+    // a fraction of the element scale (1e-8 of max K_ii / M_ii) had called elastic modes up
+    // to 2-3 kHz rigid on finely meshed parts (16 "rigid" values of the nose gear's piston,
+    // whose first free-free mode is at 504 Hz, against round-off of 1e-5 1/s^2).
+    const bool enough = eig.values.size() >= options.n_free_free + 6;
+    const double free_zero = enough ? 1e-6 * std::abs(eig.values[6]) : 0.0;
     const auto n_zero = (eig.values.array().abs() < free_zero).count();
-    if (n_zero != 6 || eig.values.size() < options.n_free_free + 6) {
+    if (n_zero != 6 || !enough) {
       throw numerical_error(
           "{}: the full free-free solve of part '{}' found {} rigid-body eigenvalues (|w^2| < {:.3g} "
           "1/s^2), expected 6; lowest w^2 = {:.4g}",

@@ -195,6 +195,36 @@ TEST(CraigBampton, ModeSetIsOrthonormalAndRigidVectorsCarryNoStrainEnergy) {
     EXPECT_LE(modes.fixed_interface_hz[k - 1], modes.fixed_interface_hz[k]);
 }
 
+TEST(CraigBampton, TheFullFreeFreeTableOfASlenderBarKeepsItsLowElasticModes) {
+  // A 3 m bar of 20 mm square section: its first free-free bending mode (Euler-Bernoulli
+  // 4.730^2 / (2 pi L^2) sqrt(E I / (rho A)) = 11.5 Hz) lies far below 1e-8 of the
+  // element scale max K_ii / M_ii, the fraction below which the full solve had called
+  // eigenvalues rigid: it found 10 "rigid-body" values and refused (the nose gear's piston,
+  // at 504 Hz, found 16).
+  const double length = 3.0, h = 0.02;
+  mesh::FeModel m;
+  m.part_name = "bar";
+  m.mesh = test::box_mesh(ElementType::tet10, Vector3(length, h, h), {60, 1, 1}, 0.0, 1);
+  m.material = mesh::Material{"steel", 2e11, 0.3, 7860};
+  m.matrices = mesh::assemble(m.mesh, m.material, {.progress = false});
+  mesh::InterfaceSpec root = face("root", 0.0, Coupling::rbe2);
+  root.master = Vector3(0.0, h / 2, h / 2);
+  m.interfaces = mesh::build_interfaces(m.mesh, {root});
+  m.coupling = mesh::build_coupling(m.mesh, m.interfaces);
+  m.mass = mesh::mass_properties(m.mesh.nodes, m.matrices.mass);
+  const double euler_bernoulli =
+      4.730 * 4.730 / (2.0 * std::numbers::pi * length * length) * std::sqrt(2e11 * h * h / 12.0 / 7860.0);
+  double scale = 0.0;
+  for (Index i = 0; i < m.matrices.stiffness.rows(); ++i)
+    scale = std::max(scale, m.matrices.stiffness.coeff(i, i) / m.matrices.mass.coeff(i, i));
+  ASSERT_LT(std::pow(2.0 * std::numbers::pi * euler_bernoulli, 2), 1e-8 * scale) << "the bar tests nothing";
+  const ModeSet modes = craig_bampton(m, {.n_fixed_modes = 4, .n_free_free = 4, .progress = false});
+  ASSERT_EQ(modes.free_free_hz.size(), 4);
+  // The two bending planes (equal sections) at the beam's frequency, to the mesh's accuracy.
+  EXPECT_NEAR(modes.free_free_hz[0] / euler_bernoulli, 1.0, 0.03);
+  EXPECT_NEAR(modes.free_free_hz[1] / modes.free_free_hz[0], 1.0, 1e-3);
+}
+
 TEST(CraigBampton, FreeFreeFrequenciesConvergeFromAboveWithFixedInterfaceModes) {
   const auto model = beam_model({face("root", 0.0, Coupling::rbe2)});
   std::vector<bool> keep(static_cast<std::size_t>(model.mesh.n_dofs()), true);
