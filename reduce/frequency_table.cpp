@@ -20,6 +20,9 @@ void write_frequency_table(const std::filesystem::path& path, const FrequencyTab
 }
 
 FrequencyTable read_frequency_table(const std::filesystem::path& path) {
+  if (const std::string why = io::not_an_input_file(path); !why.empty())
+    throw input_error("{}: {} (expected a reference frequency table)", path.string(), why);
+  io::note_input(path);  // an output on it is refused (--table on the --check file had replaced it)
   std::ifstream in(path);
   if (!in) throw input_error("{}: cannot open the reference frequency table", path.string());
   std::string line;

@@ -72,6 +72,10 @@ int main(int argc, char** argv) {
     steps.lap("read fe.h5");
     const std::filesystem::path out =
         output.empty() ? std::filesystem::path(model.part_name + ".modes.h5") : std::filesystem::path(output);
+    // The reference first: it is an input, which no output may replace (--check ref.csv
+    // --table ref.csv had overwritten the reference with the run's own table, exit 0).
+    std::optional<reduce::FrequencyTable> reference;
+    if (!check.empty()) reference = reduce::read_frequency_table(check);
     // Every output path checked before the work, not after it.
     io::check_output_path(out, "-o");
     if (!table.empty()) io::check_output_path(table, "--table");
@@ -81,8 +85,6 @@ int main(int argc, char** argv) {
       if (!table.empty()) named.emplace_back(table, "--table");
       io::check_distinct_outputs(named);
     }
-    std::optional<reduce::FrequencyTable> reference;
-    if (!check.empty()) reference = reduce::read_frequency_table(check);
     spdlog::info("shimmy-reduce: part '{}' ({} DOFs, {} boundary DOFs) -> {}", model.part_name, model.mesh.n_dofs(),
                  model.coupling.boundary.size(), out.string());
     io::set_log_prefix(model.part_name);

@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <iterator>
+
+#include <fstream>
+
 namespace shimmy {
 namespace {
 
@@ -45,6 +49,16 @@ TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
   const auto table = reduce::read_frequency_table(dir / "bar.csv");
   EXPECT_EQ(table.size(), 3u + 6u);
   EXPECT_EQ(reduce("bar.fe.h5 -o again.modes.h5 --modes 3 --check bar.csv --rtol 1e-9").code, 0);
+  // The reference is an input: a --table on it is refused before any work (it had been
+  // overwritten with the run's own table, exit 0).
+  auto text_of = [](const std::filesystem::path& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string reference = text_of(dir / "bar.csv");
+  expect_failure("bar.fe.h5 --modes 3 --check bar.csv --table bar.csv",
+                 {"--table bar.csv", "is the input file"});
+  EXPECT_EQ(text_of(dir / "bar.csv"), reference);
 
   // Perturb one reference frequency: --check must fail and name the mode.
   auto perturbed = table;
