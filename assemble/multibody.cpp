@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 
 namespace shimmy::assemble {
@@ -49,9 +50,17 @@ std::vector<std::string> Multibody::tires_at_zero_slip(std::span<const double> u
   std::vector<std::string> names;
   for (std::size_t t = 0; t < model_.tires.size(); ++t) {
     const Tire& ty = model_.tires[t];
-    // At an equilibrium the relaxed force is the steady one, Y = Y(alpha) ~ C alpha.
+    // At an equilibrium the relaxed force is the steady one, Y = Y(alpha) ~ C alpha. With
+    // |alpha| rounded to sqrt(alpha^2 + d^2) - d (d = 1e-6 rad, tires/contact.h), the law's
+    // term -0.8 C alpha |alpha| / alpha_s gets the third derivative 2.4 C d^4 / (alpha_s r^5),
+    // r^2 = alpha^2 + d^2, where its term 0.2 C alpha^3 / alpha_s^2 has 1.2 C / alpha_s^2:
+    // the ratio is 2 d^4 alpha_s / r^5. At 1 % (alpha_s at most 1 rad) that is
+    // r = (200 d^4)^(1/5) = 4.6e-5 rad; beyond, l1 is the tire's (the nose gear's at 8 kN,
+    // 7.6e-5 rad, lies on the smooth l1 of its Hopf curve; a threshold of 1e-4 rad had
+    // flagged it).
+    static const double zero_slip = std::pow(200.0 * std::pow(1e-6, 4), 0.2);
     const double y = u[static_cast<std::size_t>(layout_.tire(static_cast<int>(t)))];
-    if (std::abs(y) < 1e-4 * std::abs(ty.cornering_stiffness.eval<double>(p))) names.push_back(ty.name);
+    if (std::abs(y) < zero_slip * std::abs(ty.cornering_stiffness.eval<double>(p))) names.push_back(ty.name);
   }
   return names;
 }

@@ -60,7 +60,8 @@ class Multibody {
   /// The tires at zero slip at an equilibrium (u, p), by name: there the slip law's
   /// alpha |alpha| term is not smooth (|alpha| is rounded at 1e-6 rad), so a Hopf point's
   /// first Lyapunov coefficient measures that rounding, not the tire (its sign still gives
-  /// the criticality). Zero slip: a steady lateral force below 1e-4 rad of cornering.
+  /// the criticality). Zero slip: a steady slip Y / C where the rounding's third
+  /// derivative is 1 % or more of the law's own cubic term (multibody.cpp), 4.6e-5 rad.
   [[nodiscard]] std::vector<std::string> tires_at_zero_slip(std::span<const double> u, std::span<const double> p) const;
   /// The entries F_u, B and d(B z)/du may have: each body's own states form a block, and
   /// every joint, force element and tire couples all states of the bodies it connects

@@ -194,6 +194,25 @@ TEST(TreadWidthTire, ExactJacobianMatchesFiniteDifferencesAndZeroKappaIsThePoint
   EXPECT_LT((f2[w + 2] - f1[w + 2]) * u[w + 2], 0.0);
 }
 
+TEST(ElementKinds, ATireIsAtZeroSlipWhereTheRoundingOfItsSlipShapesTheLawsCubicTerm) {
+  // |alpha| is rounded at 1e-6 rad: its third derivative is 1 % of the law's cubic term at
+  // 4.6e-5 rad of steady slip (Multibody::tires_at_zero_slip). The nose gear at 8 kN runs
+  // at 7.6e-5 rad, where l1 is the tire's: it had been flagged (below 1e-4 rad).
+  const Multibody mb(read_model_text(caster_text(), "caster.toml"));
+  std::vector<double> u = mb.initial_state();
+  const std::vector<double> p = mb.model().parameter_values();
+  const double c = 2.0e4;  // data/caster/model.toml's cornering stiffness [N/rad]
+  const auto y = static_cast<std::size_t>(mb.layout().tire(0));
+  for (const double slip : {0.0, 1e-6, 4.0e-5}) {
+    u[y] = slip * c;
+    EXPECT_EQ(mb.tires_at_zero_slip(u, p), std::vector<std::string>{"wheel"}) << slip;
+  }
+  for (const double slip : {5.0e-5, 7.6e-5, -7.6e-5, 1e-3}) {
+    u[y] = slip * c;
+    EXPECT_TRUE(mb.tires_at_zero_slip(u, p).empty()) << slip;
+  }
+}
+
 TEST(ElementKinds, AnUnknownKindIsRefusedWithEveryRegisteredName) {
   std::string text = caster_text();
   text.replace(text.find("type = \"revolute\""), 17, "type = \"hinge\"");
