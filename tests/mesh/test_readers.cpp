@@ -120,6 +120,32 @@ TEST(SurfaceImport, MisorientedAndInwardSurfaces) {
   EXPECT_GT(check_surface(inward).signed_volume, 0.0);
 }
 
+TEST(SurfaceImport, APartFarFromTheOriginForItsSizeIsRefused) {
+  // The readers keep 24 bits of each coordinate: the box (smallest extent k_c) moved so
+  // far that its rounding reaches 1e-5 of k_c is refused, naming both; moved a hundred
+  // times nearer, it reads to its volume (a 20 mm bar 8 km away had come out 4.6 % light).
+  const auto dir = test::fresh_directory("far-surface");
+  const double limit = 1e-5 * k_c * std::ldexp(1.0, 24);  // where the rounding is 1e-5 of k_c
+  for (const double offset : {2.0 * limit, 0.01 * limit}) {
+    TriangleSurface moved = box_surface();
+    moved.vertices.colwise() += Vector3(offset, 0.0, 0.0);
+    write_ascii_stl(moved, dir / "moved.stl");
+    if (offset > limit) {
+      try {
+        (void)read_surface(dir / "moved.stl", 1.0);
+        ADD_FAILURE() << "read at " << offset << " m";
+      } catch (const InputError& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find("moved.stl: its vertices reach"), std::string::npos) << msg;
+        EXPECT_NE(msg.find("single precision"), std::string::npos) << msg;
+      }
+    } else {
+      const TriangleSurface s = read_surface(dir / "moved.stl", 1.0);
+      EXPECT_NEAR(check_surface(s).signed_volume, k_a * k_b * k_c, 1e-4 * k_a * k_b * k_c) << offset;
+    }
+  }
+}
+
 TEST(SurfaceImport, UnreadableFileNamesAssimpsReason) {
   const auto dir = test::fresh_directory("garbage");
   { std::ofstream(dir / "junk.stl") << "this is not a mesh\x01\x02"; }
