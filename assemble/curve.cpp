@@ -1,8 +1,10 @@
 #include "assemble/curve.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace shimmy::assemble {
 
@@ -54,6 +56,27 @@ void fit(Curve& c) {
   c.second[n - 1] = rhs[n - 1] / diag[n - 1];
   for (std::size_t k = n - 1; k-- > 0;) c.second[k] = (rhs[k] - sup[k] * c.second[k + 1]) / diag[k];
   check_finite_spline(c);
+}
+
+SlopeAt smallest_slope(const Curve& c) {
+  SlopeAt out{std::numeric_limits<double>::infinity(), c.x.empty() ? 0.0 : c.x.front()};
+  for (std::size_t k = 0; k + 1 < c.x.size(); ++k) {
+    // With b = (x - x_k) / h and a = 1 - b: S' = (y_k+1 - y_k) / h + h / 6 ((3 b^2 - 1) M_k+1 -
+    // (3 a^2 - 1) M_k), whose extremum inside is where S'' = a M_k + b M_k+1 vanishes.
+    const double h = c.x[k + 1] - c.x[k], mk = c.second[k], mk1 = c.second[k + 1];
+    auto slope = [&](double b) {
+      const double a = 1.0 - b;
+      return (c.y[k + 1] - c.y[k]) / h + h / 6.0 * ((3.0 * b * b - 1.0) * mk1 - (3.0 * a * a - 1.0) * mk);
+    };
+    std::vector<double> at{0.0, 1.0};
+    if (mk != mk1) {
+      const double b = mk / (mk - mk1);
+      if (b > 0.0 && b < 1.0) at.push_back(b);
+    }
+    for (const double b : at)
+      if (const double s = slope(b); s < out.slope) out = {s, c.x[k] + b * h};
+  }
+  return out;
 }
 
 }  // namespace shimmy::assemble

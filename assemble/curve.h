@@ -19,6 +19,15 @@ struct Curve {
 /// std::invalid_argument, which the model reader turns into an input error at the curve's key).
 void fit(Curve& curve);
 
+/// The smallest slope of a fitted curve's spline and where it is: over the points' range,
+/// where the slope is quadratic between two points, and beyond it, where the spline goes on
+/// at its end slopes. Points that rise can give a spline that falls between them (a damper
+/// of rising forces then has a negative damping near zero rate).
+struct SlopeAt {
+  double slope = 0.0, x = 0.0;
+};
+[[nodiscard]] SlopeAt smallest_slope(const Curve& curve);
+
 template <typename T>
 T spline(const Curve& c, const T& x) {
   const std::size_t n = c.x.size();

@@ -1,5 +1,6 @@
 #include "assemble/model_file.h"
 
+#include "assemble/curve.h"
 #include "assemble/element_reader.h"
 #include "assemble/forces/registry.h"
 #include "assemble/joints/registry.h"
@@ -474,6 +475,20 @@ class Reader {
             "{}: the force falls from {:g} to {:g} between rates {:g} and {:g}: a negative damping; expected a force "
             "that does not fall as the rate rises",
             t.where("damper_curve"), f.damper.y[k - 1], f.damper.y[k], f.damper.x[k - 1], f.damper.x[k]);
+    // ... and where the points rise but the spline through them falls between two of them
+    // (x = [-1, -0.05, 0.05, 1], y = [-10, 0, 0, 10]: a slope of -0.26 at rate 0, and a
+    // passive damper made the model unstable, exit 0).
+    if (!f.damper.empty()) {
+      double steepest = 0.0;
+      for (std::size_t k = 1; k < f.damper.x.size(); ++k)
+        steepest = std::max(steepest, (f.damper.y[k] - f.damper.y[k - 1]) / (f.damper.x[k] - f.damper.x[k - 1]));
+      if (const SlopeAt s = smallest_slope(f.damper); s.slope < -1e-12 * steepest)
+        throw input_error(
+            "{}: the spline through the points falls (slope {:.3g} at rate {:.4g}) although the points do not: a "
+            "negative damping there; expected points the spline rises through (add points where the curve bends, "
+            "or make the bend less abrupt)",
+            t.where("damper_curve"), s.slope, s.x);
+    }
     // Keys that change nothing without their curve, and a force element on one body.
     for (const auto& [scale, curve] : {std::pair{"spring_scale", "spring_curve"}, {"damper_scale", "damper_curve"}})
       if (t.contains(scale) && !t.contains(curve))

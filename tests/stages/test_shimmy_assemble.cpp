@@ -278,6 +278,10 @@ TEST_F(AssembleStage, BadModelsFailWithFileLineAndNoOutput) {
   // A falling damper curve is a negative damping (refused as `damping = -5` is).
   expect_failure(caster + spring + "damper_curve = { x = [-1.0, 0.0, 1.0], y = [10.0, 0.0, -10.0] }\n",
                  {"forces.spr.damper_curve", "the force falls from 10 to 0", "a negative damping"});
+  // Rising points whose spline falls between them (a slope of -0.26 at rate 0: the passive
+  // damper had made the model unstable, exit 0); with a point at the bend it rises.
+  expect_failure(caster + spring + "damper_curve = { x = [-1.0, -0.05, 0.05, 1.0], y = [-10.0, 0.0, 0.0, 10.0] }\n",
+                 {"forces.spr.damper_curve", "the spline through the points falls (slope -0.2", "at rate 0)"});
   // Keys that change nothing: assembled, with a warning each.
   test::write(dir / "noop.toml", caster + spring + "stiffness = 1.0\ndamper_scale = 2.0\n");
   const StageRun noop = assemble("noop.toml -o noop.h5");
