@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 
 namespace shimmy::reduce {
 
@@ -52,6 +53,10 @@ Invariants inertia_invariants(const Points& nodes, const Vector& node_mass, cons
 }
 
 namespace {
+
+/// The largest modal stiffness a mode set may hold: a 16 GHz mode, far beyond any
+/// structure's (a part's element frequencies are below a megahertz).
+constexpr double k_largest_omega2 = 1e22;
 
 /// Dense blocks over the nodes' DOFs stored by rows: a sparse M times such a block reads M
 /// once and updates contiguous rows (column-major blocks would touch one cache line per
@@ -204,6 +209,33 @@ void check_invariants(const Invariants& inv, const std::string& file, const Inva
           "{:.6g}, {:.6g}, {:.6g} kg m^2: expected the first moment and inertia of one mass distribution",
           file, names.first_moment, names.inertia, c[0], c[1], c[2], m[0], m[1], m[2]);
   }
+  // The whole reference mass matrix, [R_t X Psi]^T M [R_t X Psi] in (translation, rotation,
+  // modes): positive semi-definite whatever its blocks are alone (S_psi = 10 on a 0.6 kg
+  // part with M_ee = I passed every check above, and the model got a divergence of
+  // +1860 1/s with exit 0). Judged on its Jacobi-scaled form, whose entries are all of 1.
+  if (inv.s_psi.rows() == 3 && inv.i_psi.rows() == 3 && inv.s_psi.cols() == inv.m_ee.rows() &&
+      inv.i_psi.cols() == inv.m_ee.rows()) {
+    const Index nm = inv.m_ee.rows();
+    Matrix m = Matrix::Zero(6 + nm, 6 + nm);
+    m.topLeftCorner<3, 3>() = inv.mass * Matrix3::Identity();
+    m.block<3, 3>(0, 3) = -skew(inv.first_moment);
+    m.block<3, 3>(3, 0) = skew(inv.first_moment);
+    m.block<3, 3>(3, 3) = inv.inertia;
+    m.block(0, 6, 3, nm) = inv.s_psi;
+    m.block(3, 6, 3, nm) = inv.i_psi;
+    m.block(6, 0, nm, 3) = inv.s_psi.transpose();
+    m.block(6, 3, nm, 3) = inv.i_psi.transpose();
+    m.bottomRightCorner(nm, nm) = inv.m_ee;
+    Vector d = m.diagonal().cwiseAbs();
+    for (Index i = 0; i < d.size(); ++i) d[i] = d[i] > 0.0 ? 1.0 / std::sqrt(d[i]) : 1.0;
+    const Vector l = eigenvalues(Matrix(d.asDiagonal() * m * d.asDiagonal()), names.s_psi);
+    if (l[0] < -1e-9)
+      throw input_error(
+          "{}: {}, {} and the body's mass, first moment, inertia and {} make an indefinite mass matrix (its "
+          "Jacobi-scaled eigenvalues from {:.3g} to {:.3g}): a motion of negative kinetic energy; expected the "
+          "invariants of one mass distribution (S_psi and I_psi about 0 for modes free of rigid motion)",
+          file, names.s_psi, names.i_psi, names.m_ee, l[0], l[l.size() - 1]);
+  }
   const auto n = static_cast<std::size_t>(inv.j1.size());
   double j1_max = 0.0, j2_max = 0.0;
   for (const Matrix3& a : inv.j1) j1_max = std::max(j1_max, a.cwiseAbs().maxCoeff());
@@ -225,12 +257,20 @@ void check_modal_stiffness(const Vector& omega2, const std::string& file, const 
   check_finite(omega2, file, name);
   // Elastic modes only: omega^2 >= 0 (to round-off of the largest).
   const double top = omega2.size() > 0 ? omega2.cwiseAbs().maxCoeff() : 0.0;
-  for (Index k = 0; k < omega2.size(); ++k)
+  for (Index k = 0; k < omega2.size(); ++k) {
     if (omega2[k] < -1e-9 * top)
       throw input_error(
           "{}: {}[{}] = {} < 0: a negative modal stiffness is no elastic mode "
           "(expected omega^2 >= 0)",
           file, name, k, omega2[k]);
+    // (1e300 passed, and the model's spectrum held +1.8e43 while it counted no unstable mode.)
+    if (omega2[k] > k_largest_omega2)
+      throw input_error(
+          "{}: {}[{}] = {:g} 1/s^2, a mode at {:.3g} Hz: expected omega^2 at most {:g} 1/s^2 ({:.3g} Hz, beyond any "
+          "structural mode)",
+          file, name, k, omega2[k], std::sqrt(omega2[k]) / (2.0 * std::numbers::pi), k_largest_omega2,
+          std::sqrt(k_largest_omega2) / (2.0 * std::numbers::pi));
+  }
 }
 
 }  // namespace shimmy::reduce

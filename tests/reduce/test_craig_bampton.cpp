@@ -641,6 +641,25 @@ TEST(Invariants, AMassThatNoBodyHasIsRefusedNamingTheDataset) {
   Invariants plate = inv;
   plate.inertia = Eigen::Vector3d(1.0, 2.0, 3.0).asDiagonal();
   EXPECT_NO_THROW(check_invariants(plate, "part.modes.h5", names));
+  // Coupling blocks that no mass distribution has: each block passes alone, the whole
+  // reference mass matrix is indefinite (S_psi = 10 on a 0.6 kg part had given a divergence
+  // of +1860 1/s with exit code 0). Small ones are a mass distribution's.
+  Invariants coupled = inv;
+  coupled.s_psi = Matrix::Zero(3, 2);
+  coupled.i_psi = Matrix::Zero(3, 2);
+  coupled.s_psi(0, 1) = 0.5;
+  coupled.i_psi(2, 0) = 0.3;
+  EXPECT_NO_THROW(check_invariants(coupled, "part.modes.h5", names));
+  coupled.s_psi(0, 1) = 10.0;
+  refused(coupled, "make an indefinite mass matrix");
+  // A modal stiffness beyond any structure's (1e300 passed, and the spectrum held 1.8e43).
+  EXPECT_NO_THROW(check_modal_stiffness(Vector::Constant(2, 4e10), "part.modes.h5", "omega2"));
+  try {
+    check_modal_stiffness(Vector::Constant(2, 1e300), "part.modes.h5", "omega2");
+    ADD_FAILURE() << "omega2 = 1e300 accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("omega2[0] = 1e+300 1/s^2"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
