@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <climits>
 #include <csignal>
 #include <cstring>
 #include <fstream>
@@ -155,6 +157,16 @@ void check_output_path(const std::filesystem::path& path, std::string_view optio
   }
   if (std::filesystem::is_directory(path, ec))
     throw input_error("{}: is a directory, expected an output file path", named);
+  // Found before the work, not when the file is created after it (a read-only folder had
+  // failed after the whole reduction, naming the hidden temporary file).
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw input_error("{}: the output directory '{}' is not writable ({}); expected a folder this user may write in",
+                      named, dir.string(), std::strerror(errno));
+  if (const auto name = path.filename().string(); name.size() + 24 > NAME_MAX)
+    throw input_error(
+        "{}: the file name is {} bytes long; expected at most {} (the file system's limit, less its "
+        "temporary name's extra bytes)",
+        named, name.size(), NAME_MAX - 24);
   refuse_input(path, named);
 }
 

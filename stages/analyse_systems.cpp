@@ -2,6 +2,7 @@
 
 #include "io/cli.h"
 #include "io/error.h"
+#include "io/spelling.h"
 
 #include <fmt/ranges.h>
 
@@ -58,6 +59,15 @@ void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::st
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0) throw io::usage_error("--set {}: expected NAME=VALUE", s);
     const std::string name = s.substr(0, eq), value = s.substr(eq + 1);
+    // A name the system has not is misuse of the command line, as a malformed --set is
+    // (exit 2; it had exited 1).
+    const std::vector<std::string>& names = system.parameter_names();
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      const std::string hint = io::nearest_name(name, names);
+      throw io::usage_error("--set {}: unknown parameter '{}'{}; the system has {}", s, name,
+                            hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", hint),
+                            fmt::join(names, ", "));
+    }
     const int k = system.parameter_index(name);
     if (std::find(seen.begin(), seen.end(), k) != seen.end())
       throw io::usage_error("--set {}: parameter '{}' is set twice; expected one --set per parameter", s, name);

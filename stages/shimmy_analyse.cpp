@@ -34,9 +34,13 @@
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -190,7 +194,12 @@ std::filesystem::path prepare_output_dir(const std::string& dir) {
         "--output-dir {}: is a file; expected a folder, where the subcommand writes its files under fixed names "
         "(<subcommand>.h5, ...)",
         dir);
-  if (!std::filesystem::is_directory(p)) throw input_error("--output-dir {}: not a directory (create it first)", dir);
+  if (!std::filesystem::is_directory(p))
+    throw io::usage_error("--output-dir {}: not a directory (create it first)", dir);
+  // Before the work (a read-only folder had failed after it, naming a hidden temporary file).
+  if (::access(p.c_str(), W_OK | X_OK) != 0)
+    throw input_error("--output-dir {}: not writable ({}); expected a folder this user may write in", dir,
+                      std::strerror(errno));
   return p;
 }
 
@@ -448,12 +457,16 @@ void run_equilibrium(const Common& c, const Setup& st) {
       // alone says how fast it decays or grows.
       const bool oscillatory = l.imag() > 0;
       const double mag = std::abs(l);
-      const double fhz = mag / (2 * M_PI), zeta = mag > 0 ? -l.real() / mag : 0.0;
+      // (+ 0.0: an undamped mode's -0 had been "-0" in the table; the printed one is 0 below
+      // its four decimals, where round-off had shown "-0.0000".)
+      const double fhz = mag / (2 * M_PI), zeta = (mag > 0 ? -l.real() / mag : 0.0) + 0.0;
+      const double zeta_shown = std::abs(zeta) < 5e-5 ? 0.0 : zeta;
       const int dom = dominant_motion(st, diff, s.vectors.col(k));
       const std::string label = dominant_label(st, dom);
       if (oscillatory) {
         f << fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{}\n", mode, l.real(), l.imag(), fhz, zeta, label);
-        spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", mode, l.real(), l.imag(), fhz, zeta, label);
+        spdlog::info("  {:4d} {:14.6g} {:14.6g} {:14.6g} {:10.4f}  {}", mode, l.real(), l.imag(), fhz, zeta_shown,
+                     label);
       } else {
         f << fmt::format("{},{:.12g},0,,,{}\n", mode, l.real(), label);
         spdlog::info("  {:4d} {:14.6g} {:>14} {:>14} {:>10}  {} (real mode)", mode, l.real(), "0", "-", "-", label);

@@ -171,6 +171,24 @@ TEST(Hdf5, InputsThatAreNotRegularFilesAreNamedForWhatTheyAreWithoutOpeningThem)
   EXPECT_EQ(message("file.h5"), "");
 }
 
+TEST(AtomicOutput, AnOutputPathThatCannotBeCreatedIsRefusedBeforeAnyWork) {
+  // A name past the file system's limit (with the temporary name's extra bytes) had failed
+  // only when the file was created, after the work, naming the hidden temporary file.
+  const auto dir = test::fresh_directory("output-paths");
+  auto message = [](const std::filesystem::path& path) -> std::string {
+    try {
+      check_output_path(path, "-o");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message(dir / "fine.h5"), "");
+  const std::string long_name = std::string(240, 'x') + ".h5";
+  EXPECT_NE(message(dir / long_name).find("the file name is 243 bytes long; expected at most 231"), std::string::npos);
+  EXPECT_NE(message(dir / "none" / "a.h5").find("does not exist (create it first)"), std::string::npos);
+}
+
 TEST(Hdf5, DamagedBytesAreRefusedOrChangeNoNumber) {
   // Fletcher-32 on chunked data, values of small datasets in checksummed object headers,
   // and the 1.10 format's metadata checksums: a flipped byte anywhere in the file either

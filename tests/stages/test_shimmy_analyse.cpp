@@ -192,6 +192,9 @@ TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   expect_failure("continue --system demo:ab --parameter Q --to 1", {"unknown parameter 'Q'", "D, B, beta"});
   expect_failure("continue --system demo:ab --set B=nan --parameter D --to 1", {"--set B=nan", "finite"}, 2);
   expect_failure("continue --system demo:ab --set B --parameter D --to 1", {"--set B", "NAME=VALUE"}, 2);
+  // An unknown name is misuse of the command line as well (it had exited 1).
+  expect_failure("continue --system demo:ab --set betta=1 --parameter D --to 1",
+                 {"--set betta=1: unknown parameter 'betta' (did you mean 'beta'?)", "D, B, beta"}, 2);
   expect_failure("continue --system demo:brusselator:x --parameter B --to 6", {"demo:brusselator:N"});
   expect_failure("continue --system missing.h5 --parameter D --to 1", {"missing.h5", "no such file"});
   test::write(dir / "foreign.h5", "not an HDF5 file at all");
@@ -206,8 +209,9 @@ TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   // that needs no file); a system must be named (it once defaulted to a demo).
   expect_failure("continue --system demo:ab --parameter D", {"--to"}, 2);
   expect_failure("equilibrium", {"--system", "required"}, 2);
+  // ... a missing output folder too (it had exited 1, where -o naming a file exited 2).
   const StageRun r = analyse("continue --system demo:ab --parameter D --to 1 -o no/such/dir");
-  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no/such/dir"), std::string::npos) << r.err;
 }
 
