@@ -56,8 +56,7 @@ TEST_F(ReduceStage, WritesModesViewAndTableThatChecksAgainstItself) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
   const std::string reference = text_of(dir / "bar.csv");
-  expect_failure("bar.fe.h5 --modes 3 --check bar.csv --table bar.csv",
-                 {"--table bar.csv", "is the input file"});
+  expect_failure("bar.fe.h5 --modes 3 --check bar.csv --table bar.csv", {"--table bar.csv", "is the input file"});
   EXPECT_EQ(text_of(dir / "bar.csv"), reference);
 
   // Perturb one reference frequency: --check must fail and name the mode.
