@@ -11,37 +11,17 @@ namespace shimmy::analyse {
 namespace {
 
 /// x^2 - 2 = 0 (a point problem); with `cheap`, its residual is declared cheap and Newton
-/// on it is simplified. Counts its residuals and Jacobians.
+/// on it is simplified. Counts its residuals and Jacobians. With `noise`, its evaluations
+/// carry round-off of +-noise, alternating (as an inexact residual's refinement leaves):
+/// the updates cannot fall below about noise / J.
 class SquareRoot final : public Problem {
  public:
-  explicit SquareRoot(bool cheap_residual = false) : cheap(cheap_residual) {}
+  explicit SquareRoot(bool cheap_residual = false, double noise_size = 0.0)
+      : cheap(cheap_residual), noise(noise_size) {}
   [[nodiscard]] int equations() const override { return 1; }
   [[nodiscard]] int unknowns() const override { return 1; }
   void residual(const Vector& x, Vector& r) override {
     ++residuals;
-    r = Vector::Constant(1, x[0] * x[0] - 2.0);
-  }
-  void jacobian(const Vector& x, SparseMatrix& jac) override {
-    ++jacobians;
-    jac.resize(1, 1);
-    jac.insert(0, 0) = 2.0 * x[0];
-    jac.makeCompressed();
-  }
-  [[nodiscard]] bool sparse() const override { return false; }
-  [[nodiscard]] bool residual_is_cheap() const override { return cheap; }
-  bool cheap;
-  int residuals = 0, jacobians = 0;
-};
-
-/// x^2 - 2 = 0 with a cheap residual whose evaluations carry round-off of +-`noise`,
-/// alternating (as an inexact residual's refinement leaves): the updates cannot fall below
-/// about noise / J.
-class NoisyRoot final : public Problem {
- public:
-  explicit NoisyRoot(double noise_size) : noise(noise_size) {}
-  [[nodiscard]] int equations() const override { return 1; }
-  [[nodiscard]] int unknowns() const override { return 1; }
-  void residual(const Vector& x, Vector& r) override {
     sign = -sign;
     r = Vector::Constant(1, x[0] * x[0] - 2.0 + sign * noise);
   }
@@ -52,10 +32,10 @@ class NoisyRoot final : public Problem {
     jac.makeCompressed();
   }
   [[nodiscard]] bool sparse() const override { return false; }
-  [[nodiscard]] bool residual_is_cheap() const override { return true; }
-  double noise;
-  double sign = 1.0;
-  int jacobians = 0;
+  [[nodiscard]] bool residual_is_cheap() const override { return cheap; }
+  bool cheap;
+  double noise, sign = 1.0;
+  int residuals = 0, jacobians = 0;
 };
 
 /// x^2 - 2 = 0, y^2 - 3 = 0 with a cheap residual: Newton on it is simplified.
@@ -189,7 +169,7 @@ TEST(Newton, TheSimplifiedMethodStopsAtTheResidualsRoundOffAboveTheTolerance) {
   // there, with the residual at its round-off, fresh Jacobians would only confirm it (the
   // Hopf locations of the nose gear had taken two more for that). One Jacobian, and the
   // root to the round-off's size.
-  NoisyRoot problem(2.3e-14);
+  SquareRoot problem(true, 2.3e-14);
   Vector x = Vector::Constant(1, 1.5);
   const NewtonResult r = newton(problem, x, {.tolerance = 1e-15});
   ASSERT_TRUE(r.converged);
@@ -199,7 +179,7 @@ TEST(Newton, TheSimplifiedMethodStopsAtTheResidualsRoundOffAboveTheTolerance) {
   // Round-off a hundred times larger: no longer the residual's own round-off (a scaled
   // residual of 3.4e-13), so the simplified method does not stop there; Newton then stops
   // where a fresh Jacobian's step no longer contracts, at the noise's size.
-  NoisyRoot coarse(2.3e-12);
+  SquareRoot coarse(true, 2.3e-12);
   Vector y = Vector::Constant(1, 1.5);
   const NewtonResult s = newton(coarse, y, {.tolerance = 1e-15});
   EXPECT_GT(coarse.jacobians, 1);
