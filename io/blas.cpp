@@ -38,11 +38,15 @@ void single_threaded(void* handle) {
 }
 }  // namespace
 
-void single_threaded_blas() {
+void restore_blas_environment() {
   if (set_thread_count) {
     unsetenv("OPENBLAS_NUM_THREADS");
     set_thread_count = false;
   }
+}
+
+void single_threaded_blas() {
+  restore_blas_environment();
   // The stages' own OpenBLAS, linked from its archive (the executable exports these two
   // symbols), and the shared library where a dependency loaded it as well (Gmsh, in
   // shimmy-mesh): a second copy, with threads of its own.

@@ -20,6 +20,11 @@ namespace shimmy::io {
 /// idle for a tenth of a second on a core the stage needs).
 void single_threaded_blas();
 
+/// Unsets OPENBLAS_NUM_THREADS where this process's start set it (io/blas.cpp), for a
+/// process the stage starts or becomes (`tune_malloc_for_large_arrays` re-executes it: the
+/// new image's start sets it again). `single_threaded_blas` calls it.
+void restore_blas_environment();
+
 /// False for an OpenBLAS built SINGLE_THREADED (openblas_get_config); true otherwise.
 [[nodiscard]] bool blas_is_thread_safe();
 

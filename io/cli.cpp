@@ -255,9 +255,10 @@ std::string unknown_word(CLI::App& app, int argc, char** argv) {
 int CommandLine::run(int argc, char** argv, const std::function<void()>& body) {
   CLI::App& app = *app_;
   const CommonOptions& options = common_;
-  if (malloc_setup_ == MallocSetup::large_arrays)
+  if (malloc_setup_ == MallocSetup::large_arrays) {
+    restore_blas_environment();  // the re-executed image sets it again, and then unsets it
     tune_malloc_for_large_arrays(argv);
-  else
+  } else
     keep_freed_memory();
   single_threaded_blas();
   if (const std::string unknown = unknown_word(app, argc, argv); !unknown.empty()) {
