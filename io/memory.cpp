@@ -169,8 +169,9 @@ HeapReservation::HeapReservation(std::size_t bytes) {
   // thread's own first touches fault them in, still in huge pages.
   range_ = {first, last};
   try {
-    thread_ =
-        std::thread([first, last] { madvise(reinterpret_cast<void*>(first), last - first, MADV_POPULATE_WRITE); });
+    thread_ = std::thread([this, first, last] {
+      faulted_ = madvise(reinterpret_cast<void*>(first), last - first, MADV_POPULATE_WRITE) == 0;
+    });
   } catch (const std::system_error&) {
     range_ = {0, 0};  // no thread to spare: the allocations fault the pages in themselves
   }
@@ -179,9 +180,12 @@ HeapReservation::HeapReservation(std::size_t bytes) {
 #endif
 }
 
-HeapReservation::~HeapReservation() {
+bool HeapReservation::finish() {
   if (thread_.joinable()) thread_.join();
+  return faulted_;
 }
+
+HeapReservation::~HeapReservation() { finish(); }
 
 ResidentMemory resident_memory() {
   ResidentMemory out;

@@ -89,11 +89,16 @@ class HeapReservation {
   HeapReservation(const HeapReservation&) = delete;
   HeapReservation& operator=(const HeapReservation&) = delete;
   ~HeapReservation();
-  /// The 2 MiB-aligned range being faulted in [first, last); empty where nothing is.
+  /// The block's 2 MiB-aligned range [first, last) handed to the other thread; empty where
+  /// none was.
   [[nodiscard]] std::pair<std::uintptr_t, std::uintptr_t> range() const { return range_; }
+  /// Waits for the other thread; whether it faulted the range in (false where none was, and
+  /// where the kernel refused MADV_POPULATE_WRITE).
+  bool finish();
 
  private:
   std::pair<std::uintptr_t, std::uintptr_t> range_{0, 0};
+  bool faulted_ = false;  // written by the thread, read after it is joined
   std::thread thread_;
 };
 

@@ -67,7 +67,7 @@ TEST(Memory, AHeapReservedInTheBackgroundFaultsTheBlockInAndLeavesTheCallersData
   constexpr std::size_t block = 206 * 206 * 16;
   shimmy::io::keep_freed_memory();
   std::size_t changed = 0, pages = 0, resident = 0;
-  bool reserved = false;
+  bool reserved = false, faulted = false;
   // Faulted in by another thread while this one allocates and writes in the same block: the
   // other's faults must not write a byte of it (a zero written per huge page would land on
   // this thread's data). Afterwards every page of the block is resident.
@@ -75,14 +75,15 @@ TEST(Memory, AHeapReservedInTheBackgroundFaultsTheBlockInAndLeavesTheCallersData
     std::vector<unsigned char*> blocks;
     std::pair<std::uintptr_t, std::uintptr_t> range{0, 0};
     {
-      const shimmy::io::HeapReservation heap(16 * mb);
+      shimmy::io::HeapReservation heap(16 * mb);
       range = heap.range();
       for (std::size_t done = 0; done + block <= 8 * mb; done += block) {
         auto* p = static_cast<unsigned char*>(std::malloc(block));
         std::memset(p, 0xa5, block);
         blocks.push_back(p);
       }
-    }  // joined here
+      faulted = heap.finish();
+    }
     for (unsigned char* p : blocks)
       for (std::size_t i = 0; i < block; ++i) changed += p[i] != 0xa5;
     reserved = range.second > range.first;
@@ -97,6 +98,7 @@ TEST(Memory, AHeapReservedInTheBackgroundFaultsTheBlockInAndLeavesTheCallersData
   }).join();
   EXPECT_EQ(changed, 0u) << "bytes of the caller's blocks changed while the heap was faulted in";
   if (!reserved) GTEST_SKIP() << "no transparent huge pages on request here (or SHIMMY_MALLOC_TUNING=0)";
+  if (!faulted) GTEST_SKIP() << "the kernel has no MADV_POPULATE_WRITE (Linux before 5.14)";
   EXPECT_EQ(pages, 4096u);  // 16 MiB in 4 KiB pages, the block's 2 MiB-aligned part
   EXPECT_EQ(resident, pages) << "pages of the reserved block not faulted in";
 }
