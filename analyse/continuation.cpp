@@ -232,9 +232,9 @@ NewtonResult newton(Problem& problem, Vector& x, const NewtonOptions& options, c
     // problem's round-off allows was asked for: the Hopf locations' 1e-12 (their simplified
     // steps stall at 1e-12 to 2e-12 on the nose gear, with the scaled residual at 4e-17,
     // and one or two fresh Jacobians only confirmed it, 3 ms of each location). A stalled
-    // update within ten times the tolerance, with every equation met to the round-off of
-    // its own terms, is as good as a Newton step from there gives.
-    if (simplified && update <= 10.0 * options.tolerance && update > 0.5 * last_update &&
+    // update within twice the tolerance, with every equation met to the round-off of its
+    // own terms, is as good as a Newton step from there gives.
+    if (simplified && update <= 2.0 * options.tolerance && update > 0.5 * last_update &&
         result.scaled_residual <= k_residual_round_off) {
       result.converged = true;
       return result;

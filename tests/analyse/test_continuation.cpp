@@ -164,28 +164,27 @@ TEST(Newton, TheSimplifiedMethodKeepsOneJacobianWhileItContractsAndIsAsAccurate)
 }
 
 TEST(Newton, TheSimplifiedMethodStopsAtTheResidualsRoundOffAboveTheTolerance) {
-  // Residual round-off of 2.3e-14 (a scaled residual of 3.4e-15, its terms being about 6.8)
-  // holds the updates at about 3e-15, above the tolerance 1e-15 asked for: once they stall
-  // there, with the residual at its round-off, fresh Jacobians would only confirm it (the
-  // Hopf locations of the nose gear had taken two more for that). One Jacobian, and the
-  // root to the round-off's size.
-  SquareRoot problem(true, 2.3e-14);
+  // Residual round-off of 1e-14 (a scaled residual of 1.5e-15, its terms being about 6.8)
+  // holds the updates at about 1.4e-15, above the tolerance 1e-15 asked for: once they stall
+  // there, within twice the tolerance, with the residual at its round-off, fresh Jacobians
+  // would only confirm it (the Hopf locations of the nose gear had taken two more for that).
+  // One Jacobian, and the root to the round-off's size.
+  SquareRoot problem(true, 1e-14);
   Vector x = Vector::Constant(1, 1.5);
   const NewtonResult r = newton(problem, x, {.tolerance = 1e-15});
   ASSERT_TRUE(r.converged);
   EXPECT_EQ(r.jacobians, 1);
   EXPECT_EQ(problem.jacobians, 1);
   EXPECT_LT(std::abs(x[0] - std::sqrt(2.0)), 1e-13);
-  // Round-off a hundred times larger: no longer the residual's own round-off (a scaled
+  // Round-off two hundred times larger: no longer the residual's own round-off (a scaled
   // residual of 3.4e-13), so the simplified method does not stop there; Newton then stops
   // where a fresh Jacobian's step no longer contracts, at the noise's size.
   SquareRoot coarse(true, 2.3e-12);
   Vector y = Vector::Constant(1, 1.5);
   const NewtonResult s = newton(coarse, y, {.tolerance = 1e-15});
   EXPECT_GT(coarse.jacobians, 1);
-  if (s.converged) {
-    EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-11);
-  }
+  ASSERT_TRUE(s.converged);
+  EXPECT_LT(std::abs(y[0] - std::sqrt(2.0)), 1e-11);
 }
 
 TEST(Newton, BroydensUpdatesOfTheKeptFactorsContractSuperlinearly) {
