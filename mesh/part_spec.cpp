@@ -126,7 +126,7 @@ PartSpec read_part_spec(const std::filesystem::path& path) {
     spec.length_scale = *scale;
     if (const std::string why = io::not_an_input_file(spec.geometry); !why.empty()) {
       throw input_error("{}: geometry file '{}' {}", g.where("file"), spec.geometry.string(),
-                        why == "no such file" ? "does not exist" : "is " + why);
+                        why == "no such file" ? "does not exist" : (why.rfind("a ", 0) == 0 ? "is " + why : why));
     }
     const std::string ext = lower_extension(spec.geometry);
     spec.kind = ext == ".msh" ? GeometryKind::gmsh_volume

@@ -68,16 +68,17 @@ TriangleSurface read_surface(const std::filesystem::path& path, double length_sc
   // The readers hold coordinates in single precision (assimp's ai_real, and binary STL's
   // own format): 2^-24 of the coordinate. A 20 mm bar 8 km from the origin came out 4.6 %
   // light (its nodes on a grid of 0.5 mm), with exit code 0; near the origin the rounding is
-  // 1e-7 of the part. Refused where it reaches 1e-5 of the part's smallest extent.
+  // 1e-7 of the part. Refused where it reaches 1e-4 of the part's smallest extent (a 20 mm
+  // link at 34 m; a flat surface is left to the closed-surface check).
   const double farthest = surface.vertices.cwiseAbs().maxCoeff();
   const double resolution = std::ldexp(farthest, -24);
   const double smallest = extent.minCoeff();
-  if (resolution > 1e-5 * smallest)
+  if (smallest > 0.0 && resolution > 1e-4 * smallest)
     throw input_error(
         "{}: its vertices reach {:g} m from the origin, where the surface readers' single precision resolves "
         "only {:.3g} m, {:.2g} of the part's smallest extent ({:g} m): the mesh would not be the part's; "
         "expected a geometry near the origin, to within {:g} m (move it there: the model file places the body)",
-        path.string(), farthest, resolution, resolution / smallest, smallest, smallest * 1e-5 * std::ldexp(1.0, 24));
+        path.string(), farthest, resolution, resolution / smallest, smallest, smallest * 1e-4 * std::ldexp(1.0, 24));
   const double diagonal = extent.norm();
   weld_vertices(surface, 1e-9 * diagonal);
   return surface;

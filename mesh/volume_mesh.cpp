@@ -164,16 +164,23 @@ std::vector<MeshPiece> connected_pieces(const VolumeMesh& mesh, const std::vecto
       if ((mesh.nodes.col(n) - p0).cross(axis).norm() > 1e-6 * length * length) return true;
     return false;
   };
-  for (const auto& tie : ties) {
-    std::map<Index, std::vector<Index>> by_piece;  // the tie's nodes on each piece (by root)
-    for (const Index node : tie) by_piece[find(node)].push_back(node);
-    Index joined = -1;
-    for (const auto& [root, nodes] : by_piece) {
-      if (!holds(nodes)) continue;
-      if (joined < 0)
-        joined = root;
-      else
-        unite(root, joined);
+  // Until no tie joins more: a tie may hold a piece only once another tie has joined the
+  // pieces its nodes lie on.
+  for (bool joined_more = true; joined_more;) {
+    joined_more = false;
+    for (const auto& tie : ties) {
+      std::map<Index, std::vector<Index>> by_piece;  // the tie's nodes on each piece (by root)
+      for (const Index node : tie) by_piece[find(node)].push_back(node);
+      Index joined = -1;
+      for (const auto& [root, nodes] : by_piece) {
+        if (!holds(nodes)) continue;
+        if (joined < 0) {
+          joined = root;
+        } else {
+          unite(root, joined);
+          joined_more = true;
+        }
+      }
     }
   }
   std::map<Index, MeshPiece> pieces;  // by root

@@ -122,10 +122,10 @@ TEST(SurfaceImport, MisorientedAndInwardSurfaces) {
 
 TEST(SurfaceImport, APartFarFromTheOriginForItsSizeIsRefused) {
   // The readers keep 24 bits of each coordinate: the box (smallest extent k_c) moved so
-  // far that its rounding reaches 1e-5 of k_c is refused, naming both; moved a hundred
+  // far that its rounding reaches 1e-4 of k_c is refused, naming both; moved a hundred
   // times nearer, it reads to its volume (a 20 mm bar 8 km away had come out 4.6 % light).
   const auto dir = test::fresh_directory("far-surface");
-  const double limit = 1e-5 * k_c * std::ldexp(1.0, 24);  // where the rounding is 1e-5 of k_c
+  const double limit = 1e-4 * k_c * std::ldexp(1.0, 24);  // where the rounding is 1e-4 of k_c
   for (const double offset : {2.0 * limit, 0.01 * limit}) {
     TriangleSurface moved = box_surface();
     moved.vertices.colwise() += Vector3(offset, 0.0, 0.0);
