@@ -155,9 +155,18 @@ void refuse_keys_of_other_kinds(const io::TomlTable& t, const char* element, con
   // one's). Where it is near a key of this kind, finish() names that one.
   for (const std::string& key : unknown) {
     if (!io::nearest_name(key, t.asked()).empty()) continue;
-    for (int kind = 0; kind < KindSet::size; ++kind) {
-      const std::string hint = io::nearest_name(key, keys[static_cast<std::size_t>(kind)]);
-      if (hint.empty()) continue;
+    // The nearest over all the other kinds (the first kind with a near key need not hold the
+    // nearest one).
+    int kind = -1;
+    std::string hint;
+    for (int k = 0; k < KindSet::size; ++k) {
+      const std::string near = io::nearest_name(key, keys[static_cast<std::size_t>(k)]);
+      if (!near.empty() && (hint.empty() || io::edit_distance(key, near) < io::edit_distance(key, hint))) {
+        kind = k;
+        hint = near;
+      }
+    }
+    if (kind >= 0) {
       throw input_error(
           "{}: unknown (did you mean '{}'? a key of {} {} '{}'; this one's {} is '{}', whose keys are: {})",
           t.where(key), hint, element, selector, name_of(kind), selector, name_of(chosen), fmt::join(t.asked(), ", "));
