@@ -52,6 +52,20 @@ void LoadedSystem::check_parameter(int k, double v, const std::string& what) con
                       r.max, r.max_reason);
 }
 
+int named_parameter(const analyse::System& system, const std::string& name, const std::string& what) {
+  // A name the system has not is misuse of the command line, as a malformed one is (exit 2;
+  // it had exited 1).
+  const std::vector<std::string>& names = system.parameter_names();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) {
+    const std::string hint = io::nearest_name(name, names);
+    throw io::usage_error("{}: unknown parameter '{}'{}; the system has {}", what, name,
+                          hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", hint),
+                          fmt::join(names, ", "));
+  }
+  return static_cast<int>(it - names.begin());
+}
+
 void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::string>& settings) {
   const analyse::System& system = *ls.system;
   std::vector<int> seen;
@@ -59,16 +73,7 @@ void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::st
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0) throw io::usage_error("--set {}: expected NAME=VALUE", s);
     const std::string name = s.substr(0, eq), value = s.substr(eq + 1);
-    // A name the system has not is misuse of the command line, as a malformed --set is
-    // (exit 2; it had exited 1).
-    const std::vector<std::string>& names = system.parameter_names();
-    if (std::find(names.begin(), names.end(), name) == names.end()) {
-      const std::string hint = io::nearest_name(name, names);
-      throw io::usage_error("--set {}: unknown parameter '{}'{}; the system has {}", s, name,
-                            hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", hint),
-                            fmt::join(names, ", "));
-    }
-    const int k = system.parameter_index(name);
+    const int k = named_parameter(system, name, "--set " + s);
     if (std::find(seen.begin(), seen.end(), k) != seen.end())
       throw io::usage_error("--set {}: parameter '{}' is set twice; expected one --set per parameter", s, name);
     seen.push_back(k);

@@ -71,9 +71,14 @@ struct LoadedSystem {
 /// Loads `spec`; InputError naming the spec and the known demos when it is not one.
 [[nodiscard]] LoadedSystem load_system(const std::string& spec);
 
-/// Applies "NAME=VALUE" settings; InputError for an unknown name, a non-finite value or one
-/// outside the parameter's range.
+/// Applies "NAME=VALUE" settings; io::UsageError for an unknown name or a value that is not a
+/// finite number, InputError for one outside the parameter's range.
 void apply_settings(const LoadedSystem& ls, analyse::Vector& p, const std::vector<std::string>& settings);
+
+/// The index of the parameter a command line names (`what`: "--parameter D", "--set b=1");
+/// io::UsageError (exit 2) naming the system's parameters, with the one meant, where it has
+/// none of that name.
+[[nodiscard]] int named_parameter(const analyse::System& system, const std::string& name, const std::string& what);
 
 [[nodiscard]] std::vector<std::string> demo_names();
 

@@ -980,12 +980,12 @@ int main(int argc, char** argv) {
         throw unknown_state(ls, so.signal);
       if (!continuation) return;
       const analyse::System& system = *ls.system;
-      const int k = system.parameter_index(o.parameter);
+      const int k = stages::named_parameter(system, o.parameter, "--parameter " + o.parameter);
       ls.check_parameter(k, p[k], fmt::format("--parameter {} (its starting value)", o.parameter));
       ls.check_parameter(k, o.to, fmt::format("--to {:g}", o.to));
       if (!cont.chosen()) {
         const auto [lo, hi] = parse_range(o.second_range);
-        const int j = system.parameter_index(o.second);
+        const int j = stages::named_parameter(system, o.second, "--second " + o.second);
         ls.check_parameter(j, lo, "--second-range " + o.second_range);
         ls.check_parameter(j, hi, "--second-range " + o.second_range);
       }

@@ -189,7 +189,9 @@ TEST_F(AnalyseStage, CurvesAreWrittenAsATableToo) {
 
 TEST_F(AnalyseStage, BadInputsFailWithAClearMessageAndNoOutput) {
   expect_failure("continue --system demo:nope --parameter D --to 1", {"demo:nope", "demo:ab"});
-  expect_failure("continue --system demo:ab --parameter Q --to 1", {"unknown parameter 'Q'", "D, B, beta"});
+  expect_failure("continue --system demo:ab --parameter Q --to 1", {"unknown parameter 'Q'", "D, B, beta"}, 2);
+  expect_failure("hopf-curve --system demo:ab --parameter D --to 0.2 --second betta --second-range 10:30",
+                 {"--second betta: unknown parameter 'betta' (did you mean 'beta'?)"}, 2);
   expect_failure("continue --system demo:ab --set B=nan --parameter D --to 1", {"--set B=nan", "finite"}, 2);
   expect_failure("continue --system demo:ab --set B --parameter D --to 1", {"--set B", "NAME=VALUE"}, 2);
   // An unknown name is misuse of the command line as well (it had exited 1).
