@@ -56,14 +56,13 @@ int named_parameter(const analyse::System& system, const std::string& name, cons
   // A name the system has not is misuse of the command line, as a malformed one is (exit 2;
   // it had exited 1).
   const std::vector<std::string>& names = system.parameter_names();
-  const auto it = std::find(names.begin(), names.end(), name);
-  if (it == names.end()) {
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
     const std::string hint = io::nearest_name(name, names);
     throw io::usage_error("{}: unknown parameter '{}'{}; the system has {}", what, name,
                           hint.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", hint),
                           fmt::join(names, ", "));
   }
-  return static_cast<int>(it - names.begin());
+  return system.parameter_index(name);
 }
 
 void apply_settings(const LoadedSystem& ls, Vector& p, const std::vector<std::string>& settings) {
